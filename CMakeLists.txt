@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(auvsurvey VERSION 0.1.0
+        DESCRIPTION "Multi-altitude, multi-sensor AUV survey planning and processing tools"
+        LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(AUVSURVEY_BUILD_TESTS "Build the unit, command-line and man-page tests" ON)
+option(AUVSURVEY_BUILD_BENCHMARKS "Build the benchmarks in tests/bench" ON)
+set(AUVSURVEY_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+
+if(AUVSURVEY_SANITIZE)
+  add_compile_options(-fsanitize=${AUVSURVEY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=${AUVSURVEY_SANITIZE})
+endif()
+
+include(GNUInstallDirs)
+
+# PCL drags in VTK, Qt and OpenNI; link only the libraries actually used.
+add_link_options(LINKER:--as-needed)
+
+# Every dependency comes from a Debian 12 package (scripts/install-deps.sh).
+find_package(octomap REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search filters features surface registration)
+find_package(CGAL REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(GDAL REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(lib)
+add_subdirectory(tools)
+add_subdirectory(man)
+
+if(AUVSURVEY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

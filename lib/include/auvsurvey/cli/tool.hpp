@@ -1,0 +1,54 @@
+#pragma once
+// What every tool shares, so that a tool's main.cpp is short glue:
+//   - CLI11 parsing; --help and --version print to stdout and exit 0;
+//   - exit codes: 0 success, 1 bad data or runtime failure, 2 usage error;
+//   - one-line errors "tool: file[:line]: message" on stderr;
+//   - -q/--quiet, and a progress bar on stderr only when it is a terminal.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
+
+namespace auvsurvey::cli {
+
+enum ExitCode : int { kSuccess = 0, kDataError = 1, kUsageError = 2 };
+
+class Tool {
+ public:
+  Tool(std::string name, std::string description);
+
+  CLI::App& app() { return app_; }
+  const std::string& name() const { return name_; }
+  bool quiet() const { return quiet_; }
+
+  // Draws a progress bar on stderr when it is a terminal and -q was not given;
+  // otherwise a callback that does nothing.
+  ProgressFn progress() const;
+  // A line "tool: message" on stderr, unless -q.
+  void note(const std::string& message) const;
+
+  // Parses the arguments, runs `body`, and maps every failure to its exit code
+  // and one-line message. Returns the exit code for main() to return.
+  int run(int argc, char** argv, const std::function<void()>& body);
+
+ private:
+  std::string name_;
+  CLI::App app_;
+  bool quiet_ = false;
+};
+
+// Adds --p-hit, --p-miss, --max-range, --clamp-min, --clamp-max, with the
+// defaults already in `model` shown in --help.
+void add_sensor_model_options(CLI::App& app, map::SensorModel& model);
+
+// Parses "x,y,z" style options: `values` must hold exactly `n` numbers.
+CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vector<double>& values,
+                               std::size_t n, const std::string& description);
+
+}  // namespace auvsurvey::cli

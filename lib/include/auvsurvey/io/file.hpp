@@ -1,0 +1,56 @@
+#pragma once
+// Reading whole inputs and writing outputs atomically.
+//
+// Every output goes to a temporary file beside its target and is renamed into
+// place only once every write, the flush and the close have succeeded, so a
+// failed or killed run leaves whatever the user had untouched. "-" names the
+// standard input or output.
+
+#include <cstdint>
+#include <memory>
+#include <ostream>
+#include <string>
+
+namespace auvsurvey::io {
+
+// Inputs larger than this are refused rather than read into memory.
+inline constexpr std::uint64_t kDefaultMaxInputBytes = std::uint64_t{8} << 30;  // 8 GiB
+
+// The whole content of a file ("-": the standard input). Throws Error.
+std::string read_file(const std::string& path, std::uint64_t max_bytes = kDefaultMaxInputBytes);
+
+class AtomicOutput {
+ public:
+  // Creates the temporary file beside `target` ("-": writes to stdout instead).
+  explicit AtomicOutput(std::string target);
+  ~AtomicOutput();  // removes the temporary file unless commit() succeeded
+  AtomicOutput(const AtomicOutput&) = delete;
+  AtomicOutput& operator=(const AtomicOutput&) = delete;
+
+  std::ostream& stream();
+  // Flushes, syncs, closes and renames into place; throws Error on any failure.
+  void commit();
+  const std::string& target() const { return target_; }
+
+ private:
+  class Buffer;
+  std::string target_;
+  std::string temporary_;
+  std::unique_ptr<Buffer> buffer_;
+  std::unique_ptr<std::ostream> stream_;
+  bool committed_ = false;
+};
+
+// Convenience: write `bytes` to `target` atomically.
+void write_file_atomically(const std::string& target, const std::string& bytes);
+
+// True when both paths name the same existing file (hard links and ./ included).
+bool same_file(const std::string& a, const std::string& b);
+
+// Throws UsageError when the output would overwrite one of the inputs.
+void refuse_output_over_input(const std::string& output, const std::string& input);
+
+// Lower-cased extension of a path, without the dot ("" when none).
+std::string extension(const std::string& path);
+
+}  // namespace auvsurvey::io

@@ -1,0 +1,157 @@
+#pragma once
+// The occupancy map every tool reads and writes. It owns an octomap::OcTree
+// today; planners and map products reach the map only through this type, so
+// that a faster storage (a hashed block grid) can replace the octree later.
+//
+// Frames. OctoMap addresses only +-(resolution x 2^15) around its origin
+// (+-1.6 km at 0.05 m), so georeferenced data (UTM eastings of hundreds of km)
+// lives in the octree in a local frame: world = local + frame.origin. Every
+// method here takes and returns world coordinates; the offset is stored in the
+// map file (as a header comment stock OctoMap tools skip) and applied to every
+// output, so users get grids, paths and meshes back in their own coordinates.
+
+#include <octomap/OcTree.h>
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+
+namespace auvsurvey::map {
+
+// The inverse sensor model of one sensor: how much a hit and a pass-through
+// move a voxel's belief, and where rays stop. Clamping bounds the belief so
+// the map stays able to change (OctoMap's defaults 0.1192 / 0.971).
+struct SensorModel {
+  double p_hit = 0.7;
+  double p_miss = 0.4;
+  double max_range = -1.0;  // metres; <= 0: rays of any length
+  double clamp_min = 0.1192;
+  double clamp_max = 0.971;
+
+  // Throws UsageError naming the bad parameter.
+  void validate() const;
+  // Stereo camera: OctoMap's defaults, rays to 10 m.
+  static SensorModel camera();
+  // Multibeam sonar: weaker evidence (0.6 / 0.45), rays to 200 m. Its
+  // footprint (about 0.5 m at 10 m altitude) is far coarser than the camera's.
+  static SensorModel sonar();
+};
+
+struct MapFrame {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // world = local + origin
+  std::string crs;                                   // e.g. "EPSG:32758"; empty when unknown
+};
+
+// Labels from probability: occupied above `occupied`, free below `free`,
+// uncertain between (the paper's "known"), unknown where never observed.
+enum class Label { unknown, free, uncertain, occupied };
+struct LabelThresholds {
+  double occupied = 0.5;
+  double free = 0.35;
+};
+const char* label_name(Label label);
+
+struct Leaf {
+  Eigen::Vector3d center;  // world
+  double size = 0.0;       // edge length, metres (a multiple of the resolution once pruned)
+  float log_odds = 0.0f;
+  double probability = 0.5;
+  unsigned depth = 16;
+};
+
+// One XY column of the finest resolution.
+struct ColumnSummary {
+  double max_probability = 0.5;    // over the known voxels of the column; 0.5 when none
+  double top_occupied_z = std::numeric_limits<double>::quiet_NaN();  // highest occupied voxel centre
+  std::size_t known_voxels = 0;
+  std::size_t occupied_voxels = 0;
+};
+
+// Columns on the map's own XY lattice, row-major from (x0, y0), cell centres
+// at x0 + i * resolution, y0 + j * resolution.
+struct ColumnGrid {
+  double x0 = 0.0, y0 = 0.0, resolution = 0.0;
+  std::size_t nx = 0, ny = 0;
+  std::vector<ColumnSummary> cells;
+  const ColumnSummary& at(std::size_t i, std::size_t j) const { return cells[j * nx + i]; }
+};
+
+enum class MapFormat { bt, ot };
+
+class OccupancyMap {
+ public:
+  explicit OccupancyMap(double resolution, MapFrame frame = {});
+  OccupancyMap(OccupancyMap&&) noexcept;
+  OccupancyMap& operator=(OccupancyMap&&) noexcept;
+  ~OccupancyMap();
+
+  // Reads .bt or .ot, told apart by content ("-": stdin). Every header field
+  // and the tree structure are checked before OctoMap sees the data.
+  static OccupancyMap read(const std::string& path);
+  // Writes the format the name ends in (.bt or .ot); for "-" (stdout) the
+  // given format. .bt keeps only the maximum-likelihood tree (free/occupied),
+  // .ot keeps the probabilities. Atomic: the old file survives any failure.
+  void write(const std::string& path, std::optional<MapFormat> format = std::nullopt) const;
+
+  double resolution() const;
+  const MapFrame& frame() const { return frame_; }
+  // Half the edge of the addressable cube around frame().origin, metres.
+  double addressable_half_extent() const;
+  bool addressable(const Eigen::Vector3d& world) const;
+
+  // Casts a ray from `sensor_origin` to every point (world coordinates), with
+  // OctoMap's update: each voxel at most once per scan, hits win over misses.
+  // Throws Error when a point or the origin lies outside the addressable cube.
+  void insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
+                   const SensorModel& model);
+
+  // nullopt where the map knows nothing.
+  std::optional<double> probability(const Eigen::Vector3d& world) const;
+  Label label(const Eigen::Vector3d& world, const LabelThresholds& thresholds = {}) const;
+
+  // The first occupied voxel along the ray within max_range (world centre of
+  // the voxel), or nullopt. Unknown voxels are passed through.
+  std::optional<Eigen::Vector3d> cast_ray(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                          double max_range) const;
+
+  void for_each_leaf(const std::function<void(const Leaf&)>& visit) const;
+  std::size_t leaf_count() const;
+  bool empty() const;
+  // World bounding box of the known space; zero-size when the map is empty.
+  void bounds(Eigen::Vector3d& min, Eigen::Vector3d& max) const;
+
+  // Column summaries on the map's lattice over the XY box (world metres).
+  // Throws Error when the box would hold more than max_cells columns.
+  ColumnGrid columns(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
+                     std::size_t max_cells = std::size_t{1} << 28) const;
+
+  // For code that must talk to OctoMap directly (conformance tests, ray
+  // casting engines). Coordinates inside are local: world - frame().origin.
+  const octomap::OcTree& octree() const { return *tree_; }
+
+ private:
+  MapFrame frame_;
+  std::unique_ptr<octomap::OcTree> tree_;
+  friend OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
+};
+
+// Parses map bytes (the content of a .bt or .ot file); `name` is used in messages.
+OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
+
+// The map format an output name asks for; "-" gives `fallback`.
+MapFormat map_format_for(const std::string& path, MapFormat fallback = MapFormat::ot);
+
+// The frame origin for a new map: zero when the first data already fit the
+// addressable cube comfortably (synthetic terrain around 0), else their
+// centroid rounded to 100 m, so georeferenced data keep full precision.
+Eigen::Vector3d choose_frame_origin(const std::vector<Eigen::Vector3d>& points,
+                                    const Eigen::Vector3d& sensor_origin, double resolution);
+
+}  // namespace auvsurvey::map

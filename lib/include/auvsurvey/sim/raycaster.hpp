@@ -1,0 +1,40 @@
+#pragma once
+// Ray casting against a terrain mesh with Embree 3 (the standard CPU ray
+// tracer), for the multibeam simulator and the camera renderer.
+
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "auvsurvey/io/mesh.hpp"
+
+namespace auvsurvey::sim {
+
+struct Hit {
+  double distance = 0.0;    // along the (normalised) direction, metres
+  Eigen::Vector3d point;    // world
+  Eigen::Vector3d normal;   // unit geometric normal, facing the ray origin
+  int face = -1;
+};
+
+class Raycaster {
+ public:
+  // Builds the scene once. Coordinates are recentred internally (Embree works
+  // in float), so georeferenced meshes keep their precision.
+  explicit Raycaster(const io::TriangleMesh& mesh);
+  ~Raycaster();
+  Raycaster(const Raycaster&) = delete;
+  Raycaster& operator=(const Raycaster&) = delete;
+
+  std::optional<Hit> cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_range) const;
+  // Many rays at once (Embree packets/streams); results in input order.
+  std::vector<std::optional<Hit>> cast_many(const std::vector<Eigen::Vector3d>& origins,
+                                            const std::vector<Eigen::Vector3d>& directions, double max_range) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace auvsurvey::sim

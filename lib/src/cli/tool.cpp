@@ -1,0 +1,122 @@
+#include "auvsurvey/cli/tool.hpp"
+
+#include <unistd.h>
+
+#include <clocale>
+#include <cmath>
+#include <iostream>
+#include <new>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/version.hpp"
+
+namespace auvsurvey::cli {
+namespace {
+
+// One line redrawn in place: "tool: stage [#######.......]  50% (5/10)".
+class TerminalProgress {
+ public:
+  explicit TerminalProgress(std::string tool) : tool_(std::move(tool)) {}
+  void operator()(const std::string& stage, std::size_t done, std::size_t total) {
+    const int percent = total == 0 ? 100 : static_cast<int>(100.0 * static_cast<double>(done) / total);
+    if (stage == stage_ && percent == percent_) return;
+    if (stage != stage_ && !stage_.empty() && percent_ < 100) std::cerr << '\n';
+    stage_ = stage;
+    percent_ = percent;
+    const int width = 30, filled = percent * width / 100;
+    std::cerr << '\r' << tool_ << ": " << stage << " [" << std::string(filled, '#')
+              << std::string(width - filled, '.') << "] " << percent << "% (" << done << '/' << total << ")";
+    if (done >= total) std::cerr << '\n';
+    std::cerr.flush();
+  }
+
+ private:
+  std::string tool_;
+  std::string stage_;
+  int percent_ = -1;
+};
+
+}  // namespace
+
+Tool::Tool(std::string name, std::string description) : name_(std::move(name)), app_(std::move(description), name_) {
+  // Numbers are read and written with '.' whatever the user's locale.
+  std::setlocale(LC_ALL, "C");
+  std::locale::global(std::locale::classic());
+  app_.set_version_flag("--version", std::string(name_) + " (auvsurvey) " + kVersion, "Print the version and exit");
+  app_.add_flag("-q,--quiet", quiet_, "No progress bar and no notes on stderr (errors are still printed)");
+  app_.get_formatter()->column_width(32);
+}
+
+ProgressFn Tool::progress() const {
+  if (quiet_ || !::isatty(STDERR_FILENO)) return {};
+  auto bar = std::make_shared<TerminalProgress>(name_);
+  return [bar](const std::string& stage, std::size_t done, std::size_t total) { (*bar)(stage, done, total); };
+}
+
+void Tool::note(const std::string& message) const {
+  if (!quiet_) std::cerr << name_ << ": " << message << '\n';
+}
+
+int Tool::run(int argc, char** argv, const std::function<void()>& body) {
+  try {
+    app_.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app_.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app_.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app_.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << name_ << ": " << e.what() << " (see " << name_ << " --help)\n";
+    return kUsageError;
+  }
+  try {
+    body();
+    return kSuccess;
+  } catch (const UsageError& e) {
+    std::cerr << name_ << ": " << e.what() << '\n';
+    return kUsageError;
+  } catch (const Error& e) {
+    std::cerr << name_ << ": " << e.what() << '\n';
+  } catch (const std::bad_alloc&) {
+    std::cerr << name_ << ": out of memory\n";
+  } catch (const std::exception& e) {
+    std::cerr << name_ << ": " << e.what() << '\n';
+  }
+  return kDataError;
+}
+
+void add_sensor_model_options(CLI::App& app, map::SensorModel& model) {
+  app.add_option("--p-hit", model.p_hit, "Probability that a voxel holding a return is occupied")
+      ->capture_default_str()->group("Sensor model");
+  app.add_option("--p-miss", model.p_miss, "Probability that a voxel a ray passes through is occupied")
+      ->capture_default_str()->group("Sensor model");
+  app.add_option("--max-range", model.max_range, "Longest ray in metres; returns beyond it update free space only (<= 0: no limit)")
+      ->capture_default_str()->group("Sensor model");
+  app.add_option("--clamp-min", model.clamp_min, "Lowest probability a voxel can reach")
+      ->capture_default_str()->group("Sensor model");
+  app.add_option("--clamp-max", model.clamp_max, "Highest probability a voxel can reach")
+      ->capture_default_str()->group("Sensor model");
+}
+
+CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vector<double>& values, std::size_t n,
+                               const std::string& description) {
+  return app.add_option(name, values, description)
+      ->delimiter(',')
+      ->expected(static_cast<int>(n))
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            double v = 0;
+            try {
+              std::size_t used = 0;
+              v = std::stod(s, &used);
+              if (used != s.size()) return std::string("'" + s + "' is not a number");
+            } catch (...) {
+              return std::string("'" + s + "' is not a number");
+            }
+            return std::isfinite(v) ? std::string() : std::string("'" + s + "' is not finite");
+          },
+          "NUMBER"));
+}
+
+}  // namespace auvsurvey::cli

@@ -1,0 +1,1 @@
+auvsurvey_add_stage(core)

@@ -1,0 +1,199 @@
+#include "auvsurvey/io/file.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <streambuf>
+#include <vector>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::io {
+namespace {
+
+std::string errno_text() { return std::strerror(errno); }
+
+std::string read_fd(int fd, const std::string& name, std::uint64_t max_bytes) {
+  std::string out;
+  struct stat st {};
+  if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode)) {
+    if (static_cast<std::uint64_t>(st.st_size) > max_bytes)
+      throw Error(name, "file is larger than the limit of " + std::to_string(max_bytes) + " bytes");
+    out.reserve(static_cast<std::size_t>(st.st_size));
+  } else if (fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) {
+    throw Error(name, "is a directory");
+  }
+  std::vector<char> chunk(1 << 16);
+  for (;;) {
+    ssize_t n = ::read(fd, chunk.data(), chunk.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw Error(name, "read failed: " + errno_text());
+    }
+    if (n == 0) break;
+    if (out.size() + static_cast<std::size_t>(n) > max_bytes)
+      throw Error(name, "input is larger than the limit of " + std::to_string(max_bytes) + " bytes");
+    out.append(chunk.data(), static_cast<std::size_t>(n));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string read_file(const std::string& path, std::uint64_t max_bytes) {
+  if (path == "-") return read_fd(STDIN_FILENO, path, max_bytes);
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw Error(path, "cannot open: " + errno_text());
+  try {
+    std::string out = read_fd(fd, path, max_bytes);
+    ::close(fd);
+    return out;
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+}
+
+// A stream buffer over a file descriptor whose every write is checked; the
+// first failure is remembered and reported by commit().
+class AtomicOutput::Buffer : public std::streambuf {
+ public:
+  explicit Buffer(int fd) : fd_(fd), storage_(1 << 16) {
+    setp(storage_.data(), storage_.data() + storage_.size());
+  }
+  int fd() const { return fd_; }
+  int failed_errno() const { return errno_; }
+  bool drain() {
+    const char* p = pbase();
+    std::size_t left = static_cast<std::size_t>(pptr() - pbase());
+    while (left > 0 && errno_ == 0) {
+      ssize_t n = ::write(fd_, p, left);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        errno_ = errno;
+        break;
+      }
+      p += n;
+      left -= static_cast<std::size_t>(n);
+    }
+    setp(storage_.data(), storage_.data() + storage_.size());
+    return errno_ == 0;
+  }
+
+ protected:
+  int_type overflow(int_type ch) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(ch, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(ch);
+      pbump(1);
+    }
+    return traits_type::not_eof(ch);
+  }
+  int sync() override { return drain() ? 0 : -1; }
+
+ private:
+  int fd_;
+  std::vector<char> storage_;
+  int errno_ = 0;
+};
+
+AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {
+  int fd = STDOUT_FILENO;
+  if (target_ != "-") {
+    std::filesystem::path p(target_);
+    if (std::filesystem::is_directory(p)) throw Error(target_, "is a directory");
+    std::string dir = p.parent_path().empty() ? std::string(".") : p.parent_path().string();
+    std::string pattern = dir + "/." + p.filename().string() + ".tmp.XXXXXX";
+    std::vector<char> name(pattern.begin(), pattern.end());
+    name.push_back('\0');
+    fd = ::mkstemp(name.data());
+    if (fd < 0) throw Error(target_, "cannot create a temporary file beside it: " + errno_text());
+    temporary_ = name.data();
+    // mkstemp makes the file 0600; give it the mode an ordinary create would,
+    // or keep the mode of the file it replaces.
+    struct stat st {};
+    mode_t mode;
+    if (::stat(target_.c_str(), &st) == 0) {
+      mode = st.st_mode & 07777;
+    } else {
+      mode_t mask = ::umask(0);
+      ::umask(mask);
+      mode = 0666 & ~mask;
+    }
+    ::fchmod(fd, mode);
+  }
+  buffer_ = std::make_unique<Buffer>(fd);
+  stream_ = std::make_unique<std::ostream>(buffer_.get());
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!temporary_.empty() && !committed_) {
+    ::close(buffer_->fd());
+    ::unlink(temporary_.c_str());
+  }
+}
+
+std::ostream& AtomicOutput::stream() { return *stream_; }
+
+void AtomicOutput::commit() {
+  const std::string name = target_ == "-" ? std::string("<stdout>") : target_;
+  stream_->flush();
+  if (!buffer_->drain() || buffer_->failed_errno() != 0) {
+    errno = buffer_->failed_errno();
+    throw Error(name, "write failed: " + errno_text());
+  }
+  if (target_ == "-") {
+    committed_ = true;
+    return;
+  }
+  int fd = buffer_->fd();
+  if (::fsync(fd) != 0 && errno != EINVAL) {
+    throw Error(name, "write failed: " + errno_text());
+  }
+  committed_ = true;  // the descriptor is closed below whatever happens
+  if (::close(fd) != 0) {
+    int saved = errno;
+    ::unlink(temporary_.c_str());
+    errno = saved;
+    throw Error(name, "close failed: " + errno_text());
+  }
+  if (::rename(temporary_.c_str(), target_.c_str()) != 0) {
+    int saved = errno;
+    ::unlink(temporary_.c_str());
+    errno = saved;
+    throw Error(name, "cannot rename the finished output into place: " + errno_text());
+  }
+}
+
+void write_file_atomically(const std::string& target, const std::string& bytes) {
+  AtomicOutput out(target);
+  out.stream().write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.commit();
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  if (a == "-" || b == "-") return false;
+  std::error_code ec;
+  return std::filesystem::equivalent(a, b, ec) && !ec;
+}
+
+void refuse_output_over_input(const std::string& output, const std::string& input) {
+  if (same_file(output, input))
+    throw UsageError("output " + output + " is the input " + input + "; refusing to overwrite it");
+}
+
+std::string extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+}  // namespace auvsurvey::io

@@ -1,0 +1,2 @@
+auvsurvey_add_stage(map
+  PUBLIC auvsurvey_io auvsurvey_octomap)

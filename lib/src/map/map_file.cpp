@@ -1,0 +1,245 @@
+// Reading and writing OctoMap .bt and .ot files.
+//
+// OctoMap 1.9.7 trusts its input: it reads a truncated .bt as uninitialised
+// memory, accepts any resolution, recurses as deep as the data say and never
+// compares an .ot's node count with its header. So the header is parsed here
+// and the whole tree structure is walked (depth at most 16, every byte
+// present, node count equal to the header's, log-odds finite) before OctoMap
+// is given the bytes.
+//
+// The map frame travels in header comments, which OctoMap's own reader and
+// tools (octovis, compare_octrees, bt2vrml) skip:
+//   # auvsurvey frame_origin <x> <y> <z>
+//   # auvsurvey crs <one line>
+
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/file.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
+
+namespace auvsurvey::map {
+namespace {
+
+const std::string kBinaryMagic = "# Octomap OcTree binary file";
+const std::string kFullMagic = "# Octomap OcTree file";
+constexpr unsigned kMaxDepth = 16;
+
+struct MapHeader {
+  MapFormat format = MapFormat::ot;
+  std::string id;
+  std::uint64_t size = 0;
+  double resolution = 0.0;
+  bool has_size = false, has_res = false;
+  MapFrame frame;
+  std::size_t data_offset = 0;
+};
+
+MapHeader parse_header(const std::string& bytes, const std::string& name) {
+  if (bytes.empty()) throw Error(name, "empty file, not an OctoMap map");
+  MapHeader h;
+  if (bytes.compare(0, kBinaryMagic.size(), kBinaryMagic) == 0)
+    h.format = MapFormat::bt;
+  else if (bytes.compare(0, kFullMagic.size(), kFullMagic) == 0)
+    h.format = MapFormat::ot;
+  else
+    throw Error(name, 1, "not an OctoMap .bt or .ot file (no '# Octomap OcTree' first line)");
+
+  std::size_t pos = 0;
+  long line_no = 0;
+  while (true) {
+    if (pos >= bytes.size()) throw Error(name, line_no, "map header ends before its 'data' line");
+    if (line_no > 1000) throw Error(name, line_no, "map header is longer than 1000 lines");
+    std::size_t eol = bytes.find('\n', pos);
+    if (eol == std::string::npos) eol = bytes.size();
+    std::string line = bytes.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream in(line);
+    in.imbue(std::locale::classic());
+    std::string key;
+    in >> key;
+    if (key.empty()) continue;
+    if (key[0] == '#') {
+      std::string tag, field;
+      in >> tag >> field;
+      if (tag != "auvsurvey") continue;
+      if (field == "frame_origin") {
+        std::string v[3];
+        in >> v[0] >> v[1] >> v[2];
+        for (int i = 0; i < 3; ++i) {
+          auto d = io::parse_double(v[i]);
+          if (!d || !std::isfinite(*d)) throw Error(name, line_no, "frame_origin needs three finite numbers");
+          h.frame.origin[i] = *d;
+        }
+      } else if (field == "crs") {
+        std::string rest;
+        std::getline(in, rest);
+        std::size_t b = rest.find_first_not_of(' ');
+        h.frame.crs = b == std::string::npos ? std::string() : rest.substr(b);
+      }
+      continue;
+    }
+    std::string value;
+    in >> value;
+    if (key == "data") {
+      h.data_offset = std::min(pos, bytes.size());
+      break;
+    } else if (key == "id") {
+      h.id = value;
+    } else if (key == "size") {
+      auto v = io::parse_integer(value);
+      if (!v || *v < 0) throw Error(name, line_no, "size '" + value + "' is not a node count");
+      h.size = static_cast<std::uint64_t>(*v);
+      h.has_size = true;
+    } else if (key == "res") {
+      auto v = io::parse_double(value);
+      if (!v || !std::isfinite(*v) || *v < 1e-4 || *v > 1e3)
+        throw Error(name, line_no, "resolution '" + value + "' is not between 0.0001 and 1000 m");
+      h.resolution = *v;
+      h.has_res = true;
+    } else {
+      throw Error(name, line_no, "unknown keyword '" + key + "' in the map header");
+    }
+  }
+  if (h.id.empty()) throw Error(name, "map header has no 'id' line");
+  if (h.id != "OcTree")
+    throw Error(name, "map holds an " + h.id + "; auvsurvey reads occupancy maps of type OcTree");
+  if (!h.has_res) throw Error(name, "map header has no 'res' line");
+  if (!h.has_size) throw Error(name, "map header has no 'size' line");
+  return h;
+}
+
+// Walks the tree encoded in data[pos..) and returns its node count, throwing on
+// any structural fault. Recursion is bounded by the tree depth of 16.
+class TreeWalker {
+ public:
+  TreeWalker(const std::string& bytes, std::size_t start, const std::string& name, MapFormat format)
+      : bytes_(bytes), pos_(start), name_(name), format_(format) {}
+
+  std::uint64_t walk() {
+    nodes_ = 0;
+    if (format_ == MapFormat::bt)
+      binary_node(0);
+    else
+      full_node(0);
+    return nodes_;
+  }
+  std::size_t end() const { return pos_; }
+
+ private:
+  void need(std::size_t n) {
+    if (bytes_.size() - pos_ < n)
+      throw Error(name_, "truncated: the tree data end after " + std::to_string(nodes_) + " nodes");
+  }
+
+  // .bt: two bytes of 2-bit child codes (00 unknown, 01 occupied, 10 free, 11 inner).
+  void binary_node(unsigned depth) {
+    ++nodes_;
+    need(2);
+    const auto lo = static_cast<unsigned char>(bytes_[pos_]), hi = static_cast<unsigned char>(bytes_[pos_ + 1]);
+    pos_ += 2;
+    if (depth > 0 && lo == 0 && hi == 0)
+      throw Error(name_, "inner node " + std::to_string(nodes_) + " has no children");
+    for (unsigned i = 0; i < 8; ++i) {
+      const unsigned byte = i < 4 ? lo : hi;
+      const unsigned bit = (i % 4) * 2;
+      const bool b0 = (byte >> bit) & 1u, b1 = (byte >> (bit + 1)) & 1u;
+      if (!b0 && !b1) continue;
+      if (depth + 1 > kMaxDepth) throw Error(name_, "tree is deeper than OctoMap's 16 levels");
+      if (b0 && b1)
+        binary_node(depth + 1);
+      else
+        ++nodes_;
+    }
+  }
+
+  // .ot: a float log-odds, then one byte whose bits say which children follow.
+  void full_node(unsigned depth) {
+    ++nodes_;
+    need(5);
+    float value;
+    std::memcpy(&value, bytes_.data() + pos_, 4);
+    if (!std::isfinite(value)) throw Error(name_, "node " + std::to_string(nodes_) + " has a non-finite log-odds value");
+    const auto children = static_cast<unsigned char>(bytes_[pos_ + 4]);
+    pos_ += 5;
+    if (children != 0 && depth + 1 > kMaxDepth) throw Error(name_, "tree is deeper than OctoMap's 16 levels");
+    for (unsigned i = 0; i < 8; ++i)
+      if ((children >> i) & 1u) full_node(depth + 1);
+  }
+
+  const std::string& bytes_;
+  std::size_t pos_;
+  const std::string& name_;
+  MapFormat format_;
+  std::uint64_t nodes_ = 0;
+};
+
+std::string header_text(MapFormat format, const MapFrame& frame, std::size_t size, double resolution) {
+  std::ostringstream s;
+  s << (format == MapFormat::bt ? kBinaryMagic : kFullMagic) << "\n";
+  s << "# (feel free to add / change comments, but leave the first line as it is!)\n";
+  s << "# auvsurvey frame_origin " << io::format_double(frame.origin.x()) << ' '
+    << io::format_double(frame.origin.y()) << ' ' << io::format_double(frame.origin.z()) << "\n";
+  if (!frame.crs.empty()) {
+    std::string crs = frame.crs;
+    for (char& c : crs)
+      if (c == '\n' || c == '\r') c = ' ';
+    s << "# auvsurvey crs " << crs << "\n";
+  }
+  s << "id OcTree\nsize " << size << "\nres " << io::format_double(resolution) << "\ndata\n";
+  return s.str();
+}
+
+}  // namespace
+
+OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
+  MapHeader h = parse_header(bytes, name);
+  OccupancyMap map(h.resolution, h.frame);
+  if (h.size == 0) return map;
+  TreeWalker walker(bytes, h.data_offset, name, h.format);
+  const std::uint64_t nodes = walker.walk();
+  if (nodes != h.size)
+    throw Error(name, "header says " + std::to_string(h.size) + " nodes, the tree data hold " + std::to_string(nodes));
+  std::istringstream data(bytes.substr(h.data_offset, walker.end() - h.data_offset));
+  if (h.format == MapFormat::bt)
+    map.tree_->readBinaryData(data);
+  else
+    map.tree_->readData(data);
+  if (!data || map.tree_->size() != h.size) throw Error(name, "OctoMap could not read the tree data");
+  return map;
+}
+
+OccupancyMap OccupancyMap::read(const std::string& path) { return read_map_bytes(io::read_file(path), path); }
+
+MapFormat map_format_for(const std::string& path, MapFormat fallback) {
+  if (path == "-") return fallback;
+  const std::string ext = io::extension(path);
+  if (ext == "bt") return MapFormat::bt;
+  if (ext == "ot") return MapFormat::ot;
+  throw UsageError("map output " + path + " must end in .bt or .ot");
+}
+
+void OccupancyMap::write(const std::string& path, std::optional<MapFormat> format) const {
+  const MapFormat f = format ? *format : map_format_for(path);
+  io::AtomicOutput out(path);
+  if (f == MapFormat::bt) {
+    // .bt holds the maximum-likelihood tree; convert a copy so this map keeps
+    // its probabilities, exactly as OcTree::writeBinary does to itself.
+    octomap::OcTree ml(*tree_);
+    ml.toMaxLikelihood();
+    ml.prune();
+    out.stream() << header_text(f, frame_, ml.size(), ml.getResolution());
+    if (ml.size() > 0) ml.writeBinaryData(out.stream());
+  } else {
+    out.stream() << header_text(f, frame_, tree_->size(), tree_->getResolution());
+    if (tree_->size() > 0) tree_->writeData(out.stream());
+  }
+  out.commit();
+}
+
+}  // namespace auvsurvey::map

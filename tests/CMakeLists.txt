@@ -1,0 +1,48 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Unit tests: one executable per library stage, tests/unit/<stage>/*.cpp.
+file(GLOB AUVSURVEY_UNIT_STAGES LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
+foreach(stage_dir ${AUVSURVEY_UNIT_STAGES})
+  if(IS_DIRECTORY ${stage_dir})
+    get_filename_component(stage ${stage_dir} NAME)
+    file(GLOB stage_sources CONFIGURE_DEPENDS ${stage_dir}/*.cpp)
+    if(stage_sources)
+      add_executable(unit_${stage} ${stage_sources})
+      target_link_libraries(unit_${stage} PRIVATE auvsurvey GTest::gtest GTest::gtest_main ${PCL_LIBRARIES} ${OpenCV_LIBS})
+      target_include_directories(unit_${stage} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+      target_compile_definitions(unit_${stage} PRIVATE
+        AUVSURVEY_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+        AUVSURVEY_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+        AUVSURVEY_TOOL_DIR="${PROJECT_BINARY_DIR}/bin")
+      gtest_discover_tests(unit_${stage} TEST_PREFIX "unit/${stage}/" DISCOVERY_TIMEOUT 60)
+    endif()
+  endif()
+endforeach()
+
+# Command-line cases: tests/cli/<tool>/<NNNN-name>/cmd (see tests/cli/README.md).
+file(GLOB AUVSURVEY_CLI_CASES LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*/*)
+foreach(case_dir ${AUVSURVEY_CLI_CASES})
+  if(IS_DIRECTORY ${case_dir} AND EXISTS ${case_dir}/cmd)
+    get_filename_component(case ${case_dir} NAME)
+    get_filename_component(tool_dir ${case_dir} DIRECTORY)
+    get_filename_component(tool ${tool_dir} NAME)
+    add_test(NAME cli/${tool}/${case}
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/run-case.sh ${case_dir}
+                        ${PROJECT_BINARY_DIR}/bin ${CMAKE_CURRENT_SOURCE_DIR}/data)
+    set_tests_properties(cli/${tool}/${case} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+  endif()
+endforeach()
+
+# Man pages: mandoc lint, and every option in a tool's --help is in its page.
+find_program(MANDOC mandoc)
+if(MANDOC)
+  file(GLOB AUVSURVEY_MAN_PAGES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/man/man*/*.[157])
+  add_test(NAME man/lint COMMAND ${MANDOC} -Tlint -Wwarning ${AUVSURVEY_MAN_PAGES})
+endif()
+add_test(NAME man/options COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/man-options.sh
+         ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/man/man1 ${AUVSURVEY_TOOLS})
+
+if(AUVSURVEY_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,50 @@
+// oct-insert: ray-cast point clouds into an occupancy map.
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/map/insert.hpp>
+
+#include <optional>
+
+using namespace auvsurvey;
+
+int main(int argc, char** argv) {
+  cli::Tool tool("oct-insert", "Insert point clouds (.pcd) into an OctoMap occupancy map (.bt/.ot).");
+  CLI::App& app = tool.app();
+
+  std::vector<std::string> clouds;
+  std::string output, input_map, format = "ot", crs;
+  std::vector<double> origin, frame_origin;
+  map::InsertOptions options;
+  map::NewMapOptions new_map;
+  app.add_option("clouds", clouds, "Point clouds to insert, in order ('-': stdin)")->required();
+  app.add_option("-o,--output", output, "Map to write: .bt or .ot, '-' for stdout")->required();
+  app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
+  app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
+  cli::add_vector_option(app, "--origin", origin, 3, "Sensor origin X,Y,Z for every cloud, instead of each cloud's VIEWPOINT");
+  app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")->capture_default_str();
+  cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
+                         "Local frame origin X,Y,Z of a new map (default: chosen from the first cloud)");
+  app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32758)");
+  cli::add_sensor_model_options(app, options.model);
+
+  return tool.run(argc, argv, [&] {
+    int from_stdin = (input_map == "-");
+    for (const auto& c : clouds) from_stdin += (c == "-");
+    if (from_stdin > 1) throw UsageError("only one input can be read from stdin");
+    for (const auto& c : clouds) io::refuse_output_over_input(output, c);
+    if (!input_map.empty() && (app.count("--resolution") || !frame_origin.empty() || !crs.empty()))
+      throw UsageError("--resolution, --frame-origin and --crs describe a new map; they cannot change --map");
+    if (!origin.empty()) options.sensor_origin = Eigen::Vector3d(origin[0], origin[1], origin[2]);
+    if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
+    new_map.crs = crs;
+    options.model.validate();
+
+    std::optional<map::OccupancyMap> occupancy;
+    if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
+    const map::InsertReport report = map::insert_cloud_files(occupancy, clouds, options, new_map, tool.progress());
+    occupancy->write(output, map::map_format_for(output, format == "bt" ? map::MapFormat::bt : map::MapFormat::ot));
+    tool.note("inserted " + std::to_string(report.points) + " points from " + std::to_string(report.clouds) +
+              " clouds" + (report.dropped_nan ? " (" + std::to_string(report.dropped_nan) + " NaN points skipped)" : "") +
+              "; the map has " + std::to_string(occupancy->leaf_count()) + " leaves");
+  });
+}
