@@ -9,8 +9,10 @@ foreach(stage_dir ${AUVSURVEY_UNIT_STAGES})
     file(GLOB stage_sources CONFIGURE_DEPENDS ${stage_dir}/*.cpp)
     if(stage_sources)
       add_executable(unit_${stage} ${stage_sources})
-      target_link_libraries(unit_${stage} PRIVATE auvsurvey GTest::gtest GTest::gtest_main ${PCL_LIBRARIES} ${OpenCV_LIBS})
-      target_include_directories(unit_${stage} SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+      # A stage's tests link that stage (and what it depends on), plus the
+      # reference libraries tests compare against.
+      target_link_libraries(unit_${stage} PRIVATE auvsurvey_${stage} GTest::gtest GTest::gtest_main
+                            auvsurvey_pcl auvsurvey_opencv auvsurvey_octomap)
       target_compile_definitions(unit_${stage} PRIVATE
         AUVSURVEY_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
         AUVSURVEY_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
