@@ -1,0 +1,114 @@
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
+
+using namespace auvsurvey;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path scratch(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("auvsurvey-file-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+std::size_t entries(const fs::path& dir) {
+  return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+}
+}  // namespace
+
+TEST(AtomicOutput, ReplacesTheTargetOnlyOnCommit) {
+  const fs::path target = scratch("out.txt");
+  io::write_file_atomically(target.string(), "old");
+  {
+    io::AtomicOutput out(target.string());
+    out.stream() << "new content";
+    EXPECT_EQ(slurp(target), "old");  // not yet
+    out.commit();
+  }
+  EXPECT_EQ(slurp(target), "new content");
+}
+
+TEST(AtomicOutput, AbandonedOutputLeavesTheOldFileAndNoTemporary) {
+  const fs::path target = scratch("kept.txt");
+  io::write_file_atomically(target.string(), "precious");
+  const std::size_t before = entries(target.parent_path());
+  {
+    io::AtomicOutput out(target.string());
+    out.stream() << "half-written";
+  }  // destroyed without commit, as when an exception unwinds
+  EXPECT_EQ(slurp(target), "precious");
+  EXPECT_EQ(entries(target.parent_path()), before);
+}
+
+TEST(AtomicOutput, KeepsTheModeOfTheFileItReplaces) {
+  const fs::path target = scratch("mode.txt");
+  io::write_file_atomically(target.string(), "a");
+  ::chmod(target.c_str(), 0640);
+  io::write_file_atomically(target.string(), "b");
+  struct stat st {};
+  ASSERT_EQ(::stat(target.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0640u);
+}
+
+TEST(AtomicOutput, MissingDirectoryIsAnError) {
+  EXPECT_THROW(io::AtomicOutput("/nonexistent-dir-xyz/out.txt"), Error);
+}
+
+TEST(AtomicOutput, FullDeviceIsReportedAtCommit) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  // /dev/full's directory is not writable for a temporary, so exercise the
+  // checked write path through stdout redirected to /dev/full instead.
+  int saved = ::dup(1);
+  int full = ::open("/dev/full", O_WRONLY);
+  ASSERT_GE(full, 0);
+  ::dup2(full, 1);
+  bool threw = false;
+  try {
+    io::AtomicOutput out("-");
+    out.stream() << std::string(1 << 17, 'x');
+    out.commit();
+  } catch (const Error&) {
+    threw = true;
+  }
+  ::dup2(saved, 1);
+  ::close(full);
+  ::close(saved);
+  EXPECT_TRUE(threw);
+}
+
+TEST(ReadFile, ErrorsNameTheFile) {
+  try {
+    io::read_file("/nonexistent/file.pcd");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), "/nonexistent/file.pcd");
+  }
+  EXPECT_THROW(io::read_file(fs::temp_directory_path().string()), Error);
+}
+
+TEST(ReadFile, RefusesFilesOverTheLimit) {
+  const fs::path target = scratch("big.bin");
+  io::write_file_atomically(target.string(), std::string(1000, 'a'));
+  EXPECT_THROW(io::read_file(target.string(), 999), Error);
+  EXPECT_EQ(io::read_file(target.string(), 1000).size(), 1000u);
+}
+
+TEST(SameFile, SeesThroughDifferentSpellings) {
+  const fs::path target = scratch("same.txt");
+  io::write_file_atomically(target.string(), "x");
+  const std::string other = (target.parent_path() / "." / target.filename()).string();
+  EXPECT_TRUE(io::same_file(target.string(), other));
+  EXPECT_THROW(io::refuse_output_over_input(other, target.string()), UsageError);
+  EXPECT_FALSE(io::same_file("-", "-"));
+}

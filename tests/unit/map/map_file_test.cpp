@@ -1,0 +1,162 @@
+#include <gtest/gtest.h>
+#include <octomap/AbstractOcTree.h>
+#include <octomap/OcTree.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <sstream>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
+#include "scans.hpp"
+
+using namespace auvsurvey;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("auvsurvey-map-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+map::OccupancyMap sample_map(double res = 0.1, map::MapFrame frame = {}) {
+  map::OccupancyMap m(res, frame);
+  for (int v = 0; v < 3; ++v) {
+    auto scan = synthetic::stereo_view(0.7 * v, 0.0, 3.0, 64, 48, v + 1);
+    for (auto& p : scan.points) p += frame.origin;
+    m.insert_scan(scan.points, scan.origin + frame.origin, map::SensorModel::camera());
+  }
+  return m;
+}
+
+std::string data_part(const std::string& bytes) {
+  const std::size_t at = bytes.find("\ndata\n");
+  return bytes.substr(at + 6);
+}
+
+}  // namespace
+
+TEST(MapFile, OtRoundTripKeepsEveryLogOddsAndTheFrame) {
+  map::MapFrame frame;
+  frame.origin = Eigen::Vector3d(500100.0, 8700200.0, -4000.0);
+  frame.crs = "EPSG:32758";
+  const map::OccupancyMap m = sample_map(0.1, frame);
+  const fs::path path = scratch("m.ot");
+  m.write(path.string());
+  const map::OccupancyMap back = map::OccupancyMap::read(path.string());
+  EXPECT_EQ(back.frame().origin, frame.origin);
+  EXPECT_EQ(back.frame().crs, frame.crs);
+  EXPECT_EQ(back.resolution(), 0.1);
+  ASSERT_EQ(back.octree().size(), m.octree().size());
+  for (auto it = m.octree().begin_leafs(); it != m.octree().end_leafs(); ++it) {
+    const auto* node = back.octree().search(it.getKey(), it.getDepth());
+    ASSERT_NE(node, nullptr);
+    EXPECT_EQ(node->getLogOdds(), it->getLogOdds());
+  }
+}
+
+TEST(MapFile, StockOctoMapReadsOurFiles) {
+  const map::OccupancyMap m = sample_map();
+  const fs::path ot = scratch("stock.ot"), bt = scratch("stock.bt");
+  m.write(ot.string());
+  m.write(bt.string());
+  std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(ot.string()));
+  ASSERT_NE(tree, nullptr);
+  auto* octree = dynamic_cast<octomap::OcTree*>(tree.get());
+  ASSERT_NE(octree, nullptr);
+  EXPECT_EQ(octree->size(), m.octree().size());
+  octomap::OcTree from_bt(0.1);
+  ASSERT_TRUE(from_bt.readBinary(bt.string()));
+  EXPECT_GT(from_bt.size(), 0u);
+}
+
+TEST(MapFile, BtDataEqualStockWriteBinary) {
+  const map::OccupancyMap m = sample_map();
+  const fs::path bt = scratch("same.bt");
+  m.write(bt.string());
+  octomap::OcTree copy(m.octree());
+  std::ostringstream stock;
+  copy.writeBinary(stock);  // converts to maximum likelihood and prunes, as we do on a copy
+  EXPECT_EQ(data_part(io::read_file(bt.string())), data_part(stock.str()));
+}
+
+TEST(MapFile, ReadsStockFilesWithoutFrameAsFrameZero) {
+  const map::OccupancyMap m = sample_map();
+  octomap::OcTree stock(m.octree());
+  const fs::path ot = scratch("plain.ot"), bt = scratch("plain.bt");
+  ASSERT_TRUE(stock.write(ot.string()));
+  ASSERT_TRUE(stock.writeBinary(bt.string()));
+  const auto a = map::OccupancyMap::read(ot.string());
+  const auto b = map::OccupancyMap::read(bt.string());
+  EXPECT_EQ(a.frame().origin, Eigen::Vector3d::Zero());
+  EXPECT_EQ(a.octree().size(), m.octree().size());
+  EXPECT_EQ(b.octree().size(), stock.size());
+}
+
+TEST(MapFile, FormatIsToldByContentNotName) {
+  const map::OccupancyMap m = sample_map();
+  const fs::path path = scratch("really-ot.bt.x");
+  m.write(path.string(), map::MapFormat::ot);
+  EXPECT_EQ(map::OccupancyMap::read(path.string()).octree().size(), m.octree().size());
+}
+
+TEST(MapFile, MalformedMapsAreErrors) {
+  const map::OccupancyMap m = sample_map();
+  const fs::path ot = scratch("good.ot"), bt = scratch("good.bt");
+  m.write(ot.string());
+  m.write(bt.string());
+  const std::string good_ot = io::read_file(ot.string()), good_bt = io::read_file(bt.string());
+  auto replace = [](std::string s, const std::string& from, const std::string& to) {
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"empty", ""},
+      {"not a map", "hello\n"},
+      {"header only", "# Octomap OcTree file\n"},
+      {"truncated .ot", good_ot.substr(0, good_ot.size() - 7)},
+      {"truncated .bt", good_bt.substr(0, good_bt.size() - 3)},
+      {".ot cut in the header", good_ot.substr(0, 40)},
+      {"zero resolution", replace(good_ot, "res 0.1", "res 0")},
+      {"negative resolution", replace(good_bt, "res 0.1", "res -0.1")},
+      {"nan resolution", replace(good_ot, "res 0.1", "res nan")},
+      {"huge resolution", replace(good_ot, "res 0.1", "res 1e300")},
+      {"wrong node count .ot", replace(good_ot, "size ", "size 1")},
+      {"wrong node count .bt", replace(good_bt, "size ", "size 9")},
+      {"other tree type", replace(good_ot, "id OcTree", "id ColorOcTree")},
+      {"unknown keyword", replace(good_ot, "id OcTree", "id OcTree\nbogus 1")},
+      {"no id", replace(good_ot, "id OcTree\n", "")},
+  };
+  for (const auto& [what, bytes] : cases) EXPECT_THROW(map::read_map_bytes(bytes, "bad"), Error) << what;
+}
+
+TEST(MapFile, DeepOrLoopingTreesAreRefused) {
+  // A .bt whose every node claims an inner child forever would make OctoMap
+  // recurse without bound; a .ot whose leaves claim children likewise.
+  std::string bt = "# Octomap OcTree binary file\nid OcTree\nsize 40\nres 0.1\ndata\n";
+  for (int i = 0; i < 40; ++i) bt += std::string("\x03\x00", 2);
+  EXPECT_THROW(map::read_map_bytes(bt, "deep.bt"), Error);
+  std::string ot = "# Octomap OcTree file\nid OcTree\nsize 40\nres 0.1\ndata\n";
+  for (int i = 0; i < 40; ++i) ot += std::string("\x00\x00\x00\x00\x01", 5);
+  EXPECT_THROW(map::read_map_bytes(ot, "deep.ot"), Error);
+  // Non-finite log-odds in a .ot.
+  std::string nan_ot = "# Octomap OcTree file\nid OcTree\nsize 1\nres 0.1\ndata\n" + std::string("\x00\x00\xc0\x7f\x00", 5);
+  EXPECT_THROW(map::read_map_bytes(nan_ot, "nan.ot"), Error);
+}
+
+TEST(MapFile, EmptyMapRoundTrips) {
+  map::OccupancyMap m(0.2);
+  const fs::path bt = scratch("empty.bt"), ot = scratch("empty.ot");
+  m.write(bt.string());
+  m.write(ot.string());
+  EXPECT_TRUE(map::OccupancyMap::read(bt.string()).empty());
+  EXPECT_TRUE(map::OccupancyMap::read(ot.string()).empty());
+}
+
+TEST(MapFile, OutputNameMustSayTheFormat) {
+  map::OccupancyMap m(0.2);
+  EXPECT_THROW(m.write(scratch("map.txt").string()), UsageError);
+}
