@@ -28,7 +28,11 @@ class Raycaster {
   Raycaster& operator=(const Raycaster&) = delete;
 
   std::optional<Hit> cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double max_range) const;
-  // Many rays at once (Embree packets/streams); results in input order.
+  // Many rays at once; results in input order. One origin may serve every
+  // direction (origins.size() == 1). Rays are traced one by one in order, so
+  // the result never depends on threads.
+  // Throws Error on a non-finite origin/direction or a zero direction; a ray
+  // that meets nothing within max_range (<= 0: unlimited) gives nullopt.
   std::vector<std::optional<Hit>> cast_many(const std::vector<Eigen::Vector3d>& origins,
                                             const std::vector<Eigen::Vector3d>& directions, double max_range) const;
 

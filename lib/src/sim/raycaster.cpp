@@ -1,0 +1,188 @@
+#include "auvsurvey/sim/raycaster.hpp"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::sim {
+
+namespace {
+
+const char* embree_error_name(RTCError code) {
+  switch (code) {
+    case RTC_ERROR_NONE: return "no error";
+    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
+    case RTC_ERROR_CANCELLED: return "cancelled";
+    default: return "unknown error";
+  }
+}
+
+void check_device(RTCDevice device, const char* what) {
+  const RTCError code = rtcGetDeviceError(device);
+  if (code != RTC_ERROR_NONE) throw Error(std::string("Embree: ") + what + ": " + embree_error_name(code));
+}
+
+bool finite(const Eigen::Vector3d& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+}  // namespace
+
+struct Raycaster::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  // Embree intersects in float; subtracting the mesh's centre first keeps
+  // millimetres for georeferenced meshes whose coordinates are 1e5..1e6 m.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  // Double copies for exact hit normals (the float geometric normal of a
+  // recentred triangle is good only to ~1e-7 relative).
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;
+
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  std::optional<Hit> intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                               double max_range) const {
+    if (!finite(origin) || !finite(direction)) throw Error("ray origin or direction is not finite");
+    const double length = direction.norm();
+    if (!(length > 0.0)) throw Error("ray direction has zero length");
+    const Eigen::Vector3d dir = direction / length;
+    const Eigen::Vector3d local = origin - centre;
+
+    RTCRayHit query;
+    query.ray.org_x = static_cast<float>(local.x());
+    query.ray.org_y = static_cast<float>(local.y());
+    query.ray.org_z = static_cast<float>(local.z());
+    query.ray.dir_x = static_cast<float>(dir.x());
+    query.ray.dir_y = static_cast<float>(dir.y());
+    query.ray.dir_z = static_cast<float>(dir.z());
+    query.ray.tnear = 0.0f;
+    query.ray.tfar = max_range > 0.0 ? static_cast<float>(max_range) : std::numeric_limits<float>::infinity();
+    query.ray.time = 0.0f;
+    query.ray.mask = 0xFFFFFFFFu;
+    query.ray.id = 0;
+    query.ray.flags = 0;
+    query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    query.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcIntersect1(scene, &context, &query);
+    if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+
+    Hit hit;
+    hit.face = static_cast<int>(query.hit.primID);
+    const Eigen::Vector3i& f = faces[query.hit.primID];
+    const Eigen::Vector3d& a = vertices[f[0]];
+    const Eigen::Vector3d& b = vertices[f[1]];
+    const Eigen::Vector3d& c = vertices[f[2]];
+    Eigen::Vector3d normal = (b - a).cross(c - a);
+    const double area2 = normal.norm();
+    // Refine the float distance against the double plane of the face: exact
+    // for the analytic cases and free of the float rounding at large offsets.
+    double distance = query.ray.tfar;
+    if (area2 > 0.0) {
+      normal /= area2;
+      const double denom = normal.dot(dir);
+      if (std::abs(denom) > 1e-12) {
+        const double refined = normal.dot(a - origin) / denom;
+        if (std::isfinite(refined) && std::abs(refined - distance) < 1e-3 * (1.0 + distance)) distance = refined;
+      }
+      if (normal.dot(dir) > 0.0) normal = -normal;
+    } else {
+      normal = -dir;
+    }
+    hit.distance = distance;
+    hit.point = origin + distance * dir;
+    hit.normal = normal;
+    return hit;
+  }
+};
+
+Raycaster::Raycaster(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  const std::size_t n = mesh.vertices.size();
+  if (n > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+      mesh.faces.size() > static_cast<std::size_t>(std::numeric_limits<unsigned>::max() / 2))
+    throw Error("mesh too large for the ray caster");
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (const auto& v : mesh.vertices) {
+    if (!finite(v)) throw Error("mesh vertex is not finite");
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  for (const auto& f : mesh.faces)
+    for (int k = 0; k < 3; ++k)
+      if (f[k] < 0 || static_cast<std::size_t>(f[k]) >= n) throw Error("mesh face index out of range");
+  if (n > 0) impl_->centre = 0.5 * (lo + hi);
+  impl_->vertices = mesh.vertices;
+  impl_->faces = mesh.faces;
+
+  impl_->device = rtcNewDevice(nullptr);
+  if (!impl_->device) throw Error(std::string("Embree: cannot create a device: ") + embree_error_name(rtcGetDeviceError(nullptr)));
+  impl_->scene = rtcNewScene(impl_->device);
+  check_device(impl_->device, "new scene");
+  // Robust traversal closes the cracks between neighbouring triangles, so a
+  // ray through a shared edge of a terrain grid never slips through.
+  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+
+  if (!mesh.faces.empty()) {
+    RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    check_device(impl_->device, "new geometry");
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), n));
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(unsigned), mesh.faces.size()));
+    if (!vb || !ib) {
+      rtcReleaseGeometry(geometry);
+      check_device(impl_->device, "geometry buffers");
+      throw Error("Embree: cannot allocate geometry buffers");
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d local = mesh.vertices[i] - impl_->centre;
+      vb[3 * i + 0] = static_cast<float>(local.x());
+      vb[3 * i + 1] = static_cast<float>(local.y());
+      vb[3 * i + 2] = static_cast<float>(local.z());
+    }
+    for (std::size_t i = 0; i < mesh.faces.size(); ++i)
+      for (int k = 0; k < 3; ++k) ib[3 * i + k] = static_cast<unsigned>(mesh.faces[i][k]);
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(impl_->scene, geometry);
+    rtcReleaseGeometry(geometry);
+  }
+  rtcCommitScene(impl_->scene);
+  check_device(impl_->device, "building the scene");
+}
+
+Raycaster::~Raycaster() = default;
+
+std::optional<Hit> Raycaster::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                   double max_range) const {
+  return impl_->intersect(origin, direction, max_range);
+}
+
+std::vector<std::optional<Hit>> Raycaster::cast_many(const std::vector<Eigen::Vector3d>& origins,
+                                                     const std::vector<Eigen::Vector3d>& directions,
+                                                     double max_range) const {
+  if (origins.size() != directions.size() && origins.size() != 1)
+    throw Error("cast_many: " + std::to_string(origins.size()) + " origins for " +
+                std::to_string(directions.size()) + " directions");
+  // One ray at a time in input order: the result never depends on a thread
+  // schedule, and rtcIntersect1 is as fast as streams for incoherent beams.
+  std::vector<std::optional<Hit>> hits;
+  hits.reserve(directions.size());
+  for (std::size_t i = 0; i < directions.size(); ++i)
+    hits.push_back(impl_->intersect(origins.size() == 1 ? origins[0] : origins[i], directions[i], max_range));
+  return hits;
+}
+
+}  // namespace auvsurvey::sim
