@@ -1,0 +1,225 @@
+#include "auvsurvey/io/raster.hpp"
+
+#include <cpl_conv.h>
+#include <cpl_error.h>
+#include <cpl_string.h>
+#include <cpl_vsi.h>
+#include <gdal_priv.h>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
+
+namespace auvsurvey::io {
+namespace {
+
+// Rasters larger than this many cells (all bands together) are refused, so a
+// header claiming a huge size cannot exhaust memory (2^31 floats = 8 GiB).
+constexpr std::uint64_t kMaxRasterCells = std::uint64_t{1} << 31;
+
+void register_gdal() {
+  static std::once_flag once;
+  std::call_once(once, [] { GDALAllRegister(); });
+}
+
+// The library never prints: GDAL's messages are collected here instead of
+// going to stderr, and the last error becomes the Error's text.
+class GdalErrors {
+ public:
+  GdalErrors() {
+    CPLPushErrorHandlerEx(&GdalErrors::handler, this);
+    CPLErrorReset();
+  }
+  ~GdalErrors() { CPLPopErrorHandler(); }
+  GdalErrors(const GdalErrors&) = delete;
+  GdalErrors& operator=(const GdalErrors&) = delete;
+  bool failed() const { return failed_; }
+  std::string last() const { return message_.empty() ? std::string("GDAL failed without a message") : message_; }
+
+ private:
+  static void CPL_STDCALL handler(CPLErr level, CPLErrorNum, const char* message) {
+    auto* self = static_cast<GdalErrors*>(CPLGetErrorHandlerUserData());
+    if (!self || level < CE_Failure) return;
+    self->failed_ = true;
+    self->message_ = message ? message : "";
+  }
+  bool failed_ = false;
+  std::string message_;
+};
+
+struct DatasetCloser {
+  void operator()(GDALDataset* d) const { GDALClose(GDALDataset::ToHandle(d)); }
+};
+using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
+
+std::string unique_vsimem_name(const std::string& suffix) {
+  static std::atomic<unsigned long> counter{0};
+  return "/vsimem/auvsurvey_" + std::to_string(reinterpret_cast<std::uintptr_t>(&counter)) + "_" +
+         std::to_string(counter++) + suffix;
+}
+
+// A file placed in GDAL's memory filesystem for the lifetime of the object.
+class MemFile {
+ public:
+  MemFile(std::string name, std::string bytes) : name_(std::move(name)), bytes_(std::move(bytes)) {
+    VSILFILE* f = VSIFileFromMemBuffer(name_.c_str(), reinterpret_cast<GByte*>(bytes_.data()), bytes_.size(), FALSE);
+    if (!f) throw Error("cannot create GDAL in-memory file");
+    VSIFCloseL(f);
+  }
+  ~MemFile() { VSIUnlink(name_.c_str()); }
+  const std::string& name() const { return name_; }
+
+ private:
+  std::string name_;
+  std::string bytes_;
+};
+
+}  // namespace
+
+Raster read_raster(const std::string& path) {
+  register_gdal();
+  const std::string name = display_name(path);
+  std::unique_ptr<MemFile> stdin_copy;
+  std::string open_path = path;
+  if (path == "-") {
+    stdin_copy = std::make_unique<MemFile>(unique_vsimem_name(".raster"), read_file(path));
+    open_path = stdin_copy->name();
+  } else {
+    // A missing, unreadable or empty file gets a clearer message from us than from GDAL.
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0 || ::access(path.c_str(), R_OK) != 0)
+      throw Error(name, std::string("cannot open: ") + std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) throw Error(name, "is a directory");
+    if (S_ISREG(st.st_mode) && st.st_size == 0) throw Error(name, "empty file, not a raster");
+  }
+  GdalErrors errors;
+  DatasetPtr ds(GDALDataset::Open(open_path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  if (!ds) throw Error(name, "not a raster GDAL can read" + (errors.failed() ? ": " + errors.last() : std::string()));
+  const int cols = ds->GetRasterXSize(), rows = ds->GetRasterYSize(), bands = ds->GetRasterCount();
+  if (cols <= 0 || rows <= 0 || bands <= 0) throw Error(name, "raster has no cells or no bands");
+  const std::uint64_t cells = static_cast<std::uint64_t>(cols) * static_cast<std::uint64_t>(rows);
+  if (cells * static_cast<std::uint64_t>(bands) > kMaxRasterCells)
+    throw Error(name, "raster of " + std::to_string(cols) + " x " + std::to_string(rows) + " x " +
+                          std::to_string(bands) + " cells is larger than the limit of " +
+                          std::to_string(kMaxRasterCells) + " cells");
+
+  Raster r;
+  r.cols = static_cast<std::size_t>(cols);
+  r.rows = static_cast<std::size_t>(rows);
+  double gt[6] = {0.0, 1.0, 0.0, 0.0, 0.0, -1.0};
+  const bool georeferenced = ds->GetGeoTransform(gt) == CE_None;
+  if (!georeferenced) {
+    // No georeferencing: one unit a cell, row 0 at the top, the grid starting at the origin.
+    gt[0] = 0.0;
+    gt[1] = 1.0;
+    gt[3] = static_cast<double>(rows);
+    gt[5] = -1.0;
+  }
+  for (double g : gt)
+    if (!std::isfinite(g)) throw Error(name, "raster geotransform has a non-finite term");
+  if (gt[2] != 0.0 || gt[4] != 0.0) throw Error(name, "rotated or sheared rasters are not supported (geotransform terms 2 and 4 must be 0)");
+  if (gt[1] <= 0.0 || gt[5] == 0.0) throw Error(name, "raster cell size must be positive");
+  const bool south_up = gt[5] > 0.0;
+  r.dx = gt[1];
+  r.dy = std::abs(gt[5]);
+  r.x_min = gt[0];
+  r.y_max = south_up ? gt[3] + gt[5] * rows : gt[3];
+  if (const char* wkt = ds->GetProjectionRef(); wkt) r.crs_wkt = wkt;
+
+  std::vector<float> row_values(static_cast<std::size_t>(cols));
+  std::vector<GByte> row_mask(static_cast<std::size_t>(cols));
+  for (int b = 1; b <= bands; ++b) {
+    GDALRasterBand* band = ds->GetRasterBand(b);
+    std::string band_name = band->GetDescription() ? band->GetDescription() : "";
+    r.band_names.push_back(band_name.empty() ? "band_" + std::to_string(b) : band_name);
+    std::vector<float> values(cells);
+    // The mask band covers a nodata value, an alpha band and external masks alike.
+    GDALRasterBand* mask = band->GetMaskBand();
+    const bool all_valid = band->GetMaskFlags() == GMF_ALL_VALID;
+    for (int row = 0; row < rows; ++row) {
+      const int out_row = south_up ? rows - 1 - row : row;
+      if (band->RasterIO(GF_Read, 0, row, cols, 1, row_values.data(), cols, 1, GDT_Float32, 0, 0) != CE_None)
+        throw Error(name, "cannot read band " + std::to_string(b) + " row " + std::to_string(row) + ": " + errors.last());
+      if (!all_valid && mask &&
+          mask->RasterIO(GF_Read, 0, row, cols, 1, row_mask.data(), cols, 1, GDT_Byte, 0, 0) != CE_None)
+        throw Error(name, "cannot read the mask of band " + std::to_string(b) + ": " + errors.last());
+      float* out = values.data() + static_cast<std::size_t>(out_row) * r.cols;
+      for (int c = 0; c < cols; ++c) {
+        float v = row_values[static_cast<std::size_t>(c)];
+        // Infinite cells are treated as no data, like NaN.
+        if ((!all_valid && row_mask[static_cast<std::size_t>(c)] == 0) || !std::isfinite(v))
+          v = std::numeric_limits<float>::quiet_NaN();
+        out[c] = v;
+      }
+    }
+    r.bands.push_back(std::move(values));
+  }
+  return r;
+}
+
+void write_geotiff(const std::string& path, const Raster& raster) {
+  register_gdal();
+  if (raster.cols == 0 || raster.rows == 0 || raster.bands.empty()) throw Error(path, "raster to write is empty");
+  if (raster.cols > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+      raster.rows > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw Error(path, "raster is too large for GeoTIFF");
+  for (const auto& band : raster.bands)
+    if (band.size() != raster.cols * raster.rows) throw Error(path, "raster band size does not match cols x rows");
+  if (!(raster.dx > 0.0) || !(raster.dy > 0.0) || !std::isfinite(raster.x_min) || !std::isfinite(raster.y_max))
+    throw Error(path, "raster georeferencing is not finite and positive");
+
+  GdalErrors errors;
+  GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
+  if (!driver) throw Error(path, "GDAL has no GTiff driver");
+  // Written in GDAL's memory filesystem, then committed through AtomicOutput:
+  // the target appears only when complete, and "-" writes to stdout.
+  const std::string mem = unique_vsimem_name(".tif");
+  char** options = nullptr;
+  options = CSLSetNameValue(options, "COMPRESS", "DEFLATE");
+  options = CSLSetNameValue(options, "PREDICTOR", "3");
+  options = CSLSetNameValue(options, "TILED", "YES");
+  options = CSLSetNameValue(options, "BIGTIFF", "IF_SAFER");
+  const int bands = static_cast<int>(raster.bands.size());
+  GDALDataset* created =
+      driver->Create(mem.c_str(), static_cast<int>(raster.cols), static_cast<int>(raster.rows), bands, GDT_Float32, options);
+  CSLDestroy(options);
+  if (!created) throw Error(path, "cannot create GeoTIFF: " + errors.last());
+  struct Unlink {
+    std::string name;
+    ~Unlink() { VSIUnlink(name.c_str()); }
+  } unlink_mem{mem};
+  {
+    DatasetPtr ds(created);
+    double gt[6] = {raster.x_min, raster.dx, 0.0, raster.y_max, 0.0, -raster.dy};
+    ds->SetGeoTransform(gt);
+    if (!raster.crs_wkt.empty() && ds->SetProjection(raster.crs_wkt.c_str()) != CE_None)
+      throw Error(path, "GDAL refuses the CRS: " + errors.last());
+    for (int b = 0; b < bands; ++b) {
+      GDALRasterBand* band = ds->GetRasterBand(b + 1);
+      band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+      if (static_cast<std::size_t>(b) < raster.band_names.size()) band->SetDescription(raster.band_names[b].c_str());
+      auto& data = const_cast<std::vector<float>&>(raster.bands[static_cast<std::size_t>(b)]);
+      if (band->RasterIO(GF_Write, 0, 0, static_cast<int>(raster.cols), static_cast<int>(raster.rows), data.data(),
+                         static_cast<int>(raster.cols), static_cast<int>(raster.rows), GDT_Float32, 0, 0) != CE_None)
+        throw Error(path, "cannot write GeoTIFF band: " + errors.last());
+    }
+  }  // closing the dataset writes the file
+  if (errors.failed()) throw Error(path, "writing GeoTIFF failed: " + errors.last());
+  vsi_l_offset length = 0;
+  GByte* bytes = VSIGetMemFileBuffer(mem.c_str(), &length, FALSE);
+  if (!bytes) throw Error(path, "GeoTIFF was not produced");
+  AtomicOutput out(path);
+  out.stream().write(reinterpret_cast<const char*>(bytes), static_cast<std::streamsize>(length));
+  out.commit();
+}
+
+}  // namespace auvsurvey::io

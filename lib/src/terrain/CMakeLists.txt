@@ -1,0 +1,3 @@
+auvsurvey_add_stage(terrain
+  PUBLIC auvsurvey_io
+  PRIVATE auvsurvey_opencv)
