@@ -1,0 +1,69 @@
+#pragma once
+// Static coverage patterns over a rectangle: the lawnmower (boustrophedon)
+// and the Zamboni racetrack, both for a vehicle with a turning radius.
+//
+// Lanes run parallel to one axis and are spaced evenly, at most `spacing`
+// apart, with the outer lanes half a spacing in from the edges, so every
+// point of the area lies within spacing / 2 of a lane. Lanes are joined by
+// the shortest Dubins path, so no turn is ever tighter than the radius.
+//
+// The lawnmower flies lane after lane; when the spacing is under twice the
+// radius each turn becomes a loop (Dubins CCC). The Zamboni pattern flies the
+// lanes in an order in which consecutive lanes are at least 2 * radius apart
+// wherever the area is wide enough, so every turn is a plain U of arcs and a
+// straight: in blocks of 2k lanes (k = the smallest jump of at least 2 * radius,
+// plus one) it flies lane i of the block's second half, then lane i of its
+// first half, then lane i + 1 of the second half, and so on; the next block
+// starts with its first half, the one after with its second, so that the jump
+// between blocks is wide too. The remainder lanes join the last block. An area
+// too narrow for one block is flown as one block of all its lanes, whose
+// jumps (n / 2 lanes at least) are the widest any order allows; turns that
+// are still tighter than 2 * radius become loops.
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/planning/path.hpp"
+
+namespace auvsurvey::planning {
+
+struct Area {
+  double x_min = 0.0, y_min = 0.0, x_max = 0.0, y_max = 0.0;
+};
+
+enum class LaneAxis { automatic, x, y };  // automatic: along the longer side
+enum class Pattern { lawnmower, zamboni };
+
+struct PatternOptions {
+  Area area;
+  double spacing = 0.0;      // largest distance between neighbouring lanes, metres
+  double turn_radius = 5.0;  // metres
+  double z = 10.0;           // z of every waypoint, metres
+  double step = 0.5;         // largest distance between waypoints, metres
+  LaneAxis axis = LaneAxis::automatic;
+
+  // Throws UsageError naming the bad parameter.
+  void validate() const;
+};
+
+struct PlannedPath {
+  Path path;
+  std::vector<std::size_t> lane_order;  // lane indices from the low edge, in flying order
+  double lane_spacing = 0.0;            // the even spacing used, <= options.spacing
+  std::size_t lanes = 0;
+  std::size_t loop_turns = 0;           // turns that needed a loop (lanes closer than 2 * radius)
+  double length() const { return path.empty() ? 0.0 : path.back().s; }
+};
+
+// The line spacing a multibeam swath gives: 2 * altitude * tan(swath / 2),
+// less the overlap fraction (0 <= overlap < 1) shared by neighbouring swaths.
+double swath_line_spacing(double altitude, double swath_deg, double overlap);
+
+// The Zamboni lane order for `lanes` lanes when consecutive lanes must be at
+// least `min_jump` lanes apart (min_jump <= 1: plain order).
+std::vector<std::size_t> zamboni_lane_order(std::size_t lanes, std::size_t min_jump);
+
+PlannedPath plan_pattern(Pattern pattern, const PatternOptions& options);
+
+}  // namespace auvsurvey::planning

@@ -1,0 +1,56 @@
+#include "auvsurvey/planning/path.hpp"
+
+#include <cmath>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
+
+namespace auvsurvey::planning {
+
+void write_path(std::ostream& out, const Path& path) {
+  io::CsvWriter csv(out, kPathColumns);
+  for (const auto& w : path) {
+    csv << w.position.x() << w.position.y() << w.position.z() << w.yaw << w.s;
+    csv.end_row();
+  }
+}
+
+void write_path_file(const std::string& target, const Path& path) {
+  io::AtomicOutput output(target);
+  write_path(output.stream(), path);
+  output.commit();
+}
+
+Path read_path(const io::CsvTable& table) {
+  if (table.rows() == 0) throw Error(table.name(), "path table has no waypoints");
+  const std::size_t cx = table.column("x_m"), cy = table.column("y_m"), cz = table.column("z_m");
+  const auto cyaw = table.find_column("yaw_rad");
+  const auto cs = table.find_column("s_m");
+  Path path(table.rows());
+  for (std::size_t r = 0; r < table.rows(); ++r) {
+    Waypoint& w = path[r];
+    w.position = Eigen::Vector3d(table.number(r, cx), table.number(r, cy), table.number(r, cz));
+    if (cyaw) w.yaw = table.number(r, *cyaw);
+    if (cs) {
+      w.s = table.number(r, *cs);
+      if (r > 0 && w.s < path[r - 1].s)
+        throw Error(table.name(), table.line_of(r), "s_m decreases (" + io::format_double(w.s) + " after " +
+                                                        io::format_double(path[r - 1].s) + ")");
+    } else if (r > 0) {
+      w.s = path[r - 1].s + (w.position - path[r - 1].position).norm();
+    }
+  }
+  if (!cyaw) {
+    for (std::size_t r = 0; r < path.size(); ++r) {
+      const std::size_t a = (r + 1 < path.size()) ? r : (r > 0 ? r - 1 : r);
+      const std::size_t b = (r + 1 < path.size()) ? r + 1 : r;
+      const Eigen::Vector3d d = path[b].position - path[a].position;
+      path[r].yaw = (d.head<2>().norm() > 0.0) ? std::atan2(d.y(), d.x()) : (r > 0 ? path[r - 1].yaw : 0.0);
+    }
+  }
+  return path;
+}
+
+Path read_path_file(const std::string& path) { return read_path(io::CsvTable::read(path)); }
+
+}  // namespace auvsurvey::planning
