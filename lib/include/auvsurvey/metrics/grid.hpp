@@ -1,0 +1,73 @@
+#pragma once
+// 2D products of the map (occupancy, rugosity, information gain) share one
+// grid form with named layers, so every tool writes the same CSV, GeoTIFF and
+// PNG from it (see "Grid tables" in auvsurvey-formats(5)).
+
+#include <cstddef>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace auvsurvey::metrics {
+
+// Cells of edge `cell` covering [x_min, x_min + nx cell) x [y_min, y_min + ny cell),
+// world metres; cell (i, j) has its centre at x_of(i), y_of(j) and is stored at
+// j * nx + i (rows run south to north).
+struct Lattice {
+  double x_min = 0.0, y_min = 0.0, cell = 1.0;
+  std::size_t nx = 0, ny = 0;
+  double x_of(std::size_t i) const { return x_min + (static_cast<double>(i) + 0.5) * cell; }
+  double y_of(std::size_t j) const { return y_min + (static_cast<double>(j) + 0.5) * cell; }
+  std::size_t size() const { return nx * ny; }
+};
+
+// An axis-aligned XY box, world metres.
+struct Area {
+  Eigen::Vector2d min = Eigen::Vector2d::Zero(), max = Eigen::Vector2d::Zero();
+};
+
+// The lattice of cells of edge `cell` from area.min that covers `area`
+// (the last row and column may reach past area.max). Throws UsageError on a
+// non-positive cell or an empty area, Error when it would exceed max_cells.
+Lattice lattice_over(const Area& area, double cell, std::size_t max_cells = std::size_t{1} << 27);
+
+struct Layer {
+  std::string name;            // snake_case, a CSV column and a GeoTIFF band name
+  std::vector<double> values;  // one a cell; NaN: no value
+  // When set, values are indices into these names (written as names in CSV).
+  std::vector<std::string> categories;
+};
+
+struct Grid {
+  Lattice lattice;
+  std::string crs;  // the map's, e.g. "EPSG:32758"; empty when unknown
+  std::vector<Layer> layers;
+
+  Layer& add_layer(const std::string& name, std::vector<std::string> categories = {});
+  const Layer* find(const std::string& name) const;
+  // Throws UsageError listing the layers when `name` is not one of them.
+  const Layer& layer(const std::string& name) const;
+};
+
+enum class GridFormat { csv, geotiff, png };
+// By extension: .csv, .tif/.tiff, .png; "-" is CSV. Throws UsageError otherwise.
+GridFormat grid_format_for(const std::string& path);
+
+// Long format: x_m, y_m, then one column a layer, one row a cell.
+void write_grid_csv(std::ostream& out, const Grid& grid);
+
+struct PngOptions {
+  std::string layer;                       // empty: the first layer
+  std::optional<double> min, max;          // colour scale; default the layer's range
+  int min_width_px = 600;                  // small grids are enlarged, cells kept square
+};
+// A colour-mapped quick look, north up, with a colour bar and a scale bar.
+std::string render_png(const Grid& grid, const PngOptions& options);
+
+// Writes the format the name asks for, atomically ("-": CSV on stdout).
+void write_grid(const std::string& path, const Grid& grid, const PngOptions& png = {});
+
+}  // namespace auvsurvey::metrics

@@ -1,0 +1,68 @@
+#pragma once
+// The paper's 2D occupancy grid and fast rugosity map (Li and Johnson-Roberson,
+// section III-C), computed from the map's XY voxel columns.
+//
+// Fast rugosity. p_uv is the highest occupied voxel centre of column (u, v);
+//   r_uv = |(p_(u+1)v - p_uv) x (p_u(v+1) - p_uv)| / (dx dy)
+// and R_xy is the mean of r_uv over the columns of the support window C_xy
+// (a square of edge `window_m` centred at the cell centre) that have one;
+// N_xy counts them. Where the +u (+v) neighbour has no occupied voxel the -u
+// (-v) neighbour is used instead, p_uv - p_(u-1)v; a column with neither has
+// no r_uv and is left out of the mean. Windows are clipped at the edges of
+// what the map knows, so edge cells average fewer columns (a smaller N_xy).
+
+#include <cstddef>
+#include <optional>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/metrics/grid.hpp"
+
+namespace auvsurvey::metrics {
+
+// Column states, also the codes of the "state" layer.
+//   unknown:   no voxel of the column is known;
+//   uncertain: something is known, but the column is not observed (a sonar
+//              pass alone, or a surface without known water above it);
+//   observed:  the top surface voxel has probability >= observed_p and every
+//              voxel in the clearance_m above it is known with probability
+//              < free_p (the camera saw the surface through known water).
+enum class ColumnState { unknown = 0, uncertain = 1, observed = 2 };
+const std::vector<std::string>& column_state_names();
+
+struct ObservedRule {
+  double observed_p = 0.65;  // one camera hit (0.7) passes, one sonar hit (0.6) does not
+  double free_p = 0.5;
+  // Oblique rays carve the water above a surface point only near it, so a
+  // tall clearance leaves the edges of a single view's footprint uncertain.
+  double clearance_m = 0.1;
+  void validate() const;  // throws UsageError
+};
+
+struct RugosityOptions {
+  std::optional<double> cell;  // output cell edge; default the map's resolution
+  std::optional<Area> area;    // default the map's XY bounds
+  double window_m = 1.0;       // support window edge, metres (at least one column)
+  ObservedRule observed;
+  std::size_t max_cells = std::size_t{1} << 27;
+};
+
+// r_uv of every column of `columns` (NaN where undefined), same layout.
+std::vector<double> column_rugosity(const map::ColumnGrid& columns);
+
+// The state of one column whose summary is `summary` and centre (x, y).
+ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary& summary, double x, double y,
+                         const ObservedRule& rule);
+
+// The grid area a tool uses: `requested`, or the map's XY bounds. Throws Error
+// for an empty map and for an area that does not overlap the map's bounds.
+Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requested);
+
+// Layers: occupancy (maximum probability over the column's known voxels; NaN
+// where unknown), state, top_z_m (highest occupied voxel centre), rugosity
+// (R_xy), rugosity_n (N_xy). An output cell covering several columns takes the
+// maximum occupancy and top height and the least-observed state of them.
+Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress = {});
+
+}  // namespace auvsurvey::metrics

@@ -1,0 +1,3 @@
+auvsurvey_add_stage(metrics
+  PUBLIC auvsurvey_map
+  PRIVATE auvsurvey_opencv)

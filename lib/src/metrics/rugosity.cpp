@@ -1,0 +1,211 @@
+#include "auvsurvey/metrics/rugosity.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::metrics {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Slack when deciding whether a column centre lies on a window's edge: centres
+// and edges are sums of the same resolution and differ only by rounding there.
+constexpr double kEdgeSlack = 1e-9;
+
+// Indices k of centres c0 + k step inside [a, b), clipped to [0, n).
+struct IndexRange {
+  long long first = 0, last = -1;  // inclusive; empty when last < first
+  bool empty() const { return last < first; }
+};
+IndexRange centres_in(double a, double b, double c0, double step, std::size_t n) {
+  IndexRange r;
+  r.first = static_cast<long long>(std::ceil((a - c0) / step - kEdgeSlack));
+  r.last = static_cast<long long>(std::ceil((b - c0) / step - kEdgeSlack)) - 1;
+  r.first = std::max(r.first, 0LL);
+  r.last = std::min(r.last, static_cast<long long>(n) - 1);
+  return r;
+}
+
+long long nearest_index(double x, double c0, double step, std::size_t n) {
+  const long long k = std::llround((x - c0) / step);
+  return std::clamp(k, 0LL, static_cast<long long>(n) - 1);
+}
+
+// Summed-area table of a layer, (nx + 1) x (ny + 1), for O(1) window sums.
+struct SummedArea {
+  std::size_t nx = 0, ny = 0;
+  std::vector<double> sum;
+  std::vector<double> count;
+  SummedArea(const std::vector<double>& values, std::size_t nx_, std::size_t ny_)
+      : nx(nx_), ny(ny_), sum((nx_ + 1) * (ny_ + 1), 0.0), count((nx_ + 1) * (ny_ + 1), 0.0) {
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t i = 0; i < nx; ++i) {
+        const double v = values[j * nx + i];
+        const bool has = std::isfinite(v);
+        const std::size_t k = (j + 1) * (nx + 1) + (i + 1);
+        sum[k] = (has ? v : 0.0) + sum[k - 1] + sum[k - (nx + 1)] - sum[k - (nx + 1) - 1];
+        count[k] = (has ? 1.0 : 0.0) + count[k - 1] + count[k - (nx + 1)] - count[k - (nx + 1) - 1];
+      }
+  }
+  // Over columns [i0, i1] x [j0, j1] inclusive.
+  void window(const IndexRange& ri, const IndexRange& rj, double& s, double& c) const {
+    if (ri.empty() || rj.empty()) {
+      s = c = 0.0;
+      return;
+    }
+    const auto at = [&](const std::vector<double>& t, long long i, long long j) {
+      return t[static_cast<std::size_t>(j) * (nx + 1) + static_cast<std::size_t>(i)];
+    };
+    const long long i0 = ri.first, i1 = ri.last + 1, j0 = rj.first, j1 = rj.last + 1;
+    s = at(sum, i1, j1) - at(sum, i0, j1) - at(sum, i1, j0) + at(sum, i0, j0);
+    c = at(count, i1, j1) - at(count, i0, j1) - at(count, i1, j0) + at(count, i0, j0);
+  }
+};
+
+}  // namespace
+
+const std::vector<std::string>& column_state_names() {
+  static const std::vector<std::string> names = {"unknown", "uncertain", "observed"};
+  return names;
+}
+
+void ObservedRule::validate() const {
+  if (!(observed_p > 0.5 && observed_p < 1.0)) throw UsageError("observed-p must lie between 0.5 and 1");
+  if (!(free_p > 0.0 && free_p <= 0.5)) throw UsageError("free-p must lie in (0, 0.5]");
+  if (!(std::isfinite(clearance_m) && clearance_m >= 0.0 && clearance_m <= 100.0))
+    throw UsageError("clearance must be between 0 and 100 m");
+}
+
+std::vector<double> column_rugosity(const map::ColumnGrid& columns) {
+  const std::size_t nx = columns.nx, ny = columns.ny;
+  const double res = columns.resolution;
+  std::vector<double> r(nx * ny, kNaN);
+  auto top = [&](long long i, long long j) {
+    if (i < 0 || j < 0 || i >= static_cast<long long>(nx) || j >= static_cast<long long>(ny)) return kNaN;
+    return columns.cells[static_cast<std::size_t>(j) * nx + static_cast<std::size_t>(i)].top_occupied_z;
+  };
+  for (std::size_t j = 0; j < ny; ++j) {
+    for (std::size_t i = 0; i < nx; ++i) {
+      const long long li = static_cast<long long>(i), lj = static_cast<long long>(j);
+      const double z = top(li, lj);
+      if (std::isnan(z)) continue;
+      // Forward differences as the paper has them; the backward one where the
+      // forward neighbour has no surface (map edge, unknown or free column).
+      double dzu = top(li + 1, lj) - z;
+      if (std::isnan(dzu)) dzu = z - top(li - 1, lj);
+      double dzv = top(li, lj + 1) - z;
+      if (std::isnan(dzv)) dzv = z - top(li, lj - 1);
+      if (std::isnan(dzu) || std::isnan(dzv)) continue;
+      const Eigen::Vector3d a(res, 0.0, dzu), b(0.0, res, dzv);
+      r[j * nx + i] = a.cross(b).norm() / (res * res);
+    }
+  }
+  return r;
+}
+
+ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary& summary, double x, double y,
+                         const ObservedRule& rule) {
+  if (summary.known_voxels == 0) return ColumnState::unknown;
+  if (std::isnan(summary.top_occupied_z)) return ColumnState::uncertain;
+  const std::optional<double> p_top = map.probability(Eigen::Vector3d(x, y, summary.top_occupied_z));
+  if (!p_top || *p_top < rule.observed_p) return ColumnState::uncertain;
+  const double res = map.resolution();
+  const auto above = static_cast<long long>(std::ceil(rule.clearance_m / res - kEdgeSlack));
+  for (long long k = 1; k <= above; ++k) {
+    const std::optional<double> p =
+        map.probability(Eigen::Vector3d(x, y, summary.top_occupied_z + static_cast<double>(k) * res));
+    if (!p || *p >= rule.free_p) return ColumnState::uncertain;
+  }
+  return ColumnState::observed;
+}
+
+Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requested) {
+  if (map.empty()) throw Error("the map is empty: it knows no voxel");
+  Eigen::Vector3d bmin, bmax;
+  map.bounds(bmin, bmax);
+  if (!requested) return Area{bmin.head<2>(), bmax.head<2>()};
+  const Area& a = *requested;
+  if (!a.min.allFinite() || !a.max.allFinite() || (a.max.array() <= a.min.array()).any())
+    throw UsageError("area must have finite corners with xmin < xmax and ymin < ymax");
+  if (a.max.x() <= bmin.x() || a.min.x() >= bmax.x() || a.max.y() <= bmin.y() || a.min.y() >= bmax.y())
+    throw Error("area " + std::to_string(a.min.x()) + "," + std::to_string(a.min.y()) + "," +
+                std::to_string(a.max.x()) + "," + std::to_string(a.max.y()) +
+                " lies outside the map, whose XY bounds are " + std::to_string(bmin.x()) + "," +
+                std::to_string(bmin.y()) + "," + std::to_string(bmax.x()) + "," + std::to_string(bmax.y()));
+  return a;
+}
+
+Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress) {
+  options.observed.validate();
+  const double res = map.resolution();
+  const double cell = options.cell.value_or(res);
+  if (!std::isfinite(options.window_m) || options.window_m <= 0.0)
+    throw UsageError("window must be a positive number of metres");
+  if (options.window_m > 1e4) throw UsageError("window must be at most 10 km");
+  const Area area = grid_area(map, options.area);
+
+  Grid grid;
+  grid.lattice = lattice_over(area, cell, options.max_cells);
+  grid.crs = map.frame().crs;
+  const Lattice& g = grid.lattice;
+
+  // Columns under the grid and half a window around it, so that windows near
+  // the grid's edge still see what the map knows beyond it.
+  const double margin = 0.5 * options.window_m + res;
+  const Eigen::Vector2d cmin = Eigen::Vector2d(g.x_min, g.y_min).array() - margin;
+  const Eigen::Vector2d cmax =
+      Eigen::Vector2d(g.x_min + g.nx * g.cell, g.y_min + g.ny * g.cell).array() + margin;
+  report_progress(progress, "reading columns", 0, g.ny);
+  const map::ColumnGrid columns = map.columns(cmin, cmax, options.max_cells);
+  const SummedArea rugosity(column_rugosity(columns), columns.nx, columns.ny);
+
+  grid.layers.reserve(5);  // the references below must survive the later add_layer calls
+  Layer& occupancy = grid.add_layer("occupancy");
+  Layer& state = grid.add_layer("state", column_state_names());
+  Layer& top_z = grid.add_layer("top_z_m");
+  Layer& rugosity_mean = grid.add_layer("rugosity");
+  Layer& rugosity_n = grid.add_layer("rugosity_n");
+
+  const double half_window = 0.5 * options.window_m;
+  for (std::size_t j = 0; j < g.ny; ++j) {
+    report_progress(progress, "rugosity", j, g.ny);
+    const double y = g.y_of(j);
+    IndexRange cj = centres_in(y - 0.5 * cell, y + 0.5 * cell, columns.y0, res, columns.ny);
+    if (cj.empty()) cj.first = cj.last = nearest_index(y, columns.y0, res, columns.ny);
+    const IndexRange wj = centres_in(y - half_window, y + half_window, columns.y0, res, columns.ny);
+    for (std::size_t i = 0; i < g.nx; ++i) {
+      const double x = g.x_of(i);
+      IndexRange ci = centres_in(x - 0.5 * cell, x + 0.5 * cell, columns.x0, res, columns.nx);
+      if (ci.empty()) ci.first = ci.last = nearest_index(x, columns.x0, res, columns.nx);
+      double p_max = kNaN, z_max = kNaN;
+      auto least_state = ColumnState::observed;
+      for (long long v = cj.first; v <= cj.last; ++v) {
+        for (long long u = ci.first; u <= ci.last; ++u) {
+          const map::ColumnSummary& c = columns.at(static_cast<std::size_t>(u), static_cast<std::size_t>(v));
+          if (c.known_voxels > 0 && !(c.max_probability <= p_max)) p_max = c.max_probability;
+          if (!std::isnan(c.top_occupied_z) && !(c.top_occupied_z <= z_max)) z_max = c.top_occupied_z;
+          if (least_state != ColumnState::unknown) {
+            const ColumnState s = column_state(map, c, columns.x0 + static_cast<double>(u) * res,
+                                               columns.y0 + static_cast<double>(v) * res, options.observed);
+            least_state = std::min(least_state, s);
+          }
+        }
+      }
+      const std::size_t k = j * g.nx + i;
+      occupancy.values[k] = p_max;
+      state.values[k] = static_cast<double>(least_state);
+      top_z.values[k] = z_max;
+      const IndexRange wi = centres_in(x - half_window, x + half_window, columns.x0, res, columns.nx);
+      double s = 0.0, n = 0.0;
+      rugosity.window(wi, wj, s, n);
+      rugosity_n.values[k] = n;
+      rugosity_mean.values[k] = n > 0.0 ? s / n : kNaN;
+    }
+  }
+  report_progress(progress, "rugosity", g.ny, g.ny);
+  return grid;
+}
+
+}  // namespace auvsurvey::metrics
