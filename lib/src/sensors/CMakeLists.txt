@@ -1,0 +1,3 @@
+auvsurvey_add_stage(sensors
+  PUBLIC auvsurvey_io
+  PRIVATE auvsurvey_opencv auvsurvey_pcl)

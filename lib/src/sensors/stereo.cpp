@@ -1,0 +1,355 @@
+#include "auvsurvey/sensors/stereo.hpp"
+
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/poses.hpp"
+
+namespace auvsurvey::sensors {
+namespace {
+
+cv::Mat grey_of(const Image8& image) {
+  cv::Mat m(image.height, image.width, image.channels == 3 ? CV_8UC3 : CV_8UC1,
+            const_cast<std::uint8_t*>(image.pixels.data()));
+  if (image.channels == 1) return m.clone();
+  cv::Mat grey;
+  cv::cvtColor(m, grey, cv::COLOR_RGB2GRAY);
+  return grey;
+}
+
+cv::Mat mat_of(const Image8& image) {
+  return cv::Mat(image.height, image.width, image.channels == 3 ? CV_8UC3 : CV_8UC1,
+                 const_cast<std::uint8_t*>(image.pixels.data()));
+}
+
+Image8 image_of(const cv::Mat& m) {
+  Image8 image;
+  image.width = m.cols;
+  image.height = m.rows;
+  image.channels = m.channels();
+  cv::Mat c = m.isContinuous() ? m : m.clone();
+  image.pixels.assign(c.data, c.data + c.total() * c.channels());
+  return image;
+}
+
+void check_image(const Image8& image, const char* which) {
+  if (image.width <= 0 || image.height <= 0 || (image.channels != 1 && image.channels != 3) ||
+      image.pixels.size() != image.size() * image.channels)
+    throw Error(std::string(which) + " image is empty or malformed");
+}
+
+int cv_mode(SgbmMode mode) {
+  switch (mode) {
+    case SgbmMode::hh: return cv::StereoSGBM::MODE_HH;
+    case SgbmMode::sgbm3way: return cv::StereoSGBM::MODE_SGBM_3WAY;
+    case SgbmMode::hh4: return cv::StereoSGBM::MODE_HH4;
+    default: return cv::StereoSGBM::MODE_SGBM;
+  }
+}
+
+cv::Mat match(const cv::Mat& left, const cv::Mat& right, const MatcherOptions& o) {
+  const int area = o.block_size * o.block_size;
+  auto sgbm = cv::StereoSGBM::create(o.min_disparity, o.num_disparities, o.block_size, o.p1 > 0 ? o.p1 : 8 * area,
+                                     o.p2 > 0 ? o.p2 : 32 * area, o.disp12_max_diff, o.pre_filter_cap, o.uniqueness,
+                                     o.speckle_window, o.speckle_range, cv_mode(o.mode));
+  cv::Mat disparity;
+  sgbm->compute(left, right, disparity);
+  return disparity;  // CV_16S, 16 x pixels; below min_disparity: no match
+}
+
+double median_of(std::vector<double>& v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  return m;
+}
+
+}  // namespace
+
+SgbmMode parse_sgbm_mode(const std::string& text) {
+  if (text == "sgbm") return SgbmMode::sgbm;
+  if (text == "hh") return SgbmMode::hh;
+  if (text == "sgbm3way") return SgbmMode::sgbm3way;
+  if (text == "hh4") return SgbmMode::hh4;
+  throw UsageError("unknown SGBM mode '" + text + "' (sgbm, hh, sgbm3way or hh4)");
+}
+
+void MatcherOptions::validate() const {
+  if (num_disparities <= 0 || num_disparities % 16 != 0 || num_disparities > 1024)
+    throw UsageError("--num-disparities must be a positive multiple of 16, at most 1024");
+  if (block_size < 1 || block_size > 31 || block_size % 2 == 0)
+    throw UsageError("--block-size must be odd, 1 to 31");
+  if (std::abs(min_disparity) > 1024) throw UsageError("--min-disparity must be within +-1024");
+  if (p1 < 0 || p2 < 0) throw UsageError("--p1 and --p2 must not be negative");
+  const int area = block_size * block_size;
+  if ((p2 > 0 ? p2 : 32 * area) <= (p1 > 0 ? p1 : 8 * area)) throw UsageError("--p2 must be larger than --p1");
+  if (uniqueness < 0 || uniqueness > 100) throw UsageError("--uniqueness must be 0 to 100 percent");
+  if (speckle_window < 0 || speckle_range < 0) throw UsageError("speckle window and range must not be negative");
+  if (pre_filter_cap < 1 || pre_filter_cap > 63) throw UsageError("pre-filter cap must be 1 to 63");
+  if (!std::isfinite(lr_check)) throw UsageError("--lr-check must be a number");
+}
+
+FloatImage compute_disparity(const Image8& left, const Image8& right, const MatcherOptions& options) {
+  options.validate();
+  check_image(left, "left");
+  check_image(right, "right");
+  if (left.width != right.width || left.height != right.height)
+    throw Error("left image is " + std::to_string(left.width) + " x " + std::to_string(left.height) +
+                ", right image is " + std::to_string(right.width) + " x " + std::to_string(right.height));
+  if (left.width <= options.num_disparities + options.block_size)
+    throw Error("image of " + std::to_string(left.width) + " pixels is too narrow for " +
+                std::to_string(options.num_disparities) + " disparities");
+  const cv::Mat l = grey_of(left), r = grey_of(right);
+  cv::Mat disparity;
+  cv::Mat right_disparity;
+  try {
+    disparity = match(l, r, options);
+    if (options.lr_check >= 0.0) {
+      // The right view's disparity: match the mirrored pair, mirror back.
+      cv::Mat lf, rf;
+      cv::flip(l, lf, 1);
+      cv::flip(r, rf, 1);
+      cv::flip(match(rf, lf, options), right_disparity, 1);
+    }
+  } catch (const cv::Exception& e) {
+    throw Error("stereo matching failed: " + e.err);
+  }
+  FloatImage out;
+  out.width = left.width;
+  out.height = left.height;
+  out.values.assign(left.size(), std::numeric_limits<float>::quiet_NaN());
+  for (int y = 0; y < out.height; ++y)
+    for (int x = 0; x < out.width; ++x) {
+      const int raw = disparity.at<std::int16_t>(y, x);
+      if (raw < options.min_disparity * 16) continue;
+      const float d = raw / 16.0f;
+      if (options.lr_check >= 0.0) {
+        const int xr = static_cast<int>(std::lround(x - d));
+        if (xr < 0 || xr >= out.width) continue;
+        const int raw_r = right_disparity.at<std::int16_t>(y, xr);
+        if (raw_r < options.min_disparity * 16 || std::abs(raw_r / 16.0 - d) > options.lr_check) continue;
+      }
+      out.at(x, y) = d;
+    }
+  return out;
+}
+
+void rectify_pair(const Image8& left, const Image8& right, const StereoCalibration& calib, Image8& left_out,
+                  Image8& right_out) {
+  if (!needs_rectification(calib)) {
+    left_out = left;
+    right_out = right;
+    return;
+  }
+  if (!calib.has_rectification) throw Error("calibration has no rectification");
+  auto to_cv = [](const auto& e) {
+    cv::Mat m(static_cast<int>(e.rows()), static_cast<int>(e.cols()), CV_64F);
+    for (int r = 0; r < m.rows; ++r)
+      for (int c = 0; c < m.cols; ++c) m.at<double>(r, c) = e(r, c);
+    return m;
+  };
+  auto vec = [](const std::vector<double>& d) { return cv::Mat(d, true).reshape(1, 1); };
+  const cv::Size size(left.width, left.height);
+  try {
+    auto remap_one = [&](const Image8& in, const Eigen::Matrix3d& M, const std::vector<double>& D,
+                         const Eigen::Matrix3d& R, const Eigen::Matrix<double, 3, 4>& P) {
+      cv::Mat map_x, map_y, out;
+      cv::initUndistortRectifyMap(to_cv(M), vec(D), to_cv(R), to_cv(P), size, CV_32FC1, map_x, map_y);
+      cv::remap(mat_of(in), out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      return image_of(out);
+    };
+    left_out = remap_one(left, calib.M1, calib.D1, calib.R1, calib.P1);
+    right_out = remap_one(right, calib.M2, calib.D2, calib.R2, calib.P2);
+  } catch (const cv::Exception& e) {
+    throw Error("rectification failed: " + e.err);
+  }
+}
+
+StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const StereoCalibration& calibration,
+                             const Pose& camera_pose, const MatcherOptions& matcher, const CloudOptions& options,
+                             const std::string& name) {
+  check_image(left, "left");
+  check_image(right, "right");
+  if (left.width != right.width || left.height != right.height)
+    throw Error(name, "left image is " + std::to_string(left.width) + " x " + std::to_string(left.height) +
+                          ", right image is " + std::to_string(right.width) + " x " + std::to_string(right.height));
+  if (!(options.min_range >= 0.0) || !std::isfinite(options.max_range) || !(options.voxel >= 0.0) ||
+      !std::isfinite(options.voxel))
+    throw UsageError("ranges and voxel size must be finite and not negative");
+  StereoCalibration calib = calibration;
+  complete_rectification(calib, left.width, left.height, name);
+  const RectifiedGeometry g = rectified_geometry(calib, name);
+
+  Image8 rl, rr;
+  rectify_pair(left, right, calib, rl, rr);
+  StereoResult result;
+  result.disparity = compute_disparity(rl, rr, matcher);
+
+  cv::Mat disparity(rl.height, rl.width, CV_32F, result.disparity.values.data());
+  cv::Mat Q = cv::Mat::zeros(4, 4, CV_64F);
+  Q.at<double>(0, 0) = Q.at<double>(1, 1) = 1.0;
+  Q.at<double>(0, 3) = -g.cx;
+  Q.at<double>(1, 3) = -g.cy;
+  Q.at<double>(2, 3) = g.f;
+  Q.at<double>(3, 2) = 1.0 / g.baseline;
+  Q.at<double>(3, 3) = g.doffs / g.baseline;
+  cv::Mat xyz;
+  try {
+    cv::reprojectImageTo3D(disparity, xyz, Q, false, CV_32F);
+  } catch (const cv::Exception& e) {
+    throw Error(name, "reprojection failed: " + e.err);
+  }
+
+  // Rectified left frame -> left camera frame (x_rect = R1 x_cam) -> world.
+  const Eigen::Matrix3d rect_to_camera = calib.R1.transpose();
+  const Eigen::Isometry3d camera_to_world = camera_pose.isometry();
+  const double max_range = options.max_range > 0.0 ? options.max_range : std::numeric_limits<double>::infinity();
+  result.depth.width = rl.width;
+  result.depth.height = rl.height;
+  result.depth.values.assign(rl.size(), std::numeric_limits<float>::quiet_NaN());
+  std::vector<Eigen::Vector3d> points;
+  std::vector<std::uint32_t> colors;
+  for (int y = 0; y < rl.height; ++y)
+    for (int x = 0; x < rl.width; ++x) {
+      if (!std::isfinite(result.disparity.at(x, y))) continue;
+      ++result.matched_pixels;
+      const cv::Vec3f p = xyz.at<cv::Vec3f>(y, x);
+      const Eigen::Vector3d rect(p[0], p[1], p[2]);
+      if (!rect.allFinite() || rect.z() <= 0.0) continue;
+      const double range = rect.norm();
+      if (range < options.min_range || range > max_range) continue;
+      result.depth.at(x, y) = static_cast<float>(rect.z());
+      points.push_back(camera_to_world * (rect_to_camera * rect));
+      if (options.color) {
+        const std::uint8_t* px = &rl.pixels[(static_cast<std::size_t>(y) * rl.width + x) * rl.channels];
+        const std::uint32_t r = px[0], gch = rl.channels == 3 ? px[1] : px[0], b = rl.channels == 3 ? px[2] : px[0];
+        colors.push_back((r << 16) | (gch << 8) | b);
+      }
+    }
+  result.points_before_voxel = points.size();
+
+  io::PointCloud& cloud = result.cloud;
+  cloud.viewpoint_position = camera_pose.position;
+  cloud.viewpoint_orientation = camera_pose.orientation;
+  cloud.has_viewpoint = true;
+  if (options.voxel <= 0.0 || points.empty()) {
+    cloud.points = std::move(points);
+    cloud.rgb = std::move(colors);
+    return result;
+  }
+  // VoxelGrid works in float: recentre on a world-grid corner near the camera
+  // so voxels stay aligned with the map's and georeferenced clouds keep
+  // their precision.
+  const Eigen::Vector3d anchor = (camera_pose.position / options.voxel).array().floor().matrix() * options.voxel;
+  Eigen::Vector3d lo = points.front(), hi = points.front();
+  for (const auto& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Eigen::Vector3d cells = ((hi - lo) / options.voxel).array().floor() + 1.0;
+  if (cells.x() * cells.y() * cells.z() > static_cast<double>(std::numeric_limits<std::int32_t>::max()))
+    throw Error(name, "the cloud spans too many voxels of " + std::to_string(options.voxel) +
+                          " m for downsampling; limit it with a maximum range");
+  pcl::PointCloud<pcl::PointXYZRGB>::Ptr in(new pcl::PointCloud<pcl::PointXYZRGB>);
+  in->points.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d local = points[i] - anchor;
+    auto& q = in->points[i];
+    q.x = static_cast<float>(local.x());
+    q.y = static_cast<float>(local.y());
+    q.z = static_cast<float>(local.z());
+    const std::uint32_t c = colors.empty() ? 0u : colors[i];
+    q.r = (c >> 16) & 0xFF;
+    q.g = (c >> 8) & 0xFF;
+    q.b = c & 0xFF;
+  }
+  in->width = static_cast<std::uint32_t>(in->points.size());
+  in->height = 1;
+  pcl::PointCloud<pcl::PointXYZRGB> out;
+  pcl::VoxelGrid<pcl::PointXYZRGB> grid;
+  grid.setInputCloud(in);
+  const float leaf = static_cast<float>(options.voxel);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.setDownsampleAllData(options.color);
+  grid.filter(out);
+  cloud.points.reserve(out.size());
+  for (const auto& q : out.points) {
+    cloud.points.push_back(anchor + Eigen::Vector3d(q.x, q.y, q.z));
+    if (options.color) cloud.rgb.push_back((std::uint32_t(q.r) << 16) | (std::uint32_t(q.g) << 8) | q.b);
+  }
+  return result;
+}
+
+std::vector<StereoPairRow> read_stereo_pairs(const std::string& path) {
+  const io::CsvTable table = io::CsvTable::read(path);
+  if (table.rows() == 0) throw Error(table.name(), "stereo pair table has no rows");
+  const std::size_t left = table.column("left_image"), right = table.column("right_image");
+  const std::filesystem::path folder = path == "-" ? std::filesystem::path() : std::filesystem::path(path).parent_path();
+  auto resolve = [&](const std::string& n) {
+    const std::filesystem::path p(n);
+    return p.is_absolute() ? n : (folder / p).string();
+  };
+  std::vector<StereoPairRow> rows;
+  for (std::size_t r = 0; r < table.rows(); ++r) {
+    StereoPairRow row;
+    row.line = table.line_of(r);
+    if (table.field(r, left).empty() || table.field(r, right).empty())
+      throw Error(table.name(), row.line, "left_image and right_image must both be given");
+    row.left = resolve(table.field(r, left));
+    row.right = resolve(table.field(r, right));
+    row.pose = io::pose_of_row(table, r);
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+DisparityErrors compare_disparity(const FloatImage& estimate, const FloatImage& truth,
+                                  const RectifiedGeometry& geometry, double bad_threshold_px) {
+  if (estimate.width != truth.width || estimate.height != truth.height)
+    throw Error("ground truth is " + std::to_string(truth.width) + " x " + std::to_string(truth.height) +
+                ", the disparity is " + std::to_string(estimate.width) + " x " + std::to_string(estimate.height));
+  DisparityErrors e;
+  e.bad_threshold_px = bad_threshold_px;
+  std::vector<double> abs_err, depth_err, rel_err;
+  double sum = 0.0;
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < truth.values.size(); ++i) {
+    const double t = truth.values[i];
+    if (!std::isfinite(t)) continue;
+    ++e.truth_pixels;
+    const double d = estimate.values[i];
+    if (!std::isfinite(d)) continue;
+    ++e.matched_pixels;
+    const double err = std::abs(d - t);
+    abs_err.push_back(err);
+    sum += err;
+    bad += err > bad_threshold_px;
+    const double zt = geometry.depth(t), z = geometry.depth(d);
+    if (std::isfinite(zt) && zt > 0.0 && std::isfinite(z)) {
+      depth_err.push_back(std::abs(z - zt));
+      rel_err.push_back(std::abs(z - zt) / zt);
+    }
+  }
+  if (e.truth_pixels == 0) throw Error("ground truth has no valid pixel");
+  e.coverage = static_cast<double>(e.matched_pixels) / e.truth_pixels;
+  e.mean_abs_error_px = e.matched_pixels ? sum / e.matched_pixels : std::numeric_limits<double>::quiet_NaN();
+  e.median_abs_error_px = median_of(abs_err);
+  e.bad_share = e.matched_pixels ? static_cast<double>(bad) / e.matched_pixels : std::numeric_limits<double>::quiet_NaN();
+  e.bad_or_missing_share = static_cast<double>(bad + (e.truth_pixels - e.matched_pixels)) / e.truth_pixels;
+  e.median_abs_depth_error_m = median_of(depth_err);
+  e.median_rel_depth_error = median_of(rel_err);
+  return e;
+}
+
+}  // namespace auvsurvey::sensors

@@ -1,0 +1,1 @@
+auvsurvey_add_tool(stereo-calib auvsurvey_sensors)

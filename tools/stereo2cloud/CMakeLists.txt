@@ -1,0 +1,1 @@
+auvsurvey_add_tool(stereo2cloud auvsurvey_sensors)
