@@ -34,6 +34,9 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(GDAL REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# binary_compressed PCD is LZF; liblzf is the library PCL's copy came from.
+find_path(LZF_INCLUDE_DIR liblzf/lzf.h REQUIRED)
+find_library(LZF_LIBRARY lzf REQUIRED)
 
 add_subdirectory(lib)
 add_subdirectory(tools)

@@ -11,6 +11,7 @@ git
 liboctomap-dev
 octomap-tools
 libpcl-dev
+liblzf-dev
 libcgal-dev
 libeigen3-dev
 libopencv-dev

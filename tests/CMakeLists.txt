@@ -48,3 +48,7 @@ add_test(NAME man/options COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/man-options.sh
 if(AUVSURVEY_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# Regenerates the PCD fixtures in tests/data (see tests/data/README.md).
+add_executable(make_fixtures tools/make_fixtures.cpp)
+target_link_libraries(make_fixtures PRIVATE auvsurvey_pcl)

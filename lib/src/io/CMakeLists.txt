@@ -1,3 +1,3 @@
 auvsurvey_add_stage(io
   PUBLIC auvsurvey_core Eigen3::Eigen
-  PRIVATE auvsurvey_pcl GDAL::GDAL)
+  PRIVATE GDAL::GDAL ${LZF_LIBRARY})

@@ -42,8 +42,13 @@ std::optional<long long> parse_integer(std::string_view text) {
 }
 
 std::string format_double(double value) {
-  char buf[64];
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
+  // Shortest round-trip text; fixed notation over the range people read
+  // easily (so 500000 rather than 5e+05), scientific outside it.
+  char buf[400];
+  const double magnitude = std::fabs(value);
+  const bool fixed = value == 0.0 || (magnitude >= 1e-5 && magnitude < 1e15);
+  auto [end, ec] = fixed ? std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed)
+                         : std::to_chars(buf, buf + sizeof buf, value);
   if (ec != std::errc()) return std::string();
   return std::string(buf, end);
 }

@@ -1,6 +1,6 @@
 #include "auvsurvey/io/pcd.hpp"
 
-#include <pcl/io/lzf.h>
+#include <liblzf/lzf.h>
 
 #include <cmath>
 #include <cstring>
@@ -244,7 +244,7 @@ PointCloud parse_pcd(const std::string& bytes, const std::string& name, const Pc
       throw Error(name, "truncated: compressed data of " + std::to_string(compressed) +
                             " bytes, the file has " + std::to_string(available - 8));
     std::vector<unsigned char> raw(uncompressed);
-    unsigned int got = pcl::lzfDecompress(data + 8, compressed, raw.data(), uncompressed);
+    unsigned int got = lzf_decompress(data + 8, compressed, raw.data(), uncompressed);
     if (got != uncompressed) throw Error(name, "binary_compressed data is corrupt (LZF decompression failed)");
     // Compressed PCD stores each field for all points in turn.
     std::vector<std::size_t> field_start(h.fields.size());
@@ -397,8 +397,8 @@ void write_pcd(std::ostream& out, const PointCloud& cloud, PcdEncoding encoding)
     // LZF can expand incompressible data slightly; leave room for it.
     std::vector<char> packed(raw.size() + raw.size() / 16 + 64);
     unsigned int size = raw.empty() ? 0
-                                    : pcl::lzfCompress(raw.data(), static_cast<unsigned int>(raw.size()),
-                                                       packed.data(), static_cast<unsigned int>(packed.size()));
+                                    : lzf_compress(raw.data(), static_cast<unsigned int>(raw.size()), packed.data(),
+                                                 static_cast<unsigned int>(packed.size()));
     if (!raw.empty() && size == 0) throw Error("LZF compression of the point cloud failed");
     std::uint32_t sizes[2] = {size, static_cast<std::uint32_t>(raw.size())};
     out.write(reinterpret_cast<const char*>(sizes), 8);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
 
 namespace auvsurvey::map {
 namespace {
@@ -79,11 +80,12 @@ void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const
                                const SensorModel& model) {
   model.validate();
   auto outside = [&](const Eigen::Vector3d& p, const std::string& what) {
-    return Error(what + " (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " +
-                 std::to_string(p.z()) + ") lies outside the map's addressable cube of +-" +
-                 std::to_string(addressable_half_extent()) + " m around its frame origin (" +
-                 std::to_string(frame_.origin.x()) + ", " + std::to_string(frame_.origin.y()) + ", " +
-                 std::to_string(frame_.origin.z()) + "); use a coarser resolution or another frame origin");
+    auto xyz = [](const Eigen::Vector3d& v) {
+      return "(" + io::format_double(v.x()) + ", " + io::format_double(v.y()) + ", " + io::format_double(v.z()) + ")";
+    };
+    return Error(what + " " + xyz(p) + " lies outside the map's addressable cube of +-" +
+                 io::format_double(addressable_half_extent()) + " m around its frame origin " + xyz(frame_.origin) +
+                 "; use a coarser resolution or another frame origin");
   };
   if (!addressable(sensor_origin)) throw outside(sensor_origin, "sensor origin");
   octomap::Pointcloud cloud;

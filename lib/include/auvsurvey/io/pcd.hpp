@@ -1,6 +1,7 @@
 #pragma once
-// PCD (Point Cloud Data, PCL's format, v0.7) read and written without handing
-// a file to PCL first: PCL 1.13 crashes on an empty PCD or one without fields,
+// PCD (Point Cloud Data, PCL's format, v0.7) read and written here, with
+// liblzf for binary_compressed (PCL's own LZF is liblzf's), rather than by
+// handing a file to PCL: PCL 1.13 crashes on an empty PCD or one without fields,
 // and allocates whatever POINTS x SIZE claims. Every header is checked against
 // the bytes actually present before anything is allocated.
 //
