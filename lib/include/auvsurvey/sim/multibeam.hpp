@@ -1,0 +1,100 @@
+#pragma once
+// The multibeam sonar half of the simulator: pings along a track over a
+// terrain, each a fan of beams across the track, each beam's range taken from
+// the terrain inside its cone rather than from one thin ray.
+//
+// Geometry. A ping fans `swath_deg` across the track, beams every
+// `beam_spacing_deg`, from port (negative angles) to starboard, in the plane
+// spanned by straight down and the vehicle's starboard axis (the vehicle is
+// level: roll and pitch zero). A beam is a cone of full angle
+// `beam_width_deg` around its axis, sampled by `rays_per_beam` rays in a
+// sunflower pattern (even area density over the cone's disc). Its range is
+// the mean of the sampled rays' ranges (or their median or minimum, see
+// BeamDetection), plus seeded Gaussian range noise; its sounding lies on the
+// beam axis at that range, as a real sonar reports range and angle. A beam of
+// which fewer than half the rays meet the terrain within max_range has no
+// return.
+//
+// Pings come every speed / ping_rate metres along the track (ping i at
+// s = i * speed / ping_rate, time s / speed). With hold_altitude the sensor
+// flies `altitude` above the terrain straight below it (as a DVL-controlled
+// vehicle does); where the terrain has no height below (the turns of a
+// pattern planned to the terrain's edge) the last held z is kept.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/sim/raycaster.hpp"
+#include "auvsurvey/terrain/terrain.hpp"
+
+namespace auvsurvey::sim {
+
+// How a beam's range is read from the ranges inside its cone:
+//   mean    the echo's centre of mass, as amplitude detection estimates it;
+//           a step is smoothed over the footprint, as a real beam smooths it;
+//   median  robust to a few rays that hit an outlier, keeps edges sharper;
+//   minimum the leading edge of the echo (least depth, the hydrographer's
+//           safe choice), which dilates peaks by the footprint.
+enum class BeamDetection { mean, median, minimum };
+
+struct MultibeamOptions {
+  double swath_deg = 60.0;
+  double beam_spacing_deg = 0.1;
+  // 3 degrees: a 0.52 m footprint at 10 m altitude, the 0.5 m resolution on
+  // the seafloor that Li and Johnson-Roberson report for their sonar.
+  double beam_width_deg = 3.0;
+  int rays_per_beam = 16;
+  BeamDetection detection = BeamDetection::mean;
+  double altitude = 10.0;      // metres above the terrain, with hold_altitude
+  bool hold_altitude = true;   // false: fly the track's own z
+  double range_noise = 0.02;   // standard deviation, metres
+  double ping_rate_hz = 2.0;
+  double speed = 1.0;          // metres per second along the track
+  double max_range = 200.0;    // metres
+  std::uint64_t seed = 1;
+
+  // Throws UsageError naming the bad parameter.
+  void validate() const;
+  std::size_t beams() const;
+};
+
+// One point of the track the vehicle follows (a path table row).
+struct TrackPoint {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double yaw = 0.0;  // radians counter-clockwise from +x
+  double s = 0.0;    // metres along the track, non-decreasing
+};
+
+// One ping: where the sensor was and where its beams met the seafloor.
+struct SonarPing {
+  long long id = 0;
+  double time = 0.0;  // seconds
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> soundings;
+  std::vector<int> beams;  // beam index of each sounding, 0 at port (empty when unknown)
+};
+
+struct MultibeamReport {
+  std::size_t pings = 0;          // pings with at least one sounding
+  std::size_t pings_empty = 0;    // pings whose every beam missed the terrain
+  std::size_t soundings = 0;
+  std::size_t beams_missed = 0;
+};
+
+// The ping poses along the track: origins (z held above the terrain when the
+// options say so) and headings. Throws Error when the track never passes
+// over the terrain, UsageError on an absurd number of pings.
+std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::vector<TrackPoint>& track,
+                                  const MultibeamOptions& options, std::vector<double>* yaws = nullptr);
+
+std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const Raycaster& caster,
+                                          const std::vector<TrackPoint>& track, const MultibeamOptions& options,
+                                          MultibeamReport* report = nullptr, const ProgressFn& progress = {});
+
+// The unit directions of every sub-ray of one beam (exposed for tests).
+std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
+                                       double beam_width_deg, int rays);
+
+}  // namespace auvsurvey::sim

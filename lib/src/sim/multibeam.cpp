@@ -1,0 +1,211 @@
+#include "auvsurvey/sim/multibeam.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
+
+namespace auvsurvey::sim {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kMaxPings = 2e7;
+constexpr double kMaxRaysPerPing = 1e7;
+
+bool positive(double v) { return v > 0.0 && std::isfinite(v); }
+
+std::string xy(const Eigen::Vector3d& p) { return "(" + io::format_double(p.x()) + ", " + io::format_double(p.y()) + ")"; }
+
+// Position and heading at arc length s, interpolated between track points.
+TrackPoint track_at(const std::vector<TrackPoint>& track, double s) {
+  auto after = std::upper_bound(track.begin(), track.end(), s, [](double v, const TrackPoint& p) { return v < p.s; });
+  if (after == track.begin()) return track.front();
+  if (after == track.end()) return track.back();
+  const TrackPoint& b = *after;
+  const TrackPoint& a = *(after - 1);
+  const double span = b.s - a.s;
+  const double t = span > 0.0 ? (s - a.s) / span : 0.0;
+  TrackPoint p;
+  p.s = s;
+  p.position = a.position + t * (b.position - a.position);
+  p.yaw = a.yaw + t * std::remainder(b.yaw - a.yaw, 2.0 * M_PI);
+  return p;
+}
+
+}  // namespace
+
+void MultibeamOptions::validate() const {
+  if (!(swath_deg > 0.0 && swath_deg < 180.0)) throw UsageError("swath must be between 0 and 180 degrees");
+  if (!positive(beam_spacing_deg) || beam_spacing_deg > swath_deg)
+    throw UsageError("beam spacing must be positive and at most the swath");
+  if (!(beam_width_deg > 0.0 && beam_width_deg < 90.0)) throw UsageError("beam width must be between 0 and 90 degrees");
+  if (rays_per_beam < 1 || rays_per_beam > 10000) throw UsageError("rays per beam must be between 1 and 10000");
+  if (!positive(altitude)) throw UsageError("altitude must be positive");
+  if (!(range_noise >= 0.0) || !std::isfinite(range_noise)) throw UsageError("range noise must be zero or positive");
+  if (!positive(ping_rate_hz)) throw UsageError("ping rate must be positive");
+  if (!positive(speed)) throw UsageError("speed must be positive");
+  if (!positive(max_range)) throw UsageError("maximum range must be positive");
+  if (static_cast<double>(beams()) * rays_per_beam > kMaxRaysPerPing)
+    throw UsageError("a ping would cast " + std::to_string(beams() * static_cast<std::size_t>(rays_per_beam)) +
+                     " rays; use fewer beams or rays per beam");
+}
+
+std::size_t MultibeamOptions::beams() const {
+  return static_cast<std::size_t>(std::floor(swath_deg / beam_spacing_deg + 1e-9)) + 1;
+}
+
+std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
+                                       double beam_width_deg, int rays) {
+  const Eigen::Vector3d a = axis.normalized();
+  const Eigen::Vector3d u = (forward - forward.dot(a) * a).normalized();
+  const Eigen::Vector3d v = a.cross(u);
+  const double half = 0.5 * beam_width_deg * kDeg;
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(static_cast<std::size_t>(rays));
+  if (rays == 1) {
+    out.push_back(a);
+    return out;
+  }
+  for (int j = 0; j < rays; ++j) {
+    // Radius by the square root of the index: equal area per ray, so the mean
+    // over rays is the mean over the footprint.
+    const double rho = half * std::sqrt((j + 0.5) / rays);
+    const double phi = golden * j;
+    out.push_back((std::cos(rho) * a + std::sin(rho) * (std::cos(phi) * u + std::sin(phi) * v)).normalized());
+  }
+  return out;
+}
+
+std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::vector<TrackPoint>& track,
+                                  const MultibeamOptions& options, std::vector<double>* yaws) {
+  options.validate();
+  if (track.empty()) throw Error("the track has no points");
+  for (std::size_t i = 0; i < track.size(); ++i) {
+    const auto& p = track[i];
+    if (!p.position.allFinite() || !std::isfinite(p.yaw) || !std::isfinite(p.s))
+      throw Error("track point " + std::to_string(i) + " is not finite");
+    if (i > 0 && p.s < track[i - 1].s) throw Error("track s decreases at point " + std::to_string(i));
+  }
+  const double spacing = options.speed / options.ping_rate_hz;
+  const double length = track.back().s - track.front().s;
+  const double count = std::floor(length / spacing + 1e-9) + 1.0;
+  if (count > kMaxPings)
+    throw UsageError("the track would need " + std::to_string(static_cast<long long>(count)) +
+                     " pings; raise the speed or lower the ping rate");
+
+  std::vector<SonarPing> pings(static_cast<std::size_t>(count));
+  if (yaws) yaws->assign(pings.size(), 0.0);
+  std::vector<double> held(pings.size(), std::numeric_limits<double>::quiet_NaN());
+  bool over_terrain = false;
+  for (std::size_t i = 0; i < pings.size(); ++i) {
+    const double s = track.front().s + static_cast<double>(i) * spacing;
+    const TrackPoint p = track_at(track, s);
+    pings[i].id = static_cast<long long>(i);
+    pings[i].time = (s - track.front().s) / options.speed;
+    pings[i].origin = p.position;
+    if (yaws) (*yaws)[i] = p.yaw;
+    const double ground = terrain.height_at(p.position.x(), p.position.y());
+    if (std::isfinite(ground)) {
+      over_terrain = true;
+      held[i] = ground + options.altitude;
+    }
+  }
+  if (!over_terrain) {
+    throw Error("the track never passes over the terrain (track from " + xy(track.front().position) + " to " +
+                xy(track.back().position) + ", terrain x " + io::format_double(terrain.x_min()) + ".." +
+                io::format_double(terrain.x_max()) + ", y " + io::format_double(terrain.y_min()) + ".." +
+                io::format_double(terrain.y_max()) + ")");
+  }
+  if (options.hold_altitude) {
+    // Off the terrain, keep the last held z (the first one for a track that
+    // starts off it), as a vehicle with no bottom lock keeps its depth.
+    double last = *std::find_if(held.begin(), held.end(), [](double z) { return std::isfinite(z); });
+    for (std::size_t i = 0; i < pings.size(); ++i) {
+      if (std::isfinite(held[i])) last = held[i];
+      pings[i].origin.z() = last;
+    }
+  }
+  return pings;
+}
+
+std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const Raycaster& caster,
+                                          const std::vector<TrackPoint>& track, const MultibeamOptions& options,
+                                          MultibeamReport* report, const ProgressFn& progress) {
+  std::vector<double> yaws;
+  std::vector<SonarPing> pings = ping_poses(terrain, track, options, &yaws);
+  const std::size_t beams = options.beams();
+  const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
+
+  MultibeamReport counts;
+  std::vector<Eigen::Vector3d> directions;
+  std::vector<double> ranges;
+  for (std::size_t i = 0; i < pings.size(); ++i) {
+    if (i % 64 == 0) report_progress(progress, "simulating pings", i, pings.size());
+    SonarPing& ping = pings[i];
+    // One generator per ping, seeded from the seed and the ping number: the
+    // noise of a ping does not depend on how many beams earlier pings hit.
+    std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(ping.id));
+    std::normal_distribution<double> noise(0.0, options.range_noise);
+    const Eigen::Vector3d forward(std::cos(yaws[i]), std::sin(yaws[i]), 0.0);
+    const Eigen::Vector3d starboard(std::sin(yaws[i]), -std::cos(yaws[i]), 0.0);
+    const Eigen::Vector3d down(0.0, 0.0, -1.0);
+
+    directions.clear();
+    std::vector<Eigen::Vector3d> axes(beams);
+    for (std::size_t b = 0; b < beams; ++b) {
+      const double angle = (first_angle + static_cast<double>(b) * options.beam_spacing_deg) * kDeg;
+      axes[b] = std::cos(angle) * down + std::sin(angle) * starboard;
+      const auto rays = beam_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam);
+      directions.insert(directions.end(), rays.begin(), rays.end());
+    }
+    const auto hits = caster.cast_many({ping.origin}, directions, options.max_range);
+    const auto per_beam = static_cast<std::size_t>(options.rays_per_beam);
+    for (std::size_t b = 0; b < beams; ++b) {
+      ranges.clear();
+      for (std::size_t r = 0; r < per_beam; ++r)
+        if (const auto& h = hits[b * per_beam + r]) ranges.push_back(h->distance);
+      const double draw = options.range_noise > 0.0 ? noise(rng) : 0.0;  // drawn for every beam: stable streams
+      if (2 * ranges.size() < per_beam) {
+        ++counts.beams_missed;
+        continue;
+      }
+      double range = 0.0;
+      switch (options.detection) {
+        case BeamDetection::mean:
+          for (double r : ranges) range += r;
+          range /= static_cast<double>(ranges.size());
+          break;
+        case BeamDetection::median: {
+          const std::size_t mid = ranges.size() / 2;
+          std::nth_element(ranges.begin(), ranges.begin() + static_cast<long>(mid), ranges.end());
+          range = ranges[mid];
+          if (ranges.size() % 2 == 0) {
+            const double below = *std::max_element(ranges.begin(), ranges.begin() + static_cast<long>(mid));
+            range = 0.5 * (range + below);
+          }
+          break;
+        }
+        case BeamDetection::minimum:
+          range = *std::min_element(ranges.begin(), ranges.end());
+          break;
+      }
+      range = std::max(0.0, range + draw);
+      ping.soundings.push_back(ping.origin + range * axes[b]);
+      ping.beams.push_back(static_cast<int>(b));
+    }
+    if (ping.soundings.empty()) ++counts.pings_empty;
+    counts.soundings += ping.soundings.size();
+  }
+  report_progress(progress, "simulating pings", pings.size(), pings.size());
+  counts.pings = pings.size() - counts.pings_empty;
+  if (report) *report = counts;
+  return pings;
+}
+
+}  // namespace auvsurvey::sim

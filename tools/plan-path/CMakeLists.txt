@@ -1,0 +1,1 @@
+auvsurvey_add_tool(plan-path auvsurvey_planning)
