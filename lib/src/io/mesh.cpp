@@ -1,5 +1,7 @@
 #include "auvsurvey/io/mesh.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>

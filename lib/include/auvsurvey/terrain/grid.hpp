@@ -1,0 +1,49 @@
+#pragma once
+// Conversions between the terrain's DEM and mesh, and DEM-based rugosity.
+
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/io/mesh.hpp"
+#include "auvsurvey/io/raster.hpp"
+
+namespace auvsurvey::terrain {
+
+// A triangle mesh over the DEM's cell centres (band 0): two triangles a cell
+// quad whose four corners have a height, one where exactly three do.
+// Triangles are counter-clockwise seen from above.
+io::TriangleMesh mesh_from_dem(const io::Raster& dem);
+
+// Top surface of a mesh: the highest point of any triangle over each cell
+// centre of a grid, NaN where no triangle covers it.
+io::Raster rasterise_top_surface(const io::TriangleMesh& mesh, double x_min, double y_max, double cell,
+                                 std::size_t cols, std::size_t rows);
+
+// Surface-area rugosity of a DEM in square windows of `window_m` (rounded to
+// whole cells): the area of the DEM's triangulated surface over the window
+// divided by the area of its projection onto the window's least-squares
+// plane (Friedman et al. 2012). One cell a window; NaN where fewer than
+// `min_valid` of the window's cell quads have a surface.
+io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid = 0.5);
+
+// The DEM averaged over a square of `width_m` around each cell (no-data cells
+// ignored): what a sonar footprint of that size can resolve.
+io::Raster smooth_dem(const io::Raster& dem, double width_m);
+
+struct Summary {
+  std::size_t count = 0;  // finite values
+  double min = 0, p05 = 0, median = 0, p95 = 0, max = 0, mean = 0;
+};
+Summary summarise(const std::vector<float>& values);
+
+// Spearman rank correlation over the positions where both are finite.
+double rank_correlation(const std::vector<float>& a, const std::vector<float>& b);
+
+// Runs fn(row) for every row in [0, rows) on the machine's cores; rows are
+// independent, so the result does not depend on the thread count.
+void for_each_row(std::size_t rows, const std::function<void(std::size_t)>& fn, const ProgressFn& progress,
+                  const std::string& stage);
+
+}  // namespace auvsurvey::terrain

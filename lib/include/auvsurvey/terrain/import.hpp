@@ -1,0 +1,43 @@
+#pragma once
+// Real terrain into the common form: a DEM (any GDAL raster: GeoTIFF, BAG,
+// ASCII grid, ...) or a mesh (PLY, OBJ, OFF), with a generated texture.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/terrain/terrain.hpp"
+
+namespace auvsurvey::terrain {
+
+struct ImportOptions {
+  bool depth_positive_down = false;           // negate heights (and flip mesh faces)
+  std::optional<std::array<double, 4>> crop;  // xmin, ymin, xmax, ymax in input coordinates
+  bool recentre = false;  // subtract the extent's centre from x, y and the median height from z
+  double resolution_m = 0.0;          // DEM cell of a rasterised mesh; 0: from the mesh's edge lengths
+  double mesh_resolution_m = 0.0;     // mesh spacing of an imported DEM; 0: the DEM's own cells
+  double texture_resolution_m = 0.0;  // 0: the DEM cell, but no coarser than 0.01 m
+  std::uint64_t seed = 1;             // of the generated texture
+};
+
+struct ImportReport {
+  bool from_mesh = false;
+  bool negated = false;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // subtracted from every coordinate
+  std::size_t valid_cells = 0;                       // DEM cells with a height
+};
+
+// Reads `path` (a mesh by content or extension, otherwise a raster through
+// GDAL; '-' reads a raster from stdin) and builds a terrain. Throws Error for
+// unreadable data and a DEM with no valid cell, UsageError for bad options.
+Terrain import_terrain(const std::string& path, const ImportOptions& options, ImportReport* report = nullptr,
+                       const ProgressFn& progress = {});
+
+// The generated texture: the synthetic palette, coral where the DEM is steep,
+// sand where it is smooth, dark grey where it has no data.
+Texture make_texture(const io::Raster& dem, double resolution_m, std::uint64_t seed, const ProgressFn& progress = {});
+
+}  // namespace auvsurvey::terrain

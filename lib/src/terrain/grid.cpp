@@ -1,0 +1,280 @@
+#include "auvsurvey/terrain/grid.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <thread>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::terrain {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+void check_dem(const io::Raster& dem, const char* what) {
+  if (dem.cols == 0 || dem.rows == 0 || dem.bands.empty() || dem.bands[0].size() != dem.cols * dem.rows)
+    throw Error(std::string(what) + ": the DEM is empty or its band does not match its size");
+}
+
+}  // namespace
+
+void for_each_row(std::size_t rows, const std::function<void(std::size_t)>& fn, const ProgressFn& progress,
+                  const std::string& stage) {
+  const std::size_t threads = std::max<std::size_t>(1, std::min<std::size_t>(std::thread::hardware_concurrency(), 16));
+  // Chunks keep the progress callback on this thread only.
+  const std::size_t chunk = std::max<std::size_t>(threads * 4, rows / 100 + 1);
+  for (std::size_t start = 0; start < rows; start += chunk) {
+    const std::size_t end = std::min(rows, start + chunk);
+    std::vector<std::thread> pool;
+    std::vector<std::exception_ptr> errors(threads);
+    for (std::size_t t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        try {
+          for (std::size_t r = start + t; r < end; r += threads) fn(r);
+        } catch (...) {
+          errors[t] = std::current_exception();
+        }
+      });
+    for (auto& th : pool) th.join();
+    for (auto& e : errors)
+      if (e) std::rethrow_exception(e);
+    report_progress(progress, stage, end, rows);
+  }
+}
+
+io::TriangleMesh mesh_from_dem(const io::Raster& dem) {
+  check_dem(dem, "mesh_from_dem");
+  const auto& h = dem.bands[0];
+  io::TriangleMesh mesh;
+  std::vector<int> index(dem.cols * dem.rows, -1);
+  std::size_t valid = 0;
+  for (float z : h) valid += std::isnan(z) ? 0 : 1;
+  if (valid > static_cast<std::size_t>(std::numeric_limits<int>::max())) throw Error("DEM has too many cells for a mesh");
+  mesh.vertices.reserve(valid);
+  for (std::size_t r = 0; r < dem.rows; ++r)
+    for (std::size_t c = 0; c < dem.cols; ++c) {
+      const float z = h[r * dem.cols + c];
+      if (std::isnan(z)) continue;
+      index[r * dem.cols + c] = static_cast<int>(mesh.vertices.size());
+      mesh.vertices.emplace_back(dem.x_of(c), dem.y_of(r), static_cast<double>(z));
+    }
+  mesh.faces.reserve(2 * valid);
+  for (std::size_t r = 0; r + 1 < dem.rows; ++r)
+    for (std::size_t c = 0; c + 1 < dem.cols; ++c) {
+      // Row r is north of row r + 1: nw, ne above sw, se.
+      const int nw = index[r * dem.cols + c], ne = index[r * dem.cols + c + 1];
+      const int sw = index[(r + 1) * dem.cols + c], se = index[(r + 1) * dem.cols + c + 1];
+      const int present = (nw >= 0) + (ne >= 0) + (sw >= 0) + (se >= 0);
+      if (present == 4) {
+        mesh.faces.emplace_back(sw, se, ne);
+        mesh.faces.emplace_back(sw, ne, nw);
+      } else if (present == 3) {
+        if (nw < 0) mesh.faces.emplace_back(sw, se, ne);
+        else if (ne < 0) mesh.faces.emplace_back(sw, se, nw);
+        else if (sw < 0) mesh.faces.emplace_back(se, ne, nw);
+        else mesh.faces.emplace_back(sw, ne, nw);
+      }
+    }
+  return mesh;
+}
+
+io::Raster rasterise_top_surface(const io::TriangleMesh& mesh, double x_min, double y_max, double cell,
+                                 std::size_t cols, std::size_t rows) {
+  io::Raster r;
+  r.cols = cols;
+  r.rows = rows;
+  r.x_min = x_min;
+  r.y_max = y_max;
+  r.dx = r.dy = cell;
+  r.band_names = {"height_m"};
+  r.bands.assign(1, std::vector<float>(cols * rows, kNaN));
+  std::vector<double> top(cols * rows, -std::numeric_limits<double>::infinity());
+  const long long n = static_cast<long long>(mesh.vertices.size());
+  for (const auto& f : mesh.faces) {
+    if (f.minCoeff() < 0 || f.maxCoeff() >= n) continue;
+    const Eigen::Vector3d& a = mesh.vertices[f[0]];
+    const Eigen::Vector3d& b = mesh.vertices[f[1]];
+    const Eigen::Vector3d& c = mesh.vertices[f[2]];
+    const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+    if (std::abs(det) < 1e-300) continue;  // vertical triangles cover no cell centre
+    const double lo_x = std::min({a.x(), b.x(), c.x()}), hi_x = std::max({a.x(), b.x(), c.x()});
+    const double lo_y = std::min({a.y(), b.y(), c.y()}), hi_y = std::max({a.y(), b.y(), c.y()});
+    // Cell centres inside the triangle's bounding box.
+    // (Widened by a hair, so that a centre on a vertex is not lost to rounding.)
+    const double c0 = std::ceil((lo_x - x_min) / cell - 0.5 - 1e-7), c1 = std::floor((hi_x - x_min) / cell - 0.5 + 1e-7);
+    const double r0 = std::ceil((y_max - hi_y) / cell - 0.5 - 1e-7), r1 = std::floor((y_max - lo_y) / cell - 0.5 + 1e-7);
+    if (c1 < 0 || r1 < 0 || c0 > static_cast<double>(cols) - 1 || r0 > static_cast<double>(rows) - 1) continue;
+    const std::size_t cb = static_cast<std::size_t>(std::max(0.0, c0));
+    const std::size_t ce = static_cast<std::size_t>(std::min(static_cast<double>(cols) - 1, c1));
+    const std::size_t rb = static_cast<std::size_t>(std::max(0.0, r0));
+    const std::size_t re = static_cast<std::size_t>(std::min(static_cast<double>(rows) - 1, r1));
+    for (std::size_t row = rb; row <= re; ++row) {
+      const double y = y_max - (static_cast<double>(row) + 0.5) * cell;
+      for (std::size_t col = cb; col <= ce; ++col) {
+        const double x = x_min + (static_cast<double>(col) + 0.5) * cell;
+        // Barycentric coordinates; a small tolerance closes cracks on shared edges.
+        const double l1 = ((x - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (y - a.y())) / det;
+        const double l2 = ((b.x() - a.x()) * (y - a.y()) - (x - a.x()) * (b.y() - a.y())) / det;
+        const double l0 = 1.0 - l1 - l2;
+        constexpr double eps = -1e-9;
+        if (l0 < eps || l1 < eps || l2 < eps) continue;
+        const double z = l0 * a.z() + l1 * b.z() + l2 * c.z();
+        double& t = top[row * cols + col];
+        if (z > t) t = z;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < top.size(); ++i)
+    if (std::isfinite(top[i])) r.bands[0][i] = static_cast<float>(top[i]);
+  return r;
+}
+
+io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid) {
+  check_dem(dem, "dem_rugosity");
+  if (!(window_m > 0.0) || !std::isfinite(window_m)) throw UsageError("rugosity window must be positive");
+  const std::size_t k = static_cast<std::size_t>(std::max(1.0, std::round(window_m / dem.dx)));
+  io::Raster out;
+  out.cols = dem.cols / k;
+  out.rows = dem.rows / k;
+  if (out.cols == 0 || out.rows == 0) throw UsageError("the DEM is smaller than one rugosity window");
+  out.x_min = dem.x_min;
+  out.y_max = dem.y_max;
+  out.dx = dem.dx * static_cast<double>(k);
+  out.dy = dem.dy * static_cast<double>(k);
+  out.crs_wkt = dem.crs_wkt;
+  out.band_names = {"rugosity"};
+  out.bands.assign(1, std::vector<float>(out.cols * out.rows, kNaN));
+  const auto& h = dem.bands[0];
+  const double dx = dem.dx, dy = dem.dy;
+  for_each_row(
+      out.rows,
+      [&](std::size_t wr) {
+        for (std::size_t wc = 0; wc < out.cols; ++wc) {
+          double area = 0.0;
+          std::size_t quads = 0;
+          Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+          Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+          for (std::size_t r = wr * k; r < (wr + 1) * k; ++r)
+            for (std::size_t c = wc * k; c < (wc + 1) * k; ++c) {
+              const double z = h[r * dem.cols + c];
+              if (!std::isnan(z)) {
+                // Local coordinates keep the normal equations well conditioned.
+                const Eigen::Vector3d p(static_cast<double>(c - wc * k) * dx, -static_cast<double>(r - wr * k) * dy, 1.0);
+                ata += p * p.transpose();
+                atb += p * z;
+              }
+              // The quad whose north-west corner is this cell (it may reach into the next window).
+              if (r + 1 >= dem.rows || c + 1 >= dem.cols) continue;
+              const double nw = z, ne = h[r * dem.cols + c + 1];
+              const double sw = h[(r + 1) * dem.cols + c], se = h[(r + 1) * dem.cols + c + 1];
+              if (std::isnan(nw) || std::isnan(ne) || std::isnan(sw) || std::isnan(se)) continue;
+              const Eigen::Vector3d pnw(0, dy, nw), pne(dx, dy, ne), psw(0, 0, sw), pse(dx, 0, se);
+              area += 0.5 * (pse - psw).cross(pne - psw).norm() + 0.5 * (pne - psw).cross(pnw - psw).norm();
+              ++quads;
+            }
+          const std::size_t possible = (std::min((wr + 1) * k, dem.rows - 1) - wr * k) *
+                                       (std::min((wc + 1) * k, dem.cols - 1) - wc * k);
+          if (quads == 0 || static_cast<double>(quads) < min_valid * static_cast<double>(possible)) continue;
+          const Eigen::Vector3d plane = ata.ldlt().solve(atb);  // z = a x + b y + c
+          const double tilt = std::sqrt(1.0 + plane[0] * plane[0] + plane[1] * plane[1]);
+          out.bands[0][wr * out.cols + wc] =
+              static_cast<float>(area / (static_cast<double>(quads) * dx * dy * (std::isfinite(tilt) ? tilt : 1.0)));
+        }
+      },
+      {}, "rugosity");
+  return out;
+}
+
+io::Raster smooth_dem(const io::Raster& dem, double width_m) {
+  check_dem(dem, "smooth_dem");
+  const std::size_t half = static_cast<std::size_t>(std::max(0.0, std::round(0.5 * width_m / dem.dx)));
+  io::Raster out = dem;
+  const std::size_t cols = dem.cols, rows = dem.rows;
+  // Summed-area tables of heights and of valid counts.
+  std::vector<double> sum((cols + 1) * (rows + 1), 0.0), count((cols + 1) * (rows + 1), 0.0);
+  const auto& h = dem.bands[0];
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < cols; ++c) {
+      const float z = h[r * cols + c];
+      const double v = std::isnan(z) ? 0.0 : z, n = std::isnan(z) ? 0.0 : 1.0;
+      const std::size_t i = (r + 1) * (cols + 1) + c + 1;
+      sum[i] = v + sum[i - 1] + sum[i - cols - 1] - sum[i - cols - 2];
+      count[i] = n + count[i - 1] + count[i - cols - 1] - count[i - cols - 2];
+    }
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < cols; ++c) {
+      if (std::isnan(h[r * cols + c])) continue;
+      const std::size_t r0 = r >= half ? r - half : 0, r1 = std::min(rows, r + half + 1);
+      const std::size_t c0 = c >= half ? c - half : 0, c1 = std::min(cols, c + half + 1);
+      auto box = [&](const std::vector<double>& t) {
+        return t[r1 * (cols + 1) + c1] - t[r0 * (cols + 1) + c1] - t[r1 * (cols + 1) + c0] + t[r0 * (cols + 1) + c0];
+      };
+      out.bands[0][r * cols + c] = static_cast<float>(box(sum) / box(count));
+    }
+  return out;
+}
+
+Summary summarise(const std::vector<float>& values) {
+  std::vector<double> v;
+  v.reserve(values.size());
+  for (float x : values)
+    if (std::isfinite(x)) v.push_back(x);
+  Summary s;
+  s.count = v.size();
+  if (v.empty()) {
+    s.min = s.p05 = s.median = s.p95 = s.max = s.mean = std::numeric_limits<double>::quiet_NaN();
+    return s;
+  }
+  std::sort(v.begin(), v.end());
+  auto quantile = [&](double q) {
+    const double pos = q * static_cast<double>(v.size() - 1);
+    const std::size_t i = static_cast<std::size_t>(pos);
+    const double f = pos - static_cast<double>(i);
+    return i + 1 < v.size() ? v[i] * (1.0 - f) + v[i + 1] * f : v[i];
+  };
+  s.min = v.front();
+  s.max = v.back();
+  s.p05 = quantile(0.05);
+  s.median = quantile(0.5);
+  s.p95 = quantile(0.95);
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  return s;
+}
+
+double rank_correlation(const std::vector<float>& a, const std::vector<float>& b) {
+  std::vector<std::pair<double, double>> pairs;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+    if (std::isfinite(a[i]) && std::isfinite(b[i])) pairs.emplace_back(a[i], b[i]);
+  const std::size_t n = pairs.size();
+  if (n < 2) return std::numeric_limits<double>::quiet_NaN();
+  auto ranks = [&](bool first) {
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    auto key = [&](std::size_t i) { return first ? pairs[i].first : pairs[i].second; };
+    std::sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) { return key(i) < key(j); });
+    std::vector<double> rank(n);
+    for (std::size_t i = 0; i < n;) {
+      std::size_t j = i;
+      while (j + 1 < n && key(order[j + 1]) == key(order[i])) ++j;
+      const double mean_rank = 0.5 * static_cast<double>(i + j);  // ties share their mean rank
+      for (std::size_t m = i; m <= j; ++m) rank[order[m]] = mean_rank;
+      i = j + 1;
+    }
+    return rank;
+  };
+  const std::vector<double> ra = ranks(true), rb = ranks(false);
+  const double mean = 0.5 * static_cast<double>(n - 1);
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sab += (ra[i] - mean) * (rb[i] - mean);
+    saa += (ra[i] - mean) * (ra[i] - mean);
+    sbb += (rb[i] - mean) * (rb[i] - mean);
+  }
+  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace auvsurvey::terrain

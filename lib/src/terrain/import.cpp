@@ -1,0 +1,270 @@
+#include "auvsurvey/terrain/import.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
+#include "auvsurvey/terrain/grid.hpp"
+#include "auvsurvey/terrain/synthetic.hpp"
+#include "noise.hpp"
+
+namespace auvsurvey::terrain {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+bool looks_like_mesh(const std::string& path) {
+  const std::string ext = io::extension(path);
+  if (ext == "ply" || ext == "obj" || ext == "off") return true;
+  if (path == "-") return false;
+  // By content: a PLY or OFF file whatever its name.
+  char bytes[4] = {0, 0, 0, 0};
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(bytes, 4)) return false;  // the raster reader reports the problem
+  const std::string head(bytes, 4);
+  return head == "ply\n" || head == "ply\r" || head.compare(0, 3, "OFF") == 0 || head == "COFF";
+}
+
+std::size_t count_valid(const io::Raster& dem) {
+  std::size_t n = 0;
+  for (float z : dem.bands[0]) n += std::isnan(z) ? 0 : 1;
+  return n;
+}
+
+double median_height(const io::Raster& dem) {
+  std::vector<float> v;
+  for (float z : dem.bands[0])
+    if (!std::isnan(z)) v.push_back(z);
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+io::Raster crop_dem(const io::Raster& dem, const std::array<double, 4>& box) {
+  // Cells whose centres lie inside the box.
+  auto first = [](double lo, double origin, double cell) { return std::ceil((lo - origin) / cell - 0.5); };
+  auto last = [](double hi, double origin, double cell) { return std::floor((hi - origin) / cell - 0.5); };
+  const double c0 = std::max(0.0, first(box[0], dem.x_min, dem.dx));
+  const double c1 = std::min(static_cast<double>(dem.cols) - 1, last(box[2], dem.x_min, dem.dx));
+  const double r0 = std::max(0.0, first(-box[3], -dem.y_max, dem.dy));
+  const double r1 = std::min(static_cast<double>(dem.rows) - 1, last(-box[1], -dem.y_max, dem.dy));
+  if (!(c1 >= c0) || !(r1 >= r0)) throw UsageError("--crop box holds no cell of the DEM");
+  io::Raster out;
+  out.cols = static_cast<std::size_t>(c1 - c0) + 1;
+  out.rows = static_cast<std::size_t>(r1 - r0) + 1;
+  out.dx = dem.dx;
+  out.dy = dem.dy;
+  out.x_min = dem.x_min + c0 * dem.dx;
+  out.y_max = dem.y_max - r0 * dem.dy;
+  out.crs_wkt = dem.crs_wkt;
+  out.band_names = {"height_m"};
+  out.bands.assign(1, std::vector<float>(out.cols * out.rows));
+  for (std::size_t r = 0; r < out.rows; ++r)
+    for (std::size_t c = 0; c < out.cols; ++c)
+      out.bands[0][r * out.cols + c] =
+          dem.bands[0][(r + static_cast<std::size_t>(r0)) * dem.cols + c + static_cast<std::size_t>(c0)];
+  return out;
+}
+
+io::TriangleMesh crop_mesh(const io::TriangleMesh& mesh, const std::array<double, 4>& box) {
+  auto inside = [&](const Eigen::Vector3d& v) {
+    return v.x() >= box[0] && v.x() <= box[2] && v.y() >= box[1] && v.y() <= box[3];
+  };
+  io::TriangleMesh out;
+  std::vector<int> remap(mesh.vertices.size(), -1);
+  for (const auto& f : mesh.faces) {
+    if (!inside(mesh.vertices[f[0]]) || !inside(mesh.vertices[f[1]]) || !inside(mesh.vertices[f[2]])) continue;
+    Eigen::Vector3i g;
+    for (int k = 0; k < 3; ++k) {
+      int& m = remap[f[k]];
+      if (m < 0) {
+        m = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(mesh.vertices[f[k]]);
+        if (!mesh.colors.empty()) out.colors.push_back(mesh.colors[f[k]]);
+      }
+      g[k] = m;
+    }
+    out.faces.push_back(g);
+  }
+  if (out.faces.empty()) throw UsageError("--crop box holds no triangle of the mesh");
+  return out;
+}
+
+double median_edge_xy(const io::TriangleMesh& mesh) {
+  std::vector<double> e;
+  e.reserve(mesh.faces.size() * 3);
+  for (const auto& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) {
+      const double d = (mesh.vertices[f[k]] - mesh.vertices[f[(k + 1) % 3]]).head<2>().norm();
+      if (d > 0) e.push_back(d);
+    }
+  if (e.empty()) return 0.0;
+  std::nth_element(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2), e.end());
+  return e[e.size() / 2];
+}
+
+void check_cells(std::uint64_t n, std::uint64_t limit, const char* what) {
+  if (n > limit)
+    throw UsageError(std::string(what) + ": " + std::to_string(n) + " cells exceed the limit of " + std::to_string(limit));
+}
+
+}  // namespace
+
+Texture make_texture(const io::Raster& dem, double resolution_m, std::uint64_t seed, const ProgressFn& progress) {
+  if (!(resolution_m > 0.0) || !std::isfinite(resolution_m)) throw UsageError("texture resolution must be positive");
+  Terrain view;
+  view.dem = dem;
+  const double width = view.x_max() - view.x_min(), length = view.y_max() - view.y_min();
+  Texture tex;
+  tex.width = static_cast<std::size_t>(std::max(1.0, std::round(width / resolution_m)));
+  tex.height = static_cast<std::size_t>(std::max(1.0, std::round(length / resolution_m)));
+  check_cells(static_cast<std::uint64_t>(tex.width) * tex.height, kMaxTexturePixels, "texture");
+  tex.rgb.resize(tex.width * tex.height * 3);
+  // Steepness per DEM cell, from central differences, sets how coral-like a place looks.
+  std::vector<float> weight(dem.cols * dem.rows, 0.0f);
+  const auto& h = dem.bands[0];
+  for (std::size_t r = 0; r < dem.rows; ++r)
+    for (std::size_t c = 0; c < dem.cols; ++c) {
+      auto at = [&](std::size_t cc, std::size_t rr) { return h[rr * dem.cols + cc]; };
+      const std::size_t cl = c > 0 ? c - 1 : c, cr = c + 1 < dem.cols ? c + 1 : c;
+      const std::size_t ru = r > 0 ? r - 1 : r, rd = r + 1 < dem.rows ? r + 1 : r;
+      const double gx = (cr > cl) ? (at(cr, r) - at(cl, r)) / (static_cast<double>(cr - cl) * dem.dx) : 0.0;
+      const double gy = (rd > ru) ? (at(c, ru) - at(c, rd)) / (static_cast<double>(rd - ru) * dem.dy) : 0.0;
+      const double slope = std::hypot(gx, gy);
+      weight[r * dem.cols + c] = std::isfinite(slope) ? static_cast<float>(detail::smoothstep(0.15, 0.8, slope)) : 0.0f;
+    }
+  SyntheticOptions colour_options;
+  colour_options.kind = SeafloorKind::even;
+  colour_options.seed = seed;
+  const SyntheticSurface colours(colour_options);
+  const double px = width / static_cast<double>(tex.width), py = length / static_cast<double>(tex.height);
+  for_each_row(
+      tex.height,
+      [&](std::size_t r) {
+        const double y = view.y_max() - (static_cast<double>(r) + 0.5) * py;
+        std::uint8_t* out = tex.rgb.data() + r * tex.width * 3;
+        for (std::size_t c = 0; c < tex.width; ++c) {
+          const double x = view.x_min() + (static_cast<double>(c) + 0.5) * px;
+          Eigen::Vector3d a = Eigen::Vector3d::Constant(0.2);
+          if (!std::isnan(view.height_at(x, y))) {
+            const std::size_t dc = std::min(dem.cols - 1, static_cast<std::size_t>((x - dem.x_min) / dem.dx));
+            const std::size_t dr = std::min(dem.rows - 1, static_cast<std::size_t>((dem.y_max - y) / dem.dy));
+            a = colours.albedo(x, y, weight[dr * dem.cols + dc]);
+          }
+          for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
+        }
+      },
+      progress, "texture");
+  return tex;
+}
+
+Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportReport* report,
+                       const ProgressFn& progress) {
+  for (double v : {o.resolution_m, o.mesh_resolution_m, o.texture_resolution_m})
+    if (!(v >= 0.0) || !std::isfinite(v)) throw UsageError("resolutions must be positive numbers");
+  if (o.crop) {
+    const auto& b = *o.crop;
+    for (double v : b)
+      if (!std::isfinite(v)) throw UsageError("--crop must be four finite numbers");
+    if (!(b[2] > b[0]) || !(b[3] > b[1])) throw UsageError("--crop needs xmin < xmax and ymin < ymax");
+  }
+  ImportReport rep;
+  rep.negated = o.depth_positive_down;
+  Terrain t;
+  const std::string name = display_name(path);
+  if (looks_like_mesh(path)) {
+    rep.from_mesh = true;
+    t.mesh = io::read_mesh(path);
+    if (t.mesh.faces.empty()) throw Error(name, "mesh has no faces");
+    if (o.depth_positive_down) {
+      for (auto& v : t.mesh.vertices) v.z() = -v.z();
+      for (auto& f : t.mesh.faces) std::swap(f[1], f[2]);  // negating z mirrors the mesh; keep faces outward
+    }
+    if (o.crop) t.mesh = crop_mesh(t.mesh, *o.crop);
+    Eigen::Vector3d lo, hi;
+    io::bounding_box(t.mesh, lo, hi);
+    double cell = o.resolution_m;
+    if (cell == 0.0) {
+      // The mesh's own detail: its median edge, rounded down to a millimetre.
+      cell = std::max(0.001, std::floor(median_edge_xy(t.mesh) * 1000.0) / 1000.0);
+    }
+    double x0 = lo.x(), y1 = hi.y(), x1 = hi.x(), y0 = lo.y();
+    if (o.crop) {
+      x0 = (*o.crop)[0];
+      y0 = (*o.crop)[1];
+      x1 = (*o.crop)[2];
+      y1 = (*o.crop)[3];
+    }
+    const double cols = std::ceil((x1 - x0) / cell), rows = std::ceil((y1 - y0) / cell);
+    if (!(cols >= 1.0) || !(rows >= 1.0) || cols * rows > static_cast<double>(kMaxDemCells))
+      throw UsageError("a DEM of " + std::to_string(cols) + " x " + std::to_string(rows) +
+                       " cells for the mesh is empty or larger than the limit; choose another --resolution");
+    report_progress(progress, "rasterising", 0, 1);
+    t.dem = rasterise_top_surface(t.mesh, x0, y1, cell, static_cast<std::size_t>(cols), static_cast<std::size_t>(rows));
+    report_progress(progress, "rasterising", 1, 1);
+  } else {
+    io::Raster raster = io::read_raster(path);
+    t.dem.cols = raster.cols;
+    t.dem.rows = raster.rows;
+    t.dem.x_min = raster.x_min;
+    t.dem.y_max = raster.y_max;
+    t.dem.dx = raster.dx;
+    t.dem.dy = raster.dy;
+    t.dem.crs_wkt = raster.crs_wkt;
+    t.dem.band_names = {"height_m"};
+    t.dem.bands = {std::move(raster.bands[0])};  // a DEM is the first band
+    if (o.resolution_m != 0.0) throw UsageError("--resolution applies to synthetic terrain and meshes; a DEM keeps its cells");
+    if (o.depth_positive_down)
+      for (float& z : t.dem.bands[0]) z = -z;
+    if (o.crop) t.dem = crop_dem(t.dem, *o.crop);
+    if (count_valid(t.dem) == 0) throw Error(name, "the DEM has no valid cell (all no data)");
+    if (o.mesh_resolution_m == 0.0 || std::abs(o.mesh_resolution_m - t.dem.dx) < 1e-9 * t.dem.dx) {
+      t.mesh = mesh_from_dem(t.dem);
+    } else {
+      // A mesh grid of its own spacing, heights interpolated from the DEM.
+      io::Raster grid;
+      const double width = t.x_max() - t.x_min(), length = t.y_max() - t.y_min();
+      grid.cols = static_cast<std::size_t>(std::max(2.0, std::round(width / o.mesh_resolution_m)));
+      grid.rows = static_cast<std::size_t>(std::max(2.0, std::round(length / o.mesh_resolution_m)));
+      check_cells(static_cast<std::uint64_t>(grid.cols) * grid.rows, kMaxMeshVertices, "mesh");
+      grid.dx = width / static_cast<double>(grid.cols);
+      grid.dy = length / static_cast<double>(grid.rows);
+      grid.x_min = t.x_min();
+      grid.y_max = t.y_max();
+      grid.bands.assign(1, std::vector<float>(grid.cols * grid.rows));
+      std::vector<double> z(grid.cols * grid.rows);
+      for (std::size_t r = 0; r < grid.rows; ++r)
+        for (std::size_t c = 0; c < grid.cols; ++c) {
+          z[r * grid.cols + c] = t.height_at(grid.x_of(c), grid.y_of(r));
+          grid.bands[0][r * grid.cols + c] = static_cast<float>(z[r * grid.cols + c]);
+        }
+      t.mesh = mesh_from_dem(grid);
+      // Vertices in grid order, skipping no data: restore the double heights.
+      std::size_t v = 0;
+      for (double zz : z)
+        if (!std::isnan(zz)) t.mesh.vertices[v++].z() = zz;
+    }
+    if (t.mesh.faces.empty()) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+  }
+  rep.valid_cells = count_valid(t.dem);
+  if (rep.valid_cells == 0) throw Error(name, "no cell of the DEM has a surface");
+
+  if (o.recentre) {
+    rep.offset = Eigen::Vector3d(0.5 * (t.x_min() + t.x_max()), 0.5 * (t.y_min() + t.y_max()), median_height(t.dem));
+    t.dem.x_min -= rep.offset.x();
+    t.dem.y_max -= rep.offset.y();
+    for (float& z : t.dem.bands[0]) z = static_cast<float>(z - rep.offset.z());
+    for (auto& v : t.mesh.vertices) v -= rep.offset;
+    t.dem.crs_wkt.clear();  // local coordinates are in no reference system
+  }
+  double tex_res = o.texture_resolution_m;
+  if (tex_res == 0.0) tex_res = std::min(t.dem.dx, 0.01);
+  t.texture = make_texture(t.dem, tex_res, o.seed, progress);
+  if (report) *report = rep;
+  return t;
+}
+
+}  // namespace auvsurvey::terrain

@@ -1,0 +1,157 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <auvsurvey/core/error.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/terrain/grid.hpp>
+#include <auvsurvey/terrain/synthetic.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+using namespace auvsurvey;
+using namespace auvsurvey::terrain;
+
+namespace {
+
+SyntheticOptions small(SeafloorKind kind, double side = 6.0) {
+  SyntheticOptions o;
+  o.kind = kind;
+  o.width_m = side;
+  o.length_m = side;
+  o.resolution_m = 0.04;
+  o.mesh_resolution_m = 0.1;
+  o.texture_resolution_m = 0.05;
+  o.seed = 7;
+  return o;
+}
+
+}  // namespace
+
+TEST(Synthetic, SameSeedSameBytesOtherSeedOtherSurface) {
+  const auto dir = std::filesystem::temp_directory_path() / ("auvsurvey-synth-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const SyntheticOptions o = small(SeafloorKind::uneven);
+  save_terrain((dir / "a").string(), make_synthetic_terrain(o));
+  save_terrain((dir / "b").string(), make_synthetic_terrain(o));
+  for (const char* ext : {".ply", ".tif", ".png"})
+    EXPECT_EQ(io::read_file((dir / "a").string() + ext), io::read_file((dir / "b").string() + ext)) << ext;
+  SyntheticOptions other = o;
+  other.seed = 8;
+  save_terrain((dir / "c").string(), make_synthetic_terrain(other));
+  for (const char* ext : {".tif", ".png"})
+    EXPECT_NE(io::read_file((dir / "a").string() + ext), io::read_file((dir / "c").string() + ext)) << ext;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Synthetic, DemMeshAndTextureSampleOneSurface) {
+  SyntheticOptions o = small(SeafloorKind::even, 4.0);
+  o.x_min = 100.0;
+  o.y_min = -50.0;
+  const Terrain t = make_synthetic_terrain(o);
+  const SyntheticSurface s(o);
+  EXPECT_EQ(t.dem.cols, 100u);
+  EXPECT_EQ(t.dem.rows, 100u);
+  EXPECT_DOUBLE_EQ(t.x_min(), 100.0);
+  EXPECT_DOUBLE_EQ(t.y_min(), -50.0);
+  EXPECT_DOUBLE_EQ(t.x_max(), 104.0);
+  for (std::size_t i : {0u, 517u, 9999u}) {
+    const std::size_t r = i / t.dem.cols, c = i % t.dem.cols;
+    EXPECT_EQ(t.dem.bands[0][i], static_cast<float>(s.height(t.dem.x_of(c), t.dem.y_of(r))));
+  }
+  ASSERT_EQ(t.mesh.vertices.size(), 40u * 40u);
+  EXPECT_EQ(t.mesh.faces.size(), 2u * 39u * 39u);
+  for (const auto& v : t.mesh.vertices) ASSERT_EQ(v.z(), s.height(v.x(), v.y()));
+  // The mesh lies on the DEM's surface to within what 4 cm cells can resolve.
+  double worst = 0.0;
+  for (const auto& v : t.mesh.vertices) worst = std::max(worst, std::abs(t.height_at(v.x(), v.y()) - v.z()));
+  EXPECT_LT(worst, 0.1);
+  EXPECT_EQ(t.texture.width, 80u);
+  const Eigen::Vector3d a = s.albedo(100.0 + 0.025, -50.0 + 4.0 - 0.025);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(t.texture.rgb[k], static_cast<std::uint8_t>(std::lround(a[k] * 255.0)));
+  // Not a flat colour: the texture has contrast at every scale.
+  double lo = 1, hi = 0;
+  for (std::uint8_t v : t.texture.rgb) lo = std::min(lo, v / 255.0), hi = std::max(hi, v / 255.0);
+  EXPECT_GT(hi - lo, 0.3);
+}
+
+TEST(Synthetic, FlatKindAndZeroRoughness) {
+  const Terrain flat = make_synthetic_terrain(small(SeafloorKind::flat));
+  for (float z : flat.dem.bands[0]) ASSERT_EQ(z, 0.0f);
+  const Summary s = summarise(dem_rugosity(flat.dem, 1.0).bands[0]);
+  EXPECT_EQ(s.count, 36u);
+  EXPECT_NEAR(s.min, 1.0, 1e-9);
+  EXPECT_NEAR(s.max, 1.0, 1e-9);
+  SyntheticOptions sand = small(SeafloorKind::even);
+  sand.roughness = 0.0;
+  const Summary r = summarise(dem_rugosity(make_synthetic_terrain(sand).dem, 1.0).bands[0]);
+  EXPECT_GT(r.min, 1.0);
+  EXPECT_LT(r.max, 1.03);  // ripples only
+}
+
+TEST(Synthetic, UnevenHasRoughReefAndSmoothSandThatSonarStillRanks) {
+  SyntheticOptions o = small(SeafloorKind::uneven, 40.0);
+  o.seed = 1;
+  const Terrain t = make_synthetic_terrain(o);
+  const SyntheticSurface s(o);
+  const io::Raster rug = dem_rugosity(t.dem, 1.0);
+  std::vector<float> reef, sand;
+  for (std::size_t r = 0; r < rug.rows; ++r)
+    for (std::size_t c = 0; c < rug.cols; ++c) {
+      const double w = s.reef_weight(rug.x_of(c), rug.y_of(r));
+      if (w > 0.5) reef.push_back(rug.bands[0][r * rug.cols + c]);
+      if (w == 0.0) sand.push_back(rug.bands[0][r * rug.cols + c]);
+    }
+  ASSERT_GT(reef.size(), 50u);
+  ASSERT_GT(sand.size(), 200u);
+  const Summary rs = summarise(reef), ss = summarise(sand);
+  EXPECT_GT(rs.median, 1.3);
+  EXPECT_LT(ss.max, 1.05);
+  EXPECT_GT(rs.p05, ss.p95);
+  // A 0.5 m sonar footprint smooths the relief away but keeps the ranking.
+  const io::Raster coarse = dem_rugosity(smooth_dem(t.dem, 0.5), 1.0);
+  const Summary cs = summarise(coarse.bands[0]);
+  EXPECT_LT(cs.p95, summarise(rug.bands[0]).p95);
+  std::vector<float> reef_fine, reef_coarse, sand_coarse, reef_all;
+  for (std::size_t r = 0; r < rug.rows; ++r)
+    for (std::size_t c = 0; c < rug.cols; ++c) {
+      const double w = s.reef_weight(rug.x_of(c), rug.y_of(r));
+      if (w > 0.2) {
+        reef_fine.push_back(rug.bands[0][r * rug.cols + c]);
+        reef_coarse.push_back(coarse.bands[0][r * rug.cols + c]);
+      }
+      if (w == 0.0) sand_coarse.push_back(coarse.bands[0][r * rug.cols + c]);
+    }
+  const Summary rc = summarise(reef_coarse), sc = summarise(sand_coarse);
+  std::printf("fine reef %.3f..%.3f median %.3f, sand %.3f..%.3f; smoothed reef %.3f..%.3f median %.3f, sand %.3f..%.3f; "
+              "rank correlation all %.3f, reef %.3f\n",
+              rs.min, rs.max, rs.median, ss.min, ss.max, rc.min, rc.max, rc.median, sc.min, sc.max,
+              rank_correlation(rug.bands[0], coarse.bands[0]), rank_correlation(reef_fine, reef_coarse));
+  EXPECT_GT(rc.p05, sc.p95);
+  EXPECT_GT(rank_correlation(reef_fine, reef_coarse), 0.6);
+}
+
+TEST(Synthetic, EvenIsRoughEverywhere) {
+  const Terrain t = make_synthetic_terrain(small(SeafloorKind::even, 12.0));
+  const Summary s = summarise(dem_rugosity(t.dem, 1.0).bands[0]);
+  EXPECT_GT(s.min, 1.2);
+  EXPECT_LT(s.max / s.min, 1.6);
+}
+
+TEST(Synthetic, BadOptionsAreUsageErrors) {
+  auto bad = [](auto change) {
+    SyntheticOptions o;
+    change(o);
+    return o;
+  };
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.width_m = -1; }).validate(), UsageError);
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.length_m = NAN; }).validate(), UsageError);
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.resolution_m = 0; }).validate(), UsageError);
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.resolution_m = 0.001; }).validate(), UsageError);  // 3.75e9 cells
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.mesh_resolution_m = 0.002; }).validate(), UsageError);
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.width_m = 0.01; }).validate(), UsageError);
+  EXPECT_THROW(bad([](SyntheticOptions& o) { o.roughness = -1; }).validate(), UsageError);
+  EXPECT_THROW(parse_seafloor_kind("bumpy"), UsageError);
+  EXPECT_NO_THROW(SyntheticOptions().validate());
+}

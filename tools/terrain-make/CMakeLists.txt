@@ -1,0 +1,1 @@
+auvsurvey_add_tool(terrain-make auvsurvey_terrain)

@@ -1,0 +1,118 @@
+// terrain-make: synthetic seafloor, or a real DEM or mesh, as a terrain (mesh + DEM + texture).
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/csv.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/terrain/grid.hpp>
+#include <auvsurvey/terrain/import.hpp>
+#include <auvsurvey/terrain/synthetic.hpp>
+
+#include <chrono>
+#include <cstdio>
+
+using namespace auvsurvey;
+
+namespace {
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool("terrain-make",
+                 "Make a synthetic seafloor, or import a DEM (any GDAL raster) or a mesh (PLY/OBJ/OFF), as a "
+                 "terrain: STEM.ply mesh, STEM.tif DEM and STEM.png texture.");
+  CLI::App& app = tool.app();
+
+  std::string input, output, kind = "uneven", rugosity_out;
+  std::vector<double> size, origin, crop;
+  terrain::SyntheticOptions synthetic;
+  terrain::ImportOptions import;
+  double resolution = 0.0, mesh_resolution = 0.0, texture_resolution = 0.0, window = 1.0;
+  std::uint64_t seed = 1;
+  app.add_option("input", input, "DEM (any GDAL raster) or mesh (.ply/.obj/.off) to import; none: synthetic");
+  app.add_option("-o,--output", output, "Output stem: writes STEM.ply, STEM.tif and STEM.png")->required();
+  app.add_option("-k,--kind", kind, "Synthetic seafloor: uneven (reef patches on sand), even (evenly rough) or flat")
+      ->check(CLI::IsMember({"uneven", "even", "flat"}))
+      ->capture_default_str();
+  cli::add_vector_option(app, "--size", size, 2, "Synthetic extent WIDTH,LENGTH in metres along x and y (default 50,75)");
+  cli::add_vector_option(app, "--origin", origin, 2, "South-west corner X,Y of a synthetic terrain (default 0,0)");
+  app.add_option("-r,--resolution", resolution,
+                 "DEM cell in metres (synthetic default 0.02; mesh import default: its median edge)");
+  app.add_option("--mesh-resolution", mesh_resolution,
+                 "Mesh vertex spacing in metres (synthetic default 0.05; DEM import default: the DEM's cells)");
+  app.add_option("--texture-resolution", texture_resolution,
+                 "Texture pixel in metres (synthetic default 0.01; import default: the DEM cell, at most 0.01)");
+  app.add_option("--roughness", synthetic.roughness, "Scale of the synthetic reef relief (0: sand only)")
+      ->capture_default_str();
+  app.add_option("--seed", seed, "Random seed of the synthetic surface and of every texture")->capture_default_str();
+  cli::add_vector_option(app, "--crop", crop, 4, "Import only XMIN,YMIN,XMAX,YMAX of the input, in its coordinates");
+  app.add_flag("--recentre", import.recentre,
+               "Move an import so its extent is centred on x = y = 0 and its median height is z = 0");
+  app.add_flag("--depth-positive-down", import.depth_positive_down, "The input holds depths (positive down): negate them");
+  app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")->capture_default_str();
+  app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
+
+  return tool.run(argc, argv, [&] {
+    if (output == "-") throw UsageError("a terrain is three files: give --output a stem, not '-'");
+    const std::string stem = output;
+    for (const char* ext : {".ply", ".tif", ".png"})
+      if (!input.empty()) io::refuse_output_over_input(stem + ext, input);
+    const auto start = std::chrono::steady_clock::now();
+    terrain::Terrain t;
+    if (input.empty()) {
+      if (!crop.empty() || import.recentre || import.depth_positive_down)
+        throw UsageError("--crop, --recentre and --depth-positive-down apply to an imported input");
+      synthetic.kind = terrain::parse_seafloor_kind(kind);
+      if (!size.empty()) {
+        synthetic.width_m = size[0];
+        synthetic.length_m = size[1];
+      }
+      if (!origin.empty()) {
+        synthetic.x_min = origin[0];
+        synthetic.y_min = origin[1];
+      }
+      if (app.count("--resolution")) synthetic.resolution_m = resolution;
+      if (app.count("--mesh-resolution")) synthetic.mesh_resolution_m = mesh_resolution;
+      if (app.count("--texture-resolution")) synthetic.texture_resolution_m = texture_resolution;
+      synthetic.seed = seed;
+      t = terrain::make_synthetic_terrain(synthetic, tool.progress());
+    } else {
+      if (app.count("--kind") || !size.empty() || !origin.empty() || app.count("--roughness"))
+        throw UsageError("--kind, --size, --origin and --roughness describe a synthetic terrain, not an import");
+      for (auto [given, v] : {std::pair{app.count("--resolution"), resolution},
+                              {app.count("--mesh-resolution"), mesh_resolution},
+                              {app.count("--texture-resolution"), texture_resolution}})
+        if (given && !(v > 0.0)) throw UsageError("resolutions must be positive");
+      import.resolution_m = resolution;
+      import.mesh_resolution_m = mesh_resolution;
+      import.texture_resolution_m = texture_resolution;
+      import.seed = seed;
+      if (!crop.empty()) import.crop = std::array<double, 4>{crop[0], crop[1], crop[2], crop[3]};
+      terrain::ImportReport report;
+      t = terrain::import_terrain(input, import, &report, tool.progress());
+      if (report.negated) tool.note("depths are positive down: negated to heights (z up)");
+      if (import.recentre)
+        tool.note("recentred: subtracted x " + io::format_double(report.offset.x()) + ", y " +
+                  io::format_double(report.offset.y()) + ", z " + io::format_double(report.offset.z()));
+      tool.note(std::string("imported ") + (report.from_mesh ? "a mesh, rasterised" : "a DEM") + ": " +
+                std::to_string(report.valid_cells) + " of " + std::to_string(t.dem.cols * t.dem.rows) +
+                " cells have a height");
+    }
+    terrain::save_terrain(stem, t);
+    io::Raster rugosity = terrain::dem_rugosity(t.dem, window);
+    if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, rugosity);
+    const terrain::Summary s = terrain::summarise(rugosity.bands[0]);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
+              io::format_double(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
+              std::to_string(t.mesh.faces.size()) + " triangles, texture " + std::to_string(t.texture.width) + " x " +
+              std::to_string(t.texture.height) + "; " + fixed(seconds, 1) + " s");
+    tool.note("rugosity in " + io::format_double(window) + " m windows (" + std::to_string(s.count) +
+              "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
+              fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
+  });
+}
