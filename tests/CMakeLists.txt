@@ -52,3 +52,9 @@ endif()
 # Regenerates the PCD fixtures in tests/data (see tests/data/README.md).
 add_executable(make_fixtures tools/make_fixtures.cpp)
 target_link_libraries(make_fixtures PRIVATE auvsurvey_pcl)
+
+# cmake --install gives tools, man pages, headers, libraries and a package
+# config that another project finds with find_package(auvsurvey).
+add_test(NAME install/find-package COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh
+         ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install/find-package PROPERTIES TIMEOUT 600)
