@@ -243,33 +243,37 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   result.points_before_voxel = points.size();
 
   io::PointCloud& cloud = result.cloud;
+  cloud.points = std::move(points);
+  cloud.rgb = std::move(colors);
   cloud.viewpoint_position = camera_pose.position;
   cloud.viewpoint_orientation = camera_pose.orientation;
   cloud.has_viewpoint = true;
-  if (options.voxel <= 0.0 || points.empty()) {
-    cloud.points = std::move(points);
-    cloud.rgb = std::move(colors);
-    return result;
-  }
-  // VoxelGrid works in float: recentre on a world-grid corner near the camera
-  // so voxels stay aligned with the map's and georeferenced clouds keep
-  // their precision.
-  const Eigen::Vector3d anchor = (camera_pose.position / options.voxel).array().floor().matrix() * options.voxel;
-  Eigen::Vector3d lo = points.front(), hi = points.front();
-  for (const auto& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-  const Eigen::Vector3d cells = ((hi - lo) / options.voxel).array().floor() + 1.0;
+  if (options.voxel > 0.0) cloud = voxel_downsample(cloud, options.voxel, name);
+  return result;
+}
+
+io::PointCloud voxel_downsample(const io::PointCloud& cloud, double voxel, const std::string& name) {
+  if (!(voxel > 0.0) || !std::isfinite(voxel)) throw UsageError("voxel size must be positive");
+  if (cloud.points.empty()) return cloud;
+  const bool color = cloud.rgb.size() == cloud.points.size();
+  const Eigen::Vector3d anchor = (cloud.viewpoint_position / voxel).array().floor().matrix() * voxel;
+  Eigen::Vector3d lo = cloud.points.front(), hi = cloud.points.front();
+  for (const auto& p : cloud.points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const Eigen::Vector3d cells = ((hi - lo) / voxel).array().floor() + 1.0;
+  // VoxelGrid indexes voxels with a 32-bit integer and silently returns its
+  // input when they overflow it.
   if (cells.x() * cells.y() * cells.z() > static_cast<double>(std::numeric_limits<std::int32_t>::max()))
-    throw Error(name, "the cloud spans too many voxels of " + std::to_string(options.voxel) +
+    throw Error(name, "the cloud spans too many voxels of " + std::to_string(voxel) +
                           " m for downsampling; limit it with a maximum range");
   pcl::PointCloud<pcl::PointXYZRGB>::Ptr in(new pcl::PointCloud<pcl::PointXYZRGB>);
-  in->points.resize(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3d local = points[i] - anchor;
+  in->points.resize(cloud.points.size());
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    const Eigen::Vector3d local = cloud.points[i] - anchor;
     auto& q = in->points[i];
     q.x = static_cast<float>(local.x());
     q.y = static_cast<float>(local.y());
     q.z = static_cast<float>(local.z());
-    const std::uint32_t c = colors.empty() ? 0u : colors[i];
+    const std::uint32_t c = color ? cloud.rgb[i] : 0u;
     q.r = (c >> 16) & 0xFF;
     q.g = (c >> 8) & 0xFF;
     q.b = c & 0xFF;
@@ -279,14 +283,18 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   pcl::PointCloud<pcl::PointXYZRGB> out;
   pcl::VoxelGrid<pcl::PointXYZRGB> grid;
   grid.setInputCloud(in);
-  const float leaf = static_cast<float>(options.voxel);
+  const float leaf = static_cast<float>(voxel);
   grid.setLeafSize(leaf, leaf, leaf);
-  grid.setDownsampleAllData(options.color);
+  grid.setDownsampleAllData(color);
   grid.filter(out);
-  cloud.points.reserve(out.size());
+  io::PointCloud result;
+  result.viewpoint_position = cloud.viewpoint_position;
+  result.viewpoint_orientation = cloud.viewpoint_orientation;
+  result.has_viewpoint = cloud.has_viewpoint;
+  result.points.reserve(out.size());
   for (const auto& q : out.points) {
-    cloud.points.push_back(anchor + Eigen::Vector3d(q.x, q.y, q.z));
-    if (options.color) cloud.rgb.push_back((std::uint32_t(q.r) << 16) | (std::uint32_t(q.g) << 8) | q.b);
+    result.points.push_back(anchor + Eigen::Vector3d(q.x, q.y, q.z));
+    if (color) result.rgb.push_back((std::uint32_t(q.r) << 16) | (std::uint32_t(q.g) << 8) | q.b);
   }
   return result;
 }

@@ -28,6 +28,22 @@ std::uint32_t pack(const Eigen::Vector3d& rgb) {
   return (c(rgb.x()) << 16) | (c(rgb.y()) << 8) | c(rgb.z());
 }
 
+// The mesh's facets would shade as visible flat triangles; where the hit lies
+// on the DEM surface, the DEM's smooth (central-difference) normal is used.
+Eigen::Vector3d shading_normal(const terrain::Terrain& terrain, const Hit& hit) {
+  const double step = terrain.dem.dx > 0.0 ? terrain.dem.dx : 0.0;
+  if (step <= 0.0) return hit.normal;
+  const double x = hit.point.x(), y = hit.point.y();
+  const double z = terrain.height_at(x, y);
+  if (!std::isfinite(z) || std::abs(z - hit.point.z()) > 2.0 * step) return hit.normal;
+  const double zx0 = terrain.height_at(x - step, y), zx1 = terrain.height_at(x + step, y);
+  const double zy0 = terrain.height_at(x, y - step), zy1 = terrain.height_at(x, y + step);
+  if (!std::isfinite(zx0 + zx1 + zy0 + zy1)) return hit.normal;
+  Eigen::Vector3d n(-(zx1 - zx0) / (2.0 * step), -(zy1 - zy0) / (2.0 * step), 1.0);
+  n.normalize();
+  return n.dot(hit.normal) < 0.0 ? Eigen::Vector3d(-n) : n;
+}
+
 }  // namespace
 
 void CameraSimOptions::validate() const {
@@ -80,7 +96,7 @@ RenderedPair CameraSimulator::render(const Pose& left_camera, std::size_t view) 
         ++out.hits;
         const Eigen::Vector3d to_light = light - hit->point;
         const double light_distance = to_light.norm();
-        const double lambert = std::max(0.0, hit->normal.dot(to_light) / light_distance);
+        const double lambert = std::max(0.0, shading_normal(terrain_, *hit).dot(to_light) / light_distance);
         const Eigen::Vector3d albedo = terrain_.albedo_at(hit->point.x(), hit->point.y());
         radiance = albedo * (lambert * gain / (light_distance * light_distance) *
                              std::exp(-c * (light_distance + hit->distance)));

@@ -71,6 +71,11 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
                              const Pose& camera_pose, const MatcherOptions& matcher, const CloudOptions& options,
                              const std::string& name);
 
+// PCL VoxelGrid on the world grid of edge `voxel` (one centroid, with the
+// mean colour, per occupied voxel); VIEWPOINT kept. Coordinates are recentred
+// on a grid corner near the viewpoint first, since VoxelGrid works in float.
+io::PointCloud voxel_downsample(const io::PointCloud& cloud, double voxel, const std::string& name);
+
 // One row of a stereo pair table (auvsurvey-formats(5)): left_image,
 // right_image and the pose columns. Relative image names are taken relative
 // to the table's folder.

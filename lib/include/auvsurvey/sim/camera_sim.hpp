@@ -35,7 +35,9 @@ struct CameraSimOptions {
 
 struct FastCloudOptions {
   int pixel_step = 2;          // every n-th pixel along rows and columns
-  double disparity_sigma = 0.5;  // pixels; depth sigma = z^2 / (f b) * this
+  // Pixels; depth sigma = z^2 / (f b) * this. 0.25 px matches the rendered +
+  // SGBM chain (cam-sim | stereo2cloud) on synthetic reef at 3 m.
+  double disparity_sigma = 0.25;
   double min_range = 0.2;
   double max_range = 10.0;
   bool require_right_view = true;  // drop points the right camera cannot see
