@@ -1,11 +1,33 @@
+#include <cmath>
+
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/raster.hpp"
 #include "auvsurvey/metrics/grid.hpp"
 
 namespace auvsurvey::metrics {
 
-// GeoTIFF output goes through io::write_geotiff once io/raster lands.
-void write_grid_geotiff(const std::string& path, const Grid&) {
-  throw UsageError("GeoTIFF output ('" + path + "') is not available in this build yet; write .csv or .png");
+// One float32 band a layer, named after it; rows north to south as GeoTIFF
+// has them; categories as their codes (auvsurvey-formats(5)).
+void write_grid_geotiff(const std::string& path, const Grid& grid) {
+  const Lattice& g = grid.lattice;
+  io::Raster raster;
+  raster.cols = g.nx;
+  raster.rows = g.ny;
+  raster.x_min = g.x_min;
+  raster.y_max = g.y_min + static_cast<double>(g.ny) * g.cell;
+  raster.dx = raster.dy = g.cell;
+  // GDAL reads "EPSG:n" as well as WKT.
+  raster.crs_wkt = grid.crs;
+  for (const auto& layer : grid.layers) {
+    raster.band_names.push_back(layer.name);
+    std::vector<float> band(g.size());
+    for (std::size_t row = 0; row < g.ny; ++row) {
+      const std::size_t j = g.ny - 1 - row;
+      for (std::size_t i = 0; i < g.nx; ++i) band[row * g.nx + i] = static_cast<float>(layer.values[j * g.nx + i]);
+    }
+    raster.bands.push_back(std::move(band));
+  }
+  io::write_geotiff(path, raster);
 }
 
 }  // namespace auvsurvey::metrics

@@ -15,7 +15,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const double kLn2 = std::log(2.0);
 
-std::string metres(double v) { return std::to_string(v) + " m"; }
+std::string metres(double v) { return io::format_double(v) + " m"; }
 
 }  // namespace
 
@@ -80,7 +80,10 @@ std::optional<double> local_surface_z(const map::OccupancyMap& map, double x, do
   std::optional<double> top;
   for (const auto& c : columns.cells)
     if (!std::isnan(c.top_occupied_z) && (!top || c.top_occupied_z > *top)) top = c.top_occupied_z;
-  return top;
+  if (!top) return top;
+  // Back onto the voxel lattice: OctoMap's centres are floats.
+  const double res = map.resolution(), z0 = map.frame().origin.z();
+  return z0 + (std::round((*top - z0) / res - 0.5) + 0.5) * res;
 }
 
 std::vector<ViewGain> view_gains(const map::OccupancyMap& map, const std::vector<ViewPoint>& views,
@@ -90,8 +93,8 @@ std::vector<ViewGain> view_gains(const map::OccupancyMap& map, const std::vector
   std::vector<ViewGain> gains(views.size());
   for (const auto& v : views)
     if (!map.addressable(v.position))
-      throw Error("camera position " + std::to_string(v.position.x()) + "," + std::to_string(v.position.y()) + "," +
-                  std::to_string(v.position.z()) + " lies outside the map's addressable cube");
+      throw Error("camera position " + io::format_double(v.position.x()) + "," + io::format_double(v.position.y()) + "," +
+                  io::format_double(v.position.z()) + " lies outside the map's addressable cube");
   // Each view is computed whole by one thread, so sums (and so the output)
   // do not depend on the thread count.
   std::atomic<std::size_t> next{0}, done{0};

@@ -1,10 +1,13 @@
 #include "auvsurvey/metrics/rugosity.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
 
 namespace auvsurvey::metrics {
 namespace {
@@ -130,10 +133,10 @@ Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requeste
   if (!a.min.allFinite() || !a.max.allFinite() || (a.max.array() <= a.min.array()).any())
     throw UsageError("area must have finite corners with xmin < xmax and ymin < ymax");
   if (a.max.x() <= bmin.x() || a.min.x() >= bmax.x() || a.max.y() <= bmin.y() || a.min.y() >= bmax.y())
-    throw Error("area " + std::to_string(a.min.x()) + "," + std::to_string(a.min.y()) + "," +
-                std::to_string(a.max.x()) + "," + std::to_string(a.max.y()) +
-                " lies outside the map, whose XY bounds are " + std::to_string(bmin.x()) + "," +
-                std::to_string(bmin.y()) + "," + std::to_string(bmax.x()) + "," + std::to_string(bmax.y()));
+    throw Error("area " + io::format_double(a.min.x()) + "," + io::format_double(a.min.y()) + "," +
+                io::format_double(a.max.x()) + "," + io::format_double(a.max.y()) +
+                " lies outside the map, whose XY bounds are " + io::format_double(bmin.x()) + "," +
+                io::format_double(bmin.y()) + "," + io::format_double(bmax.x()) + "," + io::format_double(bmax.y()));
   return a;
 }
 
@@ -158,7 +161,13 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
   const Eigen::Vector2d cmax =
       Eigen::Vector2d(g.x_min + g.nx * g.cell, g.y_min + g.ny * g.cell).array() + margin;
   report_progress(progress, "reading columns", 0, g.ny);
-  const map::ColumnGrid columns = map.columns(cmin, cmax, options.max_cells);
+  map::ColumnGrid columns = map.columns(cmin, cmax, options.max_cells);
+  // OctoMap hands out voxel centres in float; put them back on the lattice
+  // (local z = (k + 0.5) res) so heights, and the rugosity of flat ground, are exact.
+  const double z0 = map.frame().origin.z();
+  for (auto& c : columns.cells)
+    if (!std::isnan(c.top_occupied_z))
+      c.top_occupied_z = z0 + (std::round((c.top_occupied_z - z0) / res - 0.5) + 0.5) * res;
   const SummedArea rugosity(column_rugosity(columns), columns.nx, columns.ny);
 
   grid.layers.reserve(5);  // the references below must survive the later add_layer calls

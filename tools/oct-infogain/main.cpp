@@ -1,0 +1,93 @@
+// oct-infogain: the paper's information gain of downward camera views, as a
+// 2D map over a grid or for each pose of a table.
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/metrics/infogain.hpp>
+#include <auvsurvey/metrics/rugosity.hpp>
+
+#include <cmath>
+
+using namespace auvsurvey;
+
+int main(int argc, char** argv) {
+  cli::Tool tool("oct-infogain", "Information gain (nats) of downward camera views over an occupancy map.");
+  CLI::App& app = tool.app();
+
+  std::string input, output, poses, layer = "gain_nats";
+  std::vector<double> area;
+  double step = 1.0, hfov_deg = 60.0, yaw_deg = 0.0;
+  metrics::InfoGainOptions options;
+  app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
+  app.add_option("-o,--output", output,
+                 "Output: a grid (.csv, .tif or .png by extension) or, with --poses, a CSV table; '-' for CSV on stdout")
+      ->required();
+  app.add_option("--poses", poses, "Pose or path table (CSV, '-': stdin): the gain of each row instead of a grid");
+  cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
+  app.add_option("-s,--grid-step", step, "Grid cell edge (distance between views), metres")->capture_default_str();
+  app.add_option("-a,--altitude", options.altitude, "Camera altitude above the local top surface, metres")
+      ->capture_default_str();
+  app.add_option("--surface-radius", options.surface_radius,
+                 "The local top surface is the highest within this many metres (a square)")
+      ->capture_default_str();
+  app.add_option("--yaw", yaw_deg, "Heading of grid views, degrees counter-clockwise from east")->capture_default_str();
+  app.add_option("--width", options.camera.width, "Camera image width, pixels")->capture_default_str();
+  app.add_option("--height", options.camera.height, "Camera image height, pixels")->capture_default_str();
+  app.add_option("--hfov", hfov_deg, "Camera horizontal field of view, degrees")->capture_default_str();
+  app.add_option("--stride", options.stride, "Cast a ray every STRIDE pixels in each direction (2: half resolution)")
+      ->capture_default_str();
+  app.add_option("--max-range", options.max_range, "Rays longer than this meet nothing, metres")->capture_default_str();
+  app.add_option("-j,--threads", options.threads, "Worker threads (the output does not depend on them)")
+      ->capture_default_str();
+  app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
+
+  return tool.run(argc, argv, [&] {
+    io::refuse_output_over_input(output, input);
+    if (!poses.empty()) io::refuse_output_over_input(output, poses);
+    if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
+    if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
+    options.camera = sensors::CameraModel::from_fov(options.camera.width, options.camera.height,
+                                                    hfov_deg * M_PI / 180.0, options.camera.baseline);
+    options.yaw = yaw_deg * M_PI / 180.0;
+    options.validate();
+    if (!poses.empty() && (!area.empty() || app.count("--grid-step") || app.count("--layer")))
+      throw UsageError("--area, --grid-step and --layer make a grid; they cannot be used with --poses");
+    if (poses.empty()) metrics::grid_format_for(output);
+    else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
+
+    const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+    if (occupancy.empty()) throw Error(input, "the map is empty: it knows no voxel");
+    auto in_map = [&](const std::function<void()>& body) {
+      try {
+        body();
+      } catch (const Error& e) {
+        if (!e.file().empty()) throw;
+        throw Error(input, e.message());
+      }
+    };
+    if (!poses.empty()) {
+      const io::CsvTable table = io::CsvTable::read(poses);
+      std::vector<metrics::ViewPoint> views;
+      std::vector<metrics::ViewGain> gains;
+      views = metrics::views_from_table(occupancy, table, options, app.count("--altitude") > 0);
+      in_map([&] { gains = metrics::view_gains(occupancy, views, options, tool.progress()); });
+      io::AtomicOutput out(output);
+      metrics::write_view_gains_csv(out.stream(), table, views, gains);
+      out.commit();
+      tool.note("gain of " + std::to_string(views.size()) + " views");
+      return;
+    }
+    metrics::Grid grid;
+    in_map([&] {
+      const metrics::Area a = metrics::grid_area(
+          occupancy, area.empty() ? std::nullopt
+                                  : std::optional<metrics::Area>(metrics::Area{{area[0], area[1]}, {area[2], area[3]}}));
+      grid = metrics::infogain_grid(occupancy, a, step, options, tool.progress());
+    });
+    metrics::PngOptions png;
+    png.layer = layer;
+    if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);
+    metrics::write_grid(output, grid, png);
+    tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " views, " +
+              std::to_string(metrics::view_rays(options.camera, options.stride).size()) + " rays each");
+  });
+}

@@ -1,0 +1,60 @@
+// oct-rugosity: the 2D occupancy grid, column states, top-surface height and
+// the paper's fast rugosity of a map, as CSV, GeoTIFF or PNG.
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/metrics/rugosity.hpp>
+
+using namespace auvsurvey;
+
+int main(int argc, char** argv) {
+  cli::Tool tool("oct-rugosity",
+                 "2D occupancy, observed state, top-surface height and fast rugosity of an occupancy map.");
+  CLI::App& app = tool.app();
+
+  std::string input, output, layer = "rugosity";
+  std::vector<double> area;
+  double resolution = 0.0, window = 1.0;
+  int window_cells = 0;
+  metrics::RugosityOptions options;
+  app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
+  app.add_option("-o,--output", output, "Grid to write: .csv, .tif or .png by extension, '-' for CSV on stdout")
+      ->required();
+  app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)");
+  cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
+  auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")->capture_default_str();
+  app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")
+      ->excludes(window_opt);
+  app.add_option("--observed-p", options.observed.observed_p,
+                 "Top-surface probability at or above which a column can be observed")
+      ->capture_default_str();
+  app.add_option("--free-p", options.observed.free_p, "Probability below which a voxel above the surface is known free")
+      ->capture_default_str();
+  app.add_option("--clearance", options.observed.clearance_m,
+                 "Metres of known free water above the surface an observed column needs")
+      ->capture_default_str();
+  app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n")
+      ->capture_default_str();
+
+  return tool.run(argc, argv, [&] {
+    io::refuse_output_over_input(output, input);
+    metrics::grid_format_for(output);  // a bad output name fails before any work
+    const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+    if (app.count("--resolution")) options.cell = resolution;
+    if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
+    if (window_cells < 0) throw UsageError("--window-cells must be positive");
+    options.window_m = window_cells > 0 ? window_cells * occupancy.resolution() : window;
+    metrics::Grid grid;
+    try {
+      grid = metrics::rugosity_grid(occupancy, options, tool.progress());
+    } catch (const Error& e) {
+      if (!e.file().empty()) throw;
+      throw Error(input, e.message());
+    }
+    metrics::PngOptions png;
+    png.layer = layer;
+    if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);  // names a layer
+    metrics::write_grid(output, grid, png);
+    tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " cells of " +
+              std::to_string(grid.lattice.cell) + " m");
+  });
+}
