@@ -7,6 +7,8 @@
 #include <auvsurvey/terrain/synthetic.hpp>
 
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <cstdio>
 
 using namespace auvsurvey;
@@ -102,15 +104,25 @@ int main(int argc, char** argv) {
                 std::to_string(report.valid_cells) + " of " + std::to_string(t.dem.cols * t.dem.rows) +
                 " cells have a height");
     }
+    if (!(window > 0.0) || !std::isfinite(window)) throw UsageError("--rugosity-window must be a positive number");
+    // A terrain smaller than one window (a single coral head) gets no summary, unless a grid was asked for.
+    const bool fits = t.x_max() - t.x_min() >= window && t.y_max() - t.y_min() >= window;
+    if (!fits && !rugosity_out.empty())
+      throw UsageError("the terrain is smaller than one --rugosity-window of " + io::format_double(window) + " m");
+    std::optional<io::Raster> rugosity;
+    if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
     terrain::save_terrain(stem, t);
-    io::Raster rugosity = terrain::dem_rugosity(t.dem, window);
-    if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, rugosity);
-    const terrain::Summary s = terrain::summarise(rugosity.bands[0]);
+    if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, *rugosity);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
               io::format_double(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
               std::to_string(t.mesh.faces.size()) + " triangles, texture " + std::to_string(t.texture.width) + " x " +
               std::to_string(t.texture.height) + "; " + fixed(seconds, 1) + " s");
+    if (!rugosity) {
+      tool.note("the terrain is smaller than one " + io::format_double(window) + " m rugosity window: no summary");
+      return;
+    }
+    const terrain::Summary s = terrain::summarise(rugosity->bands[0]);
     tool.note("rugosity in " + io::format_double(window) + " m windows (" + std::to_string(s.count) +
               "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
               fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
