@@ -37,6 +37,9 @@ void check_header(const std::string& bytes, const std::string& name) {
   if (bytes.size() >= 8 && std::memcmp(bytes.data(), png_magic, 8) == 0) {
     if (bytes.size() < 33 || bytes.compare(12, 4, "IHDR") != 0) throw Error(name, "truncated PNG header");
     check_side(big_endian32(bytes, 16), big_endian32(bytes, 20), name);
+    // libpng prints its own complaint about a cut file before failing.
+    if (bytes.find("IEND", bytes.size() > 64 ? bytes.size() - 64 : 0) == std::string::npos)
+      throw Error(name, "truncated PNG (no IEND chunk at its end)");
     return;
   }
   if (bytes.size() >= 3 && std::uint8_t(bytes[0]) == 0xFF && std::uint8_t(bytes[1]) == 0xD8 &&
@@ -51,6 +54,9 @@ void check_header(const std::string& bytes, const std::string& name) {
       if (frame) {
         if (at + 9 > bytes.size()) break;
         check_side(big_endian16(bytes, at + 7), big_endian16(bytes, at + 5), name);
+        // libjpeg decodes a cut file with a warning and grey filler.
+        if (bytes.find("\xff\xd9", bytes.size() > 64 ? bytes.size() - 64 : 0) == std::string::npos)
+          throw Error(name, "truncated JPEG (no end-of-image marker)");
         return;
       }
       if (length < 2) throw Error(name, "corrupt JPEG segment");
