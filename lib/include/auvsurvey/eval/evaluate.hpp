@@ -1,0 +1,86 @@
+#pragma once
+// The paper's evaluation of a survey (section IV): reconstruct the surface the
+// map (or a cloud) holds, align it onto the ground truth by ICP, and measure
+// the mesh error in both directions and the multi-scale rugosity error.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/eval/distance.hpp"
+#include "auvsurvey/eval/geometry.hpp"
+#include "auvsurvey/eval/reconstruct.hpp"
+#include "auvsurvey/eval/rugosity.hpp"
+#include "auvsurvey/io/mesh.hpp"
+
+namespace auvsurvey::eval {
+
+struct EvaluationOptions {
+  std::optional<Area> area;  // survey area; default: the ground truth's XY bounds
+  ReconstructionOptions reconstruction;
+  bool icp = true;
+  IcpOptions icp_options;
+  std::size_t samples = 200000;  // per direction
+  std::uint64_t seed = 1;
+  // Ground-truth samples count only where the survey put points (XY cells of
+  // the spacing holding an input point, grown by one cell).
+  bool observed_only = false;
+  std::vector<double> window_sizes = {0.5, 1.0, 2.0, 4.0};
+  double min_coverage = 0.95;
+  bool keep_samples = false;  // fill EvaluationResult::samples
+  bool keep_windows = false;  // fill EvaluationResult::windows
+};
+
+struct SampleDistance {
+  bool from_reconstruction = true;  // direction: reconstruction -> truth, or truth -> reconstruction
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  double distance = 0.0;
+};
+
+struct WindowPair {
+  WindowRugosity estimate, truth;
+};
+
+struct StageTimes {
+  double reconstruct_s = 0.0, icp_s = 0.0, distance_s = 0.0, rugosity_s = 0.0;
+};
+
+struct EvaluationResult {
+  std::string method;  // "poisson-pcl", "poisson-cgal", "heightfield" or "mesh" (a given mesh)
+  std::size_t input_points = 0;
+  Reconstruction reconstruction;  // mesh after ICP (world coordinates)
+  std::optional<IcpResult> icp;   // nullopt with icp off
+  DistanceStats to_truth;         // reconstruction samples -> ground truth
+  DistanceStats from_truth;       // ground-truth samples -> reconstruction
+  double hausdorff = 0.0;         // max of both maxima, metres
+  std::vector<RugosityComparison> rugosity;
+  std::vector<SampleDistance> samples;
+  std::vector<WindowPair> windows;
+  StageTimes times;  // wall clock; never written to the tables (they must be reproducible)
+};
+
+// `points` are world points of the surface (voxel centres or a cloud) already
+// restricted to the area; `spacing` as for reconstruct_surface.
+EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spacing, const io::TriangleMesh& truth,
+                          const EvaluationOptions& options, const ProgressFn& progress = {});
+
+// Evaluates a given mesh instead of a reconstruction (mesh against mesh).
+EvaluationResult evaluate_mesh(const io::TriangleMesh& estimate, const io::TriangleMesh& truth,
+                               const EvaluationOptions& options, const ProgressFn& progress = {});
+
+// The summary table (see auvsurvey-formats(5), "Evaluation tables").
+std::vector<std::string> summary_columns(const EvaluationOptions& options);
+void write_summary_csv(std::ostream& out, const EvaluationResult& result, const EvaluationOptions& options,
+                       bool header);
+void write_summary_json(std::ostream& out, const EvaluationResult& result, const EvaluationOptions& options);
+void write_distances_csv(std::ostream& out, const EvaluationResult& result);
+void write_windows_csv(std::ostream& out, const EvaluationResult& result);
+
+// "0p5" for 0.5, "2" for 2: a window size as it appears in column names.
+std::string size_label(double metres);
+
+}  // namespace auvsurvey::eval

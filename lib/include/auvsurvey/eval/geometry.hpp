@@ -1,0 +1,70 @@
+#pragma once
+// Inputs of the evaluation and the checks that keep degenerate data away from
+// PCL and CGAL: CGAL 5.5's Poisson crashes on one point or on collinear
+// points, PCL's ICP on an empty source. Every entry point of this stage
+// validates with these before a third-party library sees the data.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/io/mesh.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
+
+namespace auvsurvey::eval {
+
+// An axis-aligned XY rectangle, world metres.
+struct Area {
+  Eigen::Vector2d min = Eigen::Vector2d::Zero();
+  Eigen::Vector2d max = Eigen::Vector2d::Zero();
+  bool contains(double x, double y) const { return x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y(); }
+  double width() const { return max.x() - min.x(); }
+  double height() const { return max.y() - min.y(); }
+};
+
+// Throws UsageError unless min < max in both axes and all four are finite.
+void validate_area(const Area& area);
+
+// The XY bounding box of a mesh's vertices.
+Area xy_bounds(const io::TriangleMesh& mesh);
+
+// How a point set spans space, from the eigenvalues of its covariance.
+enum class PointSpread { empty, identical, collinear, coplanar, volumetric };
+// An axis counts as flat when the standard deviation along it is at most
+// `tolerance` metres plus 1e-9 of the largest one (rounding on flat data).
+PointSpread point_spread(const std::vector<Eigen::Vector3d>& points, double tolerance);
+const char* spread_name(PointSpread spread);
+
+// Throws Error (naming `what`) on a non-finite coordinate, or when the points
+// are fewer than `min_points` or spread less than `needed`.
+void validate_points(const std::vector<Eigen::Vector3d>& points, const std::string& what, std::size_t min_points,
+                     PointSpread needed, double tolerance);
+
+// Throws Error (naming `what`) when the mesh has no face, a face index out of
+// range, a non-finite vertex, or no area. Degenerate (zero-area) faces are
+// allowed in a mesh that also has real ones; they carry no samples.
+void validate_mesh(const io::TriangleMesh& mesh, const std::string& what);
+
+// A copy without zero-area faces and without vertices no face uses.
+io::TriangleMesh compact_mesh(const io::TriangleMesh& mesh);
+
+double triangle_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+double mesh_area(const io::TriangleMesh& mesh);
+
+// The centres of the map's occupied voxels whose XY lies in `area` (all when
+// nullopt), pruned leaves expanded into voxels of the map's resolution, in a
+// deterministic order. Throws Error past `max_points`.
+std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map, const std::optional<Area>& area,
+                                                    double occupied_probability = 0.5,
+                                                    std::size_t max_points = std::size_t{1} << 27);
+
+// The points whose XY lies in `area`.
+std::vector<Eigen::Vector3d> points_in_area(const std::vector<Eigen::Vector3d>& points, const Area& area);
+
+// The median distance from a point to its nearest neighbour (PCL kd-tree),
+// over at most `probe` points spread evenly through the set.
+double median_spacing(const std::vector<Eigen::Vector3d>& points, std::size_t probe = 2000);
+
+}  // namespace auvsurvey::eval

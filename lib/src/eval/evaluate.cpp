@@ -1,0 +1,311 @@
+#include "auvsurvey/eval/evaluate.hpp"
+
+#include <chrono>
+#include <optional>
+#include <cmath>
+#include <random>
+#include <unordered_set>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
+
+namespace auvsurvey::eval {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// XY cells that hold a point, grown by one cell, for --observed-only.
+class ObservedCells {
+ public:
+  ObservedCells(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2d& origin, double cell)
+      : origin_(origin), cell_(cell) {
+    for (const auto& p : points) {
+      const auto [i, j] = index(p);
+      for (long di = -1; di <= 1; ++di)
+        for (long dj = -1; dj <= 1; ++dj) cells_.insert(key(i + di, j + dj));
+    }
+  }
+  bool contains(const Eigen::Vector3d& p) const {
+    const auto [i, j] = index(p);
+    return cells_.count(key(i, j)) != 0;
+  }
+
+ private:
+  std::pair<long, long> index(const Eigen::Vector3d& p) const {
+    return {std::lround(std::floor((p.x() - origin_.x()) / cell_)), std::lround(std::floor((p.y() - origin_.y()) / cell_))};
+  }
+  static std::uint64_t key(long i, long j) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32) | static_cast<std::uint32_t>(j);
+  }
+  Eigen::Vector2d origin_;
+  double cell_;
+  std::unordered_set<std::uint64_t> cells_;
+};
+
+void validate_options(const EvaluationOptions& options) {
+  if (options.area) validate_area(*options.area);
+  if (options.samples < 3) throw UsageError("--samples must be at least 3");
+  if (options.window_sizes.empty()) throw UsageError("at least one window size is needed");
+  for (double s : options.window_sizes)
+    if (!(s > 0.0) || !std::isfinite(s)) throw UsageError("window sizes must be positive lengths");
+  if (!(options.min_coverage > 0.0) || options.min_coverage > 1.0)
+    throw UsageError("--min-coverage must be in (0, 1]");
+}
+
+// Everything after the reconstruction: ICP, distances, rugosity.
+void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& observed_points, double observed_cell,
+             const io::TriangleMesh& truth, const Area& area, const EvaluationOptions& options,
+             const ProgressFn& progress) {
+  std::mt19937_64 rng(options.seed);
+  auto start = std::chrono::steady_clock::now();
+  report_progress(progress, "sampling the ground truth", 0, 1);
+  std::vector<Eigen::Vector3d> truth_samples, truth_normals;
+  {
+    // Samples of the truth inside the area only: the truth may extend beyond
+    // what was surveyed.
+    std::vector<Eigen::Vector3d> normals;
+    const auto samples = sample_surface(truth, options.samples, rng, &normals);
+    std::optional<ObservedCells> observed;
+    if (options.observed_only) observed.emplace(observed_points, area.min, observed_cell);
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (area.contains(samples[i].x(), samples[i].y()) && (!observed || observed->contains(samples[i]))) {
+        truth_samples.push_back(samples[i]);
+        truth_normals.push_back(normals[i]);
+      }
+  }
+  if (truth_samples.size() < 3)
+    throw Error("truth", "fewer than 3 ground-truth samples fall inside the " +
+                             std::string(options.observed_only ? "observed " : "") + "area");
+
+  if (options.icp) {
+    report_progress(progress, "icp", 0, 1);
+    // Only the reconstruction inside the area: what lies outside has no truth to match.
+    std::vector<Eigen::Vector3d> source;
+    for (const auto& p : sample_surface(result.reconstruction.mesh, std::min(options.samples, options.icp_options.max_points), rng))
+      if (area.contains(p.x(), p.y())) source.push_back(p);
+    IcpResult icp = align_icp(source, truth_samples, options.icp_options, truth_normals);
+    result.reconstruction.mesh = transformed(result.reconstruction.mesh, icp.transform);
+    result.icp = icp;
+  }
+  result.times.icp_s = seconds_since(start);
+
+  start = std::chrono::steady_clock::now();
+  report_progress(progress, "distances", 0, 2);
+  const auto estimate_samples = sample_surface(result.reconstruction.mesh, options.samples, rng);
+  const std::vector<double> to_truth = SurfaceDistance(truth).distances(estimate_samples);
+  report_progress(progress, "distances", 1, 2);
+  const std::vector<double> from_truth = SurfaceDistance(result.reconstruction.mesh).distances(truth_samples);
+  report_progress(progress, "distances", 2, 2);
+  result.to_truth = summarize(to_truth);
+  result.from_truth = summarize(from_truth);
+  result.hausdorff = std::max(result.to_truth.max, result.from_truth.max);
+  if (options.keep_samples) {
+    result.samples.reserve(to_truth.size() + from_truth.size());
+    for (std::size_t i = 0; i < to_truth.size(); ++i) result.samples.push_back({true, estimate_samples[i], to_truth[i]});
+    for (std::size_t i = 0; i < from_truth.size(); ++i) result.samples.push_back({false, truth_samples[i], from_truth[i]});
+  }
+  result.times.distance_s = seconds_since(start);
+
+  start = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
+    report_progress(progress, "rugosity", k, options.window_sizes.size());
+    const double size = options.window_sizes[k];
+    const auto estimate = window_rugosity(result.reconstruction.mesh, area, size);
+    const auto reference = window_rugosity(truth, area, size);
+    result.rugosity.push_back(compare_rugosity(estimate, reference, options.min_coverage));
+    result.rugosity.back().size = size;
+    if (options.keep_windows)
+      for (std::size_t i = 0; i < estimate.size(); ++i) result.windows.push_back({estimate[i], reference[i]});
+  }
+  report_progress(progress, "rugosity", options.window_sizes.size(), options.window_sizes.size());
+  result.times.rugosity_s = seconds_since(start);
+}
+
+Eigen::Vector3d rpy(const Eigen::Matrix3d& r) {
+  // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll).
+  return {std::atan2(r(2, 1), r(2, 2)), std::asin(std::clamp(-r(2, 0), -1.0, 1.0)), std::atan2(r(1, 0), r(0, 0))};
+}
+
+}  // namespace
+
+EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spacing, const io::TriangleMesh& truth,
+                          const EvaluationOptions& options, const ProgressFn& progress) {
+  validate_options(options);
+  validate_mesh(truth, "truth");
+  const Area area = options.area ? *options.area : xy_bounds(truth);
+  validate_area(area);
+  EvaluationResult result;
+  result.input_points = points.size();
+  const auto start = std::chrono::steady_clock::now();
+  result.reconstruction = reconstruct_surface(points, spacing, options.reconstruction, progress);
+  result.times.reconstruct_s = seconds_since(start);
+  result.method = options.reconstruction.method == ReconstructionMethod::heightfield
+                      ? "heightfield"
+                      : std::string("poisson-") + engine_name(options.reconstruction.engine);
+  measure(result, points, result.reconstruction.spacing, truth, area, options, progress);
+  return result;
+}
+
+EvaluationResult evaluate_mesh(const io::TriangleMesh& estimate, const io::TriangleMesh& truth,
+                               const EvaluationOptions& options, const ProgressFn& progress) {
+  validate_options(options);
+  validate_mesh(estimate, "estimate");
+  validate_mesh(truth, "truth");
+  const Area area = options.area ? *options.area : xy_bounds(truth);
+  validate_area(area);
+  EvaluationResult result;
+  result.method = "mesh";
+  result.reconstruction.mesh = compact_mesh(estimate);
+  result.input_points = result.reconstruction.mesh.vertices.size();
+  double cell = median_spacing(result.reconstruction.mesh.vertices);
+  if (!(cell > 0.0)) cell = std::max(area.width(), area.height());
+  result.reconstruction.spacing = cell;
+  // Observed cells from dense samples, not vertices: a coarse mesh's
+  // triangles cover ground between its vertices.
+  std::vector<Eigen::Vector3d> observed;
+  if (options.observed_only) {
+    std::mt19937_64 rng(options.seed ^ 0x9e3779b97f4a7c15ULL);
+    observed = sample_surface(result.reconstruction.mesh, options.samples, rng);
+  }
+  measure(result, observed, cell, truth, area, options, progress);
+  return result;
+}
+
+std::string size_label(double metres) {
+  std::string text = io::format_double(metres);
+  for (char& c : text)
+    if (c == '.') c = 'p';
+  return text;
+}
+
+std::vector<std::string> summary_columns(const EvaluationOptions& options) {
+  std::vector<std::string> columns = {
+      "method",            "input_points",      "spacing_m",          "trim_distance_m",   "recon_vertices",
+      "recon_faces",       "recon_area_m2",     "icp_converged",      "icp_fitness_m2",    "icp_tx_m",
+      "icp_ty_m",          "icp_tz_m",          "icp_roll_rad",       "icp_pitch_rad",     "icp_yaw_rad",
+      "to_truth_samples",  "to_truth_mean_m",   "to_truth_rms_m",     "to_truth_max_m",    "to_truth_std_m",
+      "from_truth_samples", "from_truth_mean_m", "from_truth_rms_m",  "from_truth_max_m",  "from_truth_std_m",
+      "hausdorff_m"};
+  for (double size : options.window_sizes) {
+    const std::string s = size_label(size);
+    columns.push_back("rugosity_windows_" + s + "m");
+    columns.push_back("rugosity_mse_" + s + "m");
+    columns.push_back("rugosity_xy_mse_" + s + "m");
+    columns.push_back("truth_rugosity_mean_" + s + "m");
+  }
+  return columns;
+}
+
+namespace {
+
+// The summary as (column, value) pairs in column order; NaN = missing.
+struct Field {
+  std::string text;  // for the text column
+  double number = 0.0;
+  bool is_text = false;
+};
+
+std::vector<Field> summary_fields(const EvaluationResult& result) {
+  const double nan = std::nan("");
+  std::vector<Field> f;
+  auto num = [&](double v) { f.push_back({"", v, false}); };
+  f.push_back({result.method, 0.0, true});
+  const auto& mesh = result.reconstruction.mesh;
+  num(static_cast<double>(result.input_points));
+  num(result.reconstruction.spacing);
+  num(result.reconstruction.trim_distance > 0.0 ? result.reconstruction.trim_distance : nan);
+  num(static_cast<double>(mesh.vertices.size()));
+  num(static_cast<double>(mesh.faces.size()));
+  num(mesh_area(mesh));
+  if (result.icp) {
+    const Eigen::Vector3d angles = rpy(result.icp->transform.linear());
+    const Eigen::Vector3d t = result.icp->transform.translation();
+    num(result.icp->converged ? 1.0 : 0.0);
+    num(result.icp->fitness_m2);
+    num(t.x()), num(t.y()), num(t.z());
+    num(angles.x()), num(angles.y()), num(angles.z());
+  } else {
+    for (int i = 0; i < 8; ++i) num(nan);
+  }
+  for (const DistanceStats* s : {&result.to_truth, &result.from_truth}) {
+    num(static_cast<double>(s->samples));
+    num(s->mean), num(s->rms), num(s->max), num(s->stddev);
+  }
+  num(result.hausdorff);
+  for (const auto& r : result.rugosity) {
+    num(static_cast<double>(r.windows));
+    num(r.mse), num(r.xy_mse), num(r.truth_mean);
+  }
+  return f;
+}
+
+std::string json_escape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+void write_summary_csv(std::ostream& out, const EvaluationResult& result, const EvaluationOptions& options,
+                       bool header) {
+  const auto columns = summary_columns(options);
+  if (header) {
+    for (std::size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
+    out << '\n';
+  }
+  const auto fields = summary_fields(result);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (i) out << ',';
+    if (fields[i].is_text)
+      out << fields[i].text;
+    else if (std::isfinite(fields[i].number))
+      out << io::format_double(fields[i].number);
+  }
+  out << '\n';
+}
+
+void write_summary_json(std::ostream& out, const EvaluationResult& result, const EvaluationOptions& options) {
+  const auto columns = summary_columns(options);
+  const auto fields = summary_fields(result);
+  out << "{";
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    out << (i ? ", " : "") << '"' << columns[i] << "\": ";
+    if (fields[i].is_text)
+      out << '"' << json_escape(fields[i].text) << '"';
+    else if (std::isfinite(fields[i].number))
+      out << io::format_double(fields[i].number);
+    else
+      out << "null";
+  }
+  out << "}\n";
+}
+
+void write_distances_csv(std::ostream& out, const EvaluationResult& result) {
+  io::CsvWriter csv(out, {"direction", "x_m", "y_m", "z_m", "distance_m"});
+  for (const auto& s : result.samples) {
+    csv << (s.from_reconstruction ? "to_truth" : "from_truth") << s.point.x() << s.point.y() << s.point.z()
+        << s.distance;
+    csv.end_row();
+  }
+}
+
+void write_windows_csv(std::ostream& out, const EvaluationResult& result) {
+  io::CsvWriter csv(out, {"size_m", "column", "row", "x_m", "y_m", "recon_surface_area_m2", "recon_coverage",
+                          "recon_rugosity", "recon_xy_rugosity", "truth_surface_area_m2", "truth_coverage",
+                          "truth_rugosity", "truth_xy_rugosity"});
+  for (const auto& w : result.windows) {
+    csv << w.truth.size << w.truth.column << w.truth.row << w.truth.center.x() << w.truth.center.y()
+        << w.estimate.surface_area << w.estimate.coverage << w.estimate.rugosity << w.estimate.xy_rugosity
+        << w.truth.surface_area << w.truth.coverage << w.truth.rugosity << w.truth.xy_rugosity;
+    csv.end_row();
+  }
+}
+
+}  // namespace auvsurvey::eval

@@ -1,0 +1,179 @@
+#include "auvsurvey/eval/geometry.hpp"
+
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::eval {
+
+void validate_area(const Area& area) {
+  const bool finite = area.min.allFinite() && area.max.allFinite();
+  if (!finite || !(area.min.x() < area.max.x()) || !(area.min.y() < area.max.y()))
+    throw UsageError("the area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
+}
+
+Area xy_bounds(const io::TriangleMesh& mesh) {
+  Area area;
+  if (mesh.vertices.empty()) return area;
+  area.min = area.max = mesh.vertices.front().head<2>();
+  for (const auto& v : mesh.vertices) {
+    area.min = area.min.cwiseMin(v.head<2>());
+    area.max = area.max.cwiseMax(v.head<2>());
+  }
+  return area;
+}
+
+PointSpread point_spread(const std::vector<Eigen::Vector3d>& points, double tolerance) {
+  if (points.empty()) return PointSpread::empty;
+  // Centre on the first point first: georeferenced coordinates would drown
+  // millimetre spreads in the covariance's rounding.
+  const Eigen::Vector3d reference = points.front();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p - reference;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector3d d = p - reference - mean;
+    covariance += d * d.transpose();
+  }
+  covariance /= static_cast<double>(points.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+  const Eigen::Vector3d sigma = solver.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending
+  // Rounding leaves spreads of about 1e-16 of the extent on exactly flat data.
+  tolerance += 1e-9 * sigma[2];
+  if (sigma[2] <= tolerance) return PointSpread::identical;
+  if (sigma[1] <= tolerance) return PointSpread::collinear;
+  if (sigma[0] <= tolerance) return PointSpread::coplanar;
+  return PointSpread::volumetric;
+}
+
+const char* spread_name(PointSpread spread) {
+  switch (spread) {
+    case PointSpread::empty: return "no points";
+    case PointSpread::identical: return "identical points";
+    case PointSpread::collinear: return "collinear points";
+    case PointSpread::coplanar: return "coplanar points";
+    case PointSpread::volumetric: return "points spanning 3D";
+  }
+  return "?";
+}
+
+void validate_points(const std::vector<Eigen::Vector3d>& points, const std::string& what, std::size_t min_points,
+                     PointSpread needed, double tolerance) {
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite()) throw Error(what, "point " + std::to_string(i) + " has a non-finite coordinate");
+  if (points.size() < min_points)
+    throw Error(what, std::to_string(points.size()) + " point" + (points.size() == 1 ? "" : "s") +
+                          " in the area; at least " + std::to_string(min_points) + " are needed");
+  const PointSpread spread = point_spread(points, tolerance);
+  if (static_cast<int>(spread) < static_cast<int>(needed))
+    throw Error(what, std::string("the ") + std::to_string(points.size()) + " points are " + spread_name(spread) +
+                          "; the surface needs " + spread_name(needed));
+}
+
+double triangle_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  return 0.5 * (b - a).cross(c - a).norm();
+}
+
+double mesh_area(const io::TriangleMesh& mesh) {
+  double area = 0.0;
+  for (const auto& f : mesh.faces) area += triangle_area(mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]);
+  return area;
+}
+
+void validate_mesh(const io::TriangleMesh& mesh, const std::string& what) {
+  if (mesh.faces.empty()) throw Error(what, "the mesh has no faces");
+  const auto n = static_cast<long long>(mesh.vertices.size());
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+    if (!mesh.vertices[i].allFinite()) throw Error(what, "vertex " + std::to_string(i) + " is not finite");
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.faces[i][k] < 0 || mesh.faces[i][k] >= n)
+        throw Error(what, "face " + std::to_string(i) + " uses vertex " + std::to_string(mesh.faces[i][k]) +
+                              " of " + std::to_string(n));
+  if (!(mesh_area(mesh) > 0.0)) throw Error(what, "the mesh has no area (every face is degenerate)");
+}
+
+io::TriangleMesh compact_mesh(const io::TriangleMesh& mesh) {
+  io::TriangleMesh out;
+  std::vector<int> remap(mesh.vertices.size(), -1);
+  const bool colored = mesh.colors.size() == mesh.vertices.size();
+  for (const auto& f : mesh.faces) {
+    if (!(triangle_area(mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]) > 0.0)) continue;
+    Eigen::Vector3i g;
+    for (int k = 0; k < 3; ++k) {
+      int& index = remap[f[k]];
+      if (index < 0) {
+        index = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(mesh.vertices[f[k]]);
+        if (colored) out.colors.push_back(mesh.colors[f[k]]);
+      }
+      g[k] = index;
+    }
+    out.faces.push_back(g);
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map, const std::optional<Area>& area,
+                                                    double occupied_probability, std::size_t max_points) {
+  const double resolution = map.resolution();
+  std::vector<Eigen::Vector3d> centres;
+  map.for_each_leaf([&](const map::Leaf& leaf) {
+    if (!(leaf.probability > occupied_probability)) return;
+    // A pruned leaf stands for (size / resolution)^3 voxels of the finest level.
+    const long n = std::max(1L, std::lround(leaf.size / resolution));
+    const Eigen::Vector3d corner = leaf.center - Eigen::Vector3d::Constant(0.5 * leaf.size);
+    for (long i = 0; i < n; ++i)
+      for (long j = 0; j < n; ++j) {
+        const double x = corner.x() + (i + 0.5) * resolution, y = corner.y() + (j + 0.5) * resolution;
+        if (area && !area->contains(x, y)) continue;
+        for (long k = 0; k < n; ++k) {
+          if (centres.size() >= max_points)
+            throw Error("the map holds more than " + std::to_string(max_points) + " occupied voxels in the area");
+          centres.emplace_back(x, y, corner.z() + (k + 0.5) * resolution);
+        }
+      }
+  });
+  return centres;
+}
+
+std::vector<Eigen::Vector3d> points_in_area(const std::vector<Eigen::Vector3d>& points, const Area& area) {
+  std::vector<Eigen::Vector3d> inside;
+  for (const auto& p : points)
+    if (area.contains(p.x(), p.y())) inside.push_back(p);
+  return inside;
+}
+
+double median_spacing(const std::vector<Eigen::Vector3d>& points, std::size_t probe) {
+  if (points.size() < 2) return 0.0;
+  const Eigen::Vector3d origin = points.front();
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve(points.size());
+  for (const auto& p : points) {
+    const Eigen::Vector3d local = p - origin;
+    cloud->push_back(pcl::PointXYZ(static_cast<float>(local.x()), static_cast<float>(local.y()),
+                                   static_cast<float>(local.z())));
+  }
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  const std::size_t step = std::max<std::size_t>(1, points.size() / std::max<std::size_t>(1, probe));
+  std::vector<double> nearest;
+  std::vector<int> indices(2);
+  std::vector<float> squared(2);
+  for (std::size_t i = 0; i < points.size(); i += step) {
+    if (tree.nearestKSearch((*cloud)[i], 2, indices, squared) == 2 && squared[1] > 0.0f)
+      nearest.push_back(std::sqrt(static_cast<double>(squared[1])));
+  }
+  if (nearest.empty()) return 0.0;
+  std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
+  return nearest[nearest.size() / 2];
+}
+
+}  // namespace auvsurvey::eval

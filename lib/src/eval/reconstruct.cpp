@@ -1,0 +1,138 @@
+#include "auvsurvey/eval/reconstruct.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/eval/geometry.hpp"
+
+namespace auvsurvey::eval {
+
+ReconstructionMethod parse_reconstruction_method(const std::string& text) {
+  if (text == "poisson") return ReconstructionMethod::poisson;
+  if (text == "heightfield") return ReconstructionMethod::heightfield;
+  throw UsageError("unknown reconstruction method '" + text + "' (poisson, heightfield)");
+}
+
+PoissonEngine parse_poisson_engine(const std::string& text) {
+  if (text == "pcl") return PoissonEngine::pcl;
+  if (text == "cgal") return PoissonEngine::cgal;
+  throw UsageError("unknown Poisson engine '" + text + "' (pcl, cgal)");
+}
+
+const char* method_name(ReconstructionMethod method) {
+  return method == ReconstructionMethod::poisson ? "poisson" : "heightfield";
+}
+const char* engine_name(PoissonEngine engine) { return engine == PoissonEngine::pcl ? "pcl" : "cgal"; }
+
+io::TriangleMesh heightfield_surface(const std::vector<Eigen::Vector3d>& points, double cell) {
+  if (!(cell > 0.0) || !std::isfinite(cell)) throw UsageError("the height-field cell must be a positive length");
+  validate_points(points, "heightfield", 3, PointSpread::coplanar, 0.0);
+  Eigen::Vector2d lo = points.front().head<2>(), hi = lo;
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  const double nx_real = std::floor((hi.x() - lo.x()) / cell + 0.5) + 1.0;
+  const double ny_real = std::floor((hi.y() - lo.y()) / cell + 0.5) + 1.0;
+  if (nx_real * ny_real > static_cast<double>(std::size_t{1} << 28))
+    throw Error("heightfield: " + std::to_string(static_cast<long long>(nx_real)) + " x " +
+                std::to_string(static_cast<long long>(ny_real)) + " cells of " + std::to_string(cell) +
+                " m is too many; use a larger --cell or a smaller --area");
+  const auto nx = static_cast<std::size_t>(nx_real), ny = static_cast<std::size_t>(ny_real);
+  const double none = -std::numeric_limits<double>::infinity();
+  std::vector<double> top(nx * ny, none);
+  for (const auto& p : points) {
+    const auto i = static_cast<std::size_t>(std::floor((p.x() - lo.x()) / cell + 0.5));
+    const auto j = static_cast<std::size_t>(std::floor((p.y() - lo.y()) / cell + 0.5));
+    double& z = top[std::min(j, ny - 1) * nx + std::min(i, nx - 1)];
+    z = std::max(z, p.z());
+  }
+  io::TriangleMesh mesh;
+  std::vector<int> vertex(nx * ny, -1);
+  for (std::size_t j = 0; j < ny; ++j)
+    for (std::size_t i = 0; i < nx; ++i)
+      if (top[j * nx + i] != none) {
+        vertex[j * nx + i] = static_cast<int>(mesh.vertices.size());
+        mesh.vertices.emplace_back(lo.x() + static_cast<double>(i) * cell, lo.y() + static_cast<double>(j) * cell,
+                                   top[j * nx + i]);
+      }
+  for (std::size_t j = 0; j + 1 < ny; ++j)
+    for (std::size_t i = 0; i + 1 < nx; ++i) {
+      // Corners counter-clockwise seen from above.
+      const int a = vertex[j * nx + i], b = vertex[j * nx + i + 1], c = vertex[(j + 1) * nx + i + 1],
+                d = vertex[(j + 1) * nx + i];
+      const int present = (a >= 0) + (b >= 0) + (c >= 0) + (d >= 0);
+      if (present == 4) {
+        // Split along the diagonal whose ends differ less in height: it
+        // follows ridges and valleys instead of cutting across them.
+        const double ac = std::abs(mesh.vertices[a].z() - mesh.vertices[c].z());
+        const double bd = std::abs(mesh.vertices[b].z() - mesh.vertices[d].z());
+        if (ac <= bd) {
+          mesh.faces.emplace_back(a, b, c);
+          mesh.faces.emplace_back(a, c, d);
+        } else {
+          mesh.faces.emplace_back(a, b, d);
+          mesh.faces.emplace_back(b, c, d);
+        }
+      } else if (present == 3) {
+        int corner[3], k = 0;
+        for (int v : {a, b, c, d})
+          if (v >= 0) corner[k++] = v;
+        mesh.faces.emplace_back(corner[0], corner[1], corner[2]);
+      }
+    }
+  if (mesh.faces.empty())
+    throw Error("heightfield: no two neighbouring cells of " + std::to_string(cell) +
+                " m hold points; the points are too sparse for this cell");
+  return mesh;
+}
+
+Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, double spacing,
+                                   const ReconstructionOptions& options, const ProgressFn& progress) {
+  const bool poisson = options.method == ReconstructionMethod::poisson;
+  // Poisson solves for a volume's indicator function: points on one plane
+  // leave it undetermined (and crash CGAL), so it needs points spanning 3D.
+  validate_points(points, "reconstruction", poisson ? 4 : 3,
+                  poisson ? PointSpread::volumetric : PointSpread::coplanar, 0.0);
+  Reconstruction result;
+  result.spacing = spacing > 0.0 ? spacing : median_spacing(points);
+  if (!(result.spacing > 0.0)) throw Error("reconstruction", "cannot estimate the point spacing");
+
+  // Recentred: Poisson's octree and PCL's float arithmetic lose millimetres
+  // at UTM offsets.
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  for (const auto& p : points) origin += p - points.front();
+  origin = points.front() + origin / static_cast<double>(points.size());
+  std::vector<Eigen::Vector3d> local;
+  local.reserve(points.size());
+  for (const auto& p : points) local.push_back(p - origin);
+
+  io::TriangleMesh mesh;
+  if (poisson) {
+    report_progress(progress, "estimating normals", 0, 3);
+    const auto normals = estimate_normals(local, options.normal_neighbours);
+    report_progress(progress, "poisson reconstruction", 1, 3);
+    mesh = options.engine == PoissonEngine::pcl ? poisson_pcl(local, normals, options.depth)
+                                                : poisson_cgal(local, normals, result.spacing);
+    result.untrimmed_faces = mesh.faces.size();
+    report_progress(progress, "trimming", 2, 3);
+    result.trim_distance = options.trim_distance > 0.0 ? options.trim_distance : 2.5 * result.spacing;
+    mesh = trim_to_points(mesh, local, result.trim_distance);
+    report_progress(progress, "trimming", 3, 3);
+  } else {
+    mesh = heightfield_surface(local, options.cell > 0.0 ? options.cell : result.spacing);
+    result.untrimmed_faces = mesh.faces.size();
+  }
+  mesh = compact_mesh(mesh);
+  if (mesh.faces.empty())
+    throw Error("reconstruction", std::string(method_name(options.method)) +
+                                      " produced no surface near the points (try a larger --trim-distance or --depth)");
+  for (auto& v : mesh.vertices) v += origin;
+  result.mesh = std::move(mesh);
+  return result;
+}
+
+}  // namespace auvsurvey::eval

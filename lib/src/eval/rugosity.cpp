@@ -1,0 +1,155 @@
+#include "auvsurvey/eval/rugosity.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <array>
+#include <cmath>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::eval {
+
+namespace {
+
+// A triangle clipped by four planes has at most seven corners.
+struct Polygon {
+  std::array<Eigen::Vector3d, 8> corners;
+  int size = 0;
+};
+
+// Sutherland-Hodgman against one vertical half-space: keep where
+// sign * (p[axis] - bound) <= 0. Interpolation along an edge stays on the
+// triangle's plane, so the clipped polygon is exact.
+Polygon clip(const Polygon& in, int axis, double bound, double sign) {
+  Polygon out;
+  for (int i = 0; i < in.size; ++i) {
+    const Eigen::Vector3d& a = in.corners[i];
+    const Eigen::Vector3d& b = in.corners[(i + 1) % in.size];
+    const double da = sign * (a[axis] - bound), db = sign * (b[axis] - bound);
+    if (da <= 0.0) out.corners[out.size++] = a;
+    if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0)) {
+      const double t = da / (da - db);
+      Eigen::Vector3d crossing = a + t * (b - a);
+      crossing[axis] = bound;  // exactly on the window edge, so neighbours tile without gaps
+      out.corners[out.size++] = crossing;
+    }
+  }
+  return out;
+}
+
+struct Accumulator {
+  double area = 0.0;
+  Eigen::Vector3d vector_area = Eigen::Vector3d::Zero();  // sum of area x unit normal
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();        // integral of x dA
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();       // integral of x x^T dA
+};
+
+void add_triangle(Accumulator& acc, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d cross = (b - a).cross(c - a);
+  const double area = 0.5 * cross.norm();
+  if (!(area > 0.0)) return;
+  acc.area += area;
+  acc.vector_area += 0.5 * cross;
+  const Eigen::Vector3d sum = a + b + c;
+  acc.first += area * sum / 3.0;
+  // The exact second moment of a triangle: A/12 (sum v v^T + s s^T).
+  acc.second += area / 12.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+}
+
+}  // namespace
+
+std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size) {
+  if (!(size > 0.0) || !std::isfinite(size)) throw UsageError("window sizes must be positive lengths");
+  validate_area(area);
+  const double columns_real = std::floor(area.width() / size + 1e-9);
+  const double rows_real = std::floor(area.height() / size + 1e-9);
+  if (columns_real * rows_real > static_cast<double>(std::size_t{1} << 26))
+    throw UsageError("windows of " + std::to_string(size) + " m over the area would be more than 2^26 windows");
+  const auto columns = static_cast<std::size_t>(columns_real), rows = static_cast<std::size_t>(rows_real);
+  std::vector<WindowRugosity> windows;
+  if (columns == 0 || rows == 0) return windows;
+
+  // Moments about the area's corner: georeferenced coordinates would swamp
+  // the covariance in rounding.
+  const Eigen::Vector3d origin(area.min.x(), area.min.y(), 0.0);
+  std::vector<Accumulator> accumulators(columns * rows);
+  for (const auto& f : mesh.faces) {
+    Polygon triangle;
+    triangle.size = 3;
+    for (int k = 0; k < 3; ++k) triangle.corners[k] = mesh.vertices[f[k]] - origin;
+    Eigen::Vector2d lo = triangle.corners[0].head<2>(), hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = lo.cwiseMin(triangle.corners[k].head<2>());
+      hi = hi.cwiseMax(triangle.corners[k].head<2>());
+    }
+    const double c0 = std::max(0.0, std::floor(lo.x() / size)), c1 = std::min(columns_real - 1, std::floor(hi.x() / size));
+    const double r0 = std::max(0.0, std::floor(lo.y() / size)), r1 = std::min(rows_real - 1, std::floor(hi.y() / size));
+    if (!(c0 <= c1) || !(r0 <= r1)) continue;
+    for (auto r = static_cast<std::size_t>(r0); r <= static_cast<std::size_t>(r1); ++r) {
+      const Polygon band = clip(clip(triangle, 1, static_cast<double>(r) * size, -1.0), 1,
+                                static_cast<double>(r + 1) * size, 1.0);
+      if (band.size < 3) continue;
+      for (auto c = static_cast<std::size_t>(c0); c <= static_cast<std::size_t>(c1); ++c) {
+        const Polygon piece = clip(clip(band, 0, static_cast<double>(c) * size, -1.0), 0,
+                                   static_cast<double>(c + 1) * size, 1.0);
+        Accumulator& acc = accumulators[r * columns + c];
+        for (int k = 1; k + 1 < piece.size; ++k) add_triangle(acc, piece.corners[0], piece.corners[k], piece.corners[k + 1]);
+      }
+    }
+  }
+
+  windows.reserve(columns * rows);
+  const double nan = std::nan("");
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < columns; ++c) {
+      const Accumulator& acc = accumulators[r * columns + c];
+      WindowRugosity w;
+      w.size = size;
+      w.column = c;
+      w.row = r;
+      w.center = area.min + Eigen::Vector2d((static_cast<double>(c) + 0.5) * size, (static_cast<double>(r) + 0.5) * size);
+      w.surface_area = acc.area;
+      // Signed sums: for a consistently oriented sheet the projection of the
+      // vector area is the area of the surface's shadow, folds included once.
+      w.xy_area = std::abs(acc.vector_area.z());
+      w.coverage = w.xy_area / (size * size);
+      w.rugosity = w.xy_rugosity = nan;
+      if (acc.area > 0.0) {
+        const Eigen::Vector3d centroid = acc.first / acc.area;
+        const Eigen::Matrix3d covariance = acc.second / acc.area - centroid * centroid.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+        const Eigen::Vector3d normal = solver.eigenvectors().col(0);  // least variance: the best-fit plane's normal
+        w.plane_area = std::abs(acc.vector_area.dot(normal));
+        if (w.plane_area > 0.0) w.rugosity = acc.area / w.plane_area;
+        if (w.xy_area > 0.0) w.xy_rugosity = acc.area / w.xy_area;
+      }
+      windows.push_back(w);
+    }
+  return windows;
+}
+
+RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
+                                    const std::vector<WindowRugosity>& truth, double min_coverage) {
+  if (estimate.size() != truth.size()) throw Error("rugosity: the two window grids differ");
+  RugosityComparison result;
+  result.size = truth.empty() ? 0.0 : truth.front().size;
+  double squared = 0.0, xy_squared = 0.0, truth_sum = 0.0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const auto& e = estimate[i];
+    const auto& t = truth[i];
+    if (e.coverage < min_coverage || t.coverage < min_coverage) continue;
+    if (!std::isfinite(e.rugosity) || !std::isfinite(t.rugosity) || !std::isfinite(e.xy_rugosity) ||
+        !std::isfinite(t.xy_rugosity))
+      continue;
+    ++result.windows;
+    squared += (e.rugosity - t.rugosity) * (e.rugosity - t.rugosity);
+    xy_squared += (e.xy_rugosity - t.xy_rugosity) * (e.xy_rugosity - t.xy_rugosity);
+    truth_sum += t.rugosity;
+  }
+  const double n = static_cast<double>(result.windows);
+  result.mse = result.windows ? squared / n : std::nan("");
+  result.xy_mse = result.windows ? xy_squared / n : std::nan("");
+  result.truth_mean = result.windows ? truth_sum / n : std::nan("");
+  return result;
+}
+
+}  // namespace auvsurvey::eval

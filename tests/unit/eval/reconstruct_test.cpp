@@ -1,0 +1,130 @@
+// Reconstruction: degenerate input is refused before PCL or CGAL sees it, a
+// surveyed analytic surface comes back within a voxel, and the voxel centres
+// of pruned leaves are expanded.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/eval/evaluate.hpp"
+#include "synthetic.hpp"
+
+using namespace auvsurvey;
+using namespace auvsurvey::eval;
+
+namespace {
+
+std::vector<ReconstructionOptions> every_method() {
+  ReconstructionOptions pcl, cgal, height;
+  cgal.engine = PoissonEngine::cgal;
+  height.method = ReconstructionMethod::heightfield;
+  return {pcl, cgal, height};
+}
+
+std::vector<Eigen::Vector3d> grid_points(int n, double cell, double (*height)(double, double)) {
+  std::vector<Eigen::Vector3d> points;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) points.emplace_back(i * cell, j * cell, height(i * cell, j * cell));
+  return points;
+}
+
+}  // namespace
+
+TEST(Reconstruction, DegenerateInputIsAnError) {
+  const std::vector<std::vector<Eigen::Vector3d>> degenerate = {
+      {},
+      {{1, 2, 3}},
+      {{1, 2, 3}, {2, 2, 3}},
+      {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {3, 3, 3}, {4, 4, 4}},                // collinear
+      std::vector<Eigen::Vector3d>(50, Eigen::Vector3d(5, 5, 5)),             // identical
+      {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {std::nan(""), 1, 1}, {1, 1, 0.5}},  // NaN
+  };
+  for (const auto& options : every_method())
+    for (std::size_t i = 0; i < degenerate.size(); ++i)
+      EXPECT_THROW(reconstruct_surface(degenerate[i], 0.1, options), Error)
+          << method_name(options.method) << "/" << engine_name(options.engine) << " case " << i;
+  // Coplanar points leave Poisson's indicator function undetermined (and
+  // crash CGAL 5.5); a height field of them is a plane.
+  const auto flat = grid_points(10, 0.1, [](double, double) { return 0.0; });
+  for (const auto& options : every_method()) {
+    if (options.method == ReconstructionMethod::poisson) {
+      EXPECT_THROW(reconstruct_surface(flat, 0.1, options), Error) << engine_name(options.engine);
+    } else {
+      const auto r = reconstruct_surface(flat, 0.1, options);
+      EXPECT_EQ(r.mesh.faces.size(), 2u * 9u * 9u);
+    }
+  }
+  EXPECT_THROW(estimate_normals({}, 16), Error);
+  EXPECT_THROW(poisson_cgal({{0, 0, 0}}, {{0, 0, 1}}, 0.1), Error);
+  EXPECT_THROW(poisson_pcl({{0, 0, 0}}, {{0, 0, 1}}, 8), Error);
+}
+
+TEST(Reconstruction, NormalsPointUp) {
+  const auto points = grid_points(20, 0.1, [](double x, double y) { return 0.5 * x - 0.2 * y; });
+  const auto normals = estimate_normals(points, 16);
+  const Eigen::Vector3d expected = Eigen::Vector3d(-0.5, 0.2, 1.0).normalized();
+  for (const auto& n : normals) EXPECT_NEAR(n.dot(expected), 1.0, 1e-5);
+}
+
+TEST(Reconstruction, HeightfieldOfAGridIsExact) {
+  const auto points = grid_points(21, 0.25, [](double x, double y) { return 0.3 * x + 0.1 * y * y; });
+  ReconstructionOptions options;
+  options.method = ReconstructionMethod::heightfield;
+  const auto r = reconstruct_surface(points, 0.25, options);
+  ASSERT_EQ(r.mesh.vertices.size(), points.size());
+  EXPECT_EQ(r.mesh.faces.size(), 2u * 20u * 20u);
+  auto sorted = [](std::vector<Eigen::Vector3d> v) {
+    std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return std::tie(a.x(), a.y()) < std::tie(b.x(), b.y()); });
+    return v;
+  };
+  const auto got = sorted(r.mesh.vertices), want = sorted(points);
+  for (std::size_t i = 0; i < points.size(); ++i) EXPECT_LT((got[i] - want[i]).norm(), 1e-12);
+}
+
+TEST(Reconstruction, PrunedLeavesExpandToVoxels) {
+  map::OccupancyMap occupancy(0.1);
+  // The eight voxels of one aligned 0.2 m block, all hit once: OctoMap prunes them into one leaf.
+  std::vector<Eigen::Vector3d> hits;
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      for (int k = 0; k < 2; ++k) hits.emplace_back(0.05 + 0.1 * i, 0.05 + 0.1 * j, 0.05 + 0.1 * k);
+  occupancy.insert_scan(hits, Eigen::Vector3d(0.1, 0.1, 0.1), map::SensorModel::camera());
+  std::size_t big = 0;
+  occupancy.for_each_leaf([&](const map::Leaf& leaf) { big += leaf.probability > 0.5 && leaf.size > 0.15; });
+  EXPECT_EQ(big, 1u);
+  auto centres = occupied_voxel_centres(occupancy, std::nullopt);
+  ASSERT_EQ(centres.size(), 8u);
+  std::sort(centres.begin(), centres.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
+  });
+  std::sort(hits.begin(), hits.end(), [](const auto& a, const auto& b) {
+    return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
+  });
+  for (std::size_t i = 0; i < 8; ++i) EXPECT_LT((centres[i] - hits[i]).norm(), 1e-6);  // OctoMap keys are float
+  EXPECT_EQ(occupied_voxel_centres(occupancy, Area{{0, 0}, {0.1, 0.1}}).size(), 2u);
+}
+
+TEST(Reconstruction, SurveyedSurfaceComesBackWithinAVoxel) {
+  const double resolution = 0.1;
+  const auto occupancy = synthetic::surveyed_map(0, 0, 6, 6, resolution, 0.05, synthetic::seafloor);
+  const auto truth = synthetic::grid_mesh(-1, -1, 160, 160, 0.05, synthetic::seafloor);
+  const auto points = occupied_voxel_centres(occupancy, Area{{0, 0}, {6, 6}});
+  ASSERT_GT(points.size(), 3000u);
+  EvaluationOptions options;
+  options.area = Area{{0.5, 0.5}, {5.5, 5.5}};
+  options.samples = 20000;
+  options.icp = false;
+  options.window_sizes = {1.0};
+  for (const auto& method : every_method()) {
+    options.reconstruction = method;
+    const auto result = evaluate(points, resolution, truth, options);
+    const std::string name = result.method;
+    // Voxel centres lie within half a voxel diagonal of the surface.
+    EXPECT_LT(result.to_truth.mean, 0.5 * resolution) << name;
+    EXPECT_LT(result.from_truth.mean, 0.5 * resolution) << name;
+    EXPECT_LT(result.hausdorff, 3 * resolution) << name;
+    ASSERT_EQ(result.rugosity.size(), 1u);
+    EXPECT_GT(result.rugosity[0].windows, 15u) << name;
+    EXPECT_LT(result.rugosity[0].mse, 0.01) << name;
+  }
+}

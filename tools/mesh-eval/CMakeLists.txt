@@ -1,0 +1,1 @@
+auvsurvey_add_tool(mesh-eval auvsurvey_eval)

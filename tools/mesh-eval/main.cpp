@@ -1,0 +1,150 @@
+// mesh-eval: the paper's evaluation of a survey against a ground-truth mesh.
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/eval/evaluate.hpp>
+#include <auvsurvey/io/csv.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/mesh.hpp>
+#include <auvsurvey/io/pcd.hpp>
+
+#include <sstream>
+
+using namespace auvsurvey;
+
+namespace {
+
+std::vector<double> parse_sizes(const std::string& text) {
+  std::vector<double> sizes;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    const auto value = io::parse_double(item);
+    if (!value || !(*value > 0.0) || *value > 1e6) throw UsageError("--windows: '" + item + "' is not a positive length");
+    sizes.push_back(*value);
+  }
+  if (sizes.empty() || sizes.size() > 32) throw UsageError("--windows takes 1 to 32 sizes, comma-separated");
+  return sizes;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool("mesh-eval",
+                 "Reconstruct the surface a map (or cloud) holds and measure it against a ground-truth mesh: "
+                 "mesh error both ways and multi-scale rugosity error.");
+  CLI::App& app = tool.app();
+
+  std::string input, truth_path, output, metrics_out = "-", distances_out, windows_out;
+  std::string method = "poisson", engine = "pcl", windows = "0.5,1,2,4";
+  std::vector<double> area;
+  bool json = false, no_header = false, no_icp = false;
+  double occupied = 0.5;
+  eval::EvaluationOptions options;
+  app.add_option("input", input, "Survey: map (.bt/.ot, '-': stdin), cloud (.pcd) or mesh (.ply/.obj/.off)")->required();
+  app.add_option("truth", truth_path, "Ground-truth mesh (.ply/.obj/.off)")->required();
+  app.add_option("-o,--output", output, "Reconstructed (and aligned) mesh to write, .ply");
+  app.add_option("--metrics-out", metrics_out, "Summary row to write ('-': stdout)")->capture_default_str();
+  app.add_flag("--json", json, "Summary as one JSON object instead of CSV");
+  app.add_flag("--no-header", no_header, "CSV summary without its header row (to append to a table)");
+  app.add_option("--distances-out", distances_out, "Per-sample distances CSV to write");
+  app.add_option("--windows-out", windows_out, "Per-window rugosity CSV to write");
+  cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the truth's XY bounds)");
+  app.add_option("--method", method, "Reconstruction: poisson or heightfield")
+      ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str();
+  app.add_option("--poisson", engine, "Poisson engine: pcl or cgal")->check(CLI::IsMember({"pcl", "cgal"}))->capture_default_str();
+  app.add_option("--depth", options.reconstruction.depth, "Octree depth of PCL's Poisson")->check(CLI::Range(1, 14))->capture_default_str();
+  app.add_option("--normal-neighbours", options.reconstruction.normal_neighbours, "Neighbours for each normal")
+      ->check(CLI::Range(3, 1000))->capture_default_str();
+  app.add_option("--trim-distance", options.reconstruction.trim_distance,
+                 "Remove faces farther than this from the points, metres (default 2.5 x spacing)");
+  app.add_option("--cell", options.reconstruction.cell, "Height-field cell, metres (default: the point spacing)");
+  app.add_option("--occupied", occupied, "Occupancy probability above which a voxel is surface")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_flag("--no-icp", no_icp, "Do not align the reconstruction onto the truth");
+  app.add_option("--icp-max-distance", options.icp_options.max_correspondence_distance,
+                 "ICP correspondence distance, metres")->capture_default_str();
+  app.add_option("--icp-iterations", options.icp_options.iterations, "ICP iterations")->check(CLI::Range(1, 100000))->capture_default_str();
+  app.add_option("--samples", options.samples, "Surface samples per direction")->check(CLI::Range(3, 100000000))->capture_default_str();
+  app.add_option("--seed", options.seed, "Seed of the surface sampling")->capture_default_str();
+  app.add_flag("--observed-only", options.observed_only, "Count ground truth only where the survey put points");
+  app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str();
+  app.add_option("--min-coverage", options.min_coverage, "Fraction of a window both surfaces must cover to count")
+      ->capture_default_str();
+
+  return tool.run(argc, argv, [&] {
+    if (input == "-" && truth_path == "-") throw UsageError("only one input can be read from stdin");
+    for (const std::string* out : {&output, &distances_out, &windows_out, &metrics_out})
+      if (!out->empty() && *out != "-") {
+        io::refuse_output_over_input(*out, input);
+        io::refuse_output_over_input(*out, truth_path);
+      }
+    if (output == "-") throw UsageError("--output must name a .ply file (a binary mesh does not go to a terminal)");
+    if (json && no_header) throw UsageError("--no-header applies to the CSV summary, not --json");
+    options.window_sizes = parse_sizes(windows);
+    options.reconstruction.method = eval::parse_reconstruction_method(method);
+    options.reconstruction.engine = eval::parse_poisson_engine(engine);
+    options.icp = !no_icp;
+    options.keep_samples = !distances_out.empty();
+    options.keep_windows = !windows_out.empty();
+    if (!area.empty()) {
+      options.area = eval::Area{{area[0], area[1]}, {area[2], area[3]}};
+      eval::validate_area(*options.area);
+    }
+
+    const io::TriangleMesh truth = io::read_mesh(truth_path);
+    eval::validate_mesh(truth, display_name(truth_path));
+    const std::string kind = io::extension(input);
+    eval::EvaluationResult result;
+    if (kind == "ply" || kind == "obj" || kind == "off") {
+      const io::TriangleMesh estimate = io::read_mesh(input);
+      eval::validate_mesh(estimate, display_name(input));
+      result = eval::evaluate_mesh(estimate, truth, options, tool.progress());
+    } else {
+      std::vector<Eigen::Vector3d> points;
+      double spacing = -1.0;
+      if (kind == "pcd") {
+        points = io::read_pcd(input).points;
+        if (options.area) points = eval::points_in_area(points, *options.area);
+      } else {
+        const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+        points = eval::occupied_voxel_centres(occupancy, options.area, occupied);
+        spacing = occupancy.resolution();
+      }
+      try {
+        result = eval::evaluate(points, spacing, truth, options, tool.progress());
+      } catch (const Error& e) {
+        // Name the survey file, not the stage that refused it.
+        if (e.file() == "reconstruction" || e.file() == "normals" || e.file() == "poisson" || e.file() == "heightfield")
+          throw Error(display_name(input), e.file() + ": " + e.message());
+        throw;
+      }
+    }
+
+    if (!output.empty()) io::write_ply(output, result.reconstruction.mesh);
+    if (!distances_out.empty()) {
+      io::AtomicOutput out(distances_out);
+      eval::write_distances_csv(out.stream(), result);
+      out.commit();
+    }
+    if (!windows_out.empty()) {
+      io::AtomicOutput out(windows_out);
+      eval::write_windows_csv(out.stream(), result);
+      out.commit();
+    }
+    {
+      io::AtomicOutput out(metrics_out);
+      if (json)
+        eval::write_summary_json(out.stream(), result, options);
+      else
+        eval::write_summary_csv(out.stream(), result, options, !no_header);
+      out.commit();
+    }
+    std::ostringstream note;
+    note.precision(3);
+    note << result.method << ": " << result.input_points << " input points, " << result.reconstruction.mesh.faces.size()
+         << " faces; mean error " << result.to_truth.mean << " / " << result.from_truth.mean << " m, Hausdorff "
+         << result.hausdorff << " m; times: reconstruct " << result.times.reconstruct_s << " s, icp "
+         << result.times.icp_s << " s, distances " << result.times.distance_s << " s, rugosity "
+         << result.times.rugosity_s << " s";
+    tool.note(note.str());
+  });
+}
