@@ -1,5 +1,7 @@
 #include "auvsurvey/sim/multibeam.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -206,6 +208,57 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
   counts.pings = pings.size() - counts.pings_empty;
   if (report) *report = counts;
   return pings;
+}
+
+}  // namespace auvsurvey::sim
+
+namespace auvsurvey::sim {
+
+SurfaceAgreement compare_top_surface(const map::OccupancyMap& map, const terrain::Terrain& terrain) {
+  const double res = map.resolution();
+  const map::ColumnGrid columns =
+      map.columns({terrain.x_min() + 0.5 * res, terrain.y_min() + 0.5 * res},
+                  {terrain.x_max() - 0.5 * res, terrain.y_max() - 0.5 * res});
+  SurfaceAgreement out;
+  io::Raster& grid = out.grid;
+  grid.cols = columns.nx;
+  grid.rows = columns.ny;
+  grid.dx = grid.dy = res;
+  grid.x_min = columns.x0 - 0.5 * res;
+  grid.y_max = columns.y0 + (static_cast<double>(columns.ny) - 0.5) * res;
+  grid.band_names = {"map_top_z_m", "terrain_z_m", "error_m"};
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  grid.bands.assign(3, std::vector<float>(grid.cols * grid.rows, nan));
+  std::vector<double> errors;
+  double sum = 0.0;
+  for (std::size_t j = 0; j < columns.ny; ++j)
+    for (std::size_t i = 0; i < columns.nx; ++i) {
+      const double x = columns.x0 + static_cast<double>(i) * res, y = columns.y0 + static_cast<double>(j) * res;
+      const double ground = terrain.height_at(x, y);
+      if (!std::isfinite(ground)) continue;
+      ++out.columns;
+      // Raster rows run north to south, the column lattice south to north.
+      const std::size_t cell = (columns.ny - 1 - j) * grid.cols + i;
+      grid.bands[1][cell] = static_cast<float>(ground);
+      const double top = columns.at(i, j).top_occupied_z;
+      if (!std::isfinite(top)) continue;
+      grid.bands[0][cell] = static_cast<float>(top);
+      grid.bands[2][cell] = static_cast<float>(top - ground);
+      errors.push_back(std::abs(top - ground));
+      sum += top - ground;
+    }
+  out.compared = errors.size();
+  if (!errors.empty()) {
+    double total = 0.0;
+    for (double e : errors) total += e;
+    out.mean_abs_error = total / static_cast<double>(errors.size());
+    out.mean_error = sum / static_cast<double>(errors.size());
+    const auto rank = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(errors.size()))) - 1;
+    std::nth_element(errors.begin(), errors.begin() + static_cast<long>(rank), errors.end());
+    out.p95_abs_error = errors[rank];
+    out.max_abs_error = *std::max_element(errors.begin(), errors.end());
+  }
+  return out;
 }
 
 }  // namespace auvsurvey::sim

@@ -26,6 +26,8 @@
 #include <vector>
 
 #include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/io/raster.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/sim/raycaster.hpp"
 #include "auvsurvey/terrain/terrain.hpp"
 
@@ -96,5 +98,22 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
 // The unit directions of every sub-ray of one beam (exposed for tests).
 std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
                                        double beam_width_deg, int rays);
+
+// How well a map's top surface matches the terrain it was simulated over:
+// for each XY column of the map (over the terrain's extent) that holds an
+// occupied voxel, the highest occupied voxel centre minus the terrain height
+// at the column centre.
+struct SurfaceAgreement {
+  std::size_t columns = 0;           // columns over the terrain (with a height)
+  std::size_t compared = 0;          // of them, columns with an occupied voxel
+  double mean_error = 0.0;           // signed, metres (map minus terrain)
+  double mean_abs_error = 0.0;
+  double p95_abs_error = 0.0;
+  double max_abs_error = 0.0;
+  // Bands "map_top_z_m", "terrain_z_m", "error_m" on the map's column lattice
+  // (NaN where a column has no occupied voxel or no terrain).
+  io::Raster grid;
+};
+SurfaceAgreement compare_top_surface(const map::OccupancyMap& map, const terrain::Terrain& terrain);
 
 }  // namespace auvsurvey::sim

@@ -1,0 +1,1 @@
+auvsurvey_add_tool(sonar2oct auvsurvey_sim auvsurvey_planning)

@@ -1,0 +1,124 @@
+// sonar2oct: a multibeam pass into an occupancy map, from real soundings or
+// simulated over a terrain along a path.
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/csv.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/raster.hpp>
+#include <auvsurvey/planning/path.hpp>
+#include <auvsurvey/sim/multibeam.hpp>
+#include <auvsurvey/sim/multibeam_soundings.hpp>
+#include <auvsurvey/sim/raycaster.hpp>
+#include <auvsurvey/terrain/terrain.hpp>
+
+#include <optional>
+
+using namespace auvsurvey;
+
+int main(int argc, char** argv) {
+  cli::Tool tool("sonar2oct",
+                 "Insert a multibeam sonar pass into an OctoMap occupancy map (.bt/.ot): real soundings (CSV), or "
+                 "soundings simulated over a terrain along a path (--terrain).");
+  CLI::App& app = tool.app();
+
+  std::string input, output, input_map, format = "ot", crs, terrain_path, soundings_out, detection = "mean";
+  std::vector<double> frame_origin;
+  map::SensorModel model = map::SensorModel::sonar();
+  map::NewMapOptions new_map;
+  new_map.resolution = 0.1;
+  sim::MultibeamOptions beams;
+  bool use_path_z = false, compare = false;
+  std::string compare_grid;
+  double max_distance = 20000.0;
+
+  app.add_option("input", input,
+                 "Soundings table, or with --terrain the path table to fly ('-': stdin)")->required();
+  app.add_option("-o,--output", output, "Map to write: .bt or .ot, '-' for stdout")->required();
+  app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
+  app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
+  app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")->capture_default_str();
+  cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
+                         "Local frame origin X,Y,Z of a new map (default: chosen from the first ping)");
+  app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658)");
+  app.add_option("--soundings-out", soundings_out, "Also write the soundings inserted, as a soundings table ('-': stdout)");
+  app.add_option("--max-distance", max_distance,
+                 "Soundings farther than this from their sensor (metres) are refused as absurd")->capture_default_str();
+  cli::add_sensor_model_options(app, model);
+
+  const std::string sim = "Simulation (with --terrain)";
+  app.add_option("-t,--terrain", terrain_path, "Terrain to simulate over (stem or any of its .ply/.tif/.png files)")->group(sim);
+  app.add_option("--swath", beams.swath_deg, "Full swath angle, degrees")->capture_default_str()->group(sim);
+  app.add_option("--beam-spacing", beams.beam_spacing_deg, "Angle between beams, degrees")->capture_default_str()->group(sim);
+  app.add_option("--beam-width", beams.beam_width_deg, "Full cone angle of one beam, degrees")->capture_default_str()->group(sim);
+  app.add_option("--rays-per-beam", beams.rays_per_beam, "Rays sampling each beam's cone")->capture_default_str()->group(sim);
+  app.add_option("--detection", detection, "How a beam's range is read from its rays: mean, median or min")
+      ->check(CLI::IsMember({"mean", "median", "min"}))->capture_default_str()->group(sim);
+  app.add_option("--altitude", beams.altitude, "Altitude held above the terrain, metres")->capture_default_str()->group(sim);
+  app.add_flag("--use-path-z", use_path_z, "Fly the path's own z instead of holding --altitude")->group(sim);
+  app.add_option("--range-noise", beams.range_noise, "Standard deviation of the range noise, metres")->capture_default_str()->group(sim);
+  app.add_option("--ping-rate", beams.ping_rate_hz, "Pings per second")->capture_default_str()->group(sim);
+  app.add_option("--speed", beams.speed, "Vehicle speed along the path, metres per second")->capture_default_str()->group(sim);
+  app.add_option("--seed", beams.seed, "Seed of the range noise")->capture_default_str()->group(sim);
+  app.add_flag("--compare", compare,
+               "Report on stderr how the map's top surface matches the terrain (mean and 95th percentile |dz|)")->group(sim);
+  app.add_option("--compare-grid", compare_grid,
+                 "Write the map's top surface, the terrain and their difference per column as a GeoTIFF")->group(sim);
+
+  return tool.run(argc, argv, [&] {
+    if (input == "-" && input_map == "-") throw UsageError("only one input can be read from stdin");
+    io::refuse_output_over_input(output, input);
+    if (!soundings_out.empty()) {
+      io::refuse_output_over_input(soundings_out, input);
+      if (soundings_out == "-" && output == "-") throw UsageError("--soundings-out and --output cannot both be stdout");
+    }
+    if (!input_map.empty() && (app.count("--resolution") || !frame_origin.empty() || !crs.empty()))
+      throw UsageError("--resolution, --frame-origin and --crs describe a new map; they cannot change --map");
+    if (terrain_path.empty()) {
+      for (const char* name : {"--swath", "--beam-spacing", "--beam-width", "--rays-per-beam", "--detection", "--altitude",
+                               "--use-path-z", "--range-noise", "--ping-rate", "--speed", "--seed", "--compare", "--compare-grid"})
+        if (app.count(name)) throw UsageError(std::string(name) + " needs --terrain (it describes a simulated pass)");
+    }
+    if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
+    new_map.crs = crs;
+    model.validate();
+    beams.hold_altitude = !use_path_z;
+    beams.detection = detection == "median" ? sim::BeamDetection::median
+                      : detection == "min"  ? sim::BeamDetection::minimum
+                                            : sim::BeamDetection::mean;
+    beams.max_range = model.max_range > 0.0 ? model.max_range : 1e6;
+
+    std::vector<sim::SonarPing> pings;
+    std::optional<terrain::Terrain> terrain;
+    if (terrain_path.empty()) {
+      pings = sim::read_soundings_file(input, max_distance);
+    } else {
+      beams.validate();
+      terrain = terrain::load_terrain(terrain_path);
+      const planning::Path path = planning::read_path_file(input);
+      std::vector<sim::TrackPoint> track(path.size());
+      for (std::size_t i = 0; i < path.size(); ++i) track[i] = {path[i].position, path[i].yaw, path[i].s};
+      const sim::Raycaster caster(terrain->mesh);
+      sim::MultibeamReport report;
+      pings = sim::simulate_multibeam(*terrain, caster, track, beams, &report, tool.progress());
+      tool.note("simulated " + std::to_string(report.soundings) + " soundings in " + std::to_string(report.pings) +
+                " pings (" + std::to_string(report.beams_missed) + " beams without a return, " +
+                std::to_string(report.pings_empty) + " pings off the terrain)");
+    }
+    if (!soundings_out.empty()) sim::write_soundings_file(soundings_out, pings);
+
+    std::optional<map::OccupancyMap> occupancy;
+    if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
+    const sim::SoundingInsertReport report = sim::insert_pings(occupancy, pings, model, new_map, tool.progress());
+    if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
+    occupancy->write(output, map::map_format_for(output, format == "bt" ? map::MapFormat::bt : map::MapFormat::ot));
+    tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
+              " pings; the map has " + std::to_string(occupancy->leaf_count()) + " leaves");
+    if (terrain && (compare || !compare_grid.empty())) {
+      const sim::SurfaceAgreement agreement = sim::compare_top_surface(*occupancy, *terrain);
+      if (!compare_grid.empty()) io::write_geotiff(compare_grid, agreement.grid);
+      tool.note("top surface vs terrain over " + std::to_string(agreement.compared) + " of " +
+                std::to_string(agreement.columns) + " columns: mean |dz| " + io::format_double(agreement.mean_abs_error) +
+                " m, 95% " + io::format_double(agreement.p95_abs_error) + " m, max " +
+                io::format_double(agreement.max_abs_error) + " m, bias " + io::format_double(agreement.mean_error) + " m");
+    }
+  });
+}
