@@ -179,10 +179,10 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
     rep.from_mesh = true;
     t.mesh = io::read_mesh(path);
     if (t.mesh.faces.empty()) throw Error(name, "mesh has no faces");
-    if (o.depth_positive_down) {
+    // Winding seen from above depends on x and y only, so faces that faced up
+    // still do once depths become heights.
+    if (o.depth_positive_down)
       for (auto& v : t.mesh.vertices) v.z() = -v.z();
-      for (auto& f : t.mesh.faces) std::swap(f[1], f[2]);  // negating z mirrors the mesh; keep faces outward
-    }
     if (o.crop) t.mesh = crop_mesh(t.mesh, *o.crop);
     Eigen::Vector3d lo, hi;
     io::bounding_box(t.mesh, lo, hi);

@@ -14,7 +14,7 @@
 namespace auvsurvey::terrain {
 
 struct ImportOptions {
-  bool depth_positive_down = false;           // negate heights (and flip mesh faces)
+  bool depth_positive_down = false;           // negate: depths become heights
   std::optional<std::array<double, 4>> crop;  // xmin, ymin, xmax, ymax in input coordinates
   bool recentre = false;  // subtract the extent's centre from x, y and the median height from z
   double resolution_m = 0.0;          // DEM cell of a rasterised mesh; 0: from the mesh's edge lengths
