@@ -110,8 +110,11 @@ int main(int argc, char** argv) {
     const sim::SoundingInsertReport report = sim::insert_pings(occupancy, pings, model, new_map, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
     occupancy->write(output, map::map_format_for(output, format == "bt" ? map::MapFormat::bt : map::MapFormat::ot));
+    auto range = [](double a, double b) { return io::format_double(a) + ".." + io::format_double(b); };
     tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
-              " pings; the map has " + std::to_string(occupancy->leaf_count()) + " leaves");
+              " pings (x " + range(report.min.x(), report.max.x()) + ", y " + range(report.min.y(), report.max.y()) +
+              ", z " + range(report.min.z(), report.max.z()) + "); the map has " +
+              std::to_string(occupancy->leaf_count()) + " leaves");
     if (terrain && (compare || !compare_grid.empty())) {
       const sim::SurfaceAgreement agreement = sim::compare_top_surface(*occupancy, *terrain);
       if (!compare_grid.empty()) io::write_geotiff(compare_grid, agreement.grid);

@@ -71,6 +71,10 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
                                   const ProgressFn& progress) {
   model.validate();
+  // OctoMap reads only a negative max range as "no limit" (0 would cut every
+  // ray at the sensor); SensorModel documents <= 0 as no limit.
+  map::SensorModel scan_model = model;
+  if (scan_model.max_range <= 0.0) scan_model.max_range = -1.0;
   SoundingInsertReport report;
   for (std::size_t i = 0; i < pings.size(); ++i) {
     const SonarPing& ping = pings[i];
@@ -83,9 +87,13 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
                                           : map::choose_frame_origin(ping.soundings, ping.origin, new_map.resolution);
       map.emplace(new_map.resolution, frame);
     }
-    map->insert_scan(ping.soundings, ping.origin, model);
+    map->insert_scan(ping.soundings, ping.origin, scan_model);
+    for (const auto& p : ping.soundings) {
+      report.min = report.soundings == 0 ? p : report.min.cwiseMin(p);
+      report.max = report.soundings == 0 ? p : report.max.cwiseMax(p);
+      ++report.soundings;
+    }
     ++report.pings;
-    report.soundings += ping.soundings.size();
   }
   report_progress(progress, "inserting pings", pings.size(), pings.size());
   if (!map) {

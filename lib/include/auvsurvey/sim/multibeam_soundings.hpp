@@ -37,6 +37,8 @@ std::vector<SonarPing> read_soundings_file(const std::string& path, double max_d
 struct SoundingInsertReport {
   std::size_t pings = 0;
   std::size_t soundings = 0;
+  // Bounding box of the soundings inserted (world metres); zero when none.
+  Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();
 };
 
 // Inserts each ping as one scan from its sensor position (OctoMap's update:
