@@ -178,7 +178,8 @@ Eigen::Vector3d SyntheticSurface::albedo(double x, double y, double m) const {
   const double blotch = fractal_noise(x, y, 0.8, 3, 0.5, key_colour_ + 1);
   Eigen::Vector3d sand = rgb(196, 182, 140);
   if (kind_ != SeafloorKind::flat) sand *= 1.0 + 0.06 * sand_ripple(x, y);
-  sand *= 1.0 + 0.10 * grain + 0.08 * blotch;
+  // Grain contrast of +-20 % keeps even bare sand matchable by dense stereo.
+  sand *= 1.0 + 0.20 * grain + 0.10 * blotch;
   if (m <= 0.0) return sand.cwiseMax(0.0).cwiseMin(1.0);
 
   // Coral: colonies on a 0.35 m cellular lattice, each of one colour from a
@@ -189,7 +190,7 @@ Eigen::Vector3d SyntheticSurface::albedo(double x, double y, double m) const {
   Eigen::Vector3d coral = palette[cell.id % 8];
   const double crevice = smoothstep(0.0, 0.25, cell.f2 - cell.f1);
   const double polyps = gradient_noise(x / 0.025, y / 0.025, key_colour_ + 3);
-  coral *= (0.45 + 0.55 * crevice) * (1.0 + 0.18 * grain + 0.12 * polyps + 0.1 * blotch);
+  coral *= (0.45 + 0.55 * crevice) * (1.0 + 0.18 * grain + 0.22 * polyps + 0.1 * blotch);
   const double w = smoothstep(0.0, 0.3, m);
   return ((1.0 - w) * sand + w * coral).cwiseMax(0.0).cwiseMin(1.0);
 }
