@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 using namespace auvsurvey;
 using io::TriangleMesh;
@@ -213,4 +214,47 @@ TEST_F(MeshTest, RealCoralScan) {
   TriangleMesh back = io::read_mesh(path("m.ply"));
   EXPECT_EQ(back.vertices, m.vertices);
   EXPECT_EQ(io::surface_area(back), io::surface_area(m));
+}
+
+TEST_F(MeshTest, MutatedFilesGiveAMeshOrAnErrorNeverACrash) {
+  // Seeded byte mutations of small valid files in every format: whatever the
+  // reader returns must be a consistent mesh.
+  TriangleMesh cube = unit_cube();
+  for (std::size_t i = 0; i < cube.vertices.size(); ++i) cube.colors.push_back(0x334455);
+  io::write_ply(path("b.ply"), cube);
+  io::write_ply(path("a.ply"), cube, true);
+  const std::string sources[] = {
+      io::read_file(path("b.ply")), io::read_file(path("a.ply")),
+      "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 1\n4 0 1 2 3\n3 0 2 3\n",
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nf -1 -2 -3\n"};
+  const char* names[] = {"m.ply", "m.ply", "m.off", "m.obj"};
+  std::mt19937_64 rng(42);
+  int errors = 0, meshes = 0;
+  for (int s = 0; s < 4; ++s)
+    for (int trial = 0; trial < 400; ++trial) {
+      std::string bytes = sources[s];
+      const int edits = 1 + static_cast<int>(rng() % 4);
+      for (int e = 0; e < edits; ++e) {
+        const std::size_t at = rng() % bytes.size();
+        switch (rng() % 4) {
+          case 0: bytes[at] = static_cast<char>(rng() & 0xff); break;
+          case 1: bytes[at] = "0123456789-. \n"[rng() % 14]; break;
+          case 2: bytes.erase(at, 1 + rng() % 8); break;
+          default: bytes.resize(at); break;
+        }
+        if (bytes.empty()) bytes = "x";
+      }
+      try {
+        TriangleMesh m = io::read_mesh(file(names[s], bytes));
+        for (const auto& v : m.vertices) ASSERT_TRUE(v.allFinite());
+        for (const auto& f : m.faces)
+          for (int k = 0; k < 3; ++k) ASSERT_TRUE(f[k] >= 0 && static_cast<std::size_t>(f[k]) < m.vertices.size());
+        ASSERT_TRUE(m.colors.empty() || m.colors.size() == m.vertices.size());
+        ++meshes;
+      } catch (const Error&) {
+        ++errors;
+      }
+    }
+  EXPECT_GT(errors, 100);
+  EXPECT_GT(meshes, 10);
 }
