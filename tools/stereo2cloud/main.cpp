@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--disparity-out", disparity_out,
                  "Disparity image of the rectified left view: .png (16-bit, px x 256), .tif or .pfm (float px)");
+  std::string disparity_view;
+  app.add_option("--disparity-view", disparity_view,
+                 "Disparity as a false-colour 8-bit picture to look at (Turbo map, 1st to 99th percentile)");
   app.add_option("--depth-out", depth_out, "Depth image (z, metres): .png (16-bit, mm), .tif or .pfm (float m)");
   app.add_option("--ground-truth", ground_truth, "Ground-truth disparity (PFM, inf = none) to score the disparity against");
   app.add_option("--metrics-out", metrics_out, "Where to write the scores (CSV; '-' stdout; default stderr as text)");
@@ -68,8 +71,8 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     if (pairs.empty() ? images.size() != 2 : !images.empty()) throw UsageError("give either two images or --pairs");
-    if (!pairs.empty() && (!disparity_out.empty() || !depth_out.empty() || !ground_truth.empty() || !pose_values.empty()))
-      throw UsageError("--disparity-out, --depth-out, --ground-truth and --pose apply to a single pair");
+    if (!pairs.empty() && (!disparity_out.empty() || !disparity_view.empty() || !depth_out.empty() || !ground_truth.empty() || !pose_values.empty()))
+      throw UsageError("--disparity-out, --disparity-view, --depth-out, --ground-truth and --pose apply to a single pair");
     if (!metrics_out.empty() && ground_truth.empty()) throw UsageError("--metrics-out needs --ground-truth");
     matcher.mode = sensors::parse_sgbm_mode(mode);
     cloud_options.color = !no_color;
@@ -128,6 +131,8 @@ int main(int argc, char** argv) {
       }
       if (!disparity_out.empty()) sensors::write_float_image(disparity_out, result.disparity, 256.0);
       if (!depth_out.empty()) sensors::write_float_image(depth_out, result.depth, 1000.0);
+      if (!disparity_view.empty())
+        sensors::write_false_color(disparity_view, result.disparity);
       io::write_pcd_file(output, result.cloud, pcd_encoding);
       tool.note(std::to_string(result.matched_pixels) + " of " + std::to_string(left.size()) + " pixels matched; " +
                 std::to_string(result.cloud.points.size()) + " points written");

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -219,6 +220,33 @@ void write_float_image(const std::string& path, const FloatImage& image, double 
       m.at<std::uint16_t>(y, x) = (std::isfinite(v) && v > 0.0 && v <= 65535.0) ? static_cast<std::uint16_t>(v) : 0;
     }
   io::write_file_atomically(path, encode(path, m));
+}
+
+void write_false_color(const std::string& path, const FloatImage& image) {
+  if (image.values.size() != static_cast<std::size_t>(image.width) * image.height || image.width <= 0)
+    throw Error(path, "float image buffer has the wrong size");
+  std::vector<float> finite;
+  for (float v : image.values)
+    if (std::isfinite(v)) finite.push_back(v);
+  double lo = 0.0, hi = 1.0;
+  if (!finite.empty()) {
+    std::sort(finite.begin(), finite.end());
+    lo = finite[finite.size() / 100];
+    hi = finite[finite.size() - 1 - finite.size() / 100];
+    if (!(hi > lo)) hi = lo + 1.0;
+  }
+  cv::Mat grey(image.height, image.width, CV_8UC1), colour;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const double v = image.at(x, y);
+      grey.at<std::uint8_t>(y, x) =
+          std::isfinite(v) ? static_cast<std::uint8_t>(std::lround(std::clamp((v - lo) / (hi - lo), 0.0, 1.0) * 255.0)) : 0;
+    }
+  cv::applyColorMap(grey, colour, cv::COLORMAP_TURBO);
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x)
+      if (!std::isfinite(image.at(x, y))) colour.at<cv::Vec3b>(y, x) = cv::Vec3b(0, 0, 0);
+  io::write_file_atomically(path, encode(path, colour));
 }
 
 }  // namespace auvsurvey::sensors

@@ -52,4 +52,9 @@ void write_pfm(const std::string& path, const FloatImage& image);
 //                (and for values that do not fit).
 void write_float_image(const std::string& path, const FloatImage& image, double png_scale);
 
+// An 8-bit picture for looking at: values from the 1st (blue) to the 99th
+// percentile (red) of the finite ones on OpenCV's Turbo colour map, black
+// where there is no value; atomic.
+void write_false_color(const std::string& path, const FloatImage& image);
+
 }  // namespace auvsurvey::sensors
