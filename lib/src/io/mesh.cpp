@@ -87,12 +87,16 @@ void add_polygon(TriangleMesh& mesh, const std::vector<long long>& corners, cons
 // ---------------------------------------------------------------- PLY
 
 enum class PlyFormat { ascii, binary_le, binary_be };
+enum class Scalar { none, i8, u8, i16, u16, i32, u32, f32, f64 };
+// What a vertex property means to us; everything else is read and skipped.
+enum class Role { other, x, y, z, red, green, blue };
 
 struct PlyProperty {
   std::string name;
-  std::string type;        // scalar type, or the item type of a list
-  std::string count_type;  // non-empty for a list
-  bool is_list() const { return !count_type.empty(); }
+  Scalar type = Scalar::none;        // scalar type, or the item type of a list
+  Scalar count_type = Scalar::none;  // not none for a list
+  Role role = Role::other;
+  bool is_list() const { return count_type != Scalar::none; }
 };
 
 struct PlyElement {
@@ -101,11 +105,26 @@ struct PlyElement {
   std::vector<PlyProperty> properties;
 };
 
-std::size_t ply_type_size(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-  if (t == "double" || t == "float64") return 8;
+Scalar ply_scalar(std::string_view t) {
+  if (t == "char" || t == "int8") return Scalar::i8;
+  if (t == "uchar" || t == "uint8") return Scalar::u8;
+  if (t == "short" || t == "int16") return Scalar::i16;
+  if (t == "ushort" || t == "uint16") return Scalar::u16;
+  if (t == "int" || t == "int32") return Scalar::i32;
+  if (t == "uint" || t == "uint32") return Scalar::u32;
+  if (t == "float" || t == "float32") return Scalar::f32;
+  if (t == "double" || t == "float64") return Scalar::f64;
+  return Scalar::none;
+}
+
+std::size_t scalar_size(Scalar s) {
+  switch (s) {
+    case Scalar::i8: case Scalar::u8: return 1;
+    case Scalar::i16: case Scalar::u16: return 2;
+    case Scalar::i32: case Scalar::u32: case Scalar::f32: return 4;
+    case Scalar::f64: return 8;
+    case Scalar::none: return 0;
+  }
   return 0;
 }
 
@@ -116,30 +135,38 @@ bool host_is_little_endian() {
   return first == 1;
 }
 
+// Names the record being read, for messages; built only when one is needed.
+struct Where {
+  const std::string* element;
+  std::uint64_t index;
+  std::string text() const { return *element + " " + std::to_string(index); }
+};
+
 // Reads binary PLY values, bounds-checked against the end of the data.
 class BinaryReader {
  public:
   BinaryReader(const std::string& bytes, std::size_t pos, bool big_endian, const std::string& name)
       : bytes_(bytes), pos_(pos), swap_(big_endian == host_is_little_endian()), name_(name) {}
-  std::size_t remaining() const { return bytes_.size() - pos_; }
 
-  double read(const std::string& type, const std::string& what) {
-    const std::size_t size = ply_type_size(type);
-    if (remaining() < size) throw Error(name_, "truncated binary PLY: the data end inside " + what);
+  double read(Scalar type, const Where& where) {
+    const std::size_t size = scalar_size(type);
+    if (bytes_.size() - pos_ < size) throw Error(name_, "truncated binary PLY: the data end inside " + where.text());
     unsigned char raw[8];
     std::memcpy(raw, bytes_.data() + pos_, size);
     pos_ += size;
     if (swap_) std::reverse(raw, raw + size);
-    if (type == "char" || type == "int8") { std::int8_t v; std::memcpy(&v, raw, 1); return v; }
-    if (type == "uchar" || type == "uint8") { std::uint8_t v; std::memcpy(&v, raw, 1); return v; }
-    if (type == "short" || type == "int16") { std::int16_t v; std::memcpy(&v, raw, 2); return v; }
-    if (type == "ushort" || type == "uint16") { std::uint16_t v; std::memcpy(&v, raw, 2); return v; }
-    if (type == "int" || type == "int32") { std::int32_t v; std::memcpy(&v, raw, 4); return v; }
-    if (type == "uint" || type == "uint32") { std::uint32_t v; std::memcpy(&v, raw, 4); return v; }
-    if (type == "float" || type == "float32") { float v; std::memcpy(&v, raw, 4); return v; }
-    double v;
-    std::memcpy(&v, raw, 8);
-    return v;
+    switch (type) {
+      case Scalar::i8: { std::int8_t v; std::memcpy(&v, raw, 1); return v; }
+      case Scalar::u8: { std::uint8_t v; std::memcpy(&v, raw, 1); return v; }
+      case Scalar::i16: { std::int16_t v; std::memcpy(&v, raw, 2); return v; }
+      case Scalar::u16: { std::uint16_t v; std::memcpy(&v, raw, 2); return v; }
+      case Scalar::i32: { std::int32_t v; std::memcpy(&v, raw, 4); return v; }
+      case Scalar::u32: { std::uint32_t v; std::memcpy(&v, raw, 4); return v; }
+      case Scalar::f32: { float v; std::memcpy(&v, raw, 4); return v; }
+      case Scalar::f64: { double v; std::memcpy(&v, raw, 8); return v; }
+      case Scalar::none: break;
+    }
+    return 0.0;
   }
 
  private:
@@ -185,20 +212,29 @@ TriangleMesh read_ply(const std::string& bytes, const std::string& name) {
     } else if (w[0] == "property") {
       if (elements.empty()) throw Error(name, lines.line(), "PLY property before any element");
       PlyProperty p;
+      std::string_view type;
       if (w.size() == 5 && w[1] == "list") {
-        p.count_type = std::string(w[2]);
-        p.type = std::string(w[3]);
+        p.count_type = ply_scalar(w[2]);
+        type = w[3];
         p.name = std::string(w[4]);
-        if (ply_type_size(p.count_type) == 0 || p.count_type == "float" || p.count_type == "double" ||
-            p.count_type == "float32" || p.count_type == "float64")
-          throw Error(name, lines.line(), "PLY list count type '" + p.count_type + "' is not an integer type");
+        if (p.count_type == Scalar::none || p.count_type == Scalar::f32 || p.count_type == Scalar::f64)
+          throw Error(name, lines.line(), "PLY list count type '" + std::string(w[2]) + "' is not an integer type");
       } else if (w.size() == 3) {
-        p.type = std::string(w[1]);
+        type = w[1];
         p.name = std::string(w[2]);
       } else {
         throw Error(name, lines.line(), "malformed PLY property line");
       }
-      if (ply_type_size(p.type) == 0) throw Error(name, lines.line(), "unknown PLY type '" + p.type + "'");
+      p.type = ply_scalar(type);
+      if (p.type == Scalar::none) throw Error(name, lines.line(), "unknown PLY type '" + std::string(type) + "'");
+      if (!p.is_list()) {
+        if (p.name == "x") p.role = Role::x;
+        else if (p.name == "y") p.role = Role::y;
+        else if (p.name == "z") p.role = Role::z;
+        else if (p.name == "red" || p.name == "r") p.role = Role::red;
+        else if (p.name == "green" || p.name == "g") p.role = Role::green;
+        else if (p.name == "blue" || p.name == "b") p.role = Role::blue;
+      }
       elements.back().properties.push_back(p);
     } else {
       throw Error(name, lines.line(), "unknown PLY header keyword '" + std::string(w[0]) + "'");
@@ -213,30 +249,26 @@ TriangleMesh read_ply(const std::string& bytes, const std::string& name) {
   for (const auto& e : elements) {
     std::uint64_t min_record = 0;
     for (const auto& p : e.properties)
-      min_record += format == PlyFormat::ascii ? 2 : (p.is_list() ? ply_type_size(p.count_type) : ply_type_size(p.type));
+      min_record += format == PlyFormat::ascii ? 2 : scalar_size(p.is_list() ? p.count_type : p.type);
     if (min_record > 0 && e.count > data_bytes / min_record)
       throw Error(name, "PLY element '" + e.name + "' claims " + std::to_string(e.count) +
                             " records, more than the file's " + std::to_string(data_bytes) + " data bytes can hold");
   }
 
-  TriangleMesh mesh;
-  bool have_vertices = false;
+  int vertex_elements = 0;
   for (const auto& e : elements) {
-    if (e.name == "vertex") {
-      int ix = -1, iy = -1, iz = -1;
-      for (std::size_t k = 0; k < e.properties.size(); ++k) {
-        const auto& p = e.properties[k];
-        if (p.is_list()) continue;
-        if (p.name == "x") ix = static_cast<int>(k);
-        if (p.name == "y") iy = static_cast<int>(k);
-        if (p.name == "z") iz = static_cast<int>(k);
-      }
-      if (ix < 0 || iy < 0 || iz < 0) throw Error(name, "PLY vertex element lacks an x, y or z property");
-      if (have_vertices) throw Error(name, "PLY file has two vertex elements");
-      have_vertices = true;
+    if (e.name != "vertex") continue;
+    ++vertex_elements;
+    bool x = false, y = false, z = false;
+    for (const auto& p : e.properties) {
+      x |= p.role == Role::x;
+      y |= p.role == Role::y;
+      z |= p.role == Role::z;
     }
+    if (!x || !y || !z) throw Error(name, "PLY vertex element lacks an x, y or z property");
   }
-  if (!have_vertices) throw Error(name, "PLY file has no vertex element");
+  if (vertex_elements == 0) throw Error(name, "PLY file has no vertex element");
+  if (vertex_elements > 1) throw Error(name, "PLY file has two vertex elements");
 
   const bool binary = format != PlyFormat::ascii;
   BinaryReader bin(bytes, data_start, format == PlyFormat::binary_be, name);
@@ -246,58 +278,64 @@ TriangleMesh read_ply(const std::string& bytes, const std::string& name) {
   std::size_t word = 0;
   // Text PLY: values are whitespace separated; a record normally sits on one
   // line, but only the value order is significant.
-  auto next_text = [&](const std::string& what) -> std::string_view {
+  auto next_text = [&](const Where& where) -> std::string_view {
     while (word >= words.size()) {
       std::string_view l;
-      if (!text.next(l)) throw Error(name, header_lines + text.line(), "PLY data end inside " + what);
+      if (!text.next(l)) throw Error(name, header_lines + text.line(), "PLY data end inside " + where.text());
       words = split_words(l);
       word = 0;
     }
     return words[word++];
   };
   auto line_now = [&] { return binary ? 0L : header_lines + text.line(); };
-  auto read_value = [&](const std::string& type, const std::string& what) -> double {
-    if (binary) return bin.read(type, what);
-    std::string_view t = next_text(what);
+  auto read_value = [&](Scalar type, const Where& where) -> double {
+    if (binary) return bin.read(type, where);
+    std::string_view t = next_text(where);
     auto v = parse_double(t);
     if (!v) throw Error(name, line_now(), "'" + std::string(t) + "' is not a number");
     return *v;
   };
-  auto read_count = [&](const std::string& type, const std::string& what) -> std::uint64_t {
-    double v = read_value(type, what);
+  auto read_count = [&](Scalar type, const Where& where) -> std::uint64_t {
+    double v = read_value(type, where);
     if (!(v >= 0) || v != std::floor(v) || v > static_cast<double>(kMaxPolygonCorners))
-      throw Error(name, line_now(), what + ": list length " + format_double(v) + " is not between 0 and " +
+      throw Error(name, line_now(), where.text() + ": list length " + format_double(v) + " is not between 0 and " +
                                         std::to_string(kMaxPolygonCorners));
     return static_cast<std::uint64_t>(v);
   };
+  auto skip_list = [&](const PlyProperty& p, const Where& where) {
+    const std::uint64_t n = read_count(p.count_type, where);
+    for (std::uint64_t k = 0; k < n; ++k) read_value(p.type, where);
+  };
 
+  TriangleMesh mesh;
   std::vector<long long> corners;
   for (const auto& e : elements) {
     if (e.name == "vertex") {
       mesh.vertices.reserve(e.count);
       bool colored = false;
-      for (const auto& p : e.properties)
-        if (!p.is_list() && (p.name == "red" || p.name == "r")) colored = true;
+      for (const auto& p : e.properties) colored |= p.role == Role::red;
       if (colored) mesh.colors.reserve(e.count);
       for (std::uint64_t i = 0; i < e.count; ++i) {
+        const Where where{&e.name, i};
         Eigen::Vector3d v(NAN, NAN, NAN);
         double rgb[3] = {0, 0, 0};
-        const std::string what = "vertex " + std::to_string(i);
         for (const auto& p : e.properties) {
           if (p.is_list()) {
-            std::uint64_t n = read_count(p.count_type, what);
-            for (std::uint64_t k = 0; k < n; ++k) read_value(p.type, what);
+            skip_list(p, where);
             continue;
           }
-          double value = read_value(p.type, what);
-          if (p.name == "x") v.x() = value;
-          else if (p.name == "y") v.y() = value;
-          else if (p.name == "z") v.z() = value;
-          else if (p.name == "red" || p.name == "r") rgb[0] = value;
-          else if (p.name == "green" || p.name == "g") rgb[1] = value;
-          else if (p.name == "blue" || p.name == "b") rgb[2] = value;
+          const double value = read_value(p.type, where);
+          switch (p.role) {
+            case Role::x: v.x() = value; break;
+            case Role::y: v.y() = value; break;
+            case Role::z: v.z() = value; break;
+            case Role::red: rgb[0] = value; break;
+            case Role::green: rgb[1] = value; break;
+            case Role::blue: rgb[2] = value; break;
+            case Role::other: break;
+          }
         }
-        if (!v.allFinite()) throw Error(name, line_now(), what + " has a non-finite coordinate");
+        if (!v.allFinite()) throw Error(name, line_now(), where.text() + " has a non-finite coordinate");
         mesh.vertices.push_back(v);
         if (colored) mesh.colors.push_back(pack_rgb(rgb[0], rgb[1], rgb[2]));
       }
@@ -310,39 +348,37 @@ TriangleMesh read_ply(const std::string& bytes, const std::string& name) {
       if (list_index < 0 && e.count > 0) throw Error(name, "PLY face element has no vertex_indices list");
       mesh.faces.reserve(mesh.faces.size() + e.count);
       for (std::uint64_t i = 0; i < e.count; ++i) {
-        const std::string what = "face " + std::to_string(i);
+        const Where where{&e.name, i};
         for (std::size_t k = 0; k < e.properties.size(); ++k) {
           const auto& p = e.properties[k];
           if (!p.is_list()) {
-            read_value(p.type, what);
+            read_value(p.type, where);
             continue;
           }
-          std::uint64_t n = read_count(p.count_type, what);
           if (static_cast<int>(k) != list_index) {
-            for (std::uint64_t c = 0; c < n; ++c) read_value(p.type, what);
+            skip_list(p, where);
             continue;
           }
+          const std::uint64_t n = read_count(p.count_type, where);
           corners.clear();
           for (std::uint64_t c = 0; c < n; ++c) {
-            double idx = read_value(p.type, what);
+            const double idx = read_value(p.type, where);
             if (idx != std::floor(idx) || !std::isfinite(idx))
-              throw Error(name, line_now(), what + ": index " + format_double(idx) + " is not an integer");
+              throw Error(name, line_now(), where.text() + ": index " + format_double(idx) + " is not an integer");
             corners.push_back(static_cast<long long>(std::clamp(idx, -1.0, 9.0e18)));
           }
+          // A face element before the vertex element meets no vertices: its indices fail here.
           add_polygon(mesh, corners, name, line_now());
         }
       }
     } else {
-      for (std::uint64_t i = 0; i < e.count; ++i)
+      for (std::uint64_t i = 0; i < e.count; ++i) {
+        const Where where{&e.name, i};
         for (const auto& p : e.properties) {
-          const std::string what = e.name + " " + std::to_string(i);
-          if (p.is_list()) {
-            std::uint64_t n = read_count(p.count_type, what);
-            for (std::uint64_t c = 0; c < n; ++c) read_value(p.type, what);
-          } else {
-            read_value(p.type, what);
-          }
+          if (p.is_list()) skip_list(p, where);
+          else read_value(p.type, where);
         }
+      }
     }
   }
   return mesh;
