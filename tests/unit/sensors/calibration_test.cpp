@@ -84,6 +84,28 @@ TEST(Calibration, WrittenYamlReadsBackAndIsOpenCvReadable) {
   std::filesystem::remove(path);
 }
 
+TEST(Calibration, XmlFileStorageReadsLikeYaml) {
+  StereoCalibration c = parse_stereo_calibration(raw_yaml(), "raw.yml");
+  complete_rectification(c, 640, 480, "raw.yml");
+  const std::string yml = temp_path("c.yml"), xml = temp_path("c.xml");
+  write_stereo_calibration(yml, c);
+  {
+    // Re-save every matrix through OpenCV as XML.
+    cv::FileStorage in(yml, cv::FileStorage::READ), out(xml, cv::FileStorage::WRITE);
+    for (const char* key : {"M1", "D1", "M2", "D2", "R", "T", "R1", "R2", "P1", "P2", "Q"}) {
+      cv::Mat m;
+      in[key] >> m;
+      out << key << m;
+    }
+  }
+  const StereoCalibration back = read_stereo_calibration(xml);
+  EXPECT_NEAR((back.P2 - c.P2).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((back.R1 - c.R1).norm(), 0.0, 1e-12);
+  EXPECT_EQ(back.D1.size(), 5u);
+  std::filesystem::remove(yml);
+  std::filesystem::remove(xml);
+}
+
 TEST(Calibration, IdealCalibrationNeedsNoRemap) {
   const CameraModel cam = CameraModel::from_fov(256, 192, 60.0 * M_PI / 180.0, 0.12);
   const StereoCalibration c = ideal_calibration(cam);
