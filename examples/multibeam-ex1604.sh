@@ -18,11 +18,10 @@
 # is lifted (--max-range 0) and the map is coarse (10 m voxels). The northing
 # (~964 km) is far beyond what an octree addresses around zero; sonar2oct
 # places the map's frame origin near the data and keeps the UTM coordinates.
-set -eu
+set -eu  # the auvsurvey tools must be on PATH
 here=$(dirname "$0")
 beams=${1:-$here/../../shared/data/multibeam-ex1604/EX1604_beams_decoded.txt}
 out=${2:-.}
-PATH=$here/../build/bin:$PATH
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT INT TERM
 
