@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   app.add_option("--square-size", options.square_size, "Edge of one chessboard square, metres (the unit of T)")->required();
   bool free_aspect = false;
   app.add_flag("--free-aspect", free_aspect, "Estimate fx and fy separately instead of assuming square pixels");
+  app.add_option("--max-view-rms", options.max_view_rms,
+                 "Drop pairs whose reprojection RMS exceeds this (px) and calibrate again (0: keep all)")
+      ->capture_default_str();
   app.add_option("--report", report, "Write RMS, focal length and rectified row error as CSV ('-': stdout)");
 
   return tool.run(argc, argv, [&] {
@@ -40,10 +43,11 @@ int main(int argc, char** argv) {
     }
     const auto result = sensors::calibrate_chessboard(pairs, options, tool.progress());
     for (const auto& r : result.rejected) tool.note("board not found in both images of " + r + "; pair skipped");
+    for (const auto& r : result.outliers) tool.note("reprojection RMS of " + r + " is above --max-view-rms; pair dropped");
     std::ostringstream csv;
-    io::CsvWriter w(csv, {"pairs_used", "pairs_rejected", "rms_px", "fx_px", "fy_px", "baseline_m",
+    io::CsvWriter w(csv, {"pairs_used", "pairs_rejected", "pairs_dropped", "rms_px", "fx_px", "fy_px", "baseline_m",
                           "mean_row_error_px", "max_row_error_px"});
-    w << result.pairs_used << result.rejected.size() << result.rms_px << result.calibration.M1(0, 0)
+    w << result.pairs_used << result.rejected.size() << result.outliers.size() << result.rms_px << result.calibration.M1(0, 0)
       << result.calibration.M1(1, 1) << result.calibration.T.norm() << result.mean_row_error_px
       << result.max_row_error_px;
     w.end_row();

@@ -33,6 +33,7 @@ cv::Mat grey_mat(const Image8& image) {
 
 void ChessboardOptions::validate() const {
   if (cols < 2 || rows < 2 || cols > 100 || rows > 100) throw UsageError("the board needs 2 to 100 inner corners a side");
+  if (!(max_view_rms >= 0.0) || !std::isfinite(max_view_rms)) throw UsageError("--max-view-rms must not be negative");
   if (!(square_size > 0.0) || !std::isfinite(square_size) || square_size > 10.0)
     throw UsageError("--square-size must be a positive length in metres (at most 10)");
 }
@@ -88,6 +89,7 @@ ChessboardCalibration calibrate_chessboard(const std::vector<ImagePair>& pairs, 
     for (int j = 0; j < options.cols; ++j)
       board_points.emplace_back(static_cast<float>(j * options.square_size), static_cast<float>(i * options.square_size), 0.0f);
   ChessboardCalibration result;
+  std::vector<ImagePair> used;
   cv::Size size;
   try {
     for (std::size_t k = 0; k < pairs.size(); ++k) {
@@ -113,6 +115,7 @@ ChessboardCalibration calibrate_chessboard(const std::vector<ImagePair>& pairs, 
         result.rejected.push_back(pairs[k].first + " " + pairs[k].second);
         continue;
       }
+      used.push_back(pairs[k]);
       left_corners.push_back(corners[0]);
       right_corners.push_back(corners[1]);
       object_points.push_back(board_points);
@@ -121,21 +124,46 @@ ChessboardCalibration calibrate_chessboard(const std::vector<ImagePair>& pairs, 
     if (object_points.size() < 3)
       throw Error("the board was found in both images of only " + std::to_string(object_points.size()) +
                   " pairs; at least 3 are needed");
-    result.pairs_used = object_points.size();
 
     // Square pixels: starting from the homography's own aspect ratio and
     // then fixing it (as OpenCV's stereo_calib sample does) locks in its
     // error; on the OpenCV sample pairs that costs 0.63 px RMS against 0.47.
     const double aspect = options.fix_aspect_ratio ? 1.0 : 0.0;
-    cv::Mat M1 = cv::initCameraMatrix2D(object_points, left_corners, size, aspect);
-    cv::Mat M2 = cv::initCameraMatrix2D(object_points, right_corners, size, aspect);
-    cv::Mat D1, D2, R, T, E, F;
     int flags = cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_SAME_FOCAL_LENGTH |
                 cv::CALIB_RATIONAL_MODEL | cv::CALIB_FIX_K3 | cv::CALIB_FIX_K4 | cv::CALIB_FIX_K5;
     if (options.fix_aspect_ratio) flags |= cv::CALIB_FIX_ASPECT_RATIO;
-    result.rms_px = cv::stereoCalibrate(object_points, left_corners, right_corners, M1, D1, M2, D2, size, R, T, E, F,
-                                        flags,
-                                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-5));
+    cv::Mat M1, M2, D1, D2, R, T, E, F, per_view;
+    auto calibrate = [&] {
+      M1 = cv::initCameraMatrix2D(object_points, left_corners, size, aspect);
+      M2 = cv::initCameraMatrix2D(object_points, right_corners, size, aspect);
+      D1.release();
+      D2.release();
+      return cv::stereoCalibrate(object_points, left_corners, right_corners, M1, D1, M2, D2, size, R, T, E, F,
+                                 per_view, flags,
+                                 cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-5));
+    };
+    result.rms_px = calibrate();
+    if (options.max_view_rms > 0.0) {
+      std::vector<std::size_t> keep;
+      for (int k = 0; k < per_view.rows; ++k) {
+        if (std::max(per_view.at<double>(k, 0), per_view.at<double>(k, 1)) <= options.max_view_rms) keep.push_back(k);
+        else result.outliers.push_back(used[k].first + " " + used[k].second);
+      }
+      if (!result.outliers.empty() && keep.size() >= 3) {
+        auto subset = [&](auto& v) {
+          std::remove_reference_t<decltype(v)> out;
+          for (std::size_t k : keep) out.push_back(v[k]);
+          v = std::move(out);
+        };
+        subset(object_points);
+        subset(left_corners);
+        subset(right_corners);
+        result.rms_px = calibrate();
+      } else {
+        result.outliers.clear();
+      }
+    }
+    result.pairs_used = object_points.size();
     cv::Mat R1, R2, P1, P2, Q;
     cv::stereoRectify(M1, D1, M2, D2, size, R, T, R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY, 0.0);
 

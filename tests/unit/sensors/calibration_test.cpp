@@ -159,10 +159,12 @@ TEST(Chessboard, OpenCvSamplePairs) {
   const auto pairs = read_image_list(list);
   ASSERT_EQ(pairs.size(), 13u);
   const ChessboardCalibration r = calibrate_chessboard(pairs, options);
-  EXPECT_EQ(r.pairs_used, 13u);
-  EXPECT_LT(r.rms_px, 0.5);
+  // Pair 02 has a mis-detected corner (view RMS 1.27 px): dropped, then 0.32 px.
+  EXPECT_EQ(r.pairs_used + r.outliers.size(), 13u);
+  EXPECT_EQ(r.outliers.size(), 1u);
+  EXPECT_LT(r.rms_px, 0.4);
   EXPECT_GT(r.rms_px, 0.2);
-  EXPECT_NEAR(r.calibration.M1(0, 0), 533.0, 5.0);
+  EXPECT_NEAR(r.calibration.M1(0, 0), 530.0, 5.0);
   EXPECT_LT(r.mean_row_error_px, 0.3);
   // The rectified pair is one a stereo matcher can use.
   const RectifiedGeometry g = rectified_geometry(r.calibration, "chessboard");

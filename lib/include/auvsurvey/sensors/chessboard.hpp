@@ -17,6 +17,10 @@ struct ChessboardOptions {
   int rows = 6;              // inner corners along a column
   double square_size = 0.0;  // metres; sets the unit of T
   bool fix_aspect_ratio = true;  // square pixels (fx = fy); false: aspect ratio estimated
+  // Pairs whose reprojection RMS in either view exceeds this are dropped and
+  // the calibration is redone once (a mis-detected corner spoils a whole
+  // calibration); 0 keeps every pair.
+  double max_view_rms = 1.0;
   void validate() const;  // throws UsageError
 };
 
@@ -34,6 +38,7 @@ struct ChessboardCalibration {
   double max_row_error_px = 0.0;
   std::size_t pairs_used = 0;
   std::vector<std::string> rejected;  // pairs where the board was not found in both
+  std::vector<std::string> outliers;  // pairs dropped for a view RMS above max_view_rms
 };
 
 ChessboardCalibration calibrate_chessboard(const std::vector<ImagePair>& pairs, const ChessboardOptions& options,
