@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "Reconstruction: poisson or heightfield")
       ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str();
   app.add_option("--poisson", engine, "Poisson engine: pcl or cgal")->check(CLI::IsMember({"pcl", "cgal"}))->capture_default_str();
-  app.add_option("--depth", options.reconstruction.depth, "Octree depth of PCL's Poisson")->check(CLI::Range(1, 14))->capture_default_str();
+  app.add_option("--depth", options.reconstruction.depth, "Octree depth of PCL's Poisson (0: from extent and spacing)")
+      ->check(CLI::Range(0, 14))->capture_default_str();
   app.add_option("--normal-neighbours", options.reconstruction.normal_neighbours, "Neighbours for each normal")
       ->check(CLI::Range(3, 1000))->capture_default_str();
   app.add_option("--trim-distance", options.reconstruction.trim_distance,

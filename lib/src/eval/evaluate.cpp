@@ -183,7 +183,7 @@ std::string size_label(double metres) {
 
 std::vector<std::string> summary_columns(const EvaluationOptions& options) {
   std::vector<std::string> columns = {
-      "method",            "input_points",      "spacing_m",          "trim_distance_m",   "recon_vertices",
+      "method",            "input_points",      "spacing_m",          "trim_distance_m",   "poisson_depth",     "recon_vertices",
       "recon_faces",       "recon_area_m2",     "icp_converged",      "icp_fitness_m2",    "icp_tx_m",
       "icp_ty_m",          "icp_tz_m",          "icp_roll_rad",       "icp_pitch_rad",     "icp_yaw_rad",
       "to_truth_samples",  "to_truth_mean_m",   "to_truth_rms_m",     "to_truth_max_m",    "to_truth_std_m",
@@ -217,6 +217,7 @@ std::vector<Field> summary_fields(const EvaluationResult& result) {
   num(static_cast<double>(result.input_points));
   num(result.reconstruction.spacing);
   num(result.reconstruction.trim_distance > 0.0 ? result.reconstruction.trim_distance : nan);
+  num(result.reconstruction.depth > 0 ? static_cast<double>(result.reconstruction.depth) : nan);
   num(static_cast<double>(mesh.vertices.size()));
   num(static_cast<double>(mesh.faces.size()));
   num(mesh_area(mesh));

@@ -90,6 +90,13 @@ io::TriangleMesh heightfield_surface(const std::vector<Eigen::Vector3d>& points,
   return mesh;
 }
 
+int automatic_depth(double extent, double spacing) {
+  // PCL scales the octree's cube to 1.1 x the points' extent.
+  const double cells = 1.1 * extent / spacing;
+  const int depth = cells > 1.0 ? static_cast<int>(std::ceil(std::log2(cells))) : 1;
+  return std::clamp(depth, 6, 12);
+}
+
 Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, double spacing,
                                    const ReconstructionOptions& options, const ProgressFn& progress) {
   const bool poisson = options.method == ReconstructionMethod::poisson;
@@ -115,8 +122,17 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
     report_progress(progress, "estimating normals", 0, 3);
     const auto normals = estimate_normals(local, options.normal_neighbours);
     report_progress(progress, "poisson reconstruction", 1, 3);
-    mesh = options.engine == PoissonEngine::pcl ? poisson_pcl(local, normals, options.depth)
-                                                : poisson_cgal(local, normals, result.spacing);
+    if (options.engine == PoissonEngine::pcl) {
+      Eigen::Vector3d lo = local.front(), hi = lo;
+      for (const auto& p : local) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+      }
+      result.depth = options.depth > 0 ? options.depth : automatic_depth((hi - lo).maxCoeff(), result.spacing);
+      mesh = poisson_pcl(local, normals, result.depth);
+    } else {
+      mesh = poisson_cgal(local, normals, result.spacing);
+    }
     result.untrimmed_faces = mesh.faces.size();
     report_progress(progress, "trimming", 2, 3);
     result.trim_distance = options.trim_distance > 0.0 ? options.trim_distance : 2.5 * result.spacing;

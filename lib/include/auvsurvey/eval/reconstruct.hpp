@@ -24,8 +24,10 @@ const char* engine_name(PoissonEngine engine);
 struct ReconstructionOptions {
   ReconstructionMethod method = ReconstructionMethod::poisson;
   PoissonEngine engine = PoissonEngine::pcl;
-  // Octree depth of PCL's Poisson (CGAL's refines to the point spacing instead).
-  int depth = 9;
+  // Octree depth of PCL's Poisson (CGAL's refines to the point spacing
+  // instead); <= 0: the depth whose finest cell is just below the point
+  // spacing over the points' extent (clamped to 6..12).
+  int depth = 0;
   // Neighbours used to estimate each normal (PCL NormalEstimation).
   int normal_neighbours = 16;
   // Faces with a corner farther than this from every input point are removed
@@ -38,6 +40,7 @@ struct ReconstructionOptions {
 
 struct Reconstruction {
   io::TriangleMesh mesh;
+  int depth = 0;               // PCL Poisson depth used (0 otherwise)
   double spacing = 0.0;        // point spacing used (map resolution or median neighbour distance)
   double trim_distance = 0.0;  // as applied
   std::size_t untrimmed_faces = 0;
@@ -53,6 +56,9 @@ std::vector<Eigen::Vector3d> estimate_normals(const std::vector<Eigen::Vector3d>
 // degenerate input (see validate_points) or when Poisson yields nothing.
 Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, double spacing,
                                    const ReconstructionOptions& options, const ProgressFn& progress = {});
+
+// The automatic depth for points spanning `extent` metres at `spacing`.
+int automatic_depth(double extent, double spacing);
 
 // The untrimmed Poisson surfaces, for callers that compare the engines.
 // Points are used as given (callers recentre).
