@@ -128,7 +128,11 @@ Raycaster::Raycaster(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl
   impl_->vertices = mesh.vertices;
   impl_->faces = mesh.faces;
 
-  impl_->device = rtcNewDevice(nullptr);
+  // One build thread: Embree's parallel builders may order the BVH by the
+  // thread schedule, and a ray through a shared edge could then report the
+  // other face; one thread keeps every run byte-identical. Tracing is not
+  // affected (callers may trace from their own threads).
+  impl_->device = rtcNewDevice("threads=1");
   if (!impl_->device) throw Error(std::string("Embree: cannot create a device: ") + embree_error_name(rtcGetDeviceError(nullptr)));
   impl_->scene = rtcNewScene(impl_->device);
   check_device(impl_->device, "new scene");

@@ -106,6 +106,16 @@ TEST(Multibeam, FlatTerrainGivesSoundingsAtItsDepth) {
       EXPECT_NEAR(cell.top_occupied_z, -1.95, 1e-6);  // OctoMap's float centres
     }
   EXPECT_GT(occupied_columns, grid.cells.size() * 9 / 10);
+
+  // The comparison the tool reports: top voxel centre -1.95 against -1.97.
+  const auto agreement = sim::compare_top_surface(*occupancy, t);
+  EXPECT_EQ(agreement.columns, 100u * 100u);
+  EXPECT_GT(agreement.compared, 30u * 70u);
+  EXPECT_NEAR(agreement.mean_error, 0.02, 1e-5);
+  EXPECT_NEAR(agreement.mean_abs_error, 0.02, 1e-5);
+  EXPECT_NEAR(agreement.p95_abs_error, 0.02, 1e-5);
+  ASSERT_EQ(agreement.grid.bands.size(), 3u);
+  EXPECT_EQ(agreement.grid.cols * agreement.grid.rows, agreement.grid.bands[2].size());
 }
 
 TEST(Multibeam, FootprintSmoothsAStep) {
