@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <mutex>
+#include <thread>
 
 #include "auvsurvey/core/error.hpp"
 
@@ -42,6 +44,36 @@ Eigen::Vector3d shading_normal(const terrain::Terrain& terrain, const Hit& hit) 
   Eigen::Vector3d n(-(zx1 - zx0) / (2.0 * step), -(zy1 - zy0) / (2.0 * step), 1.0);
   n.normalize();
   return n.dot(hit.normal) < 0.0 ? Eigen::Vector3d(-n) : n;
+}
+
+// Casts on every core in contiguous slices; each result lands at its own
+// index, so the output never depends on the thread count or schedule
+// (Embree traces a committed scene from any thread).
+std::vector<std::optional<Hit>> cast_parallel(const Raycaster& raycaster, const Eigen::Vector3d& origin,
+                                              const std::vector<Eigen::Vector3d>& rays, double max_range) {
+  const std::size_t threads =
+      std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 16);
+  if (threads == 1 || rays.size() < 4096) return raycaster.cast_many({origin}, rays, max_range);
+  std::vector<std::optional<Hit>> hits(rays.size());
+  std::vector<std::thread> pool;
+  const std::size_t slice = (rays.size() + threads - 1) / threads;
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  for (std::size_t t = 0; t < threads; ++t) {
+    const std::size_t begin = t * slice, end = std::min(rays.size(), begin + slice);
+    if (begin >= end) break;
+    pool.emplace_back([&, begin, end] {
+      try {
+        for (std::size_t i = begin; i < end; ++i) hits[i] = raycaster.cast(origin, rays[i], max_range);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+      }
+    });
+  }
+  for (auto& thread : pool) thread.join();
+  if (failure) std::rethrow_exception(failure);
+  return hits;
 }
 
 }  // namespace
@@ -86,7 +118,7 @@ RenderedPair CameraSimulator::render(const Pose& left_camera, std::size_t view) 
     image.height = cam.height;
     image.channels = 3;
     image.pixels.resize(image.size() * 3);
-    const auto hits = raycaster_.cast_many({origins[side]}, rays, options_.max_range);
+    const auto hits = cast_parallel(raycaster_, origins[side], rays, options_.max_range);
     std::mt19937_64 rng = stream_for(options_.seed, view, side);
     std::normal_distribution<double> noise(0.0, options_.noise_sigma / 255.0);
     out.rays += rays.size();
@@ -121,7 +153,7 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
   const Eigen::Vector3d right_origin = left_camera.position + rotation * Eigen::Vector3d(cam.baseline, 0.0, 0.0);
   const std::vector<Eigen::Vector3d> rays = pixel_rays(cam, rotation, options.pixel_step);
   const double max_range = options.max_range > 0.0 ? std::min(options.max_range, options_.max_range) : options_.max_range;
-  const auto hits = raycaster_.cast_many({left_camera.position}, rays, max_range);
+  const auto hits = cast_parallel(raycaster_, left_camera.position, rays, max_range);
   std::mt19937_64 rng = stream_for(options_.seed, view, 2);
   std::normal_distribution<double> unit(0.0, 1.0);
   io::PointCloud cloud;
