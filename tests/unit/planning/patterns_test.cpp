@@ -194,3 +194,29 @@ TEST(PathTable, RoundTripsAndFillsOptionalColumns) {
                auvsurvey::Error);
   EXPECT_THROW(read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n0,nan,0\n", "p.csv")), auvsurvey::Error);
 }
+
+TEST(Zamboni, RandomAreasKeepRadiusCoverageAndEachLaneOnce) {
+  std::mt19937_64 rng(2026);
+  std::uniform_real_distribution<double> size(5.0, 120.0), spacing(1.0, 15.0), radius(0.5, 20.0);
+  for (int k = 0; k < 40; ++k) {
+    PatternOptions o = options_for(size(rng), size(rng), spacing(rng), radius(rng));
+    o.area.x_min -= 30.0;  // away from the origin
+    o.area.x_max -= 30.0;
+    o.step = 1.0;
+    for (const Pattern pattern : {Pattern::zamboni, Pattern::lawnmower}) {
+      const PlannedPath planned = plan_pattern(pattern, o);
+      EXPECT_LE(max_sampled_curvature(planned.path), (1.0 / o.turn_radius) * (1.0 + 1e-6)) << k;
+      std::set<std::size_t> lanes(planned.lane_order.begin(), planned.lane_order.end());
+      EXPECT_EQ(lanes.size(), planned.lanes);
+      // The outer lanes are half a spacing in: every edge point is covered.
+      for (const double f : {0.0, 0.37, 1.0}) {
+        const double x = o.area.x_min + f * (o.area.x_max - o.area.x_min);
+        const double y = o.area.y_min + (1.0 - f) * (o.area.y_max - o.area.y_min);
+        EXPECT_LE(distance_to_path({x, y}, planned.path), o.spacing / 2 + 1e-9) << k;
+      }
+      // Lanes at least 2R apart wherever a block fits: no loops then.
+      const auto min_jump = static_cast<std::size_t>(std::ceil(2.0 * o.turn_radius / planned.lane_spacing - 1e-9));
+      if (pattern == Pattern::zamboni && planned.lanes >= 2 * (min_jump + 1)) EXPECT_EQ(planned.loop_turns, 0u) << k;
+    }
+  }
+}
