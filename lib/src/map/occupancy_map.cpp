@@ -98,7 +98,9 @@ void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const
   tree_->setProbMiss(model.p_miss);
   tree_->setClampingThresMin(model.clamp_min);
   tree_->setClampingThresMax(model.clamp_max);
-  tree_->insertPointCloud(cloud, to_local(sensor_origin, frame_), model.max_range, false, false);
+  // OctoMap reads a negative range as "no limit" but 0 as "cut every ray at the sensor".
+  const double max_range = model.max_range > 0.0 ? model.max_range : -1.0;
+  tree_->insertPointCloud(cloud, to_local(sensor_origin, frame_), max_range, false, false);
 }
 
 std::optional<double> OccupancyMap::probability(const Eigen::Vector3d& world) const {
