@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -141,26 +142,32 @@ Raster read_raster(const std::string& path) {
     GDALRasterBand* band = ds->GetRasterBand(b);
     std::string band_name = band->GetDescription() ? band->GetDescription() : "";
     r.band_names.push_back(band_name.empty() ? "band_" + std::to_string(b) : band_name);
-    std::vector<float> values(cells);
+    // Grown row by row (reserve only maps address space), so a header that
+    // claims more rows than the file holds fails before memory is touched.
+    std::vector<float> values;
+    values.reserve(cells);
     // The mask band covers a nodata value, an alpha band and external masks alike.
     GDALRasterBand* mask = band->GetMaskBand();
     const bool all_valid = band->GetMaskFlags() == GMF_ALL_VALID;
     for (int row = 0; row < rows; ++row) {
-      const int out_row = south_up ? rows - 1 - row : row;
       if (band->RasterIO(GF_Read, 0, row, cols, 1, row_values.data(), cols, 1, GDT_Float32, 0, 0) != CE_None)
         throw Error(name, "cannot read band " + std::to_string(b) + " row " + std::to_string(row) + ": " + errors.last());
       if (!all_valid && mask &&
           mask->RasterIO(GF_Read, 0, row, cols, 1, row_mask.data(), cols, 1, GDT_Byte, 0, 0) != CE_None)
         throw Error(name, "cannot read the mask of band " + std::to_string(b) + ": " + errors.last());
-      float* out = values.data() + static_cast<std::size_t>(out_row) * r.cols;
       for (int c = 0; c < cols; ++c) {
         float v = row_values[static_cast<std::size_t>(c)];
         // Infinite cells are treated as no data, like NaN.
         if ((!all_valid && row_mask[static_cast<std::size_t>(c)] == 0) || !std::isfinite(v))
           v = std::numeric_limits<float>::quiet_NaN();
-        out[c] = v;
+        values.push_back(v);
       }
     }
+    if (south_up)
+      for (std::size_t top = 0, bottom = r.rows - 1; top < bottom; ++top, --bottom)
+        std::swap_ranges(values.begin() + static_cast<std::ptrdiff_t>(top * r.cols),
+                         values.begin() + static_cast<std::ptrdiff_t>((top + 1) * r.cols),
+                         values.begin() + static_cast<std::ptrdiff_t>(bottom * r.cols));
     r.bands.push_back(std::move(values));
   }
   return r;

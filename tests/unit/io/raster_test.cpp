@@ -96,6 +96,33 @@ TEST_F(RasterTest, AsciiGridWithNoDataAndLowerLeftCorner) {
   EXPECT_TRUE(std::isnan(r.bands[0][4]));
 }
 
+TEST_F(RasterTest, SouthUpRastersAreTurnedNorthUp) {
+  io::Raster r;
+  r.cols = 2;
+  r.rows = 3;
+  r.bands.assign(1, {1, 2, 3, 4, 5, 6});
+  io::write_geotiff(path("data.tif"), r);
+  // A VRT over the same cells whose geotransform has rows running north (dy > 0).
+  const std::string vrt = file("south.vrt",
+                               "<VRTDataset rasterXSize=\"2\" rasterYSize=\"3\">\n"
+                               "<GeoTransform>10, 0.5, 0, 20, 0, 0.5</GeoTransform>\n"
+                               "<VRTRasterBand dataType=\"Float32\" band=\"1\"><SimpleSource>"
+                               "<SourceFilename relativeToVRT=\"1\">data.tif</SourceFilename><SourceBand>1</SourceBand>"
+                               "</SimpleSource></VRTRasterBand></VRTDataset>\n");
+  const io::Raster back = io::read_raster(vrt);
+  EXPECT_DOUBLE_EQ(back.y_max, 21.5);
+  EXPECT_DOUBLE_EQ(back.dy, 0.5);
+  EXPECT_EQ(back.bands[0], (std::vector<float>{5, 6, 3, 4, 1, 2}));
+}
+
+TEST_F(RasterTest, HeaderClaimingMoreThanTheFileHoldsFailsEarly) {
+  // 1.6e9 cells claimed, three values present: an error, not 6 GB of zeros.
+  EXPECT_THROW(io::read_raster(file("huge.asc", "ncols 40000\nnrows 40000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n")),
+               Error);
+  EXPECT_THROW(io::read_raster(file("huger.asc", "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n")),
+               Error);
+}
+
 TEST_F(RasterTest, BadFilesAreErrors) {
   EXPECT_THROW(io::read_raster(path("missing.tif")), Error);
   EXPECT_THROW(io::read_raster(file("empty.tif", "")), Error);
