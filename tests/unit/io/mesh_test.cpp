@@ -4,6 +4,10 @@
 #include <auvsurvey/core/error.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/mesh.hpp>
+#include <pcl/PolygonMesh.h>
+#include <pcl/conversions.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
 
 #include <cmath>
 #include <cstring>
@@ -257,4 +261,46 @@ TEST_F(MeshTest, MutatedFilesGiveAMeshOrAnErrorNeverACrash) {
     }
   EXPECT_GT(errors, 100);
   EXPECT_GT(meshes, 10);
+}
+
+TEST_F(MeshTest, InterchangeWithPclsPlyReaderAndWriter) {
+  // Our binary PLY read by PCL (a stock reader) ...
+  TriangleMesh m = unit_cube();
+  m.vertices[6] = {1.0 / 3.0, 2.5, -7.25};
+  io::write_ply(path("ours.ply"), m);
+  pcl::PolygonMesh theirs;
+  ASSERT_EQ(pcl::io::loadPLYFile(path("ours.ply"), theirs), 0);
+  ASSERT_EQ(theirs.cloud.width * theirs.cloud.height, 8u);
+  ASSERT_EQ(theirs.polygons.size(), 12u);
+  for (std::size_t f = 0; f < 12; ++f)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(static_cast<int>(theirs.polygons[f].vertices[k]), m.faces[f][k]);
+  int xi = -1;
+  for (std::size_t i = 0; i < theirs.cloud.fields.size(); ++i)
+    if (theirs.cloud.fields[i].name == "x") xi = static_cast<int>(i);
+  ASSERT_GE(xi, 0);
+  ASSERT_EQ(theirs.cloud.fields[xi].datatype, pcl::PCLPointField::FLOAT64);
+  double x6 = 0.0;
+  std::memcpy(&x6, theirs.cloud.data.data() + 6 * theirs.cloud.point_step + theirs.cloud.fields[xi].offset, 8);
+  EXPECT_EQ(x6, 1.0 / 3.0);
+  // ... and PCL's ascii and binary PLY (with its camera element) read by ours.
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (const auto& v : m.vertices) cloud.push_back(pcl::PointXYZ(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                                                                   static_cast<float>(v.z())));
+  pcl::PolygonMesh written;
+  pcl::toPCLPointCloud2(cloud, written.cloud);
+  for (const auto& f : m.faces) {
+    pcl::Vertices p;
+    p.vertices = {static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[1]), static_cast<std::uint32_t>(f[2])};
+    written.polygons.push_back(p);
+  }
+  ASSERT_EQ(pcl::io::savePLYFile(path("pcl-ascii.ply"), written), 0);
+  ASSERT_EQ(pcl::io::savePLYFileBinary(path("pcl-binary.ply"), written), 0);
+  for (const char* name : {"pcl-ascii.ply", "pcl-binary.ply"}) {
+    const TriangleMesh back = io::read_mesh(path(name));
+    ASSERT_EQ(back.vertices.size(), 8u) << name;
+    ASSERT_EQ(back.faces.size(), 12u) << name;
+    EXPECT_EQ(back.faces, m.faces) << name;
+    EXPECT_EQ(back.vertices[6].z(), -7.25) << name;
+    EXPECT_NEAR(back.vertices[6].x(), 1.0 / 3.0, 1e-5) << name;  // PCL writes ascii with 5 decimals
+  }
 }
