@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")
       ->excludes(window_opt);
   app.add_option("--observed-p", options.observed.observed_p,
-                 "Top-surface probability at or above which a column can be observed")
+                 "Probability a voxel of the column must reach for the column to be observed")
       ->capture_default_str();
   app.add_option("--free-p", options.observed.free_p, "Probability below which a voxel above the surface is known free")
       ->capture_default_str();

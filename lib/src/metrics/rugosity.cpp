@@ -112,8 +112,11 @@ ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary&
                          const ObservedRule& rule) {
   if (summary.known_voxels == 0) return ColumnState::unknown;
   if (std::isnan(summary.top_occupied_z)) return ColumnState::uncertain;
-  const std::optional<double> p_top = map.probability(Eigen::Vector3d(x, y, summary.top_occupied_z));
-  if (!p_top || *p_top < rule.observed_p) return ColumnState::uncertain;
+  // The column's most confident voxel, not its top one: where views overlap,
+  // stereo noise puts the top hit of one view a voxel above another's, whose
+  // ray then lowers it, so the top voxel of a well-seen column can sit below
+  // observed_p while the surface voxel under it is confident.
+  if (summary.max_probability < rule.observed_p) return ColumnState::uncertain;
   const double res = map.resolution();
   const auto above = static_cast<long long>(std::ceil(rule.clearance_m / res - kEdgeSlack));
   for (long long k = 1; k <= above; ++k) {

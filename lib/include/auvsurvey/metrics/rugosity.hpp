@@ -25,9 +25,12 @@ namespace auvsurvey::metrics {
 //   unknown:   no voxel of the column is known;
 //   uncertain: something is known, but the column is not observed (a sonar
 //              pass alone, or a surface without known water above it);
-//   observed:  the top surface voxel has probability >= observed_p and every
-//              voxel in the clearance_m above it is known with probability
-//              < free_p (the camera saw the surface through known water).
+//   observed:  some voxel of the column has probability >= observed_p (the
+//              most confident one, not the top one: overlapping noisy views
+//              lower the top voxel of a well-seen column) and every voxel in
+//              the clearance_m above the top occupied voxel is known with
+//              probability < free_p (the camera saw the surface through known
+//              water).
 enum class ColumnState { unknown = 0, uncertain = 1, observed = 2 };
 const std::vector<std::string>& column_state_names();
 
