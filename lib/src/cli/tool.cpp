@@ -104,6 +104,9 @@ CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vect
   return app.add_option(name, values, description)
       ->delimiter(',')
       ->expected(static_cast<int>(n))
+      // Without this CLI11 keeps taking arguments (a following positional) until
+      // it has n of them, though one "x,y,z" already holds all n values.
+      ->allow_extra_args(false)
       ->check(CLI::Validator(
           [](std::string& s) {
             double v = 0;
