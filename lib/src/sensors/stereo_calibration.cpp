@@ -108,6 +108,11 @@ StereoCalibration parse_filestorage(const std::string& text, const std::string& 
       cv::FileNode node = fs[key];
       if (node.empty() || node.isNone()) return std::nullopt;
       if (!node.isMap()) throw Error(name, std::string(key) + " is not an OpenCV matrix");
+      // cv::read allocates rows x cols before it looks at the data.
+      const cv::FileNode r = node["rows"], c = node["cols"];
+      if (!r.isInt() || !c.isInt() || static_cast<int>(r) < 1 || static_cast<int>(c) < 1 || static_cast<int>(r) > 16 ||
+          static_cast<int>(c) > 16)
+        throw Error(name, std::string(key) + " must be a matrix of 1 to 16 rows and columns");
       cv::Mat m;
       node >> m;
       if (m.empty()) throw Error(name, std::string(key) + " is an empty matrix");

@@ -135,6 +135,11 @@ TEST(Calibration, BadCalibrationsAreOneLineErrors) {
   // Malformed FileStorage: OpenCV throws, we report.
   EXPECT_THROW(parse_stereo_calibration("%YAML:1.0\n---\nM1: !!opencv-matrix\n   rows: [[[\n", "e"), Error);
   EXPECT_THROW(parse_stereo_calibration("<?xml version=\"1.0\"?>\n<opencv_storage>\n<M1 type_id=", "e"), Error);
+  // A matrix header claiming 10^10 elements: refused before OpenCV allocates them.
+  std::string huge = raw_yaml();
+  huge.replace(huge.find("rows: 3"), 7, "rows: 100000");
+  huge.replace(huge.find("cols: 3"), 7, "cols: 100000");
+  EXPECT_THROW(parse_stereo_calibration(huge, "e"), Error);
   // Middlebury with a short matrix.
   EXPECT_THROW(parse_stereo_calibration("cam0=[1 2 3]\ncam1=[1 0 0; 0 1 0; 0 0 1]\nbaseline=1\n", "e"), Error);
 }
