@@ -107,6 +107,9 @@ int main(int argc, char** argv) {
     o.cell = w;
     o.window_m = w;
     const metrics::Grid g = metrics::rugosity_grid(m, o);
+    // rugosity: the paper's (over the horizontal); rugosity_plane: over the
+    // window's best-fit plane, as the Friedman reference is.
+    for (const char* layer_name : {"rugosity", "rugosity_plane"}) {
     std::vector<float> fast, reference;
     for (std::size_t j = 0; j < g.lattice.ny; ++j)
       for (std::size_t i = 0; i < g.lattice.nx; ++i) {
@@ -114,7 +117,7 @@ int main(int argc, char** argv) {
         const auto col = static_cast<std::size_t>(std::floor((x - truth.x_min) / truth.dx));
         const auto row = static_cast<std::size_t>(std::floor((truth.y_max - y) / truth.dy));
         if (col >= truth.cols || row >= truth.rows) continue;
-        fast.push_back(static_cast<float>(g.layer("rugosity").values[j * g.lattice.nx + i]));
+        fast.push_back(static_cast<float>(g.layer(layer_name).values[j * g.lattice.nx + i]));
         reference.push_back(truth.bands[0][row * truth.cols + col]);
       }
     const terrain::Summary s = terrain::summarise(reference);
@@ -134,11 +137,12 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < fast.size(); ++k)
       if (reference[k] >= reference_cut) ++in_reference, in_both += (fast[k] >= fast_cut);
     std::printf(
-        "window %.0f m: %zu windows, true rugosity %.3f..%.3f (median %.3f): Spearman %.3f; reef windows (%zu): "
+        "%-14s window %.0f m: %zu windows, true rugosity %.3f..%.3f (median %.3f): Spearman %.3f; reef windows (%zu): "
         "Spearman %.3f; roughest tenth found %.0f %%\n",
-        w, fast.size(), s.min, s.max, s.median, terrain::rank_correlation(fast, reference), fast_reef.size(),
+        layer_name, w, fast.size(), s.min, s.max, s.median, terrain::rank_correlation(fast, reference), fast_reef.size(),
         fast_reef.size() > 2 ? terrain::rank_correlation(fast_reef, reference_reef) : NAN,
         100.0 * in_both / std::max<std::size_t>(1, in_reference));
+    }
   }
   return 0;
 }

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   app.add_option("--clearance", options.observed.clearance_m,
                  "Metres of known free water above the surface an observed column needs")
       ->capture_default_str();
-  app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n")
+  app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane")
       ->capture_default_str();
 
   return tool.run(argc, argv, [&] {

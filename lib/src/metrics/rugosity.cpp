@@ -67,6 +67,40 @@ struct SummedArea {
   }
 };
 
+// Least-squares plane z = a x + b y + c of the top heights in a window, from
+// summed-area tables of the moments (x, y relative to the lattice origin to
+// keep the sums small).
+struct PlaneMoments {
+  std::vector<SummedArea> tables;  // x, y, z, xx, xy, yy, xz, yz (count from any)
+  explicit PlaneMoments(const map::ColumnGrid& columns) {
+    const std::size_t n = columns.nx * columns.ny;
+    std::vector<std::vector<double>> m(8, std::vector<double>(n, kNaN));
+    for (std::size_t j = 0; j < columns.ny; ++j)
+      for (std::size_t i = 0; i < columns.nx; ++i) {
+        const std::size_t k = j * columns.nx + i;
+        const double z = columns.cells[k].top_occupied_z;
+        if (std::isnan(z)) continue;
+        const double x = static_cast<double>(i) * columns.resolution, y = static_cast<double>(j) * columns.resolution;
+        const double values[8] = {x, y, z, x * x, x * y, y * y, x * z, y * z};
+        for (int c = 0; c < 8; ++c) m[c][k] = values[c];
+      }
+    for (auto& channel : m) tables.emplace_back(channel, columns.nx, columns.ny);
+  }
+  // cos of the plane's tilt, NaN when fewer than three columns or collinear.
+  double cos_tilt(const IndexRange& ri, const IndexRange& rj) const {
+    double sum[8], count = 0.0;
+    for (int c = 0; c < 8; ++c) tables[c].window(ri, rj, sum[c], count);
+    if (count < 3.0) return kNaN;
+    const double mx = sum[0] / count, my = sum[1] / count, mz = sum[2] / count;
+    const double cxx = sum[3] - count * mx * mx, cxy = sum[4] - count * mx * my, cyy = sum[5] - count * my * my;
+    const double cxz = sum[6] - count * mx * mz, cyz = sum[7] - count * my * mz;
+    const double det = cxx * cyy - cxy * cxy;
+    if (!(det > 1e-12 * (cxx * cyy + 1e-30))) return kNaN;
+    const double a = (cxz * cyy - cyz * cxy) / det, b = (cyz * cxx - cxz * cxy) / det;
+    return 1.0 / std::sqrt(1.0 + a * a + b * b);
+  }
+};
+
 }  // namespace
 
 const std::vector<std::string>& column_state_names() {
@@ -172,13 +206,15 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
     if (!std::isnan(c.top_occupied_z))
       c.top_occupied_z = z0 + (std::round((c.top_occupied_z - z0) / res - 0.5) + 0.5) * res;
   const SummedArea rugosity(column_rugosity(columns), columns.nx, columns.ny);
+  const PlaneMoments plane(columns);
 
-  grid.layers.reserve(5);  // the references below must survive the later add_layer calls
+  grid.layers.reserve(6);  // the references below must survive the later add_layer calls
   Layer& occupancy = grid.add_layer("occupancy");
   Layer& state = grid.add_layer("state", column_state_names());
   Layer& top_z = grid.add_layer("top_z_m");
   Layer& rugosity_mean = grid.add_layer("rugosity");
   Layer& rugosity_n = grid.add_layer("rugosity_n");
+  Layer& rugosity_plane = grid.add_layer("rugosity_plane");
 
   const double half_window = 0.5 * options.window_m;
   for (std::size_t j = 0; j < g.ny; ++j) {
@@ -214,6 +250,7 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
       rugosity.window(wi, wj, s, n);
       rugosity_n.values[k] = n;
       rugosity_mean.values[k] = n > 0.0 ? s / n : kNaN;
+      rugosity_plane.values[k] = rugosity_mean.values[k] * plane.cos_tilt(wi, wj);
     }
   }
   report_progress(progress, "rugosity", g.ny, g.ny);

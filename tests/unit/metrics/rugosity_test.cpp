@@ -98,6 +98,12 @@ TEST(FastRugosity, TiltedPlaneIsSecantWithinQuantisation) {
     // The fraction of n + 1 steps in a window of k columns is off by at most 1/k.
     const double n = std::floor(t);
     const double sampling = (std::sqrt(1.0 + (n + 1) * (n + 1)) - std::sqrt(1.0 + n * n)) / k;
+    // Against the window's best-fit plane the slope is gone: what is left is
+    // the quantisation bias, chord(t) cos(theta) - 1, in [0, 0.0899 cos theta].
+    for (double r : layer(g, "rugosity_plane").values) {
+      EXPECT_NEAR(r, chord(t) * std::cos(theta), sampling + 1e-3) << "theta " << theta;
+      EXPECT_GE(r, 1.0 - sampling) << "theta " << theta;
+    }
     for (double r : layer(g, "rugosity").values) {
       EXPECT_NEAR(r, chord(t), sampling + 1e-9) << "theta " << theta;
       EXPECT_GE(r, 1.0 / std::cos(theta) - sampling) << "theta " << theta;

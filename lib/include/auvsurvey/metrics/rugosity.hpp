@@ -64,7 +64,10 @@ Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requeste
 
 // Layers: occupancy (maximum probability over the column's known voxels; NaN
 // where unknown), state, top_z_m (highest occupied voxel centre), rugosity
-// (R_xy), rugosity_n (N_xy). An output cell covering several columns takes the
+// (R_xy), rugosity_n (N_xy), rugosity_plane (R_xy cos(phi), phi the tilt of
+// the least-squares plane through the window's top heights: the surface over
+// its projection onto that plane, as Friedman et al. 2012 and mesh-eval
+// measure it, so that a smooth slope no longer reads as rough). An output cell covering several columns takes the
 // maximum occupancy and top height and the least-observed state of them.
 Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress = {});
 
