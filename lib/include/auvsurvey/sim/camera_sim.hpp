@@ -35,9 +35,9 @@ struct CameraSimOptions {
 
 struct FastCloudOptions {
   int pixel_step = 2;          // every n-th pixel along rows and columns
-  // Pixels; depth sigma = z^2 / (f b) * this. 0.25 px matches the rendered +
-  // SGBM chain (cam-sim | stereo2cloud) on synthetic reef at 3 m.
-  double disparity_sigma = 0.25;
+  // Pixels; depth sigma = z^2 / (f b) * this. 0.2 px gives the mean error of the
+  // rendered + SGBM chain (cam-sim | stereo2cloud) on synthetic reef at 3 m.
+  double disparity_sigma = 0.2;
   double min_range = 0.2;
   double max_range = 10.0;
   bool require_right_view = true;  // drop points the right camera cannot see
