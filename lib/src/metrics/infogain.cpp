@@ -176,7 +176,8 @@ Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, 
                    const ProgressFn& progress) {
   options.validate();
   Grid grid;
-  grid.lattice = lattice_over(area, step);
+  // Each view costs about a second at the default camera: a few million is already days.
+  grid.lattice = lattice_over(area, step, std::size_t{1} << 22);
   grid.crs = map.frame().crs;
   const Lattice& g = grid.lattice;
 

@@ -48,7 +48,7 @@ struct RugosityOptions {
   std::optional<Area> area;    // default the map's XY bounds
   double window_m = 1.0;       // support window edge, metres (at least one column)
   ObservedRule observed;
-  std::size_t max_cells = std::size_t{1} << 27;
+  std::size_t max_cells = std::size_t{1} << 26;  // six layers of doubles: 3 GiB at most
 };
 
 // r_uv of every column of `columns` (NaN where undefined), same layout.
