@@ -4,7 +4,7 @@
 // ground truth (counters to_truth_mm, from_truth_mm), so speed and accuracy
 // are read side by side.
 //
-//   build/bench/bench_mesh_eval --benchmark_filter='/10/15'   (a 10 x 15 m patch: seconds)
+//   build/bench/bench_mesh_eval --benchmark_filter='/6/6'    (a 6 x 6 m patch: seconds)
 //   build/bench/bench_mesh_eval                               (everything: minutes)
 #include <benchmark/benchmark.h>
 
@@ -136,7 +136,7 @@ void BM_Rugosity(benchmark::State& state) {
 
 }  // namespace
 
-#define SIZES Args({10, 15})->Args({50, 75})->Unit(benchmark::kMillisecond)->Iterations(1)
+#define SIZES Args({6, 6})->Args({10, 15})->Args({50, 75})->Unit(benchmark::kMillisecond)->Iterations(1)
 BENCHMARK(BM_MakeMap)->SIZES;
 BENCHMARK(BM_VoxelCentres)->SIZES;
 BENCHMARK(BM_Heightfield)->SIZES;

@@ -8,6 +8,8 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/poisson_surface_reconstruction.h>
 
+#include <CGAL/exceptions.h>
+
 #include <utility>
 
 #include "auvsurvey/core/error.hpp"
@@ -89,10 +91,22 @@ io::TriangleMesh poisson_cgal(const std::vector<Eigen::Vector3d>& points, const 
     input.emplace_back(Point(points[i].x(), points[i].y(), points[i].z()),
                        Vector(normals[i].x(), normals[i].y(), normals[i].z()));
   CGAL::Surface_mesh<Point> surface;
-  const bool ok = CGAL::poisson_surface_reconstruction_delaunay(
-      input.begin(), input.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),
-      CGAL::Second_of_pair_property_map<PointWithNormal>(), surface, spacing);
-  if (!ok) throw Error("poisson: CGAL's Poisson reconstruction failed (solver or meshing)");
+  bool ok = false;
+  try {
+    ok = CGAL::poisson_surface_reconstruction_delaunay(
+        input.begin(), input.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),
+        CGAL::Second_of_pair_property_map<PointWithNormal>(), surface, spacing);
+  } catch (const CGAL::Failure_exception& e) {
+    // Its what() spans several lines; a tool's error is one. On lattice
+    // input (voxel centres) CGAL 5.5's surface mesher can meet one point
+    // twice and fail an assertion; PCL's engine does not.
+    std::string why = e.message().empty() ? e.expression() : e.message();
+    for (char& c : why)
+      if (c == '\n') c = ' ';
+    while (!why.empty() && why.back() == ' ') why.pop_back();
+    throw Error("poisson", "CGAL's Poisson reconstruction failed: " + why + "; try --poisson pcl");
+  }
+  if (!ok) throw Error("poisson", "CGAL's Poisson reconstruction failed (solver or meshing)");
   io::TriangleMesh mesh;
   std::vector<int> index(surface.number_of_vertices() + surface.number_of_removed_vertices(), -1);
   for (auto v : surface.vertices()) {

@@ -80,6 +80,8 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     throw Error("truth", "fewer than 3 ground-truth samples fall inside the " +
                              std::string(options.observed_only ? "observed " : "") + "area");
 
+  const double sampling_s = seconds_since(start);
+  start = std::chrono::steady_clock::now();
   if (options.icp) {
     report_progress(progress, "icp", 0, 1);
     // Only the reconstruction inside the area: what lies outside has no truth to match.
@@ -107,7 +109,7 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     for (std::size_t i = 0; i < to_truth.size(); ++i) result.samples.push_back({true, estimate_samples[i], to_truth[i]});
     for (std::size_t i = 0; i < from_truth.size(); ++i) result.samples.push_back({false, truth_samples[i], from_truth[i]});
   }
-  result.times.distance_s = seconds_since(start);
+  result.times.distance_s = sampling_s + seconds_since(start);
 
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
