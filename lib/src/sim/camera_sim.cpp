@@ -46,25 +46,26 @@ Eigen::Vector3d shading_normal(const terrain::Terrain& terrain, const Hit& hit) 
   return n.dot(hit.normal) < 0.0 ? Eigen::Vector3d(-n) : n;
 }
 
-// Casts on every core in contiguous slices; each result lands at its own
-// index, so the output never depends on the thread count or schedule
-// (Embree traces a committed scene from any thread).
-std::vector<std::optional<Hit>> cast_parallel(const Raycaster& raycaster, const Eigen::Vector3d& origin,
-                                              const std::vector<Eigen::Vector3d>& rays, double max_range) {
-  const std::size_t threads =
-      std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 16);
-  if (threads == 1 || rays.size() < 4096) return raycaster.cast_many({origin}, rays, max_range);
-  std::vector<std::optional<Hit>> hits(rays.size());
+// Runs body(i) for i in [0, n) on every core in contiguous slices; each
+// result lands at its own index, so the output never depends on the thread
+// count or schedule (Embree traces a committed scene from any thread).
+template <typename Body>
+void parallel_for(std::size_t n, const Body& body) {
+  const std::size_t threads = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 16);
+  if (threads == 1 || n < 4096) {
+    for (std::size_t i = 0; i < n; ++i) body(i);
+    return;
+  }
   std::vector<std::thread> pool;
-  const std::size_t slice = (rays.size() + threads - 1) / threads;
+  const std::size_t slice = (n + threads - 1) / threads;
   std::exception_ptr failure;
   std::mutex failure_mutex;
   for (std::size_t t = 0; t < threads; ++t) {
-    const std::size_t begin = t * slice, end = std::min(rays.size(), begin + slice);
+    const std::size_t begin = t * slice, end = std::min(n, begin + slice);
     if (begin >= end) break;
     pool.emplace_back([&, begin, end] {
       try {
-        for (std::size_t i = begin; i < end; ++i) hits[i] = raycaster.cast(origin, rays[i], max_range);
+        for (std::size_t i = begin; i < end; ++i) body(i);
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();
@@ -73,6 +74,12 @@ std::vector<std::optional<Hit>> cast_parallel(const Raycaster& raycaster, const 
   }
   for (auto& thread : pool) thread.join();
   if (failure) std::rethrow_exception(failure);
+}
+
+std::vector<std::optional<Hit>> cast_parallel(const Raycaster& raycaster, const Eigen::Vector3d& origin,
+                                              const std::vector<Eigen::Vector3d>& rays, double max_range) {
+  std::vector<std::optional<Hit>> hits(rays.size());
+  parallel_for(rays.size(), [&](std::size_t i) { hits[i] = raycaster.cast(origin, rays[i], max_range); });
   return hits;
 }
 
@@ -160,6 +167,23 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
   cloud.viewpoint_position = left_camera.position;
   cloud.viewpoint_orientation = left_camera.orientation;
   cloud.has_viewpoint = true;
+  // Whether the right camera sees each hit: inside its image and not occluded.
+  std::vector<char> seen_by_right(rays.size(), 1);
+  if (options.require_right_view)
+    parallel_for(rays.size(), [&](std::size_t i) {
+      const auto& hit = hits[i];
+      if (!hit) return;
+      const Eigen::Vector3d in_right = rotation.transpose() * (hit->point - right_origin);
+      const double u = cam.fx * in_right.x() / in_right.z() + cam.cx;
+      if (in_right.z() <= 0.0 || u < -0.5 || u > cam.width - 0.5) {
+        seen_by_right[i] = 0;
+        return;
+      }
+      const Eigen::Vector3d to_point = hit->point - right_origin;
+      const double distance = to_point.norm();
+      const auto seen = raycaster_.cast(right_origin, to_point / distance, distance + 1.0);
+      if (seen && seen->distance < distance - 1e-3 * std::max(1.0, distance)) seen_by_right[i] = 0;
+    });
   for (std::size_t i = 0; i < rays.size(); ++i) {
     const auto& hit = hits[i];
     if (!hit || hit->distance < options.min_range) continue;
@@ -168,16 +192,7 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
     const double draw = unit(rng);
     const Eigen::Vector3d in_camera = rotation.transpose() * (hit->point - left_camera.position);
     const double z = in_camera.z();
-    if (z <= 0.0) continue;
-    if (options.require_right_view) {
-      const Eigen::Vector3d in_right = rotation.transpose() * (hit->point - right_origin);
-      const double u = cam.fx * in_right.x() / in_right.z() + cam.cx;
-      if (in_right.z() <= 0.0 || u < -0.5 || u > cam.width - 0.5) continue;
-      const Eigen::Vector3d to_point = hit->point - right_origin;
-      const double distance = to_point.norm();
-      const auto seen = raycaster_.cast(right_origin, to_point / distance, distance + 1.0);
-      if (seen && seen->distance < distance - 1e-3 * std::max(1.0, distance)) continue;  // occluded
-    }
+    if (z <= 0.0 || !seen_by_right[i]) continue;
     const double sigma = cam.depth_sigma(z, options.disparity_sigma);
     const double scale = (z + sigma * draw) / z;
     if (!(scale > 0.0)) continue;
