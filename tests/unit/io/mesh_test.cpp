@@ -290,7 +290,8 @@ TEST_F(MeshTest, InterchangeWithPclsPlyReaderAndWriter) {
   pcl::toPCLPointCloud2(cloud, written.cloud);
   for (const auto& f : m.faces) {
     pcl::Vertices p;
-    p.vertices = {static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[1]), static_cast<std::uint32_t>(f[2])};
+    using Index = decltype(p.vertices)::value_type;
+    p.vertices = {static_cast<Index>(f[0]), static_cast<Index>(f[1]), static_cast<Index>(f[2])};
     written.polygons.push_back(p);
   }
   ASSERT_EQ(pcl::io::savePLYFile(path("pcl-ascii.ply"), written), 0);
