@@ -1,1 +1,1 @@
-auvsurvey_add_tool(oct-rugosity auvsurvey_metrics)
+auvsurvey_add_tool(oct-rugosity auvsurvey_metrics auvsurvey_planning)

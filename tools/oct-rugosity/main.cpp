@@ -3,6 +3,7 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
+#include <auvsurvey/planning/path.hpp>
 
 using namespace auvsurvey;
 
@@ -12,6 +13,7 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string input, output, layer = "rugosity";
+  std::vector<std::string> path_files;
   std::vector<double> area;
   double resolution = 0.0, window = 1.0;
   int window_cells = 0;
@@ -32,6 +34,7 @@ int main(int argc, char** argv) {
   app.add_option("--clearance", options.observed.clearance_m,
                  "Metres of known free water above the surface an observed column needs")
       ->capture_default_str();
+  app.add_option("--path", path_files, "Path table to draw over a PNG (repeatable; plan-path's output)");
   app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane")
       ->capture_default_str();
 
@@ -52,6 +55,11 @@ int main(int argc, char** argv) {
     }
     metrics::PngOptions png;
     png.layer = layer;
+    for (const auto& file : path_files) {
+      std::vector<Eigen::Vector2d> line;
+      for (const auto& w : planning::read_path_file(file)) line.push_back(w.position.head<2>());
+      png.paths.push_back(std::move(line));
+    }
     if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);  // names a layer
     metrics::write_grid(output, grid, png);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " cells of " +

@@ -94,6 +94,27 @@ std::string render_png(const Grid& grid, const PngOptions& options) {
     }
   }
 
+  // Paths over the map, clipped to it; white under colour so they read on any layer.
+  const cv::Scalar path_colours[] = {cv::Scalar(40, 40, 230), cv::Scalar(230, 120, 30), cv::Scalar(30, 200, 240),
+                                     cv::Scalar(200, 60, 200)};
+  auto to_pixel = [&](const Eigen::Vector2d& p) {
+    return cv::Point(static_cast<int>(std::lround((p.x() - g.x_min) / g.cell * scale)),
+                     static_cast<int>(std::lround(map_h - (p.y() - g.y_min) / g.cell * scale)));
+  };
+  const int thickness = std::max(1, map_w / 400);
+  for (std::size_t k = 0; k < options.paths.size(); ++k) {
+    const auto& path = options.paths[k];
+    if (path.empty()) continue;
+    std::vector<cv::Point> pixels;
+    pixels.reserve(path.size());
+    for (const auto& p : path)
+      if (p.allFinite()) pixels.push_back(to_pixel(p));
+    const cv::Scalar colour = path_colours[k % 4];
+    cv::polylines(map_roi, pixels, false, kPaper, thickness + 2, cv::LINE_AA);
+    cv::polylines(map_roi, pixels, false, colour, thickness, cv::LINE_AA);
+    if (!pixels.empty()) cv::circle(map_roi, pixels.front(), 3 * thickness + 2, colour, cv::FILLED, cv::LINE_AA);
+  }
+
   // Colour bar (or category legend) right of the map, then the no-data swatch.
   const int bar_x = margin + map_w + margin;
   int legend_end = header_h;

@@ -63,6 +63,9 @@ struct PngOptions {
   std::string layer;                       // empty: the first layer
   std::optional<double> min, max;          // colour scale; default the layer's range
   int min_width_px = 600;                  // small grids are enlarged, cells kept square
+  // Polylines drawn over the map (world XY, metres), e.g. survey paths; each
+  // in its own colour, in order, with its start marked.
+  std::vector<std::vector<Eigen::Vector2d>> paths;
 };
 // A colour-mapped quick look, north up, with a colour bar and a scale bar.
 std::string render_png(const Grid& grid, const PngOptions& options);
