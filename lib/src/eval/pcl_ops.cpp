@@ -9,8 +9,13 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/poisson.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <iostream>
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
@@ -48,6 +53,33 @@ std::vector<Eigen::Vector3d> thinned(const std::vector<Eigen::Vector3d>& points,
   for (std::size_t i = 0; i < max_points; ++i) out.push_back(points[i * points.size() / max_points]);
   return out;
 }
+
+// PCL's Poisson (its bundled poisson4 code) printf()s diagnostics such as
+// "Vertex pair not in list" to the standard output, where the tools write
+// their data; this sends file descriptor 1 to /dev/null while it runs.
+class SilencedStdout {
+ public:
+  SilencedStdout() {
+    std::cout.flush();
+    std::fflush(stdout);
+    saved_ = ::dup(STDOUT_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, STDOUT_FILENO);
+    if (null >= 0) ::close(null);
+  }
+  ~SilencedStdout() {
+    std::fflush(stdout);
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDOUT_FILENO);
+      ::close(saved_);
+    }
+  }
+  SilencedStdout(const SilencedStdout&) = delete;
+  SilencedStdout& operator=(const SilencedStdout&) = delete;
+
+ private:
+  int saved_ = -1;
+};
 
 }  // namespace
 
@@ -97,7 +129,10 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
   poisson.setInputCloud(cloud);
   pcl::PointCloud<pcl::PointNormal> vertices;
   std::vector<pcl::Vertices> polygons;
-  poisson.reconstruct(vertices, polygons);
+  {
+    const SilencedStdout silence;
+    poisson.reconstruct(vertices, polygons);
+  }
   io::TriangleMesh mesh;
   mesh.vertices.reserve(vertices.size());
   for (const auto& v : vertices) mesh.vertices.emplace_back(v.x, v.y, v.z);
