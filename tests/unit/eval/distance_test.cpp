@@ -200,8 +200,10 @@ TEST(MeshError, ValidatesMeshes) {
 //   xvfb-run -a CloudCompare -SILENT -AUTO_SAVE OFF -M_EXPORT_FMT PLY -PLY_EXPORT_FMT ASCII
 //     -O mcap.ply -O mcap2.ply -c2m_dist -SAVE_MESHES FILE "a_c2m.ply b.ply"
 // and the absolute values of its C2M distances summarized: over 5568 vertices
-// mean 0.000642935 m, RMS 0.000875374 m, max 0.00578481 m. CloudCompare
-// stores float32, so agreement is to a few micrometres.
+// mean 0.000642935 m, RMS 0.000875374 m, max 0.00578481 m; the other way
+// (-O mcap2.ply -O mcap.ply), over 17100 vertices, mean 0.000919647 m, RMS
+// 0.00289769 m, max 0.0173468 m. CloudCompare stores float32, so agreement
+// is to a few micrometres.
 TEST(MeshError, CoralPairAgreesWithCloudCompare) {
   const std::string dir = std::string(AUVSURVEY_SHARED_DATA) + "/coral-mcap";
   if (!std::filesystem::exists(dir + "/mcap.ply")) GTEST_SKIP() << "needs " << dir;
@@ -212,4 +214,9 @@ TEST(MeshError, CoralPairAgreesWithCloudCompare) {
   EXPECT_NEAR(stats.mean, 0.000642935, 5e-6);
   EXPECT_NEAR(stats.rms, 0.000875374, 5e-6);
   EXPECT_NEAR(stats.max, 0.00578481, 5e-6);
+  const auto back = summarize(SurfaceDistance(a).distances(b.vertices));
+  EXPECT_EQ(back.samples, 17100u);
+  EXPECT_NEAR(back.mean, 0.000919647, 5e-6);
+  EXPECT_NEAR(back.rms, 0.00289769, 5e-6);
+  EXPECT_NEAR(back.max, 0.0173468, 5e-6);
 }
