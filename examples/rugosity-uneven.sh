@@ -4,7 +4,6 @@
 # cam-sim's fast mode, inserted into a 5 cm map; then the fast rugosity
 # (1 m windows on a 0.25 m grid) as a PNG, every layer as GeoTIFF and CSV, and
 # the terrain's true (Friedman) rugosity in the same windows to compare with.
-# (The map comes first: an "x,y,..." option before a positional swallows it.)
 #
 #   sh examples/rugosity-uneven.sh [output-directory] [bin-directory]
 #
