@@ -10,17 +10,10 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/sensors/image.hpp"
+#include "cv_eigen.hpp"
 
 namespace auvsurvey::sensors {
 namespace {
-
-template <int R, int C>
-Eigen::Matrix<double, R, C> to_eigen(const cv::Mat& m) {
-  Eigen::Matrix<double, R, C> e;
-  for (int r = 0; r < R; ++r)
-    for (int c = 0; c < C; ++c) e(r, c) = m.at<double>(r, c);
-  return e;
-}
 
 cv::Mat grey_mat(const Image8& image) {
   cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.pixels.data()));
@@ -188,16 +181,16 @@ ChessboardCalibration calibrate_chessboard(const std::vector<ImagePair>& pairs, 
     c.width = size.width;
     c.height = size.height;
     c.has_intrinsics = c.has_extrinsics = c.has_rectification = true;
-    c.M1 = to_eigen<3, 3>(M1);
-    c.M2 = to_eigen<3, 3>(M2);
+    c.M1 = detail::to_eigen<3, 3>(M1);
+    c.M2 = detail::to_eigen<3, 3>(M2);
     c.D1.assign(D1.begin<double>(), D1.end<double>());
     c.D2.assign(D2.begin<double>(), D2.end<double>());
-    c.R = to_eigen<3, 3>(R);
-    c.T = to_eigen<3, 1>(T);
-    c.R1 = to_eigen<3, 3>(R1);
-    c.R2 = to_eigen<3, 3>(R2);
-    c.P1 = to_eigen<3, 4>(P1);
-    c.P2 = to_eigen<3, 4>(P2);
+    c.R = detail::to_eigen<3, 3>(R);
+    c.T = detail::to_eigen<3, 1>(T);
+    c.R1 = detail::to_eigen<3, 3>(R1);
+    c.R2 = detail::to_eigen<3, 3>(R2);
+    c.P1 = detail::to_eigen<3, 4>(P1);
+    c.P2 = detail::to_eigen<3, 4>(P2);
   } catch (const cv::Exception& e) {
     throw Error("calibration failed: " + e.err);
   }

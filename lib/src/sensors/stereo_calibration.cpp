@@ -12,6 +12,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "cv_eigen.hpp"
 
 namespace auvsurvey::sensors {
 namespace {
@@ -74,14 +75,6 @@ bool all_finite(const cv::Mat& m) {
     for (int c = 0; c < m.cols; ++c)
       if (!std::isfinite(m.at<double>(r, c))) return false;
   return true;
-}
-
-template <int R, int C>
-Eigen::Matrix<double, R, C> to_eigen(const cv::Mat& m) {
-  Eigen::Matrix<double, R, C> e;
-  for (int r = 0; r < R; ++r)
-    for (int c = 0; c < C; ++c) e(r, c) = m.at<double>(r, c);
-  return e;
 }
 
 template <typename Derived>
@@ -149,8 +142,8 @@ StereoCalibration parse_filestorage(const std::string& text, const std::string& 
       require(D1.has_value(), "D1", "raw camera matrices");
       require(D2.has_value(), "D2", "raw camera matrices");
       calib.has_intrinsics = true;
-      calib.M1 = to_eigen<3, 3>(*M1);
-      calib.M2 = to_eigen<3, 3>(*M2);
+      calib.M1 = detail::to_eigen<3, 3>(*M1);
+      calib.M2 = detail::to_eigen<3, 3>(*M2);
       calib.D1 = *D1;
       calib.D2 = *D2;
       if (any_extrinsics || !any_rect) {
@@ -160,8 +153,8 @@ StereoCalibration parse_filestorage(const std::string& text, const std::string& 
         if (rotation.total() == 3) cv::Rodrigues(rotation.reshape(1, 3), rotation);
         if (rotation.rows != 3 || rotation.cols != 3) throw Error(name, "R must be 3 x 3 (or a 3-vector)");
         calib.has_extrinsics = true;
-        calib.R = to_eigen<3, 3>(rotation);
-        calib.T = to_eigen<3, 1>(*T) * unit;
+        calib.R = detail::to_eigen<3, 3>(rotation);
+        calib.T = detail::to_eigen<3, 1>(*T) * unit;
       }
     }
     if (any_rect) {
@@ -170,10 +163,10 @@ StereoCalibration parse_filestorage(const std::string& text, const std::string& 
       require(P1.has_value(), "P1", "rectification matrices");
       require(P2.has_value(), "P2", "rectification matrices");
       calib.has_rectification = true;
-      calib.R1 = to_eigen<3, 3>(*R1);
-      calib.R2 = to_eigen<3, 3>(*R2);
-      calib.P1 = to_eigen<3, 4>(*P1);
-      calib.P2 = to_eigen<3, 4>(*P2);
+      calib.R1 = detail::to_eigen<3, 3>(*R1);
+      calib.R2 = detail::to_eigen<3, 3>(*R2);
+      calib.P1 = detail::to_eigen<3, 4>(*P1);
+      calib.P2 = detail::to_eigen<3, 4>(*P2);
       calib.P2(0, 3) *= unit;
       calib.P2(1, 3) *= unit;
       calib.P1(0, 3) *= unit;
@@ -319,10 +312,10 @@ void complete_rectification(StereoCalibration& calib, int width, int height, con
   }
   if (!all_finite(R1) || !all_finite(R2) || !all_finite(P1) || !all_finite(P2))
     throw Error(name, "rectification of this calibration is degenerate");
-  calib.R1 = to_eigen<3, 3>(R1);
-  calib.R2 = to_eigen<3, 3>(R2);
-  calib.P1 = to_eigen<3, 4>(P1);
-  calib.P2 = to_eigen<3, 4>(P2);
+  calib.R1 = detail::to_eigen<3, 3>(R1);
+  calib.R2 = detail::to_eigen<3, 3>(R2);
+  calib.P1 = detail::to_eigen<3, 4>(P1);
+  calib.P2 = detail::to_eigen<3, 4>(P2);
   calib.has_rectification = true;
 }
 

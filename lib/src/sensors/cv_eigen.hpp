@@ -1,0 +1,26 @@
+#pragma once
+// OpenCV matrices to Eigen through OpenCV's own converter, with the size
+// checked first (cv::cv2eigen checks it only in debug builds). Private to the
+// sensors stage.
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include <string>
+
+#include "auvsurvey/core/error.hpp"
+
+namespace auvsurvey::sensors::detail {
+
+template <int R, int C>
+Eigen::Matrix<double, R, C> to_eigen(const cv::Mat& m) {
+  if (m.rows != R || m.cols != C || m.channels() != 1)
+    throw Error("expected a " + std::to_string(R) + " x " + std::to_string(C) + " matrix, got " +
+                std::to_string(m.rows) + " x " + std::to_string(m.cols));
+  Eigen::Matrix<double, R, C> e;
+  cv::cv2eigen(m, e);
+  return e;
+}
+
+}  // namespace auvsurvey::sensors::detail
