@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "pcl_cloud.hpp"
 
 namespace auvsurvey::eval {
 
@@ -153,14 +154,7 @@ std::vector<Eigen::Vector3d> points_in_area(const std::vector<Eigen::Vector3d>& 
 
 double median_spacing(const std::vector<Eigen::Vector3d>& points, std::size_t probe) {
   if (points.size() < 2) return 0.0;
-  const Eigen::Vector3d origin = points.front();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-  cloud->reserve(points.size());
-  for (const auto& p : points) {
-    const Eigen::Vector3d local = p - origin;
-    cloud->push_back(pcl::PointXYZ(static_cast<float>(local.x()), static_cast<float>(local.y()),
-                                   static_cast<float>(local.z())));
-  }
+  const auto cloud = detail::to_cloud(points, points.front());
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(cloud);
   const std::size_t step = std::max<std::size_t>(1, points.size() / std::max<std::size_t>(1, probe));

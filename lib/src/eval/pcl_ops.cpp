@@ -22,6 +22,7 @@
 #include "auvsurvey/eval/distance.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
+#include "pcl_cloud.hpp"
 
 namespace auvsurvey::eval {
 
@@ -31,18 +32,6 @@ Eigen::Vector3d centroid_of(const std::vector<Eigen::Vector3d>& points) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const auto& p : points) sum += p - points.front();
   return points.front() + sum / static_cast<double>(std::max<std::size_t>(1, points.size()));
-}
-
-pcl::PointCloud<pcl::PointXYZ>::Ptr to_cloud(const std::vector<Eigen::Vector3d>& points,
-                                             const Eigen::Vector3d& origin) {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-  cloud->reserve(points.size());
-  for (const auto& p : points) {
-    const Eigen::Vector3d local = p - origin;
-    cloud->push_back(pcl::PointXYZ(static_cast<float>(local.x()), static_cast<float>(local.y()),
-                                   static_cast<float>(local.z())));
-  }
-  return cloud;
 }
 
 // At most `max_points`, evenly spread through the sequence (deterministic).
@@ -87,7 +76,7 @@ std::vector<Eigen::Vector3d> estimate_normals(const std::vector<Eigen::Vector3d>
   if (neighbours < 3) throw UsageError("normals need at least 3 neighbours");
   validate_points(points, "normals", 3, PointSpread::coplanar, 0.0);
   const Eigen::Vector3d origin = centroid_of(points);
-  auto cloud = to_cloud(points, origin);
+  auto cloud = detail::to_cloud(points, origin);
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimation;
   estimation.setInputCloud(cloud);
   estimation.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
@@ -153,7 +142,7 @@ io::TriangleMesh trim_to_points(const io::TriangleMesh& mesh, const std::vector<
                                 double distance) {
   if (points.empty() || mesh.vertices.empty()) return {};
   const Eigen::Vector3d origin = centroid_of(points);
-  auto cloud = to_cloud(points, origin);
+  auto cloud = detail::to_cloud(points, origin);
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(cloud);
   std::vector<char> near(mesh.vertices.size(), 0);
@@ -196,8 +185,8 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
   double fitness = std::numeric_limits<double>::max();
   IcpResult result;
   if (target_normals.empty()) {
-    auto source_cloud = to_cloud(source_points, origin);
-    auto target_cloud = to_cloud(target_points, origin);
+    auto source_cloud = detail::to_cloud(source_points, origin);
+    auto target_cloud = detail::to_cloud(target_points, origin);
     pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
     icp.setInputSource(source_cloud);
     icp.setInputTarget(target_cloud);
