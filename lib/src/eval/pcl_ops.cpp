@@ -19,6 +19,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/silenced_fd.hpp"
 #include "auvsurvey/eval/distance.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
@@ -42,33 +43,6 @@ std::vector<Eigen::Vector3d> thinned(const std::vector<Eigen::Vector3d>& points,
   for (std::size_t i = 0; i < max_points; ++i) out.push_back(points[i * points.size() / max_points]);
   return out;
 }
-
-// PCL's Poisson (its bundled poisson4 code) printf()s diagnostics such as
-// "Vertex pair not in list" to the standard output, where the tools write
-// their data; this sends file descriptor 1 to /dev/null while it runs.
-class SilencedStdout {
- public:
-  SilencedStdout() {
-    std::cout.flush();
-    std::fflush(stdout);
-    saved_ = ::dup(STDOUT_FILENO);
-    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-    if (saved_ >= 0 && null >= 0) ::dup2(null, STDOUT_FILENO);
-    if (null >= 0) ::close(null);
-  }
-  ~SilencedStdout() {
-    std::fflush(stdout);
-    if (saved_ >= 0) {
-      ::dup2(saved_, STDOUT_FILENO);
-      ::close(saved_);
-    }
-  }
-  SilencedStdout(const SilencedStdout&) = delete;
-  SilencedStdout& operator=(const SilencedStdout&) = delete;
-
- private:
-  int saved_ = -1;
-};
 
 }  // namespace
 
@@ -119,7 +93,8 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
   pcl::PointCloud<pcl::PointNormal> vertices;
   std::vector<pcl::Vertices> polygons;
   {
-    const SilencedStdout silence;
+    // PCL's bundled Poisson code printf()s diagnostics to stdout, where the tools write data.
+    const SilencedFd silence(STDOUT_FILENO);
     poisson.reconstruct(vertices, polygons);
   }
   io::TriangleMesh mesh;

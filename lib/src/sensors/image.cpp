@@ -14,6 +14,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/silenced_fd.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::sensors {
@@ -97,32 +98,6 @@ std::string encode(const std::string& path, const cv::Mat& mat, const std::vecto
   return std::string(buffer.begin(), buffer.end());
 }
 
-// libpng and libjpeg print their own complaints about a corrupt file on
-// stderr before OpenCV reports failure; the tools' errors must stay one
-// line, so stderr is pointed at /dev/null while a decoder runs.
-class QuietStderr {
- public:
-  QuietStderr() {
-    std::fflush(stderr);
-    saved_ = ::dup(STDERR_FILENO);
-    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-    if (saved_ >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
-    if (null >= 0) ::close(null);
-  }
-  ~QuietStderr() {
-    std::fflush(stderr);
-    if (saved_ >= 0) {
-      ::dup2(saved_, STDERR_FILENO);
-      ::close(saved_);
-    }
-  }
-  QuietStderr(const QuietStderr&) = delete;
-  QuietStderr& operator=(const QuietStderr&) = delete;
-
- private:
-  int saved_ = -1;
-};
-
 }  // namespace
 
 Image8 read_image(const std::string& path) {
@@ -132,7 +107,8 @@ Image8 read_image(const std::string& path) {
   cv::Mat decoded;
   try {
     std::vector<unsigned char> buffer(bytes.begin(), bytes.end());
-    QuietStderr quiet;
+    // libpng and libjpeg complain on stderr before OpenCV reports a failure.
+    const SilencedFd quiet(STDERR_FILENO);
     decoded = cv::imdecode(buffer, cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {
     throw Error(name, "cannot decode the image: " + e.err);
