@@ -8,6 +8,8 @@
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
 
+#include "synthetic_site.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,23 +30,7 @@ map::OccupancyMap uneven_site(double width, double length, double res) {
   so.width_m = width;
   so.length_m = length;
   so.seed = 1;
-  const terrain::SyntheticSurface surface(so);
-  const double tile = 5.0;
-  map::OccupancyMap m(res);
-  const long per_tile = std::lround(tile / res);
-  for (long ty = 0; ty < std::lround(length / tile); ++ty)
-    for (long tx = 0; tx < std::lround(width / tile); ++tx) {
-      std::vector<Eigen::Vector3d> cloud;
-      double top = -1e9;
-      for (long j = 0; j < per_tile; ++j)
-        for (long i = 0; i < per_tile; ++i) {
-          const double x = (tx * per_tile + i + 0.5) * res, y = (ty * per_tile + j + 0.5) * res;
-          cloud.emplace_back(x, y, surface.height(x, y));
-          top = std::max(top, cloud.back().z());
-        }
-      m.insert_scan(cloud, Eigen::Vector3d((tx + 0.5) * tile, (ty + 0.5) * tile, top + 3.0), map::SensorModel::camera());
-    }
-  return m;
+  return bench::site_map(terrain::SyntheticSurface(so), width, length, res);
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
 
+#include "synthetic_site.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -52,23 +54,8 @@ int main(int argc, char** argv) {
 
   // One point a column at its centre, scans from 3 m above each 5 m tile.
   auto t0 = Clock::now();
-  map::OccupancyMap m(res);
-  const long tiles_x = std::lround(so.width_m / tile), tiles_y = std::lround(so.length_m / tile);
-  const long per_tile = std::lround(tile / res);
-  std::size_t points = 0;
-  for (long ty = 0; ty < tiles_y; ++ty)
-    for (long tx = 0; tx < tiles_x; ++tx) {
-      std::vector<Eigen::Vector3d> cloud;
-      double top = -1e9;
-      for (long j = 0; j < per_tile; ++j)
-        for (long i = 0; i < per_tile; ++i) {
-          const double x = (tx * per_tile + i + 0.5) * res, y = (ty * per_tile + j + 0.5) * res;
-          cloud.emplace_back(x, y, surface.height(x, y));
-          top = std::max(top, cloud.back().z());
-        }
-      points += cloud.size();
-      m.insert_scan(cloud, Eigen::Vector3d((tx + 0.5) * tile, (ty + 0.5) * tile, top + 3.0), map::SensorModel::camera());
-    }
+  const map::OccupancyMap m = bench::site_map(surface, so.width_m, so.length_m, res, tile);
+  const std::size_t points = static_cast<std::size_t>(std::lround(so.width_m / res) * std::lround(so.length_m / res));
   std::printf("map: %.0f x %.0f m at %.2f m, %zu points, %zu leaves, built in %.1f s\n", so.width_m, so.length_m, res,
               points, m.leaf_count(), seconds_since(t0));
 
