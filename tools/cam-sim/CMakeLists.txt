@@ -1,1 +1,1 @@
-auvsurvey_add_tool(cam-sim auvsurvey_sim auvsurvey_sensors)
+auvsurvey_add_tool(cam-sim auvsurvey_sim)

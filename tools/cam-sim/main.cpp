@@ -3,25 +3,12 @@
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/poses.hpp>
-#include <auvsurvey/sensors/stereo.hpp>
-#include <auvsurvey/sensors/stereo_calibration.hpp>
 #include <auvsurvey/sim/camera_sim.hpp>
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <sstream>
 
 using namespace auvsurvey;
-
-namespace {
-std::string numbered(const char* prefix, std::size_t i, const char* ext) {
-  char name[64];
-  std::snprintf(name, sizeof name, "%s-%04zu.%s", prefix, i, ext);
-  return name;
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   cli::Tool tool("cam-sim", "Render rectified stereo pairs of a textured terrain, or fast depth clouds (.pcd).");
@@ -96,51 +83,14 @@ int main(int argc, char** argv) {
     if (poses.empty()) throw Error(poses_path.empty() ? path_path : poses_path, "no poses");
     const sim::CameraSimulator simulator(terrain, options);
     const auto start = std::chrono::steady_clock::now();
-    std::size_t rays = 0, written = 0;
-
-    if (fast) {
-      const bool single = io::extension(output) == "pcd" || output == "-";
-      if (single && poses.size() != 1)
-        throw UsageError("a single .pcd output takes one pose; give a folder for " + std::to_string(poses.size()));
-      if (!single) std::filesystem::create_directories(output);
-      for (std::size_t i = 0; i < poses.size(); ++i) {
-        report_progress(tool.progress(), "casting", i, poses.size());
-        io::PointCloud cloud = simulator.fast_cloud(poses[i], i, fast_options);
-        if (voxel > 0.0) cloud = sensors::voxel_downsample(cloud, voxel, terrain_path);
-        written += cloud.points.size();
-        rays += static_cast<std::size_t>((width + fast_options.pixel_step - 1) / fast_options.pixel_step) *
-                ((height + fast_options.pixel_step - 1) / fast_options.pixel_step);
-        io::write_pcd_file(single ? output : (std::filesystem::path(output) / numbered("view", i, "pcd")).string(),
-                           cloud, io::parse_pcd_encoding(encoding));
-      }
-    } else {
-      std::filesystem::create_directories(output);
-      const std::filesystem::path folder(output);
-      std::ostringstream table;
-      std::vector<std::string> header = {"left_image", "right_image"};
-      header.insert(header.end(), io::kPoseColumns.begin(), io::kPoseColumns.end());
-      io::CsvWriter csv(table, header);
-      for (std::size_t i = 0; i < poses.size(); ++i) {
-        report_progress(tool.progress(), "rendering", i, poses.size());
-        const sim::RenderedPair pair = simulator.render(poses[i], i);
-        rays += pair.rays;
-        const std::string left = numbered("left", i, "png"), right = numbered("right", i, "png");
-        sensors::write_image((folder / left).string(), pair.left);
-        sensors::write_image((folder / right).string(), pair.right);
-        csv << left << right;
-        io::write_pose_fields(csv, poses[i]);
-        csv.end_row();
-        ++written;
-      }
-      sensors::write_stereo_calibration((folder / "calibration.yml").string(),
-                                        sensors::ideal_calibration(options.camera));
-      io::write_file_atomically((folder / "poses.csv").string(), table.str());
-    }
-    report_progress(tool.progress(), fast ? "casting" : "rendering", poses.size(), poses.size());
+    const sim::ViewsReport report =
+        fast ? sim::write_fast_views(simulator, poses, fast_options, voxel, output, io::parse_pcd_encoding(encoding),
+                                     tool.progress())
+             : sim::write_rendered_views(simulator, poses, output, tool.progress());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    tool.note(std::to_string(poses.size()) + " views, " +
-              (fast ? std::to_string(written) + " points" : std::to_string(written) + " pairs") + "; " +
-              std::to_string(rays) + " rays in " + io::format_double(std::round(seconds * 100) / 100) + " s (" +
-              io::format_double(std::round(rays / std::max(seconds, 1e-9) / 1e4) / 100) + " Mrays/s)");
+    tool.note(std::to_string(report.views) + " views, " +
+              (fast ? std::to_string(report.points) + " points" : std::to_string(report.views) + " pairs") + "; " +
+              std::to_string(report.rays) + " rays in " + io::format_double(std::round(seconds * 100) / 100) + " s (" +
+              io::format_double(std::round(report.rays / std::max(seconds, 1e-9) / 1e4) / 100) + " Mrays/s)");
   });
 }

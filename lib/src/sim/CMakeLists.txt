@@ -1,3 +1,3 @@
 auvsurvey_add_stage(sim
   PUBLIC auvsurvey_terrain auvsurvey_map
-  PRIVATE embree)
+  PRIVATE embree auvsurvey_sensors)

@@ -59,12 +59,33 @@ class CameraSimulator {
   // error model, in the world frame, VIEWPOINT = the left camera pose.
   io::PointCloud fast_cloud(const Pose& left_camera, std::size_t view, const FastCloudOptions& options) const;
   const Raycaster& raycaster() const { return raycaster_; }
+  const CameraSimOptions& options() const { return options_; }
 
  private:
   const terrain::Terrain& terrain_;
   CameraSimOptions options_;
   Raycaster raycaster_;
 };
+
+// What writing a sequence of views produced.
+struct ViewsReport {
+  std::size_t views = 0;
+  std::size_t rays = 0;
+  std::size_t points = 0;  // fast mode: points written after downsampling
+};
+
+// Fast mode for a sequence of poses: one cloud a pose, downsampled to a
+// `voxel` grid when voxel > 0 (PCL VoxelGrid), written to `output`: one .pcd
+// file (or "-") for a single pose, else a folder of view-NNNN.pcd.
+ViewsReport write_fast_views(const CameraSimulator& simulator, const std::vector<Pose>& poses,
+                             const FastCloudOptions& options, double voxel, const std::string& output,
+                             io::PcdEncoding encoding, const ProgressFn& progress = {});
+
+// Rendered pairs for a sequence of poses into `folder`: left-NNNN.png and
+// right-NNNN.png, calibration.yml (the ideal rectified camera, in the form
+// stereo2cloud reads) and poses.csv (a stereo pair table).
+ViewsReport write_rendered_views(const CameraSimulator& simulator, const std::vector<Pose>& poses,
+                                 const std::string& folder, const ProgressFn& progress = {});
 
 // Camera poses from a path table (x_m, y_m, yaw_rad; auvsurvey-formats(5)):
 // a downward camera held `altitude` metres above the DEM height under each
