@@ -1,11 +1,7 @@
 // stereo2cloud: dense stereo (OpenCV SGBM) to a point cloud with its camera pose.
 #include <auvsurvey/cli/tool.hpp>
-#include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/sensors/stereo.hpp>
-
-#include <filesystem>
-#include <sstream>
 
 using namespace auvsurvey;
 
@@ -118,16 +114,9 @@ int main(int argc, char** argv) {
         sensors::complete_rectification(completed, left.width, left.height, calib_name);
         const auto errors = sensors::compare_disparity(result.disparity, sensors::read_pfm(ground_truth),
                                                        sensors::rectified_geometry(completed, calib_name), bad_threshold);
-        std::ostringstream csv;
-        io::CsvWriter w(csv, {"truth_pixels", "matched_pixels", "coverage", "median_abs_error_px", "mean_abs_error_px",
-                              "bad_threshold_px", "bad_share", "bad_or_missing_share", "median_abs_depth_error_m",
-                              "median_rel_depth_error"});
-        w << errors.truth_pixels << errors.matched_pixels << errors.coverage << errors.median_abs_error_px
-          << errors.mean_abs_error_px << errors.bad_threshold_px << errors.bad_share << errors.bad_or_missing_share
-          << errors.median_abs_depth_error_m << errors.median_rel_depth_error;
-        w.end_row();
-        if (metrics_out.empty()) std::cerr << csv.str();
-        else io::write_file_atomically(metrics_out, csv.str());
+        const std::string csv = sensors::disparity_errors_csv(errors);
+        if (metrics_out.empty()) std::cerr << csv;
+        else io::write_file_atomically(metrics_out, csv);
       }
       if (!disparity_out.empty()) sensors::write_float_image(disparity_out, result.disparity, 256.0);
       if (!depth_out.empty()) sensors::write_float_image(depth_out, result.depth, 1000.0);
@@ -139,23 +128,9 @@ int main(int argc, char** argv) {
       return;
     }
 
-    const auto rows = sensors::read_stereo_pairs(pairs);
-    std::filesystem::create_directories(output);
-    std::size_t points = 0;
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      report_progress(tool.progress(), "matching pairs", i, rows.size());
-      const sensors::Image8 left = sensors::read_image(rows[i].left), right = sensors::read_image(rows[i].right);
-      if (left.width != right.width || left.height != right.height)
-        throw Error(pairs, rows[i].line, "right image is " + std::to_string(right.width) + " x " +
-                                             std::to_string(right.height) + ", the left " + std::to_string(left.width) +
-                                             " x " + std::to_string(left.height));
-      const auto result = sensors::stereo_to_cloud(left, right, calibration, rows[i].pose, matcher, cloud_options, calib_name);
-      const std::string target =
-          (std::filesystem::path(output) / (std::filesystem::path(rows[i].left).stem().string() + ".pcd")).string();
-      io::write_pcd_file(target, result.cloud, pcd_encoding);
-      points += result.cloud.points.size();
-    }
-    report_progress(tool.progress(), "matching pairs", rows.size(), rows.size());
-    tool.note(std::to_string(rows.size()) + " clouds, " + std::to_string(points) + " points written to " + output);
+    const sensors::PairsReport report = sensors::match_pair_table(pairs, calibration, matcher, cloud_options, output,
+                                                                  pcd_encoding, calib_name, tool.progress());
+    tool.note(std::to_string(report.clouds) + " clouds, " + std::to_string(report.points) + " points written to " +
+              output);
   });
 }

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <sstream>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
@@ -358,6 +359,43 @@ DisparityErrors compare_disparity(const FloatImage& estimate, const FloatImage& 
   e.median_abs_depth_error_m = median_of(depth_err);
   e.median_rel_depth_error = median_of(rel_err);
   return e;
+}
+
+PairsReport match_pair_table(const std::string& pairs_path, const StereoCalibration& calibration,
+                             const MatcherOptions& matcher, const CloudOptions& cloud, const std::string& folder,
+                             io::PcdEncoding encoding, const std::string& calibration_name,
+                             const ProgressFn& progress) {
+  const auto rows = read_stereo_pairs(pairs_path);
+  std::filesystem::create_directories(folder);
+  PairsReport report;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    report_progress(progress, "matching pairs", i, rows.size());
+    const Image8 left = read_image(rows[i].left), right = read_image(rows[i].right);
+    if (left.width != right.width || left.height != right.height)
+      throw Error(pairs_path, rows[i].line,
+                  "right image is " + std::to_string(right.width) + " x " + std::to_string(right.height) +
+                      ", the left " + std::to_string(left.width) + " x " + std::to_string(left.height));
+    const StereoResult result = stereo_to_cloud(left, right, calibration, rows[i].pose, matcher, cloud, calibration_name);
+    const std::string target =
+        (std::filesystem::path(folder) / (std::filesystem::path(rows[i].left).stem().string() + ".pcd")).string();
+    io::write_pcd_file(target, result.cloud, encoding);
+    ++report.clouds;
+    report.points += result.cloud.points.size();
+  }
+  report_progress(progress, "matching pairs", rows.size(), rows.size());
+  return report;
+}
+
+std::string disparity_errors_csv(const DisparityErrors& e) {
+  std::ostringstream csv;
+  io::CsvWriter w(csv, {"truth_pixels", "matched_pixels", "coverage", "median_abs_error_px", "mean_abs_error_px",
+                        "bad_threshold_px", "bad_share", "bad_or_missing_share", "median_abs_depth_error_m",
+                        "median_rel_depth_error"});
+  w << e.truth_pixels << e.matched_pixels << e.coverage << e.median_abs_error_px << e.mean_abs_error_px
+    << e.bad_threshold_px << e.bad_share << e.bad_or_missing_share << e.median_abs_depth_error_m
+    << e.median_rel_depth_error;
+  w.end_row();
+  return csv.str();
 }
 
 }  // namespace auvsurvey::sensors

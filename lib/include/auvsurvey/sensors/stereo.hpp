@@ -86,6 +86,17 @@ struct StereoPairRow {
 };
 std::vector<StereoPairRow> read_stereo_pairs(const std::string& path);
 
+// Matches every pair of a pair table into `folder`, one <left image stem>.pcd
+// a pair (VIEWPOINT = its pose). A pair whose images differ in size is an
+// Error naming the table's line.
+struct PairsReport {
+  std::size_t clouds = 0, points = 0;
+};
+PairsReport match_pair_table(const std::string& pairs_path, const StereoCalibration& calibration,
+                             const MatcherOptions& matcher, const CloudOptions& cloud, const std::string& folder,
+                             io::PcdEncoding encoding, const std::string& calibration_name,
+                             const ProgressFn& progress = {});
+
 // Disparity against ground truth (pixels where the truth is finite).
 struct DisparityErrors {
   std::size_t truth_pixels = 0;        // ground truth present
@@ -101,5 +112,7 @@ struct DisparityErrors {
 };
 DisparityErrors compare_disparity(const FloatImage& estimate, const FloatImage& truth,
                                   const RectifiedGeometry& geometry, double bad_threshold_px = 2.0);
+// The figures as a CSV header and one row (auvsurvey-formats(5)).
+std::string disparity_errors_csv(const DisparityErrors& errors);
 
 }  // namespace auvsurvey::sensors
