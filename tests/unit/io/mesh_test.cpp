@@ -15,28 +15,14 @@
 #include <fstream>
 #include <random>
 
+#include "../scratch_dir.hpp"
+
 using namespace auvsurvey;
 using io::TriangleMesh;
 
 namespace {
 
-class MeshTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("auvsurvey-mesh-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string file(const std::string& name, const std::string& bytes) {
-    std::string p = (dir_ / name).string();
-    std::ofstream(p, std::ios::binary) << bytes;
-    return p;
-  }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  std::filesystem::path dir_;
-};
+class MeshTest : public test_support::ScratchDirTest {};
 
 TriangleMesh unit_cube() {
   TriangleMesh m;

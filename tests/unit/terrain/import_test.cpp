@@ -10,23 +10,14 @@
 #include <filesystem>
 #include <fstream>
 
+#include "../scratch_dir.hpp"
+
 using namespace auvsurvey;
 using namespace auvsurvey::terrain;
 
 namespace {
 
-class ImportTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("auvsurvey-import-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  std::filesystem::path dir_;
-};
+class ImportTest : public test_support::ScratchDirTest {};
 
 // Depths of a bowl, positive down, on 10 x 8 cells of 0.5 m at a UTM-like origin.
 io::Raster bowl_depths() {

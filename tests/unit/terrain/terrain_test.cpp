@@ -9,22 +9,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "../scratch_dir.hpp"
+
 using namespace auvsurvey;
 
 namespace {
 
-class TerrainTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("auvsurvey-terrain-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  std::filesystem::path dir_;
-};
+class TerrainTest : public test_support::ScratchDirTest {};
 
 // A DEM of the plane z = 0.3 x - 0.2 y + 1 on a 4 x 3 grid of 0.5 m cells.
 terrain::Terrain plane_terrain() {
