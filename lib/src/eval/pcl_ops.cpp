@@ -139,6 +139,25 @@ io::TriangleMesh trim_to_points(const io::TriangleMesh& mesh, const std::vector<
   return compact_mesh(kept);
 }
 
+namespace {
+
+// The stopping rules and the run shared by both ICP variants; inputs are set by the caller.
+template <typename Icp>
+void run_icp(Icp& icp, const IcpOptions& options, double max_range, bool& converged, Eigen::Matrix4f& transform,
+             double& fitness) {
+  icp.setMaxCorrespondenceDistance(options.max_correspondence_distance);
+  icp.setMaximumIterations(options.iterations);
+  icp.setTransformationEpsilon(1e-12);
+  icp.setEuclideanFitnessEpsilon(1e-12);
+  typename Icp::PointCloudSource aligned;
+  icp.align(aligned);
+  converged = icp.hasConverged();
+  transform = icp.getFinalTransformation();
+  fitness = icp.getFitnessScore(max_range);
+}
+
+}  // namespace
+
 IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
                     const IcpOptions& options, const std::vector<Eigen::Vector3d>& target_normals) {
   if (!(options.max_correspondence_distance > 0.0) || !std::isfinite(options.max_correspondence_distance))
@@ -165,15 +184,7 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
     pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
     icp.setInputSource(source_cloud);
     icp.setInputTarget(target_cloud);
-    icp.setMaxCorrespondenceDistance(options.max_correspondence_distance);
-    icp.setMaximumIterations(options.iterations);
-    icp.setTransformationEpsilon(1e-12);
-    icp.setEuclideanFitnessEpsilon(1e-12);
-    pcl::PointCloud<pcl::PointXYZ> aligned;
-    icp.align(aligned);
-    result.converged = icp.hasConverged();
-    local_f = icp.getFinalTransformation();
-    fitness = icp.getFitnessScore(max_range);
+    run_icp(icp, options, max_range, result.converged, local_f, fitness);
   } else {
     const auto normals = thinned(target_normals, max_points);
     auto with_normals = [&](const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>* n) {
@@ -197,15 +208,7 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
     icp.setUseSymmetricObjective(false);  // point-to-plane on the target's normals only
     icp.setInputSource(with_normals(source_points, nullptr));
     icp.setInputTarget(with_normals(target_points, &normals));
-    icp.setMaxCorrespondenceDistance(options.max_correspondence_distance);
-    icp.setMaximumIterations(options.iterations);
-    icp.setTransformationEpsilon(1e-12);
-    icp.setEuclideanFitnessEpsilon(1e-12);
-    pcl::PointCloud<pcl::PointNormal> aligned;
-    icp.align(aligned);
-    result.converged = icp.hasConverged();
-    local_f = icp.getFinalTransformation();
-    fitness = icp.getFitnessScore(max_range);
+    run_icp(icp, options, max_range, result.converged, local_f, fitness);
   }
   const Eigen::Matrix4d local = local_f.cast<double>();
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
