@@ -1,6 +1,7 @@
 // oct-rugosity: the 2D occupancy grid, column states, top-surface height and
 // the paper's fast rugosity of a map, as CSV, GeoTIFF or PNG.
 #include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
 #include <auvsurvey/planning/path.hpp>
@@ -12,7 +13,7 @@ int main(int argc, char** argv) {
                  "2D occupancy, observed state, top-surface height and fast rugosity of an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, output, layer = "rugosity";
+  std::string input, output, layer = "rugosity", top = "voxel";
   std::vector<std::string> path_files;
   std::vector<double> area;
   double resolution = 0.0, window = 1.0;
@@ -26,6 +27,10 @@ int main(int argc, char** argv) {
   auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")->capture_default_str();
   app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")
       ->excludes(window_opt);
+  app.add_option("--top", top,
+                 "Top surface of a column for rugosity: voxel (the paper's voxel centre) or subvoxel (the "
+                 "smoothest surface inside the top voxels)")
+      ->capture_default_str();
   app.add_option("--observed-p", options.observed.observed_p,
                  "Probability a voxel of the column must reach for the column to be observed")
       ->capture_default_str();
@@ -35,7 +40,7 @@ int main(int argc, char** argv) {
                  "Metres of known free water above the surface an observed column needs")
       ->capture_default_str();
   app.add_option("--path", path_files, "Path table to draw over a PNG (repeatable; plan-path's output)");
-  app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane")
+  app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane, observed_fraction, unknown_fraction")
       ->capture_default_str();
 
   return tool.run(argc, argv, [&] {
@@ -45,7 +50,14 @@ int main(int argc, char** argv) {
     if (app.count("--resolution")) options.cell = resolution;
     if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
     if (window_cells < 0) throw UsageError("--window-cells must be positive");
+    options.top = metrics::parse_top_surface(top);
     options.window_m = window_cells > 0 ? window_cells * occupancy.resolution() : window;
+    // The default window widens on a coarse map; a window the user asked for is refused instead.
+    if (!app.count("--window") && window_cells == 0 && options.window_m < metrics::min_window_m(occupancy.resolution())) {
+      options.window_m = metrics::min_window_m(occupancy.resolution());
+      tool.note("the default 1 m window is under " + std::to_string(static_cast<int>(metrics::kMinWindowColumns)) +
+                " map columns: widened to " + io::format_double(options.window_m) + " m");
+    }
     metrics::Grid grid;
     try {
       grid = metrics::rugosity_grid(occupancy, options, tool.progress());

@@ -67,39 +67,115 @@ struct SummedArea {
   }
 };
 
+// Forward differences of the top heights, as the paper has them; the backward
+// one where the forward neighbour has no surface (map edge, unknown or free
+// column). r is NaN, and dzu, dzv with it, where a column has neither.
+struct ColumnSlopes {
+  std::vector<double> r, dzu, dzv;
+};
+ColumnSlopes column_slopes(const std::vector<double>& heights, std::size_t nx, std::size_t ny, double res) {
+  ColumnSlopes s{std::vector<double>(nx * ny, kNaN), std::vector<double>(nx * ny, kNaN),
+                 std::vector<double>(nx * ny, kNaN)};
+  auto top = [&](long long i, long long j) {
+    if (i < 0 || j < 0 || i >= static_cast<long long>(nx) || j >= static_cast<long long>(ny)) return kNaN;
+    return heights[static_cast<std::size_t>(j) * nx + static_cast<std::size_t>(i)];
+  };
+  for (std::size_t j = 0; j < ny; ++j) {
+    for (std::size_t i = 0; i < nx; ++i) {
+      const long long li = static_cast<long long>(i), lj = static_cast<long long>(j);
+      const double z = top(li, lj);
+      if (std::isnan(z)) continue;
+      double dzu = top(li + 1, lj) - z;
+      if (std::isnan(dzu)) dzu = z - top(li - 1, lj);
+      double dzv = top(li, lj + 1) - z;
+      if (std::isnan(dzv)) dzv = z - top(li, lj - 1);
+      if (std::isnan(dzu) || std::isnan(dzv)) continue;
+      const Eigen::Vector3d a(res, 0.0, dzu), b(0.0, res, dzv);
+      const std::size_t k = j * nx + i;
+      s.r[k] = a.cross(b).norm() / (res * res);
+      s.dzu[k] = dzu;
+      s.dzv[k] = dzv;
+    }
+  }
+  return s;
+}
+
 // Least-squares plane z = a x + b y + c of the top heights in a window, from
 // summed-area tables of the moments (x, y relative to the lattice origin to
 // keep the sums small).
 struct PlaneMoments {
   std::vector<SummedArea> tables;  // x, y, z, xx, xy, yy, xz, yz (count from any)
-  explicit PlaneMoments(const map::ColumnGrid& columns) {
-    const std::size_t n = columns.nx * columns.ny;
+  PlaneMoments(const std::vector<double>& heights, std::size_t nx, std::size_t ny, double res) {
+    const std::size_t n = nx * ny;
     std::vector<std::vector<double>> m(8, std::vector<double>(n, kNaN));
-    for (std::size_t j = 0; j < columns.ny; ++j)
-      for (std::size_t i = 0; i < columns.nx; ++i) {
-        const std::size_t k = j * columns.nx + i;
-        const double z = columns.cells[k].top_occupied_z;
+    for (std::size_t j = 0; j < ny; ++j)
+      for (std::size_t i = 0; i < nx; ++i) {
+        const std::size_t k = j * nx + i;
+        const double z = heights[k];
         if (std::isnan(z)) continue;
-        const double x = static_cast<double>(i) * columns.resolution, y = static_cast<double>(j) * columns.resolution;
+        const double x = static_cast<double>(i) * res, y = static_cast<double>(j) * res;
         const double values[8] = {x, y, z, x * x, x * y, y * y, x * z, y * z};
         for (int c = 0; c < 8; ++c) m[c][k] = values[c];
       }
-    for (auto& channel : m) tables.emplace_back(channel, columns.nx, columns.ny);
+    for (auto& channel : m) tables.emplace_back(channel, nx, ny);
   }
-  // cos of the plane's tilt, NaN when fewer than three columns or collinear.
-  double cos_tilt(const IndexRange& ri, const IndexRange& rj) const {
+  // The plane's gradient (a, b); false when fewer than three columns or collinear.
+  bool gradient(const IndexRange& ri, const IndexRange& rj, double& a, double& b) const {
     double sum[8], count = 0.0;
     for (int c = 0; c < 8; ++c) tables[c].window(ri, rj, sum[c], count);
-    if (count < 3.0) return kNaN;
+    if (count < 3.0) return false;
     const double mx = sum[0] / count, my = sum[1] / count, mz = sum[2] / count;
     const double cxx = sum[3] - count * mx * mx, cxy = sum[4] - count * mx * my, cyy = sum[5] - count * my * my;
     const double cxz = sum[6] - count * mx * mz, cyz = sum[7] - count * my * mz;
     const double det = cxx * cyy - cxy * cxy;
-    if (!(det > 1e-12 * (cxx * cyy + 1e-30))) return kNaN;
-    const double a = (cxz * cyy - cyz * cxy) / det, b = (cyz * cxx - cxz * cxy) / det;
-    return 1.0 / std::sqrt(1.0 + a * a + b * b);
+    if (!(det > 1e-12 * (cxx * cyy + 1e-30))) return false;
+    a = (cxz * cyy - cyz * cxy) / det;
+    b = (cyz * cxx - cxz * cxy) / det;
+    return true;
   }
 };
+
+// The smoothest heights inside each column's top voxel, [q - res/2, q + res/2]:
+// projected SOR on the discrete Laplace equation (Cryer's method for the
+// obstacle problem), red and black columns in turn so that the result does not
+// depend on a visiting order. Columns without a top are holes: the Laplacian
+// uses the neighbours that have one.
+std::vector<double> subvoxel_surface(const std::vector<double>& q, std::size_t nx, std::size_t ny, double res) {
+  std::vector<double> h = q;
+  const double half = 0.5 * res;
+  // Over-relaxation near the optimum for a few dozen columns between voxel
+  // steps (a 5 % slope at 5 cm voxels: 40); the bounds keep it stable.
+  constexpr double kOmega = 1.85;
+  constexpr int kMaxSweeps = 3000;
+  const double tolerance = 1e-6 * res;
+  for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+    double change = 0.0;
+    for (std::size_t colour = 0; colour < 2; ++colour)
+      for (std::size_t j = 0; j < ny; ++j)
+        for (std::size_t i = (j + colour) % 2; i < nx; i += 2) {
+          const std::size_t k = j * nx + i;
+          if (std::isnan(q[k])) continue;
+          double sum = 0.0;
+          int n = 0;
+          auto add = [&](std::size_t kk) {
+            if (!std::isnan(q[kk])) {
+              sum += h[kk];
+              ++n;
+            }
+          };
+          if (i > 0) add(k - 1);
+          if (i + 1 < nx) add(k + 1);
+          if (j > 0) add(k - nx);
+          if (j + 1 < ny) add(k + nx);
+          if (n == 0) continue;
+          const double v = std::clamp(h[k] + kOmega * (sum / n - h[k]), q[k] - half, q[k] + half);
+          change = std::max(change, std::abs(v - h[k]));
+          h[k] = v;
+        }
+    if (change < tolerance) break;
+  }
+  return h;
+}
 
 }  // namespace
 
@@ -115,31 +191,25 @@ void ObservedRule::validate() const {
     throw UsageError("clearance must be between 0 and 100 m");
 }
 
+TopSurface parse_top_surface(const std::string& name) {
+  if (name == "voxel") return TopSurface::voxel;
+  if (name == "subvoxel") return TopSurface::subvoxel;
+  throw UsageError("unknown top surface '" + name + "' (voxel or subvoxel)");
+}
+
+double min_window_m(double res) { return kMinWindowColumns * res; }
+
 std::vector<double> column_rugosity(const map::ColumnGrid& columns) {
-  const std::size_t nx = columns.nx, ny = columns.ny;
-  const double res = columns.resolution;
-  std::vector<double> r(nx * ny, kNaN);
-  auto top = [&](long long i, long long j) {
-    if (i < 0 || j < 0 || i >= static_cast<long long>(nx) || j >= static_cast<long long>(ny)) return kNaN;
-    return columns.cells[static_cast<std::size_t>(j) * nx + static_cast<std::size_t>(i)].top_occupied_z;
-  };
-  for (std::size_t j = 0; j < ny; ++j) {
-    for (std::size_t i = 0; i < nx; ++i) {
-      const long long li = static_cast<long long>(i), lj = static_cast<long long>(j);
-      const double z = top(li, lj);
-      if (std::isnan(z)) continue;
-      // Forward differences as the paper has them; the backward one where the
-      // forward neighbour has no surface (map edge, unknown or free column).
-      double dzu = top(li + 1, lj) - z;
-      if (std::isnan(dzu)) dzu = z - top(li - 1, lj);
-      double dzv = top(li, lj + 1) - z;
-      if (std::isnan(dzv)) dzv = z - top(li, lj - 1);
-      if (std::isnan(dzu) || std::isnan(dzv)) continue;
-      const Eigen::Vector3d a(res, 0.0, dzu), b(0.0, res, dzv);
-      r[j * nx + i] = a.cross(b).norm() / (res * res);
-    }
-  }
-  return r;
+  std::vector<double> heights(columns.cells.size());
+  for (std::size_t k = 0; k < heights.size(); ++k) heights[k] = columns.cells[k].top_occupied_z;
+  return column_slopes(heights, columns.nx, columns.ny, columns.resolution).r;
+}
+
+std::vector<double> top_heights(const map::ColumnGrid& columns, TopSurface top) {
+  std::vector<double> heights(columns.cells.size());
+  for (std::size_t k = 0; k < heights.size(); ++k) heights[k] = columns.cells[k].top_occupied_z;
+  if (top == TopSurface::subvoxel) heights = subvoxel_surface(heights, columns.nx, columns.ny, columns.resolution);
+  return heights;
 }
 
 ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary& summary, double x, double y,
@@ -184,6 +254,10 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
   if (!std::isfinite(options.window_m) || options.window_m <= 0.0)
     throw UsageError("window must be a positive number of metres");
   if (options.window_m > 1e4) throw UsageError("window must be at most 10 km");
+  if (options.window_m < min_window_m(res) - kEdgeSlack)
+    throw UsageError("window " + io::format_double(options.window_m) + " m is under " +
+                     io::format_double(kMinWindowColumns) + " columns of the map's " + io::format_double(res) +
+                     " m: use a window of at least " + io::format_double(min_window_m(res)) + " m");
   const Area area = grid_area(map, options.area);
 
   Grid grid;
@@ -205,16 +279,21 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
   for (auto& c : columns.cells)
     if (!std::isnan(c.top_occupied_z))
       c.top_occupied_z = z0 + (std::round((c.top_occupied_z - z0) / res - 0.5) + 0.5) * res;
-  const SummedArea rugosity(column_rugosity(columns), columns.nx, columns.ny);
-  const PlaneMoments plane(columns);
+  const std::vector<double> heights = top_heights(columns, options.top);
+  const ColumnSlopes slopes = column_slopes(heights, columns.nx, columns.ny, res);
+  const SummedArea rugosity(slopes.r, columns.nx, columns.ny);
+  const SummedArea slope_u(slopes.dzu, columns.nx, columns.ny), slope_v(slopes.dzv, columns.nx, columns.ny);
+  const PlaneMoments plane(heights, columns.nx, columns.ny, res);
 
-  grid.layers.reserve(6);  // the references below must survive the later add_layer calls
+  grid.layers.reserve(8);  // the references below must survive the later add_layer calls
   Layer& occupancy = grid.add_layer("occupancy");
   Layer& state = grid.add_layer("state", column_state_names());
   Layer& top_z = grid.add_layer("top_z_m");
   Layer& rugosity_mean = grid.add_layer("rugosity");
   Layer& rugosity_n = grid.add_layer("rugosity_n");
   Layer& rugosity_plane = grid.add_layer("rugosity_plane");
+  Layer& observed_fraction = grid.add_layer("observed_fraction");
+  Layer& unknown_fraction = grid.add_layer("unknown_fraction");
 
   const double half_window = 0.5 * options.window_m;
   for (std::size_t j = 0; j < g.ny; ++j) {
@@ -228,29 +307,46 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
       IndexRange ci = centres_in(x - 0.5 * cell, x + 0.5 * cell, columns.x0, res, columns.nx);
       if (ci.empty()) ci.first = ci.last = nearest_index(x, columns.x0, res, columns.nx);
       double p_max = kNaN, z_max = kNaN;
-      auto least_state = ColumnState::observed;
+      double n_columns = 0.0, n_observed = 0.0, n_unknown = 0.0;
       for (long long v = cj.first; v <= cj.last; ++v) {
         for (long long u = ci.first; u <= ci.last; ++u) {
           const map::ColumnSummary& c = columns.at(static_cast<std::size_t>(u), static_cast<std::size_t>(v));
           if (c.known_voxels > 0 && !(c.max_probability <= p_max)) p_max = c.max_probability;
           if (!std::isnan(c.top_occupied_z) && !(c.top_occupied_z <= z_max)) z_max = c.top_occupied_z;
-          if (least_state != ColumnState::unknown) {
-            const ColumnState s = column_state(map, c, columns.x0 + static_cast<double>(u) * res,
-                                               columns.y0 + static_cast<double>(v) * res, options.observed);
-            least_state = std::min(least_state, s);
-          }
+          const ColumnState s = column_state(map, c, columns.x0 + static_cast<double>(u) * res,
+                                             columns.y0 + static_cast<double>(v) * res, options.observed);
+          n_columns += 1.0;
+          if (s == ColumnState::observed) n_observed += 1.0;
+          if (s == ColumnState::unknown) n_unknown += 1.0;
         }
       }
       const std::size_t k = j * g.nx + i;
       occupancy.values[k] = p_max;
-      state.values[k] = static_cast<double>(least_state);
+      // Halves decide, so that one unknown column no longer hides a cell the
+      // camera saw almost whole (and one observed column does not claim it).
+      const double f_observed = n_observed / n_columns, f_unknown = n_unknown / n_columns;
+      observed_fraction.values[k] = f_observed;
+      unknown_fraction.values[k] = f_unknown;
+      const ColumnState cell_state = f_observed >= 0.5  ? ColumnState::observed
+                                     : f_unknown > 0.5 ? ColumnState::unknown
+                                                       : ColumnState::uncertain;
+      state.values[k] = static_cast<double>(cell_state);
       top_z.values[k] = z_max;
       const IndexRange wi = centres_in(x - half_window, x + half_window, columns.x0, res, columns.nx);
       double s = 0.0, n = 0.0;
       rugosity.window(wi, wj, s, n);
       rugosity_n.values[k] = n;
       rugosity_mean.values[k] = n > 0.0 ? s / n : kNaN;
-      rugosity_plane.values[k] = rugosity_mean.values[k] * plane.cos_tilt(wi, wj);
+      // The window's surface over its projection on the least-squares plane
+      // (see the header): sum |s| over |n . sum s|, s = (-res dzu, -res dzv, res^2).
+      double a = 0.0, b = 0.0, su = 0.0, sv = 0.0, unused = 0.0;
+      rugosity_plane.values[k] = kNaN;
+      if (n > 0.0 && plane.gradient(wi, wj, a, b)) {
+        slope_u.window(wi, wj, su, unused);
+        slope_v.window(wi, wj, sv, unused);
+        const double projected = std::abs(res * n + a * su + b * sv) / std::sqrt(1.0 + a * a + b * b);
+        if (projected > 0.0) rugosity_plane.values[k] = res * s / projected;
+      }
     }
   }
   report_progress(progress, "rugosity", g.ny, g.ny);

@@ -60,7 +60,7 @@ TEST(GridOutput, GeoTiffCarriesWorldCoordinatesCrsAndBandNames) {
   EXPECT_DOUBLE_EQ(r.dx, 0.5);
   EXPECT_NE(r.crs_wkt.find("32758"), std::string::npos) << r.crs_wkt;
   ASSERT_EQ(r.band_names, (std::vector<std::string>{"occupancy", "state", "top_z_m", "rugosity", "rugosity_n",
-                                                    "rugosity_plane"}));
+                                                    "rugosity_plane", "observed_fraction", "unknown_fraction"}));
   // Row 0 is the north row; the step of 0.2 m lies at x = 500011 (west: 0.05 - 40, east: 0.25 - 40).
   EXPECT_NEAR(r.bands[2][0], -39.95, 1e-4);
   EXPECT_NEAR(r.bands[2][3], -39.75, 1e-4);
@@ -79,7 +79,7 @@ TEST(GridOutput, CsvIsLongFormatInWorldCoordinates) {
   ASSERT_EQ(t.rows(), 8u);
   EXPECT_EQ(t.header(),
             (std::vector<std::string>{"x_m", "y_m", "occupancy", "state", "top_z_m", "rugosity", "rugosity_n",
-                                      "rugosity_plane"}));
+                                      "rugosity_plane", "observed_fraction", "unknown_fraction"}));
   EXPECT_DOUBLE_EQ(t.number(0, t.column("x_m")), 500010.25);
   EXPECT_DOUBLE_EQ(t.number(0, t.column("y_m")), 8700020.25);
   EXPECT_DOUBLE_EQ(t.number(7, t.column("x_m")), 500011.75);

@@ -89,17 +89,21 @@ TEST(FastRugosity, RanksWindowsLikeTrueSurfaceRugosity) {
   // 1 m windows differ little in true rugosity, and a window holds a
   // fraction of a relief period whose phase and voxel quantisation move it.
   const std::vector<std::pair<double, double>> windows = {{1.0, 0.7}, {2.0, 0.85}, {4.0, 0.95}};
-  for (const auto& [w, least] : windows) {
-    metrics::RugosityOptions o;
-    o.cell = w;
-    o.window_m = w;
-    o.area = metrics::Area{{0.0, 0.0}, {size, size}};
-    const metrics::Grid g = metrics::rugosity_grid(m, o);
-    std::vector<double> fast = g.layer("rugosity").values, truth;
-    for (std::size_t j = 0; j < g.lattice.ny; ++j)
-      for (std::size_t i = 0; i < g.lattice.nx; ++i) truth.push_back(quads.rugosity(i * w, j * w, w));
-    const double rho = spearman(fast, truth);
-    std::cout << "window " << w << " m: " << fast.size() << " windows, Spearman " << rho << "\n";
-    EXPECT_GT(rho, least) << "window " << w;
-  }
+  // The sub-voxel top surface must rank at least as well.
+  for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel})
+    for (const auto& [w, least] : windows) {
+      metrics::RugosityOptions o;
+      o.cell = w;
+      o.window_m = w;
+      o.top = top;
+      o.area = metrics::Area{{0.0, 0.0}, {size, size}};
+      const metrics::Grid g = metrics::rugosity_grid(m, o);
+      std::vector<double> fast = g.layer("rugosity").values, truth;
+      for (std::size_t j = 0; j < g.lattice.ny; ++j)
+        for (std::size_t i = 0; i < g.lattice.nx; ++i) truth.push_back(quads.rugosity(i * w, j * w, w));
+      const double rho = spearman(fast, truth);
+      std::cout << (top == metrics::TopSurface::voxel ? "voxel" : "subvoxel") << " window " << w << " m: "
+                << fast.size() << " windows, Spearman " << rho << "\n";
+      EXPECT_GT(rho, least) << "window " << w;
+    }
 }

@@ -10,9 +10,22 @@
 // (-v) neighbour is used instead, p_uv - p_(u-1)v; a column with neither has
 // no r_uv and is left out of the mean. Windows are clipped at the edges of
 // what the map knows, so edge cells average fewer columns (a smaller N_xy).
+//
+// Top surface. TopSurface::voxel is the paper's p_uv, quantised to the voxel:
+// on a smooth slope the top steps by one voxel every res / slope columns and
+// each step adds sqrt 2 - 1 to one column's r_uv, so windows that hold one step
+// more or fewer draw contour-like rings. TopSurface::subvoxel replaces each
+// height by the smoothest surface that stays inside the column's top voxel
+// (the least Dirichlet energy, sum of squared height differences between
+// neighbouring columns, under |h_uv - p_uv| <= res / 2, solved by projected
+// red-black SOR): where the map has a slope it recovers the slope between the
+// steps, and where neighbouring tops differ by voxels (rough ground) the
+// bounds hold the heights where they are. The rugosity layers then use h_uv
+// (top_z_m stays the voxel centre).
 
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "auvsurvey/core/progress.hpp"
@@ -43,16 +56,32 @@ struct ObservedRule {
   void validate() const;  // throws UsageError
 };
 
+enum class TopSurface { voxel, subvoxel };
+TopSurface parse_top_surface(const std::string& name);  // "voxel" or "subvoxel"; throws UsageError
+
+// Windows narrower than this many map columns are refused: with one or two
+// columns each value is one r_uv (exactly 1 or sqrt 2 on ground that steps),
+// not a mean over a place.
+inline constexpr double kMinWindowColumns = 3.0;
+// The narrowest window rugosity_grid accepts on a map of resolution `res`.
+double min_window_m(double res);
+
 struct RugosityOptions {
   std::optional<double> cell;  // output cell edge; default the map's resolution
   std::optional<Area> area;    // default the map's XY bounds
-  double window_m = 1.0;       // support window edge, metres (at least one column)
+  double window_m = 1.0;       // support window edge, metres (at least min_window_m)
+  TopSurface top = TopSurface::voxel;
   ObservedRule observed;
   std::size_t max_cells = std::size_t{1} << 26;  // six layers of doubles: 3 GiB at most
 };
 
 // r_uv of every column of `columns` (NaN where undefined), same layout.
 std::vector<double> column_rugosity(const map::ColumnGrid& columns);
+
+// The top heights h_uv used for rugosity (NaN where a column has no occupied
+// voxel), same layout: p_uv for TopSurface::voxel, the sub-voxel surface above
+// for TopSurface::subvoxel. Heights are taken as they are in `columns`.
+std::vector<double> top_heights(const map::ColumnGrid& columns, TopSurface top);
 
 // The state of one column whose summary is `summary` and centre (x, y).
 ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary& summary, double x, double y,
@@ -64,11 +93,23 @@ Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requeste
 
 // Layers: occupancy (maximum probability over the column's known voxels; NaN
 // where unknown), state, top_z_m (highest occupied voxel centre), rugosity
-// (R_xy), rugosity_n (N_xy), rugosity_plane (R_xy cos(phi), phi the tilt of
-// the least-squares plane through the window's top heights: the surface over
-// its projection onto that plane, as Friedman et al. 2012 and mesh-eval
-// measure it, so that a smooth slope no longer reads as rough). An output cell covering several columns takes the
-// maximum occupancy and top height and the least-observed state of them.
+// (R_xy), rugosity_n (N_xy), rugosity_plane, observed_fraction and
+// unknown_fraction.
+//
+// rugosity_plane is the window's surface over its projection onto the
+// least-squares plane z = a x + b y + c of the window's top heights, as
+// Friedman et al. 2012 and mesh-eval measure it, so that a smooth slope no
+// longer reads as rough. Column (u, v) stands for the parallelogram spanned by
+// (res, 0, dz_u) and (0, res, dz_v), of area-vector s_uv (|s_uv| = r_uv res^2);
+// with n the plane's unit normal,
+//   rugosity_plane = sum |s_uv| / |n . sum s_uv|,
+// which is at least 1 (|n . S| <= |S| <= sum |s|) and exactly 1 on a plane.
+//
+// An output cell covering several columns takes the maximum occupancy and top
+// height of them, and the fractions of its columns that are observed and
+// unknown. Its state is observed when at least half its columns are observed,
+// unknown when more than half are unknown, and uncertain otherwise; a cell of
+// one column keeps that column's state.
 Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress = {});
 
 }  // namespace auvsurvey::metrics
