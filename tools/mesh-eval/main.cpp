@@ -67,6 +67,8 @@ int main(int argc, char** argv) {
   app.add_option("--samples", options.samples, "Surface samples per direction")->check(CLI::Range(3, 100000000))->capture_default_str();
   app.add_option("--seed", options.seed, "Seed of the surface sampling")->capture_default_str();
   app.add_flag("--observed-only", options.observed_only, "Count ground truth only where the survey put points");
+  app.add_flag("--whole-mesh", options.whole_mesh,
+               "Score the whole reconstruction, not only its part inside the area (the truth's XY bounds by default)");
   app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str();
   app.add_option("--min-coverage", options.min_coverage, "Fraction of a window both surfaces must cover to count")
       ->capture_default_str();
@@ -143,7 +145,7 @@ int main(int argc, char** argv) {
     note.precision(3);
     note << result.method << ": " << result.input_points << " input points, " << result.reconstruction.mesh.faces.size()
          << " faces; mean error " << result.to_truth.mean << " / " << result.from_truth.mean << " m, Hausdorff "
-         << result.hausdorff << " m; times: reconstruct " << result.times.reconstruct_s << " s, icp "
+         << result.hausdorff << " m; " << result.outside_area_m2 << " m^2 outside the area clipped; times: reconstruct " << result.times.reconstruct_s << " s, icp "
          << result.times.icp_s << " s, distances " << result.times.distance_s << " s, rugosity "
          << result.times.rugosity_s << " s";
     tool.note(note.str());

@@ -95,6 +95,13 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
   result.times.icp_s = seconds_since(start);
 
   start = std::chrono::steady_clock::now();
+  if (!options.whole_mesh) {
+    const double before = mesh_area(result.reconstruction.mesh);
+    result.reconstruction.mesh = clip_mesh(result.reconstruction.mesh, area);
+    if (result.reconstruction.mesh.faces.empty())
+      throw Error("reconstruction", "no part of the reconstruction lies inside the area");
+    result.outside_area_m2 = std::max(0.0, before - mesh_area(result.reconstruction.mesh));
+  }
   report_progress(progress, "distances", 0, 2);
   const auto estimate_samples = sample_surface(result.reconstruction.mesh, options.samples, rng);
   const std::vector<double> to_truth = SurfaceDistance(truth).distances(estimate_samples);
@@ -188,6 +195,7 @@ std::vector<std::string> summary_columns(const EvaluationOptions& options) {
       "method",            "input_points",      "spacing_m",          "trim_distance_m",   "poisson_depth",     "recon_vertices",
       "recon_faces",       "recon_area_m2",     "icp_converged",      "icp_fitness_m2",    "icp_tx_m",
       "icp_ty_m",          "icp_tz_m",          "icp_roll_rad",       "icp_pitch_rad",     "icp_yaw_rad",
+      "icp_centre_x_m",    "icp_centre_y_m",    "icp_centre_z_m",
       "to_truth_samples",  "to_truth_mean_m",   "to_truth_rms_m",     "to_truth_max_m",    "to_truth_std_m",
       "from_truth_samples", "from_truth_mean_m", "from_truth_rms_m",  "from_truth_max_m",  "from_truth_std_m",
       "hausdorff_m"};
@@ -224,14 +232,16 @@ std::vector<Field> summary_fields(const EvaluationResult& result) {
   num(static_cast<double>(mesh.faces.size()));
   num(mesh_area(mesh));
   if (result.icp) {
-    const Eigen::Vector3d angles = rpy(result.icp->transform.linear());
-    const Eigen::Vector3d t = result.icp->transform.translation();
+    // About the truth's centroid (the ICP target's), not the world origin.
+    const Eigen::Vector3d angles = rpy(result.icp->local.linear());
+    const Eigen::Vector3d t = result.icp->local.translation(), c = result.icp->centre;
     num(result.icp->converged ? 1.0 : 0.0);
     num(result.icp->fitness_m2);
     num(t.x()), num(t.y()), num(t.z());
     num(angles.x()), num(angles.y()), num(angles.z());
+    num(c.x()), num(c.y()), num(c.z());
   } else {
-    for (int i = 0; i < 8; ++i) num(nan);
+    for (int i = 0; i < 11; ++i) num(nan);
   }
   for (const DistanceStats* s : {&result.to_truth, &result.from_truth}) {
     num(static_cast<double>(s->samples));

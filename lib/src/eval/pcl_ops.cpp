@@ -218,6 +218,8 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(t.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
   t.linear() = svd.matrixU() * svd.matrixV().transpose();
   result.transform = Eigen::Translation3d(origin) * t * Eigen::Translation3d(-origin);
+  result.centre = origin;
+  result.local = t;
   result.fitness_m2 = fitness < std::numeric_limits<double>::max() / 2 ? fitness
                                                                         : std::numeric_limits<double>::quiet_NaN();
   return result;

@@ -1,46 +1,29 @@
 #include "auvsurvey/eval/rugosity.hpp"
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Dense>
 #include <array>
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "polygon.hpp"
 
 namespace auvsurvey::eval {
 
 namespace {
 
-// A triangle clipped by four planes has at most seven corners.
-struct Polygon {
-  std::array<Eigen::Vector3d, 8> corners;
-  int size = 0;
-};
+using detail::clip;
+using detail::Polygon;
 
-// Sutherland-Hodgman against one vertical half-space: keep where
-// sign * (p[axis] - bound) <= 0. Interpolation along an edge stays on the
-// triangle's plane, so the clipped polygon is exact.
-Polygon clip(const Polygon& in, int axis, double bound, double sign) {
-  Polygon out;
-  for (int i = 0; i < in.size; ++i) {
-    const Eigen::Vector3d& a = in.corners[i];
-    const Eigen::Vector3d& b = in.corners[(i + 1) % in.size];
-    const double da = sign * (a[axis] - bound), db = sign * (b[axis] - bound);
-    if (da <= 0.0) out.corners[out.size++] = a;
-    if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0)) {
-      const double t = da / (da - db);
-      Eigen::Vector3d crossing = a + t * (b - a);
-      crossing[axis] = bound;  // exactly on the window edge, so neighbours tile without gaps
-      out.corners[out.size++] = crossing;
-    }
-  }
-  return out;
-}
-
+// Moments weighted by the horizontal (XY-projected) area, dA_xy = |n_z| dA:
+// the least-squares fit of height over the window's horizontal extent. A wall
+// has no horizontal extent and does not tilt the fit; the surface above and
+// below an overhang both count, each at its own height.
 struct Accumulator {
   double area = 0.0;
   Eigen::Vector3d vector_area = Eigen::Vector3d::Zero();  // sum of area x unit normal
-  Eigen::Vector3d first = Eigen::Vector3d::Zero();        // integral of x dA
-  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();       // integral of x x^T dA
+  double xy_weight = 0.0;                                 // integral of dA_xy
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();        // integral of x dA_xy
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();       // integral of x x^T dA_xy
 };
 
 void add_triangle(Accumulator& acc, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
@@ -49,10 +32,26 @@ void add_triangle(Accumulator& acc, const Eigen::Vector3d& a, const Eigen::Vecto
   if (!(area > 0.0)) return;
   acc.area += area;
   acc.vector_area += 0.5 * cross;
+  const double w = 0.5 * std::abs(cross.z());
+  if (!(w > 0.0)) return;
+  acc.xy_weight += w;
   const Eigen::Vector3d sum = a + b + c;
-  acc.first += area * sum / 3.0;
-  // The exact second moment of a triangle: A/12 (sum v v^T + s s^T).
-  acc.second += area / 12.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+  acc.first += w * sum / 3.0;
+  // The exact second moment of a triangle (z is linear on it): A/12 (sum v v^T + s s^T).
+  acc.second += w / 12.0 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+}
+
+// The plane z = a x + b y + c of least area-weighted squared height error:
+// the normal equations in moments about the weighted centroid.
+bool fit_height_plane(const Accumulator& acc, double& a, double& b) {
+  if (!(acc.xy_weight > 0.0)) return false;
+  const Eigen::Vector3d m = acc.first / acc.xy_weight;
+  const Eigen::Matrix3d c = acc.second / acc.xy_weight - m * m.transpose();
+  const double det = c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1);
+  if (!(det > 1e-14 * (c(0, 0) * c(1, 1)) && det > 0.0)) return false;
+  a = (c(0, 2) * c(1, 1) - c(1, 2) * c(0, 1)) / det;
+  b = (c(1, 2) * c(0, 0) - c(0, 2) * c(0, 1)) / det;
+  return std::isfinite(a) && std::isfinite(b);
 }
 
 }  // namespace
@@ -113,15 +112,15 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
       w.xy_area = std::abs(acc.vector_area.z());
       w.coverage = w.xy_area / (size * size);
       w.rugosity = w.xy_rugosity = nan;
-      if (acc.area > 0.0) {
-        const Eigen::Vector3d centroid = acc.first / acc.area;
-        const Eigen::Matrix3d covariance = acc.second / acc.area - centroid * centroid.transpose();
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-        const Eigen::Vector3d normal = solver.eigenvectors().col(0);  // least variance: the best-fit plane's normal
-        w.plane_area = std::abs(acc.vector_area.dot(normal));
+      w.plane_normal = Eigen::Vector3d::Constant(nan);
+      double a = 0.0, b = 0.0;
+      if (acc.area > 0.0 && fit_height_plane(acc, a, b)) {
+        w.plane_normal = Eigen::Vector3d(-a, -b, 1.0).normalized();
+        // |n . sum of vector areas| <= sum of areas: never below 1.
+        w.plane_area = std::abs(acc.vector_area.dot(w.plane_normal));
         if (w.plane_area > 0.0) w.rugosity = acc.area / w.plane_area;
-        if (w.xy_area > 0.0) w.xy_rugosity = acc.area / w.xy_area;
       }
+      if (acc.area > 0.0 && w.xy_area > 0.0) w.xy_rugosity = acc.area / w.xy_area;
       windows.push_back(w);
     }
   return windows;

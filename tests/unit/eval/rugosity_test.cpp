@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "auvsurvey/eval/rugosity.hpp"
 #include "synthetic.hpp"
@@ -98,4 +99,107 @@ TEST(Rugosity, ComparisonIsTheMeanSquaredDifference) {
   for (const auto& w : truth) expected += (w.rugosity - 1.0) * (w.rugosity - 1.0);
   EXPECT_NEAR(differ.mse, expected / 16.0, 1e-15);
   EXPECT_GT(differ.mse, 0.0);
+}
+
+namespace {
+
+// Two triangles for the quad a, b, c, d (counter-clockwise seen from outside).
+void add_quad(io::TriangleMesh& mesh, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+              const Eigen::Vector3d& d) {
+  const int i = static_cast<int>(mesh.vertices.size());
+  for (const auto* p : {&a, &b, &c, &d}) mesh.vertices.push_back(*p);
+  mesh.faces.emplace_back(i, i + 1, i + 2);
+  mesh.faces.emplace_back(i, i + 2, i + 3);
+}
+
+// A 2 x 2 m floor at z = 0 with a vertical-sided box of 1 x 1 x h in its middle.
+io::TriangleMesh box_on_plane(double h) {
+  io::TriangleMesh mesh;
+  const double s = 0.5;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      const bool top = i >= 1 && i <= 2 && j >= 1 && j <= 2;
+      const double z = top ? h : 0.0, x = i * s, y = j * s;
+      add_quad(mesh, {x, y, z}, {x + s, y, z}, {x + s, y + s, z}, {x, y + s, z});
+    }
+  // Walls, normals outward.
+  add_quad(mesh, {0.5, 0.5, 0}, {1.5, 0.5, 0}, {1.5, 0.5, h}, {0.5, 0.5, h});  // south, -y
+  add_quad(mesh, {1.5, 0.5, 0}, {1.5, 1.5, 0}, {1.5, 1.5, h}, {1.5, 0.5, h});  // east, +x
+  add_quad(mesh, {1.5, 1.5, 0}, {0.5, 1.5, 0}, {0.5, 1.5, h}, {1.5, 1.5, h});  // north, +y
+  add_quad(mesh, {0.5, 1.5, 0}, {0.5, 0.5, 0}, {0.5, 0.5, h}, {0.5, 1.5, h});  // west, -x
+  return mesh;
+}
+
+}  // namespace
+
+// Walls have no horizontal extent: the height fit stays level (the box is
+// centred), and the ratio is exact and finite: (4 + 4 h) / 4.
+TEST(Rugosity, VerticalSidedBoxOnAPlaneIsExact) {
+  for (double h : {0.1, 0.5, 3.0}) {
+    const auto windows = window_rugosity(box_on_plane(h), Area{{0, 0}, {2, 2}}, 2.0);
+    ASSERT_EQ(windows.size(), 1u);
+    const auto& w = windows[0];
+    EXPECT_NEAR(w.surface_area, 4.0 + 4.0 * h, 1e-12);
+    EXPECT_NEAR(w.xy_area, 4.0, 1e-12);
+    EXPECT_NEAR(w.plane_normal.z(), 1.0, 1e-12) << "h " << h;
+    EXPECT_NEAR(w.rugosity, 1.0 + h, 1e-12) << "h " << h;
+    EXPECT_NEAR(w.xy_rugosity, 1.0 + h, 1e-12);
+  }
+}
+
+// A step with an overhanging lip, constant along y. Profile (x, z):
+// floor (0,0)-(1,0), wall up to (1,0.8), underside back to (0.7,0.8), lip
+// front up to (0.7,1), top out to (2,1). The plane is the horizontal-area
+// weighted least-squares fit of z = a x + c over the floor, the underside and
+// the top (the walls weigh nothing); the rugosity is the surface over the
+// projection of the vector area on it.
+TEST(Rugosity, OverhangUsesTheHeightFitAndStaysAtLeastOne) {
+  io::TriangleMesh mesh;
+  const std::vector<Eigen::Vector2d> profile = {{0, 0}, {1, 0}, {1, 0.8}, {0.7, 0.8}, {0.7, 1}, {2, 1}};
+  for (std::size_t k = 0; k + 1 < profile.size(); ++k) {
+    const auto& p = profile[k];
+    const auto& q = profile[k + 1];
+    add_quad(mesh, {p.x(), 0, p.y()}, {q.x(), 0, q.y()}, {q.x(), 2, q.y()}, {p.x(), 2, p.y()});
+  }
+  const auto windows = window_rugosity(mesh, Area{{0, 0}, {2, 2}}, 2.0);
+  ASSERT_EQ(windows.size(), 1u);
+  const auto& w = windows[0];
+  // Horizontal pieces (x0, x1, z), each weighted by its length in x.
+  const double pieces[3][3] = {{0, 1, 0}, {0.7, 1, 0.8}, {0.7, 2, 1}};
+  double sw = 0, sx = 0, sxx = 0, sz = 0, sxz = 0;
+  for (const auto& p : pieces) {
+    const double len = p[1] - p[0], mx = (p[1] * p[1] - p[0] * p[0]) / 2, mxx = (std::pow(p[1], 3) - std::pow(p[0], 3)) / 3;
+    sw += len, sx += mx, sxx += mxx, sz += len * p[2], sxz += mx * p[2];
+  }
+  const double a = (sw * sxz - sx * sz) / (sw * sxx - sx * sx);
+  const double surface = 2.0 * (1 + 0.8 + 0.3 + 0.2 + 1.3);
+  // Vector area: 2 x (sum of -dz, 0, sum of dx) = (-2, 0, 4).
+  const double expected = surface * std::sqrt(1 + a * a) / std::abs(2 * a + 4);
+  EXPECT_NEAR(w.surface_area, surface, 1e-12);
+  EXPECT_NEAR(w.xy_rugosity, surface / 4.0, 1e-12);
+  EXPECT_NEAR(w.rugosity, expected, 1e-9);
+  EXPECT_NEAR(w.plane_normal.x(), -a / std::sqrt(1 + a * a), 1e-9);
+  EXPECT_NEAR(w.plane_normal.y(), 0.0, 1e-12);
+  EXPECT_GE(w.rugosity, 1.0);
+  EXPECT_TRUE(std::isfinite(w.rugosity));
+}
+
+// Random rough meshes, some with walls: never below 1.
+TEST(Rugosity, NeverBelowOneOnRandomMeshes) {
+  std::mt19937 rng(7);
+  for (double amplitude : {0.01, 0.3, 3.0}) {
+    std::uniform_real_distribution<double> u(0.0, amplitude);
+    std::vector<double> z(21 * 21);
+    for (double& v : z) v = u(rng);
+    const auto mesh = grid_mesh(0, 0, 20, 20, 0.2, [&](double x, double y) {
+      return 0.7 * x + z[static_cast<std::size_t>(std::lround(y / 0.2) * 21 + std::lround(x / 0.2))];
+    });
+    for (double size : {0.4, 1.0, 2.0})
+      for (const auto& w : window_rugosity(mesh, Area{{0, 0}, {4, 4}}, size)) {
+        ASSERT_TRUE(std::isfinite(w.rugosity));
+        EXPECT_GE(w.rugosity, 1.0 - 1e-12) << "amplitude " << amplitude << " size " << size;
+        EXPECT_GE(w.xy_rugosity, 1.0 - 1e-12);
+      }
+  }
+  EXPECT_GE(window_rugosity(box_on_plane(5.0), Area{{0.3, 0.3}, {1.3, 1.3}}, 1.0)[0].rugosity, 1.0);
 }

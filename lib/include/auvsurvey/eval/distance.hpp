@@ -55,6 +55,12 @@ struct IcpOptions {
 
 struct IcpResult {
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();  // world: source -> target
+  // The same motion about the target's centroid: transform = T(centre) local
+  // T(-centre). Its translation is what moved, wherever the data lie; the world
+  // transform's is not (a rotation of 1e-5 rad about a world origin 8,700 km
+  // away is 87 m of translation).
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
   // PCL's fitness score after alignment: the mean squared distance from each
   // source point to its nearest target point within the correspondence
   // distance. Its floor is set by the target's sample spacing, not the fit.

@@ -29,6 +29,10 @@ struct EvaluationOptions {
   // Ground-truth samples count only where the survey put points (XY cells of
   // the spacing holding an input point, grown by one cell).
   bool observed_only = false;
+  // Score the reconstruction's whole mesh. By default the (aligned) mesh is
+  // clipped to the area before the distances, so that surface built past the
+  // truth's edge, which has no truth to meet, is not scored against it.
+  bool whole_mesh = false;
   std::vector<double> window_sizes = {0.5, 1.0, 2.0, 4.0};
   double min_coverage = 0.95;
   bool keep_samples = false;  // fill EvaluationResult::samples
@@ -52,11 +56,12 @@ struct StageTimes {
 struct EvaluationResult {
   std::string method;  // "poisson-pcl", "poisson-cgal", "heightfield" or "mesh" (a given mesh)
   std::size_t input_points = 0;
-  Reconstruction reconstruction;  // mesh after ICP (world coordinates)
+  Reconstruction reconstruction;  // mesh after ICP and clipping (world coordinates)
   std::optional<IcpResult> icp;   // nullopt with icp off
   DistanceStats to_truth;         // reconstruction samples -> ground truth
   DistanceStats from_truth;       // ground-truth samples -> reconstruction
   double hausdorff = 0.0;         // max of both maxima, metres
+  double outside_area_m2 = 0.0;   // reconstruction clipped away outside the area (0 with whole_mesh)
   std::vector<RugosityComparison> rugosity;
   std::vector<SampleDistance> samples;
   std::vector<WindowPair> windows;

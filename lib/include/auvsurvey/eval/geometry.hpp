@@ -50,6 +50,11 @@ void validate_mesh(const io::TriangleMesh& mesh, const std::string& what);
 // A copy without zero-area faces and without vertices no face uses.
 io::TriangleMesh compact_mesh(const io::TriangleMesh& mesh);
 
+// The part of the mesh whose XY lies in `area`, triangles cut exactly at its
+// edges (the corners of cut triangles are new, unshared vertices); faces
+// wholly inside keep their shared vertices.
+io::TriangleMesh clip_mesh(const io::TriangleMesh& mesh, const Area& area);
+
 double triangle_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 double mesh_area(const io::TriangleMesh& mesh);
 

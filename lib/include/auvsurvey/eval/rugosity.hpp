@@ -4,6 +4,17 @@
 // area of its projection onto the window's best-fit plane, and the plain ratio
 // to the XY-projected area. Triangles are clipped to each window exactly
 // (convex polygon clipping against the window's four vertical planes).
+//
+// The best-fit plane is the least-squares fit of height over the window's
+// horizontal extent, z = a x + b y + c, each piece of surface weighted by its
+// horizontal (XY-projected) area: the plane a DEM-based analysis fits, which
+// Friedman et al. 2012 describe as the plane of best fit to the window's
+// surface. A principal-axis (total least squares) plane is not used: on coral
+// heads with near-vertical walls it follows the walls (a 76 degree tilt where
+// the height fit has 6) and divides by a sliver. The projection is of the
+// signed vector area, so rugosity = area / |n . sum(area x normal)|, which is
+// never below 1 (|n . S| <= |S| <= area) and exactly 1 on a plane; a
+// vertical-sided box on a plane gives its exact, finite area ratio.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -21,6 +32,7 @@ struct WindowRugosity {
   double surface_area = 0.0;          // m^2 of surface inside the window
   double xy_area = 0.0;               // m^2 of that surface projected onto XY
   double plane_area = 0.0;            // m^2 of it projected onto its best-fit plane
+  Eigen::Vector3d plane_normal = Eigen::Vector3d::Zero();  // that plane's unit normal (z up); NaN without one
   double coverage = 0.0;              // xy_area / window area
   // surface_area / plane_area and surface_area / xy_area; NaN without surface.
   double rugosity = 0.0;
@@ -34,9 +46,9 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
 struct RugosityComparison {
   double size = 0.0;
   std::size_t windows = 0;     // windows both surfaces cover
-  double mse = 0.0;            // of the best-fit-plane rugosity; NaN when windows == 0
+  double mse = 0.0;            // of the best-fit-plane rugosity (the Friedman one); NaN when windows == 0
   double xy_mse = 0.0;         // of the XY-projected one
-  double truth_mean = 0.0;     // mean ground-truth rugosity over those windows
+  double truth_mean = 0.0;     // mean ground-truth best-fit-plane rugosity over those windows
 };
 
 // `estimate` and `truth` are the same window grid; a window counts when both
