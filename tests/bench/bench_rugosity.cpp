@@ -1,7 +1,9 @@
 // oct-rugosity's library call on a 50 x 75 m map at 0.1 m (the paper's site
 // size), built by inserting a synthetic uneven seafloor (terrain-make's
 // surface) as camera scans; and how well fast rugosity ranks windows against
-// the Friedman rugosity of the same surface's DEM (terrain::dem_rugosity).
+// the Friedman rugosity of the same surface's DEM (terrain::dem_rugosity),
+// with the paper's voxel top surface and the sub-voxel one, on the uneven and
+// the even terrain, over all windows, sand windows and reef windows.
 //
 // Baseline: OccupancyMap::columns() over the same area, the octree read that
 // every 2D product needs; the ratio is what rugosity and the column states
@@ -40,17 +42,45 @@ double median_seconds(int repetitions, F&& f) {
   return t[t.size() / 2];
 }
 
+// The 2 cm DEM of the surface over the site, the truth's source.
+io::Raster surface_dem(const terrain::SyntheticSurface& surface, double width, double length, double dem_res) {
+  io::Raster dem;
+  dem.cols = static_cast<std::size_t>(std::lround(width / dem_res));
+  dem.rows = static_cast<std::size_t>(std::lround(length / dem_res));
+  dem.x_min = 0.0;
+  dem.y_max = length;
+  dem.dx = dem.dy = dem_res;
+  dem.band_names = {"height_m"};
+  dem.bands.assign(1, std::vector<float>(dem.cols * dem.rows));
+  terrain::for_each_row(dem.rows, [&](std::size_t r) {
+    for (std::size_t c = 0; c < dem.cols; ++c)
+      dem.bands[0][r * dem.cols + c] = static_cast<float>(surface.height(dem.x_of(c), dem.y_of(r)));
+  }, {}, "DEM");
+  return dem;
+}
+
+// Mean reef weight of a window, from a 5 x 5 sample.
+double window_reef_weight(const terrain::SyntheticSurface& surface, double x, double y, double w) {
+  double sum = 0.0;
+  for (int j = 0; j < 5; ++j)
+    for (int i = 0; i < 5; ++i) sum += surface.reef_weight(x + (i - 2) * w / 5.0, y + (j - 2) * w / 5.0);
+  return sum / 25.0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int repetitions = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
+  for (const auto kind : {terrain::SeafloorKind::uneven, terrain::SeafloorKind::even}) {
   terrain::SyntheticOptions so;
-  so.kind = terrain::SeafloorKind::uneven;
+  so.kind = kind;
   so.width_m = 50.0;
   so.length_m = 75.0;
   so.seed = 1;
   const terrain::SyntheticSurface surface(so);
   const double res = 0.1, tile = 5.0;
+  std::printf("== terrain-make --kind %s, %.0f x %.0f m, seed 1\n", terrain::to_string(kind).c_str(), so.width_m,
+              so.length_m);
 
   // One point a column at its centre, scans from 3 m above each 5 m tile.
   auto t0 = Clock::now();
@@ -60,76 +90,64 @@ int main(int argc, char** argv) {
               points, m.leaf_count(), seconds_since(t0));
 
   const metrics::Area area{{0.0, 0.0}, {so.width_m, so.length_m}};
-  const double t_columns =
-      median_seconds(repetitions, [&] { volatile auto n = m.columns(area.min, area.max).cells.size(); (void)n; });
-  std::printf("%-44s %8.3f s\n", "baseline OccupancyMap::columns()", t_columns);
-  for (double w : {1.0, 2.0, 4.0}) {
-    metrics::RugosityOptions o;
-    o.area = area;
-    o.window_m = w;
-    const double t = median_seconds(repetitions, [&] { metrics::rugosity_grid(m, o); });
-    std::printf("rugosity_grid, 0.1 m cells, %.0f m window %14.3f s  (%.2f x baseline)\n", w, t, t / t_columns);
+  if (kind == terrain::SeafloorKind::uneven) {
+    const double t_columns =
+        median_seconds(repetitions, [&] { volatile auto n = m.columns(area.min, area.max).cells.size(); (void)n; });
+    std::printf("%-48s %8.3f s\n", "baseline OccupancyMap::columns()", t_columns);
+    for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel})
+      for (double w : {1.0, 2.0, 4.0}) {
+        metrics::RugosityOptions o;
+        o.area = area;
+        o.window_m = w;
+        o.top = top;
+        const double t = median_seconds(repetitions, [&] { metrics::rugosity_grid(m, o); });
+        std::printf("rugosity_grid --top %-8s 0.1 m cells, %.0f m window %8.3f s  (%.2f x baseline)\n",
+                    top == metrics::TopSurface::voxel ? "voxel" : "subvoxel", w, t, t / t_columns);
+      }
   }
 
   // Ranking: fast rugosity (one cell a window) against the Friedman rugosity
-  // of a 2 cm DEM of the same surface, window by window.
+  // of a 2 cm DEM of the same surface, window by window; over all windows,
+  // sand windows (mean reef weight under 0.05) and reef windows (over 0.3).
   t0 = Clock::now();
-  io::Raster dem;
-  const double dem_res = 0.02;
-  dem.cols = static_cast<std::size_t>(std::lround(so.width_m / dem_res));
-  dem.rows = static_cast<std::size_t>(std::lround(so.length_m / dem_res));
-  dem.x_min = 0.0;
-  dem.y_max = so.length_m;
-  dem.dx = dem.dy = dem_res;
-  dem.band_names = {"height_m"};
-  dem.bands.assign(1, std::vector<float>(dem.cols * dem.rows));
-  for (std::size_t r = 0; r < dem.rows; ++r)
-    for (std::size_t c = 0; c < dem.cols; ++c)
-      dem.bands[0][r * dem.cols + c] = static_cast<float>(surface.height(dem.x_of(c), dem.y_of(r)));
-  std::printf("DEM %zu x %zu at %.2f m in %.1f s\n", dem.cols, dem.rows, dem_res, seconds_since(t0));
+  const io::Raster dem = surface_dem(surface, so.width_m, so.length_m, 0.02);
+  std::printf("DEM %zu x %zu at 0.02 m in %.1f s\n", dem.cols, dem.rows, seconds_since(t0));
   for (double w : {1.0, 2.0, 4.0}) {
     const io::Raster truth = terrain::dem_rugosity(dem, w);
-    metrics::RugosityOptions o;
-    o.area = area;
-    o.cell = w;
-    o.window_m = w;
-    const metrics::Grid g = metrics::rugosity_grid(m, o);
-    // rugosity: the paper's (over the horizontal); rugosity_plane: over the
-    // window's best-fit plane, as the Friedman reference is.
-    for (const char* layer_name : {"rugosity", "rugosity_plane"}) {
-    std::vector<float> fast, reference;
-    for (std::size_t j = 0; j < g.lattice.ny; ++j)
-      for (std::size_t i = 0; i < g.lattice.nx; ++i) {
-        const double x = g.lattice.x_of(i), y = g.lattice.y_of(j);
-        const auto col = static_cast<std::size_t>(std::floor((x - truth.x_min) / truth.dx));
-        const auto row = static_cast<std::size_t>(std::floor((truth.y_max - y) / truth.dy));
-        if (col >= truth.cols || row >= truth.rows) continue;
-        fast.push_back(static_cast<float>(g.layer(layer_name).values[j * g.lattice.nx + i]));
-        reference.push_back(truth.bands[0][row * truth.cols + col]);
+    for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel}) {
+      metrics::RugosityOptions o;
+      o.area = area;
+      o.cell = w;
+      o.window_m = w;
+      o.top = top;
+      const metrics::Grid g = metrics::rugosity_grid(m, o);
+      // rugosity: the paper's (over the horizontal); rugosity_plane: over the
+      // window's best-fit plane, as the Friedman reference is.
+      for (const char* layer_name : {"rugosity", "rugosity_plane"}) {
+        std::vector<float> fast[3], reference[3];  // all, sand, reef
+        for (std::size_t j = 0; j < g.lattice.ny; ++j)
+          for (std::size_t i = 0; i < g.lattice.nx; ++i) {
+            const double x = g.lattice.x_of(i), y = g.lattice.y_of(j);
+            const auto col = static_cast<std::size_t>(std::floor((x - truth.x_min) / truth.dx));
+            const auto row = static_cast<std::size_t>(std::floor((truth.y_max - y) / truth.dy));
+            if (col >= truth.cols || row >= truth.rows) continue;
+            const float f = static_cast<float>(g.layer(layer_name).values[j * g.lattice.nx + i]);
+            const float t = truth.bands[0][row * truth.cols + col];
+            const double weight = window_reef_weight(surface, x, y, w);
+            fast[0].push_back(f), reference[0].push_back(t);
+            if (weight < 0.05) fast[1].push_back(f), reference[1].push_back(t);
+            if (weight > 0.3) fast[2].push_back(f), reference[2].push_back(t);
+          }
+        const terrain::Summary s = terrain::summarise(reference[0]);
+        auto rho = [&](int k) { return fast[k].size() > 2 ? terrain::rank_correlation(fast[k], reference[k]) : NAN; };
+        std::printf(
+            "%-8s %-14s window %.0f m: true %.3f..%.3f (median %.3f); Spearman all %.3f (%zu), sand %.3f (%zu), "
+            "reef %.3f (%zu)\n",
+            top == metrics::TopSurface::voxel ? "voxel" : "subvoxel", layer_name, w, s.min, s.max, s.median, rho(0),
+            fast[0].size(), rho(1), fast[1].size(), rho(2), fast[2].size());
       }
-    const terrain::Summary s = terrain::summarise(reference);
-    // Most of the site is rippled sand whose centimetre relief no 0.1 m
-    // voxel resolves: ranks among sand windows are noise on both sides. So
-    // also: ranks among reef windows (true rugosity >= 1.05), and how many of
-    // the roughest tenth by truth fast rugosity puts in its roughest tenth.
-    std::vector<float> fast_reef, reference_reef;
-    for (std::size_t k = 0; k < fast.size(); ++k)
-      if (reference[k] >= 1.05f) fast_reef.push_back(fast[k]), reference_reef.push_back(reference[k]);
-    auto top_tenth = [](std::vector<float> v) {
-      std::sort(v.begin(), v.end());
-      return v[v.size() * 9 / 10];
-    };
-    const float fast_cut = top_tenth(fast), reference_cut = top_tenth(reference);
-    std::size_t in_both = 0, in_reference = 0;
-    for (std::size_t k = 0; k < fast.size(); ++k)
-      if (reference[k] >= reference_cut) ++in_reference, in_both += (fast[k] >= fast_cut);
-    std::printf(
-        "%-14s window %.0f m: %zu windows, true rugosity %.3f..%.3f (median %.3f): Spearman %.3f; reef windows (%zu): "
-        "Spearman %.3f; roughest tenth found %.0f %%\n",
-        layer_name, w, fast.size(), s.min, s.max, s.median, terrain::rank_correlation(fast, reference), fast_reef.size(),
-        fast_reef.size() > 2 ? terrain::rank_correlation(fast_reef, reference_reef) : NAN,
-        100.0 * in_both / std::max<std::size_t>(1, in_reference));
     }
+  }
   }
   return 0;
 }
