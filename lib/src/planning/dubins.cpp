@@ -16,6 +16,9 @@ constexpr double kTwoPi = 2.0 * M_PI;
 double mod2pi(double angle) {
   double a = std::fmod(angle, kTwoPi);
   if (a < 0.0) a += kTwoPi;
+  // A piece of 2 pi - epsilon is a rounding error of an empty one (a quarter
+  // circle whose straight and last arc vanish), not a full extra circle.
+  if (a > kTwoPi - 1e-9) a = 0.0;
   return a;
 }
 
@@ -39,31 +42,35 @@ Pose2 advance(const Pose2& p, char piece, double length, double radius) {
 
 // Normalised piece lengths (t, p, q) of one word, in the standard frame where
 // the goal lies on the +x axis at distance d (Shkel and Lumelsky 2001).
+// A squared straight length a rounding error below zero is an empty straight
+// (an arc straight into the next one), not a missing word.
+double snap_square(double p2) { return (p2 < 0.0 && p2 > -1e-9) ? 0.0 : p2; }
+
 std::optional<std::array<double, 3>> word_lengths(const char* word, double alpha, double beta, double d) {
   const double sa = std::sin(alpha), sb = std::sin(beta), ca = std::cos(alpha), cb = std::cos(beta);
   const double cab = std::cos(alpha - beta);
   const std::string w(word);
   if (w == "LSL") {
-    const double p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb);
+    const double p2 = snap_square(2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb));
     if (p2 < 0.0) return std::nullopt;
     const double phi = std::atan2(cb - ca, d + sa - sb);
     return std::array<double, 3>{mod2pi(phi - alpha), std::sqrt(p2), mod2pi(beta - phi)};
   }
   if (w == "RSR") {
-    const double p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa);
+    const double p2 = snap_square(2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa));
     if (p2 < 0.0) return std::nullopt;
     const double phi = std::atan2(ca - cb, d - sa + sb);
     return std::array<double, 3>{mod2pi(alpha - phi), std::sqrt(p2), mod2pi(phi - beta)};
   }
   if (w == "LSR") {
-    const double p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb);
+    const double p2 = snap_square(-2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb));
     if (p2 < 0.0) return std::nullopt;
     const double p = std::sqrt(p2);
     const double phi = std::atan2(-ca - cb, d + sa + sb) - std::atan2(-2.0, p);
     return std::array<double, 3>{mod2pi(phi - alpha), p, mod2pi(phi - beta)};
   }
   if (w == "RSL") {
-    const double p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb);
+    const double p2 = snap_square(-2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb));
     if (p2 < 0.0) return std::nullopt;
     const double p = std::sqrt(p2);
     const double phi = std::atan2(ca + cb, d - sa - sb) - std::atan2(2.0, p);
