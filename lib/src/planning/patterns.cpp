@@ -5,6 +5,7 @@
 #include <string>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/planning/dubins.hpp"
 
 namespace auvsurvey::planning {
@@ -64,6 +65,62 @@ DubinsPath straight(const Pose2& start, double length) {
   return p;
 }
 
+// One leg of the spiral: from a to b, straight.
+struct Leg {
+  Eigen::Vector2d a, b;
+  double length() const { return (b - a).norm(); }
+  double yaw() const { return std::atan2(b.y() - a.y(), b.x() - a.x()); }
+};
+
+// The legs of the outward square spiral, clamped as patterns.hpp describes.
+std::vector<Leg> spiral_legs(const PatternOptions& o) {
+  const Area& a = o.area;
+  const double s = o.spacing;
+  const auto inner = [&](double lo, double hi) {
+    return lo + 0.5 * s <= hi - 0.5 * s ? std::pair{lo + 0.5 * s, hi - 0.5 * s}
+                                        : std::pair{0.5 * (lo + hi), 0.5 * (lo + hi)};
+  };
+  const auto [lo_x, hi_x] = inner(a.x_min, a.x_max);
+  const auto [lo_y, hi_y] = inner(a.y_min, a.y_max);
+  const Eigen::Vector2d centre = o.start.value_or(Eigen::Vector2d(0.5 * (a.x_min + a.x_max), 0.5 * (a.y_min + a.y_max)));
+  const auto clamp = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector2d(std::clamp(p.x(), lo_x, hi_x), std::clamp(p.y(), lo_y, hi_y));
+  };
+  // Leg k runs east, north, west, south (k mod 4) for s (k / 2 + 1) metres
+  // from the spiral's virtual corner; ring m = k / 4 puts the bottom line at
+  // c_y - m s, the right one at c_x + (m + 1) s, the top one at c_y + (m + 1) s
+  // and the left one at c_x - (m + 1) s. A line of ring m >= 1 is flown (at
+  // its clamped position) only while the previous line on its side lay
+  // strictly inside the clamped range; the spiral ends with the first ring
+  // that flies nothing.
+  const Eigen::Vector2d dirs[4] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+  std::vector<Leg> legs;
+  const Eigen::Vector2d c = clamp(centre);
+  Eigen::Vector2d v = c;
+  for (long long m = 0;; ++m) {
+    bool any = false;
+    for (int side = 0; side < 4; ++side) {
+      const long long k = 4 * m + side;
+      const Eigen::Vector2d next = v + s * static_cast<double>(k / 2 + 1) * dirs[side];
+      const double md = static_cast<double>(m);
+      bool fly = m == 0;
+      if (side == 0 && m > 0) fly = c.y() - (md - 1.0) * s > lo_y + 1e-9;
+      if (side == 1 && m > 0) fly = c.x() + md * s < hi_x - 1e-9;
+      if (side == 2 && m > 0) fly = c.y() + md * s < hi_y - 1e-9;
+      if (side == 3 && m > 0) fly = c.x() - md * s > lo_x + 1e-9;
+      if (fly) {
+        any = true;
+        const Leg leg{clamp(v), clamp(next)};
+        if (leg.length() > 1e-9) legs.push_back(leg);
+      }
+      v = next;
+    }
+    if (!any) break;
+    if (legs.size() > 4000000) throw UsageError("the spiral would need more than 4e6 legs; use a larger spacing");
+  }
+  return legs;
+}
+
 }  // namespace
 
 void PatternOptions::validate() const {
@@ -75,6 +132,10 @@ void PatternOptions::validate() const {
   if (!(turn_radius > 0.0) || !finite(turn_radius)) throw UsageError("turning radius must be positive and finite");
   if (!(step > 0.0) || !finite(step)) throw UsageError("waypoint step must be positive and finite");
   if (!finite(z)) throw UsageError("waypoint z must be finite");
+  if (start && (!start->allFinite() || start->x() < a.x_min || start->x() > a.x_max || start->y() < a.y_min ||
+                start->y() > a.y_max))
+    throw UsageError("start " + io::format_double(start->x()) + "," + io::format_double(start->y()) +
+                     " lies outside the area");
   const double width = std::max(a.x_max - a.x_min, a.y_max - a.y_min);
   const double lanes = std::ceil(width / spacing);
   const double per_lane = width / step + M_PI * std::max(turn_radius, width) / std::min(step, turn_radius * kMaxArcStepRad);
@@ -127,8 +188,65 @@ std::vector<std::size_t> zamboni_lane_order(std::size_t lanes, std::size_t min_j
   return order;
 }
 
+namespace {
+
+PlannedPath plan_spiral(const PatternOptions& options) {
+  const std::vector<Leg> legs = spiral_legs(options);
+  PlannedPath planned;
+  planned.lanes = legs.size();
+  planned.lane_spacing = options.spacing;
+  const double r = options.turn_radius;
+  // Trim where consecutive legs share a corner, so the corner becomes an arc.
+  std::vector<Leg> flown = legs;
+  for (std::size_t i = 0; i + 1 < legs.size(); ++i) {
+    if ((legs[i].b - legs[i + 1].a).norm() > 1e-9) continue;
+    const double t_end = std::min(r, 0.5 * legs[i].length()), t_start = std::min(r, 0.5 * legs[i + 1].length());
+    const Eigen::Vector2d d0 = (legs[i].b - legs[i].a).normalized(), d1 = (legs[i + 1].b - legs[i + 1].a).normalized();
+    flown[i].b = legs[i].b - t_end * d0;
+    flown[i + 1].a = legs[i + 1].a + t_start * d1;
+  }
+  PathBuilder builder(options.z, options.step);
+  for (std::size_t i = 0; i < flown.size(); ++i) {
+    planned.lane_order.push_back(i);
+    const Pose2 start{flown[i].a.x(), flown[i].a.y(), legs[i].yaw()};
+    if (i > 0) {
+      const Pose2 from{flown[i - 1].b.x(), flown[i - 1].b.y(), legs[i - 1].yaw()};
+      const DubinsPath turn = shortest_dubins(from, start, r);
+      double turned = 0.0;
+      for (int k = 0; k < 3; ++k)
+        if (turn.word[k] != 'S') turned += turn.lengths[k] / r;
+      if (turned > M_PI + 1e-6) ++planned.loop_turns;
+      builder.append(turn);
+    }
+    builder.append(straight(start, flown[i].length()));
+  }
+  planned.path = builder.take();
+  if (planned.path.empty()) {  // an area within one spacing: one point
+    Waypoint w;
+    const Eigen::Vector2d c = legs.empty() ? Eigen::Vector2d(0.5 * (options.area.x_min + options.area.x_max),
+                                                             0.5 * (options.area.y_min + options.area.y_max))
+                                           : legs.front().a;
+    w.position = Eigen::Vector3d(c.x(), c.y(), options.z);
+    planned.path.push_back(w);
+  }
+  if (options.inward) {
+    Path& p = planned.path;
+    std::reverse(p.begin(), p.end());
+    const double total = p.front().s;
+    for (auto& w : p) {
+      w.s = total - w.s;
+      w.yaw = std::remainder(w.yaw + M_PI, 2.0 * M_PI);
+    }
+    std::reverse(planned.lane_order.begin(), planned.lane_order.end());
+  }
+  return planned;
+}
+
+}  // namespace
+
 PlannedPath plan_pattern(Pattern pattern, const PatternOptions& options) {
   options.validate();
+  if (pattern == Pattern::spiral) return plan_spiral(options);
   const Area& a = options.area;
   bool along_y = (a.y_max - a.y_min) >= (a.x_max - a.x_min);
   if (options.axis == LaneAxis::x) along_y = false;

@@ -19,8 +19,28 @@
 // too narrow for one block is flown as one block of all its lanes, whose
 // jumps (n / 2 lanes at least) are the widest any order allows; turns that
 // are still tighter than 2 * radius become loops.
+//
+// The spiral starts at `start` (default the area's centre) and flies a square
+// spiral outward: legs east, north, west, south, of 1, 1, 2, 2, 3, 3, ...
+// spacings, so neighbouring lines on every side lie `spacing` apart. Lines
+// and corners are kept within spacing / 2 of the area's edges (a line that
+// would lie beyond is moved onto that inner edge, once; the next one on that
+// side is skipped), and the spiral ends when all four sides have been
+// skipped. Every point of the area then lies within spacing / 2 of the path
+// in the maximum norm (inside the square of half-width spacing / 2 around
+// some waypoint: a camera footprint of that width, along the axis-aligned
+// legs, sees it); in Euclidean distance a square spiral leaves points up to
+// spacing sqrt 2 / (1 + sqrt 2) = 0.59 spacing away, between the corners of
+// consecutive rings and north-west of the start, and the area's corners
+// spacing / sqrt 2. Where consecutive legs
+// meet at a corner each is cut back by the turning radius (half the leg at
+// most) and the two are joined by the shortest Dubins path, a quarter circle
+// where the legs are long enough; where legs were skipped between them, the
+// Dubins path joins one's end to the other's start. With `inward` the same
+// spiral is flown backwards, from the outside in, ending at the start.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,7 +53,7 @@ struct Area {
 };
 
 enum class LaneAxis { automatic, x, y };  // automatic: along the longer side
-enum class Pattern { lawnmower, zamboni };
+enum class Pattern { lawnmower, zamboni, spiral };
 
 struct PatternOptions {
   Area area;
@@ -42,6 +62,8 @@ struct PatternOptions {
   double z = 10.0;           // z of every waypoint, metres
   double step = 0.5;         // largest distance between waypoints, metres
   LaneAxis axis = LaneAxis::automatic;
+  std::optional<Eigen::Vector2d> start;  // spiral: its centre; default the area's centre
+  bool inward = false;                   // spiral: fly it from the outside in
 
   // Throws UsageError naming the bad parameter.
   void validate() const;
@@ -49,7 +71,7 @@ struct PatternOptions {
 
 struct PlannedPath {
   Path path;
-  std::vector<std::size_t> lane_order;  // lane indices from the low edge, in flying order
+  std::vector<std::size_t> lane_order;  // lane indices from the low edge, in flying order (spiral: legs flown)
   double lane_spacing = 0.0;            // the even spacing used, <= options.spacing
   std::size_t lanes = 0;
   std::size_t loop_turns = 0;           // turns that needed a loop (lanes closer than 2 * radius)
