@@ -1,48 +1,185 @@
-// plan-path: coverage patterns (Zamboni racetrack, lawnmower) as path tables.
+// plan-path: coverage patterns (Zamboni racetrack, lawnmower, spiral) and one
+// replanning step of the adaptive planners (the paper's proposed method, FB)
+// as path tables.
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/planning/adaptive.hpp>
 #include <auvsurvey/planning/patterns.hpp>
+
+#include <cmath>
 
 using namespace auvsurvey;
 
 int main(int argc, char** argv) {
-  cli::Tool tool("plan-path", "Plan an AUV survey path over a rectangular area and write it as a path table (CSV).");
+  cli::Tool tool("plan-path",
+                 "Plan an AUV survey path over a rectangular area (a coverage pattern, or one replanning step of an "
+                 "adaptive planner over a map) and write it as a path table (CSV).");
   CLI::App& app = tool.app();
 
-  std::string pattern = "zamboni", output = "-", lanes_along = "auto";
-  std::vector<double> area;
+  std::string pattern, method, input, output = "-", lanes_along = "auto", explain;
+  std::vector<double> area, start;
   planning::PatternOptions options;
-  double altitude = 10.0, swath_deg = 60.0, overlap = 0.2;
-  app.add_option("-p,--pattern,--method", pattern, "Path to plan")
-      ->check(CLI::IsMember({"zamboni", "lawnmower"}))->capture_default_str();
+  planning::AdaptiveOptions adaptive;
+  double altitude = 10.0, swath_deg = 60.0, overlap = 0.2, hfov_deg = 60.0;
+  bool inward = false;
+  auto* pattern_opt = app.add_option("-p,--pattern", pattern, "Coverage pattern: zamboni (the default), lawnmower, spiral")
+                          ->check(CLI::IsMember({"zamboni", "lawnmower", "spiral"}));
+  auto* method_opt = app.add_option("-m,--method", method, "Adaptive planner, one replanning step over MAP: proposed, fb")
+                         ->check(CLI::IsMember({"proposed", "fb"}))->excludes(pattern_opt);
+  app.add_option("map", input, "With --method: the map (.bt or .ot by content, '-': stdin)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres")->required();
+  app.add_option("--start", start, "Vehicle position X,Y[,YAW_DEG] (--method: required; spiral: its centre)")
+      ->delimiter(',')->expected(2, 3);
   app.add_option("-o,--output", output, "Path table to write ('-': stdout)")->capture_default_str();
   app.add_option("-s,--spacing", options.spacing,
-                 "Largest distance between lanes in metres (default: the sonar swath at --altitude, less --overlap)");
-  app.add_option("--altitude", altitude, "Sonar altitude above the seafloor in metres, for the default spacing and --z")
+                 "Patterns: largest distance between lines in metres (default: the swath at --altitude, less --overlap)");
+  app.add_option("--altitude", altitude,
+                 "Patterns: sensor altitude for the default spacing and --z (default 10); methods: camera altitude "
+                 "above the local top surface (default 3), metres");
+  app.add_option("--swath", swath_deg,
+                 "Patterns: full across-track angle of the sensor, degrees (the sonar swath, or a camera's field of view)")
       ->capture_default_str();
-  app.add_option("--swath", swath_deg, "Full sonar swath angle in degrees, for the default spacing")->capture_default_str();
-  app.add_option("--overlap", overlap, "Fraction of a swath shared by neighbouring lanes, for the default spacing")
-      ->capture_default_str();
-  app.add_option("-R,--turn-radius", options.turn_radius, "Vehicle turning radius in metres")->capture_default_str();
-  app.add_option("--z", options.z, "z of every waypoint in world metres (default: --altitude)");
+  app.add_option("--overlap", overlap, "Patterns: fraction of a swath shared by neighbouring lines")->capture_default_str();
+  app.add_option("-R,--turn-radius", options.turn_radius,
+                 "Vehicle turning radius in metres (default 5 for patterns, 1 for methods; methods: 0 flies the "
+                 "grid path's corners)");
+  app.add_option("--z", options.z, "Patterns: z of every waypoint in world metres (default: --altitude)");
   app.add_option("--step", options.step, "Largest distance between waypoints in metres")->capture_default_str();
-  app.add_option("--lanes-along", lanes_along, "Lane direction: x, y, or auto (the area's longer side)")
+  app.add_option("--lanes-along", lanes_along, "Zamboni, lawnmower: lane direction: x, y, or auto (the longer side)")
       ->check(CLI::IsMember({"auto", "x", "y"}))->capture_default_str();
+  app.add_flag("--inward", inward, "Spiral: fly it from the outside in, ending at --start");
+  // The adaptive planners (see plan-path(1) for the method and the cost form).
+  app.add_option("--cell", adaptive.cell, "Methods: planning cell edge, metres")->capture_default_str();
+  app.add_option("--alpha", adaptive.alpha, "Proposed: weight of path length")->capture_default_str();
+  app.add_option("--beta", adaptive.beta, "Proposed: weight of missed information gain (0: shortest path)")
+      ->capture_default_str();
+  app.add_option("--update-period", adaptive.update_period_m,
+                 "Methods: metres flown before the next replanning; the path is cut there")
+      ->capture_default_str();
+  app.add_option("-w,--rugosity-window", adaptive.rugosity_window_m, "Methods: fast rugosity support window, metres")
+      ->capture_default_str();
+  app.add_option("--surface-radius", adaptive.surface_radius,
+                 "Methods: the local top surface is the highest within this many metres (a square)")
+      ->capture_default_str();
+  app.add_option("--unknown-z", adaptive.unknown_surface_z,
+                 "Methods: top surface z assumed where the map knows none in the area, metres")
+      ->capture_default_str();
+  app.add_option("--min-cluster", adaptive.min_cluster_cells, "Methods: smallest frontier cluster kept, cells")
+      ->capture_default_str();
+  app.add_option("--observed-p", adaptive.observed.observed_p,
+                 "Methods: probability a column's surface needs to count as camera-observed")
+      ->capture_default_str();
+  app.add_option("--free-p", adaptive.observed.free_p,
+                 "Methods: probability below which a voxel above the surface is known free")
+      ->capture_default_str();
+  app.add_option("--clearance", adaptive.observed.clearance_m,
+                 "Methods: known-free water needed above an observed surface, metres")
+      ->capture_default_str();
+  app.add_option("--width", adaptive.gain.camera.width, "Proposed: camera image width for the gain, pixels")
+      ->capture_default_str();
+  app.add_option("--height", adaptive.gain.camera.height, "Proposed: camera image height for the gain, pixels")
+      ->capture_default_str();
+  app.add_option("--hfov", hfov_deg, "Proposed: camera horizontal field of view, degrees")->capture_default_str();
+  app.add_option("--stride", adaptive.gain.stride, "Proposed: cast a gain ray every STRIDE pixels in each direction")
+      ->capture_default_str();
+  app.add_option("--max-range", adaptive.gain.max_range, "Proposed: gain rays longer than this meet nothing, metres")
+      ->capture_default_str();
+  app.add_option("--explain", explain,
+                 "Methods: write the frontier cells, ranked cluster goals and the chosen path's cost terms (CSV)");
 
   return tool.run(argc, argv, [&] {
-    options.area = {area[0], area[1], area[2], area[3]};
-    if (!app.count("--spacing")) options.spacing = planning::swath_line_spacing(altitude, swath_deg, overlap);
-    if (!app.count("--z")) options.z = altitude;
-    options.axis = lanes_along == "x" ? planning::LaneAxis::x
-                   : lanes_along == "y" ? planning::LaneAxis::y
-                                        : planning::LaneAxis::automatic;
-    const auto kind = pattern == "lawnmower" ? planning::Pattern::lawnmower : planning::Pattern::zamboni;
-    const planning::PlannedPath planned = planning::plan_pattern(kind, options);
-    planning::write_path_file(output, planned.path);
-    tool.note(pattern + ": " + std::to_string(planned.lanes) + " lanes " + io::format_double(planned.lane_spacing) +
-              " m apart, path length " + io::format_double(planned.length()) + " m, " +
-              std::to_string(planned.path.size()) + " waypoints, " + std::to_string(planned.loop_turns) +
-              " loop turns");
+    const bool adaptive_mode = method_opt->count() > 0;
+    for (const char* name : {"--cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
+                             "--unknown-z", "--min-cluster", "--observed-p", "--free-p",
+                             "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
+      if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
+    if (!start.empty()) {
+      for (double v : start)
+        if (!std::isfinite(v)) throw UsageError("--start must be finite numbers");
+    }
+    if (!adaptive_mode) {
+      if (!input.empty()) throw UsageError("a map is read only with --method (patterns need none)");
+      if (pattern.empty()) pattern = "zamboni";
+      for (const char* name : {"--start", "--inward"})
+        if (pattern != "spiral" && app.count(name)) throw UsageError(std::string(name) + " applies to the spiral only");
+      options.area = {area[0], area[1], area[2], area[3]};
+      if (!app.count("--spacing")) options.spacing = planning::swath_line_spacing(altitude, swath_deg, overlap);
+      if (!app.count("--z")) options.z = altitude;
+      options.axis = lanes_along == "x" ? planning::LaneAxis::x
+                     : lanes_along == "y" ? planning::LaneAxis::y
+                                          : planning::LaneAxis::automatic;
+      if (!start.empty()) options.start = Eigen::Vector2d(start[0], start[1]);
+      options.inward = inward;
+      const auto kind = pattern == "lawnmower" ? planning::Pattern::lawnmower
+                        : pattern == "spiral"  ? planning::Pattern::spiral
+                                               : planning::Pattern::zamboni;
+      const planning::PlannedPath planned = planning::plan_pattern(kind, options);
+      planning::write_path_file(output, planned.path);
+      const std::string lines = pattern == "spiral" ? " legs " : " lanes ";
+      tool.note(pattern + ": " + std::to_string(planned.lanes) + lines + io::format_double(planned.lane_spacing) +
+                " m apart, path length " + io::format_double(planned.length()) + " m, " +
+                std::to_string(planned.path.size()) + " waypoints, " + std::to_string(planned.loop_turns) +
+                " loop turns");
+      return;
+    }
+
+    if (input.empty()) throw UsageError("--method needs a map to plan over");
+    if (start.empty()) throw UsageError("--method needs --start X,Y[,YAW_DEG]");
+    for (const char* name : {"--spacing", "--swath", "--overlap", "--z", "--lanes-along", "--inward"})
+      if (app.count(name)) throw UsageError(std::string(name) + " applies to patterns only");
+    io::refuse_output_over_input(output, input);
+    if (!explain.empty()) io::refuse_output_over_input(explain, input);
+    if (!explain.empty() && explain == output && output != "-") throw UsageError("--explain and -o name the same file");
+    if (explain == "-" && output == "-") throw UsageError("--explain and -o cannot both be stdout");
+    if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
+    adaptive.gain.camera = sensors::CameraModel::from_fov(adaptive.gain.camera.width, adaptive.gain.camera.height,
+                                                          hfov_deg * M_PI / 180.0, adaptive.gain.camera.baseline);
+    adaptive.area = {area[0], area[1], area[2], area[3]};
+    adaptive.altitude = app.count("--altitude") ? altitude : 3.0;
+    adaptive.turn_radius = app.count("--turn-radius") ? options.turn_radius : 1.0;
+    adaptive.step = options.step;
+    const planning::VehiclePose pose{start[0], start[1], start.size() > 2 ? start[2] * M_PI / 180.0 : 0.0};
+    const planning::Method kind = method == "fb" ? planning::Method::fb : planning::Method::proposed;
+    adaptive.validate();
+
+    const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+    planning::ReplanStep step;
+    try {
+      step = planning::replan(occupancy, pose, kind, adaptive);
+    } catch (const Error& e) {
+      if (!e.file().empty()) throw;
+      throw Error(input, e.message());
+    }
+    if (!explain.empty()) {
+      io::AtomicOutput out(explain);
+      planning::write_explain(out.stream(), step, pose);
+      out.commit();
+    }
+    planning::write_path_file(output, step.path);
+    if (step.done) {
+      tool.note(method + ": done: " + step.reason);
+      return;
+    }
+    if (step.seeded) {
+      tool.note(method + ": nothing camera-observed in the area yet: the start is the first frontier; " +
+                io::format_double(step.path.back().s) + " m straight ahead, " + std::to_string(step.path.size()) +
+                " waypoints");
+      return;
+    }
+    const planning::FrontierCluster& c = step.clusters[*step.chosen];
+    const planning::StepTimings& t = step.timings;
+    tool.note(method + ": " + std::to_string(step.clusters.size()) + " frontier clusters; chose cluster " +
+              std::to_string(c.id) + " (rank " + std::to_string(c.rank) + ", rugosity " + io::format_double(c.rugosity) +
+              ", " + io::format_double(c.path_length_m) + " m away); path " +
+              io::format_double(step.grid_path.length_m) + " m on the grid, " +
+              io::format_double(step.smoothed_length_m) + " m smoothed (Dubins adds " +
+              io::format_double(step.dubins_added_m()) + " m, " + std::to_string(step.sharp_turns) +
+              " sharp turns kept), " + std::to_string(step.path.size()) + " waypoints to the next replanning; gain at " +
+              std::to_string(step.grid_path.gain_evaluations) + " cells; " + io::format_double(std::round(t.total_s() * 1e3) / 1e3) +
+              " s (2D maps " + io::format_double(std::round(t.maps_s * 1e3) / 1e3) + ", frontiers " +
+              io::format_double(std::round(t.frontiers_s * 1e3) / 1e3) + ", gain " +
+              io::format_double(std::round(t.gain_s * 1e3) / 1e3) + ", A* " +
+              io::format_double(std::round(t.astar_s * 1e3) / 1e3) + ")");
   });
 }

@@ -1,2 +1,2 @@
 auvsurvey_add_stage(planning
-  PUBLIC auvsurvey_io Eigen3::Eigen)
+  PUBLIC auvsurvey_metrics auvsurvey_map auvsurvey_io Eigen3::Eigen)

@@ -1,0 +1,239 @@
+#pragma once
+// The adaptive planners of the low-altitude pass: the paper's proposed method
+// (Li and Johnson-Roberson, section III-C) and Yamauchi's frontier-based
+// exploration (FB), one replanning step a call. A step reads the current map
+// and the vehicle pose and returns the waypoints to fly until the next
+// replanning; it is pure and deterministic (same map, pose and options: same
+// path), so a shell loop or the in-process `survey` loop can drive it.
+//
+// One step:
+//  1. 2D maps. metrics::rugosity_grid over the survey area at the planning
+//     cell: the column state (the library's camera-"observed" rule), the top
+//     surface and the fast rugosity in a window of rugosity_window_m. Read from
+//     the map's columns once a call.
+//  2. Frontiers. A frontier cell is an observed cell inside the area with at
+//     least one 4-neighbour inside the area that is not observed (unknown, or
+//     uncertain: seen by the sonar only). Frontier cells are grouped into
+//     8-connected clusters; clusters of fewer than min_cluster_cells cells are
+//     dropped (speckle in the camera map). A cluster's goal is its cell nearest
+//     the cluster's centroid (ties: the lowest cell index, row-major from the
+//     south-west), so the goal is always a frontier cell.
+//     Seed: when no cell of the area is observed (an empty map, or a sonar
+//     prior alone), the vehicle's own cell is the one frontier, and the path
+//     runs straight ahead from the start along the vehicle's heading (to the
+//     update period or the area's edge; the start alone when it faces the
+//     edge): the camera views it, and the next step finds real frontiers.
+//  3. Ranking. A cluster's rugosity is the mean fast rugosity of the
+//     not-observed 4-neighbours of its cells (what lies beyond the frontier,
+//     known from the prior where the camera has not been), or, where none of
+//     them has a rugosity (no prior), the mean over the cluster's own cells.
+//     proposed: by rugosity, highest first (NaN last), ties (equal to 1e-6)
+//     broken by path length, then by goal cell. fb: by path length alone,
+//     nearest first. The path length is the 8-connected grid distance from the
+//     vehicle's cell to the goal (exact: the area is a rectangle without
+//     obstacles, since the vehicle follows the terrain at survey altitude).
+//     The first in rank is chosen; with no cluster left the step is done.
+//  4. A* (8-connected, inside the area) from the vehicle's cell to the goal.
+//     The paper's cost F(a) = alpha Length(a) - beta_paper sum_i G_i can fall
+//     without bound on a graph with cycles (a loop through high-gain cells
+//     lowers it), so A* uses the non-negative form
+//         F'(a) = sum over edges e of len(e) (alpha + beta (1 - g(e)))
+//               = (alpha + beta) Length(a) - beta sum_e len(e) g(e),
+//     g(e) = G / G_max in [0, 1] the gain fraction of the downward view at the
+//     cell the edge enters (G_max = rays ln 2, known without evaluating any
+//     view). With len(e) ~ cell for every cell on the path this is the paper's
+//     F with alpha_paper = alpha + beta and beta_paper = beta cell / G_max:
+//     the same trade-off between length and gain, with the extra beta Length
+//     the price of keeping every edge non-negative. beta = 0 gives the
+//     shortest path; fb always uses beta = 0. The heuristic alpha x octile
+//     distance is consistent.
+//     Gain is evaluated lazily: a cell enters the open list with the lower
+//     bound alpha len(e) (as if its gain were G_max) and its view is ray cast
+//     only when the search pops it (lazy weighted A*, Cohen et al. 2014, with
+//     weight 1: still optimal). Each cell's gain is computed once a call
+//     (GainMemo), and a GainMemo kept by the caller carries gains across calls
+//     under the rule documented there.
+//  5. Path. The cell path becomes a polyline from the vehicle's exact position
+//     through cell centres, simplified (Douglas-Peucker, half a cell). A goal
+//     is the edge of what the camera has seen, so the polyline carries on
+//     from the goal along the frontier's outward normal there (the mean
+//     direction from the cluster's cells within 4 cells of the goal to their
+//     unobserved 4-neighbours; where those cancel, the direction from the
+//     vehicle to the goal) for what is left of the update
+//     period, within the area: the camera sees what lies beyond the frontier,
+//     and a vehicle already at its goal still moves on. With a turning
+//     radius R, corners between the vehicle and the goal closer than 2 R to
+//     the previous kept corner or to the goal are dropped (Dubins paths
+//     between them would loop). Then, for
+//     turn_radius > 0, smoothed by shortest Dubins paths between its corners,
+//     with the vehicle's heading at the start; a Dubins piece that would leave
+//     the area is flown straight instead (counted in sharp_turns). It is cut at
+//     update_period_m of path length (the loop replans there) and sampled at
+//     `step`; z is `altitude` above the highest top surface among the planning
+//     cells within surface_radius of the waypoint (where none is known, the
+//     highest top surface known in the area; in an empty map unknown_surface_z).
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/metrics/grid.hpp"
+#include "auvsurvey/metrics/infogain.hpp"
+#include "auvsurvey/metrics/rugosity.hpp"
+#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/planning/patterns.hpp"
+
+namespace auvsurvey::planning {
+
+enum class Method { proposed, fb };
+const char* method_name(Method method);
+
+// Position and heading (radians counter-clockwise from +x) in world metres.
+struct VehiclePose {
+  double x = 0.0, y = 0.0, yaw = 0.0;
+};
+
+struct AdaptiveOptions {
+  Area area;                        // survey area, world metres
+  double cell = 0.5;                // planning cell edge, metres
+  double alpha = 1.0;               // weight of path length (per metre)
+  double beta = 1.0;                // weight of missed gain (per metre over a view of no gain)
+  double update_period_m = 10.0;    // metres flown before replanning; the path is cut there
+  double rugosity_window_m = 2.0;   // support window of the fast rugosity, metres
+  double altitude = 3.0;            // camera altitude above the local top surface, metres
+  double surface_radius = 0.5;      // the local top surface is the highest within this (a square), metres
+  double unknown_surface_z = 0.0;   // top surface assumed where the map knows none at all, metres
+  double turn_radius = 1.0;         // vehicle turning radius for Dubins smoothing; 0: no smoothing
+  double step = 0.5;                // largest distance between waypoints, metres
+  std::size_t min_cluster_cells = 4;
+  metrics::ObservedRule observed;
+  // Camera, stride and range of the gain views; its altitude and
+  // surface_radius are ignored (the ones above are used).
+  metrics::InfoGainOptions gain = default_gain_options();
+
+  // Throws UsageError naming the bad parameter.
+  void validate() const;
+  // The paper's camera, every 8th pixel: ~12 000 rays a view, within a few
+  // per cent of stride 2 for the coarse ranking A* needs.
+  static metrics::InfoGainOptions default_gain_options();
+};
+
+// The planning lattice over the area and its 2D maps, one value a cell.
+struct PlanningMaps {
+  metrics::Lattice lattice;              // from area.min, cells of edge `cell`
+  std::vector<unsigned char> inside;     // 1 where the cell centre lies inside the area
+  std::vector<metrics::ColumnState> state;
+  std::vector<double> rugosity;          // fast rugosity R (NaN where none)
+  std::vector<double> top_z;             // highest occupied voxel centre (NaN where none)
+  double highest_top_z = 0.0;            // over the area; unknown_surface_z when none known
+  bool any_surface = false;
+};
+PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& options);
+
+struct FrontierCluster {
+  std::size_t id = 0;               // order of the cluster's lowest cell: stable across rankings
+  std::vector<std::size_t> cells;   // lattice indices (j nx + i), ascending
+  std::size_t goal_cell = 0;
+  Eigen::Vector2d goal = Eigen::Vector2d::Zero();  // world XY of the goal cell centre
+  double rugosity = 0.0;            // NaN when no rugosity is known there
+  double path_length_m = 0.0;       // grid distance from the vehicle's cell to the goal
+  std::size_t rank = 0;             // 0: first choice
+};
+
+// The frontier clusters of a state grid (nx x ny, row-major), unranked, in
+// order of their lowest cell; goals chosen as documented above.
+std::vector<FrontierCluster> find_frontiers(const metrics::Lattice& lattice, const std::vector<unsigned char>& inside,
+                                            const std::vector<metrics::ColumnState>& state,
+                                            std::size_t min_cluster_cells);
+
+// Gains of planning cells, keyed by cell centre and camera z, so one memo
+// serves steps over the same lattice. Recomputation rule: a gain is valid as
+// long as the map is unchanged within max_range of the view; a caller that
+// inserts data into the map calls invalidate() with the XY box of what it
+// inserted (grown by nothing: the memo adds the view's reach itself), or
+// clear(). plan-path keeps no memo between calls (every shell step reads a new
+// map), so each call ray casts only the cells its search pops.
+class GainMemo {
+ public:
+  std::optional<double> find(double x, double y, double z) const;
+  void store(double x, double y, double z, double fraction);
+  // Drops every gain whose view could reach into the box (max_range around it).
+  void invalidate(const Eigen::Vector2d& min, const Eigen::Vector2d& max, double max_range);
+  void clear() { gains_.clear(); }
+  std::size_t size() const { return gains_.size(); }
+
+ private:
+  struct Key {
+    long long x, y, z;  // millimetres
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const;
+  };
+  static Key key(double x, double y, double z);
+  std::unordered_map<Key, double, KeyHash> gains_;
+};
+
+// A* on the 8-connected lattice inside the area with the cost F' above.
+// gain_fraction(cell) in [0, 1] is called at most once a cell, only for cells
+// the search pops (never for `start`).
+struct GridPath {
+  std::vector<std::size_t> cells;  // start .. goal; empty when unreachable
+  std::vector<double> gain_fractions;  // g of each cell of `cells` (NaN at the start and when beta = 0)
+  double length_m = 0.0;           // sum of len(e)
+  double gain_term = 0.0;          // sum of len(e) g(e), metres of full gain
+  double cost = 0.0;               // F' = alpha length - ... as above
+  std::size_t expanded = 0;        // cells closed
+  std::size_t gain_evaluations = 0;
+};
+GridPath astar(const metrics::Lattice& lattice, const std::vector<unsigned char>& inside, std::size_t start,
+               std::size_t goal, double alpha, double beta, const std::function<double(std::size_t)>& gain_fraction);
+
+struct StepTimings {
+  double maps_s = 0.0, frontiers_s = 0.0, gain_s = 0.0, astar_s = 0.0;  // astar_s excludes gain_s
+  double total_s() const { return maps_s + frontiers_s + gain_s + astar_s; }
+};
+
+struct ReplanStep {
+  Path path;                               // empty when done
+  bool done = false;                       // no frontier left to go to
+  bool seeded = false;                     // nothing observed yet: the start was the frontier
+  std::string reason;                      // a short sentence when done
+  metrics::Lattice lattice;
+  std::vector<FrontierCluster> clusters;   // in rank order
+  std::optional<std::size_t> chosen;       // index into clusters
+  GridPath grid_path;                      // the A* result towards the chosen goal
+  double gain_max_nats = 0.0;              // G_max = rays ln 2
+  double gain_sum_nats = 0.0;              // sum of G_i over the path's cells after the start
+  // The paper's F with alpha_paper = alpha + beta and beta_paper = beta cell / G_max:
+  // (alpha + beta) L - beta cell sum_i G_i / G_max (F' weighs diagonal cells by sqrt 2).
+  double paper_cost = 0.0;
+  Eigen::Vector2d beyond_direction = Eigen::Vector2d::Zero();  // of the leg past the goal (unit)
+  double polyline_length_m = 0.0;          // the simplified polyline and the leg beyond, before smoothing
+  double smoothed_length_m = 0.0;          // after Dubins smoothing, before the cut
+  std::size_t sharp_turns = 0;             // Dubins pieces replaced by straights (area edge)
+  StepTimings timings;
+  double dubins_added_m() const { return smoothed_length_m - polyline_length_m; }
+};
+
+// One replanning step. Throws UsageError for bad options or a pose outside
+// the area, Error for an area that does not overlap a non-empty map.
+ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
+                  const AdaptiveOptions& options, GainMemo* memo = nullptr);
+
+// The "explain" table: x_m, y_m, kind (vehicle | frontier | goal |
+// chosen_goal), cluster, rank, rugosity, path_length_m, cells, then the A*
+// terms of the chosen path (astar_length_m, gain_term_m, gain_sum_nats, cost,
+// paper_cost), filled only on the chosen_goal row. One row for the vehicle,
+// one a frontier cell, one a cluster goal; empty fields where a column does
+// not apply.
+void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose& pose);
+
+}  // namespace auvsurvey::planning
