@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
                           ->check(CLI::IsMember({"zamboni", "lawnmower", "spiral"}));
   auto* method_opt = app.add_option("-m,--method", method, "Adaptive planner, one replanning step over MAP: proposed, fb")
                          ->check(CLI::IsMember({"proposed", "fb"}))->excludes(pattern_opt);
-  app.add_option("map", input, "With --method: the map (.bt or .ot by content, '-': stdin)");
+  app.add_option("map", input,
+                 "With --method: the map (.bt or .ot by content, '-': stdin); none: an empty map (no prior, first step)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres")->required();
   app.add_option("--start", start, "Vehicle position X,Y[,YAW_DEG] (--method: required; spiral: its centre)")
       ->delimiter(',')->expected(2, 3);
@@ -124,12 +125,11 @@ int main(int argc, char** argv) {
       return;
     }
 
-    if (input.empty()) throw UsageError("--method needs a map to plan over");
     if (start.empty()) throw UsageError("--method needs --start X,Y[,YAW_DEG]");
     for (const char* name : {"--spacing", "--swath", "--overlap", "--z", "--lanes-along", "--inward"})
       if (app.count(name)) throw UsageError(std::string(name) + " applies to patterns only");
-    io::refuse_output_over_input(output, input);
-    if (!explain.empty()) io::refuse_output_over_input(explain, input);
+    if (!input.empty()) io::refuse_output_over_input(output, input);
+    if (!explain.empty() && !input.empty()) io::refuse_output_over_input(explain, input);
     if (!explain.empty() && explain == output && output != "-") throw UsageError("--explain and -o name the same file");
     if (explain == "-" && output == "-") throw UsageError("--explain and -o cannot both be stdout");
     if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
@@ -143,7 +143,8 @@ int main(int argc, char** argv) {
     const planning::Method kind = method == "fb" ? planning::Method::fb : planning::Method::proposed;
     adaptive.validate();
 
-    const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+    // No map: a survey without a prior, before the camera has seen anything.
+    const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
     planning::ReplanStep step;
     try {
       step = planning::replan(occupancy, pose, kind, adaptive);
