@@ -26,6 +26,10 @@ int main(int argc, char** argv) {
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first cloud)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32758)");
   cli::add_sensor_model_options(app, options.model);
+  bool not_camera = false;
+  app.add_flag("--not-camera", not_camera,
+               "The clouds come from another sensor (sonar, lidar): they update occupancy but mark no column as "
+               "seen by the camera");
 
   return tool.run(argc, argv, [&] {
     int from_stdin = (input_map == "-");
@@ -38,6 +42,7 @@ int main(int argc, char** argv) {
     if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     new_map.crs = crs;
     options.model.validate();
+    options.model.camera_evidence = !not_camera;
 
     std::optional<map::OccupancyMap> occupancy;
     if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);

@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
     io::refuse_output_over_input(output, input);
     metrics::grid_format_for(output);  // a bad output name fails before any work
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+    if (!occupancy.camera_coverage().has_record())
+      tool.note(display_name(input) + ": no camera-coverage record (a stock OctoMap tool rewrote the map?): no column "
+                "counts as observed");
     if (app.count("--resolution")) options.cell = resolution;
     if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
     if (window_cells < 0) throw UsageError("--window-cells must be positive");

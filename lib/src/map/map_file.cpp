@@ -7,6 +7,9 @@
 // present, node count equal to the header's, log-odds finite) before OctoMap
 // is given the bytes.
 //
+// The camera-coverage record (map/coverage.hpp) follows the tree data, where
+// stock readers stop.
+//
 // The map frame travels in header comments, which OctoMap's own reader and
 // tools (octovis, compare_octrees, bt2vrml) skip:
 //   # auvsurvey frame_origin <x> <y> <z>
@@ -200,7 +203,10 @@ std::string header_text(MapFormat format, const MapFrame& frame, std::size_t siz
 OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   MapHeader h = parse_header(bytes, name);
   OccupancyMap map(h.resolution, h.frame);
-  if (h.size == 0) return map;
+  if (h.size == 0) {
+    map.coverage_.read(bytes, h.data_offset, name);
+    return map;
+  }
   TreeWalker walker(bytes, h.data_offset, name, h.format);
   const std::uint64_t nodes = walker.walk();
   if (nodes != h.size)
@@ -211,6 +217,7 @@ OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   else
     map.tree_->readData(data);
   if (!data || map.tree_->size() != h.size) throw Error(name, "OctoMap could not read the tree data");
+  map.coverage_.read(bytes, walker.end(), name);
   return map;
 }
 
@@ -239,6 +246,8 @@ void OccupancyMap::write(const std::string& path, std::optional<MapFormat> forma
     out.stream() << header_text(f, frame_, tree_->size(), tree_->getResolution());
     if (tree_->size() > 0) tree_->writeData(out.stream());
   }
+  // Written even when empty: a map without it is one a stock tool rewrote.
+  coverage_.write(out.stream());
   out.commit();
 }
 

@@ -38,7 +38,7 @@ void SensorModel::validate() const {
   if (!std::isfinite(max_range)) throw UsageError("max-range must be finite");
 }
 
-SensorModel SensorModel::camera() { return SensorModel{0.7, 0.4, 10.0, 0.1192, 0.971}; }
+SensorModel SensorModel::camera() { return SensorModel{0.7, 0.4, 10.0, 0.1192, 0.971, true}; }
 SensorModel SensorModel::sonar() { return SensorModel{0.6, 0.45, 200.0, 0.1192, 0.971}; }
 
 const char* label_name(Label label) {
@@ -101,6 +101,7 @@ void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const
   // OctoMap reads a negative range as "no limit" but 0 as "cut every ray at the sensor".
   const double max_range = model.max_range > 0.0 ? model.max_range : -1.0;
   tree_->insertPointCloud(cloud, to_local(sensor_origin, frame_), max_range, false, false);
+  if (model.camera_evidence) record_camera_hits(points, sensor_origin, max_range);
 }
 
 std::optional<double> OccupancyMap::probability(const Eigen::Vector3d& world) const {

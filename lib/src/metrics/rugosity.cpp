@@ -216,6 +216,9 @@ ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary&
                          const ObservedRule& rule) {
   if (summary.known_voxels == 0) return ColumnState::unknown;
   if (std::isnan(summary.top_occupied_z)) return ColumnState::uncertain;
+  // Seen by the camera, or not observed however often the sonar hit it: its
+  // pings push voxels past any probability a single camera view reaches.
+  if (map.camera_hits(x, y) == 0) return ColumnState::uncertain;
   // The column's most confident voxel, not its top one: where views overlap,
   // stereo noise puts the top hit of one view a voxel above another's, whose
   // ray then lowers it, so the top voxel of a well-seen column can sit below

@@ -80,7 +80,11 @@ TEST(MapFile, BtDataEqualStockWriteBinary) {
   octomap::OcTree copy(m.octree());
   std::ostringstream stock;
   copy.writeBinary(stock);  // converts to maximum likelihood and prunes, as we do on a copy
-  EXPECT_EQ(data_part(io::read_file(bt.string())), data_part(stock.str()));
+  // The same tree bytes, then the camera-coverage record (map/coverage.hpp).
+  const std::string ours = data_part(io::read_file(bt.string())), theirs = data_part(stock.str());
+  ASSERT_GT(ours.size(), theirs.size());
+  EXPECT_EQ(ours.substr(0, theirs.size()), theirs);
+  EXPECT_EQ(ours.compare(theirs.size(), 28, "auvsurvey camera_coverage 1 "), 0);
 }
 
 TEST(MapFile, ReadsStockFilesWithoutFrameAsFrameZero) {

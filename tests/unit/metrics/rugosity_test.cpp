@@ -181,6 +181,45 @@ TEST(ColumnState, CameraSurfaceObservedSonarUncertainNothingUnknown) {
   EXPECT_TRUE(std::isnan(ge.layer("rugosity").values[far]));
 }
 
+TEST(ColumnState, ObservedMeansSeenByTheCameraHoweverOftenTheSonarHit) {
+  const double res = 0.1;
+  const auto flat = [](double, double) { return 0.03; };
+  metrics::RugosityOptions o;
+  o.area = metrics::Area{{0.0, 0.0}, {4.0, 4.0}};
+  auto observed = [](const metrics::Grid& g) {
+    std::size_t n = 0;
+    for (double v : g.layer("state").values) n += (v == static_cast<double>(metrics::ColumnState::observed));
+    return n;
+  };
+  for (int scans : {1, 3, 10, 40}) {
+    const auto sonar = surface_map(flat, 0.0, 0.0, 4.0, 4.0, res, scans, 2.0, map::SensorModel::sonar());
+    const metrics::Grid g = metrics::rugosity_grid(sonar, o);
+    EXPECT_EQ(observed(g), 0u) << scans << " sonar scans";
+    // From three scans on, the sonar alone pushes the surface past observed_p:
+    // only the provenance keeps those columns from reading as observed.
+    if (scans >= 3) {
+      double highest = 0.0;
+      for (double p : g.layer("occupancy").values) highest = std::max(highest, p);
+      EXPECT_GE(highest, o.observed.observed_p);
+    }
+  }
+  // Then one camera view over the west half: exactly its footprint turns observed.
+  auto fused = surface_map(flat, 0.0, 0.0, 4.0, 4.0, res, 10, 2.0, map::SensorModel::sonar());
+  std::vector<Eigen::Vector3d> points;
+  for (int j = 0; j < 40; ++j)
+    for (int i = 0; i < 20; ++i) points.emplace_back((i + 0.5) * res, (j + 0.5) * res, 0.03);
+  fused.insert_scan(points, Eigen::Vector3d(1.0, 2.0, 2.0), map::SensorModel::camera());
+  const metrics::Grid g = metrics::rugosity_grid(fused, o);
+  std::size_t west = 0, east = 0;
+  const auto& state = g.layer("state").values;
+  for (std::size_t j = 0; j < g.lattice.ny; ++j)
+    for (std::size_t i = 0; i < g.lattice.nx; ++i)
+      if (state[j * g.lattice.nx + i] == static_cast<double>(metrics::ColumnState::observed))
+        (g.lattice.x_of(i) < 2.0 ? west : east) += 1;
+  EXPECT_EQ(west, 20u * 40u);
+  EXPECT_EQ(east, 0u);
+}
+
 TEST(FastRugosity, RefusesEmptyMapsAndAreasOutsideTheMap) {
   map::OccupancyMap empty(0.1);
   EXPECT_THROW(metrics::rugosity_grid(empty, {}), Error);

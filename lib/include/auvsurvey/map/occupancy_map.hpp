@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/map/coverage.hpp"
 
 namespace auvsurvey::map {
 
@@ -34,10 +35,13 @@ struct SensorModel {
   double max_range = -1.0;  // metres; <= 0: rays of any length
   double clamp_min = 0.1192;
   double clamp_max = 0.971;
+  // Its hits are camera evidence: they mark their columns in the map's
+  // camera-coverage record (map/coverage.hpp), which makes "observed".
+  bool camera_evidence = false;
 
   // Throws UsageError naming the bad parameter.
   void validate() const;
-  // Stereo camera: OctoMap's defaults, rays to 10 m.
+  // Stereo camera: OctoMap's defaults, rays to 10 m, camera evidence.
   static SensorModel camera();
   // Multibeam sonar: weaker evidence (0.6 / 0.45), rays to 200 m. Its
   // footprint (about 0.5 m at 10 m altitude) is far coarser than the camera's.
@@ -109,6 +113,8 @@ class OccupancyMap {
   // Casts a ray from `sensor_origin` to every point (world coordinates), with
   // OctoMap's update: each voxel at most once per scan, hits win over misses.
   // Throws Error when a point or the origin lies outside the addressable cube.
+  // A model with `camera_evidence` set also records the scan's hit columns as camera
+  // coverage.
   void insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
                    const SensorModel& model);
 
@@ -132,6 +138,11 @@ class OccupancyMap {
   ColumnGrid columns(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
                      std::size_t max_cells = std::size_t{1} << 28) const;
 
+  // Provenance (map/coverage.hpp): how many camera scans hit the column that
+  // holds world (x, y); 0 where only other sensors, or nothing, saw it.
+  std::uint32_t camera_hits(double x, double y) const;
+  const CameraCoverage& camera_coverage() const { return coverage_; }
+
   // For code that must talk to OctoMap directly (conformance tests, ray
   // casting engines). Coordinates inside are local: world - frame().origin.
   const octomap::OcTree& octree() const { return *tree_; }
@@ -139,6 +150,9 @@ class OccupancyMap {
  private:
   MapFrame frame_;
   std::unique_ptr<octomap::OcTree> tree_;
+  CameraCoverage coverage_;
+  void record_camera_hits(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
+                          double max_range);
   friend OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
 };
 

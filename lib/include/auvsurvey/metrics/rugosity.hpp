@@ -38,7 +38,11 @@ namespace auvsurvey::metrics {
 //   unknown:   no voxel of the column is known;
 //   uncertain: something is known, but the column is not observed (a sonar
 //              pass alone, or a surface without known water above it);
-//   observed:  some voxel of the column has probability >= observed_p (the
+//   observed:  a camera saw the column (the map's camera-coverage record
+//              holds a camera hit in it, map/coverage.hpp: sonar evidence
+//              never makes a column observed, however many pings hit it; a
+//              map whose record a stock tool dropped has no observed column),
+//              some voxel of the column has probability >= observed_p (the
 //              most confident one, not the top one: overlapping noisy views
 //              lower the top voxel of a well-seen column) and every voxel in
 //              the clearance_m above the top occupied voxel is known with
@@ -48,7 +52,7 @@ enum class ColumnState { unknown = 0, uncertain = 1, observed = 2 };
 const std::vector<std::string>& column_state_names();
 
 struct ObservedRule {
-  double observed_p = 0.65;  // one camera hit (0.7) passes, one sonar hit (0.6) does not
+  double observed_p = 0.65;  // one camera hit (0.7) passes
   double free_p = 0.5;
   // Oblique rays carve the water above a surface point only near it, so a
   // tall clearance leaves the edges of a single view's footprint uncertain.

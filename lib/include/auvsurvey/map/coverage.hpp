@@ -1,0 +1,64 @@
+#pragma once
+// Provenance: which XY columns of a map a camera has seen a surface in.
+//
+// The occupancy probabilities fuse every sensor, so they cannot say who saw a
+// voxel: ten sonar pings move a voxel as far as one camera view. The planners'
+// frontiers need "seen by the camera", so the camera's evidence is kept apart,
+// one count per column of the octree's XY key lattice: how many camera scans
+// put a hit (a ray end point within the sensor's range) in the column. Sonar
+// and other sensors leave it untouched however often they hit a voxel.
+//
+// The record travels inside the map file, after the tree data, where stock
+// OctoMap readers stop reading (octovis, bt2vrml, compare_octrees read such a
+// file as a plain map); see auvsurvey-formats(5). A stock tool that rewrites
+// the map drops it, and such a map reads back with no record (has_record()
+// false): its camera evidence is lost, not zero, and the tools say so.
+
+#include <cstddef>
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace auvsurvey::map {
+
+class CameraCoverage {
+ public:
+  // The column of octree keys (kx, ky).
+  static std::uint32_t column(std::uint16_t kx, std::uint16_t ky) {
+    return (static_cast<std::uint32_t>(kx) << 16) | ky;
+  }
+
+  // One scan's hit columns, duplicates allowed: each column counts once per
+  // scan (as OctoMap updates a voxel at most once per scan).
+  void add_scan(std::vector<std::uint32_t> columns);
+  // Camera scans that hit the column; 0 where no camera saw it.
+  std::uint32_t hits(std::uint32_t column) const;
+  std::size_t size() const { return hits_.size(); }
+  bool empty() const { return hits_.empty(); }
+
+  // False for a map read from a file that carries no record (a stock tool
+  // rewrote it): then nothing is known about camera coverage.
+  bool has_record() const { return has_record_; }
+  void set_has_record(bool has) { has_record_ = has; }
+
+  // The record as written after the tree data: a line
+  //   "auvsurvey camera_coverage 1 <columns>\n"
+  // then per column, in increasing column order, kx, ky (uint16) and the
+  // hit count (uint32), little-endian. Writes nothing for a map read
+  // without a record that no camera has updated since, so that the loss
+  // stays visible to the next reader.
+  void write(std::ostream& out) const;
+  // Parses bytes[offset..). Returns false (and leaves has_record() false)
+  // when they do not start with the record's line (a stock file, or bytes a
+  // stock reader ignores too); throws Error naming `name` when the record is
+  // damaged (truncated, trailing bytes, columns out of order, zero counts).
+  bool read(const std::string& bytes, std::size_t offset, const std::string& name);
+
+ private:
+  std::unordered_map<std::uint32_t, std::uint32_t> hits_;
+  bool has_record_ = true;
+};
+
+}  // namespace auvsurvey::map
