@@ -155,6 +155,7 @@ io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid
       [&](std::size_t wr) {
         for (std::size_t wc = 0; wc < out.cols; ++wc) {
           double area = 0.0;
+          Eigen::Vector3d vector_area = Eigen::Vector3d::Zero();  // sum of area x upward normal
           std::size_t quads = 0;
           Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
           Eigen::Vector3d atb = Eigen::Vector3d::Zero();
@@ -173,16 +174,22 @@ io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid
               const double sw = h[(r + 1) * dem.cols + c], se = h[(r + 1) * dem.cols + c + 1];
               if (std::isnan(nw) || std::isnan(ne) || std::isnan(sw) || std::isnan(se)) continue;
               const Eigen::Vector3d pnw(0, dy, nw), pne(dx, dy, ne), psw(0, 0, sw), pse(dx, 0, se);
-              area += 0.5 * (pse - psw).cross(pne - psw).norm() + 0.5 * (pne - psw).cross(pnw - psw).norm();
+              const Eigen::Vector3d s1 = 0.5 * (pse - psw).cross(pne - psw), s2 = 0.5 * (pne - psw).cross(pnw - psw);
+              area += s1.norm() + s2.norm();
+              vector_area += s1 + s2;
               ++quads;
             }
           const std::size_t possible = (std::min((wr + 1) * k, dem.rows - 1) - wr * k) *
                                        (std::min((wc + 1) * k, dem.cols - 1) - wc * k);
           if (quads == 0 || static_cast<double>(quads) < min_valid * static_cast<double>(possible)) continue;
           const Eigen::Vector3d plane = ata.ldlt().solve(atb);  // z = a x + b y + c
-          const double tilt = std::sqrt(1.0 + plane[0] * plane[0] + plane[1] * plane[1]);
-          out.bands[0][wr * out.cols + wc] =
-              static_cast<float>(area / (static_cast<double>(quads) * dx * dy * (std::isfinite(tilt) ? tilt : 1.0)));
+          // The surface over its projection onto that plane: |n . sum of
+          // vector areas| <= sum of areas, so never below 1 (dividing the
+          // horizontal area by cos(tilt) instead went below 1 on curved ground).
+          Eigen::Vector3d normal(-plane[0], -plane[1], 1.0);
+          if (!normal.allFinite()) normal = Eigen::Vector3d::UnitZ();
+          const double projected = std::abs(vector_area.dot(normal.normalized()));
+          if (projected > 0.0) out.bands[0][wr * out.cols + wc] = static_cast<float>(area / projected);
         }
       },
       {}, "rugosity");

@@ -19,11 +19,20 @@ constexpr double kPi = 3.14159265358979323846;
 // surface ratio ~1.015), on undulations of a few decimetres over tens of metres.
 constexpr double kRippleAmplitude = 0.012, kRippleWavelength = 0.30;
 constexpr double kBaseAmplitude = 0.30, kBaseWavelength = 25.0;
-// Reef: fractal relief from 2 m down to 6 cm wavelength with constant slope
-// per octave (gain 0.5), plus coral heads on a 1.5 m cellular lattice.
-constexpr double kReefAmplitude = 0.33, kReefWavelength = 2.0, kReefGain = 0.72;
-constexpr int kReefOctaves = 6;
-constexpr double kMoundCell = 1.0;
+// Reef: fractal relief from 0.3 m down to 2 cm wavelength (amplitude times
+// 0.68 per halving), plus coral heads on a 1 m cellular lattice, 0.2 to 0.5 m
+// across and 0.3 x (0.6 to 1.4) of that high. Set against the real reef DEM
+// (../shared/data/reef-phr, SfM at 1 cm; bench_terrain_realism, Makefile.data
+// terrain-realism): the median RMS height about a window's plane, real
+// against the even terrain at 1 cm, is 3.8 / 4.3 mm at 4 cm windows, 8.7 /
+// 7.6 at 8 cm, 14.5 / 11.8 at 16 cm, 17.9 / 17.9 at 32 cm and 19.8 / 23.2 at
+// 64 cm; the Friedman rugosity of 1 m windows 1.330 / 1.350 (5 %), 1.391 /
+// 1.400 (median), 1.514 / 1.453 (95 %). The former relief (2 m down to 6 cm,
+// gain 0.72, heads 0.6 to 1.4 radii high) grew to 57 mm RMS at 64 cm and gave
+// 1.58 in 1 m windows.
+constexpr double kReefAmplitude = 0.075, kReefWavelength = 0.3, kReefGain = 0.68;
+constexpr int kReefOctaves = 5;
+constexpr double kMoundCell = 1.0, kMoundHeight = 0.3;
 
 std::uint64_t cells_for(double extent, double cell, const char* what) {
   const double n = std::round(extent / cell);
@@ -152,7 +161,7 @@ double SyntheticSurface::reef_relief(double x, double y) const {
       const double py = (static_cast<double>(iy + dy) + unit_from_hash(mix64(h))) * kMoundCell;
       const std::uint64_t h2 = mix64(h ^ 0x5bd1e995ULL);
       const double radius = 0.2 + 0.3 * unit_from_hash(h2);
-      const double height = radius * (0.6 + 0.8 * unit_from_hash(mix64(h2)));
+      const double height = kMoundHeight * radius * (0.6 + 0.8 * unit_from_hash(mix64(h2)));
       const double d2 = ((x - px) * (x - px) + (y - py) * (y - py)) / (radius * radius);
       if (d2 < 1.0) mounds += height * (1.0 - d2) * (1.0 - d2);
     }

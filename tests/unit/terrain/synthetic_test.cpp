@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 
 using namespace auvsurvey;
 using namespace auvsurvey::terrain;
@@ -106,7 +107,9 @@ TEST(Synthetic, UnevenHasRoughReefAndSmoothSandThatSonarStillRanks) {
   ASSERT_GT(reef.size(), 50u);
   ASSERT_GT(sand.size(), 200u);
   const Summary rs = summarise(reef), ss = summarise(sand);
-  EXPECT_GT(rs.median, 1.3);
+  // At this 4 cm DEM the real reef DEM (reef-phr, averaged to 4 cm) has a
+  // median of 1.139 in 1 m windows; the reef here measured 1.180.
+  EXPECT_GT(rs.median, 1.12);
   EXPECT_LT(ss.max, 1.05);
   EXPECT_GT(rs.p05, ss.p95);
   // A 0.5 m sonar footprint smooths the relief away but keeps the ranking.
@@ -135,7 +138,8 @@ TEST(Synthetic, UnevenHasRoughReefAndSmoothSandThatSonarStillRanks) {
 TEST(Synthetic, EvenIsRoughEverywhere) {
   const Terrain t = make_synthetic_terrain(small(SeafloorKind::even, 12.0));
   const Summary s = summarise(dem_rugosity(t.dem, 1.0).bands[0]);
-  EXPECT_GT(s.min, 1.2);
+  // Measured 1.143; the real reef DEM averaged to 4 cm: 1.100 to 1.181.
+  EXPECT_GT(s.min, 1.1);
   EXPECT_LT(s.max / s.min, 1.6);
 }
 
@@ -154,4 +158,30 @@ TEST(Synthetic, BadOptionsAreUsageErrors) {
   EXPECT_THROW(bad([](SyntheticOptions& o) { o.roughness = -1; }).validate(), UsageError);
   EXPECT_THROW(parse_seafloor_kind("bumpy"), UsageError);
   EXPECT_NO_THROW(SyntheticOptions().validate());
+}
+
+// The Friedman ratio of a DEM is the surface over its projection onto the
+// window's plane: never below 1, whatever the relief (dividing the
+// horizontal area by the plane's tilt instead gave 0.97 on the real reef).
+TEST(DemRugosity, NeverBelowOneOnRandomDems) {
+  std::mt19937 rng(3);
+  for (double amplitude : {0.001, 0.05, 1.0}) {
+    std::uniform_real_distribution<float> u(0.0f, static_cast<float>(amplitude));
+    io::Raster dem;
+    dem.cols = dem.rows = 60;
+    dem.dx = dem.dy = 0.05;
+    dem.y_max = 3.0;
+    dem.band_names = {"height_m"};
+    dem.bands.assign(1, std::vector<float>(dem.cols * dem.rows));
+    for (std::size_t r = 0; r < dem.rows; ++r)
+      for (std::size_t c = 0; c < dem.cols; ++c)
+        dem.bands[0][r * dem.cols + c] = static_cast<float>(0.4 * dem.x_of(c) - 0.9 * dem.y_of(r)) + u(rng);
+    for (double w : {0.25, 0.5, 1.0}) {
+      const io::Raster r = dem_rugosity(dem, w);
+      for (float v : r.bands[0]) {
+        ASSERT_TRUE(std::isfinite(v));
+        EXPECT_GE(v, 1.0f - 1e-6f) << "amplitude " << amplitude << " window " << w;
+      }
+    }
+  }
 }
