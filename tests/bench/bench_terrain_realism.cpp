@@ -91,16 +91,44 @@ io::Raster synthetic_dem(terrain::SeafloorKind kind, double x0, double y0, doubl
   return terrain::make_synthetic_terrain(o).dem;
 }
 
+// The DEM averaged over f x f blocks (a block with any no-data cell is no data).
+io::Raster block_average(const io::Raster& dem, std::size_t f) {
+  io::Raster out = dem;
+  out.cols = dem.cols / f;
+  out.rows = dem.rows / f;
+  out.dx = dem.dx * static_cast<double>(f);
+  out.dy = dem.dy * static_cast<double>(f);
+  out.bands.assign(1, std::vector<float>(out.cols * out.rows));
+  for (std::size_t r = 0; r < out.rows; ++r)
+    for (std::size_t c = 0; c < out.cols; ++c) {
+      double sum = 0.0;
+      for (std::size_t i = 0; i < f; ++i)
+        for (std::size_t j = 0; j < f; ++j) sum += dem.bands[0][(r * f + i) * dem.cols + c * f + j];
+      out.bands[0][r * out.cols + c] = static_cast<float>(sum / static_cast<double>(f * f));
+    }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string shared = argc > 1 ? argv[1] : "../shared/data";
   const std::string reef = shared + "/reef-phr/PHR_080619PM_DEM_1cm.tif";
-  if (std::filesystem::exists(reef)) report("real reef (reef-phr SfM DEM)", io::read_raster(reef));
-  else std::printf("real reef: %s not found, skipped\n", reef.c_str());
+  if (std::filesystem::exists(reef)) {
+    const io::Raster real = io::read_raster(reef);
+    report("real reef (reef-phr SfM DEM)", real);
+    // terrain-make's default DEM cell is 2 cm: the same reef at 2 cm.
+    report("real reef averaged to 2 cm", block_average(real, 2));
+    report("real reef averaged to 4 cm", block_average(real, 4));
+  } else {
+    std::printf("real reef: %s not found, skipped\n", reef.c_str());
+  }
   // The synthetic reef at the same resolution and a strip of the same size:
   // the even terrain (reef weight 0.6 to 0.9 everywhere).
   report("synthetic even reef (1.1 x 25 m strip)", synthetic_dem(terrain::SeafloorKind::even, 10, 10, 1.1, 25, 0.01));
+  report("synthetic even reef at 2 cm (terrain-make's default)",
+         synthetic_dem(terrain::SeafloorKind::even, 10, 10, 1.1, 25, 0.02));
+  report("synthetic even reef at 4 cm", synthetic_dem(terrain::SeafloorKind::even, 10, 10, 1.1, 25, 0.04));
   report("synthetic uneven site (8 x 8 m, sand and reef)", synthetic_dem(terrain::SeafloorKind::uneven, 0, 0, 8, 8, 0.01));
   return 0;
 }
