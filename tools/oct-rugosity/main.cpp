@@ -14,8 +14,9 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string input, output, layer = "rugosity", top = "voxel";
+  std::string marks_file;
   std::vector<std::string> path_files;
-  std::vector<double> area;
+  std::vector<double> area, range;
   double resolution = 0.0, window = 1.0;
   int window_cells = 0;
   metrics::RugosityOptions options;
@@ -40,12 +41,16 @@ int main(int argc, char** argv) {
                  "Metres of known free water above the surface an observed column needs")
       ->capture_default_str();
   app.add_option("--path", path_files, "Path table to draw over a PNG (repeatable; plan-path's output)");
+  app.add_option("--marks", marks_file,
+                 "Table of points to mark over a PNG (x_m, y_m, kind): one marker a kind, as plan-path --explain writes");
+  cli::add_vector_option(app, "--range", range, 2, "PNG colour scale MIN,MAX (default: the layer's range)");
   app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane, observed_fraction, unknown_fraction")
       ->capture_default_str();
 
   return tool.run(argc, argv, [&] {
     io::refuse_output_over_input(output, input);
     metrics::grid_format_for(output);  // a bad output name fails before any work
+    if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
     if (!occupancy.camera_coverage().has_record())
       tool.note(display_name(input) + ": no camera-coverage record (a stock OctoMap tool rewrote the map?): no column "
@@ -70,11 +75,17 @@ int main(int argc, char** argv) {
     }
     metrics::PngOptions png;
     png.layer = layer;
+    png.map_name = io::display_name(input);
+    if (layer.rfind("rugosity", 0) == 0)
+      png.settings = "window " + io::format_double(options.window_m) + " m, top " + top;
+    if (!range.empty()) png.min = range[0], png.max = range[1];
     for (const auto& file : path_files) {
       std::vector<Eigen::Vector2d> line;
       for (const auto& w : planning::read_path_file(file)) line.push_back(w.position.head<2>());
       png.paths.push_back(std::move(line));
+      png.path_names.push_back(io::display_name(file));
     }
+    if (!marks_file.empty()) png.marks = metrics::read_marks_file(marks_file);
     if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);  // names a layer
     metrics::write_grid(output, grid, png);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " cells of " +

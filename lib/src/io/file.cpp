@@ -196,4 +196,10 @@ std::string extension(const std::string& path) {
   return ext;
 }
 
+std::string display_name(const std::string& path) {
+  if (path == "-") return "stdin";
+  const std::string name = std::filesystem::path(path).filename().string();
+  return name.empty() ? path : name;
+}
+
 }  // namespace auvsurvey::io

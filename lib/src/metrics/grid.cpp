@@ -83,6 +83,22 @@ void write_grid_csv(std::ostream& out, const Grid& grid) {
   }
 }
 
+std::vector<Mark> read_marks(const io::CsvTable& table) {
+  const std::size_t cx = table.column("x_m"), cy = table.column("y_m"), ck = table.column("kind");
+  std::vector<Mark> marks;
+  marks.reserve(table.rows());
+  for (std::size_t r = 0; r < table.rows(); ++r) {
+    Mark m;
+    m.position = {table.number(r, cx), table.number(r, cy)};
+    m.kind = table.field(r, ck);
+    if (m.kind.empty()) throw Error(table.name(), table.line_of(r), "column kind: empty");
+    marks.push_back(std::move(m));
+  }
+  return marks;
+}
+
+std::vector<Mark> read_marks_file(const std::string& path) { return read_marks(io::CsvTable::read(path)); }
+
 // Defined in grid_png.cpp and grid_geotiff.cpp.
 void write_grid_geotiff(const std::string& path, const Grid& grid);
 

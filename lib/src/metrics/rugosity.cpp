@@ -297,6 +297,10 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
   Layer& rugosity_plane = grid.add_layer("rugosity_plane");
   Layer& observed_fraction = grid.add_layer("observed_fraction");
   Layer& unknown_fraction = grid.add_layer("unknown_fraction");
+  occupancy.unit = "probability";
+  rugosity_mean.unit = rugosity_plane.unit = "area ratio";
+  rugosity_n.unit = "columns";
+  observed_fraction.unit = unknown_fraction.unit = "fraction of columns";
 
   const double half_window = 0.5 * options.window_m;
   for (std::size_t j = 0; j < g.ny; ++j) {

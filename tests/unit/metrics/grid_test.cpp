@@ -105,3 +105,79 @@ TEST(GridOutput, PngIsReadableAndFormatsFollowTheName) {
   EXPECT_THROW(metrics::grid_format_for("a.jpg"), UsageError);
   EXPECT_THROW(metrics::lattice_over(metrics::Area{{0, 0}, {1e6, 1e6}}, 0.01), Error);
 }
+
+namespace {
+
+cv::Mat decode(const std::string& bytes) {
+  return cv::imdecode(std::vector<unsigned char>(bytes.begin(), bytes.end()), cv::IMREAD_COLOR);
+}
+
+std::size_t pixels_of(const cv::Mat& image, const cv::Vec3b& bgr) {
+  std::size_t n = 0;
+  for (int r = 0; r < image.rows; ++r)
+    for (int c = 0; c < image.cols; ++c) n += image.at<cv::Vec3b>(r, c) == bgr;
+  return n;
+}
+
+}  // namespace
+
+TEST(GridPng, EachKindOfMarkGetsItsOwnColourInMapAndLegend) {
+  const auto m = georeferenced_floor();
+  const metrics::Grid g = metrics::rugosity_grid(m, {});
+  metrics::PngOptions png;
+  png.layer = "top_z_m";
+  const cv::Vec3b first(0, 140, 255), second(255, 0, 255);
+  const cv::Mat plain = decode(metrics::render_png(g, png));
+  EXPECT_EQ(pixels_of(plain, first), 0u);
+  png.marks = {{{500010.5, 8700020.5}, "frontier"}, {{500011.0, 8700020.5}, "frontier"}};
+  const cv::Mat one = decode(metrics::render_png(g, png));
+  const std::size_t one_kind = pixels_of(one, first);
+  EXPECT_GT(one_kind, 0u);
+  EXPECT_EQ(pixels_of(one, second), 0u);
+  png.marks.push_back({{500011.5, 8700020.7}, "goal"});
+  const cv::Mat two = decode(metrics::render_png(g, png));
+  EXPECT_EQ(pixels_of(two, first), one_kind);  // the frontier marks are unchanged
+  EXPECT_GT(pixels_of(two, second), 0u);
+}
+
+TEST(GridPng, FrameWidensForPathsOutsideTheGridAndRangeFixesTheScale) {
+  const auto m = georeferenced_floor();
+  const metrics::Grid g = metrics::rugosity_grid(m, {});
+  metrics::PngOptions png;
+  png.layer = "top_z_m";
+  const cv::Mat plain = decode(metrics::render_png(g, png));
+  // A turn 0.5 m east of the 2 m wide grid: the picture grows to hold it.
+  png.paths = {{{500010.2, 8700020.2}, {500012.5, 8700020.2}, {500012.5, 8700020.8}, {500010.2, 8700020.8}}};
+  png.path_names = {"zamboni.csv"};
+  const cv::Mat widened = decode(metrics::render_png(g, png));
+  // 2 m of grid drawn 600 px wide (0.1 m cells of 30 px): the 0.5 m turn
+  // adds 150 px and a little padding (and the legend may widen by its name).
+  EXPECT_GE(widened.cols - plain.cols, 150);
+  EXPECT_LE(widened.cols - plain.cols, 250);
+  const cv::Vec3b path_colour(40, 40, 230);
+  EXPECT_GT(pixels_of(widened, path_colour), 0u);
+  // A path far away is clipped, not drawn over a kilometre-wide picture.
+  png.paths = {{{500010.2, 8700020.2}, {510000.0, 8700020.2}}};
+  const cv::Mat clipped = decode(metrics::render_png(g, png));
+  EXPECT_LE(clipped.cols, 3 * plain.cols);
+
+  metrics::PngOptions fixed;
+  fixed.layer = "top_z_m";
+  const std::string auto_scale = metrics::render_png(g, fixed);
+  fixed.min = -45.0;
+  fixed.max = -35.0;
+  EXPECT_NE(metrics::render_png(g, fixed), auto_scale);
+  fixed.min = -39.97;  // the layer's own range (-39.95 .. -39.75) with a margin: still a different picture
+  EXPECT_NE(metrics::render_png(g, fixed), auto_scale);
+}
+
+TEST(GridPng, MarksTableNeedsXYAndKind) {
+  const auto t = io::CsvTable::parse("x_m,y_m,kind,score\n1,2,frontier,0.5\n3,4,chosen_goal,\n", "m.csv");
+  const auto marks = metrics::read_marks(t);
+  ASSERT_EQ(marks.size(), 2u);
+  EXPECT_EQ(marks[1].kind, "chosen_goal");
+  EXPECT_DOUBLE_EQ(marks[1].position.y(), 4.0);
+  EXPECT_THROW(metrics::read_marks(io::CsvTable::parse("x_m,y_m\n1,2\n", "m.csv")), Error);
+  EXPECT_THROW(metrics::read_marks(io::CsvTable::parse("x_m,y_m,kind\n1,2,\n", "m.csv")), Error);
+  EXPECT_THROW(metrics::read_marks(io::CsvTable::parse("x_m,y_m,kind\n1,nan,goal\n", "m.csv")), Error);
+}

@@ -53,4 +53,7 @@ void refuse_output_over_input(const std::string& output, const std::string& inpu
 // Lower-cased extension of a path, without the dot ("" when none).
 std::string extension(const std::string& path);
 
+// A file's name for titles and legends: its last component ("-": "stdin").
+std::string display_name(const std::string& path);
+
 }  // namespace auvsurvey::io

@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include "auvsurvey/io/csv.hpp"
+
 namespace auvsurvey::metrics {
 
 // Cells of edge `cell` covering [x_min, x_min + nx cell) x [y_min, y_min + ny cell),
@@ -39,6 +41,9 @@ struct Layer {
   std::vector<double> values;  // one a cell; NaN: no value
   // When set, values are indices into these names (written as names in CSV).
   std::vector<std::string> categories;
+  // Shown on a PNG's colour bar, e.g. "probability"; empty: from the name's
+  // unit suffix (_m: m, _nats: nats, _rad: rad), else none.
+  std::string unit;
 };
 
 struct Grid {
@@ -59,16 +64,39 @@ GridFormat grid_format_for(const std::string& path);
 // Long format: x_m, y_m, then one column a layer, one row a cell.
 void write_grid_csv(std::ostream& out, const Grid& grid);
 
+// A point drawn over a PNG; one marker shape and colour a distinct kind.
+struct Mark {
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // world XY, metres
+  std::string kind;
+};
+
 struct PngOptions {
   std::string layer;                       // empty: the first layer
   std::optional<double> min, max;          // colour scale; default the layer's range
   int min_width_px = 600;                  // small grids are enlarged, cells kept square
+  // The title reads "<layer> of <map_name>", then a line with the cell size,
+  // `settings` (e.g. "window 1 m") and the CRS.
+  std::string map_name;
+  std::string settings;
   // Polylines drawn over the map (world XY, metres), e.g. survey paths; each
-  // in its own colour, in order, with its start marked.
+  // in its own colour, in order, with its start marked, and named in the
+  // legend by path_names[k] (when given). The frame widens, up to one grid
+  // width a side, so that paths and marks leaving the grid stay in the
+  // picture; beyond that they are clipped.
   std::vector<std::vector<Eigen::Vector2d>> paths;
+  std::vector<std::string> path_names;
+  std::vector<Mark> marks;                 // kinds in the legend in order of first appearance
 };
-// A colour-mapped quick look, north up, with a colour bar and a scale bar.
+// A colour-mapped quick look, north up: a title, axis ticks in world
+// coordinates, a colour bar with its unit, a legend of paths and marks, a
+// scale bar.
 std::string render_png(const Grid& grid, const PngOptions& options);
+
+// Reads a table with columns x_m, y_m and kind (any others are ignored), as
+// plan-path --explain writes. Throws Error (file:line) on a bad number or an
+// empty kind.
+std::vector<Mark> read_marks(const io::CsvTable& table);
+std::vector<Mark> read_marks_file(const std::string& path);
 
 // Writes the format the name asks for, atomically ("-": CSV on stdout).
 void write_grid(const std::string& path, const Grid& grid, const PngOptions& png = {});
