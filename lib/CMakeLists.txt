@@ -9,11 +9,20 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
 
 set(AUVSURVEY_STAGES "" CACHE INTERNAL "")
 
-# auvsurvey_add_stage(<stage> [PUBLIC <targets>...] [PRIVATE <targets>...])
-# builds lib/src/<stage>/*.cpp into auvsurvey_<stage>.
+# auvsurvey_add_stage(<stage> [SOURCES <files>...] [EXCLUDE <files>...]
+#                     [PUBLIC <targets>...] [PRIVATE <targets>...])
+# builds lib/src/<stage>/*.cpp (or the SOURCES given, less EXCLUDE) into
+# auvsurvey_<stage>.
 function(auvsurvey_add_stage stage)
-  cmake_parse_arguments(ARG "" "" "PUBLIC;PRIVATE" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  cmake_parse_arguments(ARG "" "" "SOURCES;EXCLUDE;PUBLIC;PRIVATE" ${ARGN})
+  if(ARG_SOURCES)
+    list(TRANSFORM ARG_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ OUTPUT_VARIABLE sources)
+  else()
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  endif()
+  foreach(file ${ARG_EXCLUDE})
+    list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/${file})
+  endforeach()
   file(GLOB headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/lib/include/auvsurvey/${stage}/*.hpp)
   set(target auvsurvey_${stage})
   add_library(${target} SHARED ${sources} ${headers})

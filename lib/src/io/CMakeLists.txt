@@ -1,3 +1,11 @@
+# GDAL brings about a hundred shared libraries, loaded at every start-up by
+# whatever links it, so raster I/O is a library of its own: tools that never
+# read or write a raster (oct-insert, plan-path, ...) start without GDAL.
 auvsurvey_add_stage(io
+  EXCLUDE raster.cpp raster_warp.cpp
   PUBLIC auvsurvey_core Eigen3::Eigen
-  PRIVATE GDAL::GDAL ${LZF_LIBRARY})
+  PRIVATE ${LZF_LIBRARY})
+auvsurvey_add_stage(raster
+  SOURCES raster.cpp raster_warp.cpp
+  PUBLIC auvsurvey_io
+  PRIVATE GDAL::GDAL)

@@ -1,3 +1,3 @@
 auvsurvey_add_stage(metrics
   PUBLIC auvsurvey_map auvsurvey_io
-  PRIVATE auvsurvey_opencv)
+  PRIVATE auvsurvey_raster auvsurvey_opencv)

@@ -1,3 +1,3 @@
 auvsurvey_add_stage(terrain
-  PUBLIC auvsurvey_io
+  PUBLIC auvsurvey_raster
   PRIVATE auvsurvey_opencv)
