@@ -8,6 +8,7 @@
 #include <new>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/version.hpp"
 
 namespace auvsurvey::cli {
@@ -45,6 +46,9 @@ Tool::Tool(std::string name, std::string description) : name_(std::move(name)), 
   app_.set_version_flag("--version", std::string(name_) + " (auvsurvey) " + kVersion, "Print the version and exit");
   app_.add_flag("-q,--quiet", quiet_, "No progress bar and no notes on stderr (errors are still printed)");
   app_.get_formatter()->column_width(32);
+  // Warnings are printed even with -q: they say an output may not be what the
+  // user expects (e.g. a map that lost its georeferencing).
+  set_warning_handler([tool = name_](const std::string& message) { std::cerr << tool << ": warning: " << message << '\n'; });
 }
 
 ProgressFn Tool::progress() const {

@@ -14,12 +14,18 @@
 // tools (octovis, compare_octrees, bt2vrml) skip:
 //   # auvsurvey frame_origin <x> <y> <z>
 //   # auvsurvey crs <one line>
+// Stock tools that write maps (convert_octree) drop them, so the frame is also
+// kept in a sidecar beside the map, <stem>.frame, as GDAL keeps what a format
+// cannot hold in .aux.xml. A map without the comments takes its frame from the
+// sidecar; with neither, reading warns that the map is in local metres.
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
@@ -36,7 +42,7 @@ struct MapHeader {
   std::string id;
   std::uint64_t size = 0;
   double resolution = 0.0;
-  bool has_size = false, has_res = false;
+  bool has_size = false, has_res = false, has_frame = false;
   MapFrame frame;
   std::size_t data_offset = 0;
 };
@@ -71,6 +77,7 @@ MapHeader parse_header(const std::string& bytes, const std::string& name) {
       std::string tag, field;
       in >> tag >> field;
       if (tag != "auvsurvey") continue;
+      if (field == "frame_origin") h.has_frame = true;
       if (field == "frame_origin") {
         std::string v[3];
         in >> v[0] >> v[1] >> v[2];
@@ -198,7 +205,84 @@ std::string header_text(MapFormat format, const MapFrame& frame, std::size_t siz
   return s.str();
 }
 
+bool default_frame(const MapFrame& frame) { return frame.origin.isZero(0.0) && frame.crs.empty(); }
+
+std::string one_line(std::string text) {
+  for (char& c : text)
+    if (c == '\n' || c == '\r') c = ' ';
+  return text;
+}
+
+// The sidecar's lines: "frame_origin x y z", "crs text", "res metres"; '#' comments.
+MapFrame read_sidecar(const std::string& path, double resolution) {
+  std::istringstream in(io::read_file(path, 1 << 20));
+  MapFrame frame;
+  bool has_origin = false;
+  long line_no = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream fields(line);
+    fields.imbue(std::locale::classic());
+    std::string key;
+    fields >> key;
+    if (key.empty() || key[0] == '#') continue;
+    if (key == "frame_origin") {
+      std::string v[3], extra;
+      fields >> v[0] >> v[1] >> v[2] >> extra;
+      for (int i = 0; i < 3; ++i) {
+        auto d = io::parse_double(v[i]);
+        if (!d || !std::isfinite(*d) || !extra.empty())
+          throw Error(path, line_no, "frame_origin needs three finite numbers");
+        frame.origin[i] = *d;
+      }
+      has_origin = true;
+    } else if (key == "crs") {
+      std::string rest;
+      std::getline(fields, rest);
+      const std::size_t b = rest.find_first_not_of(' ');
+      frame.crs = b == std::string::npos ? std::string() : rest.substr(b);
+    } else if (key == "res") {
+      std::string value;
+      fields >> value;
+      auto r = io::parse_double(value);
+      if (!r || !std::isfinite(*r) || *r <= 0.0) throw Error(path, line_no, "res needs a positive number of metres");
+      // The sidecar of another map of the same name (a different resolution) must not be applied.
+      if (std::abs(*r - resolution) > 1e-9 * resolution)
+        throw Error(path, line_no,
+                    "sidecar is for a map of resolution " + value + " m, not " + io::format_double(resolution) + " m");
+    } else {
+      throw Error(path, line_no, "unknown keyword '" + key + "' in a map frame sidecar");
+    }
+  }
+  if (!has_origin) throw Error(path, "map frame sidecar has no frame_origin line");
+  return frame;
+}
+
+void write_sidecar(const std::string& map_path, const MapFrame& frame, double resolution) {
+  const std::string path = frame_sidecar_path(map_path);
+  std::error_code ec;
+  if (default_frame(frame)) {
+    // A stale sidecar would georeference a stock copy of this map wrongly.
+    std::filesystem::remove(path, ec);
+    return;
+  }
+  std::ostringstream s;
+  s << "# auvsurvey map frame of " << io::display_name(map_path)
+    << ": world = local + frame_origin, for copies written by tools that drop\n"
+    << "# the map's header comments (see auvsurvey-formats(5), \"Map frame\")\n";
+  s << "frame_origin " << io::format_double(frame.origin.x()) << ' ' << io::format_double(frame.origin.y()) << ' '
+    << io::format_double(frame.origin.z()) << "\n";
+  if (!frame.crs.empty()) s << "crs " << one_line(frame.crs) << "\n";
+  s << "res " << io::format_double(resolution) << "\n";
+  io::write_file_atomically(path, s.str());
+}
+
 }  // namespace
+
+std::string frame_sidecar_path(const std::string& map_path) {
+  return std::filesystem::path(map_path).replace_extension(".frame").string();
+}
 
 OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   MapHeader h = parse_header(bytes, name);
@@ -221,7 +305,20 @@ OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   return map;
 }
 
-OccupancyMap OccupancyMap::read(const std::string& path) { return read_map_bytes(io::read_file(path), path); }
+OccupancyMap OccupancyMap::read(const std::string& path) {
+  const std::string bytes = io::read_file(path);
+  OccupancyMap map = read_map_bytes(bytes, path);
+  if (parse_header(bytes, path).has_frame) return map;
+  const std::string sidecar = path == "-" ? std::string() : frame_sidecar_path(path);
+  std::error_code ec;
+  if (!sidecar.empty() && std::filesystem::exists(sidecar, ec)) {
+    map.frame_ = read_sidecar(sidecar, map.resolution());
+  } else {
+    warn(path + ": no auvsurvey frame (no header comment" + (sidecar.empty() ? "" : ", no " + sidecar) +
+         "): coordinates are local metres with no CRS; a stock tool may have dropped the georeferencing");
+  }
+  return map;
+}
 
 MapFormat map_format_for(const std::string& path, MapFormat fallback) {
   if (path == "-") return fallback;
@@ -249,6 +346,9 @@ void OccupancyMap::write(const std::string& path, std::optional<MapFormat> forma
   // Written even when empty: a map without it is one a stock tool rewrote.
   coverage_.write(out.stream());
   out.commit();
+  // Only beside regular files: not for stdout, /dev/null or a pipe.
+  std::error_code ec;
+  if (path != "-" && std::filesystem::is_regular_file(path, ec)) write_sidecar(path, frame_, resolution());
 }
 
 }  // namespace auvsurvey::map

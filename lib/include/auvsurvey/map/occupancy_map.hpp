@@ -7,8 +7,9 @@
 // (+-1.6 km at 0.05 m), so georeferenced data (UTM eastings of hundreds of km)
 // lives in the octree in a local frame: world = local + frame.origin. Every
 // method here takes and returns world coordinates; the offset is stored in the
-// map file (as a header comment stock OctoMap tools skip) and applied to every
-// output, so users get grids, paths and meshes back in their own coordinates.
+// map file (as a header comment stock OctoMap tools skip, and in a sidecar,
+// see frame_sidecar_path) and applied to every output, so users get grids,
+// paths and meshes back in their own coordinates.
 
 #include <octomap/OcTree.h>
 
@@ -155,6 +156,13 @@ class OccupancyMap {
                           double max_range);
   friend OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
 };
+
+// The frame's sidecar beside a map file: the name with its extension
+// replaced by .frame (utm.ot and utm.bt share utm.frame, so the frame survives
+// `convert_octree utm.ot utm.bt`). read() uses it when the map has no frame
+// header comment, and warns when there is neither; write() writes it (or
+// removes a stale one when the frame is the default: origin 0, no CRS).
+std::string frame_sidecar_path(const std::string& map_path);
 
 // Parses map bytes (the content of a .bt or .ot file); `name` is used in messages.
 OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
