@@ -55,6 +55,11 @@ int main(int argc, char** argv) {
   app.add_flag("--recentre", import.recentre,
                "Move an import so its extent is centred on x = y = 0 and its median height is z = 0");
   app.add_flag("--depth-positive-down", import.depth_positive_down, "The input holds depths (positive down): negate them");
+  app.add_option("--to-crs", import.target_crs,
+                 "Reproject an imported DEM to this CRS with GDAL (e.g. EPSG:32758; default for a DEM in degrees: "
+                 "the UTM zone of its centre)");
+  app.add_flag("--no-reproject", import.refuse_geographic,
+               "Refuse a DEM in a geographic CRS (degrees) instead of reprojecting it to its UTM zone");
   app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")->capture_default_str();
   app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
 
@@ -66,8 +71,9 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     terrain::Terrain t;
     if (input.empty()) {
-      if (!crop.empty() || import.recentre || import.depth_positive_down)
-        throw UsageError("--crop, --recentre and --depth-positive-down apply to an imported input");
+      if (!crop.empty() || import.recentre || import.depth_positive_down || !import.target_crs.empty() ||
+          import.refuse_geographic)
+        throw UsageError("--crop, --recentre, --depth-positive-down, --to-crs and --no-reproject apply to an imported input");
       synthetic.kind = terrain::parse_seafloor_kind(kind);
       if (!size.empty()) {
         synthetic.width_m = size[0];
@@ -96,6 +102,10 @@ int main(int argc, char** argv) {
       if (!crop.empty()) import.crop = std::array<double, 4>{crop[0], crop[1], crop[2], crop[3]};
       terrain::ImportReport report;
       t = terrain::import_terrain(input, import, &report, tool.progress());
+      if (!report.reprojected_to.empty())
+        tool.note(std::string(report.reprojected_from_geographic ? "the DEM is in degrees (a geographic CRS): " : "") +
+                  "reprojected to " + report.reprojected_to + " at " + io::format_double(t.dem.dx) +
+                  " m cells, recorded in the terrain's .tif");
       if (report.negated) tool.note("depths are positive down: negated to heights (z up)");
       if (import.recentre)
         tool.note("recentred: subtracted x " + io::format_double(report.offset.x()) + ", y " +

@@ -207,6 +207,24 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
     report_progress(progress, "rasterising", 1, 1);
   } else {
     io::Raster raster = io::read_raster(path);
+    if (o.crop) raster = crop_dem(raster, *o.crop);  // in the input's coordinates, before any reprojection
+    const bool geographic = io::crs_is_geographic(raster.crs_wkt);
+    if (geographic && o.refuse_geographic && o.target_crs.empty())
+      throw Error(name, "the DEM is in a geographic CRS (degrees, not metres); reproject it to metres, e.g. "
+                        "leave out --no-reproject, or run gdalwarp -t_srs " + io::utm_crs_for(raster) + " first");
+    if (geographic || !o.target_crs.empty()) {
+      if (raster.crs_wkt.empty())
+        throw UsageError(name + ": the DEM has no CRS to reproject from; leave out --to-crs");
+      rep.reprojected_to = o.target_crs.empty() ? io::utm_crs_for(raster) : o.target_crs;
+      rep.reprojected_from_geographic = geographic;
+      try {
+        raster = io::reproject_raster(raster, rep.reprojected_to);
+      } catch (const UsageError&) {
+        throw;
+      } catch (const Error& e) {
+        throw Error(name, e.message());
+      }
+    }
     t.dem.cols = raster.cols;
     t.dem.rows = raster.rows;
     t.dem.x_min = raster.x_min;
@@ -219,7 +237,6 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
     if (o.resolution_m != 0.0) throw UsageError("--resolution applies to synthetic terrain and meshes; a DEM keeps its cells");
     if (o.depth_positive_down)
       for (float& z : t.dem.bands[0]) z = -z;
-    if (o.crop) t.dem = crop_dem(t.dem, *o.crop);
     if (count_valid(t.dem) == 0) throw Error(name, "the DEM has no valid cell (all no data)");
     if (o.mesh_resolution_m == 0.0 || std::abs(o.mesh_resolution_m - t.dem.dx) < 1e-9 * t.dem.dx) {
       t.mesh = mesh_from_dem(t.dem);

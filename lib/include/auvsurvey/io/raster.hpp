@@ -27,4 +27,18 @@ Raster read_raster(const std::string& path);
 // GeoTIFF, atomic (written to a temporary beside the target, then renamed).
 void write_geotiff(const std::string& path, const Raster& raster);
 
+// True when `crs` (WKT, "EPSG:n", ...) is geographic: angles of latitude and
+// longitude, not metres. False for an empty or unreadable CRS.
+bool crs_is_geographic(const std::string& crs);
+// The WGS 84 UTM zone holding a point, as "EPSG:326zz" (north) or
+// "EPSG:327zz" (south); the Norway and Svalbard exceptions are not made.
+std::string utm_crs_for(double lon_deg, double lat_deg);
+// The UTM zone of a geographic raster's centre. Throws Error when its CRS is
+// not geographic.
+std::string utm_crs_for(const Raster& raster);
+// The raster in `crs` through GDAL's warper (bilinear; no data stays no
+// data), on square cells of `cell` in the target's units; 0: the cell GDAL
+// suggests (about the source cell's size). Throws Error when GDAL cannot.
+Raster reproject_raster(const Raster& raster, const std::string& crs, double cell = 0.0);
+
 }  // namespace auvsurvey::io

@@ -21,6 +21,11 @@ struct ImportOptions {
   double mesh_resolution_m = 0.0;     // mesh spacing of an imported DEM; 0: the DEM's own cells
   double texture_resolution_m = 0.0;  // 0: the DEM cell, but no coarser than 0.01 m
   std::uint64_t seed = 1;             // of the generated texture
+  // A DEM in a geographic CRS (degrees) is reprojected with GDAL to the UTM
+  // zone of its centre, or to target_crs when set (which applies to any DEM
+  // with a CRS); refuse_geographic makes a geographic DEM an error instead.
+  std::string target_crs;
+  bool refuse_geographic = false;
 };
 
 struct ImportReport {
@@ -28,6 +33,8 @@ struct ImportReport {
   bool negated = false;
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // subtracted from every coordinate
   std::size_t valid_cells = 0;                       // DEM cells with a height
+  std::string reprojected_to;                        // the CRS a DEM was reprojected to; empty: none
+  bool reprojected_from_geographic = false;
 };
 
 // Reads `path` (a mesh by content or extension, otherwise a raster through
