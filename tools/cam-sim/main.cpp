@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   std::string encoding = "binary";
   app.add_option("terrain", terrain_path, "Terrain: STEM or any of STEM.ply, STEM.tif, STEM.png")->required();
   auto* poses_opt = app.add_option("--poses", poses_path, "Pose table of the left camera (auvsurvey-formats(5))");
-  auto* path_opt = app.add_option("--path", path_path, "Path table (x_m, y_m, yaw_rad): a downward camera at --altitude");
+  auto* path_opt = app.add_option("--path", path_path, "Path table (x_m, y_m, z_m; yaw_rad or along the path): a downward camera at --altitude");
   poses_opt->excludes(path_opt);
   app.add_option("-o,--output", output, "Folder to write; with --fast, a .pcd file (one view, '-' stdout) or a folder");
   app.add_option("--altitude", altitude, "Height above the seafloor under each waypoint, metres")->capture_default_str();

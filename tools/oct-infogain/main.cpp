@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string input, output, poses, layer = "gain_nats";
-  std::vector<double> area;
+  std::vector<double> area, range;
   double step = 1.0, hfov_deg = 60.0, yaw_deg = 0.0;
   metrics::InfoGainOptions options;
   app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-range", options.max_range, "Rays longer than this meet nothing, metres")->capture_default_str();
   app.add_option("-j,--threads", options.threads, "Worker threads (the output does not depend on them)")
       ->capture_default_str();
+  cli::add_vector_option(app, "--range", range, 2, "PNG colour scale MIN,MAX (default: the layer's range)");
   app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
 
   return tool.run(argc, argv, [&] {
@@ -49,8 +50,10 @@ int main(int argc, char** argv) {
                                                     hfov_deg * M_PI / 180.0, options.camera.baseline);
     options.yaw = yaw_deg * M_PI / 180.0;
     options.validate();
-    if (!poses.empty() && (!area.empty() || app.count("--grid-step") || app.count("--layer")))
-      throw UsageError("--area, --grid-step and --layer make a grid; they cannot be used with --poses");
+    if (!poses.empty() && (!area.empty() || app.count("--grid-step") || app.count("--layer") || !range.empty() ||
+                           app.count("--yaw")))
+      throw UsageError("--area, --grid-step, --yaw, --layer and --range make a grid; they cannot be used with --poses");
+    if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     if (poses.empty()) metrics::grid_format_for(output);
     else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
 
@@ -85,6 +88,10 @@ int main(int argc, char** argv) {
     });
     metrics::PngOptions png;
     png.layer = layer;
+    png.map_name = io::display_name(input);
+    png.settings = "views every " + io::format_double(step) + " m at " + io::format_double(options.altitude) +
+                   " m altitude, stride " + std::to_string(options.stride);
+    if (!range.empty()) png.min = range[0], png.max = range[1];
     if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);
     metrics::write_grid(output, grid, png);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " views, " +

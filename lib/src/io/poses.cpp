@@ -55,4 +55,15 @@ void write_pose_fields(CsvWriter& out, const Pose& pose) {
   out << pose.position.x() << pose.position.y() << pose.position.z() << rpy.x() << rpy.y() << rpy.z();
 }
 
+std::vector<double> headings_along(const std::vector<Eigen::Vector3d>& points) {
+  std::vector<double> yaw(points.size(), 0.0);
+  for (std::size_t r = 0; r < points.size(); ++r) {
+    const std::size_t a = (r + 1 < points.size()) ? r : (r > 0 ? r - 1 : r);
+    const std::size_t b = (r + 1 < points.size()) ? r + 1 : r;
+    const Eigen::Vector3d d = points[b] - points[a];
+    yaw[r] = (d.head<2>().norm() > 0.0) ? std::atan2(d.y(), d.x()) : (r > 0 ? yaw[r - 1] : 0.0);
+  }
+  return yaw;
+}
+
 }  // namespace auvsurvey::io

@@ -129,6 +129,14 @@ std::vector<ViewPoint> views_from_table(const map::OccupancyMap& map, const io::
   const std::size_t cz = use_altitude ? 0 : table.column("z_m");
   const std::optional<std::size_t> cyaw = table.find_column("yaw_rad");
   const bool quaternion = !cyaw && table.find_column("qw").has_value();
+  // A path table without yaw_rad heads along the path (auvsurvey-formats(5)).
+  std::vector<double> along;
+  if (!cyaw && !quaternion) {
+    std::vector<Eigen::Vector3d> points;
+    for (std::size_t r = 0; r < table.rows(); ++r)
+      points.emplace_back(table.number(r, cx), table.number(r, cy), use_altitude ? 0.0 : table.number(r, cz));
+    along = io::headings_along(points);
+  }
   std::vector<ViewPoint> views;
   views.reserve(table.rows());
   for (std::size_t r = 0; r < table.rows(); ++r) {
@@ -137,7 +145,7 @@ std::vector<ViewPoint> views_from_table(const map::OccupancyMap& map, const io::
     v.position.y() = table.number(r, cy);
     if (cyaw) v.yaw = table.number(r, *cyaw);
     else if (quaternion) v.yaw = io::roll_pitch_yaw(io::pose_of_row(table, r).orientation).z();
-    else v.yaw = options.yaw;
+    else v.yaw = along[r];
     const std::optional<double> surface = local_surface_z(map, v.position.x(), v.position.y(), options.surface_radius);
     if (use_altitude) {
       if (!surface)
@@ -207,6 +215,7 @@ Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, 
   Layer& gain = grid.add_layer("gain_nats");
   Layer& fraction = grid.add_layer("gain_fraction");
   Layer& camera_z = grid.add_layer("camera_z_m");
+  fraction.unit = "fraction of the maximum";
   for (std::size_t k = 0; k < g.size(); ++k) {
     gain.values[k] = gains[k].gain_nats;
     fraction.values[k] = gains[k].rays ? gains[k].gain_nats / (gains[k].rays * kLn2) : kNaN;

@@ -4,6 +4,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/poses.hpp"
 
 namespace auvsurvey::planning {
 
@@ -41,12 +42,10 @@ Path read_path(const io::CsvTable& table) {
     }
   }
   if (!cyaw) {
-    for (std::size_t r = 0; r < path.size(); ++r) {
-      const std::size_t a = (r + 1 < path.size()) ? r : (r > 0 ? r - 1 : r);
-      const std::size_t b = (r + 1 < path.size()) ? r + 1 : r;
-      const Eigen::Vector3d d = path[b].position - path[a].position;
-      path[r].yaw = (d.head<2>().norm() > 0.0) ? std::atan2(d.y(), d.x()) : (r > 0 ? path[r - 1].yaw : 0.0);
-    }
+    std::vector<Eigen::Vector3d> points(path.size());
+    for (std::size_t r = 0; r < path.size(); ++r) points[r] = path[r].position;
+    const std::vector<double> yaw = io::headings_along(points);
+    for (std::size_t r = 0; r < path.size(); ++r) path[r].yaw = yaw[r];
   }
   return path;
 }

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/planning/path.hpp"
 
 namespace auvsurvey::sim {
 namespace {
@@ -205,15 +206,16 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
 std::vector<Pose> camera_poses_from_path(const terrain::Terrain& terrain, const io::CsvTable& path, double altitude) {
   if (!(altitude > 0.0) || !std::isfinite(altitude) || altitude > 1000.0)
     throw UsageError("--altitude must be positive (at most 1000 m)");
-  if (path.rows() == 0) throw Error(path.name(), "path table has no rows");
-  const std::size_t x = path.column("x_m"), y = path.column("y_m"), yaw = path.column("yaw_rad");
+  // The path-table rules of auvsurvey-formats(5): x_m, y_m, z_m required, a
+  // missing yaw_rad is the direction to the next waypoint.
+  const planning::Path waypoints = planning::read_path(path);
   std::vector<Pose> poses;
-  for (std::size_t r = 0; r < path.rows(); ++r) {
-    const double px = path.number(r, x), py = path.number(r, y);
+  for (std::size_t r = 0; r < waypoints.size(); ++r) {
+    const double px = waypoints[r].position.x(), py = waypoints[r].position.y();
     const double ground = terrain.height_at(px, py);
     if (!std::isfinite(ground))
       throw Error(path.name(), path.line_of(r), "waypoint is off the terrain (no seafloor height under it)");
-    poses.push_back(downward_camera_pose(Eigen::Vector3d(px, py, ground + altitude), path.number(r, yaw)));
+    poses.push_back(downward_camera_pose(Eigen::Vector3d(px, py, ground + altitude), waypoints[r].yaw));
   }
   return poses;
 }

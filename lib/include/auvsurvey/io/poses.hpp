@@ -17,6 +17,13 @@ inline const std::vector<std::string> kPoseColumns = {"x_m", "y_m", "z_m", "roll
 Pose pose_of_row(const CsvTable& table, std::size_t row);
 std::vector<Pose> read_poses(const CsvTable& table);
 
+// Headings by the path-table rule of auvsurvey-formats(5), for tables
+// without yaw_rad: the direction to the next point (the last point takes the
+// direction from the one before); a point with no horizontal move to its
+// neighbour keeps the heading before it (0 at the start), radians
+// counter-clockwise from +x.
+std::vector<double> headings_along(const std::vector<Eigen::Vector3d>& points);
+
 // Roll, pitch, yaw (ZYX) of an orientation.
 Eigen::Vector3d roll_pitch_yaw(const Eigen::Quaterniond& q);
 // Appends the six kPoseColumns values of `pose` to the current row.

@@ -68,7 +68,8 @@ std::vector<ViewGain> view_gains(const map::OccupancyMap& map, const std::vector
                                  const InfoGainOptions& options, const ProgressFn& progress = {});
 
 // The views of a pose or path table (auvsurvey-formats(5)): x_m, y_m, the
-// heading yaw_rad (or from qw, qx, qy, qz; else options.yaw), and z_m, or,
+// heading yaw_rad (or from qw, qx, qy, qz; else along the path, to the next
+// row, as for path tables), and z_m, or,
 // when use_altitude, options.altitude above the local top surface. Roll and
 // pitch are ignored: the camera looks straight down. Throws Error (file:line)
 // for a camera at or under the local top surface.
