@@ -27,8 +27,8 @@ int main(int argc, char** argv) {
                  "Calibration: OpenCV FileStorage YAML/XML (M1 D1 M2 D2 R T and/or R1 R2 P1 P2) or Middlebury calib.txt")
       ->required();
   app.add_option("-o,--output", output, "Cloud to write (.pcd, '-' for stdout); with --pairs, a folder")->required();
-  app.add_option("--calibration-unit", unit, "Unit of the calibration's translations (auto: m for FileStorage, mm for Middlebury)")
-      ->check(CLI::IsMember({"auto", "m", "cm", "mm"}))->capture_default_str();
+  app.add_option("--calibration-unit", unit, "Unit of the calibration's translations: m, cm, mm or in (auto: m for FileStorage, mm for Middlebury)")
+      ->check(CLI::IsMember({"auto", "m", "cm", "mm", "in"}))->capture_default_str();
   app.add_flag("--rectified", rectified, "Images are already rectified: use P1/P2 (or M1/M2) as they are, no remapping");
   cli::add_vector_option(app, "--pose", pose_values, 6, "Left camera pose X,Y,Z,ROLL,PITCH,YAW (m, rad) of a single pair");
   app.add_option("--mode", mode, "SGBM mode")->check(CLI::IsMember({"sgbm", "hh", "sgbm3way", "hh4"}))->capture_default_str();
@@ -47,6 +47,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--lr-check", matcher.lr_check,
                  "Explicit left-right consistency check: tolerance in pixels (negative: off)")->capture_default_str();
+  std::string border = "none";
+  app.add_option("--border", border,
+                 "The left band SGBM cannot search (min-disparity + num-disparities columns): none leaves it "
+                 "unmatched, pad matches it where the scene allows")
+      ->check(CLI::IsMember({"none", "pad"}))->capture_default_str();
   app.add_option("--min-range", cloud_options.min_range, "Drop points nearer than this, metres")->capture_default_str();
   app.add_option("--max-range", cloud_options.max_range, "Drop points farther than this, metres (0: no limit)")
       ->capture_default_str();
@@ -65,6 +70,13 @@ int main(int argc, char** argv) {
   app.add_option("--metrics-out", metrics_out, "Where to write the scores (CSV; '-' stdout; default stderr as text)");
   app.add_option("--bad-threshold", bad_threshold, "Disparity error counted as bad, pixels")->capture_default_str();
 
+  // SGBM never matches the left band; say so, since it looks like missing data.
+  auto note_band = [&](int columns, int width) {
+    if (columns <= 0 || width <= 0) return;
+    tool.note("the left " + std::to_string(columns) + " of " + std::to_string(width) + " columns (" +
+              std::to_string(100 * columns / width) + " %) cannot be matched (min-disparity + num-disparities); " +
+              "narrow --num-disparities to the depth range or use --border pad");
+  };
   return tool.run(argc, argv, [&] {
     if (pairs.empty() ? images.size() != 2 : !images.empty()) throw UsageError("give either two images or --pairs");
     if (!pairs.empty() && (!disparity_out.empty() || !disparity_view.empty() || !depth_out.empty() || !ground_truth.empty() || !pose_values.empty()))
@@ -72,7 +84,8 @@ int main(int argc, char** argv) {
     if (!metrics_out.empty() && ground_truth.empty()) throw UsageError("--metrics-out needs --ground-truth");
     matcher.mode = sensors::parse_sgbm_mode(mode);
     cloud_options.color = !no_color;
-    const double unit_to_metres = unit == "m" ? 1.0 : unit == "cm" ? 0.01 : unit == "mm" ? 0.001 : 0.0;
+    matcher.border = sensors::parse_stereo_border(border);
+    const double unit_to_metres = sensors::length_unit_to_metres(unit);
     sensors::StereoCalibration calibration = sensors::read_stereo_calibration(calibration_path, unit_to_metres);
     if (!app.count("--num-disparities") && calibration.ndisp > 0)
       matcher.num_disparities = std::min(1024, (calibration.ndisp + 15) / 16 * 16);
@@ -123,6 +136,7 @@ int main(int argc, char** argv) {
       if (!disparity_view.empty())
         sensors::write_false_color(disparity_view, result.disparity);
       io::write_pcd_file(output, result.cloud, pcd_encoding);
+      note_band(result.unmatched_left_columns, result.width);
       tool.note(std::to_string(result.matched_pixels) + " of " + std::to_string(left.size()) + " pixels matched; " +
                 std::to_string(result.cloud.points.size()) + " points written");
       return;
@@ -130,6 +144,7 @@ int main(int argc, char** argv) {
 
     const sensors::PairsReport report = sensors::match_pair_table(pairs, calibration, matcher, cloud_options, output,
                                                                   pcd_encoding, calib_name, tool.progress());
+    note_band(report.unmatched_left_columns, report.width);
     tool.note(std::to_string(report.clouds) + " clouds, " + std::to_string(report.points) + " points written to " +
               output);
   });

@@ -66,8 +66,16 @@ cv::Mat match(const cv::Mat& left, const cv::Mat& right, const MatcherOptions& o
                                      o.p2 > 0 ? o.p2 : 32 * area, o.disp12_max_diff, o.pre_filter_cap, o.uniqueness,
                                      o.speckle_window, o.speckle_range, cv_mode(o.mode));
   cv::Mat disparity;
-  sgbm->compute(left, right, disparity);
-  return disparity;  // CV_16S, 16 x pixels; below min_disparity: no match
+  const int pad = o.border == StereoBorder::pad ? std::max(0, o.min_disparity + o.num_disparities) : 0;
+  if (pad == 0) {
+    sgbm->compute(left, right, disparity);
+    return disparity;  // CV_16S, 16 x pixels; below min_disparity: no match
+  }
+  cv::Mat left_padded, right_padded;
+  cv::copyMakeBorder(left, left_padded, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+  cv::copyMakeBorder(right, right_padded, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+  sgbm->compute(left_padded, right_padded, disparity);
+  return disparity(cv::Rect(pad, 0, left.cols, left.rows)).clone();
 }
 
 double median_of(std::vector<double>& v) {
@@ -87,6 +95,17 @@ SgbmMode parse_sgbm_mode(const std::string& text) {
   if (text == "sgbm3way") return SgbmMode::sgbm3way;
   if (text == "hh4") return SgbmMode::hh4;
   throw UsageError("unknown SGBM mode '" + text + "' (sgbm, hh, sgbm3way or hh4)");
+}
+
+StereoBorder parse_stereo_border(const std::string& text) {
+  if (text == "none") return StereoBorder::none;
+  if (text == "pad") return StereoBorder::pad;
+  throw UsageError("unknown border policy '" + text + "' (none or pad)");
+}
+
+int unmatched_left_columns(const MatcherOptions& options, int width) {
+  if (options.border == StereoBorder::pad) return 0;
+  return std::clamp(options.min_disparity + options.num_disparities, 0, std::max(0, width));
 }
 
 void MatcherOptions::validate() const {
@@ -199,6 +218,8 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   rectify_pair(left, right, calib, rl, rr);
   StereoResult result;
   result.disparity = compute_disparity(rl, rr, matcher);
+  result.width = rl.width;
+  result.unmatched_left_columns = unmatched_left_columns(matcher, rl.width);
 
   cv::Mat disparity(rl.height, rl.width, CV_32F, result.disparity.values.data());
   cv::Mat Q = cv::Mat::zeros(4, 4, CV_64F);
@@ -381,6 +402,10 @@ PairsReport match_pair_table(const std::string& pairs_path, const StereoCalibrat
     io::write_pcd_file(target, result.cloud, encoding);
     ++report.clouds;
     report.points += result.cloud.points.size();
+    if (result.unmatched_left_columns * std::max(1, report.width) >= report.unmatched_left_columns * result.width) {
+      report.unmatched_left_columns = result.unmatched_left_columns;
+      report.width = result.width;
+    }
   }
   report_progress(progress, "matching pairs", rows.size(), rows.size());
   return report;

@@ -290,6 +290,15 @@ StereoCalibration parse_stereo_calibration(const std::string& text, const std::s
   throw Error(name, "not a stereo calibration (OpenCV FileStorage YAML/XML or Middlebury calib.txt)");
 }
 
+double length_unit_to_metres(const std::string& unit) {
+  if (unit == "auto") return 0.0;
+  if (unit == "m") return 1.0;
+  if (unit == "cm") return 0.01;
+  if (unit == "mm") return 0.001;
+  if (unit == "in") return 0.0254;
+  throw UsageError("unknown length unit '" + unit + "' (m, cm, mm, in or auto)");
+}
+
 StereoCalibration read_stereo_calibration(const std::string& path, double unit_to_metres) {
   return parse_stereo_calibration(io::read_file(path, kMaxCalibrationBytes + 1), display_name(path), unit_to_metres);
 }

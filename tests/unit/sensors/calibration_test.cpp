@@ -189,3 +189,13 @@ TEST(Chessboard, BadListsAreErrors) {
   ChessboardOptions bad;
   EXPECT_THROW(bad.validate(), UsageError);  // no square size
 }
+
+TEST(Calibration, TranslationsInInches) {
+  EXPECT_DOUBLE_EQ(length_unit_to_metres("in"), 0.0254);
+  EXPECT_DOUBLE_EQ(length_unit_to_metres("mm"), 0.001);
+  EXPECT_DOUBLE_EQ(length_unit_to_metres("auto"), 0.0);
+  EXPECT_THROW(length_unit_to_metres("ft"), UsageError);
+  // Middlebury's baseline of 193.001 read as inches instead of millimetres.
+  const StereoCalibration c = parse_stereo_calibration(kMiddlebury, "calib.txt", length_unit_to_metres("in"));
+  EXPECT_NEAR(rectified_geometry(c, "calib.txt").baseline, 193.001 * 0.0254, 1e-9);
+}

@@ -203,3 +203,35 @@ TEST(Stereo, MiddleburyMotorcycleAgainstGroundTruth) {
   EXPECT_LT(e.bad_share, 0.1);
   EXPECT_LT(e.median_rel_depth_error, 0.01);
 }
+
+TEST(Stereo, LeftBandIsReportedAndPaddingMatchesItWhereTheSceneAllows) {
+  Image8 left, right;
+  shifted_pair(10.0, left, right);
+  MatcherOptions none = small_matcher();
+  const int band = unmatched_left_columns(none, left.width);
+  EXPECT_EQ(band, 32);
+  const FloatImage plain = compute_disparity(left, right, none);
+  // Nothing in the reported band is matched, and matches start right after it.
+  std::size_t in_band = 0, just_after = 0;
+  for (int y = 0; y < plain.height; ++y) {
+    for (int x = 0; x < band; ++x) in_band += std::isfinite(plain.at(x, y));
+    for (int x = band; x < band + 8; ++x) just_after += std::isfinite(plain.at(x, y));
+  }
+  EXPECT_EQ(in_band, 0u);
+  EXPECT_GT(just_after, static_cast<std::size_t>(plain.height) * 4);
+
+  MatcherOptions pad = none;
+  pad.border = StereoBorder::pad;
+  EXPECT_EQ(unmatched_left_columns(pad, left.width), 0);
+  const FloatImage padded = compute_disparity(left, right, pad);
+  // Columns 12 .. 31 see their match in the right image (disparity 10 <= column).
+  std::vector<double> band_values;
+  std::size_t band_pixels = 0;
+  for (int y = 8; y < padded.height - 8; ++y)
+    for (int x = 12; x < band; ++x, ++band_pixels)
+      if (std::isfinite(padded.at(x, y))) band_values.push_back(padded.at(x, y));
+  EXPECT_GT(band_values.size(), band_pixels * 8 / 10);
+  EXPECT_NEAR(median(band_values), 10.0, 0.25);
+  EXPECT_EQ(parse_stereo_border("pad"), StereoBorder::pad);
+  EXPECT_THROW(parse_stereo_border("wrap"), UsageError);
+}

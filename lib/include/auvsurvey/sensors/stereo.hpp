@@ -19,6 +19,16 @@ namespace auvsurvey::sensors {
 enum class SgbmMode { sgbm, hh, sgbm3way, hh4 };
 SgbmMode parse_sgbm_mode(const std::string& text);
 
+// What to do about the left image's first min_disparity + num_disparities
+// columns, whose search would reach past the right image's left edge, so SGBM
+// never matches them (96 of 320 columns of a StereoPi pair at the defaults).
+//   none: leave them without disparity (StereoResult says how many);
+//   pad:  pad both images on the left by that width (edge pixels repeated),
+//         so a pixel there is matched wherever its disparity is at most its
+//         column, as the scene allows; nearer points stay unmatched.
+enum class StereoBorder { none, pad };
+StereoBorder parse_stereo_border(const std::string& text);
+
 // Defaults suit 1024 x 768 underwater imagery at about 3 m with a 0.12 m
 // baseline (disparity about 35 px at 3 m, 96 px reach down to about 1.1 m).
 struct MatcherOptions {
@@ -37,8 +47,14 @@ struct MatcherOptions {
   // and a left disparity is kept only where the right one agrees within this
   // many pixels. Negative: off.
   double lr_check = -1.0;
+  StereoBorder border = StereoBorder::none;
   void validate() const;  // throws UsageError
 };
+
+// Columns at the left of an image `width` pixels wide that the matcher
+// cannot match at all: min_disparity + num_disparities with border none
+// (at most the width), 0 with pad.
+int unmatched_left_columns(const MatcherOptions& options, int width);
 
 // Disparity of the left image of a rectified pair (equal sizes), in pixels,
 // NaN where no match survived.
@@ -61,6 +77,8 @@ struct StereoResult {
   FloatImage depth;       // rectified left image, metres along +z, NaN = none
   std::size_t matched_pixels = 0;
   std::size_t points_before_voxel = 0;
+  int unmatched_left_columns = 0;  // see unmatched_left_columns()
+  int width = 0;                   // of the rectified images
 };
 
 // The whole pair: rectify when needed, match, reproject (OpenCV
@@ -91,6 +109,7 @@ std::vector<StereoPairRow> read_stereo_pairs(const std::string& path);
 // Error naming the table's line.
 struct PairsReport {
   std::size_t clouds = 0, points = 0;
+  int unmatched_left_columns = 0, width = 0;  // of the pair with the widest unmatched band
 };
 PairsReport match_pair_table(const std::string& pairs_path, const StereoCalibration& calibration,
                              const MatcherOptions& matcher, const CloudOptions& cloud, const std::string& folder,

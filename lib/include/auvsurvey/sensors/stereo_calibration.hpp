@@ -51,6 +51,9 @@ struct RectifiedGeometry {
 // as metres, a Middlebury baseline as millimetres. `unit_to_metres` > 0
 // overrides that (for example 0.001 for a FileStorage calibrated in mm).
 StereoCalibration read_stereo_calibration(const std::string& path, double unit_to_metres = 0.0);
+// The `unit_to_metres` for a unit name: m, cm, mm, in (inches, 0.0254 m);
+// auto gives 0 (the file's own convention). Throws UsageError otherwise.
+double length_unit_to_metres(const std::string& unit);
 StereoCalibration parse_stereo_calibration(const std::string& text, const std::string& name,
                                            double unit_to_metres = 0.0);
 
