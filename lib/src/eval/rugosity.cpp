@@ -14,6 +14,11 @@ namespace {
 using detail::clip;
 using detail::Polygon;
 
+// Ratios of areas that are at least 1 by construction (|n . S| <= |S| <= sum
+// of areas), computed with rounding: within 1e-12 below 1 is 1; anything
+// further below is a fault and stays visible.
+double at_least_one(double ratio) { return ratio < 1.0 && ratio > 1.0 - 1e-12 ? 1.0 : ratio; }
+
 // Moments weighted by the horizontal (XY-projected) area, dA_xy = |n_z| dA:
 // the least-squares fit of height over the window's horizontal extent. A wall
 // has no horizontal extent and does not tilt the fit; the surface above and
@@ -118,9 +123,9 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
         w.plane_normal = Eigen::Vector3d(-a, -b, 1.0).normalized();
         // |n . sum of vector areas| <= sum of areas: never below 1.
         w.plane_area = std::abs(acc.vector_area.dot(w.plane_normal));
-        if (w.plane_area > 0.0) w.rugosity = acc.area / w.plane_area;
+        if (w.plane_area > 0.0) w.rugosity = at_least_one(acc.area / w.plane_area);
       }
-      if (acc.area > 0.0 && w.xy_area > 0.0) w.xy_rugosity = acc.area / w.xy_area;
+      if (acc.area > 0.0 && w.xy_area > 0.0) w.xy_rugosity = at_least_one(acc.area / w.xy_area);
       windows.push_back(w);
     }
   return windows;

@@ -67,6 +67,11 @@ struct SummedArea {
   }
 };
 
+// A ratio of areas that is at least 1 by construction, computed with
+// rounding (window sums from summed-area tables cancel): values within 1e-12
+// below 1 are 1. Anything further below is a fault and stays visible.
+double at_least_one(double ratio) { return ratio < 1.0 && ratio > 1.0 - 1e-12 ? 1.0 : ratio; }
+
 // Forward differences of the top heights, as the paper has them; the backward
 // one where the forward neighbour has no surface (map edge, unknown or free
 // column). r is NaN, and dzu, dzv with it, where a column has neither.
@@ -90,9 +95,10 @@ ColumnSlopes column_slopes(const std::vector<double>& heights, std::size_t nx, s
       double dzv = top(li, lj + 1) - z;
       if (std::isnan(dzv)) dzv = z - top(li, lj - 1);
       if (std::isnan(dzu) || std::isnan(dzv)) continue;
-      const Eigen::Vector3d a(res, 0.0, dzu), b(0.0, res, dzv);
+      // |(res, 0, dzu) x (0, res, dzv)| / res^2, in a form that is exactly 1 on flat ground.
+      const double gu = dzu / res, gv = dzv / res;
       const std::size_t k = j * nx + i;
-      s.r[k] = a.cross(b).norm() / (res * res);
+      s.r[k] = std::sqrt(1.0 + gu * gu + gv * gv);
       s.dzu[k] = dzu;
       s.dzv[k] = dzv;
     }
@@ -343,7 +349,7 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
       double s = 0.0, n = 0.0;
       rugosity.window(wi, wj, s, n);
       rugosity_n.values[k] = n;
-      rugosity_mean.values[k] = n > 0.0 ? s / n : kNaN;
+      rugosity_mean.values[k] = n > 0.0 ? at_least_one(s / n) : kNaN;
       // The window's surface over its projection on the least-squares plane
       // (see the header): sum |s| over |n . sum s|, s = (-res dzu, -res dzv, res^2).
       double a = 0.0, b = 0.0, su = 0.0, sv = 0.0, unused = 0.0;
@@ -352,7 +358,7 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
         slope_u.window(wi, wj, su, unused);
         slope_v.window(wi, wj, sv, unused);
         const double projected = std::abs(res * n + a * su + b * sv) / std::sqrt(1.0 + a * a + b * b);
-        if (projected > 0.0) rugosity_plane.values[k] = res * s / projected;
+        if (projected > 0.0) rugosity_plane.values[k] = at_least_one(res * s / projected);
       }
     }
   }

@@ -197,8 +197,8 @@ TEST(Rugosity, NeverBelowOneOnRandomMeshes) {
     for (double size : {0.4, 1.0, 2.0})
       for (const auto& w : window_rugosity(mesh, Area{{0, 0}, {4, 4}}, size)) {
         ASSERT_TRUE(std::isfinite(w.rugosity));
-        EXPECT_GE(w.rugosity, 1.0 - 1e-12) << "amplitude " << amplitude << " size " << size;
-        EXPECT_GE(w.xy_rugosity, 1.0 - 1e-12);
+        EXPECT_GE(w.rugosity, 1.0) << "amplitude " << amplitude << " size " << size;
+        EXPECT_GE(w.xy_rugosity, 1.0);
       }
   }
   EXPECT_GE(window_rugosity(box_on_plane(5.0), Area{{0.3, 0.3}, {1.3, 1.3}}, 1.0)[0].rugosity, 1.0);

@@ -89,10 +89,10 @@ TEST(PlaneRugosity, NeverBelowOneOnRandomSurfaces) {
           const metrics::Grid g = grid_of(m, 0.2, 0.5, top, {{0.0, 0.0}, {size, size}});
           for (double r : g.layer("rugosity_plane").values) {
             ASSERT_TRUE(std::isfinite(r)) << "seed " << seed << " amplitude " << amplitude << " slope " << slope;
-            EXPECT_GE(r, 1.0 - 1e-12) << name(top) << " seed " << seed << " amplitude " << amplitude << " slope " << slope;
+            EXPECT_GE(r, 1.0) << name(top) << " seed " << seed << " amplitude " << amplitude << " slope " << slope;
             ++checked;
           }
-          for (double r : g.layer("rugosity").values) EXPECT_GE(r, 1.0 - 1e-12);
+          for (double r : g.layer("rugosity").values) EXPECT_GE(r, 1.0);
         }
       }
   EXPECT_EQ(checked, 3u * 3u * 3u * 2u * 15u * 15u);
@@ -110,7 +110,7 @@ TEST(SubvoxelTop, TiltedPlaneIsSecantAndPlaneRugosityOne) {
     for (double r : g.layer("rugosity").values) EXPECT_NEAR(r, secant, 2e-3) << "theta " << theta;
     for (double r : g.layer("rugosity_plane").values) {
       EXPECT_NEAR(r, 1.0, 2e-3) << "theta " << theta;
-      EXPECT_GE(r, 1.0 - 1e-12);
+      EXPECT_GE(r, 1.0);
     }
   }
 }
