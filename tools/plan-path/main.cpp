@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   app.add_flag("--inward", inward, "Spiral: fly it from the outside in, ending at --start");
   // The adaptive planners (see plan-path(1) for the method and the cost form).
   app.add_option("--cell", adaptive.cell, "Methods: planning cell edge, metres")->capture_default_str();
+  app.add_option("--gain-cell", adaptive.gain_cell,
+                 "Proposed: distance between gain views, metres (a planning cell takes the nearest view's gain)")
+      ->capture_default_str();
   app.add_option("--alpha", adaptive.alpha, "Proposed: weight of path length")->capture_default_str();
   app.add_option("--beta", adaptive.beta, "Proposed: weight of missed information gain (0: shortest path)")
       ->capture_default_str();
@@ -91,7 +94,7 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     const bool adaptive_mode = method_opt->count() > 0;
-    for (const char* name : {"--cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
+    for (const char* name : {"--cell", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
                              "--unknown-z", "--min-cluster", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
@@ -176,8 +179,9 @@ int main(int argc, char** argv) {
               io::format_double(step.grid_path.length_m) + " m on the grid, " +
               io::format_double(step.smoothed_length_m) + " m smoothed (Dubins adds " +
               io::format_double(step.dubins_added_m()) + " m, " + std::to_string(step.sharp_turns) +
-              " sharp turns kept), " + std::to_string(step.path.size()) + " waypoints to the next replanning; gain at " +
-              std::to_string(step.grid_path.gain_evaluations) + " cells; " + io::format_double(std::round(t.total_s() * 1e3) / 1e3) +
+              " sharp turns kept), " + std::to_string(step.path.size()) +  " waypoints to the next replanning; gain at " +
+              std::to_string(step.grid_path.gain_evaluations) + " cells from " + std::to_string(step.views_cast) +
+              " views; " + io::format_double(std::round(t.total_s() * 1e3) / 1e3) +
               " s (2D maps " + io::format_double(std::round(t.maps_s * 1e3) / 1e3) + ", frontiers " +
               io::format_double(std::round(t.frontiers_s * 1e3) / 1e3) + ", gain " +
               io::format_double(std::round(t.gain_s * 1e3) / 1e3) + ", A* " +

@@ -125,6 +125,7 @@ void AdaptiveOptions::validate() const {
     throw UsageError("area: coordinates must be finite");
   if (!(a.x_max > a.x_min) || !(a.y_max > a.y_min)) throw UsageError("area: needs x_min < x_max and y_min < y_max");
   if (!(cell > 0.0) || !finite(cell)) throw UsageError("planning cell must be positive and finite");
+  if (!(gain_cell > 0.0) || !finite(gain_cell)) throw UsageError("gain cell must be positive and finite");
   if (a.x_max - a.x_min < cell || a.y_max - a.y_min < cell)
     throw UsageError("area must be at least one planning cell (" + io::format_double(cell) + " m) on each side");
   if ((a.x_max - a.x_min) / cell * ((a.y_max - a.y_min) / cell) > 1e8)
@@ -561,12 +562,19 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
   const std::vector<Eigen::Vector3d> rays = metrics::view_rays(options.gain.camera, options.gain.stride);
   step.gain_max_nats = static_cast<double>(rays.size()) * kLn2;
   const double beta = method == Method::fb ? 0.0 : options.beta;
+  // Views every gain_cell metres: a planning cell takes the gain of the view
+  // at the centre of the gain cell that holds its centre.
+  GainMemo local;
+  GainMemo& gains = memo ? *memo : local;
   double gain_seconds = 0.0;
   auto gain_fraction = [&](std::size_t k) {
     const auto tg = Clock::now();
-    const Eigen::Vector3d position(g.x_of(k % nx), g.y_of(k / nx), surface[k] + options.altitude);
+    const double gc = options.gain_cell;
+    const double vx = options.area.x_min + (std::floor((g.x_of(k % nx) - options.area.x_min) / gc) + 0.5) * gc;
+    const double vy = options.area.y_min + (std::floor((g.y_of(k / nx) - options.area.y_min) / gc) + 0.5) * gc;
+    const Eigen::Vector3d position(vx, vy, surface[cell_of(g, maps.inside, vx, vy)] + options.altitude);
     double fraction = 1.0;  // an empty map: every ray meets nothing
-    if (const auto cached = memo ? memo->find(position.x(), position.y(), position.z()) : std::nullopt) {
+    if (const auto cached = gains.find(position.x(), position.y(), position.z())) {
       fraction = *cached;
     } else if (!map.empty()) {
       if (!map.addressable(position)) throw Error("gain view at " + io::format_double(position.x()) + "," +
@@ -575,7 +583,8 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
       const metrics::ViewGain v =
           metrics::view_gain(map, downward_camera_pose(position, 0.0), rays, options.gain.max_range);
       fraction = v.gain_nats / step.gain_max_nats;
-      if (memo) memo->store(position.x(), position.y(), position.z(), fraction);
+      gains.store(position.x(), position.y(), position.z(), fraction);
+      ++step.views_cast;
     }
     gain_seconds += seconds_since(tg);
     return fraction;

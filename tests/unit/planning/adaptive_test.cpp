@@ -382,7 +382,10 @@ TEST(Replan, DeterministicAndGainOnlyWherePopped) {
   GainMemo memo;
   replan(m, {7.0, 2.0, 0.0}, Method::proposed, o, &memo);
   const std::size_t stored = memo.size();
-  EXPECT_EQ(stored, a.grid_path.gain_evaluations);
+  EXPECT_EQ(stored, a.views_cast);
+  // Views every metre serve the 0.5 m cells: fewer views than cells asked for.
+  EXPECT_LT(a.views_cast, a.grid_path.gain_evaluations);
+  EXPECT_GT(a.views_cast, 0u);
   const ReplanStep c = replan(m, {7.0, 2.0, 0.0}, Method::proposed, o, &memo);
   EXPECT_EQ(memo.size(), stored);
   EXPECT_EQ(path_bytes(c.path), path_bytes(a.path));

@@ -50,9 +50,9 @@
 //     Gain is evaluated lazily: a cell enters the open list with the lower
 //     bound alpha len(e) (as if its gain were G_max) and its view is ray cast
 //     only when the search pops it (lazy weighted A*, Cohen et al. 2014, with
-//     weight 1: still optimal). Each cell's gain is computed once a call
-//     (GainMemo), and a GainMemo kept by the caller carries gains across calls
-//     under the rule documented there.
+//     weight 1: still optimal). Views are placed every gain_cell metres and
+//     each is ray cast once a call (GainMemo); a GainMemo kept by the caller
+//     carries gains across calls under the rule documented there.
 //  5. Path. The cell path becomes a polyline from the vehicle's exact position
 //     through cell centres, simplified (Douglas-Peucker, half a cell). A goal
 //     is the edge of what the camera has seen, so the polyline carries on
@@ -103,6 +103,11 @@ struct VehiclePose {
 struct AdaptiveOptions {
   Area area;                        // survey area, world metres
   double cell = 0.5;                // planning cell edge, metres
+  // Gain views every gain_cell metres (from area.min): a planning cell takes
+  // the gain of the view at the centre of the gain cell holding its centre.
+  // The camera sees 3.5 x 2.6 m at 3 m, so the gain changes little over a
+  // metre, and 1 m views cost a quarter of 0.5 m ones.
+  double gain_cell = 1.0;
   double alpha = 1.0;               // weight of path length (per metre)
   double beta = 1.0;                // weight of missed gain (per metre over a view of no gain)
   double update_period_m = 10.0;    // metres flown before replanning; the path is cut there
@@ -191,7 +196,7 @@ struct GridPath {
   double gain_term = 0.0;          // sum of len(e) g(e), metres of full gain
   double cost = 0.0;               // F' = alpha length - ... as above
   std::size_t expanded = 0;        // cells closed
-  std::size_t gain_evaluations = 0;
+  std::size_t gain_evaluations = 0;  // cells whose gain the search asked for
 };
 GridPath astar(const metrics::Lattice& lattice, const std::vector<unsigned char>& inside, std::size_t start,
                std::size_t goal, double alpha, double beta, const std::function<double(std::size_t)>& gain_fraction);
@@ -211,6 +216,7 @@ struct ReplanStep {
   std::optional<std::size_t> chosen;       // index into clusters
   GridPath grid_path;                      // the A* result towards the chosen goal
   double gain_max_nats = 0.0;              // G_max = rays ln 2
+  std::size_t views_cast = 0;              // gain views ray cast (not found in the memo)
   double gain_sum_nats = 0.0;              // sum of G_i over the path's cells after the start
   // The paper's F with alpha_paper = alpha + beta and beta_paper = beta cell / G_max:
   // (alpha + beta) L - beta cell sum_i G_i / G_max (F' weighs diagonal cells by sqrt 2).
