@@ -23,6 +23,8 @@ libgtest-dev
 libgmock-dev
 libbenchmark-dev
 mandoc
+gnuplot-nox
+parallel
 "
 
 missing=""

@@ -1,0 +1,61 @@
+#pragma once
+// The planners the survey loop can fly, behind one interface: each call hands
+// the loop the waypoints to fly from the vehicle's pose until the next
+// replanning step. The loop flies at most one update period (metres) of what
+// it is given and then asks again, so a static pattern is cut into chunks and
+// an adaptive planner replans from the map as it is then.
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+
+#include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/planning/patterns.hpp"
+
+namespace auvsurvey::survey {
+
+enum class Method { proposed, fb, zamboni, spiral, lawnmower };
+
+// "proposed", "fb", "zamboni", "spiral", "lawnmower"; UsageError otherwise.
+Method parse_method(const std::string& text);
+const char* method_name(Method method);
+bool is_adaptive(Method method);
+
+struct VehicleState {
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();
+  double yaw = 0.0;  // radians counter-clockwise from +x
+};
+
+struct PlanStep {
+  planning::Path path;  // from the vehicle's position; s_m from 0
+  bool done = false;    // nothing left to fly (pattern flown, no frontier left)
+};
+
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  // The waypoints to fly next; `flown` is how far the loop flew the last step.
+  virtual PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) = 0;
+};
+
+struct PlannerOptions {
+  planning::Area area;          // the survey area, world metres
+  double lane_spacing = 2.77;   // static patterns: camera footprint at altitude, less the overlap
+  double turn_radius = 1.5;     // metres
+  double step = 0.5;            // largest distance between waypoints, metres
+  double update_period_m = 10;  // metres flown between replanning steps
+  void validate() const;        // throws UsageError naming the bad parameter
+};
+
+// A static pattern (lawnmower, zamboni; spiral once planning has it) over the
+// area, reached from the start pose by the shortest Dubins path to its first
+// waypoint; each call returns the next update period of it.
+std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const PlannerOptions& options,
+                                              const VehicleState& start);
+
+// The planner of `method`. Throws UsageError for a method this build cannot
+// plan (the adaptive ones until planning provides them).
+std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start);
+
+}  // namespace auvsurvey::survey

@@ -1,0 +1,143 @@
+#pragma once
+// The closed survey loop in one process, from the same library calls the
+// tools make (plan-path, sonar2oct, cam-sim, stereo2cloud, oct-insert,
+// mesh-eval):
+//
+//   pass 1 (optional): a Zamboni pattern at the sonar altitude, simulated
+//     multibeam inserted into the map with the sonar's sensor model;
+//   pass 2: from the start pose, repeatedly: plan -> fly one update period
+//     at the camera altitude, a frame every frame_spacing_m -> sense (fast
+//     depth clouds, or rendered stereo pairs matched by SGBM) -> insert with
+//     the camera's sensor model -> replan; until the planner has nothing
+//     left, the budget is spent, or the caller asks to stop;
+//   every score_every_m flown (and at path 0, before the camera pass, and at
+//     the end) the map is scored against the terrain's mesh (TiledScorer) and
+//     one log row is handed to the caller.
+//
+// Camera frames are numbered from 0 over the whole camera pass; frame f
+// draws its noise from stream (seed, f), as cam-sim's view f does, so a shell
+// chain of the tools can reproduce a run.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/sensors/stereo.hpp"
+#include "auvsurvey/sim/camera_sim.hpp"
+#include "auvsurvey/sim/multibeam.hpp"
+#include "auvsurvey/survey/planner.hpp"
+#include "auvsurvey/survey/scoring.hpp"
+#include "auvsurvey/terrain/terrain.hpp"
+
+namespace auvsurvey::survey {
+
+enum class CameraMode { fast, rendered };
+
+struct SurveyOptions {
+  Method method = Method::proposed;
+  bool prior = true;             // fly pass 1
+  std::string scenario;          // log label; default "prior" or "no-prior"
+  std::string start_label = "0"; // log label of the start position
+  Eigen::Vector2d start = Eigen::Vector2d::Zero();
+  double start_yaw = 1.5707963267948966;  // radians from +x (north)
+  double budget_m = 300.0;       // camera-pass path length
+  std::optional<planning::Area> area;  // default: the terrain's extent
+  double resolution = 0.1;       // voxel edge of a new map, metres
+
+  // Pass 1.
+  double sonar_altitude = 10.0;
+  double sonar_turn_radius = 5.0;
+  double sonar_overlap = 0.2;
+  sim::MultibeamOptions multibeam;  // swath, beams, ping rate, seed
+  map::SensorModel sonar_model = map::SensorModel::sonar();
+
+  // Pass 2.
+  double camera_altitude = 3.0;
+  double frame_spacing_m = 1.0;
+  double lane_overlap = 0.2;        // static patterns: lanes from the camera footprint less this
+  PlannerOptions planner;           // area and lane spacing are filled in from the above
+  CameraMode camera_mode = CameraMode::fast;
+  sim::CameraSimOptions camera;     // image size, field of view, noise; seed
+  sim::FastCloudOptions fast;       // pixel step, disparity noise
+  double voxel = 0.05;              // VoxelGrid leaf of each view's cloud, metres (0: none)
+  sensors::MatcherOptions matcher;  // rendered mode
+  map::SensorModel camera_model = map::SensorModel::camera();
+
+  double score_every_m = 10.0;
+  bool log_times = true;            // false: the time columns stay empty
+  ScoreOptions scoring;             // area filled in from the survey area
+
+  // Throws UsageError naming the bad option; `terrain` for the area and start.
+  void validate(const terrain::Terrain& terrain) const;
+  planning::Area survey_area(const terrain::Terrain& terrain) const;
+};
+
+// Time spent per stage since the previous log row, seconds (wall clock).
+struct StageTimes {
+  double sonar_s = 0.0, plan_s = 0.0, sense_s = 0.0, insert_s = 0.0, score_s = 0.0;
+};
+
+struct LogRow {
+  double path_m = 0.0;
+  std::size_t frames = 0;
+  double observed_area_m2 = 0.0;  // camera-observed columns (oct-rugosity's "observed" state)
+  Score score;
+  StageTimes times;
+  double wall_s = 0.0;            // since the run started
+};
+
+// The log table: path_m, method, scenario, start, start_x_m, start_y_m,
+// seed, frames, observed_area_m2, tiles_scored, tiles_rebuilt, then
+// mesh-eval's summary columns (eval::summary_columns, its names), then the
+// times (sonar_s, plan_s, sense_s, insert_s, score_s, wall_s; empty when
+// `times` is false, so that a run's log is reproducible byte for byte).
+std::vector<std::string> log_columns(const SurveyOptions& options, const TiledScorer& scorer);
+std::vector<std::string> log_values(const SurveyOptions& options, const TiledScorer& scorer, const LogRow& row,
+                                    bool times);
+
+struct SurveyCallbacks {
+  // After every score: the row, and the log table's header and this row's
+  // fields (log_columns, log_values).
+  std::function<void(const LogRow&, const std::vector<std::string>& header, const std::vector<std::string>& values)> row;
+  // Every snapshot_every_m flown (0: never): the map and the path so far.
+  double snapshot_every_m = 0.0;
+  std::function<void(const map::OccupancyMap&, const planning::Path&, std::size_t index)> snapshot;
+  ProgressFn progress;                     // stage text carries metres, budget and rugosity MSE
+  std::function<bool()> stop;              // polled between frames; true ends the run early
+};
+
+struct SurveyResult {
+  map::OccupancyMap map;
+  planning::Path flown;          // camera pass, s_m from the start
+  std::string end;               // "budget", "done" (planner has nothing left) or "stopped"
+  std::size_t frames = 0;
+  std::size_t rows = 0;
+};
+
+// `prior`: an existing map to start from instead of flying pass 1 (its
+// resolution wins). Throws UsageError or Error before any work when an
+// option or the start is bad.
+SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& options, const SurveyCallbacks& callbacks,
+                        std::optional<map::OccupancyMap> prior = std::nullopt);
+
+// The CSV log, rewritten whole and renamed into place after each row, so
+// that at any moment the file is a complete table (an interrupted run keeps
+// every row written so far, and never half a row).
+class LogFile {
+ public:
+  LogFile(std::string path, std::vector<std::string> header);
+  void append(const std::vector<std::string>& values);
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::string text_;
+};
+
+}  // namespace auvsurvey::survey

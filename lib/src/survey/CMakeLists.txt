@@ -1,0 +1,2 @@
+auvsurvey_add_stage(survey
+  PUBLIC auvsurvey_planning auvsurvey_sim auvsurvey_eval auvsurvey_metrics auvsurvey_sensors auvsurvey_map)

@@ -1,0 +1,34 @@
+#include "auvsurvey/survey/path_following.hpp"
+
+#include <algorithm>
+
+namespace auvsurvey::survey {
+
+planning::Waypoint waypoint_at(const planning::Path& path, double s) {
+  if (path.empty()) return {};
+  if (s <= path.front().s) return path.front();
+  if (s >= path.back().s) return path.back();
+  const auto after = std::upper_bound(path.begin(), path.end(), s,
+                                      [](double value, const planning::Waypoint& w) { return value < w.s; });
+  const planning::Waypoint& b = *after;
+  const planning::Waypoint& a = *(after - 1);
+  const double span = b.s - a.s;
+  const double t = span > 0.0 ? (s - a.s) / span : 0.0;
+  planning::Waypoint w = a;
+  w.position = a.position + t * (b.position - a.position);
+  w.s = s;
+  return w;
+}
+
+planning::Path sub_path(const planning::Path& path, double s0, double s1) {
+  planning::Path out;
+  if (path.empty() || !(s1 > s0)) return out;
+  out.push_back(waypoint_at(path, s0));
+  for (const auto& w : path)
+    if (w.s > s0 && w.s < s1) out.push_back(w);
+  out.push_back(waypoint_at(path, s1));
+  for (auto& w : out) w.s -= s0;
+  return out;
+}
+
+}  // namespace auvsurvey::survey

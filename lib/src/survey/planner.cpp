@@ -1,0 +1,122 @@
+#include "auvsurvey/survey/planner.hpp"
+
+#include <cmath>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/planning/dubins.hpp"
+#include "auvsurvey/survey/path_following.hpp"
+
+namespace auvsurvey::survey {
+
+Method parse_method(const std::string& text) {
+  if (text == "proposed") return Method::proposed;
+  if (text == "fb") return Method::fb;
+  if (text == "zamboni") return Method::zamboni;
+  if (text == "spiral") return Method::spiral;
+  if (text == "lawnmower") return Method::lawnmower;
+  throw UsageError("--method: '" + text + "' is not one of proposed, fb, zamboni, spiral, lawnmower");
+}
+
+const char* method_name(Method method) {
+  switch (method) {
+    case Method::proposed: return "proposed";
+    case Method::fb: return "fb";
+    case Method::zamboni: return "zamboni";
+    case Method::spiral: return "spiral";
+    case Method::lawnmower: return "lawnmower";
+  }
+  return "?";
+}
+
+bool is_adaptive(Method method) { return method == Method::proposed || method == Method::fb; }
+
+void PlannerOptions::validate() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw UsageError(std::string(name) + " must be a positive length");
+  };
+  if (!(area.x_max > area.x_min) || !(area.y_max > area.y_min) || !std::isfinite(area.x_min) ||
+      !std::isfinite(area.x_max) || !std::isfinite(area.y_min) || !std::isfinite(area.y_max))
+    throw UsageError("--area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
+  positive(lane_spacing, "--lane-spacing");
+  positive(turn_radius, "--turn-radius");
+  positive(step, "--step");
+  positive(update_period_m, "--update-period");
+}
+
+namespace {
+
+// A precomputed path flown in update-period chunks.
+class PatternPlanner : public Planner {
+ public:
+  PatternPlanner(planning::Path path, double period) : path_(std::move(path)), period_(period) {}
+  PlanStep next(const map::OccupancyMap&, const VehicleState&) override {
+    PlanStep step;
+    const double length = path_.empty() ? 0.0 : path_.back().s;
+    if (s_ >= length - 1e-9) {
+      step.done = true;
+      return step;
+    }
+    const double end = std::min(length, s_ + period_);
+    step.path = sub_path(path_, s_, end);
+    s_ = end;
+    return step;
+  }
+
+ private:
+  planning::Path path_;
+  double period_;
+  double s_ = 0.0;
+};
+
+}  // namespace
+
+std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const PlannerOptions& options,
+                                              const VehicleState& start) {
+  options.validate();
+  planning::PatternOptions po;
+  po.area = options.area;
+  po.spacing = options.lane_spacing;
+  po.turn_radius = options.turn_radius;
+  po.step = options.step;
+  po.z = 0.0;
+  const planning::PlannedPath planned = planning::plan_pattern(pattern, po);
+  // The transit from the start pose to the pattern's first waypoint counts as
+  // flown path, as it would on a real dive.
+  planning::Path path;
+  if (!planned.path.empty()) {
+    const auto& first = planned.path.front();
+    const planning::DubinsPath transit =
+        planning::shortest_dubins({start.position.x(), start.position.y(), start.yaw},
+                                  {first.position.x(), first.position.y(), first.yaw}, options.turn_radius);
+    const double length = transit.length();
+    const int pieces = std::max(1, static_cast<int>(std::ceil(length / options.step)));
+    for (int i = 0; i < pieces; ++i) {
+      const double s = length * i / pieces;
+      const planning::Pose2 p = transit.at(s);
+      planning::Waypoint w;
+      w.position = Eigen::Vector3d(p.x, p.y, 0.0);
+      w.yaw = p.yaw;
+      w.s = s;
+      path.push_back(w);
+    }
+    for (auto w : planned.path) {
+      w.s += length;
+      path.push_back(w);
+    }
+  }
+  return std::make_unique<PatternPlanner>(std::move(path), options.update_period_m);
+}
+
+std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start) {
+  switch (method) {
+    case Method::lawnmower: return make_pattern_planner(planning::Pattern::lawnmower, options, start);
+    case Method::zamboni: return make_pattern_planner(planning::Pattern::zamboni, options, start);
+    case Method::spiral:
+    case Method::proposed:
+    case Method::fb: break;
+  }
+  throw UsageError(std::string("--method ") + method_name(method) +
+                   ": this build's planning stage does not provide it yet (use zamboni or lawnmower)");
+}
+
+}  // namespace auvsurvey::survey

@@ -1,0 +1,301 @@
+#include "auvsurvey/survey/survey.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/pose.hpp"
+#include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/file.hpp"
+#include "auvsurvey/map/insert.hpp"
+#include "auvsurvey/planning/patterns.hpp"
+#include "auvsurvey/sensors/stereo_calibration.hpp"
+#include "auvsurvey/sim/multibeam_soundings.hpp"
+#include "auvsurvey/sim/raycaster.hpp"
+#include "auvsurvey/survey/path_following.hpp"
+
+namespace auvsurvey::survey {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void positive(double v, const char* name) {
+  if (!(v > 0.0) || !std::isfinite(v)) throw UsageError(std::string(name) + " must be a positive number");
+}
+
+}  // namespace
+
+planning::Area SurveyOptions::survey_area(const terrain::Terrain& terrain) const {
+  if (area) return *area;
+  return {terrain.x_min(), terrain.y_min(), terrain.x_max(), terrain.y_max()};
+}
+
+void SurveyOptions::validate(const terrain::Terrain& terrain) const {
+  const planning::Area a = survey_area(terrain);
+  if (!(a.x_max > a.x_min) || !(a.y_max > a.y_min) || !std::isfinite(a.x_min) || !std::isfinite(a.y_max) ||
+      !std::isfinite(a.x_max) || !std::isfinite(a.y_min))
+    throw UsageError("--area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
+  const double eps = 1e-9;
+  if (a.x_min < terrain.x_min() - eps || a.x_max > terrain.x_max() + eps || a.y_min < terrain.y_min() - eps ||
+      a.y_max > terrain.y_max() + eps)
+    throw UsageError("--area " + io::format_double(a.x_min) + "," + io::format_double(a.y_min) + "," +
+                     io::format_double(a.x_max) + "," + io::format_double(a.y_max) + " reaches beyond the terrain (" +
+                     io::format_double(terrain.x_min()) + "," + io::format_double(terrain.y_min()) + "," +
+                     io::format_double(terrain.x_max()) + "," + io::format_double(terrain.y_max()) + ")");
+  if (!start.allFinite() || start.x() < a.x_min || start.x() > a.x_max || start.y() < a.y_min || start.y() > a.y_max)
+    throw UsageError("--start " + io::format_double(start.x()) + "," + io::format_double(start.y()) +
+                     " lies outside the survey area " + io::format_double(a.x_min) + "," + io::format_double(a.y_min) +
+                     "," + io::format_double(a.x_max) + "," + io::format_double(a.y_max));
+  if (!std::isfinite(start_yaw)) throw UsageError("--start-yaw must be finite");
+  if (!(budget_m >= 0.0) || !std::isfinite(budget_m) || budget_m > 1e6)
+    throw UsageError("--budget must be a path length from 0 to 1e6 m");
+  positive(resolution, "--resolution");
+  if (resolution < 0.005 || resolution > 10.0) throw UsageError("--resolution must lie in 0.005 to 10 m");
+  positive(sonar_altitude, "--sonar-altitude");
+  positive(sonar_turn_radius, "--sonar-turn-radius");
+  if (!(sonar_overlap >= 0.0 && sonar_overlap < 1.0)) throw UsageError("--sonar-overlap must lie in [0, 1)");
+  if (!(lane_overlap >= 0.0 && lane_overlap < 1.0)) throw UsageError("--overlap must lie in [0, 1)");
+  positive(camera_altitude, "--altitude");
+  positive(frame_spacing_m, "--frame-spacing");
+  positive(score_every_m, "--score-every");
+  if (prior) multibeam.validate();
+  sonar_model.validate();
+  camera_model.validate();
+  camera.validate();
+  if (camera_mode == CameraMode::rendered) matcher.validate();
+  if (fast.pixel_step < 1 || fast.pixel_step > 64) throw UsageError("--pixel-step must be 1 to 64");
+  if (!(voxel >= 0.0) || !std::isfinite(voxel)) throw UsageError("--voxel must be 0 or a positive length");
+  PlannerOptions p = planner;
+  p.area = a;
+  p.validate();
+  ScoreOptions s = scoring;
+  s.evaluation.area = eval::Area{{a.x_min, a.y_min}, {a.x_max, a.y_max}};
+  s.validate();
+}
+
+std::vector<std::string> log_columns(const SurveyOptions&, const TiledScorer& scorer) {
+  std::vector<std::string> columns = {"path_m", "method", "scenario", "start", "start_x_m", "start_y_m", "seed",
+                                      "frames", "observed_area_m2", "tiles_scored", "tiles_rebuilt"};
+  for (const auto& c : scorer.summary_header()) columns.push_back(c == "method" ? "recon_method" : c);
+  for (const char* c : {"sonar_s", "plan_s", "sense_s", "insert_s", "score_s", "wall_s"}) columns.push_back(c);
+  return columns;
+}
+
+std::vector<std::string> log_values(const SurveyOptions& options, const TiledScorer& scorer, const LogRow& row,
+                                    bool times) {
+  auto num = [](double v) { return io::format_double(v); };
+  std::vector<std::string> v = {num(row.path_m),
+                                method_name(options.method),
+                                options.scenario.empty() ? (options.prior ? "prior" : "no-prior") : options.scenario,
+                                options.start_label,
+                                num(options.start.x()),
+                                num(options.start.y()),
+                                std::to_string(options.camera.seed),
+                                std::to_string(row.frames),
+                                num(row.observed_area_m2),
+                                std::to_string(row.score.tiles_scored),
+                                std::to_string(row.score.tiles_rebuilt)};
+  for (auto& s : scorer.summary_values(row.score)) v.push_back(s);
+  const StageTimes& t = row.times;
+  for (double s : {t.sonar_s, t.plan_s, t.sense_s, t.insert_s, t.score_s, row.wall_s})
+    v.push_back(times ? num(s) : std::string());
+  return v;
+}
+
+LogFile::LogFile(std::string path, std::vector<std::string> header) : path_(std::move(path)) {
+  std::ostringstream out;
+  io::CsvWriter csv(out, header);
+  text_ = out.str();
+  io::write_file_atomically(path_, text_);
+}
+
+void LogFile::append(const std::vector<std::string>& values) {
+  std::string line;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (i) line += ',';
+    line += values[i];
+  }
+  text_ += line + "\n";
+  io::write_file_atomically(path_, text_);
+}
+
+SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& options, const SurveyCallbacks& callbacks,
+                        std::optional<map::OccupancyMap> prior) {
+  options.validate(terrain);
+  const auto run_start = Clock::now();
+  const planning::Area area = options.survey_area(terrain);
+  const eval::Area eval_area{{area.x_min, area.y_min}, {area.x_max, area.y_max}};
+
+  ScoreOptions scoring = options.scoring;
+  scoring.evaluation.area = eval_area;
+  TiledScorer scorer(terrain.mesh, scoring);
+
+  PlannerOptions planner_options = options.planner;
+  planner_options.area = area;
+  // Lanes from the camera's across-track footprint at the survey altitude.
+  planner_options.lane_spacing = planning::swath_line_spacing(
+      options.camera_altitude, options.camera.camera.horizontal_fov() * 180.0 / M_PI,
+      options.lane_overlap);
+  const VehicleState start{options.start, options.start_yaw};
+  std::unique_ptr<Planner> planner = make_planner(options.method, planner_options, start);
+
+  StageTimes times;
+  SurveyResult result{map::OccupancyMap(options.resolution), {}, "budget", 0, 0};
+
+  // Pass 1.
+  auto t0 = Clock::now();
+  if (prior) {
+    result.map = std::move(*prior);
+  } else if (options.prior) {
+    report_progress(callbacks.progress, "sonar pass", 0, 1);
+    planning::PatternOptions po;
+    po.area = area;
+    po.spacing = planning::swath_line_spacing(options.sonar_altitude, options.multibeam.swath_deg, options.sonar_overlap);
+    po.turn_radius = options.sonar_turn_radius;
+    po.z = options.sonar_altitude;
+    const planning::PlannedPath zamboni = planning::plan_pattern(planning::Pattern::zamboni, po);
+    std::vector<sim::TrackPoint> track;
+    for (const auto& w : zamboni.path) track.push_back({w.position, w.yaw, w.s});
+    sim::MultibeamOptions beams = options.multibeam;
+    beams.altitude = options.sonar_altitude;
+    const sim::Raycaster caster(terrain.mesh);
+    const auto pings = sim::simulate_multibeam(terrain, caster, track, beams, nullptr, callbacks.progress);
+    std::optional<map::OccupancyMap> made;
+    map::NewMapOptions new_map;
+    new_map.resolution = options.resolution;
+    new_map.frame_origin = Eigen::Vector3d::Zero();
+    sim::insert_pings(made, pings, options.sonar_model, new_map, callbacks.progress);
+    result.map = std::move(*made);
+  }
+  times.sonar_s = seconds_since(t0);
+
+  double flown = 0.0;
+  std::string progress_text;
+  auto emit_row = [&] {
+    const auto start_score = Clock::now();
+    LogRow row;
+    row.path_m = flown;
+    row.frames = result.frames;
+    row.score = scorer.score(result.map);
+    row.observed_area_m2 = row.score.observed_area_m2;
+    times.score_s += seconds_since(start_score);
+    row.times = times;
+    row.wall_s = seconds_since(run_start);
+    times = StageTimes{};
+    ++result.rows;
+    if (callbacks.row)
+      callbacks.row(row, log_columns(options, scorer), log_values(options, scorer, row, options.log_times));
+    std::ostringstream text;
+    text.precision(3);
+    text << "flown " << std::lround(flown) << " of " << std::lround(options.budget_m) << " m";
+    const auto& rug = row.score.result.rugosity;
+    if (row.score.valid && !rug.empty() && std::isfinite(rug.front().mse))
+      text << ", rugosity MSE " << rug.front().mse << " (" << eval::size_label(rug.front().size) << " m)";
+    progress_text = text.str();
+  };
+  emit_row();
+
+  // Pass 2.
+  const sim::CameraSimulator simulator(terrain, options.camera);
+  const sensors::StereoCalibration calibration = sensors::ideal_calibration(options.camera.camera);
+  map::InsertOptions insert_options;
+  insert_options.model = options.camera_model;
+  map::InsertReport insert_report;
+  VehicleState vehicle = start;
+  double next_frame = 0.0, next_score = options.score_every_m, next_snapshot = callbacks.snapshot_every_m;
+  std::size_t snapshots = 0;
+  bool scored_now = true;
+  auto stop = [&] { return callbacks.stop && callbacks.stop(); };
+
+  while (flown < options.budget_m - 1e-9) {
+    if (stop()) {
+      result.end = "stopped";
+      break;
+    }
+    t0 = Clock::now();
+    PlanStep step = planner->next(result.map, vehicle);
+    times.plan_s += seconds_since(t0);
+    if (step.done || step.path.size() < 2 || !(step.path.back().s > 0.0)) {
+      result.end = "done";
+      break;
+    }
+    const double fly = std::min({step.path.back().s, options.planner.update_period_m, options.budget_m - flown});
+    // Frames along this piece, at the global frame spacing.
+    bool stopped = false;
+    while (next_frame <= flown + fly + 1e-9) {
+      if (stop()) {
+        stopped = true;
+        break;
+      }
+      const planning::Waypoint w = waypoint_at(step.path, next_frame - flown);
+      next_frame += options.frame_spacing_m;
+      const double ground = terrain.height_at(w.position.x(), w.position.y());
+      if (!std::isfinite(ground)) continue;  // off the terrain: nothing to see
+      const Pose pose = downward_camera_pose(
+          Eigen::Vector3d(w.position.x(), w.position.y(), ground + options.camera_altitude), w.yaw);
+      const std::size_t frame = result.frames++;
+      const std::string name = "frame " + std::to_string(frame);
+      t0 = Clock::now();
+      io::PointCloud cloud;
+      if (options.camera_mode == CameraMode::fast) {
+        cloud = simulator.fast_cloud(pose, frame, options.fast);
+        if (options.voxel > 0.0) cloud = sensors::voxel_downsample(cloud, options.voxel, name);
+      } else {
+        const sim::RenderedPair pair = simulator.render(pose, frame);
+        sensors::CloudOptions cloud_options;
+        cloud_options.voxel = options.voxel;
+        cloud_options.color = false;
+        cloud = sensors::stereo_to_cloud(pair.left, pair.right, calibration, pose, options.matcher, cloud_options, name)
+                    .cloud;
+      }
+      times.sense_s += seconds_since(t0);
+      if (cloud.points.empty()) continue;
+      t0 = Clock::now();
+      map::insert_cloud(result.map, cloud, name, insert_options, insert_report);
+      times.insert_s += seconds_since(t0);
+      // Rays run from the camera to each point: nothing outside their box changed.
+      Eigen::Vector2d lo = pose.position.head<2>(), hi = lo;
+      for (const auto& p : cloud.points) {
+        lo = lo.cwiseMin(p.head<2>());
+        hi = hi.cwiseMax(p.head<2>());
+      }
+      const double pad = result.map.resolution();
+      scorer.mark_changed(lo.array() - pad, hi.array() + pad);
+      report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
+    }
+    if (stopped) {
+      result.end = "stopped";
+      break;
+    }
+    const planning::Path piece = sub_path(step.path, 0.0, fly);
+    for (std::size_t i = result.flown.empty() ? 0 : 1; i < piece.size(); ++i) {
+      planning::Waypoint w = piece[i];
+      w.s += flown;
+      result.flown.push_back(w);
+    }
+    flown += fly;
+    vehicle.position = piece.back().position.head<2>();
+    vehicle.yaw = piece.back().yaw;
+    scored_now = false;
+    if (flown >= next_score - 1e-9) {
+      emit_row();
+      scored_now = true;
+      while (next_score <= flown + 1e-9) next_score += options.score_every_m;
+    }
+    if (callbacks.snapshot && callbacks.snapshot_every_m > 0.0 && flown >= next_snapshot - 1e-9) {
+      callbacks.snapshot(result.map, result.flown, snapshots++);
+      while (next_snapshot <= flown + 1e-9) next_snapshot += callbacks.snapshot_every_m;
+    }
+    report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
+  }
+  if (!scored_now && result.end != "stopped") emit_row();
+  return result;
+}
+
+}  // namespace auvsurvey::survey

@@ -1,0 +1,280 @@
+// The survey stage: path following, the pattern planner, the tiled score
+// (seams and incremental rebuilds) and the closed loop.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/pose.hpp"
+#include "auvsurvey/eval/geometry.hpp"
+#include "auvsurvey/map/insert.hpp"
+#include "auvsurvey/sensors/stereo.hpp"
+#include "auvsurvey/sim/camera_sim.hpp"
+#include "auvsurvey/survey/path_following.hpp"
+#include "auvsurvey/survey/survey.hpp"
+#include "auvsurvey/terrain/synthetic.hpp"
+
+using namespace auvsurvey;
+
+namespace {
+
+planning::Path straight(double length, double step) {
+  planning::Path p;
+  for (double s = 0.0; s <= length + 1e-9; s += step) {
+    planning::Waypoint w;
+    w.position = Eigen::Vector3d(s, 0.0, 0.0);
+    w.s = s;
+    p.push_back(w);
+  }
+  return p;
+}
+
+const terrain::Terrain& reef() {
+  static const terrain::Terrain t = [] {
+    terrain::SyntheticOptions o;
+    o.kind = terrain::SeafloorKind::even;
+    o.width_m = 8.0;
+    o.length_m = 8.0;
+    o.resolution_m = 0.05;
+    o.mesh_resolution_m = 0.05;
+    o.texture_resolution_m = 0.05;
+    o.seed = 3;
+    return terrain::make_synthetic_terrain(o);
+  }();
+  return t;
+}
+
+// A map of the reef as a downward camera sees it on a grid of views.
+map::OccupancyMap camera_map(double x0, double x1) {
+  sim::CameraSimOptions co;
+  const sim::CameraSimulator simulator(reef(), co);
+  sim::FastCloudOptions fo;
+  fo.pixel_step = 6;
+  map::OccupancyMap m(0.1);
+  map::InsertReport report;
+  std::size_t view = 0;
+  for (double x = x0; x <= x1 + 1e-9; x += 2.0)
+    for (double y = 1.0; y <= 7.0; y += 2.0) {
+      const Pose pose = downward_camera_pose(Eigen::Vector3d(x, y, reef().height_at(x, y) + 3.0), M_PI / 2);
+      map::insert_cloud(m, sensors::voxel_downsample(simulator.fast_cloud(pose, view++, fo), 0.05, "view"), "view", {},
+                        report);
+    }
+  return m;
+}
+
+survey::ScoreOptions score_options(double tile, double margin) {
+  survey::ScoreOptions o;
+  o.evaluation.area = eval::Area{{0.0, 0.0}, {8.0, 8.0}};
+  o.evaluation.icp = false;
+  o.evaluation.samples = 20000;
+  o.evaluation.window_sizes = {1.0, 2.0};
+  o.tile_m = tile;
+  o.margin_m = margin;
+  return o;
+}
+
+double column(const survey::TiledScorer& scorer, const survey::Score& score, const std::string& name) {
+  const auto header = scorer.summary_header();
+  const auto values = scorer.summary_values(score);
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name) return values[i].empty() ? std::nan("") : std::stod(values[i]);
+  ADD_FAILURE() << "no column " << name;
+  return std::nan("");
+}
+
+}  // namespace
+
+TEST(PathFollowing, InterpolatesAndRebases) {
+  const planning::Path p = straight(10.0, 2.0);
+  EXPECT_NEAR(survey::waypoint_at(p, 3.0).position.x(), 3.0, 1e-12);
+  EXPECT_NEAR(survey::waypoint_at(p, 99.0).position.x(), 10.0, 1e-12);
+  const planning::Path piece = survey::sub_path(p, 3.0, 7.0);
+  ASSERT_EQ(piece.size(), 4u);  // 3, 4, 6, 7
+  EXPECT_NEAR(piece.front().position.x(), 3.0, 1e-12);
+  EXPECT_NEAR(piece.back().position.x(), 7.0, 1e-12);
+  EXPECT_NEAR(piece.front().s, 0.0, 1e-12);
+  EXPECT_NEAR(piece.back().s, 4.0, 1e-12);
+}
+
+TEST(PatternPlanner, ChunksThePatternByUpdatePeriod) {
+  survey::PlannerOptions o;
+  o.area = {0.0, 0.0, 12.0, 12.0};
+  o.lane_spacing = 3.0;
+  o.update_period_m = 10.0;
+  auto planner = survey::make_planner(survey::Method::lawnmower, o, {{0.0, 0.0}, M_PI / 2});
+  const map::OccupancyMap empty(0.1);
+  double total = 0.0;
+  Eigen::Vector2d end(0.0, 0.0);
+  int steps = 0;
+  for (;; ++steps) {
+    ASSERT_LT(steps, 1000);
+    const survey::PlanStep step = planner->next(empty, {end, 0.0});
+    if (step.done) break;
+    ASSERT_GE(step.path.size(), 2u);
+    EXPECT_LE(step.path.back().s, 10.0 + 1e-9);
+    // Pieces join: each starts where the last ended.
+    EXPECT_LT((step.path.front().position.head<2>() - end).norm(), 1e-9);
+    end = step.path.back().position.head<2>();
+    total += step.path.back().s;
+  }
+  planning::PatternOptions po;
+  po.area = o.area;
+  po.spacing = 3.0;
+  po.turn_radius = o.turn_radius;
+  po.step = o.step;
+  const double pattern = planning::plan_pattern(planning::Pattern::lawnmower, po).length();
+  EXPECT_GT(total, pattern);  // the transit from the start comes first
+  EXPECT_LT(total, pattern + 20.0);
+}
+
+TEST(PatternPlanner, AdaptiveMethodsNeedThePlanningStage) {
+  survey::PlannerOptions o;
+  o.area = {0.0, 0.0, 12.0, 12.0};
+  EXPECT_NO_THROW(survey::make_planner(survey::Method::zamboni, o, {}));
+  EXPECT_THROW(survey::parse_method("random"), UsageError);
+}
+
+// Tile seams do not change the score: 4 m tiles with a 2 m margin give the
+// numbers of one reconstruction of the whole area, to within what the
+// sampling itself varies by.
+TEST(TiledScorer, SeamsDoNotChangeTheScore) {
+  const map::OccupancyMap m = camera_map(1.0, 7.0);
+  survey::TiledScorer whole(reef().mesh, score_options(8.0, 0.0));
+  survey::TiledScorer tiled(reef().mesh, score_options(4.0, 2.0));
+  const survey::Score a = whole.score(m), b = tiled.score(m);
+  ASSERT_TRUE(a.valid && b.valid);
+  EXPECT_EQ(b.tiles, 4u);
+  EXPECT_EQ(b.tiles_scored, 4u);
+  const double to_a = column(whole, a, "to_truth_mean_m"), to_b = column(tiled, b, "to_truth_mean_m");
+  const double from_a = column(whole, a, "from_truth_mean_m"), from_b = column(tiled, b, "from_truth_mean_m");
+  EXPECT_GT(to_a, 0.0);
+  EXPECT_NEAR(to_b, to_a, 0.1 * to_a + 0.001);
+  EXPECT_NEAR(from_b, from_a, 0.1 * from_a + 0.001);
+  for (const char* c : {"rugosity_mse_1m", "rugosity_mse_2m"}) {
+    const double ra = column(whole, a, c), rb = column(tiled, b, c);
+    EXPECT_NEAR(rb, ra, 0.15 * ra + 1e-5) << c;
+  }
+  EXPECT_EQ(column(whole, a, "rugosity_windows_2m"), column(tiled, b, "rugosity_windows_2m"));
+  // Without a margin Poisson bends at every seam, and the tiles disagree more.
+  survey::TiledScorer bare(reef().mesh, score_options(4.0, 0.0));
+  const survey::Score c = bare.score(m);
+  EXPECT_GT(std::abs(column(bare, c, "to_truth_mean_m") - to_a), std::abs(to_b - to_a));
+  EXPECT_NEAR(a.observed_area_m2, b.observed_area_m2, 1e-9);
+  EXPECT_GT(a.observed_area_m2, 30.0);
+}
+
+// Rebuilding only the tiles whose voxels changed gives exactly the numbers of
+// a fresh score of the whole map.
+TEST(TiledScorer, IncrementalEqualsFresh) {
+  // The west half first; 1 m margins, so views over the east edge touch only the east tiles.
+  map::OccupancyMap m = camera_map(1.0, 3.0);
+  survey::TiledScorer scorer(reef().mesh, score_options(4.0, 1.0));
+  const survey::Score first = scorer.score(m);
+  EXPECT_EQ(first.tiles_rebuilt, 4u);
+  // Another column of views, on the east side.
+  sim::CameraSimOptions co;
+  const sim::CameraSimulator simulator(reef(), co);
+  sim::FastCloudOptions fo;
+  fo.pixel_step = 6;
+  map::InsertReport report;
+  Eigen::Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
+  for (double y = 1.0; y <= 7.0; y += 2.0) {
+    const Pose pose = downward_camera_pose(Eigen::Vector3d(7.0, y, reef().height_at(7.0, y) + 3.0), M_PI / 2);
+    const io::PointCloud cloud = sensors::voxel_downsample(simulator.fast_cloud(pose, 100, fo), 0.05, "view");
+    map::insert_cloud(m, cloud, "view", {}, report);
+    lo = lo.cwiseMin(pose.position.head<2>());
+    hi = hi.cwiseMax(pose.position.head<2>());
+    for (const auto& p : cloud.points) {
+      lo = lo.cwiseMin(p.head<2>());
+      hi = hi.cwiseMax(p.head<2>());
+    }
+  }
+  scorer.mark_changed(lo, hi);
+  const survey::Score second = scorer.score(m);
+  EXPECT_EQ(second.tiles_rebuilt, 2u);
+  survey::TiledScorer fresh(reef().mesh, score_options(4.0, 1.0));
+  const survey::Score all = fresh.score(m);
+  EXPECT_EQ(scorer.summary_values(second), fresh.summary_values(all));
+  EXPECT_EQ(second.observed_area_m2, all.observed_area_m2);
+  EXPECT_NE(scorer.summary_values(second), scorer.summary_values(first));
+  // Nothing changed: nothing is rebuilt, and the numbers stay.
+  const survey::Score third = scorer.score(m);
+  EXPECT_EQ(third.tiles_rebuilt, 0u);
+  EXPECT_EQ(scorer.summary_values(third), scorer.summary_values(second));
+}
+
+TEST(TiledScorer, TilesMustHoldWholeWindows) {
+  auto o = score_options(3.0, 1.0);  // 2 m windows do not divide 3 m tiles
+  EXPECT_THROW(survey::TiledScorer(reef().mesh, o), UsageError);
+}
+
+survey::SurveyOptions loop_options() {
+  survey::SurveyOptions o;
+  o.method = survey::Method::lawnmower;
+  o.prior = false;
+  o.start = Eigen::Vector2d(2.0, 2.0);
+  o.area = planning::Area{0.0, 0.0, 8.0, 8.0};
+  o.budget_m = 25.0;
+  o.frame_spacing_m = 2.0;
+  o.fast.pixel_step = 8;
+  o.score_every_m = 10.0;
+  o.scoring = score_options(4.0, 2.0);
+  o.log_times = false;
+  return o;
+}
+
+TEST(RunSurvey, LogsFromPathZeroToTheBudget) {
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> header;
+  survey::SurveyCallbacks cb;
+  cb.row = [&](const survey::LogRow&, const std::vector<std::string>& h, const std::vector<std::string>& v) {
+    header = h;
+    rows.push_back(v);
+  };
+  const survey::SurveyResult r = survey::run_survey(reef(), loop_options(), cb);
+  ASSERT_EQ(rows.size(), 4u);  // 0, 10, 20, 25
+  EXPECT_EQ(header.front(), "path_m");
+  EXPECT_EQ(rows[0][0], "0");
+  EXPECT_EQ(rows[1][0], "10");
+  EXPECT_EQ(rows[3][0], "25");
+  EXPECT_EQ(r.end, "budget");
+  ASSERT_FALSE(r.flown.empty());
+  EXPECT_NEAR(r.flown.back().s, 25.0, 1e-9);
+  // One every 2 m from 0 to 24, less those over turns beyond the terrain's edge.
+  EXPECT_LE(r.frames, 13u);
+  EXPECT_GE(r.frames, 6u);
+  for (const auto& row : rows) EXPECT_EQ(row.size(), header.size());
+  // No prior: the first row has no surface to score, and observed area grows.
+  auto col = [&](const std::vector<std::string>& row, const std::string& name) {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return row[i];
+    return std::string("missing");
+  };
+  EXPECT_EQ(col(rows[0], "to_truth_mean_m"), "");
+  EXPECT_EQ(col(rows[0], "observed_area_m2"), "0");
+  EXPECT_LT(std::stod(col(rows[1], "observed_area_m2")), std::stod(col(rows[3], "observed_area_m2")));
+  EXPECT_NE(col(rows[3], "rugosity_mse_1m"), "");
+  EXPECT_EQ(col(rows[3], "sense_s"), "");  // times left out
+  // Same options and seed: the same log.
+  std::vector<std::vector<std::string>> again;
+  cb.row = [&](const survey::LogRow&, const std::vector<std::string>&, const std::vector<std::string>& v) {
+    again.push_back(v);
+  };
+  survey::run_survey(reef(), loop_options(), cb);
+  EXPECT_EQ(again, rows);
+}
+
+TEST(RunSurvey, StopsWhenAskedAndRefusesBadStarts) {
+  survey::SurveyCallbacks cb;
+  int polls = 0;
+  cb.stop = [&] { return ++polls > 3; };
+  const survey::SurveyResult r = survey::run_survey(reef(), loop_options(), cb);
+  EXPECT_EQ(r.end, "stopped");
+  EXPECT_EQ(r.rows, 1u);
+  auto o = loop_options();
+  o.start = Eigen::Vector2d(10.0, 2.0);
+  EXPECT_THROW(survey::run_survey(reef(), o, {}), UsageError);
+  o = loop_options();
+  o.area = planning::Area{0.0, 0.0, 30.0, 8.0};
+  EXPECT_THROW(survey::run_survey(reef(), o, {}), UsageError);
+}

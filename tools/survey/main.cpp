@@ -1,0 +1,183 @@
+// survey: the closed survey loop (plan, fly, sense, insert, score) in one process.
+#include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/mesh.hpp>
+#include <auvsurvey/survey/survey.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+using namespace auvsurvey;
+
+namespace {
+
+volatile std::sig_atomic_t interrupted = 0;
+void on_signal(int) { interrupted = 1; }
+
+std::vector<double> parse_sizes(const std::string& text) {
+  std::vector<double> sizes;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    const auto value = io::parse_double(item);
+    if (!value || !(*value > 0.0) || *value > 1e6) throw UsageError("--windows: '" + item + "' is not a positive length");
+    sizes.push_back(*value);
+  }
+  if (sizes.empty() || sizes.size() > 32) throw UsageError("--windows takes 1 to 32 sizes, comma-separated");
+  return sizes;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool("survey",
+                 "Fly a simulated two-pass survey of a terrain in one process: an optional sonar pass, then the "
+                 "camera pass planned by --method, scored against the terrain as it goes (a log row every "
+                 "--score-every metres).");
+  CLI::App& app = tool.app();
+
+  std::string terrain_path, method = "proposed", log_path, output, prior_map, path_out, snapshot_dir, mesh_out;
+  std::string camera = "fast", recon = "poisson", windows = "0.5,1,2,4";
+  std::vector<double> start, area;
+  bool no_prior = false, no_times = false;
+  std::uint64_t seed = 1;
+  survey::SurveyOptions options;
+  survey::SurveyCallbacks callbacks;
+  options.multibeam.ping_rate_hz = 10.0;
+  options.fast.pixel_step = 4;
+  options.scoring.evaluation.icp = false;
+
+  app.add_option("terrain", terrain_path, "Terrain: STEM or any of STEM.ply, STEM.tif, STEM.png (as cam-sim takes it)")
+      ->required();
+  app.add_option("--method", method, "Camera-pass planner: proposed, fb, zamboni, spiral or lawnmower")
+      ->check(CLI::IsMember({"proposed", "fb", "zamboni", "spiral", "lawnmower"}))->required();
+  cli::add_vector_option(app, "--start", start, 2, "Start position X,Y of the camera pass, world metres")->required();
+  app.add_option("--budget", options.budget_m, "Camera-pass path length to fly at most, metres")->required();
+  app.add_option("--log", log_path, "Log table to write, one row a score (CSV)")->required();
+  app.add_option("-o,--output", output, "Final map to write (.ot or .bt)")->required();
+  app.add_flag("--no-prior", no_prior, "No sonar pass: the camera pass starts from an empty map");
+  app.add_option("--prior-map", prior_map, "Start from this map instead of flying the sonar pass (.bt/.ot)");
+  app.add_option("--start-yaw", options.start_yaw, "Heading at the start, radians from +x")->capture_default_str();
+  app.add_option("--start-label", options.start_label, "Name of the start in the log's start column")->capture_default_str();
+  app.add_option("--scenario", options.scenario, "Name of the scenario in the log (default: prior or no-prior)");
+  cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the terrain's extent)");
+  app.add_option("-r,--resolution", options.resolution, "Voxel edge of the map, metres")->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the sonar range noise, the camera noise and the score's samples")
+      ->capture_default_str();
+  app.add_option("--path-out", path_out, "Also write the camera pass as flown (path table)");
+  app.add_option("--mesh-out", mesh_out, "Also write the last score's reconstruction, the tiles' cores joined (.ply)");
+  app.add_option("--snapshot-every", callbacks.snapshot_every_m, "Write the map and path every so many metres (0: never)")
+      ->capture_default_str();
+  app.add_option("--snapshot-dir", snapshot_dir, "Folder for snapshots: map-NNNN.ot and path-NNNN.csv");
+  app.add_flag("--no-times", no_times, "Leave the time columns of the log empty (a reproducible log)");
+
+  const std::string pass1 = "Sonar pass";
+  app.add_option("--sonar-altitude", options.sonar_altitude, "Altitude of the sonar pass, metres")
+      ->capture_default_str()->group(pass1);
+  app.add_option("--sonar-turn-radius", options.sonar_turn_radius, "Turning radius of the sonar pass, metres")
+      ->capture_default_str()->group(pass1);
+  app.add_option("--ping-rate", options.multibeam.ping_rate_hz, "Pings per second (at 1 m/s)")
+      ->capture_default_str()->group(pass1);
+
+  const std::string pass2 = "Camera pass";
+  app.add_option("--altitude", options.camera_altitude, "Camera altitude above the seafloor, metres")
+      ->capture_default_str()->group(pass2);
+  app.add_option("--frame-spacing", options.frame_spacing_m, "Metres flown between camera frames")
+      ->capture_default_str()->group(pass2);
+  app.add_option("--update-period", options.planner.update_period_m, "Metres flown between replanning steps")
+      ->capture_default_str()->group(pass2);
+  app.add_option("-R,--turn-radius", options.planner.turn_radius, "Turning radius of the camera pass, metres")
+      ->capture_default_str()->group(pass2);
+  app.add_option("--overlap", options.lane_overlap, "Static patterns: fraction of the camera footprint shared by lanes")
+      ->capture_default_str()->group(pass2);
+  app.add_option("--camera", camera, "Camera simulation: fast (ray-cast depth + stereo error model) or rendered (images + SGBM)")
+      ->check(CLI::IsMember({"fast", "rendered"}))->capture_default_str()->group(pass2);
+  app.add_option("--pixel-step", options.fast.pixel_step, "Fast camera: every n-th pixel in each direction")
+      ->capture_default_str()->group(pass2);
+  app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
+      ->capture_default_str()->group(pass2);
+
+  const std::string score = "Scoring (as mesh-eval)";
+  app.add_option("--score-every", options.score_every_m, "Metres flown between log rows")->capture_default_str()->group(score);
+  app.add_option("--tile", options.scoring.tile_m, "Tile edge of the incremental score, metres (0: whole area at once)")
+      ->capture_default_str()->group(score);
+  app.add_option("--tile-margin", options.scoring.margin_m, "Overlap margin around each tile, metres")
+      ->capture_default_str()->group(score);
+  app.add_option("--recon", recon, "Reconstruction: poisson or heightfield")
+      ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str()->group(score);
+  app.add_option("--samples", options.scoring.evaluation.samples, "Surface samples per direction over the whole area")
+      ->check(CLI::Range(3, 100000000))->capture_default_str()->group(score);
+  app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str()->group(score);
+
+  const int code = tool.run(argc, argv, [&] {
+    for (const std::string* out : {&output, &log_path, &path_out, &mesh_out}) {
+      if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
+      if (!out->empty()) {
+        io::refuse_output_over_input(*out, terrain_path);
+        if (!prior_map.empty()) io::refuse_output_over_input(*out, prior_map);
+      }
+    }
+    for (const std::string* a : {&output, &log_path, &path_out, &mesh_out})
+      for (const std::string* b : {&output, &log_path, &path_out, &mesh_out})
+        if (a != b && !a->empty() && *a == *b) throw UsageError("--log, --output, --path-out and --mesh-out must be different files");
+    if (!mesh_out.empty() && io::extension(mesh_out) != "ply") throw UsageError("--mesh-out must name a .ply file");
+    map::map_format_for(output);
+    if (no_prior && !prior_map.empty()) throw UsageError("--no-prior and --prior-map contradict each other");
+    if (callbacks.snapshot_every_m < 0.0) throw UsageError("--snapshot-every must be 0 or positive");
+    if (callbacks.snapshot_every_m > 0.0 && snapshot_dir.empty()) throw UsageError("--snapshot-every needs --snapshot-dir");
+    if (camera == "rendered" && app.count("--pixel-step")) throw UsageError("--pixel-step applies to --camera fast");
+    options.method = survey::parse_method(method);
+    options.log_times = !no_times;
+    options.prior = !no_prior;
+    options.start = Eigen::Vector2d(start[0], start[1]);
+    if (!area.empty()) options.area = planning::Area{area[0], area[1], area[2], area[3]};
+    options.camera_mode = camera == "fast" ? survey::CameraMode::fast : survey::CameraMode::rendered;
+    options.camera.seed = options.multibeam.seed = options.scoring.evaluation.seed = seed;
+    options.scoring.evaluation.reconstruction.method = eval::parse_reconstruction_method(recon);
+    options.scoring.evaluation.window_sizes = parse_sizes(windows);
+
+    const terrain::Terrain terrain = terrain::load_terrain(terrain_path);
+    options.validate(terrain);
+    // The planner is made before any work too: a method this build lacks fails here.
+    survey::make_planner(options.method, [&] {
+      survey::PlannerOptions p = options.planner;
+      p.area = options.survey_area(terrain);
+      return p;
+    }(), {options.start, options.start_yaw});
+    std::optional<map::OccupancyMap> prior;
+    if (!prior_map.empty()) prior = map::OccupancyMap::read(prior_map);
+
+    std::optional<survey::LogFile> log;
+    io::TriangleMesh last_mesh;
+    callbacks.row = [&](const survey::LogRow& row, const std::vector<std::string>& header,
+                        const std::vector<std::string>& values) {
+      if (!log) log.emplace(log_path, header);
+      log->append(values);
+      if (!mesh_out.empty()) last_mesh = row.score.result.reconstruction.mesh;
+    };
+    callbacks.progress = tool.progress();
+    callbacks.stop = [] { return interrupted != 0; };
+    if (!snapshot_dir.empty()) {
+      callbacks.snapshot = [&](const map::OccupancyMap& map, const planning::Path& path, std::size_t i) {
+        std::filesystem::create_directories(snapshot_dir);
+        char name[32];
+        std::snprintf(name, sizeof name, "%04zu", i);
+        map.write((std::filesystem::path(snapshot_dir) / ("map-" + std::string(name) + ".ot")).string());
+        planning::write_path_file((std::filesystem::path(snapshot_dir) / ("path-" + std::string(name) + ".csv")).string(), path);
+      };
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    const survey::SurveyResult result = survey::run_survey(terrain, options, callbacks, std::move(prior));
+    result.map.write(output);
+    if (!path_out.empty()) planning::write_path_file(path_out, result.flown);
+    if (!mesh_out.empty() && !last_mesh.faces.empty()) io::write_ply(mesh_out, last_mesh);
+    tool.note("flew " + io::format_double(result.flown.empty() ? 0.0 : result.flown.back().s) + " m, " +
+              std::to_string(result.frames) + " frames, " + std::to_string(result.rows) + " log rows; ended: " +
+              result.end);
+    if (result.end == "stopped") interrupted = 2;
+  });
+  return code == 0 && interrupted ? 130 : code;
+}
