@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   sim::CameraSimOptions options;
   sim::FastCloudOptions fast_options;
   std::string encoding = "binary";
+  std::size_t first_view = 0;
   app.add_option("terrain", terrain_path, "Terrain: STEM or any of STEM.ply, STEM.tif, STEM.png")->required();
   auto* poses_opt = app.add_option("--poses", poses_path, "Pose table of the left camera (auvsurvey-formats(5))");
   auto* path_opt = app.add_option("--path", path_path, "Path table (x_m, y_m, z_m; yaw_rad or along the path): a downward camera at --altitude");
@@ -37,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--noise", options.noise_sigma, "Sensor noise standard deviation, grey levels")->capture_default_str();
   app.add_option("--exposure-range", exposure_range, "Range at which white reads 80 % (default: --altitude)");
   app.add_option("--seed", options.seed, "Seed of the sensor noise")->capture_default_str();
+  app.add_option("--first-view", first_view,
+                 "Number of the first view (file names and noise streams), to continue a sequence")
+      ->capture_default_str();
   app.add_flag("--fast", fast, "Write depth clouds (ray-cast depth + stereo error model) instead of images");
   app.add_option("--pixel-step", fast_options.pixel_step, "Fast mode: every n-th pixel in each direction")
       ->capture_default_str();
@@ -85,8 +89,8 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     const sim::ViewsReport report =
         fast ? sim::write_fast_views(simulator, poses, fast_options, voxel, output, io::parse_pcd_encoding(encoding),
-                                     tool.progress())
-             : sim::write_rendered_views(simulator, poses, output, tool.progress());
+                                     tool.progress(), first_view)
+             : sim::write_rendered_views(simulator, poses, output, tool.progress(), first_view);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note(std::to_string(report.views) + " views, " +
               (fast ? std::to_string(report.points) + " points" : std::to_string(report.views) + " pairs") + "; " +

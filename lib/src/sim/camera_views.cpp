@@ -23,7 +23,7 @@ std::string numbered(const char* prefix, std::size_t i, const char* ext) {
 
 ViewsReport write_fast_views(const CameraSimulator& simulator, const std::vector<Pose>& poses,
                              const FastCloudOptions& options, double voxel, const std::string& output,
-                             io::PcdEncoding encoding, const ProgressFn& progress) {
+                             io::PcdEncoding encoding, const ProgressFn& progress, std::size_t first_view) {
   const bool single = io::extension(output) == "pcd" || output == "-";
   if (single && poses.size() != 1)
     throw UsageError("a single .pcd output takes one pose; give a folder for " + std::to_string(poses.size()));
@@ -33,12 +33,12 @@ ViewsReport write_fast_views(const CameraSimulator& simulator, const std::vector
   ViewsReport report;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     report_progress(progress, "casting", i, poses.size());
-    io::PointCloud cloud = simulator.fast_cloud(poses[i], i, options);
+    io::PointCloud cloud = simulator.fast_cloud(poses[i], first_view + i, options);
     if (voxel > 0.0) cloud = sensors::voxel_downsample(cloud, voxel, "view " + std::to_string(i));
     report.points += cloud.points.size();
     report.rays += ((static_cast<std::size_t>(camera.width) + step - 1) / step) *
                    ((static_cast<std::size_t>(camera.height) + step - 1) / step);
-    io::write_pcd_file(single ? output : (std::filesystem::path(output) / numbered("view", i, "pcd")).string(), cloud,
+    io::write_pcd_file(single ? output : (std::filesystem::path(output) / numbered("view", first_view + i, "pcd")).string(), cloud,
                        encoding);
     ++report.views;
   }
@@ -47,7 +47,7 @@ ViewsReport write_fast_views(const CameraSimulator& simulator, const std::vector
 }
 
 ViewsReport write_rendered_views(const CameraSimulator& simulator, const std::vector<Pose>& poses,
-                                 const std::string& folder, const ProgressFn& progress) {
+                                 const std::string& folder, const ProgressFn& progress, std::size_t first_view) {
   std::filesystem::create_directories(folder);
   const std::filesystem::path dir(folder);
   std::ostringstream table;
@@ -57,9 +57,9 @@ ViewsReport write_rendered_views(const CameraSimulator& simulator, const std::ve
   ViewsReport report;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     report_progress(progress, "rendering", i, poses.size());
-    const RenderedPair pair = simulator.render(poses[i], i);
+    const RenderedPair pair = simulator.render(poses[i], first_view + i);
     report.rays += pair.rays;
-    const std::string left = numbered("left", i, "png"), right = numbered("right", i, "png");
+    const std::string left = numbered("left", first_view + i, "png"), right = numbered("right", first_view + i, "png");
     sensors::write_image((dir / left).string(), pair.left);
     sensors::write_image((dir / right).string(), pair.right);
     csv << left << right;

@@ -77,15 +77,18 @@ struct ViewsReport {
 // Fast mode for a sequence of poses: one cloud a pose, downsampled to a
 // `voxel` grid when voxel > 0 (PCL VoxelGrid), written to `output`: one .pcd
 // file (or "-") for a single pose, else a folder of view-NNNN.pcd.
+// Views are numbered from `first_view` (names and noise streams), so a
+// sequence simulated in pieces draws the noise of one long sequence.
 ViewsReport write_fast_views(const CameraSimulator& simulator, const std::vector<Pose>& poses,
                              const FastCloudOptions& options, double voxel, const std::string& output,
-                             io::PcdEncoding encoding, const ProgressFn& progress = {});
+                             io::PcdEncoding encoding, const ProgressFn& progress = {}, std::size_t first_view = 0);
 
 // Rendered pairs for a sequence of poses into `folder`: left-NNNN.png and
 // right-NNNN.png, calibration.yml (the ideal rectified camera, in the form
 // stereo2cloud reads) and poses.csv (a stereo pair table).
 ViewsReport write_rendered_views(const CameraSimulator& simulator, const std::vector<Pose>& poses,
-                                 const std::string& folder, const ProgressFn& progress = {});
+                                 const std::string& folder, const ProgressFn& progress = {},
+                                 std::size_t first_view = 0);
 
 // Camera poses from a path table (x_m, y_m, yaw_rad; auvsurvey-formats(5)):
 // a downward camera held `altitude` metres above the DEM height under each
