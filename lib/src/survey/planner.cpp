@@ -88,8 +88,9 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
     const planning::DubinsPath transit =
         planning::shortest_dubins({start.position.x(), start.position.y(), start.yaw},
                                   {first.position.x(), first.position.y(), first.yaw}, options.turn_radius);
-    const double length = transit.length();
-    const int pieces = std::max(1, static_cast<int>(std::ceil(length / options.step)));
+    // A start on the pattern's first waypoint, heading along it, has no transit.
+    const double length = transit.length() < 1e-9 ? 0.0 : transit.length();
+    const int pieces = length > 0.0 ? std::max(1, static_cast<int>(std::ceil(length / options.step))) : 0;
     for (int i = 0; i < pieces; ++i) {
       const double s = length * i / pieces;
       const planning::Pose2 p = transit.at(s);
