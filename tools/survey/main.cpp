@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
   std::string camera = "fast", recon = "poisson", windows = "0.5,1,2,4";
   std::vector<double> start, area;
   bool no_prior = false, no_times = false;
+  int width = 1024, height = 768;
+  double hfov_deg = 60.0, baseline = 0.12;
   std::uint64_t seed = 1;
   survey::SurveyOptions options;
   survey::SurveyCallbacks callbacks;
@@ -92,6 +94,10 @@ int main(int argc, char** argv) {
       ->capture_default_str()->group(pass2);
   app.add_option("--overlap", options.lane_overlap, "Static patterns: fraction of the camera footprint shared by lanes")
       ->capture_default_str()->group(pass2);
+  app.add_option("--width", width, "Image width, pixels (as cam-sim)")->capture_default_str()->group(pass2);
+  app.add_option("--height", height, "Image height, pixels")->capture_default_str()->group(pass2);
+  app.add_option("--hfov", hfov_deg, "Horizontal field of view, degrees")->capture_default_str()->group(pass2);
+  app.add_option("--baseline", baseline, "Stereo baseline, metres")->capture_default_str()->group(pass2);
   app.add_option("--camera", camera, "Camera simulation: fast (ray-cast depth + stereo error model) or rendered (images + SGBM)")
       ->check(CLI::IsMember({"fast", "rendered"}))->capture_default_str()->group(pass2);
   app.add_option("--pixel-step", options.fast.pixel_step, "Fast camera: every n-th pixel in each direction")
@@ -134,6 +140,10 @@ int main(int argc, char** argv) {
     options.start = Eigen::Vector2d(start[0], start[1]);
     if (!area.empty()) options.area = planning::Area{area[0], area[1], area[2], area[3]};
     options.camera_mode = camera == "fast" ? survey::CameraMode::fast : survey::CameraMode::rendered;
+    // The camera as cam-sim makes it from the same options, so both draw the same rays.
+    if (!(hfov_deg > 1.0 && hfov_deg < 179.0)) throw UsageError("--hfov must be between 1 and 179 degrees");
+    options.camera.camera = sensors::CameraModel::from_fov(width, height, hfov_deg * M_PI / 180.0, baseline);
+    options.camera.exposure_range = options.camera_altitude;
     options.camera.seed = options.multibeam.seed = options.scoring.evaluation.seed = seed;
     options.scoring.evaluation.reconstruction.method = eval::parse_reconstruction_method(recon);
     options.scoring.evaluation.window_sizes = parse_sizes(windows);

@@ -8,8 +8,11 @@ planning::Waypoint waypoint_at(const planning::Path& path, double s) {
   if (path.empty()) return {};
   if (s <= path.front().s) return path.front();
   if (s >= path.back().s) return path.back();
-  const auto after = std::upper_bound(path.begin(), path.end(), s,
+  // A waypoint within 1e-9 m counts as reached, so that the heading at a
+  // waypoint does not depend on the rounding of a re-based arc length.
+  const auto after = std::upper_bound(path.begin(), path.end(), s + 1e-9,
                                       [](double value, const planning::Waypoint& w) { return value < w.s; });
+  if (after == path.end()) return path.back();
   const planning::Waypoint& b = *after;
   const planning::Waypoint& a = *(after - 1);
   const double span = b.s - a.s;

@@ -254,6 +254,10 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
         cloud = sensors::stereo_to_cloud(pair.left, pair.right, calibration, pose, options.matcher, cloud_options, name)
                     .cloud;
       }
+      // The coordinates a PCD file carries (float32, micrometres at a site's
+      // extent), so that survey and the chain cam-sim | oct-insert insert the
+      // very same points.
+      for (auto& p : cloud.points) p = p.cast<float>().cast<double>();
       times.sense_s += seconds_since(t0);
       if (cloud.points.empty()) continue;
       t0 = Clock::now();

@@ -7,7 +7,8 @@
 namespace auvsurvey::survey {
 
 // The waypoint at arc length s (clamped to the path), position interpolated
-// linearly between waypoints, heading of the segment's start.
+// linearly between waypoints, heading of the segment's start (a waypoint
+// within 1e-9 m of s starts the segment).
 planning::Waypoint waypoint_at(const planning::Path& path, double s);
 
 // The part of `path` between arc lengths s0 < s1, both ends interpolated, with
