@@ -1,35 +1,43 @@
 #!/bin/sh
-# The main job: a complete two-pass survey, in simulation, of the built-in
-# default terrain (terrain-make's 50 x 75 m uneven reef, like the paper's
-# model A), with every product a user looks at.
+# The main job: a complete two-pass adaptive survey, in simulation, of the
+# built-in default terrain (terrain-make's 50 x 75 m uneven reef, like the
+# paper's model A), with every product a user looks at.
 #
 #   sh examples/main-job.sh [output-directory]      (the tools on PATH)
 #
 # Pass 1, high altitude: a Zamboni pattern for a vehicle turning on a 5 m
 # radius, lanes from the multibeam swath at 10 m, simulated multibeam into a
-# prior map (0.1 m voxels). Its rugosity map points the camera pass at the
-# roughest place. Pass 2, low altitude: a lawnmower of downward stereo views
-# at 3 m over a 20 x 20 m block around the roughest 5 m cell of the prior,
+# prior map (0.1 m voxels). Pass 2, low altitude: survey(1) flies the camera
+# pass from the south edge of the site, replanning every 10 m from the map as
+# it stands (METHOD, default proposed: the paper's planner, toward the rough,
+# not yet observed frontier, by an A* path that trades length for
+# information gain), a downward stereo frame every metre at 3 m,
 # simulated with cam-sim's fast mode (ray-cast depth and the stereo error
-# model), inserted into the same map with the camera's sensor model. The
-# survey is then scored against the terrain's true mesh with mesh-eval.
-# (The adaptive planners of the paper come with plan-path's planning methods;
-# this job uses the static patterns.)
+# model) and inserted into the same map with the camera's sensor model; every
+# 50 m it scores the map against the terrain's true mesh as mesh-eval does
+# (tile by tile, only where the map changed) and logs a row.
 #
 # Writes into the output directory:
 #   terrain.{ply,tif,png}         ground truth: mesh, DEM, texture
-#   zamboni.csv, lawnmower.csv    the two passes' paths
+#   zamboni.csv, camera-path.csv  the two passes' paths (camera: as flown)
 #   prior.ot                      the map after the sonar pass
 #   prior-rugosity.png            its fast rugosity (2 m windows, 0.5 m grid)
 #   survey.ot                     the map after both passes
-#   survey-rugosity.png, .tif     fast rugosity of the final map (PNG, GeoTIFF)
-#   survey-state.png              unknown / uncertain / observed columns
-#   paths.png                     both paths over the final map's top surface
-#   reconstruction.ply            the surface mesh-eval rebuilt from the map
-#   metrics.csv, metrics.json     mesh error and rugosity error of the survey
-#   summary.txt                   the figures above, one line each
+#   survey-log.csv                survey's log: mesh error, rugosity error and
+#                                 camera-observed area against path length
+#   survey-rugosity.tif, .png     fast rugosity of the final map (all layers; picture)
+#   paths.png                     both paths over the final map's column states:
+#                                 observed, uncertain, unknown; the frontiers are
+#                                 the edges of the observed region
+#   reconstruction.ply            the surface the last score rebuilt from the map
+#   metrics.csv                   the last score: mesh-eval's columns for the whole site
+#   report.txt                     the figures above, one line each
+# (report.txt, not summary.txt: GDAL takes a summary.txt beside GeoTIFFs for
+# an ALOS sidecar.)
 set -eu
 out=${1:-out/main-job}
+method=${METHOD:-proposed}
+budget=${BUDGET:-250}
 mkdir -p "$out"
 cd "$out"
 say() { printf '%s\n' "main-job: $*" >&2; }
@@ -43,33 +51,31 @@ sonar2oct -t terrain -r 0.1 --ping-rate 10 --compare -o prior.ot zamboni.csv 2> 
 cat sonar.log >&2
 oct-rugosity -q prior.ot -r 0.5 -w 2 --area 0,0,50,75 -o prior-rugosity.png
 
-# The roughest 5 m cell of the prior; the camera block is centred on it, kept inside the site.
-oct-rugosity -q prior.ot -r 5 -w 5 --area 0,0,50,75 -o prior-5m.csv
-block=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
-    $col["rugosity"] != "" && $col["rugosity"] > best { best = $col["rugosity"]; x = $col["x_m"]; y = $col["y_m"] }
-    END { x0 = x - 10; y0 = y - 10
-          if (x0 < 0) x0 = 0; if (y0 < 0) y0 = 0; if (x0 > 30) x0 = 30; if (y0 > 55) y0 = 55
-          printf "%g,%g,%g,%g", x0, y0, x0 + 20, y0 + 20 }' prior-5m.csv)
-say "pass 2: lawnmower at 3 m over the block $block (roughest in the prior)"
-plan-path -q --pattern lawnmower --area "$block" --altitude 3 --overlap 0.2 -R 1.5 --step 2 --z 3 -o lawnmower.csv
-cam-sim -q terrain --path lawnmower.csv --altitude 3 --fast --pixel-step 4 --voxel 0.05 --seed 1 -o views
-oct-insert -m prior.ot -o survey.ot views/*.pcd
+say "pass 2: survey --method $method, $budget m of camera pass from (25, 2)"
+survey -q terrain --method "$method" --prior-map prior.ot --start 25,2 --budget "$budget" --score-every 50 \
+    --log survey-log.csv -o survey.ot --path-out camera-path.csv --mesh-out reconstruction.ply
 
 say "products"
-oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.png
 oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.tif
-oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 --layer state -o survey-state.png
-oct-rugosity -q survey.ot -r 0.25 --area 0,0,50,75 --layer top_z_m --path zamboni.csv --path lawnmower.csv \
+oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.png
+oct-rugosity -q survey.ot -r 0.25 --area 0,0,50,75 --layer state --path zamboni.csv --path camera-path.csv \
     -o paths.png
-
-say "evaluation: the camera block of the map against the true mesh"
-mesh-eval survey.ot terrain.ply --area "$block" -o reconstruction.ply --metrics-out metrics.csv
-mesh-eval -q survey.ot terrain.ply --area "$block" --json --metrics-out metrics.json
+# The last log row is the final score: mesh-eval's columns, as mesh-eval writes them.
+awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "recon_method") first = i
+                   for (i = first; i <= NF && $i != "sonar_s"; i++) last = i }
+         { row = $first; for (i = first + 1; i <= last; i++) row = row "," $i
+           if (NR == 1) { sub(/^recon_method/, "method", row); print row } else final = row }
+         END { print final }' survey-log.csv > metrics.csv
 
 {
   grep 'top surface vs terrain' sonar.log | sed 's/^sonar2oct: /prior map: /'
-  printf 'camera block: %s\n' "$block"
+  printf 'camera pass: %s, %s m budget, from (25, 2)\n' "$method" "$budget"
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+      NR == 2 { printf "before the camera pass: to_truth_mean_m %s, rugosity_mse_1m %s\n", $c["to_truth_mean_m"], $c["rugosity_mse_1m"] }
+      { last = $0 }
+      END { split(last, f, ","); printf "after %s m: to_truth_mean_m %s, rugosity_mse_1m %s, camera-observed %s m2, %s frames\n",
+            f[c["path_m"]], f[c["to_truth_mean_m"]], f[c["rugosity_mse_1m"]], f[c["observed_area_m2"]], f[c["frames"]] }' survey-log.csv
   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) h[i] = $i; next } { for (i = 1; i <= NF; i++) print h[i] ": " $i }' metrics.csv
-} > summary.txt
-cat summary.txt
+} > report.txt
+cat report.txt
 say "outputs in $(pwd)"

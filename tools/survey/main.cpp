@@ -105,6 +105,17 @@ int main(int argc, char** argv) {
   app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
       ->capture_default_str()->group(pass2);
 
+  const std::string plan = "Adaptive planners (proposed, fb; as plan-path)";
+  app.add_option("--cell", options.planner.adaptive.cell, "Planning cell edge, metres")->capture_default_str()->group(plan);
+  app.add_option("--alpha", options.planner.adaptive.alpha, "Proposed: weight of path length")
+      ->capture_default_str()->group(plan);
+  app.add_option("--beta", options.planner.adaptive.beta, "Proposed: weight of missed information gain (0: shortest path)")
+      ->capture_default_str()->group(plan);
+  app.add_option("--rugosity-window", options.planner.adaptive.rugosity_window_m,
+                 "Fast rugosity support window for ranking frontiers, metres")->capture_default_str()->group(plan);
+  app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
+      ->capture_default_str()->group(plan);
+
   const std::string score = "Scoring (as mesh-eval)";
   app.add_option("--score-every", options.score_every_m, "Metres flown between log rows")->capture_default_str()->group(score);
   app.add_option("--tile", options.scoring.tile_m, "Tile edge of the incremental score, metres (0: whole area at once)")

@@ -79,6 +79,7 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
   po.turn_radius = options.turn_radius;
   po.step = options.step;
   po.z = 0.0;
+  if (pattern == planning::Pattern::spiral) po.start = start.position;
   const planning::PlannedPath planned = planning::plan_pattern(pattern, po);
   // The transit from the start pose to the pattern's first waypoint counts as
   // flown path, as it would on a real dive.
@@ -108,16 +109,51 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
   return std::make_unique<PatternPlanner>(std::move(path), options.update_period_m);
 }
 
+namespace {
+
+// planning::replan every step; the gains it ray casts are kept across steps
+// and dropped only where the map changed.
+class AdaptivePlanner : public Planner {
+ public:
+  AdaptivePlanner(planning::Method method, planning::AdaptiveOptions options)
+      : method_(method), options_(std::move(options)) {}
+  PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) override {
+    const planning::ReplanStep step =
+        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw}, method_, options_, &memo_);
+    PlanStep out;
+    out.done = step.done;
+    out.path = step.path;
+    return out;
+  }
+  void map_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) override {
+    memo_.invalidate(min, max, options_.gain.max_range);
+  }
+
+ private:
+  planning::Method method_;
+  planning::AdaptiveOptions options_;
+  planning::GainMemo memo_;
+};
+
+}  // namespace
+
 std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start) {
   switch (method) {
     case Method::lawnmower: return make_pattern_planner(planning::Pattern::lawnmower, options, start);
     case Method::zamboni: return make_pattern_planner(planning::Pattern::zamboni, options, start);
-    case Method::spiral:
+    case Method::spiral: return make_pattern_planner(planning::Pattern::spiral, options, start);
     case Method::proposed:
     case Method::fb: break;
   }
-  throw UsageError(std::string("--method ") + method_name(method) +
-                   ": this build's planning stage does not provide it yet (use zamboni or lawnmower)");
+  options.validate();
+  planning::AdaptiveOptions a = options.adaptive;
+  a.area = options.area;
+  a.update_period_m = options.update_period_m;
+  a.turn_radius = options.turn_radius;
+  a.step = options.step;
+  a.validate();
+  return std::make_unique<AdaptivePlanner>(method == Method::proposed ? planning::Method::proposed : planning::Method::fb,
+                                           std::move(a));
 }
 
 }  // namespace auvsurvey::survey

@@ -142,6 +142,8 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   planner_options.lane_spacing = planning::swath_line_spacing(
       options.camera_altitude, options.camera.camera.horizontal_fov() * 180.0 / M_PI,
       options.lane_overlap);
+  planner_options.adaptive.altitude = options.camera_altitude;
+  planner_options.adaptive.gain.camera = options.camera.camera;
   const VehicleState start{options.start, options.start_yaw};
   std::unique_ptr<Planner> planner = make_planner(options.method, planner_options, start);
 
@@ -271,6 +273,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
       }
       const double pad = result.map.resolution();
       scorer.mark_changed(lo.array() - pad, hi.array() + pad);
+      planner->map_changed(lo.array() - pad, hi.array() + pad);
       report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
     }
     if (stopped) {

@@ -127,10 +127,17 @@ TEST(PatternPlanner, ChunksThePatternByUpdatePeriod) {
   EXPECT_LT(total, pattern + 20.0);
 }
 
-TEST(PatternPlanner, AdaptiveMethodsNeedThePlanningStage) {
+TEST(PatternPlanner, EveryMethodPlans) {
   survey::PlannerOptions o;
   o.area = {0.0, 0.0, 12.0, 12.0};
-  EXPECT_NO_THROW(survey::make_planner(survey::Method::zamboni, o, {}));
+  const map::OccupancyMap empty(0.1);
+  for (const char* name : {"proposed", "fb", "zamboni", "spiral", "lawnmower"}) {
+    auto planner = survey::make_planner(survey::parse_method(name), o, {{6.0, 6.0}, 0.0});
+    const survey::PlanStep step = planner->next(empty, {{6.0, 6.0}, 0.0});
+    EXPECT_FALSE(step.done) << name;
+    ASSERT_GE(step.path.size(), 2u) << name;
+    EXPECT_LE(step.path.back().s, o.update_period_m + 1e-9) << name;
+  }
   EXPECT_THROW(survey::parse_method("random"), UsageError);
 }
 

@@ -11,6 +11,7 @@
 
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/planning/adaptive.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 
 namespace auvsurvey::survey {
@@ -35,8 +36,11 @@ struct PlanStep {
 class Planner {
  public:
   virtual ~Planner() = default;
-  // The waypoints to fly next; `flown` is how far the loop flew the last step.
+  // The waypoints to fly next, from the vehicle's pose over the map as it is.
   virtual PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) = 0;
+  // Voxels inside this XY box changed (an adaptive planner drops the gains
+  // it kept there).
+  virtual void map_changed(const Eigen::Vector2d& /*min*/, const Eigen::Vector2d& /*max*/) {}
 };
 
 struct PlannerOptions {
@@ -45,17 +49,21 @@ struct PlannerOptions {
   double turn_radius = 1.5;     // metres
   double step = 0.5;            // largest distance between waypoints, metres
   double update_period_m = 10;  // metres flown between replanning steps
+  // proposed, fb: planning::replan's options (cell, alpha, beta, rugosity
+  // window, gain camera); area, update period, turning radius and step are
+  // taken from the fields above.
+  planning::AdaptiveOptions adaptive;
   void validate() const;        // throws UsageError naming the bad parameter
 };
 
-// A static pattern (lawnmower, zamboni; spiral once planning has it) over the
-// area, reached from the start pose by the shortest Dubins path to its first
-// waypoint; each call returns the next update period of it.
+// A static pattern over the area (lawnmower, zamboni; spiral: outward from
+// the start), reached from the start pose by the shortest Dubins path to its
+// first waypoint; each call returns the next update period of it.
 std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const PlannerOptions& options,
                                               const VehicleState& start);
 
-// The planner of `method`. Throws UsageError for a method this build cannot
-// plan (the adaptive ones until planning provides them).
+// The planner of `method`: a pattern, or planning::replan (proposed, fb)
+// every step with one GainMemo kept across steps.
 std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start);
 
 }  // namespace auvsurvey::survey

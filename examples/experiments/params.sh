@@ -1,0 +1,28 @@
+# Parameters of the experiment grid, shared by every script here (sourced).
+# Each can be overridden from the environment; GRID=quick selects the reduced
+# grid (small site, 2 starts, one terrain, and the height-field reconstruction
+# instead of Poisson, which is most of a score's cost) for a first look and
+# for the tests.
+GRID=${GRID:-full}
+if [ "$GRID" = quick ]; then
+    : "${SIZE:=16,16}" "${KINDS:=uneven}" "${STARTS:=2}" "${START_X0:=3}" "${START_Y0:=3}"
+    : "${BUDGET:=40}" "${SCORE_EVERY:=10}" "${TILE:=4}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=20000}"
+    : "${RECON:=heightfield}"
+else
+    : "${SIZE:=50,75}" "${KINDS:=uneven even}" "${STARTS:=5}" "${START_X0:=15}" "${START_Y0:=10}"
+    : "${BUDGET:=400}" "${SCORE_EVERY:=20}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
+fi
+: "${SCENARIOS:=prior no-prior}"
+: "${METHODS:=proposed fb zamboni spiral lawnmower}"
+: "${START_STEP:=5}"                # starts 5 m apart along x (the paper's stand-in for navigation error)
+: "${CAMERA:=fast}"
+: "${RECON:=poisson}"
+: "${RESOLUTION:=0.1}"
+: "${SUMMARY_WINDOW:=1}"            # the rugosity window (m) of the summary table
+export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
+    START_STEP CAMERA RECON RESOLUTION SUMMARY_WINDOW
+
+# start_xy INDEX: the start position X,Y of start INDEX.
+start_xy() {
+    awk -v i="$1" -v x0="$START_X0" -v y0="$START_Y0" -v d="$START_STEP" 'BEGIN { printf "%g,%g", x0 + i * d, y0 }'
+}

@@ -1,0 +1,18 @@
+#!/bin/sh
+# The inputs every run of one terrain kind shares, in DIR: the terrain
+# (terrain-make) and its sonar prior (a Zamboni pass at 10 m through
+# sonar2oct: the very pass survey would fly, made once).
+#   sh examples/experiments/prepare.sh DIR KIND
+set -eu
+. "$(dirname "$0")/params.sh"
+dir=$1 kind=$2
+mkdir -p "$dir"
+width=${SIZE%,*} length=${SIZE#*,}
+if [ ! -f "$dir/terrain-$kind.ply" ]; then
+    terrain-make -q -k "$kind" --size "$SIZE" -r 0.05 --seed 1 -o "$dir/tmp-terrain-$kind"
+    for ext in tif png ply; do mv "$dir/tmp-terrain-$kind.$ext" "$dir/terrain-$kind.$ext"; done
+fi
+if [ ! -f "$dir/prior-$kind.ot" ]; then
+    plan-path -q --pattern zamboni --area "0,0,$width,$length" --altitude 10 -R 5 -o "$dir/zamboni-$kind.csv"
+    sonar2oct -q -t "$dir/terrain-$kind" -r "$RESOLUTION" --ping-rate 10 -o "$dir/prior-$kind.ot" "$dir/zamboni-$kind.csv"
+fi

@@ -1,0 +1,87 @@
+#!/bin/sh
+# From the finished runs in DIR/runs/*/log.csv: all logs in one table
+# (logs.csv, with the terrain kind added), mean and standard deviation over
+# starts against path length (curves.csv), the figures (gnuplot PNG) and the
+# summary table (summary.md).
+#   sh examples/experiments/report.sh DIR
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+. "$here/params.sh"
+dir=$1
+tmp=$dir/.report.$$
+trap 'rm -rf "$tmp"' EXIT
+mkdir -p "$tmp"
+
+# logs.csv: the terrain kind, then each run's own columns.
+first=1
+for log in "$dir"/runs/*/log.csv; do
+    [ -f "$log" ] || { echo "report: no finished run in $dir/runs" >&2; exit 1; }
+    run=$(basename "$(dirname "$log")")
+    kind=${run%%-*}
+    if [ "$first" = 1 ]; then sed -n '1s/^/terrain,/p' "$log"; first=0; fi
+    sed -n "2,\$s/^/$kind,/p" "$log"
+done > "$tmp/logs.csv"
+
+# curves.csv: per terrain, scenario, method and score point (multiples of
+# SCORE_EVERY, which every run logs), mean and standard deviation over starts.
+awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = "rugosity_mse_" w "m"; gsub(/\./, "p", rug)
+              if (!(rug in c)) { print "report: no column " rug > "/dev/stderr"; exit 1 }
+              print "terrain,scenario,method,path_m,starts,to_truth_mean_m,to_truth_sd_m,from_truth_mean_m,from_truth_sd_m," rug "," rug "_sd,observed_area_m2,observed_area_sd_m2"
+              next }
+    { p = $c["path_m"] + 0; if (p / every != int(p / every + 1e-9)) next
+      k = $c["terrain"] SUBSEP $c["scenario"] SUBSEP $c["method"] SUBSEP p
+      if (!(k in n)) order[++m] = k
+      n[k]++
+      add(k, 1, $c["to_truth_mean_m"]); add(k, 2, $c["from_truth_mean_m"]); add(k, 3, $c[rug]); add(k, 4, $c["observed_area_m2"]) }
+    function add(k, j, v) { if (v == "") return; cnt[k, j]++; s[k, j] += v; q[k, j] += v * v }
+    function mean(k, j) { return cnt[k, j] ? s[k, j] / cnt[k, j] : "" }
+    function sd(k, j,   mu, var) { if (!cnt[k, j]) return ""; mu = s[k, j] / cnt[k, j]; var = q[k, j] / cnt[k, j] - mu * mu; return var > 0 ? sqrt(var) : 0 }
+    END { for (i = 1; i <= m; i++) { k = order[i]; split(k, f, SUBSEP)
+            printf "%s,%s,%s,%s,%d", f[1], f[2], f[3], f[4], n[k]
+            for (j = 1; j <= 4; j++) printf ",%s,%s", mean(k, j), sd(k, j)
+            printf "\n" } }' "$tmp/logs.csv" > "$tmp/curves.csv"
+
+# summary.md: the path length each method needs to reach half the sonar-only
+# prior's rugosity MSE (the prior scenario's row at path 0); where some method
+# never gets there, also the lowest level every method reaches.
+awk -F, -v w="$SUMMARY_WINDOW" '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = "rugosity_mse_" w "m"; gsub(/\./, "p", rug); next }
+    { t = $c["terrain"]; sc = $c["scenario"]; me = $c["method"]; st = $c["start"]; p = $c["path_m"] + 0; v = $c[rug]
+      if (v == "") next
+      if (sc == "prior" && p == 0) { ref[t] += v; nref[t]++ }
+      r = t SUBSEP sc SUBSEP me SUBSEP st
+      if (!(r in seen)) { seen[r] = 1; runs[++nr] = r; if (!((t SUBSEP sc SUBSEP me) in gm)) { gm[t SUBSEP sc SUBSEP me] = 1; groups[++ng] = t SUBSEP sc SUBSEP me } }
+      rows[r] = rows[r] " " p ":" v
+      if (!(r in best) || v < best[r]) best[r] = v }
+    function first_below(r, level,   a, i, pv, n) { n = split(rows[r], a, " ")
+      for (i = 1; i <= n; i++) { split(a[i], pv, ":"); if (pv[2] + 0 <= level) return pv[1] + 0 }
+      return -1 }
+    function table(title, levelkind,   g, f, i, k, cnt, s, q, reached, p, mu, sd, level, ts) {
+      print "### " title; print ""
+      print "| terrain | scenario | method | level (MSE) | starts reaching | path to reach, mean (m) | sd (m) |"
+      print "|---|---|---|---|---|---|---|"
+      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); ts = f[1] SUBSEP f[2]
+        level = levelkind == "half" ? (nref[f[1]] ? ref[f[1]] / nref[f[1]] / 2 : "") : common[ts]
+        if (level == "") continue
+        cnt = 0; reached = 0; s = 0; q = 0
+        for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); if (k[1] != f[1] || k[2] != f[2] || k[3] != f[3]) continue
+          cnt++; p = first_below(runs[i], level); if (p >= 0) { reached++; s += p; q += p * p } }
+        mu = reached ? s / reached : ""; sd = reached ? sqrt(q / reached - mu * mu > 0 ? q / reached - mu * mu : 0) : ""
+        printf "| %s | %s | %s | %.4g | %d of %d | %s | %s |\n", f[1], f[2], f[3], level, reached, cnt,
+               reached ? sprintf("%.0f", mu) : "not reached", reached ? sprintf("%.0f", sd) : "" }
+      print "" }
+    END {
+      # The lowest level all runs of a terrain and scenario reach: the largest of their minima.
+      for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); ts = k[1] SUBSEP k[2]
+        if (!(ts in common) || best[runs[i]] > common[ts]) common[ts] = best[runs[i]] }
+      print "## Path length to a rugosity error level (" rug ")"; print ""
+      print "Mean and standard deviation over the starts that reach the level; a start that never reaches it within the budget is counted in the second number only."
+      print ""
+      table("Half the sonar-only prior'"'"'s rugosity MSE", "half")
+      table("The lowest level every run of the terrain and scenario reaches", "common") }' "$tmp/logs.csv" > "$tmp/summary.md"
+
+sh "$here/figures.sh" "$dir" "$tmp/curves.csv" "$tmp"
+for f in logs.csv curves.csv summary.md; do mv "$tmp/$f" "$dir/$f"; done
+for f in "$tmp"/*.png; do [ -f "$f" ] && mv "$f" "$dir/"; done
+echo "report: $(($(wc -l < "$dir/logs.csv") - 1)) log rows; figures and summary.md in $dir" >&2

@@ -1,0 +1,29 @@
+#!/bin/sh
+# One run of the grid: survey over DIR/terrain-KIND, with or without the
+# shared prior, into DIR/runs/KIND-SCENARIO-METHOD-START/ (log.csv, path.csv,
+# map.ot). The log appears under its final name only when the run finished,
+# so make, GNU parallel and Slurm all see a finished run the same way.
+#   sh examples/experiments/run-one.sh DIR KIND SCENARIO METHOD START
+#   sh examples/experiments/run-one.sh DIR KIND-SCENARIO-METHOD-START
+set -eu
+. "$(dirname "$0")/params.sh"
+if [ $# = 2 ]; then
+    # A run's folder name; the scenario may hold a dash, the others do not.
+    dir=$1 kind=${2%%-*} start=${2##*-} rest=${2#*-}
+    rest=${rest%-*} method=${rest##*-} scenario=${rest%-*}
+else
+    dir=$1 kind=$2 scenario=$3 method=$4 start=$5
+fi
+run=$dir/runs/$kind-$scenario-$method-$start
+mkdir -p "$run"
+case $scenario in
+    prior) prior="--prior-map $dir/prior-$kind.ot" ;;
+    no-prior) prior=--no-prior ;;
+    *) echo "run-one: unknown scenario '$scenario'" >&2; exit 2 ;;
+esac
+# shellcheck disable=SC2086
+survey -q "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
+    --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" --tile "$TILE" \
+    --windows "$WINDOWS" --samples "$SAMPLES" --recon "$RECON" -r "$RESOLUTION" --seed $((start + 1)) \
+    --log "$run/log.part.csv" --path-out "$run/path.csv" -o "$run/map.ot"
+mv "$run/log.part.csv" "$run/log.csv"
