@@ -228,72 +228,80 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
       break;
     }
     const double fly = std::min({step.path.back().s, options.planner.update_period_m, options.budget_m - flown});
-    // Frames along this piece, at the global frame spacing.
+    // The step is flown in pieces that end at the score marks, so that rows
+    // fall on multiples of score_every_m whatever the planner's step lengths
+    // (the path does not depend on the marks: no replanning there).
+    const double step_start = flown, step_end = flown + fly;
     bool stopped = false;
-    while (next_frame <= flown + fly + 1e-9) {
-      if (stop()) {
-        stopped = true;
-        break;
+    while (flown < step_end - 1e-12 && !stopped) {
+      const double seg_end = std::min(step_end, next_score);
+      // Frames along this piece, at the global frame spacing.
+      while (next_frame <= seg_end + 1e-9) {
+        if (stop()) {
+          stopped = true;
+          break;
+        }
+        const planning::Waypoint w = waypoint_at(step.path, next_frame - step_start);
+        next_frame += options.frame_spacing_m;
+        const double ground = terrain.height_at(w.position.x(), w.position.y());
+        if (!std::isfinite(ground)) continue;  // off the terrain: nothing to see
+        const Pose pose = downward_camera_pose(
+            Eigen::Vector3d(w.position.x(), w.position.y(), ground + options.camera_altitude), w.yaw);
+        const std::size_t frame = result.frames++;
+        const std::string name = "frame " + std::to_string(frame);
+        t0 = Clock::now();
+        io::PointCloud cloud;
+        if (options.camera_mode == CameraMode::fast) {
+          cloud = simulator.fast_cloud(pose, frame, options.fast);
+          if (options.voxel > 0.0) cloud = sensors::voxel_downsample(cloud, options.voxel, name);
+        } else {
+          const sim::RenderedPair pair = simulator.render(pose, frame);
+          sensors::CloudOptions cloud_options;
+          cloud_options.voxel = options.voxel;
+          cloud_options.color = false;
+          cloud = sensors::stereo_to_cloud(pair.left, pair.right, calibration, pose, options.matcher, cloud_options, name)
+                      .cloud;
+        }
+        // The coordinates a PCD file carries (float32, micrometres at a site's
+        // extent), so that survey and the chain cam-sim | oct-insert insert the
+        // very same points.
+        for (auto& p : cloud.points) p = p.cast<float>().cast<double>();
+        times.sense_s += seconds_since(t0);
+        if (cloud.points.empty()) continue;
+        t0 = Clock::now();
+        map::insert_cloud(result.map, cloud, name, insert_options, insert_report);
+        times.insert_s += seconds_since(t0);
+        // Rays run from the camera to each point: nothing outside their box changed.
+        Eigen::Vector2d lo = pose.position.head<2>(), hi = lo;
+        for (const auto& p : cloud.points) {
+          lo = lo.cwiseMin(p.head<2>());
+          hi = hi.cwiseMax(p.head<2>());
+        }
+        const double pad = result.map.resolution();
+        scorer.mark_changed(lo.array() - pad, hi.array() + pad);
+        planner->map_changed(lo.array() - pad, hi.array() + pad);
+        report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
       }
-      const planning::Waypoint w = waypoint_at(step.path, next_frame - flown);
-      next_frame += options.frame_spacing_m;
-      const double ground = terrain.height_at(w.position.x(), w.position.y());
-      if (!std::isfinite(ground)) continue;  // off the terrain: nothing to see
-      const Pose pose = downward_camera_pose(
-          Eigen::Vector3d(w.position.x(), w.position.y(), ground + options.camera_altitude), w.yaw);
-      const std::size_t frame = result.frames++;
-      const std::string name = "frame " + std::to_string(frame);
-      t0 = Clock::now();
-      io::PointCloud cloud;
-      if (options.camera_mode == CameraMode::fast) {
-        cloud = simulator.fast_cloud(pose, frame, options.fast);
-        if (options.voxel > 0.0) cloud = sensors::voxel_downsample(cloud, options.voxel, name);
-      } else {
-        const sim::RenderedPair pair = simulator.render(pose, frame);
-        sensors::CloudOptions cloud_options;
-        cloud_options.voxel = options.voxel;
-        cloud_options.color = false;
-        cloud = sensors::stereo_to_cloud(pair.left, pair.right, calibration, pose, options.matcher, cloud_options, name)
-                    .cloud;
+      if (stopped) break;
+      const planning::Path piece = sub_path(step.path, flown - step_start, seg_end - step_start);
+      for (std::size_t i = result.flown.empty() ? 0 : 1; i < piece.size(); ++i) {
+        planning::Waypoint w = piece[i];
+        w.s += flown;
+        result.flown.push_back(w);
       }
-      // The coordinates a PCD file carries (float32, micrometres at a site's
-      // extent), so that survey and the chain cam-sim | oct-insert insert the
-      // very same points.
-      for (auto& p : cloud.points) p = p.cast<float>().cast<double>();
-      times.sense_s += seconds_since(t0);
-      if (cloud.points.empty()) continue;
-      t0 = Clock::now();
-      map::insert_cloud(result.map, cloud, name, insert_options, insert_report);
-      times.insert_s += seconds_since(t0);
-      // Rays run from the camera to each point: nothing outside their box changed.
-      Eigen::Vector2d lo = pose.position.head<2>(), hi = lo;
-      for (const auto& p : cloud.points) {
-        lo = lo.cwiseMin(p.head<2>());
-        hi = hi.cwiseMax(p.head<2>());
+      flown = seg_end;
+      vehicle.position = piece.back().position.head<2>();
+      vehicle.yaw = piece.back().yaw;
+      scored_now = false;
+      if (flown >= next_score - 1e-9) {
+        emit_row();
+        scored_now = true;
+        while (next_score <= flown + 1e-9) next_score += options.score_every_m;
       }
-      const double pad = result.map.resolution();
-      scorer.mark_changed(lo.array() - pad, hi.array() + pad);
-      planner->map_changed(lo.array() - pad, hi.array() + pad);
-      report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
     }
     if (stopped) {
       result.end = "stopped";
       break;
-    }
-    const planning::Path piece = sub_path(step.path, 0.0, fly);
-    for (std::size_t i = result.flown.empty() ? 0 : 1; i < piece.size(); ++i) {
-      planning::Waypoint w = piece[i];
-      w.s += flown;
-      result.flown.push_back(w);
-    }
-    flown += fly;
-    vehicle.position = piece.back().position.head<2>();
-    vehicle.yaw = piece.back().yaw;
-    scored_now = false;
-    if (flown >= next_score - 1e-9) {
-      emit_row();
-      scored_now = true;
-      while (next_score <= flown + 1e-9) next_score += options.score_every_m;
     }
     if (callbacks.snapshot && callbacks.snapshot_every_m > 0.0 && flown >= next_snapshot - 1e-9) {
       callbacks.snapshot(result.map, result.flown, snapshots++);
