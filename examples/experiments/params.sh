@@ -6,8 +6,8 @@
 GRID=${GRID:-full}
 if [ "$GRID" = quick ]; then
     : "${SIZE:=16,16}" "${KINDS:=uneven}" "${STARTS:=2}" "${START_X0:=3}" "${START_Y0:=3}"
-    : "${BUDGET:=40}" "${SCORE_EVERY:=10}" "${TILE:=4}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=20000}"
-    : "${RECON:=heightfield}"
+    : "${BUDGET:=30}" "${SCORE_EVERY:=10}" "${TILE:=4}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=20000}"
+    : "${RECON:=heightfield}" "${STRIDE:=16}"
 else
     : "${SIZE:=50,75}" "${KINDS:=uneven even}" "${STARTS:=5}" "${START_X0:=15}" "${START_Y0:=10}"
     : "${BUDGET:=400}" "${SCORE_EVERY:=20}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
@@ -18,9 +18,10 @@ fi
 : "${CAMERA:=fast}"
 : "${RECON:=poisson}"
 : "${RESOLUTION:=0.1}"
+: "${STRIDE:=8}"                    # the proposed planner's gain rays: every STRIDE-th pixel
 : "${SUMMARY_WINDOW:=1}"            # the rugosity window (m) of the summary table
 export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
-    START_STEP CAMERA RECON RESOLUTION SUMMARY_WINDOW
+    START_STEP CAMERA RECON RESOLUTION STRIDE SUMMARY_WINDOW
 
 # start_xy INDEX: the start position X,Y of start INDEX.
 start_xy() {

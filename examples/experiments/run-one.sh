@@ -24,6 +24,6 @@ esac
 # shellcheck disable=SC2086
 survey -q "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
     --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" --tile "$TILE" \
-    --windows "$WINDOWS" --samples "$SAMPLES" --recon "$RECON" -r "$RESOLUTION" --seed $((start + 1)) \
+    --windows "$WINDOWS" --samples "$SAMPLES" --recon "$RECON" --stride "$STRIDE" -r "$RESOLUTION" --seed $((start + 1)) \
     --log "$run/log.part.csv" --path-out "$run/path.csv" -o "$run/map.ot"
 mv "$run/log.part.csv" "$run/log.csv"
