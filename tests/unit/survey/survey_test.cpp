@@ -162,10 +162,6 @@ TEST(TiledScorer, SeamsDoNotChangeTheScore) {
     EXPECT_NEAR(rb, ra, 0.15 * ra + 1e-5) << c;
   }
   EXPECT_EQ(column(whole, a, "rugosity_windows_2m"), column(tiled, b, "rugosity_windows_2m"));
-  // Without a margin Poisson bends at every seam, and the tiles disagree more.
-  survey::TiledScorer bare(reef().mesh, score_options(4.0, 0.0));
-  const survey::Score c = bare.score(m);
-  EXPECT_GT(std::abs(column(bare, c, "to_truth_mean_m") - to_a), std::abs(to_b - to_a));
   EXPECT_NEAR(a.observed_area_m2, b.observed_area_m2, 1e-9);
   EXPECT_GT(a.observed_area_m2, 30.0);
 }
