@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
                  "soundings simulated over a terrain along a path (--terrain).");
   CLI::App& app = tool.app();
 
-  std::string input, output, input_map, format = "ot", crs, terrain_path, soundings_out, detection = "mean";
+  std::string input, output, input_map, format = "ot", crs, terrain_path, soundings_out, detection = "mean",
+      footprint_model = "cone";
   std::vector<double> frame_origin;
   map::SensorModel model = map::SensorModel::sonar();
   map::NewMapOptions new_map;
@@ -43,12 +44,15 @@ int main(int argc, char** argv) {
   app.add_option("--max-distance", max_distance,
                  "Soundings farther than this from their sensor (metres) are refused as absurd")->capture_default_str();
   cli::add_sensor_model_options(app, model);
+  app.add_option("--footprint", footprint_model,
+                 "How a sounding updates the map: cone (every voxel of the beam's footprint) or axis (one voxel)")
+      ->check(CLI::IsMember({"cone", "axis"}))->capture_default_str();
+  app.add_option("--beam-width", beams.beam_width_deg, "Full cone angle of one beam, degrees")->capture_default_str();
 
   const std::string sim = "Simulation (with --terrain)";
   app.add_option("-t,--terrain", terrain_path, "Terrain to simulate over (stem or any of its .ply/.tif/.png files)")->group(sim);
   app.add_option("--swath", beams.swath_deg, "Full swath angle, degrees")->capture_default_str()->group(sim);
   app.add_option("--beam-spacing", beams.beam_spacing_deg, "Angle between beams, degrees")->capture_default_str()->group(sim);
-  app.add_option("--beam-width", beams.beam_width_deg, "Full cone angle of one beam, degrees")->capture_default_str()->group(sim);
   app.add_option("--rays-per-beam", beams.rays_per_beam, "Rays sampling each beam's cone")->capture_default_str()->group(sim);
   app.add_option("--detection", detection, "How a beam's range is read from its rays: mean, median or min")
       ->check(CLI::IsMember({"mean", "median", "min"}))->capture_default_str()->group(sim);
@@ -73,7 +77,7 @@ int main(int argc, char** argv) {
     if (!input_map.empty() && (app.count("--resolution") || !frame_origin.empty() || !crs.empty()))
       throw UsageError("--resolution, --frame-origin and --crs describe a new map; they cannot change --map");
     if (terrain_path.empty()) {
-      for (const char* name : {"--swath", "--beam-spacing", "--beam-width", "--rays-per-beam", "--detection", "--altitude",
+      for (const char* name : {"--swath", "--beam-spacing", "--rays-per-beam", "--detection", "--altitude",
                                "--use-path-z", "--range-noise", "--ping-rate", "--speed", "--seed", "--compare", "--compare-grid"})
         if (app.count(name)) throw UsageError(std::string(name) + " needs --terrain (it describes a simulated pass)");
     }
@@ -107,7 +111,11 @@ int main(int argc, char** argv) {
 
     std::optional<map::OccupancyMap> occupancy;
     if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
-    const sim::SoundingInsertReport report = sim::insert_pings(occupancy, pings, model, new_map, tool.progress());
+    sim::FootprintOptions footprint;
+    footprint.model = footprint_model == "axis" ? sim::Footprint::axis : sim::Footprint::cone;
+    footprint.beam_width_deg = beams.beam_width_deg;
+    const sim::SoundingInsertReport report =
+        sim::insert_pings(occupancy, pings, model, new_map, footprint, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
     occupancy->write(output, map::map_format_for(output, format == "bt" ? map::MapFormat::bt : map::MapFormat::ot));
     auto range = [](double a, double b) { return io::format_double(a) + ".." + io::format_double(b); };
@@ -115,6 +123,11 @@ int main(int argc, char** argv) {
               " pings (x " + range(report.min.x(), report.max.x()) + ", y " + range(report.min.y(), report.max.y()) +
               ", z " + range(report.min.z(), report.max.z()) + "); the map has " +
               std::to_string(occupancy->leaf_count()) + " leaves");
+    if (report.ping_spacing_m > report.footprint_m)
+      tool.note("warning: pings are " + io::format_double(report.ping_spacing_m) +
+                " m apart (median), more than a beam's footprint along the track (" +
+                io::format_double(report.footprint_m) + " m at nadir): the seafloor between pings is not seen" +
+                (terrain ? "; raise --ping-rate or lower --speed" : ""));
     if (terrain && (compare || !compare_grid.empty())) {
       const sim::SurfaceAgreement agreement = sim::compare_top_surface(*occupancy, *terrain);
       if (!compare_grid.empty()) io::write_geotiff(compare_grid, agreement.grid);

@@ -179,8 +179,13 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
 
   Eigen::Vector3d bmin, bmax;
   bounds(bmin, bmax);
-  const octomap::point3d lo = to_local(Eigen::Vector3d(min.x(), min.y(), bmin.z()), frame_);
-  const octomap::point3d hi = to_local(Eigen::Vector3d(max.x(), max.y(), bmax.z()), frame_);
+  // The box of the first and last column centres: the box's own corners may
+  // fall on a voxel face, where float keys and the double lattice above can
+  // disagree and lose the edge column.
+  const double x_last = grid.x0 + static_cast<double>(grid.nx - 1) * res;
+  const double y_last = grid.y0 + static_cast<double>(grid.ny - 1) * res;
+  const octomap::point3d lo = to_local(Eigen::Vector3d(grid.x0, grid.y0, bmin.z()), frame_);
+  const octomap::point3d hi = to_local(Eigen::Vector3d(x_last, y_last, bmax.z()), frame_);
   const double thres = tree_->getOccupancyThres();
   for (auto it = tree_->begin_leafs_bbx(lo, hi), end = tree_->end_leafs_bbx(); it != end; ++it) {
     const double size = it.getSize();

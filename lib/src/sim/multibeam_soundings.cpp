@@ -1,5 +1,6 @@
 #include "auvsurvey/sim/multibeam_soundings.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
@@ -67,15 +68,122 @@ std::vector<SonarPing> read_soundings_file(const std::string& path, double max_d
   return read_soundings(io::CsvTable::read(path), max_distance);
 }
 
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+// Voxels the footprints of one ping may touch before the resolution is
+// called absurd for the footprint (a 601-beam ping at 10 m and 0.1 m
+// touches about 15 000).
+constexpr double kMaxFootprintVoxelsPerPing = 2e7;
+// Beams flatter than this are footprinted as at this angle (the level-floor
+// ellipse grows without bound toward the horizontal).
+constexpr double kMaxFootprintAngle = 80.0 * kDeg;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
+void FootprintOptions::validate() const {
+  if (!(beam_width_deg > 0.0 && beam_width_deg < 90.0)) throw UsageError("beam width must be between 0 and 90 degrees");
+}
+
+std::vector<Eigen::Vector3d> footprint_voxels(const map::OccupancyMap& map, const SonarPing& ping,
+                                              const FootprintOptions& footprint) {
+  const double res = map.resolution();
+  const Eigen::Vector3d o = map.frame().origin;
+  const double t = std::tan(0.5 * footprint.beam_width_deg * kDeg);
+  // The across-track axis: the horizontal line through the ping's fan (first
+  // to last sounding); a single beam gets a circle.
+  Eigen::Vector2d across(1.0, 0.0);
+  bool has_axis = false;
+  if (ping.soundings.size() >= 2) {
+    const Eigen::Vector2d d = (ping.soundings.back() - ping.soundings.front()).head<2>();
+    if (d.norm() > 1e-9) {
+      across = d.normalized();
+      has_axis = true;
+    }
+  }
+  const Eigen::Vector2d along(-across.y(), across.x());
+  double estimate = 0.0;
+  for (const auto& s : ping.soundings) {
+    const double range = (s - ping.origin).norm(), a = range * t;
+    estimate += (2.0 * a / res + 1.0) * (2.0 * a / std::cos(kMaxFootprintAngle) / res + 1.0);
+  }
+  if (estimate > kMaxFootprintVoxelsPerPing)
+    throw UsageError("the beams' footprints would cover about " + std::to_string(static_cast<long long>(estimate)) +
+                     " voxels a ping at " + io::format_double(res) +
+                     " m; use a coarser resolution or the axis footprint");
+
+  // Voxel indices in the local frame, packed 21 bits each, for one sort.
+  constexpr long long kBias = 1LL << 20;
+  auto pack = [](long long i, long long j, long long k) {
+    return static_cast<std::uint64_t>(((i + kBias) << 42) | ((j + kBias) << 21) | (k + kBias));
+  };
+  std::vector<std::uint64_t> keys;
+  for (const auto& s : ping.soundings) {
+    const Eigen::Vector3d d = s - ping.origin;
+    const double range = d.norm();
+    const double cos_theta = std::max(std::cos(kMaxFootprintAngle), range > 0.0 ? std::abs(d.z()) / range : 1.0);
+    const double a = range * t, b = has_axis ? a / cos_theta : a;
+    const Eigen::Vector3d local = s - o;
+    const long long k = static_cast<long long>(std::floor(local.z() / res));
+    const double reach = std::max(a, b);
+    const long long i0 = static_cast<long long>(std::floor((local.x() - reach) / res)),
+                    i1 = static_cast<long long>(std::floor((local.x() + reach) / res));
+    const long long j0 = static_cast<long long>(std::floor((local.y() - reach) / res)),
+                    j1 = static_cast<long long>(std::floor((local.y() + reach) / res));
+    // The sounding's own voxel always, then the columns whose centres lie in the ellipse.
+    keys.push_back(pack(static_cast<long long>(std::floor(local.x() / res)),
+                        static_cast<long long>(std::floor(local.y() / res)), k));
+    for (long long j = j0; j <= j1; ++j)
+      for (long long i = i0; i <= i1; ++i) {
+        const Eigen::Vector2d c((static_cast<double>(i) + 0.5) * res - local.x(),
+                                (static_cast<double>(j) + 0.5) * res - local.y());
+        const double u = c.dot(along) / a, v = c.dot(across) / b;
+        if (u * u + v * v <= 1.0) keys.push_back(pack(i, j, k));
+      }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(keys.size());
+  const std::uint64_t mask = (1ULL << 21) - 1;
+  for (std::uint64_t key : keys) {
+    const auto i = static_cast<long long>(key >> 42) - kBias, j = static_cast<long long>((key >> 21) & mask) - kBias,
+               k = static_cast<long long>(key & mask) - kBias;
+    const Eigen::Vector3d p =
+        o + Eigen::Vector3d(static_cast<double>(i) + 0.5, static_cast<double>(j) + 0.5, static_cast<double>(k) + 0.5) *
+                res;
+    // Footprints reaching past the addressable cube lose those voxels, not the ping.
+    if (map.addressable(p)) points.push_back(p);
+  }
+  return points;
+}
+
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
                                   const ProgressFn& progress) {
+  return insert_pings(map, pings, model, new_map, FootprintOptions{}, progress);
+}
+
+SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
+                                  const map::SensorModel& model, const map::NewMapOptions& new_map,
+                                  const FootprintOptions& footprint, const ProgressFn& progress) {
   model.validate();
+  footprint.validate();
   // OctoMap reads only a negative max range as "no limit" (0 would cut every
   // ray at the sensor); SensorModel documents <= 0 as no limit.
   map::SensorModel scan_model = model;
   if (scan_model.max_range <= 0.0) scan_model.max_range = -1.0;
   SoundingInsertReport report;
+  std::vector<double> spacings, footprints;
+  const SonarPing* previous = nullptr;
+  const double t = std::tan(0.5 * footprint.beam_width_deg * kDeg);
   for (std::size_t i = 0; i < pings.size(); ++i) {
     const SonarPing& ping = pings[i];
     if (i % 16 == 0) report_progress(progress, "inserting pings", i, pings.size());
@@ -87,7 +195,26 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
                                           : map::choose_frame_origin(ping.soundings, ping.origin, new_map.resolution);
       map.emplace(new_map.resolution, frame);
     }
-    map->insert_scan(ping.soundings, ping.origin, scan_model);
+    if (footprint.model == Footprint::cone) {
+      const std::vector<Eigen::Vector3d> voxels = footprint_voxels(*map, ping, footprint);
+      map->insert_scan(voxels, ping.origin, scan_model);
+      report.footprint_voxels += voxels.size();
+    } else {
+      map->insert_scan(ping.soundings, ping.origin, scan_model);
+      report.footprint_voxels += ping.soundings.size();
+    }
+    double nadir_range = 0.0, steepest = -1.0;
+    for (const auto& p : ping.soundings) {
+      const Eigen::Vector3d d = p - ping.origin;
+      const double r = d.norm(), c = r > 0.0 ? std::abs(d.z()) / r : 0.0;
+      if (c > steepest) {
+        steepest = c;
+        nadir_range = r;
+      }
+    }
+    footprints.push_back(2.0 * nadir_range * t);
+    if (previous) spacings.push_back((ping.origin - previous->origin).head<2>().norm());
+    previous = &ping;
     for (const auto& p : ping.soundings) {
       report.min = report.soundings == 0 ? p : report.min.cwiseMin(p);
       report.max = report.soundings == 0 ? p : report.max.cwiseMax(p);
@@ -96,6 +223,8 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
     ++report.pings;
   }
   report_progress(progress, "inserting pings", pings.size(), pings.size());
+  report.ping_spacing_m = median(spacings);
+  report.footprint_m = median(footprints);
   if (!map) {
     map::MapFrame frame;
     frame.crs = new_map.crs;

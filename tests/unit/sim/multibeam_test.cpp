@@ -244,3 +244,102 @@ TEST(Soundings, GeoreferencedPingsGetAFrameOrigin) {
   ASSERT_TRUE(water);
   EXPECT_NEAR(*water, 0.45, 1e-3);
 }
+
+// The footprint model (sim/multibeam_soundings.hpp) and the coverage a pass
+// leaves, measured as the fraction of unknown columns in the swath's core.
+namespace {
+
+// Unknown columns over x in [x0, x1], y in [y0, y1], as a fraction.
+double unknown_fraction(const map::OccupancyMap& m, double x0, double y0, double x1, double y1) {
+  const auto grid = m.columns({x0, y0}, {x1, y1});
+  std::size_t unknown = 0;
+  for (const auto& c : grid.cells) unknown += (c.known_voxels == 0);
+  return static_cast<double>(unknown) / static_cast<double>(grid.cells.size());
+}
+
+// A lane as plan-path writes it: waypoints every `step` metres heading north.
+std::vector<sim::TrackPoint> lane(double x, double y0, double y1, double step) {
+  std::vector<sim::TrackPoint> track;
+  for (double y = y0; y <= y1 + 1e-9; y += step) {
+    sim::TrackPoint p;
+    p.position = Vector3d(x, y, 0.0);
+    p.yaw = M_PI / 2;
+    p.s = y - y0;
+    track.push_back(p);
+  }
+  return track;
+}
+
+std::optional<map::OccupancyMap> pass(const terrain::Terrain& t, const sim::Raycaster& caster,
+                                      const std::vector<sim::TrackPoint>& track, double rate, sim::Footprint model,
+                                      sim::SoundingInsertReport* report = nullptr) {
+  auto o = quiet_options();
+  o.altitude = 10.0;
+  o.ping_rate_hz = rate;
+  o.rays_per_beam = 4;
+  o.beam_spacing_deg = 0.5;  // a lighter ping; across-track the beams still land 9 cm apart at nadir
+  const auto pings = sim::simulate_multibeam(t, caster, track, o);
+  std::optional<map::OccupancyMap> m;
+  map::NewMapOptions fresh;
+  fresh.resolution = 0.1;
+  sim::FootprintOptions f;
+  f.model = model;
+  const auto r = sim::insert_pings(m, pings, map::SensorModel::sonar(), fresh, f);
+  if (report) *report = r;
+  return m;
+}
+
+}  // namespace
+
+TEST(Footprint, ANadirBeamHitsItsDiscAtItsDepth) {
+  map::OccupancyMap m(0.1);
+  sim::SonarPing ping;
+  ping.origin = Vector3d(5.03, 5.03, 10.0);
+  ping.soundings = {Vector3d(5.03, 5.03, 0.02)};
+  sim::FootprintOptions f;  // 3 degrees: a disc of radius 9.98 tan(1.5 deg) = 0.261 m
+  const auto voxels = sim::footprint_voxels(m, ping, f);
+  // Columns of 0.1 m whose centres lie within 0.261 m: pi r^2 / res^2 = 21.4 on average.
+  EXPECT_GE(voxels.size(), 17u);
+  EXPECT_LE(voxels.size(), 29u);
+  for (const auto& v : voxels) {
+    EXPECT_NEAR(v.z(), 0.05, 1e-9);
+    EXPECT_LE(std::hypot(v.x() - 5.03, v.y() - 5.03), 0.2611);
+  }
+  // Wider beams light more.
+  f.beam_width_deg = 6.0;
+  EXPECT_GT(sim::footprint_voxels(m, ping, f).size(), 3 * voxels.size());
+}
+
+TEST(Footprint, APassLeavesNoStripesAndNoFirstLaneRows) {
+  // Flat ground at z = 0.02, 24 x 24 m; a lane from the lattice-aligned
+  // y = 0 (as plan-path's first lane starts), waypoints every 0.5 m, at
+  // x = 12.1667 (the main job's first lane sits at 29.1667).
+  const auto t = make_terrain(0, 0, 24, 0.2, [](double, double) { return 0.02; });
+  const sim::Raycaster caster(t.mesh);
+  const auto track = lane(12.0 + 1.0 / 6.0, 0.0, 10.0, 0.5);
+  // The swath's core: 2 m either side of the track, away from its ends.
+  auto core = [](const map::OccupancyMap& m) { return unknown_fraction(m, 10.2, 1.0, 14.2, 9.0); };
+  for (double rate : {2.0, 10.0}) {
+    sim::SoundingInsertReport report;
+    const auto cone = pass(t, caster, track, rate, sim::Footprint::cone, &report);
+    EXPECT_EQ(core(*cone), 0.0) << rate << " Hz, cone footprint";
+    EXPECT_NEAR(report.ping_spacing_m, 1.0 / rate, 1e-9);
+    EXPECT_NEAR(report.footprint_m, 2 * 10.0 * std::tan(1.5 * M_PI / 180), 1e-3);
+  }
+  // The thin-beam model shows both faults: at 2 Hz stripes (four rows in
+  // five unseen), at 10 Hz the rows lost where a ping's fan lies on a voxel
+  // face and rounding puts it in the row below, so that one row is hit twice
+  // and the next never.
+  const auto thin2 = pass(t, caster, track, 2.0, sim::Footprint::axis);
+  EXPECT_GT(core(*thin2), 0.7);
+  const auto thin10 = pass(t, caster, track, 10.0, sim::Footprint::axis);
+  EXPECT_GT(core(*thin10), 0.05);
+}
+
+TEST(Footprint, SpacingBeyondTheFootprintIsReported) {
+  const auto t = make_terrain(0, 0, 24, 0.2, [](double, double) { return 0.02; });
+  const sim::Raycaster caster(t.mesh);
+  sim::SoundingInsertReport report;
+  pass(t, caster, lane(12.0, 0.0, 10.0, 0.5), 1.0, sim::Footprint::cone, &report);
+  EXPECT_GT(report.ping_spacing_m, report.footprint_m);  // 1 m against 0.52 m
+}

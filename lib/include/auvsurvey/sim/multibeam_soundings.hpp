@@ -34,19 +34,59 @@ void write_soundings_file(const std::string& target, const std::vector<SonarPing
 std::vector<SonarPing> read_soundings(const io::CsvTable& table, double max_distance = 20000.0);
 std::vector<SonarPing> read_soundings_file(const std::string& path, double max_distance = 20000.0);
 
+// How a sounding updates the map.
+//   cone: the beam's footprint. A beam reports one range, but its echo comes
+//         from anywhere in its cone's footprint (about 0.5 m across for 3
+//         degrees at 10 m), so the hit goes to every voxel of the footprint:
+//         the cone's intersection with a level floor at the sounding's depth,
+//         an ellipse R tan(w/2) along the track and R tan(w/2) / cos(theta)
+//         across it (R the range, theta the beam's angle from straight
+//         down), each map column whose centre lies inside it getting a hit
+//         at the sounding's depth. Free space is carved along the ray to each
+//         such voxel's centre (OctoMap's discretised insertion: one ray per
+//         voxel hit). The evidence is uniform over the footprint (a top-hat
+//         beam pattern). Pings closer than the footprint's along-track
+//         length then leave no rows between them unseen.
+//   axis: one hit at the sounding and free space along its ray (a thin beam;
+//         pings farther apart than a voxel leave stripes).
+enum class Footprint { cone, axis };
+struct FootprintOptions {
+  Footprint model = Footprint::cone;
+  double beam_width_deg = 3.0;  // full cone angle
+  void validate() const;        // throws UsageError
+};
+
 struct SoundingInsertReport {
   std::size_t pings = 0;
   std::size_t soundings = 0;
+  std::size_t footprint_voxels = 0;  // hits inserted (cone: voxels of the footprints, per ping)
   // Bounding box of the soundings inserted (world metres); zero when none.
   Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();
+  // Median distance between consecutive pings' sensor positions, and median
+  // along-track length of a ping's nadir-most footprint, 2 R tan(w/2)
+  // (metres; 0 when fewer than two pings). Spacing above footprint leaves
+  // unseen rows between pings, whatever the footprint model.
+  double ping_spacing_m = 0.0;
+  double footprint_m = 0.0;
 };
 
 // Inserts each ping as one scan from its sensor position (OctoMap's update:
-// each voxel at most once per ping, hits win over misses). When `map` is
-// empty it is made from `new_map`, its frame origin chosen from the first
-// ping unless given.
+// each voxel at most once per ping, hits win over misses), each sounding as
+// the footprint says. When `map` is empty it is made from `new_map`, its
+// frame origin chosen from the first ping unless given. Throws UsageError
+// when a ping's footprints would cover an unbounded number of voxels (a
+// resolution far finer than the footprint).
+SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
+                                  const map::SensorModel& model, const map::NewMapOptions& new_map,
+                                  const FootprintOptions& footprint, const ProgressFn& progress = {});
+// The same with the default footprint (cone, 3 degrees).
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
                                   const ProgressFn& progress = {});
+
+// The voxels one ping's footprints hit (cone model): voxel centres, world
+// metres, each once, in a fixed order. Exposed for tests.
+std::vector<Eigen::Vector3d> footprint_voxels(const map::OccupancyMap& map, const SonarPing& ping,
+                                              const FootprintOptions& footprint);
 
 }  // namespace auvsurvey::sim
