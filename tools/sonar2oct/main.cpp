@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string input, output, input_map, format = "ot", crs, terrain_path, soundings_out, detection = "mean",
-      footprint_model = "cone";
+      footprint_model = "cone", footprint_across = "cone";
   std::vector<double> frame_origin;
   map::SensorModel model = map::SensorModel::sonar();
   map::NewMapOptions new_map;
@@ -47,6 +47,10 @@ int main(int argc, char** argv) {
   app.add_option("--footprint", footprint_model,
                  "How a sounding updates the map: cone (every voxel of the beam's footprint) or axis (one voxel)")
       ->check(CLI::IsMember({"cone", "axis"}))->capture_default_str();
+  app.add_option("--footprint-across", footprint_across,
+                 "Across the track a cone footprint has the cone's full width (cone) or reaches halfway to the "
+                 "neighbouring soundings (neighbours)")
+      ->check(CLI::IsMember({"cone", "neighbours"}))->capture_default_str();
   app.add_option("--beam-width", beams.beam_width_deg, "Full cone angle of one beam, degrees")->capture_default_str();
 
   const std::string sim = "Simulation (with --terrain)";
@@ -114,6 +118,7 @@ int main(int argc, char** argv) {
     sim::FootprintOptions footprint;
     footprint.model = footprint_model == "axis" ? sim::Footprint::axis : sim::Footprint::cone;
     footprint.beam_width_deg = beams.beam_width_deg;
+    footprint.across = footprint_across == "cone" ? sim::FootprintAcross::cone : sim::FootprintAcross::neighbours;
     const sim::SoundingInsertReport report =
         sim::insert_pings(occupancy, pings, model, new_map, footprint, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");

@@ -125,11 +125,22 @@ std::vector<Eigen::Vector3d> footprint_voxels(const map::OccupancyMap& map, cons
     return static_cast<std::uint64_t>(((i + kBias) << 42) | ((j + kBias) << 21) | (k + kBias));
   };
   std::vector<std::uint64_t> keys;
-  for (const auto& s : ping.soundings) {
+  const std::size_t n = ping.soundings.size();
+  for (std::size_t q = 0; q < n; ++q) {
+    const Eigen::Vector3d& s = ping.soundings[q];
     const Eigen::Vector3d d = s - ping.origin;
     const double range = d.norm();
     const double cos_theta = std::max(std::cos(kMaxFootprintAngle), range > 0.0 ? std::abs(d.z()) / range : 1.0);
-    const double a = range * t, b = has_axis ? a / cos_theta : a;
+    const double a = range * t;
+    double b = has_axis ? a / cos_theta : a;
+    if (has_axis && footprint.across == FootprintAcross::neighbours) {
+      // Across the track the fan's own beams tile the footprint: reach
+      // halfway to the farther neighbour, at least half a voxel.
+      double gap = 0.0;
+      if (q > 0) gap = std::max(gap, (s - ping.soundings[q - 1]).head<2>().norm());
+      if (q + 1 < n) gap = std::max(gap, (s - ping.soundings[q + 1]).head<2>().norm());
+      b = std::min(b, std::max(0.5 * res, 0.5 * gap));
+    }
     const Eigen::Vector3d local = s - o;
     const long long k = static_cast<long long>(std::floor(local.z() / res));
     const double reach = std::max(a, b);

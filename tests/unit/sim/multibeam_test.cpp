@@ -308,6 +308,20 @@ TEST(Footprint, ANadirBeamHitsItsDiscAtItsDepth) {
   // Wider beams light more.
   f.beam_width_deg = 6.0;
   EXPECT_GT(sim::footprint_voxels(m, ping, f).size(), 3 * voxels.size());
+
+  // A fan of beams 2 cm apart across x: "neighbours" keeps each footprint to
+  // half a voxel across, the columns under the fan, five or six rows along
+  // the track; the cone's reach past the fan's ends adds about 2 x 0.26 m.
+  sim::SonarPing fan;
+  fan.origin = Vector3d(5.03, 5.03, 10.0);
+  for (int k = -25; k <= 25; ++k) fan.soundings.emplace_back(5.03 + 0.02 * k, 5.03, 0.02);
+  sim::FootprintOptions wide, narrow;
+  narrow.across = sim::FootprintAcross::neighbours;
+  const auto w = sim::footprint_voxels(m, fan, wide), n = sim::footprint_voxels(m, fan, narrow);
+  EXPECT_GE(n.size(), 11u * 5u);
+  EXPECT_LE(n.size(), 11u * 6u);
+  EXPECT_GE(w.size(), n.size() + 15u);
+  for (const auto& v : n) EXPECT_LE(std::abs(v.y() - 5.03), 0.2611);
 }
 
 TEST(Footprint, APassLeavesNoStripesAndNoFirstLaneRows) {

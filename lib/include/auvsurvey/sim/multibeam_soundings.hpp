@@ -50,8 +50,23 @@ std::vector<SonarPing> read_soundings_file(const std::string& path, double max_d
 //   axis: one hit at the sounding and free space along its ray (a thin beam;
 //         pings farther apart than a voxel leave stripes).
 enum class Footprint { cone, axis };
+// Across the track, a ping's neighbouring beams already sample one
+// footprint many times (601 beams over 60 degrees land 2 cm apart at 10 m):
+//   cone:       the cone's full width across the track too (smooths the
+//               surface over the footprint in both directions, as the beam
+//               does; lifts the top surface where footprints overlap rough
+//               ground: on the 50 x 75 m reef at 10 Hz, bias +0.049 m against
+//               +0.024 m, but the 5 m rugosity ranks the true one better,
+//               Spearman 0.73 against 0.48);
+//   neighbours: a sounding's footprint reaches across the track only halfway
+//               to its farther neighbour in the ping (at least half a voxel,
+//               at most the cone's width), so one beam's depth does not
+//               spread over its neighbours' columns (the thin beam's surface
+//               error, without its stripes).
+enum class FootprintAcross { cone, neighbours };
 struct FootprintOptions {
   Footprint model = Footprint::cone;
+  FootprintAcross across = FootprintAcross::cone;
   double beam_width_deg = 3.0;  // full cone angle
   void validate() const;        // throws UsageError
 };
