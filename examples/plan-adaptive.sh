@@ -3,9 +3,10 @@
 # reef, in simulation, with a sonar prior and without one: each step plans
 # from the current map, the fast camera simulator flies it, its clouds go
 # into the map, and the next step starts where this one ended. Every step
-# is drawn over the rugosity map: the paths so far and, where oct-rugosity
-# has --marks, the step's frontier cells, cluster goals and the chosen goal
-# (plan-path --explain).
+# is drawn over the rugosity map after it: the paths so far and, where
+# oct-rugosity has --marks, the frontier cells, cluster goals and chosen goal
+# the step planned from (plan-path --explain, before the step's own views),
+# as the paper's figure 8 shows them.
 #
 #   sh examples/plan-adaptive.sh [output-directory] [bin-directory] [steps]
 #
