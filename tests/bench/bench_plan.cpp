@@ -10,8 +10,9 @@
 // The proposed method at gain stride 8 (the default; and 2, the paper's half
 // resolution, for the prior, where it stays under a minute), and FB (no
 // gain). Min / median / max of the runs; wall-clock seconds.
-// The eager alternative, the gain of every cell of the area, is given as an
-// estimate from the measured time a view (it would take minutes to run).
+// The eager alternative, the gain of every view of the area (one every
+// gain cell), is given as an estimate from the measured time a view (it
+// would take minutes to run).
 //
 //   build/bench/bench_plan [runs]
 #include <auvsurvey/planning/adaptive.hpp>
@@ -85,13 +86,13 @@ void run(const char* name, const map::OccupancyMap& m, const planning::VehiclePo
               step.clusters.size(),
               step.grid_path.length_m);
   if (step.views_cast > 0) {
-    std::size_t cells = 0;
-    for (unsigned char c : planning::planning_maps(m, o).inside) cells += c;
-    const double per_view = g.median / static_cast<double>(std::max<std::size_t>(1, step.views_cast));
-    std::printf("%-8s %-8s stride %d: eager gain of all %zu cells would take about %.0f s (%.4f s a view), "
-                "%.0f x the %zu views the lazy search cast\n",
-                name, planning::method_name(method), stride, cells, per_view * static_cast<double>(cells), per_view,
-                static_cast<double>(cells) / static_cast<double>(step.views_cast), step.views_cast);
+    // The eager alternative: every view of the area's gain lattice.
+    const auto views = static_cast<std::size_t>(std::ceil(50.0 / o.gain_cell) * std::ceil(75.0 / o.gain_cell));
+    const double per_view = g.median / static_cast<double>(step.views_cast);
+    std::printf("%-8s %-8s stride %d: the eager gain map (all %zu views, one every %g m) would take about %.0f s "
+                "(%.4f s a view), %.0f x the %zu views the lazy search cast\n",
+                name, planning::method_name(method), stride, views, o.gain_cell, per_view * static_cast<double>(views),
+                per_view, static_cast<double>(views) / static_cast<double>(step.views_cast), step.views_cast);
   }
 }
 
