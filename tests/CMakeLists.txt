@@ -23,7 +23,7 @@ foreach(stage_dir ${AUVSURVEY_UNIT_STAGES})
 endforeach()
 # Raster I/O is its own library (lib/src/io/CMakeLists.txt); these tests read GeoTIFFs.
 target_link_libraries(unit_io PRIVATE auvsurvey_raster)
-target_link_libraries(unit_metrics PRIVATE auvsurvey_raster)
+target_link_libraries(unit_metrics PRIVATE auvsurvey_raster auvsurvey_metrics_output)
 
 # Command-line cases: tests/cli/<tool>/<NNNN-name>/cmd (see tests/cli/README.md).
 file(GLOB AUVSURVEY_CLI_CASES LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*/*)

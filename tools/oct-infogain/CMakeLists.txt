@@ -1,1 +1,1 @@
-auvsurvey_add_tool(oct-infogain auvsurvey_metrics)
+auvsurvey_add_tool(oct-infogain auvsurvey_metrics_output)

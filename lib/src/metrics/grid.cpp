@@ -99,24 +99,4 @@ std::vector<Mark> read_marks(const io::CsvTable& table) {
 
 std::vector<Mark> read_marks_file(const std::string& path) { return read_marks(io::CsvTable::read(path)); }
 
-// Defined in grid_png.cpp and grid_geotiff.cpp.
-void write_grid_geotiff(const std::string& path, const Grid& grid);
-
-void write_grid(const std::string& path, const Grid& grid, const PngOptions& png) {
-  switch (grid_format_for(path)) {
-    case GridFormat::csv: {
-      io::AtomicOutput out(path);
-      write_grid_csv(out.stream(), grid);
-      out.commit();
-      return;
-    }
-    case GridFormat::png: {
-      const std::string bytes = render_png(grid, png);
-      io::write_file_atomically(path, bytes);
-      return;
-    }
-    case GridFormat::geotiff: write_grid_geotiff(path, grid); return;
-  }
-}
-
 }  // namespace auvsurvey::metrics

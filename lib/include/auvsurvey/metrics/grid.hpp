@@ -98,6 +98,7 @@ std::string render_png(const Grid& grid, const PngOptions& options);
 std::vector<Mark> read_marks(const io::CsvTable& table);
 std::vector<Mark> read_marks_file(const std::string& path);
 
+// render_png and write_grid are in the auvsurvey_metrics_output library.
 // Writes the format the name asks for, atomically ("-": CSV on stdout).
 void write_grid(const std::string& path, const Grid& grid, const PngOptions& png = {});
 
