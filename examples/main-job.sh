@@ -37,7 +37,7 @@
 set -eu
 out=${1:-out/main-job}
 method=${METHOD:-proposed}
-budget=${BUDGET:-250}
+budget=${BUDGET:-150}
 mkdir -p "$out"
 cd "$out"
 say() { printf '%s\n' "main-job: $*" >&2; }
@@ -52,7 +52,7 @@ cat sonar.log >&2
 oct-rugosity -q prior.ot -r 0.5 -w 2 --area 0,0,50,75 -o prior-rugosity.png
 
 say "pass 2: survey --method $method, $budget m of camera pass from (25, 2)"
-survey -q terrain --method "$method" --prior-map prior.ot --start 25,2 --budget "$budget" --score-every 50 \
+survey -q terrain --method "$method" --prior-map prior.ot --start 25,2 --budget "$budget" --score-every 50 --stride 16 \
     --log survey-log.csv -o survey.ot --path-out camera-path.csv --mesh-out reconstruction.ply
 
 say "products"
