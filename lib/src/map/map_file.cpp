@@ -329,6 +329,7 @@ MapFormat map_format_for(const std::string& path, MapFormat fallback) {
 }
 
 void OccupancyMap::write(const std::string& path, std::optional<MapFormat> format) const {
+  sync();
   const MapFormat f = format ? *format : map_format_for(path);
   io::AtomicOutput out(path);
   if (f == MapFormat::bt) {

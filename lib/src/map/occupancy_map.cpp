@@ -2,8 +2,12 @@
 
 #include <cmath>
 
+#include <algorithm>
+#include <unordered_map>
+
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "engine.hpp"
 
 namespace auvsurvey::map {
 namespace {
@@ -55,6 +59,7 @@ OccupancyMap::OccupancyMap(double resolution, MapFrame frame) : frame_(std::move
     throw UsageError("resolution must be between 0.0001 and 1000 m");
   if (!frame_.origin.allFinite()) throw UsageError("map frame origin must be finite");
   tree_ = std::make_unique<octomap::OcTree>(resolution);
+  engine_ = std::make_unique<detail::Engine>();
 }
 
 OccupancyMap::OccupancyMap(OccupancyMap&&) noexcept = default;
@@ -78,6 +83,25 @@ bool OccupancyMap::addressable(const Eigen::Vector3d& world) const {
 
 void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
                                const SensorModel& model) {
+  insert_keys(points, sensor_origin, model, nullptr);
+  if (model.camera_evidence) record_camera_hits(points, sensor_origin, model.max_range > 0.0 ? model.max_range : -1.0);
+}
+
+void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
+                               const SensorModel& model, const std::vector<PointEvidence>& evidence) {
+  if (evidence.size() != points.size())
+    throw UsageError("per-point evidence: " + std::to_string(evidence.size()) + " values for " +
+                     std::to_string(points.size()) + " points");
+  for (const auto& e : evidence) {
+    if (!(e.p_hit > 0.5 && e.p_hit < 1.0)) throw UsageError("per-point p-hit must lie strictly between 0.5 and 1");
+    if (!(e.p_miss > 0.0 && e.p_miss < 0.5)) throw UsageError("per-point p-miss must lie strictly between 0 and 0.5");
+  }
+  insert_keys(points, sensor_origin, model, &evidence);
+  if (model.camera_evidence) record_camera_hits(points, sensor_origin, model.max_range > 0.0 ? model.max_range : -1.0);
+}
+
+void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
+                               const SensorModel& model, const std::vector<PointEvidence>* evidence) {
   model.validate();
   auto outside = [&](const Eigen::Vector3d& p, const std::string& what) {
     auto xyz = [](const Eigen::Vector3d& v) {
@@ -88,24 +112,155 @@ void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const
                  "; use a coarser resolution or another frame origin");
   };
   if (!addressable(sensor_origin)) throw outside(sensor_origin, "sensor origin");
-  octomap::Pointcloud cloud;
+  std::vector<octomap::point3d> cloud;
   cloud.reserve(points.size());
   for (const auto& p : points) {
     if (!addressable(p)) throw outside(p, "point");
     cloud.push_back(to_local(p, frame_));
   }
-  tree_->setProbHit(model.p_hit);
-  tree_->setProbMiss(model.p_miss);
-  tree_->setClampingThresMin(model.clamp_min);
-  tree_->setClampingThresMax(model.clamp_max);
+  std::lock_guard<std::mutex> lock(engine_->mutex);
+  octomap::OcTree& tree = *tree_;
+  tree.setProbHit(model.p_hit);
+  tree.setProbMiss(model.p_miss);
+  tree.setClampingThresMin(model.clamp_min);
+  tree.setClampingThresMax(model.clamp_max);
+  const float lo = tree.getClampingThresMinLog(), hi = tree.getClampingThresMaxLog();
+  const float hit = tree.getProbHitLog(), miss = tree.getProbMissLog();
   // OctoMap reads a negative range as "no limit" but 0 as "cut every ray at the sensor".
   const double max_range = model.max_range > 0.0 ? model.max_range : -1.0;
-  tree_->insertPointCloud(cloud, to_local(sensor_origin, frame_), max_range, false, false);
-  if (model.camera_evidence) record_camera_hits(points, sensor_origin, max_range);
+  const octomap::point3d origin = to_local(sensor_origin, frame_);
+
+  detail::Engine& e = *engine_;
+  detail::BlockGrid& blocks = e.blocks;
+  blocks.begin_scan();
+  const std::uint16_t stamp = blocks.stamp();
+  const std::uint64_t version = ++e.version;
+  e.pending = true;
+  // OccupancyOcTreeBase::updateNode and updateNodeLogOdds, on a block voxel.
+  auto update = [&](detail::Block& b, unsigned v, float u) {
+    const std::uint64_t bit = std::uint64_t{1} << (v & 63);
+    const bool known = b.known[v >> 6] & bit;
+    if (known && ((u >= 0 && b.value[v] >= hi) || (u <= 0 && b.value[v] <= lo))) return;
+    float x = b.value[v] + u;
+    if (x < lo) x = lo;
+    else if (x > hi) x = hi;
+    b.value[v] = x;
+    b.known[v >> 6] |= bit;
+    b.dirty[v >> 6] |= bit;
+  };
+  auto voxel = [&](const octomap::OcTreeKey& key) -> detail::Block& {
+    detail::Block& b = blocks.block(tree, key);
+    if (b.version != version) {
+      b.version = version;
+      e.changed_at[detail::brick_id(key)] = version;
+    }
+    return b;
+  };
+  auto in_range = [&](const octomap::point3d& p) { return max_range < 0.0 || (p - origin).norm() <= max_range; };
+  // OccupancyOcTreeBase::computeUpdate's rays: to the point, or cut at max range.
+  auto ray_keys = [&](const octomap::point3d& p) {
+    if (in_range(p)) return tree.computeRayKeys(origin, p, e.ray);
+    const octomap::point3d direction = (p - origin).normalized();
+    const octomap::point3d new_end = origin + direction * static_cast<float>(max_range);
+    return tree.computeRayKeys(origin, new_end, e.ray);
+  };
+
+  if (!evidence) {
+    // Each voxel once a scan, hits first so that they win over misses.
+    for (const auto& p : cloud) {
+      octomap::OcTreeKey key;
+      if (!in_range(p) || !tree.coordToKeyChecked(p, key)) continue;
+      detail::Block& b = voxel(key);
+      const unsigned v = detail::voxel_index(key);
+      if (b.stamp[v] == stamp) continue;
+      b.stamp[v] = stamp;
+      update(b, v, hit);
+    }
+    for (const auto& p : cloud) {
+      if (!ray_keys(p)) continue;
+      for (const auto& key : e.ray) {
+        detail::Block& b = voxel(key);
+        const unsigned v = detail::voxel_index(key);
+        if (b.stamp[v] == stamp) continue;
+        b.stamp[v] = stamp;
+        update(b, v, miss);
+      }
+    }
+    return;
+  }
+  // Per-point evidence: gather each voxel's strongest evidence, then update once.
+  auto id_of = [](const octomap::OcTreeKey& k) { return detail::brick_id(k) << 9 | detail::voxel_index(k); };
+  std::unordered_map<std::uint64_t, float> hits, misses;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    octomap::OcTreeKey key;
+    if (!in_range(cloud[i]) || !tree.coordToKeyChecked(cloud[i], key)) continue;
+    const float u = octomap::logodds((*evidence)[i].p_hit);
+    auto [it, fresh] = hits.emplace(id_of(key), u);
+    if (!fresh) it->second = std::max(it->second, u);
+  }
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!ray_keys(cloud[i])) continue;
+    const float u = octomap::logodds((*evidence)[i].p_miss);
+    for (const auto& key : e.ray) {
+      const std::uint64_t id = id_of(key);
+      if (hits.count(id)) continue;
+      auto [it, fresh] = misses.emplace(id, u);
+      if (!fresh) it->second = std::min(it->second, u);
+    }
+  }
+  for (const auto* set : {&hits, &misses})
+    for (const auto& [id, u] : *set) {
+      const octomap::OcTreeKey key = detail::brick_key(id >> 9, static_cast<unsigned>(id & 511));
+      update(voxel(key), detail::voxel_index(key), u);
+    }
+}
+
+void OccupancyMap::sync() const {
+  if (!engine_->pending.load(std::memory_order_acquire)) return;
+  std::lock_guard<std::mutex> lock(engine_->mutex);
+  if (!engine_->pending.load()) return;
+  engine_->blocks.write_into(*tree_);
+  engine_->pending.store(false, std::memory_order_release);
+}
+
+std::uint64_t OccupancyMap::version() const { return engine_->version; }
+
+Brick OccupancyMap::brick_at(const Eigen::Vector3d& world) const {
+  octomap::OcTreeKey key;
+  if (!addressable(world) || !tree_->coordToKeyChecked(to_local(world, frame_), key))
+    throw Error("point lies outside the map's addressable cube");
+  return brick(detail::brick_id(key));
+}
+
+Brick OccupancyMap::brick(std::uint64_t id) const {
+  Brick b;
+  b.id = id;
+  const double res = resolution();
+  const octomap::OcTreeKey k0 = detail::brick_key(id, 0);
+  for (int i = 0; i < 3; ++i) {
+    b.min[i] = frame_.origin[i] + (double(int(k0[i]) - 32768)) * res;
+    b.max[i] = b.min[i] + 8.0 * res;
+  }
+  return b;
+}
+
+std::vector<Brick> OccupancyMap::changed_since(std::uint64_t version) const {
+  std::vector<std::uint64_t> ids;
+  {
+    std::lock_guard<std::mutex> lock(engine_->mutex);
+    for (const auto& [id, v] : engine_->changed_at)
+      if (v > version) ids.push_back(id);
+  }
+  std::sort(ids.begin(), ids.end());
+  std::vector<Brick> bricks;
+  bricks.reserve(ids.size());
+  for (std::uint64_t id : ids) bricks.push_back(brick(id));
+  return bricks;
 }
 
 std::optional<double> OccupancyMap::probability(const Eigen::Vector3d& world) const {
   if (!addressable(world)) return std::nullopt;
+  sync();
   const octomap::OcTreeNode* node = tree_->search(to_local(world, frame_));
   if (!node) return std::nullopt;
   return node->getOccupancy();
@@ -122,6 +277,7 @@ Label OccupancyMap::label(const Eigen::Vector3d& world, const LabelThresholds& t
 std::optional<Eigen::Vector3d> OccupancyMap::cast_ray(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                                                       double max_range) const {
   if (!addressable(origin) || !direction.allFinite() || direction.norm() == 0.0) return std::nullopt;
+  sync();
   octomap::point3d end;
   const Eigen::Vector3d d = direction.normalized();
   octomap::point3d dir(static_cast<float>(d.x()), static_cast<float>(d.y()), static_cast<float>(d.z()));
@@ -129,7 +285,72 @@ std::optional<Eigen::Vector3d> OccupancyMap::cast_ray(const Eigen::Vector3d& ori
   return to_world(end, frame_);
 }
 
+namespace {
+
+// The engine's index for the map's current version, updated from the bricks
+// that changed since the last one.
+std::shared_ptr<const detail::RayIndex> current_index(detail::Engine& e, const octomap::OcTree& tree) {
+  std::lock_guard<std::mutex> lock(e.mutex);
+  if (e.index && e.index->version == e.version) return e.index;
+  std::vector<std::uint64_t> changed;
+  if (e.index)
+    for (const auto& [id, v] : e.changed_at)
+      if (v > e.index->version) changed.push_back(id);
+  e.index = detail::build_ray_index(tree, e.version, e.index.get(), changed);
+  return e.index;
+}
+
+octomap::point3d ray_direction(const Eigen::Vector3d& direction) {
+  // As cast_ray hands it to OctoMap.
+  const Eigen::Vector3d d = direction.normalized();
+  return octomap::point3d(static_cast<float>(d.x()), static_cast<float>(d.y()), static_cast<float>(d.z()));
+}
+
+}  // namespace
+
+std::optional<RayHit> OccupancyMap::first_occupied(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                                   double max_range) const {
+  if (!addressable(origin) || !direction.allFinite() || direction.norm() == 0.0) return std::nullopt;
+  sync();
+  const auto index = current_index(*engine_, *tree_);
+  octomap::OcTreeKey key;
+  const float lo = detail::first_occupied_log_odds(*tree_, *index, to_local(origin, frame_), ray_direction(direction),
+                                                   max_range, &key);
+  if (std::isnan(lo)) return std::nullopt;
+  return RayHit{to_world(tree_->keyToCoord(key), frame_), octomap::probability(lo)};
+}
+
+void OccupancyMap::first_occupied_probabilities(const Eigen::Vector3d& origin,
+                                                const std::vector<Eigen::Vector3d>& directions, double max_range,
+                                                std::vector<double>& probabilities) const {
+  probabilities.assign(directions.size(), std::numeric_limits<double>::quiet_NaN());
+  if (!addressable(origin)) return;
+  sync();
+  const auto index = current_index(*engine_, *tree_);
+  const octomap::point3d o = to_local(origin, frame_);
+  for (std::size_t i = 0; i < directions.size(); ++i) {
+    const Eigen::Vector3d& d = directions[i];
+    if (!d.allFinite() || d.norm() == 0.0) continue;
+    const float lo = detail::first_occupied_log_odds(*tree_, *index, o, ray_direction(d), max_range);
+    if (!std::isnan(lo)) probabilities[i] = octomap::probability(lo);
+  }
+}
+
+std::vector<Brick> OccupancyMap::occupied_bricks() const {
+  sync();
+  const auto index = current_index(*engine_, *tree_);
+  std::vector<Brick> bricks;
+  bricks.reserve(index->bricks.size());
+  for (const auto& [id, b] : index->bricks) {
+    bricks.push_back(brick(id));
+    bricks.back().hash = b->hash;
+  }
+  std::sort(bricks.begin(), bricks.end(), [](const Brick& a, const Brick& b) { return a.id < b.id; });
+  return bricks;
+}
+
 void OccupancyMap::for_each_leaf(const std::function<void(const Leaf&)>& visit) const {
+  sync();
   for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {
     Leaf leaf;
     leaf.center = to_world(it.getCoordinate(), frame_);
@@ -141,14 +362,21 @@ void OccupancyMap::for_each_leaf(const std::function<void(const Leaf&)>& visit) 
   }
 }
 
-std::size_t OccupancyMap::leaf_count() const { return tree_->getNumLeafNodes(); }
-bool OccupancyMap::empty() const { return tree_->size() == 0; }
+std::size_t OccupancyMap::leaf_count() const {
+  sync();
+  return tree_->getNumLeafNodes();
+}
+bool OccupancyMap::empty() const {
+  sync();
+  return tree_->size() == 0;
+}
 
 void OccupancyMap::bounds(Eigen::Vector3d& min, Eigen::Vector3d& max) const {
   if (empty()) {
     min = max = frame_.origin;
     return;
   }
+  sync();
   double x0, y0, z0, x1, y1, z1;
   tree_->getMetricMin(x0, y0, z0);
   tree_->getMetricMax(x1, y1, z1);
@@ -176,6 +404,7 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
   grid.y0 = o.y() + (ky0 + 0.5) * res;
   grid.cells.assign(grid.nx * grid.ny, ColumnSummary{});
   if (empty()) return grid;
+  sync();
 
   Eigen::Vector3d bmin, bmax;
   bounds(bmin, bmax);

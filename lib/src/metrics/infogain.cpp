@@ -1,13 +1,13 @@
 #include "auvsurvey/metrics/infogain.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/poses.hpp"
+#include "auvsurvey/metrics/gain_cache.hpp"
 
 namespace auvsurvey::metrics {
 namespace {
@@ -51,21 +51,25 @@ std::vector<Eigen::Vector3d> view_rays(const sensors::CameraModel& camera, int s
 
 std::optional<double> first_occupied_probability(const map::OccupancyMap& map, const Eigen::Vector3d& origin,
                                                  const Eigen::Vector3d& direction, double max_range) {
-  const std::optional<Eigen::Vector3d> hit = map.cast_ray(origin, direction, max_range);
+  const std::optional<map::RayHit> hit = map.first_occupied(origin, direction, max_range);
   if (!hit) return std::nullopt;
-  return map.probability(*hit);
+  return hit->probability;
 }
 
 ViewGain view_gain(const map::OccupancyMap& map, const Pose& camera_pose, const std::vector<Eigen::Vector3d>& rays,
                    double max_range) {
   ViewGain gain;
   const Eigen::Matrix3d rotation = camera_pose.orientation.toRotationMatrix();
-  for (const auto& ray : rays) {
-    const std::optional<double> p = first_occupied_probability(map, camera_pose.position, rotation * ray, max_range);
+  std::vector<Eigen::Vector3d> directions(rays.size());
+  for (std::size_t i = 0; i < rays.size(); ++i) directions[i] = rotation * rays[i];
+  std::vector<double> p;
+  map.first_occupied_probabilities(camera_pose.position, directions, max_range, p);
+  // Summed in ray order, so the total is the same bytes however it was cast.
+  for (double q : p) {
     ++gain.rays;
-    if (p) {
+    if (!std::isnan(q)) {
       ++gain.rays_hit;
-      gain.gain_nats += binary_entropy(*p);
+      gain.gain_nats += binary_entropy(q);
     } else {
       gain.gain_nats += kLn2;
     }
@@ -97,27 +101,12 @@ std::vector<ViewGain> view_gains(const map::OccupancyMap& map, const std::vector
                   io::format_double(v.position.z()) + " lies outside the map's addressable cube");
   // Each view is computed whole by one thread, so sums (and so the output)
   // do not depend on the thread count.
-  std::atomic<std::size_t> next{0}, done{0};
-  auto work = [&] {
-    for (std::size_t k = next++; k < views.size(); k = next++) {
-      gains[k] = view_gain(map, downward_camera_pose(views[k].position, views[k].yaw), rays, options.max_range);
-      ++done;
-    }
-  };
-  const unsigned threads = std::min<unsigned>(options.threads, static_cast<unsigned>(std::max<std::size_t>(1, views.size())));
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-  if (threads == 1 || !progress) {
-    work();
-  } else {
-    // The calling thread works too and reports between views.
-    for (std::size_t k = next++; k < views.size(); k = next++) {
-      gains[k] = view_gain(map, downward_camera_pose(views[k].position, views[k].yaw), rays, options.max_range);
-      ++done;
-      report_progress(progress, "information gain", done.load(), views.size());
-    }
-  }
-  for (auto& t : pool) t.join();
+  parallel_for(
+      views.size(),
+      [&](std::size_t k) {
+        gains[k] = view_gain(map, downward_camera_pose(views[k].position, views[k].yaw), rays, options.max_range);
+      },
+      options.threads, 1, [&](std::size_t done) { report_progress(progress, "information gain", done, views.size()); });
   report_progress(progress, "information gain", views.size(), views.size());
   return gains;
 }
@@ -184,44 +173,10 @@ Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, 
                    const ProgressFn& progress) {
   options.validate();
   Grid grid;
-  // Each view costs about a second at the default camera: a few million is already days.
+  // Each view costs tens of milliseconds at the default camera: a few million is already a day.
   grid.lattice = lattice_over(area, step, std::size_t{1} << 22);
-  grid.crs = map.frame().crs;
-  const Lattice& g = grid.lattice;
-
-  std::vector<double> surface(g.size(), kNaN);
-  double highest = kNaN;
-  for (std::size_t j = 0; j < g.ny; ++j)
-    for (std::size_t i = 0; i < g.nx; ++i) {
-      report_progress(progress, "local seafloor", j * g.nx + i, g.size());
-      if (auto z = local_surface_z(map, g.x_of(i), g.y_of(j), options.surface_radius)) {
-        surface[j * g.nx + i] = *z;
-        if (!(*z <= highest)) highest = *z;
-      }
-    }
-  if (std::isnan(highest))
-    throw Error("the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
-
-  std::vector<ViewPoint> views(g.size());
-  for (std::size_t j = 0; j < g.ny; ++j)
-    for (std::size_t i = 0; i < g.nx; ++i) {
-      const std::size_t k = j * g.nx + i;
-      const double z = (std::isnan(surface[k]) ? highest : surface[k]) + options.altitude;
-      views[k] = ViewPoint{Eigen::Vector3d(g.x_of(i), g.y_of(j), z), options.yaw};
-    }
-  const std::vector<ViewGain> gains = view_gains(map, views, options, progress);
-
-  grid.layers.reserve(3);
-  Layer& gain = grid.add_layer("gain_nats");
-  Layer& fraction = grid.add_layer("gain_fraction");
-  Layer& camera_z = grid.add_layer("camera_z_m");
-  fraction.unit = "fraction of the maximum";
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    gain.values[k] = gains[k].gain_nats;
-    fraction.values[k] = gains[k].rays ? gains[k].gain_nats / (gains[k].rays * kLn2) : kNaN;
-    camera_z.values[k] = views[k].position.z();
-  }
-  return grid;
+  GainCache cache(grid.lattice, options);
+  return cache.grid(map, progress);
 }
 
 }  // namespace auvsurvey::metrics

@@ -2,6 +2,7 @@
 // voxels are clamped gives the minimum, and gain falls as a region is observed.
 #include <auvsurvey/core/error.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
+#include <octomap/OcTree.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -133,4 +134,36 @@ TEST(InfoGain, RefusesCamerasUnderTheSeafloorAndBadOptions) {
   EXPECT_THROW(o.validate(), UsageError);
   map::OccupancyMap empty(0.1);
   EXPECT_THROW(metrics::infogain_grid(empty, metrics::Area{{0, 0}, {1, 1}}, 0.5, small_camera()), Error);
+}
+
+TEST(InfoGain, ViewSumsEqualStockCastRayOnTheSameTreeAndRays) {
+  // The reference: stock OcTree::castRay (ignoring unknown cells) and a tree
+  // search for the probability, ray by ray, summed in the same order.
+  const auto m = test::surface_map([](double x, double y) { return 0.4 * std::sin(1.3 * x) * std::cos(0.9 * y); }, 0, 0,
+                                   8, 8, 0.1);
+  const octomap::OcTree& tree = m.octree();
+  auto o = small_camera();
+  o.camera = sensors::CameraModel::from_fov(160, 120, 60.0 * M_PI / 180.0);
+  const auto rays = metrics::view_rays(o.camera, 1);
+  for (int k = 0; k < 12; ++k) {
+    const Eigen::Vector3d position(0.5 + 0.61 * k, 1.0 + 0.5 * k, 1.0 + 0.17 * k);
+    const Pose pose = downward_camera_pose(position, 0.4 * k);
+    const auto ours = metrics::view_gain(m, pose, rays, o.max_range);
+    double stock = 0.0;
+    std::size_t hit = 0;
+    const Eigen::Matrix3d r = pose.orientation.toRotationMatrix();
+    for (const auto& ray : rays) {
+      const Eigen::Vector3d d = (r * ray).normalized();
+      octomap::point3d end;
+      if (tree.castRay(octomap::point3d(position.x(), position.y(), position.z()), octomap::point3d(d.x(), d.y(), d.z()),
+                       end, true, o.max_range)) {
+        stock += metrics::binary_entropy(tree.search(end)->getOccupancy());
+        ++hit;
+      } else {
+        stock += kLn2;
+      }
+    }
+    EXPECT_EQ(ours.rays_hit, hit) << "view " << k;
+    EXPECT_LE(std::abs(ours.gain_nats - stock), 1e-9 * stock) << "view " << k;
+  }
 }

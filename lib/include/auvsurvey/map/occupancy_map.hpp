@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -90,6 +91,35 @@ struct ColumnGrid {
 
 enum class MapFormat { bt, ot };
 
+// Per-point evidence, for sensors whose confidence varies within a scan (a
+// stereo camera's depth error grows with range): the probability a hit at
+// the point and a pass-through on its ray stand for, instead of the model's
+// constant p_hit and p_miss (clamping and max range still come from the
+// model). A voxel met by several rays of one scan takes the strongest
+// evidence: the largest hit log-odds, else the most negative pass-through.
+struct PointEvidence {
+  double p_hit = 0.7;
+  double p_miss = 0.4;
+};
+
+// An 8 x 8 x 8 cube of the finest voxels (world box), the unit in which the
+// map reports what changed.
+struct Brick {
+  std::uint64_t id = 0;  // stable for the map's lattice
+  Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();
+  std::uint64_t hash = 0;  // occupied_bricks(): a fingerprint of its occupied voxels and their log-odds
+};
+
+// The first occupied voxel a ray meets.
+struct RayHit {
+  Eigen::Vector3d center;  // world
+  double probability = 0.5;
+};
+
+namespace detail {
+struct Engine;
+}
+
 class OccupancyMap {
  public:
   explicit OccupancyMap(double resolution, MapFrame frame = {});
@@ -118,6 +148,26 @@ class OccupancyMap {
   // coverage.
   void insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
                    const SensorModel& model);
+  // The same with one PointEvidence a point (UsageError when the sizes
+  // differ or a probability is out of range: 0.5 < p_hit < 1, 0 < p_miss < 0.5).
+  void insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
+                   const SensorModel& model, const std::vector<PointEvidence>& evidence);
+
+  // Counts insertions: 0 for a new or freshly read map, one more after each
+  // insert_scan. With changed_since, a cache of anything derived from the map
+  // (information gain) recomputes only where the map changed.
+  std::uint64_t version() const;
+  // The bricks that insertions touched after `version` (in id order); every
+  // voxel whose log-odds changed lies in one of them.
+  std::vector<Brick> changed_since(std::uint64_t version) const;
+  // The brick holding a world point; its box.
+  Brick brick_at(const Eigen::Vector3d& world) const;
+  Brick brick(std::uint64_t id) const;
+  // Every brick holding an occupied voxel, in id order, with its fingerprint:
+  // what ray casting sees. Comparing two lists tells where a map changed for
+  // anything that depends only on occupied voxels (information gain), also
+  // across processes.
+  std::vector<Brick> occupied_bricks() const;
 
   // nullopt where the map knows nothing.
   std::optional<double> probability(const Eigen::Vector3d& world) const;
@@ -127,6 +177,15 @@ class OccupancyMap {
   // the voxel), or nullopt. Unknown voxels are passed through.
   std::optional<Eigen::Vector3d> cast_ray(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                                           double max_range) const;
+  // The same voxel as cast_ray, with its probability, from the engine's index
+  // of occupied bricks (built once per version, shared between threads)
+  // rather than a tree search a step.
+  std::optional<RayHit> first_occupied(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                       double max_range) const;
+  // first_occupied for many rays from one origin: the probability for each
+  // direction, NaN where the ray meets nothing. Safe to call from many threads.
+  void first_occupied_probabilities(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3d>& directions,
+                                    double max_range, std::vector<double>& probabilities) const;
 
   void for_each_leaf(const std::function<void(const Leaf&)>& visit) const;
   std::size_t leaf_count() const;
@@ -146,14 +205,23 @@ class OccupancyMap {
 
   // For code that must talk to OctoMap directly (conformance tests, ray
   // casting engines). Coordinates inside are local: world - frame().origin.
-  const octomap::OcTree& octree() const { return *tree_; }
+  const octomap::OcTree& octree() const {
+    sync();
+    return *tree_;
+  }
 
  private:
+  // Writes pending insertions into the tree; every reader calls it first.
+  void sync() const;
+  void insert_keys(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
+                   const SensorModel& model, const std::vector<PointEvidence>* evidence);
+
   MapFrame frame_;
   std::unique_ptr<octomap::OcTree> tree_;
   CameraCoverage coverage_;
   void record_camera_hits(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
                           double max_range);
+  std::unique_ptr<detail::Engine> engine_;
   friend OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
 };
 

@@ -1,0 +1,375 @@
+#include "engine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace auvsurvey::map::detail {
+namespace {
+
+constexpr float kNotOccupied = std::numeric_limits<float>::quiet_NaN();
+constexpr unsigned kBrickDepth = 13;  // of 16: a node at depth 13 covers one brick
+
+template <typename Visit>
+void visit_subtree(const octomap::OcTree& tree, const octomap::OcTreeNode* node, unsigned size, unsigned ox,
+                   unsigned oy, unsigned oz, const Visit& visit) {
+  if (!tree.nodeHasChildren(node)) {
+    const float v = node->getLogOdds();
+    for (unsigned z = oz; z < oz + size; ++z)
+      for (unsigned y = oy; y < oy + size; ++y)
+        for (unsigned x = ox; x < ox + size; ++x) visit(x | y << 3 | z << 6, v);
+    return;
+  }
+  const unsigned half = size / 2;
+  for (unsigned c = 0; c < 8; ++c)
+    if (tree.nodeChildExists(node, c))
+      visit_subtree(tree, tree.getNodeChild(node, c), half, ox + (c & 1 ? half : 0), oy + (c & 2 ? half : 0),
+                    oz + (c & 4 ? half : 0), visit);
+}
+
+}  // namespace
+
+template <typename Visit>
+void for_each_known_voxel(const octomap::OcTree& tree, std::uint64_t id, const Visit& visit) {
+  const octomap::OcTreeNode* node = tree.getRoot();
+  if (!node) return;
+  const octomap::OcTreeKey base = brick_key(id, 0);
+  for (unsigned d = 0; d < kBrickDepth; ++d) {
+    if (!tree.nodeHasChildren(node)) break;  // a pruned leaf covering the whole brick
+    const unsigned child = octomap::computeChildIdx(base, static_cast<int>(tree.getTreeDepth() - 1 - d));
+    if (!tree.nodeChildExists(node, child)) return;
+    node = tree.getNodeChild(node, child);
+  }
+  visit_subtree(tree, node, 8, 0, 0, 0, visit);
+}
+
+// --- insertion ---------------------------------------------------------------
+
+Block& BlockGrid::block(const octomap::OcTree& tree, const octomap::OcTreeKey& key) {
+  const std::uint64_t id = brick_id(key);
+  if (id == last_id_) return *last_;
+  auto& slot = blocks_[id];
+  if (!slot) {
+    slot = std::make_unique<Block>();
+    Block& b = *slot;
+    std::fill(std::begin(b.value), std::end(b.value), 0.0f);  // OctoMap's new nodes start at log-odds 0
+    std::fill(std::begin(b.stamp), std::end(b.stamp), std::uint16_t{0});
+    std::fill(std::begin(b.known), std::end(b.known), std::uint64_t{0});
+    std::fill(std::begin(b.dirty), std::end(b.dirty), std::uint64_t{0});
+    for_each_known_voxel(tree, id, [&](unsigned v, float lo) {
+      b.value[v] = lo;
+      b.known[v >> 6] |= std::uint64_t{1} << (v & 63);
+    });
+  }
+  last_id_ = id;
+  last_ = slot.get();
+  return *last_;
+}
+
+void BlockGrid::begin_scan() {
+  if (++stamp_ == 0) {
+    for (auto& [id, b] : blocks_) std::fill(std::begin(b->stamp), std::end(b->stamp), std::uint16_t{0});
+    stamp_ = 1;
+  }
+}
+
+void BlockGrid::write_into(octomap::OcTree& tree) {
+  // The values are already clamped by the model that made them: write them
+  // as they are, then restore the tree's own clamping.
+  const double lo = tree.getClampingThresMin(), hi = tree.getClampingThresMax();
+  const float lo_log = tree.getClampingThresMinLog(), hi_log = tree.getClampingThresMaxLog();
+  tree.setClampingThresMin(1e-6);
+  tree.setClampingThresMax(1.0 - 1e-6);
+  std::vector<std::uint64_t> ids;
+  ids.reserve(blocks_.size());
+  for (const auto& [id, b] : blocks_) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  for (std::uint64_t id : ids) {
+    std::unique_ptr<Block>& b = blocks_[id];
+    for (unsigned w = 0; w < 8; ++w)
+      for (std::uint64_t bits = b->dirty[w]; bits; bits &= bits - 1) {
+        const unsigned v = w * 64 + static_cast<unsigned>(__builtin_ctzll(bits));
+        tree.setNodeValue(brick_key(id, v), b->value[v], /*lazy_eval=*/true);
+      }
+    b.reset();  // give the memory back as the tree grows
+  }
+  blocks_.clear();
+  last_id_ = ~std::uint64_t{0};
+  last_ = nullptr;
+  tree.setClampingThresMin(lo);
+  tree.setClampingThresMax(hi);
+  (void)lo_log, (void)hi_log;
+  tree.updateInnerOccupancy();
+  tree.prune();
+}
+
+// --- ray index ---------------------------------------------------------------
+
+namespace {
+
+std::uint64_t hash_brick(const OccupiedBrick& b) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned v = 0; v < 512; ++v) {
+    if (std::isnan(b.log_odds[v])) continue;
+    std::uint32_t bits;
+    std::memcpy(&bits, &b.log_odds[v], sizeof bits);
+    h = (h ^ v) * 1099511628211ull;
+    h = (h ^ bits) * 1099511628211ull;
+  }
+  return h;
+}
+
+void finish_index(RayIndex& index) {
+  index.grid.clear();
+  index.column_top.clear();
+  if (index.bricks.empty()) {
+    index.n[0] = index.n[1] = index.n[2] = 0;
+    return;
+  }
+  int lo[3] = {1 << 30, 1 << 30, 1 << 30}, hi[3] = {-1, -1, -1};
+  for (const auto& [id, b] : index.bricks) {
+    const int c[3] = {int(id & 0xffff), int((id >> 16) & 0xffff), int((id >> 32) & 0xffff)};
+    for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], c[i]), hi[i] = std::max(hi[i], c[i]);
+  }
+  for (int i = 0; i < 3; ++i) index.b0[i] = lo[i], index.n[i] = hi[i] - lo[i] + 1;
+  index.grid.assign(static_cast<std::size_t>(index.n[0]) * index.n[1] * index.n[2], nullptr);
+  index.column_top.assign(static_cast<std::size_t>(index.n[0]) * index.n[1], -1);
+  index.lowest = 1 << 30;
+  for (const auto& [id, b] : index.bricks) {
+    const int bx = int(id & 0xffff) - lo[0], by = int((id >> 16) & 0xffff) - lo[1], bz = int((id >> 32) & 0xffff);
+    index.grid[(static_cast<std::size_t>(bz - lo[2]) * index.n[1] + by) * index.n[0] + bx] = b.get();
+    int& top = index.column_top[static_cast<std::size_t>(by) * index.n[0] + bx];
+    top = std::max(top, bz * 8 + b->top);
+    for (unsigned v = 0; v < 512; ++v)
+      if (!std::isnan(b->log_odds[v])) {
+        index.lowest = std::min(index.lowest, bz * 8 + int(v >> 6));
+        break;  // voxels run z-major: the first is the lowest
+      }
+  }
+}
+
+std::shared_ptr<OccupiedBrick> read_brick(const octomap::OcTree& tree, std::uint64_t id, float threshold) {
+  auto b = std::make_shared<OccupiedBrick>();
+  std::fill(std::begin(b->log_odds), std::end(b->log_odds), kNotOccupied);
+  bool any = false;
+  for_each_known_voxel(tree, id, [&](unsigned v, float lo) {
+    if (lo >= threshold) {
+      b->log_odds[v] = lo;
+      b->top = std::max(b->top, int(v >> 6));
+      any = true;
+    }
+  });
+  if (!any) return nullptr;
+  b->hash = hash_brick(*b);
+  return b;
+}
+
+}  // namespace
+
+std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std::uint64_t version,
+                                                const RayIndex* previous, const std::vector<std::uint64_t>& changed) {
+  auto index = std::make_shared<RayIndex>();
+  index->version = version;
+  index->occupied_log_odds = tree.getOccupancyThresLog();
+  if (previous && previous->occupied_log_odds == index->occupied_log_odds) {
+    index->bricks = previous->bricks;
+    for (std::uint64_t id : changed) {
+      auto b = read_brick(tree, id, index->occupied_log_odds);
+      if (b) index->bricks[id] = std::move(b);
+      else index->bricks.erase(id);
+    }
+  } else {
+    std::unordered_map<std::uint64_t, std::shared_ptr<OccupiedBrick>> bricks;
+    const unsigned depth = tree.getTreeDepth();
+    for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+      if (!tree.isNodeOccupied(*it)) continue;
+      const unsigned size = 1u << (depth - it.getDepth());
+      const octomap::OcTreeKey k = it.getKey();
+      const unsigned mask = ~(size - 1);
+      const unsigned x0 = k[0] & mask, y0 = k[1] & mask, z0 = k[2] & mask;
+      const float lo = it->getLogOdds();
+      for (unsigned z = z0; z < z0 + size; ++z)
+        for (unsigned y = y0; y < y0 + size; ++y)
+          for (unsigned x = x0; x < x0 + size; ++x) {
+            const octomap::OcTreeKey key(static_cast<octomap::key_type>(x), static_cast<octomap::key_type>(y),
+                                         static_cast<octomap::key_type>(z));
+            auto& b = bricks[brick_id(key)];
+            if (!b) {
+              b = std::make_shared<OccupiedBrick>();
+              std::fill(std::begin(b->log_odds), std::end(b->log_odds), kNotOccupied);
+            }
+            const unsigned v = voxel_index(key);
+            b->log_odds[v] = lo;
+            b->top = std::max(b->top, int(v >> 6));
+          }
+    }
+    for (auto& [id, b] : bricks) {
+      b->hash = hash_brick(*b);
+      index->bricks.emplace(id, std::move(b));
+    }
+  }
+  finish_index(*index);
+  return index;
+}
+
+// --- ray casting ---------------------------------------------------------------
+
+namespace {
+
+// Stock castRay's walk (OccupancyOcTreeBase::castRay, OctoMap 1.9), step for
+// step and with the same arithmetic, but looking voxels up in the index
+// instead of searching the tree.
+struct Walk {
+  const octomap::OcTree& tree;
+  const RayIndex& index;
+  const octomap::point3d origin;
+  octomap::point3d direction;
+  double max_range;
+  octomap::OcTreeKey key;
+  int step[3];
+  double t_max[3], t_delta[3];
+
+  float lookup(const octomap::OcTreeKey& k) const {
+    const OccupiedBrick* b = index.brick_at(k[0] >> 3, k[1] >> 3, k[2] >> 3);
+    return b ? b->log_odds[voxel_index(k)] : kNotOccupied;
+  }
+  // True when the ray has left the occupied bricks' box along `dim` for good
+  // (the box is convex) or is below every occupied voxel and going down.
+  bool gone(unsigned dim) const {
+    if (index.n[0] == 0) return true;
+    const int b = key[dim] >> 3;
+    if (step[dim] > 0 && b >= index.b0[dim] + index.n[dim]) return true;
+    if (step[dim] < 0 && b < index.b0[dim]) return true;
+    return dim == 2 && step[2] < 0 && int(key[2]) < index.lowest;
+  }
+  bool beyond_range(const octomap::OcTreeKey& k) const {
+    if (!(max_range > 0.0)) return false;
+    const octomap::point3d end = tree.keyToCoord(k);
+    double d2 = 0.0;
+    for (unsigned j = 0; j < 3; j++) d2 += ((end(j) - origin(j)) * (end(j) - origin(j)));
+    return d2 > max_range * max_range;
+  }
+  static unsigned min_dim(const double t[3]) {
+    if (t[0] < t[1]) return t[0] < t[2] ? 0 : 2;
+    return t[1] < t[2] ? 1 : 2;
+  }
+  bool overflow(unsigned dim) const {
+    return (step[dim] < 0 && key[dim] == 0) || (step[dim] > 0 && key[dim] == 2 * 32768 - 1);
+  }
+
+  // The stock walk, from the start.
+  float exact(const octomap::OcTreeKey& start) {
+    key = start;
+    double t[3] = {t_max[0], t_max[1], t_max[2]};
+    for (;;) {
+      const unsigned dim = min_dim(t);
+      if (overflow(dim)) return kNotOccupied;
+      key[dim] += step[dim];
+      t[dim] += t_delta[dim];
+      if (beyond_range(key)) return kNotOccupied;
+      const float v = lookup(key);
+      if (v >= index.occupied_log_odds) return v;
+      if (gone(dim)) return kNotOccupied;
+    }
+  }
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Stock sums tMax += tDelta step by step; the fast walk computes tMax0 + n
+// tDelta. Both lie within 1e-12 m of the exact value for any ray shorter than
+// a kilometre, so a decision whose candidates differ by more than this is the
+// same in both; closer ones are left to the stock walk.
+constexpr double kTie = 1e-9;
+
+}  // namespace
+
+float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index, const octomap::point3d& origin,
+                              const octomap::point3d& direction_in, double max_range, octomap::OcTreeKey* hit) {
+  Walk w{tree, index, origin, direction_in.normalized(), max_range, {}, {}, {}, {}};
+  octomap::OcTreeKey start;
+  if (!tree.coordToKeyChecked(origin, start)) return kNotOccupied;
+  w.key = start;
+  float v = w.lookup(start);
+  if (v >= index.occupied_log_odds) {
+    if (hit) *hit = start;
+    return v;
+  }
+  const double res = tree.getResolution();
+  for (unsigned i = 0; i < 3; ++i) {
+    if (w.direction(i) > 0.0) w.step[i] = 1;
+    else if (w.direction(i) < 0.0) w.step[i] = -1;
+    else w.step[i] = 0;
+    if (w.step[i] != 0) {
+      double voxelBorder = tree.keyToCoord(start[i]);
+      voxelBorder += double(w.step[i] * res * 0.5);
+      w.t_max[i] = (voxelBorder - origin(i)) / w.direction(i);
+      w.t_delta[i] = res / std::fabs(w.direction(i));
+    } else {
+      w.t_max[i] = std::numeric_limits<double>::max();
+      w.t_delta[i] = std::numeric_limits<double>::max();
+    }
+  }
+  if (w.step[0] == 0 && w.step[1] == 0 && w.step[2] == 0) return kNotOccupied;
+  for (unsigned i = 0; i < 3; ++i)
+    if (w.step[i] != 0 && w.gone(i)) return kNotOccupied;
+
+  // The fast walk: the same voxels, skipping the empty ones a brick or a
+  // column at a time.
+  long n[3] = {0, 0, 0};
+  double t[3];
+  for (unsigned i = 0; i < 3; ++i) t[i] = w.step[i] ? w.t_max[i] : kInf;
+  auto crossing = [&](unsigned i, long m) { return w.step[i] ? w.t_max[i] + double(m) * w.t_delta[i] : kInf; };
+  // Crossings (of axis i) that leave the current brick.
+  auto brick_exit = [&](unsigned i) {
+    if (!w.step[i]) return kInf;
+    const long m = w.step[i] > 0 ? 8 - long(w.key[i] & 7u) : long(w.key[i] & 7u) + 1;
+    return crossing(i, n[i] + m - 1);
+  };
+  const bool ranged = max_range > 0.0;
+  auto finish = [&](float value) {
+    if (hit && !std::isnan(value)) *hit = w.key;
+    return value;
+  };
+  for (;;) {
+    // Skip: above every occupied voxel of this brick column (going down), or
+    // through a brick with none.
+    double target = kInf;
+    const int bx = w.key[0] >> 3, by = w.key[1] >> 3, bz = w.key[2] >> 3;
+    const int top = w.step[2] < 0 ? index.top_of_column(bx, by) : 0;
+    if (w.step[2] < 0 && int(w.key[2]) > top) {
+      target = std::min(brick_exit(0), brick_exit(1));
+      if (top >= 0) target = std::min(target, crossing(2, n[2] + (long(w.key[2]) - top) - 1));
+    } else if (!index.brick_at(bx, by, bz)) {
+      target = std::min({brick_exit(0), brick_exit(1), brick_exit(2)});
+    }
+    const double now = std::min({t[0], t[1], t[2]});
+    if (target < kInf && target > now && !(ranged && target + 2.0 * res > max_range)) {
+      for (unsigned i = 0; i < 3; ++i) {
+        if (!w.step[i]) continue;
+        long m = std::max(n[i], long(std::ceil((target - w.t_max[i]) / w.t_delta[i])));
+        while (m > n[i] && crossing(i, m - 1) >= target) --m;
+        while (crossing(i, m) < target) ++m;
+        const double next = crossing(i, m);
+        if ((next != target && next - target <= kTie) || (m > 0 && target - crossing(i, m - 1) <= kTie))
+          return finish(w.exact(start));
+        w.key[i] = static_cast<octomap::key_type>(int(w.key[i]) + w.step[i] * int(m - n[i]));
+        n[i] = m;
+        t[i] = next;
+      }
+    }
+    // One step of the stock walk.
+    const unsigned dim = Walk::min_dim(t);
+    for (unsigned j = 0; j < 3; ++j)
+      if (j != dim && t[j] < kInf && t[j] - t[dim] <= kTie) return finish(w.exact(start));
+    if (w.overflow(dim)) return kNotOccupied;
+    w.key[dim] += w.step[dim];
+    t[dim] = crossing(dim, ++n[dim]);
+    if (w.beyond_range(w.key)) return kNotOccupied;
+    v = w.lookup(w.key);
+    if (v >= index.occupied_log_odds) return finish(v);
+    if (w.gone(dim)) return kNotOccupied;
+  }
+}
+
+}  // namespace auvsurvey::map::detail

@@ -1,0 +1,121 @@
+#pragma once
+// The engine behind OccupancyMap (private to lib/map).
+//
+// Insertion: scans update a hashed grid of 8^3-voxel blocks, fed by OctoMap's
+// own ray keys (computeRayKeys) with OctoMap's own arithmetic (float log-odds,
+// clamping after each update, each voxel at most once a scan, hits winning),
+// and the blocks are written once into the OcTree when the map is next read.
+// The OcTree stays the exchange format and the reference: its leaves are the
+// same as stock insertPointCloud's (tests/unit/map/conformance_test.cpp).
+//
+// Ray casting: the occupied voxels of each 8^3 brick, indexed densely over
+// the bounding box of the occupied bricks, plus the top occupied voxel of
+// each brick column. Built once per map version (incrementally from the
+// bricks that changed), shared read-only between threads.
+
+#include <octomap/OcTree.h>
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <unordered_map>
+#include <vector>
+
+namespace auvsurvey::map::detail {
+
+// A brick is the 8^3 voxels whose keys agree but for the low three bits.
+inline std::uint64_t brick_id(const octomap::OcTreeKey& k) {
+  return std::uint64_t(k[0] >> 3) | std::uint64_t(k[1] >> 3) << 16 | std::uint64_t(k[2] >> 3) << 32;
+}
+inline unsigned voxel_index(const octomap::OcTreeKey& k) { return (k[0] & 7u) | (k[1] & 7u) << 3 | (k[2] & 7u) << 6; }
+inline octomap::OcTreeKey brick_key(std::uint64_t id, unsigned voxel) {
+  return octomap::OcTreeKey(static_cast<octomap::key_type>(((id & 0xffff) << 3) | (voxel & 7u)),
+                            static_cast<octomap::key_type>((((id >> 16) & 0xffff) << 3) | ((voxel >> 3) & 7u)),
+                            static_cast<octomap::key_type>((((id >> 32) & 0xffff) << 3) | ((voxel >> 6) & 7u)));
+}
+
+// Visits the voxels of brick `id` that the tree knows: visit(voxel_index, log_odds).
+template <typename Visit>
+void for_each_known_voxel(const octomap::OcTree& tree, std::uint64_t id, const Visit& visit);
+
+// --- insertion ---------------------------------------------------------------
+
+struct Block {
+  float value[512];
+  std::uint16_t stamp[512];   // the scan that last updated the voxel
+  std::uint64_t known[8];     // bit set: the voxel exists (in the tree or updated)
+  std::uint64_t dirty[8];     // bit set: updated since the last write into the tree
+  std::uint64_t version = 0;  // map version of the last update
+};
+
+class BlockGrid {
+ public:
+  // The block holding `key`, read from the tree when first met.
+  Block& block(const octomap::OcTree& tree, const octomap::OcTreeKey& key);
+  void begin_scan();  // a fresh stamp for the next scan
+  std::uint16_t stamp() const { return stamp_; }
+  bool empty() const { return blocks_.empty(); }
+  // Writes every updated voxel into the tree, prunes it, and empties the grid.
+  void write_into(octomap::OcTree& tree);
+
+ private:
+  std::unordered_map<std::uint64_t, std::unique_ptr<Block>> blocks_;
+  std::uint64_t last_id_ = ~std::uint64_t{0};
+  Block* last_ = nullptr;
+  std::uint16_t stamp_ = 0;
+};
+
+// --- ray casting -----------------------------------------------------------------
+
+struct OccupiedBrick {
+  float log_odds[512];  // NaN where the voxel is not occupied
+  int top = -1;         // highest occupied voxel's z within the brick (0..7)
+  std::uint64_t hash = 0;  // of the occupied voxels and their log-odds
+};
+
+struct RayIndex {
+  std::uint64_t version = 0;
+  float occupied_log_odds = 0.0f;  // the tree's occupancy threshold
+  std::unordered_map<std::uint64_t, std::shared_ptr<const OccupiedBrick>> bricks;
+  // Dense over the bricks' bounding box [b0, b0 + n).
+  int b0[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+  std::vector<const OccupiedBrick*> grid;
+  std::vector<int> column_top;  // per brick column: highest occupied voxel key z, or -1
+  int lowest = 0;               // lowest occupied voxel key z
+
+  const OccupiedBrick* brick_at(int bx, int by, int bz) const {
+    bx -= b0[0], by -= b0[1], bz -= b0[2];
+    if (bx < 0 || by < 0 || bz < 0 || bx >= n[0] || by >= n[1] || bz >= n[2]) return nullptr;
+    return grid[(static_cast<std::size_t>(bz) * n[1] + by) * n[0] + bx];
+  }
+  int top_of_column(int bx, int by) const {
+    bx -= b0[0], by -= b0[1];
+    if (bx < 0 || by < 0 || bx >= n[0] || by >= n[1]) return -1;
+    return column_top[static_cast<std::size_t>(by) * n[0] + bx];
+  }
+};
+
+// A fresh index of the whole tree, or one updated from `previous` where the
+// bricks in `changed` differ.
+std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std::uint64_t version,
+                                                const RayIndex* previous, const std::vector<std::uint64_t>& changed);
+
+// The log-odds of the first occupied voxel along the ray, exactly as stock
+// OcTree::castRay(origin, direction, end, ignoreUnknown = true, max_range)
+// finds it; NaN when it finds none.
+float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index, const octomap::point3d& origin,
+                              const octomap::point3d& direction, double max_range, octomap::OcTreeKey* hit = nullptr);
+
+// Everything OccupancyMap keeps beside its tree.
+struct Engine {
+  std::mutex mutex;
+  std::atomic<bool> pending{false};  // the block grid holds updates the tree lacks
+  BlockGrid blocks;
+  std::uint64_t version = 0;
+  std::unordered_map<std::uint64_t, std::uint64_t> changed_at;  // brick -> version of its last update
+  std::shared_ptr<const RayIndex> index;
+  octomap::KeyRay ray;
+};
+
+}  // namespace auvsurvey::map::detail

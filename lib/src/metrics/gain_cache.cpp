@@ -1,0 +1,322 @@
+#include "auvsurvey/metrics/gain_cache.hpp"
+
+#include <algorithm>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
+#include "auvsurvey/core/pose.hpp"
+#include "auvsurvey/io/file.hpp"
+
+namespace auvsurvey::metrics {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kMagic = "# auvsurvey gain cache 1";
+
+std::string exact(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// What a cached gain depends on besides the map, in the words of the file.
+std::string options_line(const Lattice& l, const InfoGainOptions& o) {
+  std::ostringstream s;
+  s << "lattice " << exact(l.x_min) << ' ' << exact(l.y_min) << ' ' << exact(l.cell) << ' ' << l.nx << ' ' << l.ny
+    << "\ncamera " << o.camera.width << ' ' << o.camera.height << ' ' << exact(o.camera.fx) << ' ' << exact(o.camera.fy)
+    << ' ' << exact(o.camera.cx) << ' ' << exact(o.camera.cy) << "\nviews " << o.stride << ' ' << exact(o.max_range)
+    << ' ' << exact(o.altitude) << ' ' << exact(o.surface_radius) << ' ' << exact(o.yaw);
+  return s.str();
+}
+
+}  // namespace
+
+GainCache::GainCache(const Lattice& lattice, const InfoGainOptions& options)
+    : lattice_(lattice), options_(options), cells_(lattice.size()) {
+  options_.validate();
+  rays_ = view_rays(options_.camera, options_.stride);
+  for (const auto& r : rays_) reach_slope_ = std::max(reach_slope_, std::hypot(r.x(), r.y()) / r.z());
+}
+
+void GainCache::invalidate(const map::Brick& brick) {
+  const double res = resolution_ > 0.0 ? resolution_ : 0.0;
+  const double half = 0.5 * lattice_.cell;
+  // Cells whose camera could see the brick, or whose surface window meets it.
+  const double ray_reach =
+      surfaces_ ? std::min(options_.max_range, std::max(0.0, highest_ + options_.altitude - brick.min.z()) * reach_slope_)
+                : options_.max_range;
+  const double reach = std::max(ray_reach, options_.surface_radius + res) + half;
+  auto index_range = [&](double lo, double hi, double origin, std::size_t n, std::size_t& first, std::size_t& last) {
+    const double a = std::floor((lo - origin) / lattice_.cell), b = std::floor((hi - origin) / lattice_.cell);
+    if (b < 0 || a >= static_cast<double>(n)) return false;
+    first = static_cast<std::size_t>(std::max(0.0, a));
+    last = static_cast<std::size_t>(std::min(static_cast<double>(n) - 1, b));
+    return true;
+  };
+  std::size_t i0, i1, j0, j1;
+  if (!index_range(brick.min.x() - reach, brick.max.x() + reach, lattice_.x_min, lattice_.nx, i0, i1)) return;
+  if (!index_range(brick.min.y() - reach, brick.max.y() + reach, lattice_.y_min, lattice_.ny, j0, j1)) return;
+  for (std::size_t j = j0; j <= j1; ++j)
+    for (std::size_t i = i0; i <= i1; ++i) {
+      Cell& c = cells_[j * lattice_.nx + i];
+      if (c.state == State::none) continue;
+      const double x = lattice_.x_of(i), y = lattice_.y_of(j);
+      const double dx = std::max({0.0, brick.min.x() - x, x - brick.max.x()});
+      const double dy = std::max({0.0, brick.min.y() - y, y - brick.max.y()});
+      const double window = options_.surface_radius + res;  // columns() snaps the window to the voxel lattice
+      if (dx <= window && dy <= window) {
+        if (c.state == State::gain) ++stats_.invalidated;
+        c.state = State::none;
+        continue;
+      }
+      if (c.state != State::gain) continue;
+      const double h = std::hypot(dx, dy), drop = c.camera_z - brick.min.z();
+      if (drop > 0.0 && h <= options_.max_range && h <= drop * reach_slope_ + res) {
+        c.state = State::surface;
+        ++stats_.invalidated;
+      }
+    }
+}
+
+std::size_t GainCache::update(const map::OccupancyMap& map) {
+  if (map_ == &map && version_ == map.version() && bricks_known_) return 0;
+  const std::size_t before = stats_.invalidated;
+  const bool same_lattice = resolution_ == map.resolution() && frame_origin_ == map.frame().origin;
+  std::vector<map::Brick> now = map.occupied_bricks();
+  if (!bricks_known_ || !same_lattice) {
+    // Nothing to compare with: start afresh.
+    for (auto& c : cells_) {
+      if (c.state == State::gain) ++stats_.invalidated;
+      c = Cell{};
+    }
+    surfaces_ = false;
+  } else {
+    std::size_t a = 0, b = 0;
+    auto changed = [&](std::uint64_t id) {
+      ++stats_.changed_bricks;
+      invalidate(map.brick(id));
+    };
+    while (a < bricks_.size() || b < now.size()) {
+      if (b == now.size() || (a < bricks_.size() && bricks_[a].first < now[b].id)) changed(bricks_[a++].first);
+      else if (a == bricks_.size() || now[b].id < bricks_[a].first) changed(now[b++].id);
+      else {
+        if (bricks_[a].second != now[b].hash) changed(now[b].id);
+        ++a, ++b;
+      }
+    }
+  }
+  bricks_.clear();
+  bricks_.reserve(now.size());
+  for (const auto& b : now) bricks_.emplace_back(b.id, b.hash);
+  bricks_known_ = true;
+  map_ = &map;
+  version_ = map.version();
+  resolution_ = map.resolution();
+  frame_origin_ = map.frame().origin;
+  if (surfaces_) {
+    // Surfaces dropped above are read again.
+    surfaces_ = false;
+    ensure_surfaces(map);
+  }
+  return stats_.invalidated - before;
+}
+
+void GainCache::ensure_surfaces(const map::OccupancyMap& map) {
+  if (surfaces_) return;
+  parallel_for(
+      cells_.size(),
+      [&](std::size_t k) {
+        Cell& c = cells_[k];
+        if (c.state != State::none) return;
+        const std::optional<double> z =
+            local_surface_z(map, lattice_.x_of(k % lattice_.nx), lattice_.y_of(k / lattice_.nx), options_.surface_radius);
+        c.fallback = !z;
+        c.surface = z ? *z : 0.0;
+        c.state = State::surface;
+      },
+      options_.threads, 64);
+  double highest = kNaN;
+  for (const auto& c : cells_)
+    if (!c.fallback && !(c.surface <= highest)) highest = c.surface;
+  if (std::isnan(highest))
+    throw Error("the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
+  highest_ = highest;
+  // A camera that moved (a new highest moves every fallback camera) needs its view again.
+  for (auto& c : cells_) {
+    const double z = camera_z(c);
+    if (c.state == State::gain && z != c.camera_z) {
+      c.state = State::surface;
+      ++stats_.invalidated;
+    }
+    c.camera_z = z;
+  }
+  surfaces_ = true;
+}
+
+Eigen::Vector3d GainCache::camera(const map::OccupancyMap& map, std::size_t i, std::size_t j) {
+  update(map);
+  ensure_surfaces(map);
+  return Eigen::Vector3d(lattice_.x_of(i), lattice_.y_of(j), cells_[j * lattice_.nx + i].camera_z);
+}
+
+void GainCache::compute(const map::OccupancyMap& map, const std::vector<std::size_t>& cells, const ProgressFn& progress) {
+  update(map);
+  ensure_surfaces(map);
+  std::vector<std::size_t> todo;
+  for (std::size_t k : cells) {
+    if (k >= cells_.size()) throw UsageError("gain cache: cell index outside the lattice");
+    if (cells_[k].state == State::gain) ++stats_.reused;
+    else todo.push_back(k);
+  }
+  std::sort(todo.begin(), todo.end());
+  todo.erase(std::unique(todo.begin(), todo.end()), todo.end());
+  for (std::size_t k : todo) {
+    const Eigen::Vector3d p(lattice_.x_of(k % lattice_.nx), lattice_.y_of(k / lattice_.nx), cells_[k].camera_z);
+    if (!map.addressable(p))
+      throw Error("camera position " + io::format_double(p.x()) + "," + io::format_double(p.y()) + "," +
+                  io::format_double(p.z()) + " lies outside the map's addressable cube");
+  }
+  parallel_for(
+      todo.size(),
+      [&](std::size_t n) {
+        Cell& c = cells_[todo[n]];
+        const Eigen::Vector3d p(lattice_.x_of(todo[n] % lattice_.nx), lattice_.y_of(todo[n] / lattice_.nx), c.camera_z);
+        c.gain = view_gain(map, downward_camera_pose(p, options_.yaw), rays_, options_.max_range);
+        c.state = State::gain;
+      },
+      options_.threads, 1, [&](std::size_t done) { report_progress(progress, "information gain", done, todo.size()); });
+  stats_.computed += todo.size();
+}
+
+ViewGain GainCache::gain(const map::OccupancyMap& map, std::size_t i, std::size_t j) {
+  if (i >= lattice_.nx || j >= lattice_.ny) throw UsageError("gain cache: cell outside the lattice");
+  compute(map, {j * lattice_.nx + i});
+  return cells_[j * lattice_.nx + i].gain;
+}
+
+Grid GainCache::grid(const map::OccupancyMap& map, const ProgressFn& progress) {
+  std::vector<std::size_t> all(cells_.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  compute(map, all, progress);
+  Grid grid;
+  grid.lattice = lattice_;
+  grid.crs = map.frame().crs;
+  grid.layers.reserve(3);
+  Layer& gain = grid.add_layer("gain_nats");
+  Layer& fraction = grid.add_layer("gain_fraction");
+  Layer& camera_z = grid.add_layer("camera_z_m");
+  fraction.unit = "fraction of the maximum";
+  const double ln2 = std::log(2.0);
+  for (std::size_t k = 0; k < cells_.size(); ++k) {
+    const ViewGain& g = cells_[k].gain;
+    gain.values[k] = g.gain_nats;
+    fraction.values[k] = g.rays ? g.gain_nats / (g.rays * ln2) : kNaN;
+    camera_z.values[k] = cells_[k].camera_z;
+  }
+  return grid;
+}
+
+void GainCache::save(const std::string& path) const {
+  io::AtomicOutput out(path);
+  std::ostream& s = out.stream();
+  s << kMagic << '\n' << options_line(lattice_, options_) << '\n';
+  s << "map " << exact(resolution_) << ' ' << exact(frame_origin_.x()) << ' ' << exact(frame_origin_.y()) << ' '
+    << exact(frame_origin_.z()) << '\n';
+  s << "bricks " << (bricks_known_ ? bricks_.size() : 0) << '\n';
+  char buf[64];
+  if (bricks_known_)
+    for (const auto& [id, hash] : bricks_) {
+      std::snprintf(buf, sizeof buf, "%" PRIx64 " %" PRIx64 "\n", id, hash);
+      s << buf;
+    }
+  std::size_t n = 0;
+  for (const auto& c : cells_) n += c.state == State::gain;
+  s << "cells " << n << '\n';
+  for (std::size_t k = 0; k < cells_.size(); ++k) {
+    const Cell& c = cells_[k];
+    if (c.state != State::gain) continue;
+    s << k % lattice_.nx << ' ' << k / lattice_.nx << ' ' << (c.fallback ? "fallback" : exact(c.surface).c_str())
+      << ' ' << exact(c.camera_z) << ' ' << exact(c.gain.gain_nats) << ' ' << c.gain.rays << ' ' << c.gain.rays_hit
+      << '\n';
+  }
+  s << "end\n";
+  out.commit();
+}
+
+GainCache GainCache::load(const std::string& path, const Lattice& lattice, const InfoGainOptions& options) {
+  GainCache cache(lattice, options);
+  std::ifstream in(path);
+  if (!in) return cache;  // no cache yet
+  std::string line;
+  long number = 0;
+  auto next = [&]() -> std::istringstream {
+    if (!std::getline(in, line)) throw Error(path, number + 1, "truncated gain cache");
+    ++number;
+    return std::istringstream(line);
+  };
+  auto bad = [&](const std::string& what) { return Error(path, number, what); };
+  if (next().str() != kMagic) throw bad("not an auvsurvey gain cache (first line must be '" + std::string(kMagic) + "')");
+  std::string expected = options_line(lattice, cache.options_), got;
+  for (int k = 0; k < 3; ++k) got += (k ? "\n" : "") + next().str();
+  if (got != expected) return GainCache(lattice, options);  // made for other views
+  GainCache loaded(lattice, options);
+  {
+    std::istringstream s = next();
+    std::string tag;
+    if (!(s >> tag >> loaded.resolution_ >> loaded.frame_origin_.x() >> loaded.frame_origin_.y() >>
+          loaded.frame_origin_.z()) ||
+        tag != "map")
+      throw bad("expected 'map RESOLUTION X Y Z'");
+  }
+  std::size_t bricks = 0, cells = 0;
+  {
+    std::istringstream s = next();
+    std::string tag;
+    if (!(s >> tag >> bricks) || tag != "bricks") throw bad("expected 'bricks COUNT'");
+  }
+  loaded.bricks_.reserve(bricks);
+  for (std::size_t b = 0; b < bricks; ++b) {
+    std::istringstream s = next();
+    std::uint64_t id, hash;
+    if (!(s >> std::hex >> id >> hash)) throw bad("expected a brick 'ID HASH' in hexadecimal");
+    if (!loaded.bricks_.empty() && id <= loaded.bricks_.back().first) throw bad("bricks must be in increasing id order");
+    loaded.bricks_.emplace_back(id, hash);
+  }
+  loaded.bricks_known_ = bricks > 0;
+  {
+    std::istringstream s = next();
+    std::string tag;
+    if (!(s >> tag >> cells) || tag != "cells") throw bad("expected 'cells COUNT'");
+  }
+  for (std::size_t k = 0; k < cells; ++k) {
+    std::istringstream s = next();
+    std::size_t i, j;
+    std::string surface;
+    Cell c;
+    if (!(s >> i >> j >> surface >> c.camera_z >> c.gain.gain_nats >> c.gain.rays >> c.gain.rays_hit))
+      throw bad("expected a cell 'I J SURFACE_Z CAMERA_Z GAIN RAYS RAYS_HIT'");
+    if (i >= lattice.nx || j >= lattice.ny) throw bad("cell outside the lattice");
+    c.fallback = surface == "fallback";
+    if (!c.fallback) {
+      try {
+        std::size_t used = 0;
+        c.surface = std::stod(surface, &used);
+        if (used != surface.size()) throw std::invalid_argument(surface);
+      } catch (const std::exception&) {
+        throw bad("surface must be a number or 'fallback'");
+      }
+    }
+    c.state = State::gain;
+    loaded.cells_[j * lattice.nx + i] = c;
+  }
+  if (next().str() != "end") throw bad("expected 'end'");
+  return loaded;
+}
+
+}  // namespace auvsurvey::metrics
