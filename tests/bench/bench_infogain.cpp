@@ -1,12 +1,23 @@
-// oct-infogain's library calls on a 50 x 75 m map at 0.1 m (the paper's site
-// size, a synthetic uneven seafloor inserted as camera scans): seconds a view
-// and rays a second for the paper's camera (1024 x 768, 60 degrees) at 3 m,
-// at strides 1, 2, 4 and 8, against stride 1 as the baseline; and the whole
-// gain map of the site at one view every 5 m. One thread, median of views.
+// Information gain on the paper's site (50 x 75 m at 0.1 m, a synthetic
+// uneven seafloor inserted as camera scans), side by side in one process:
+//  1. per view: stock OctoMap (OcTree::castRay ignoring unknown cells, then
+//     a tree search for the probability, ray by ray) against ours
+//     (metrics::view_gain on the engine's brick index), same tree, poses and
+//     rays; min / median / max seconds a view over repeated runs, the ratio
+//     of medians, and how many rays and sums differ;
+//  2. threads: view_gains over the same views on 1 and 2 threads;
+//  3. the gain cache: one replanning step's update after 10 m of camera views
+//     (0.5 m cells, stride 2), against recomputing the same window afresh.
 //
-//   build-metrics/bench/bench_infogain [views-per-stride]
+// Per-view figures are thread CPU seconds (CLOCK_THREAD_CPUTIME_ID), so that
+// other work on a shared machine does not enter them; the thread and cache
+// figures are wall seconds.
+//
+//   build/bench/bench_infogain [views] [repetitions]
+#include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
+#include <octomap/OcTree.h>
 
 #include "synthetic_site.hpp"
 
@@ -15,6 +26,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <vector>
 
 using namespace auvsurvey;
@@ -23,52 +35,169 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double cpu_seconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
 
-map::OccupancyMap uneven_site(double width, double length, double res) {
-  terrain::SyntheticOptions so;
-  so.kind = terrain::SeafloorKind::uneven;
-  so.width_m = width;
-  so.length_m = length;
-  so.seed = 1;
-  return bench::site_map(terrain::SyntheticSurface(so), width, length, res);
+struct Spread {
+  double min, median, max;
+};
+Spread spread(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return {v.front(), v[v.size() / 2], v.back()};
+}
+void print_row(const char* what, const Spread& s, const char* unit) {
+  std::printf("  %-34s min %9.5f  median %9.5f  max %9.5f %s\n", what, s.min, s.median, s.max, unit);
+}
+
+// Stock: one castRay and one search a ray. p[i] is NaN where nothing is met.
+double stock_view(const octomap::OcTree& tree, const Pose& pose, const std::vector<Eigen::Vector3d>& rays,
+                  double max_range, std::vector<double>& p) {
+  const Eigen::Matrix3d r = pose.orientation.toRotationMatrix();
+  const octomap::point3d o(pose.position.x(), pose.position.y(), pose.position.z());
+  double sum = 0.0;
+  p.assign(rays.size(), std::nan(""));
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    const Eigen::Vector3d d = (r * rays[i]).normalized();
+    octomap::point3d end;
+    if (tree.castRay(o, octomap::point3d(d.x(), d.y(), d.z()), end, true, max_range)) {
+      p[i] = tree.search(end)->getOccupancy();
+      sum += metrics::binary_entropy(p[i]);
+    } else {
+      sum += std::log(2.0);
+    }
+  }
+  return sum;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int views_per_stride = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  const int n_views = argc > 1 ? std::max(1, std::atoi(argv[1])) : 8;
+  const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
+  terrain::SyntheticOptions so;
+  so.kind = terrain::SeafloorKind::uneven;
+  so.width_m = 50.0;
+  so.length_m = 75.0;
+  so.seed = 1;
+  const terrain::SyntheticSurface surface(so);
   auto t0 = Clock::now();
-  const map::OccupancyMap m = uneven_site(50.0, 75.0, 0.1);
+  map::OccupancyMap m = bench::site_map(surface, 50.0, 75.0, 0.1);
   std::printf("map: 50 x 75 m at 0.1 m, %zu leaves, built in %.1f s\n", m.leaf_count(), seconds_since(t0));
+  const octomap::OcTree& tree = m.octree();
 
-  metrics::InfoGainOptions o;  // the paper's camera at 3 m
-  std::vector<Eigen::Vector3d> positions;
-  for (int k = 0; k < views_per_stride; ++k) {
-    const double x = 5.0 + 40.0 * (k + 0.5) / views_per_stride, y = 7.5 + 60.0 * (k + 0.5) / views_per_stride;
-    positions.emplace_back(x, y, *metrics::local_surface_z(m, x, y, o.surface_radius) + o.altitude);
+  metrics::InfoGainOptions o;  // the paper's camera at 3 m, stride 2
+  const auto rays = metrics::view_rays(o.camera, o.stride);
+  std::vector<Pose> poses;
+  std::vector<metrics::ViewPoint> views;
+  for (int k = 0; k < n_views; ++k) {
+    const double x = 5.0 + 40.0 * (k + 0.5) / n_views, y = 7.5 + 60.0 * (k + 0.5) / n_views;
+    const Eigen::Vector3d p(x, y, *metrics::local_surface_z(m, x, y, o.surface_radius) + o.altitude);
+    poses.push_back(downward_camera_pose(p, 0.3 * k));
+    views.push_back({p, 0.3 * k});
   }
-  double baseline = 0.0;
-  std::printf("%6s %8s %12s %12s %10s\n", "stride", "rays", "s/view", "rays/s", "vs stride 1");
-  for (int stride : {1, 2, 4, 8}) {
-    const auto rays = metrics::view_rays(o.camera, stride);
-    std::vector<double> times;
-    for (const auto& p : positions) {
-      t0 = Clock::now();
-      volatile double g = metrics::view_gain(m, downward_camera_pose(p, 0.0), rays, o.max_range).gain_nats;
-      (void)g;
-      times.push_back(seconds_since(t0));
-    }
-    std::sort(times.begin(), times.end());
-    const double t = times[times.size() / 2];
-    if (stride == 1) baseline = t;
-    std::printf("%6d %8zu %12.4f %12.0f %10.3f\n", stride, rays.size(), t, rays.size() / t, t / baseline);
-  }
-
-  o.stride = 2;
   t0 = Clock::now();
-  const metrics::Grid g = metrics::infogain_grid(m, metrics::Area{{0.0, 0.0}, {50.0, 75.0}}, 5.0, o);
-  const double t = seconds_since(t0);
-  std::printf("gain map, one view every 5 m (%zu views), stride 2: %.1f s, %.3f s a view\n", g.lattice.size(), t,
-              t / g.lattice.size());
+  m.first_occupied(poses[0].position, Eigen::Vector3d(0, 0, -1), 1.0);
+  std::printf("brick index (once per map version): %.3f s\n", seconds_since(t0));
+
+  // 1. Per view, interleaved so that drift on a shared machine hits both.
+  std::printf("\n1. per view, %zu rays (1024 x 768 camera, stride %d), %d views x %d runs, 1 thread\n", rays.size(),
+              o.stride, n_views, reps);
+  std::vector<double> t_stock, t_ours, ratios;
+  std::size_t rays_differ = 0, rays_total = 0, sums_differ = 0;
+  double worst_rel = 0.0;
+  for (int r = 0; r < reps; ++r)
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      std::vector<double> p_stock, p_ours;
+      double c0 = cpu_seconds();
+      const double stock = stock_view(tree, poses[k], rays, o.max_range, p_stock);
+      t_stock.push_back(cpu_seconds() - c0);
+      c0 = cpu_seconds();
+      const double ours = metrics::view_gain(m, poses[k], rays, o.max_range).gain_nats;
+      t_ours.push_back(cpu_seconds() - c0);
+      ratios.push_back(t_stock.back() / t_ours.back());
+      const double rel = std::abs(ours - stock) / stock;
+      worst_rel = std::max(worst_rel, rel);
+      sums_differ += ours != stock;
+      if (r == 0) {
+        const Eigen::Matrix3d rot = poses[k].orientation.toRotationMatrix();
+        std::vector<Eigen::Vector3d> dirs;
+        for (const auto& ray : rays) dirs.push_back(rot * ray);
+        m.first_occupied_probabilities(poses[k].position, dirs, o.max_range, p_ours);
+        for (std::size_t i = 0; i < rays.size(); ++i)
+          rays_differ += !(p_ours[i] == p_stock[i] || (std::isnan(p_ours[i]) && std::isnan(p_stock[i])));
+        rays_total += rays.size();
+      }
+    }
+  const Spread s_stock = spread(t_stock), s_ours = spread(t_ours), s_ratio = spread(ratios);
+  print_row("stock castRay + search", s_stock, "CPU s/view");
+  print_row("ours (view_gain)", s_ours, "CPU s/view");
+  print_row("ratio stock/ours, per view", s_ratio, "x");
+  std::printf("  ratio of medians %.1fx; stock %.2f M rays/s, ours %.2f M rays/s\n", s_stock.median / s_ours.median,
+              rays.size() / s_stock.median / 1e6, rays.size() / s_ours.median / 1e6);
+  std::printf("  rays whose first occupied voxel differs: %zu of %zu; sums that differ: %zu of %zu (largest relative "
+              "difference %.3g)\n",
+              rays_differ, rays_total, sums_differ, t_ours.size(), worst_rel);
+
+  // 2. Threads.
+  std::printf("\n2. view_gains over the %d views, 1 and 2 threads, %d runs\n", n_views, reps);
+  std::vector<double> t1, t2;
+  std::vector<metrics::ViewGain> g1, g2;
+  for (int r = 0; r < reps; ++r) {
+    o.threads = 1;
+    t0 = Clock::now();
+    g1 = metrics::view_gains(m, views, o);
+    t1.push_back(seconds_since(t0));
+    o.threads = 2;
+    t0 = Clock::now();
+    g2 = metrics::view_gains(m, views, o);
+    t2.push_back(seconds_since(t0));
+  }
+  bool same = true;
+  for (std::size_t k = 0; k < views.size(); ++k) same = same && g1[k].gain_nats == g2[k].gain_nats;
+  const Spread s1 = spread(t1), s2 = spread(t2);
+  print_row("1 thread", s1, "s");
+  print_row("2 threads", s2, "s");
+  std::printf("  speed-up of medians %.2fx; same sums on both: %s\n", s1.median / s2.median, same ? "yes" : "NO");
+
+  // 3. The gain cache around a 10 m camera track, one update period.
+  std::printf("\n3. gain cache: 0.5 m cells, stride 2, window 22 x 12 m around a 10 m track at y = 30 m\n");
+  o.threads = 2;
+  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{14.0, 24.0}, {36.0, 36.0}}, 0.5);
+  metrics::GainCache cache(lattice, o);
+  t0 = Clock::now();
+  cache.grid(m);
+  const double initial = seconds_since(t0);
+  std::printf("  initial window: %zu views in %.1f s (2 threads)\n", lattice.size(), initial);
+  // 10 m of camera views: a downward stereo cloud every 0.5 m at 3 m altitude.
+  t0 = Clock::now();
+  for (int f = 0; f <= 20; ++f) {
+    const double x = 20.0 + 0.5 * f, y = 30.0;
+    std::vector<Eigen::Vector3d> cloud;
+    for (int r = 0; r < 96; ++r)
+      for (int c = 0; c < 128; ++c) {
+        const double px = x - 1.73 + 3.46 * (c + 0.5) / 128, py = y - 1.3 + 2.6 * (r + 0.5) / 96;
+        cloud.emplace_back(px, py, surface.height(px, py) + 0.02 * std::sin(37.0 * px + 11.0 * py));
+      }
+    m.insert_scan(cloud, Eigen::Vector3d(x, y, surface.height(x, y) + 3.0), map::SensorModel::camera());
+  }
+  std::printf("  inserting 21 views along 10 m: %.2f s\n", seconds_since(t0));
+  const std::size_t before = cache.stats().computed;
+  t0 = Clock::now();
+  const metrics::Grid updated = cache.grid(m);
+  const double update = seconds_since(t0);
+  std::printf("  update: %zu of %zu cells recomputed (%zu bricks changed) in %.2f s; target 0.2 s\n",
+              cache.stats().computed - before, lattice.size(), cache.stats().changed_bricks, update);
+  metrics::GainCache fresh(lattice, o);
+  t0 = Clock::now();
+  const metrics::Grid full = fresh.grid(m);
+  const double afresh = seconds_since(t0);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < lattice.size(); ++k)
+    differ += updated.layers[0].values[k] != full.layers[0].values[k];
+  std::printf("  recomputing the window afresh: %.1f s (%.1fx the update); cells that differ: %zu\n", afresh,
+              afresh / update, differ);
   return 0;
 }

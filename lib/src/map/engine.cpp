@@ -284,11 +284,46 @@ constexpr double kTie = 1e-9;
 
 }  // namespace
 
+ViewStart view_start(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key,
+                     double slope_x, double slope_y) {
+  ViewStart v;
+  v.origin_key = origin_key;
+  if (index.n[0] == 0) return v;
+  // The highest occupied voxel where the rays can be while above key z `level`.
+  auto highest_under = [&](int level) {
+    const double drop = (int(origin_key[2]) - level) * tree.getResolution();
+    if (drop <= 0.0) return -1;
+    const int rx = int(std::ceil(drop * slope_x / tree.getResolution())) + 1;
+    const int ry = int(std::ceil(drop * slope_y / tree.getResolution())) + 1;
+    const int x0 = (int(origin_key[0]) - rx) >> 3, x1 = (int(origin_key[0]) + rx) >> 3;
+    const int y0 = (int(origin_key[1]) - ry) >> 3, y1 = (int(origin_key[1]) + ry) >> 3;
+    int top = -1;
+    for (int by = std::max(y0, index.b0[1]); by <= std::min(y1, index.b0[1] + index.n[1] - 1); ++by)
+      for (int bx = std::max(x0, index.b0[0]); bx <= std::min(x1, index.b0[0] + index.n[0] - 1); ++bx)
+        top = std::max(top, index.top_of_column(bx, by));
+    return top;
+  };
+  int guess = index.top_of_column(origin_key[0] >> 3, origin_key[1] >> 3);
+  if (guess < 0) guess = index.lowest;
+  if (guess >= int(origin_key[2])) return v;
+  // The region shrinks as the level rises: a level at or above the highest
+  // voxel under the guess's region is a ceiling.
+  const int top = highest_under(guess);
+  v.ceiling = std::max(guess, top);
+  if (v.ceiling >= int(origin_key[2])) v.ceiling = -1;
+  return v;
+}
+
 float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index, const octomap::point3d& origin,
-                              const octomap::point3d& direction_in, double max_range, octomap::OcTreeKey* hit) {
+                              const octomap::point3d& direction_in, double max_range, octomap::OcTreeKey* hit,
+                              const ViewStart* view) {
   Walk w{tree, index, origin, direction_in.normalized(), max_range, {}, {}, {}, {}};
   octomap::OcTreeKey start;
-  if (!tree.coordToKeyChecked(origin, start)) return kNotOccupied;
+  if (view) {
+    start = view->origin_key;
+  } else {
+    if (!tree.coordToKeyChecked(origin, start)) return kNotOccupied;
+  }
   w.key = start;
   float v = w.lookup(start);
   if (v >= index.occupied_log_odds) {
@@ -319,6 +354,8 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
   long n[3] = {0, 0, 0};
   double t[3];
   for (unsigned i = 0; i < 3; ++i) t[i] = w.step[i] ? w.t_max[i] : kInf;
+  double inv_delta[3];
+  for (unsigned i = 0; i < 3; ++i) inv_delta[i] = w.step[i] ? 1.0 / w.t_delta[i] : 0.0;
   auto crossing = [&](unsigned i, long m) { return w.step[i] ? w.t_max[i] + double(m) * w.t_delta[i] : kInf; };
   // Crossings (of axis i) that leave the current brick.
   auto brick_exit = [&](unsigned i) {
@@ -327,6 +364,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
     return crossing(i, n[i] + m - 1);
   };
   const bool ranged = max_range > 0.0;
+  int ceiling = view && w.step[2] < 0 ? view->ceiling : -1;
   auto finish = [&](float value) {
     if (hit && !std::isnan(value)) *hit = w.key;
     return value;
@@ -336,32 +374,58 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
     // through a brick with none.
     double target = kInf;
     const int bx = w.key[0] >> 3, by = w.key[1] >> 3, bz = w.key[2] >> 3;
-    const int top = w.step[2] < 0 ? index.top_of_column(bx, by) : 0;
-    if (w.step[2] < 0 && int(w.key[2]) > top) {
-      target = std::min(brick_exit(0), brick_exit(1));
-      if (top >= 0) target = std::min(target, crossing(2, n[2] + (long(w.key[2]) - top) - 1));
-    } else if (!index.brick_at(bx, by, bz)) {
-      target = std::min({brick_exit(0), brick_exit(1), brick_exit(2)});
+    if (ceiling >= 0 && int(w.key[2]) > ceiling) {
+      // Down to the view's ceiling in one go.
+      target = crossing(2, n[2] + (long(w.key[2]) - ceiling) - 1);
+      ceiling = -1;
+    } else {
+      const int top = w.step[2] < 0 ? index.top_of_column(bx, by) : 0;
+      if (w.step[2] < 0 && int(w.key[2]) > top) {
+        target = std::min(brick_exit(0), brick_exit(1));
+        if (top >= 0) target = std::min(target, crossing(2, n[2] + (long(w.key[2]) - top) - 1));
+      } else if (!index.brick_at(bx, by, bz)) {
+        target = std::min({brick_exit(0), brick_exit(1), brick_exit(2)});
+      }
     }
     const double now = std::min({t[0], t[1], t[2]});
     if (target < kInf && target > now && !(ranged && target + 2.0 * res > max_range)) {
+      bool ok = true;
+      long to[3] = {0, 0, 0};
       for (unsigned i = 0; i < 3; ++i) {
         if (!w.step[i]) continue;
-        long m = std::max(n[i], long(std::ceil((target - w.t_max[i]) / w.t_delta[i])));
+        // An estimate, corrected to the exact crossing below.
+        long m = std::max(n[i], long((target - w.t_max[i]) * inv_delta[i]));
         while (m > n[i] && crossing(i, m - 1) >= target) --m;
         while (crossing(i, m) < target) ++m;
         const double next = crossing(i, m);
-        if ((next != target && next - target <= kTie) || (m > 0 && target - crossing(i, m - 1) <= kTie))
-          return finish(w.exact(start));
-        w.key[i] = static_cast<octomap::key_type>(int(w.key[i]) + w.step[i] * int(m - n[i]));
-        n[i] = m;
-        t[i] = next;
+        // Too close to call: step instead (a step settles ties exactly where it can).
+        if ((next != target && next - target <= kTie) || (m > 0 && target - crossing(i, m - 1) <= kTie)) {
+          ok = false;
+          break;
+        }
+        to[i] = m;
       }
+      if (ok)
+        for (unsigned i = 0; i < 3; ++i) {
+          if (!w.step[i]) continue;
+          w.key[i] = static_cast<octomap::key_type>(int(w.key[i]) + w.step[i] * int(to[i] - n[i]));
+          n[i] = to[i];
+          t[i] = crossing(i, n[i]);
+        }
     }
     // One step of the stock walk.
     const unsigned dim = Walk::min_dim(t);
-    for (unsigned j = 0; j < 3; ++j)
-      if (j != dim && t[j] < kInf && t[j] - t[dim] <= kTie) return finish(w.exact(start));
+    for (unsigned j = 0; j < 3; ++j) {
+      if (j == dim || !(t[j] < kInf) || t[j] - t[dim] > kTie) continue;
+      // A near tie is decided as stock decides it when both values are stock's
+      // own bits (at most one addition so far), or when both axes run the
+      // same sequence (stock's sums are then equal too, and the same rule
+      // breaks the tie). Anything else: the stock walk from the start.
+      const bool stock_bits = n[j] <= 1 && n[dim] <= 1;
+      const bool same_sequence =
+          n[j] == n[dim] && w.t_max[j] == w.t_max[dim] && w.t_delta[j] == w.t_delta[dim];
+      if (!stock_bits && !same_sequence) return finish(w.exact(start));
+    }
     if (w.overflow(dim)) return kNotOccupied;
     w.key[dim] += w.step[dim];
     t[dim] = crossing(dim, ++n[dim]);

@@ -103,9 +103,21 @@ std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std
 
 // The log-odds of the first occupied voxel along the ray, exactly as stock
 // OcTree::castRay(origin, direction, end, ignoreUnknown = true, max_range)
-// finds it; NaN when it finds none.
+// finds it; NaN when it finds none. `view`, when given, holds what many
+// rays from one origin share.
+struct ViewStart {
+  octomap::OcTreeKey origin_key;  // checked by the caller
+  // No occupied voxel at or above key z `ceiling` + 1 lies where any of the
+  // view's rays can pass before they reach that height; -1: none known.
+  int ceiling = -1;
+};
+// The ViewStart of rays from `origin` whose horizontal travel per metre of
+// descent is at most slope_x, slope_y (all going down).
+ViewStart view_start(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key,
+                     double slope_x, double slope_y);
 float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index, const octomap::point3d& origin,
-                              const octomap::point3d& direction, double max_range, octomap::OcTreeKey* hit = nullptr);
+                              const octomap::point3d& direction, double max_range, octomap::OcTreeKey* hit = nullptr,
+                              const ViewStart* view = nullptr);
 
 // Everything OccupancyMap keeps beside its tree.
 struct Engine {

@@ -328,10 +328,27 @@ void OccupancyMap::first_occupied_probabilities(const Eigen::Vector3d& origin,
   sync();
   const auto index = current_index(*engine_, *tree_);
   const octomap::point3d o = to_local(origin, frame_);
+  octomap::OcTreeKey key;
+  if (!tree_->coordToKeyChecked(o, key)) return;
+  // The rays' spread, for the view's ceiling (only when all go down).
+  double sx = 0.0, sy = 0.0;
+  bool down = true;
+  for (const auto& d : directions) {
+    if (!(d.z() < 0.0)) {
+      down = false;
+      break;
+    }
+    sx = std::max(sx, std::abs(d.x() / d.z()));
+    sy = std::max(sy, std::abs(d.y() / d.z()));
+  }
+  detail::ViewStart view;
+  view.origin_key = key;
+  // Margin for the float directions OctoMap walks.
+  if (down) view = detail::view_start(*tree_, *index, key, sx * (1 + 1e-6) + 1e-6, sy * (1 + 1e-6) + 1e-6);
   for (std::size_t i = 0; i < directions.size(); ++i) {
     const Eigen::Vector3d& d = directions[i];
     if (!d.allFinite() || d.norm() == 0.0) continue;
-    const float lo = detail::first_occupied_log_odds(*tree_, *index, o, ray_direction(d), max_range);
+    const float lo = detail::first_occupied_log_odds(*tree_, *index, o, ray_direction(d), max_range, nullptr, &view);
     if (!std::isnan(lo)) probabilities[i] = octomap::probability(lo);
   }
 }

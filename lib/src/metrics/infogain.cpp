@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
@@ -65,11 +67,21 @@ ViewGain view_gain(const map::OccupancyMap& map, const Pose& camera_pose, const 
   std::vector<double> p;
   map.first_occupied_probabilities(camera_pose.position, directions, max_range, p);
   // Summed in ray order, so the total is the same bytes however it was cast.
+  // A map holds few distinct probabilities (clamped voxels, a few updates):
+  // the entropy of each is computed once.
+  struct Memo {
+    double p = -1.0, h = 0.0;
+  };
+  Memo memo[64];
   for (double q : p) {
     ++gain.rays;
     if (!std::isnan(q)) {
       ++gain.rays_hit;
-      gain.gain_nats += binary_entropy(q);
+      std::uint64_t bits;
+      std::memcpy(&bits, &q, sizeof bits);
+      Memo& m = memo[(bits ^ (bits >> 29) ^ (bits >> 41)) & 63];
+      if (m.p != q) m = Memo{q, binary_entropy(q)};
+      gain.gain_nats += m.h;
     } else {
       gain.gain_nats += kLn2;
     }

@@ -94,6 +94,34 @@ TEST(Engine, FirstOccupiedIsStockCastRayOnRandomMapsAndRays) {
   EXPECT_GT(hits, rays / 3);
 }
 
+TEST(Engine, ViewBatchesAreStockCastRayToo) {
+  // Many rays from one origin take the view's ceiling shortcut.
+  for (double res : {0.1, 0.05}) {
+    const map::OccupancyMap m = random_map(res, 5);
+    const octomap::OcTree& tree = m.octree();
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::size_t hits = 0;
+    for (int view = 0; view < 30; ++view) {
+      Eigen::Vector3d o(-0.5 + 4.0 * u(rng), -1.0 + 2.0 * u(rng), 0.5 + 3.0 * u(rng));
+      if (view % 3 == 0) o = (o / res).array().round().matrix() * res;
+      std::vector<Eigen::Vector3d> dirs;
+      for (int k = 0; k < 400; ++k) dirs.emplace_back(1.2 * (u(rng) - 0.5), 1.2 * (u(rng) - 0.5), -1.0);
+      const double range = view % 2 ? 10.0 : 1.0 + 3.0 * u(rng);
+      std::vector<double> p;
+      m.first_occupied_probabilities(o, dirs, range, p);
+      for (std::size_t k = 0; k < dirs.size(); ++k) {
+        const StockHit stock = stock_cast(tree, o, dirs[k], range);
+        ASSERT_EQ(!std::isnan(p[k]), stock.hit) << "view " << view << " ray " << k;
+        if (!stock.hit) continue;
+        EXPECT_EQ(p[k], stock.probability);
+        ++hits;
+      }
+    }
+    EXPECT_GT(hits, 3000u);
+  }
+}
+
 TEST(Engine, BatchedRaysAgreeWithSingleRaysAndSeeInsertionsAtOnce) {
   map::OccupancyMap m = random_map(0.1, 3);
   const Eigen::Vector3d o(1.0, 0.0, 2.5);
