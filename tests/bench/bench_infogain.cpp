@@ -7,13 +7,18 @@
 //     of medians, and how many rays and sums differ;
 //  2. threads: view_gains over the same views on 1 and 2 threads;
 //  3. the gain cache: one replanning step's update after 10 m of camera views
-//     (0.5 m cells, stride 2), against recomputing the same window afresh.
+//     (0.5 m cells, stride 2), against recomputing the same window afresh,
+//     exact and with the footprint approximation;
+//  4. the footprint approximation against the exact gain: Spearman's rank
+//     correlation over a 2.5 m grid of the whole site, on the uneven and even
+//     synthetic terrains, half surveyed by the camera, with and without a
+//     sonar prior everywhere.
 //
 // Per-view figures are thread CPU seconds (CLOCK_THREAD_CPUTIME_ID), so that
 // other work on a shared machine does not enter them; the thread and cache
 // figures are wall seconds.
 //
-//   build/bench/bench_infogain [views] [repetitions]
+//   build/bench/bench_infogain [views] [repetitions] [skip-spearman]
 #include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
@@ -72,11 +77,40 @@ double stock_view(const octomap::OcTree& tree, const Pose& pose, const std::vect
   return sum;
 }
 
+// Camera scans from 3 m over each 5 m tile west of x_max; with a prior, a
+// sonar's coarse soundings (0.5 m) of the whole site from 10 m first.
+map::OccupancyMap half_surveyed(const terrain::SyntheticSurface& surface, bool prior) {
+  map::OccupancyMap m(0.1);
+  if (prior)
+    for (double ty = 0.0; ty < 75.0; ty += 5.0)
+      for (double tx = 0.0; tx < 50.0; tx += 5.0) {
+        std::vector<Eigen::Vector3d> cloud;
+        for (double y = ty + 0.25; y < ty + 5.0; y += 0.5)
+          for (double x = tx + 0.25; x < tx + 5.0; x += 0.5) cloud.emplace_back(x, y, surface.height(x, y));
+        m.insert_scan(cloud, Eigen::Vector3d(tx + 2.5, ty + 2.5, surface.height(tx + 2.5, ty + 2.5) + 10.0),
+                      map::SensorModel::sonar());
+      }
+  for (double ty = 0.0; ty < 75.0; ty += 5.0)
+    for (double tx = 0.0; tx < 25.0; tx += 5.0) {
+      std::vector<Eigen::Vector3d> cloud;
+      double top = -1e9;
+      for (int j = 0; j < 50; ++j)
+        for (int i = 0; i < 50; ++i) {
+          const double x = tx + (i + 0.5) * 0.1, y = ty + (j + 0.5) * 0.1;
+          cloud.emplace_back(x, y, surface.height(x, y));
+          top = std::max(top, cloud.back().z());
+        }
+      m.insert_scan(cloud, Eigen::Vector3d(tx + 2.5, ty + 2.5, top + 3.0), map::SensorModel::camera());
+    }
+  return m;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const int n_views = argc > 1 ? std::max(1, std::atoi(argv[1])) : 8;
   const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
+  const bool skip_spearman = argc > 3 && std::atoi(argv[3]) != 0;
   terrain::SyntheticOptions so;
   so.kind = terrain::SeafloorKind::uneven;
   so.width_m = 50.0;
@@ -199,5 +233,43 @@ int main(int argc, char** argv) {
     differ += updated.layers[0].values[k] != full.layers[0].values[k];
   std::printf("  recomputing the window afresh: %.1f s (%.1fx the update); cells that differ: %zu\n", afresh,
               afresh / update, differ);
+  {
+    auto fo = o;
+    fo.method = metrics::GainMethod::footprint;
+    metrics::GainCache fast(lattice, fo);
+    fast.grid(m);
+    t0 = Clock::now();
+    const metrics::Grid g = fast.grid(m);
+    std::printf("  footprint approximation, whole window: %.4f s; the whole 50 x 75 m site at 0.5 m (15000 cells):",
+                seconds_since(t0));
+    metrics::GainCache site(metrics::lattice_over(metrics::Area{{0.0, 0.0}, {50.0, 75.0}}, 0.5), fo);
+    t0 = Clock::now();
+    site.grid(m);
+    std::printf(" %.4f s\n", seconds_since(t0));
+    (void)g;
+  }
+  if (skip_spearman) return 0;
+
+  std::printf("\n4. footprint approximation against the exact gain, 2.5 m grid over the site, stride 2, half surveyed\n");
+  std::printf("  %-8s %-6s %10s %12s %12s\n", "terrain", "prior", "spearman", "exact s", "footprint s");
+  for (terrain::SeafloorKind kind : {terrain::SeafloorKind::uneven, terrain::SeafloorKind::even})
+    for (bool prior : {false, true}) {
+      terrain::SyntheticOptions to = so;
+      to.kind = kind;
+      const terrain::SyntheticSurface ts(to);
+      const map::OccupancyMap hm = half_surveyed(ts, prior);
+      const metrics::Area site{{0.0, 0.0}, {50.0, 75.0}};
+      auto eo = o;
+      eo.threads = 2;
+      t0 = Clock::now();
+      const metrics::Grid exact = metrics::infogain_grid(hm, site, 2.5, eo);
+      const double te = seconds_since(t0);
+      eo.method = metrics::GainMethod::footprint;
+      t0 = Clock::now();
+      const metrics::Grid fast = metrics::infogain_grid(hm, site, 2.5, eo);
+      const double tf = seconds_since(t0);
+      std::printf("  %-8s %-6s %10.4f %12.1f %12.4f\n", terrain::to_string(kind).c_str(), prior ? "sonar" : "none",
+                  metrics::spearman(exact.layer("gain_nats").values, fast.layer("gain_nats").values), te, tf);
+    }
   return 0;
 }

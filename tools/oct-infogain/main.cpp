@@ -2,6 +2,7 @@
 // 2D map over a grid or for each pose of a table.
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
 
@@ -13,7 +14,7 @@ int main(int argc, char** argv) {
   cli::Tool tool("oct-infogain", "Information gain (nats) of downward camera views over an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, output, poses, layer = "gain_nats";
+  std::string input, output, poses, layer = "gain_nats", method = "exact", cache;
   std::vector<double> area, range;
   double step = 1.0, hfov_deg = 60.0, yaw_deg = 0.0;
   metrics::InfoGainOptions options;
@@ -39,6 +40,13 @@ int main(int argc, char** argv) {
   app.add_option("-j,--threads", options.threads, "Worker threads (the output does not depend on them)")
       ->capture_default_str();
   cli::add_vector_option(app, "--range", range, 2, "PNG colour scale MIN,MAX (default: the layer's range)");
+  app.add_option("--method", method,
+                 "exact: cast every ray; footprint: the fast approximation (a footprint sum of per-column entropy)")
+      ->check(CLI::IsMember({"exact", "footprint"}))
+      ->capture_default_str();
+  app.add_option("--cache", cache,
+                 "Gain cache file beside the map: read when made for the same views, recomputed where the map changed, "
+                 "written back");
   app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
 
   return tool.run(argc, argv, [&] {
@@ -49,11 +57,19 @@ int main(int argc, char** argv) {
     options.camera = sensors::CameraModel::from_fov(options.camera.width, options.camera.height,
                                                     hfov_deg * M_PI / 180.0, options.camera.baseline);
     options.yaw = yaw_deg * M_PI / 180.0;
+    options.method = metrics::gain_method_from_name(method);
     options.validate();
+    if (!poses.empty() && options.method != metrics::GainMethod::exact)
+      throw UsageError("--method footprint makes gain maps; the gain of --poses is always exact");
     if (!poses.empty() && (!area.empty() || app.count("--grid-step") || app.count("--layer") || !range.empty() ||
-                           app.count("--yaw")))
-      throw UsageError("--area, --grid-step, --yaw, --layer and --range make a grid; they cannot be used with --poses");
+                           app.count("--yaw") || !cache.empty()))
+      throw UsageError(
+          "--area, --grid-step, --yaw, --layer, --range and --cache make a grid; they cannot be used with --poses");
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
+    if (!cache.empty()) {
+      io::refuse_output_over_input(cache, input);
+      io::refuse_output_over_input(output, cache);
+    }
     if (poses.empty()) metrics::grid_format_for(output);
     else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
 
@@ -84,7 +100,8 @@ int main(int argc, char** argv) {
       const metrics::Area a = metrics::grid_area(
           occupancy, area.empty() ? std::nullopt
                                   : std::optional<metrics::Area>(metrics::Area{{area[0], area[1]}, {area[2], area[3]}}));
-      grid = metrics::infogain_grid(occupancy, a, step, options, tool.progress());
+      grid = cache.empty() ? metrics::infogain_grid(occupancy, a, step, options, tool.progress())
+                           : metrics::cached_infogain_grid(occupancy, a, step, options, cache, tool.progress());
     });
     metrics::PngOptions png;
     png.layer = layer;

@@ -366,6 +366,52 @@ std::vector<Brick> OccupancyMap::occupied_bricks() const {
   return bricks;
 }
 
+TopSurface OccupancyMap::top_surface(const Eigen::Vector2d& min, const Eigen::Vector2d& max, std::size_t max_cells) const {
+  if (!min.allFinite() || !max.allFinite() || (max.array() < min.array()).any())
+    throw UsageError("column box must have finite corners with min <= max");
+  const double res = resolution();
+  const Eigen::Vector2d o = frame_.origin.head<2>();
+  const double kx0 = std::floor((min.x() - o.x()) / res), kx1 = std::floor((max.x() - o.x()) / res);
+  const double ky0 = std::floor((min.y() - o.y()) / res), ky1 = std::floor((max.y() - o.y()) / res);
+  if ((kx1 - kx0 + 1) * (ky1 - ky0 + 1) > static_cast<double>(max_cells))
+    throw Error("top surface of more columns than the limit");
+  TopSurface top;
+  top.resolution = res;
+  top.nx = static_cast<std::size_t>(kx1 - kx0 + 1);
+  top.ny = static_cast<std::size_t>(ky1 - ky0 + 1);
+  top.x0 = o.x() + (kx0 + 0.5) * res;
+  top.y0 = o.y() + (ky0 + 0.5) * res;
+  top.probability.assign(top.nx * top.ny, std::numeric_limits<float>::quiet_NaN());
+  top.z.assign(top.nx * top.ny, std::numeric_limits<float>::quiet_NaN());
+  sync();
+  const auto index = current_index(*engine_, *tree_);
+  if (index->n[0] == 0) return top;
+  // Keys of the box's first column (OctoMap keys are offset by 2^15).
+  const long key_x0 = static_cast<long>(kx0) + 32768, key_y0 = static_cast<long>(ky0) + 32768;
+  for (std::size_t j = 0; j < top.ny; ++j)
+    for (std::size_t i = 0; i < top.nx; ++i) {
+      const long kx = key_x0 + static_cast<long>(i), ky = key_y0 + static_cast<long>(j);
+      if (kx < 0 || ky < 0 || kx > 65535 || ky > 65535) continue;
+      const int bx = int(kx >> 3), by = int(ky >> 3);
+      const int column_top = index->top_of_column(bx, by);
+      if (column_top < 0) continue;
+      const unsigned vxy = unsigned(kx & 7) | unsigned(ky & 7) << 3;
+      for (int kz = column_top; kz >= index->lowest; --kz) {
+        const detail::OccupiedBrick* b = index->brick_at(bx, by, kz >> 3);
+        if (!b) {
+          kz &= ~7;  // skip the rest of an empty brick
+          continue;
+        }
+        const float lo = b->log_odds[vxy | unsigned(kz & 7) << 6];
+        if (std::isnan(lo)) continue;
+        top.probability[j * top.nx + i] = static_cast<float>(octomap::probability(lo));
+        top.z[j * top.nx + i] = static_cast<float>(frame_.origin.z() + (double(kz - 32768) + 0.5) * res);
+        break;
+      }
+    }
+  return top;
+}
+
 void OccupancyMap::for_each_leaf(const std::function<void(const Leaf&)>& visit) const {
   sync();
   for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {

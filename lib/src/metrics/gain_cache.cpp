@@ -31,7 +31,8 @@ std::string options_line(const Lattice& l, const InfoGainOptions& o) {
   s << "lattice " << exact(l.x_min) << ' ' << exact(l.y_min) << ' ' << exact(l.cell) << ' ' << l.nx << ' ' << l.ny
     << "\ncamera " << o.camera.width << ' ' << o.camera.height << ' ' << exact(o.camera.fx) << ' ' << exact(o.camera.fy)
     << ' ' << exact(o.camera.cx) << ' ' << exact(o.camera.cy) << "\nviews " << o.stride << ' ' << exact(o.max_range)
-    << ' ' << exact(o.altitude) << ' ' << exact(o.surface_radius) << ' ' << exact(o.yaw);
+    << ' ' << exact(o.altitude) << ' ' << exact(o.surface_radius) << ' ' << exact(o.yaw) << ' '
+    << gain_method_name(o.method);
   return s.str();
 }
 
@@ -119,7 +120,7 @@ std::size_t GainCache::update(const map::OccupancyMap& map) {
   version_ = map.version();
   resolution_ = map.resolution();
   frame_origin_ = map.frame().origin;
-  if (surfaces_) {
+  if (surfaces_ && options_.method == GainMethod::exact) {
     // Surfaces dropped above are read again.
     surfaces_ = false;
     ensure_surfaces(map);
@@ -160,6 +161,10 @@ void GainCache::ensure_surfaces(const map::OccupancyMap& map) {
 }
 
 Eigen::Vector3d GainCache::camera(const map::OccupancyMap& map, std::size_t i, std::size_t j) {
+  if (options_.method == GainMethod::footprint) {
+    compute(map, {j * lattice_.nx + i});
+    return Eigen::Vector3d(lattice_.x_of(i), lattice_.y_of(j), cells_[j * lattice_.nx + i].camera_z);
+  }
   update(map);
   ensure_surfaces(map);
   return Eigen::Vector3d(lattice_.x_of(i), lattice_.y_of(j), cells_[j * lattice_.nx + i].camera_z);
@@ -167,6 +172,31 @@ Eigen::Vector3d GainCache::camera(const map::OccupancyMap& map, std::size_t i, s
 
 void GainCache::compute(const map::OccupancyMap& map, const std::vector<std::size_t>& cells, const ProgressFn& progress) {
   update(map);
+  if (options_.method == GainMethod::footprint) {
+    // The whole lattice at once: milliseconds, so a cell the map's changes
+    // reached brings every cell up to date.
+    bool stale = false;
+    for (std::size_t k : cells) {
+      if (k >= cells_.size()) throw UsageError("gain cache: cell index outside the lattice");
+      stale = stale || cells_[k].state != State::gain;
+    }
+    if (!stale) {
+      stats_.reused += cells.size();
+      return;
+    }
+    const FootprintGain f = footprint_gains(map, lattice_, options_);
+    for (std::size_t k = 0; k < cells_.size(); ++k) {
+      Cell& c = cells_[k];
+      c.gain = f.gains[k];
+      c.camera_z = f.camera_z[k];
+      c.surface = c.camera_z - options_.altitude;
+      c.fallback = false;
+      c.state = State::gain;
+    }
+    stats_.computed += cells_.size();
+    report_progress(progress, "information gain", cells_.size(), cells_.size());
+    return;
+  }
   ensure_surfaces(map);
   std::vector<std::size_t> todo;
   for (std::size_t k : cells) {
@@ -317,6 +347,15 @@ GainCache GainCache::load(const std::string& path, const Lattice& lattice, const
   }
   if (next().str() != "end") throw bad("expected 'end'");
   return loaded;
+}
+
+Grid cached_infogain_grid(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options,
+                          const std::string& cache_path, const ProgressFn& progress) {
+  options.validate();
+  GainCache cache = GainCache::load(cache_path, lattice_over(area, step, std::size_t{1} << 22), options);
+  Grid grid = cache.grid(map, progress);
+  cache.save(cache_path);
+  return grid;
 }
 
 }  // namespace auvsurvey::metrics

@@ -128,3 +128,31 @@ TEST(GainCache, SavedCacheIsReusedByTheNextProcessAndDroppedWhereTheMapChanged) 
   std::remove(map_path.c_str());
   (void)a;
 }
+
+TEST(FootprintGain, FlatFloorMatchesTheExactGainAndRanksLikeItWhereHalfIsSeen) {
+  // A floor seen on its west half: the exact ray cast and the footprint
+  // kernel must rank the views alike (an approximation that did not would
+  // mislead the planner), and agree closely on a flat floor.
+  const auto m = test::surface_map([](double, double) { return 0.03; }, 0, 0, 6, 10, 0.1);
+  auto o = small_camera();
+  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {12, 10}}, 1.0);
+  metrics::GainCache exact(lattice, o);
+  o.method = metrics::GainMethod::footprint;
+  metrics::GainCache approx(lattice, o);
+  const metrics::Grid eg = exact.grid(m), ag = approx.grid(m);
+  const auto& e = eg.layer("gain_nats").values;
+  const auto& a = ag.layer("gain_nats").values;
+  EXPECT_GT(metrics::spearman(e, a), 0.95);
+  // Fully inside the seen floor (x = 2.5, y = 5.5) both give rays x H(0.7).
+  const std::size_t inside = 5 * lattice.nx + 2;
+  EXPECT_NEAR(a[inside], e[inside], 1e-6 * e[inside]);
+  EXPECT_NEAR(ag.layer("camera_z_m").values[inside], eg.layer("camera_z_m").values[inside], 1e-6);
+}
+
+TEST(FootprintGain, SpearmanOfKnownSeries) {
+  EXPECT_DOUBLE_EQ(metrics::spearman({1, 2, 3, 4}, {10, 20, 30, 40}), 1.0);
+  EXPECT_DOUBLE_EQ(metrics::spearman({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0);
+  // Ties take the mean rank: ranks (0.5, 0.5, 2) against (0, 1, 2).
+  EXPECT_NEAR(metrics::spearman({1, 1, 2}, {1, 2, 3}), 0.8660254037844386, 1e-12);
+  EXPECT_TRUE(std::isnan(metrics::spearman({1}, {1})));
+}

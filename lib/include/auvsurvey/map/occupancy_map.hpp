@@ -72,6 +72,16 @@ struct Leaf {
   unsigned depth = 16;
 };
 
+// What a ray straight down meets in each finest column of an XY box: the
+// first occupied voxel from above (the engine's occupancy test, as ray
+// casting uses it). Row-major like ColumnGrid; NaN where a column has none.
+struct TopSurface {
+  double x0 = 0.0, y0 = 0.0, resolution = 0.0;
+  std::size_t nx = 0, ny = 0;
+  std::vector<float> probability;  // of that voxel
+  std::vector<float> z;            // its centre, world
+};
+
 // One XY column of the finest resolution.
 struct ColumnSummary {
   double max_probability = 0.5;    // over the known voxels of the column; 0.5 when none
@@ -192,6 +202,11 @@ class OccupancyMap {
   bool empty() const;
   // World bounding box of the known space; zero-size when the map is empty.
   void bounds(Eigen::Vector3d& min, Eigen::Vector3d& max) const;
+
+  // The top surface over the XY box, from the engine's index of occupied
+  // bricks: milliseconds for a whole site. Throws Error past max_cells.
+  TopSurface top_surface(const Eigen::Vector2d& min, const Eigen::Vector2d& max,
+                         std::size_t max_cells = std::size_t{1} << 28) const;
 
   // Column summaries on the map's lattice over the XY box (world metres).
   // Throws Error when the box would hold more than max_cells columns.

@@ -95,4 +95,10 @@ class GainCache {
   Stats stats_;
 };
 
+// infogain_grid through a cache file: loads `cache_path` when it was made
+// for the same views (else starts empty), recomputes only where the map
+// changed since, and writes the cache back (atomically) for the next call.
+Grid cached_infogain_grid(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options,
+                          const std::string& cache_path, const ProgressFn& progress = {});
+
 }  // namespace auvsurvey::metrics

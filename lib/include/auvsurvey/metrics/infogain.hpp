@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "auvsurvey/core/pose.hpp"
@@ -25,6 +26,21 @@ namespace auvsurvey::metrics {
 // Binary entropy in nats; 0 at p = 0 and p = 1.
 double binary_entropy(double p);
 
+// How the gain of a view is found. `exact` casts every ray (the paper's
+// definition above). `footprint` is the fast approximation for a downward
+// camera over 2.5D terrain: the rays meet a flat floor at the camera's
+// altitude below it, spread evenly over the footprint (as a pinhole camera's
+// pixels fall on a plane parallel to the image), and a ray straight down a
+// column meets the column's top occupied voxel. So the gain is
+//   G ~ rays x mean over the footprint's columns of E,
+//   E(column) = H(p of its top occupied voxel), ln 2 where it has none,
+// one sum of a per-column entropy map over the footprint rectangle (row
+// prefix sums: a few lookups per row), a whole site in milliseconds. It
+// ignores occlusion, oblique rays and the terrain's relief within the footprint.
+enum class GainMethod { exact, footprint };
+const char* gain_method_name(GainMethod method);
+GainMethod gain_method_from_name(const std::string& name);  // UsageError for others
+
 struct InfoGainOptions {
   sensors::CameraModel camera;
   int stride = 2;
@@ -33,6 +49,7 @@ struct InfoGainOptions {
   double surface_radius = 0.5;    // metres: the local top surface is the highest within this
   double yaw = 0.0;               // heading of grid views, radians from +x
   unsigned threads = 1;           // views are independent; results do not depend on this
+  GainMethod method = GainMethod::exact;  // of gain maps and the gain cache; view_gains is always exact
   void validate() const;          // throws UsageError
 };
 
@@ -87,5 +104,18 @@ void write_view_gains_csv(std::ostream& out, const io::CsvTable& table, const st
 // Layers: gain_nats, gain_fraction (gain / (rays ln 2)), camera_z_m.
 Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options,
                    const ProgressFn& progress = {});
+
+// The footprint approximation (GainMethod::footprint) of the gain map over a
+// lattice: the same layers (rays counts rays_hit as the rays over columns
+// with an occupied voxel). camera_z_m is from the engine's top surface.
+struct FootprintGain {
+  std::vector<ViewGain> gains;
+  std::vector<double> camera_z;
+};
+FootprintGain footprint_gains(const map::OccupancyMap& map, const Lattice& lattice, const InfoGainOptions& options);
+
+// Spearman's rank correlation of two equally long series (ties take their
+// mean rank), for comparing gain maps; NaN for fewer than two values.
+double spearman(const std::vector<double>& a, const std::vector<double>& b);
 
 }  // namespace auvsurvey::metrics
