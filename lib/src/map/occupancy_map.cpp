@@ -1,5 +1,6 @@
 #include "auvsurvey/map/occupancy_map.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <algorithm>
@@ -476,8 +477,16 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
   // disagree and lose the edge column.
   const double x_last = grid.x0 + static_cast<double>(grid.nx - 1) * res;
   const double y_last = grid.y0 + static_cast<double>(grid.ny - 1) * res;
-  const octomap::point3d lo = to_local(Eigen::Vector3d(grid.x0, grid.y0, bmin.z()), frame_);
-  const octomap::point3d hi = to_local(Eigen::Vector3d(x_last, y_last, bmax.z()), frame_);
+  octomap::point3d lo = to_local(Eigen::Vector3d(grid.x0, grid.y0, bmin.z()), frame_);
+  octomap::point3d hi = to_local(Eigen::Vector3d(x_last, y_last, bmax.z()), frame_);
+  // The bounds of a leaf at the edge of the addressable cube lie on its face,
+  // one key past the last; OctoMap's bbx iterator then never reaches its end
+  // and reads freed stack (a crash), so keep the box on the outermost centres.
+  const float edge = static_cast<float>((std::ldexp(1.0, kTreeDepth - 1) - 0.5) * res);
+  for (unsigned i = 0; i < 3; ++i) {
+    lo(i) = std::clamp(lo(i), -edge, edge);
+    hi(i) = std::clamp(hi(i), -edge, edge);
+  }
   const double thres = tree_->getOccupancyThres();
   for (auto it = tree_->begin_leafs_bbx(lo, hi), end = tree_->end_leafs_bbx(); it != end; ++it) {
     const double size = it.getSize();

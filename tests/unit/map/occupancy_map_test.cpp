@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
@@ -106,4 +107,35 @@ TEST(OccupancyMap, ColumnsExpandPrunedLeaves) {
   const auto grid = m.columns(Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.79, 0.79));
   ASSERT_EQ(grid.cells.size(), 64u);
   for (const auto& cell : grid.cells) EXPECT_NEAR(cell.top_occupied_z, 0.75, 1e-6);
+}
+
+TEST(OccupancyMap, ColumnsAtTheCornerOfTheAddressableCube) {
+  // One leaf in the last voxel of the cube (insertion stays a voxel inside,
+  // a file need not): the map's bounds lie on the cube's face, outside the
+  // keys, which crashed OctoMap's bbx iterator in columns() (issue 11).
+  for (const unsigned short k : {static_cast<unsigned short>(65535), static_cast<unsigned short>(0)}) {
+    octomap::OcTree tree(0.1);
+    tree.updateNode(octomap::OcTreeKey(k, k, k), true);
+    std::ostringstream data;
+    tree.writeData(data);
+    const std::string bytes = "# Octomap OcTree file\nid OcTree\nsize " + std::to_string(tree.size()) +
+                              "\nres 0.1\ndata\n" + data.str();
+    const map::OccupancyMap m = map::read_map_bytes(bytes, "corner.ot");
+    Eigen::Vector3d lo, hi;
+    m.bounds(lo, hi);
+    const auto grid = m.columns(lo.head<2>(), hi.head<2>());
+    // The bounds are the leaf's faces, so the box may take in a neighbour
+    // column on each axis; exactly one column holds the leaf.
+    const double centre = k == 0 ? -3276.75 : 3276.75;
+    std::size_t occupied = 0;
+    for (std::size_t j = 0; j < grid.ny; ++j)
+      for (std::size_t i = 0; i < grid.nx; ++i)
+        if (grid.at(i, j).occupied_voxels > 0) {
+          ++occupied;
+          EXPECT_NEAR(grid.x0 + static_cast<double>(i) * grid.resolution, centre, 1e-9);
+          EXPECT_NEAR(grid.at(i, j).top_occupied_z, centre, 1e-3);
+          EXPECT_EQ(grid.at(i, j).occupied_voxels, 1u);
+        }
+    EXPECT_EQ(occupied, 1u);
+  }
 }
