@@ -2,13 +2,18 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <clocale>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <new>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/warning.hpp"
+#include "auvsurvey/io/file.hpp"
 #include "auvsurvey/version.hpp"
 
 namespace auvsurvey::cli {
@@ -36,6 +41,41 @@ class TerminalProgress {
   std::string stage_;
   int percent_ = -1;
 };
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// "; did you mean --output?" for an unknown option close to a known one.
+std::string nearest_option(const CLI::App& app, const std::vector<std::string>& unknown) {
+  for (std::string arg : unknown) {
+    if (arg.size() < 2 || arg[0] != '-') continue;
+    arg = arg.substr(0, arg.find('='));
+    std::string best;
+    std::size_t best_distance = std::string::npos;
+    for (const CLI::Option* opt : app.get_options()) {
+      for (const auto& n : opt->get_lnames()) {
+        const std::string name = "--" + n;
+        const std::size_t d = edit_distance(arg, name);
+        if (d < best_distance) best_distance = d, best = name;
+      }
+    }
+    if (!best.empty() && best_distance <= std::max<std::size_t>(2, arg.size() / 3))
+      return "; did you mean " + best + "?";
+  }
+  return {};
+}
 
 }  // namespace
 
@@ -71,11 +111,20 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
   } catch (const CLI::CallForVersion& e) {
     return app_.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << name_ << ": " << e.what() << " (see " << name_ << " --help)\n";
+    const std::string hint = dynamic_cast<const CLI::ExtrasError*>(&e) ? nearest_option(app_, app_.remaining()) : "";
+    std::cerr << name_ << ": " << e.what() << hint << " (see " << name_ << " --help)\n";
     return kUsageError;
   }
   try {
+    // All of a run's files appear together or not at all, and only once
+    // whatever went to stdout reached it.
+    io::CommitGroup outputs;
     body();
+    errno = 0;
+    std::cout.flush();
+    if (std::fflush(stdout) != 0 || std::ferror(stdout) || !std::cout)
+      throw Error("<stdout>", std::string("write failed: ") + std::strerror(errno ? errno : EIO));
+    outputs.commit();
     return kSuccess;
   } catch (const UsageError& e) {
     std::cerr << name_ << ": " << e.what() << '\n';

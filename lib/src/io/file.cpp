@@ -1,14 +1,19 @@
 #include "auvsurvey/io/file.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <streambuf>
 #include <vector>
 
@@ -44,7 +49,102 @@ std::string read_fd(int fd, const std::string& name, std::uint64_t max_bytes) {
   return out;
 }
 
+// The names of the temporaries not yet renamed or removed, where a signal
+// handler can reach them: a fixed table of atomic pointers (no allocation, no
+// lock in the handler). A run with more temporaries alive than slots loses
+// the clean-up of the excess only.
+constexpr std::size_t kTrackedSlots = 4096;
+std::atomic<char*> g_tracked[kTrackedSlots];
+
+extern "C" void remove_temporaries_and_die(int sig) {
+  for (auto& slot : g_tracked)
+    if (char* name = slot.load()) ::unlink(name);
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+void install_cleanup_handlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    for (int sig : {SIGTERM, SIGINT, SIGHUP}) {
+      struct sigaction old {};
+      // A signal the caller ignores or handles stays theirs.
+      if (::sigaction(sig, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;
+      struct sigaction sa {};
+      sa.sa_handler = remove_temporaries_and_die;
+      sigemptyset(&sa.sa_mask);
+      ::sigaction(sig, &sa, nullptr);
+    }
+  });
+}
+
+void track(const std::string& name) {
+  install_cleanup_handlers();
+  char* copy = ::strdup(name.c_str());
+  if (!copy) return;
+  for (auto& slot : g_tracked) {
+    char* empty = nullptr;
+    if (slot.compare_exchange_strong(empty, copy)) return;
+  }
+  std::free(copy);
+}
+
+void untrack(const std::string& name) {
+  for (auto& slot : g_tracked) {
+    char* held = slot.load();
+    if (held && name == held && slot.compare_exchange_strong(held, nullptr)) {
+      std::free(held);
+      return;
+    }
+  }
+}
+
+thread_local CommitGroup* t_group = nullptr;
+
+// Devices, FIFOs and sockets cannot be replaced by a rename (and as root the
+// rename would turn /dev/null into a regular file): they are written through.
+bool write_through(const std::string& target) {
+  struct stat st {};
+  if (target.rfind("/dev/", 0) == 0 || target.rfind("/proc/", 0) == 0) return ::stat(target.c_str(), &st) == 0;
+  return ::stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode);
+}
+
 }  // namespace
+
+CommitGroup::CommitGroup() : outer_(t_group) { t_group = this; }
+
+CommitGroup::~CommitGroup() {
+  for (const auto& p : pending_) {
+    ::unlink(p.temporary.c_str());
+    untrack(p.temporary);
+  }
+  if (t_group == this) t_group = outer_;
+}
+
+void CommitGroup::commit() {
+  if (t_group == this) t_group = outer_;
+  if (outer_) {
+    outer_->pending_.insert(outer_->pending_.end(), pending_.begin(), pending_.end());
+    pending_.clear();
+    return;
+  }
+  // The renames run back to back, with nothing between them, so that a kill
+  // finds the files all old or all new in all but a microseconds' window.
+  std::size_t done = 0;
+  int failed = 0;
+  for (; done < pending_.size(); ++done)
+    if (::rename(pending_[done].temporary.c_str(), pending_[done].target.c_str()) != 0) {
+      failed = errno;
+      break;
+    }
+  for (std::size_t k = 0; k < done; ++k) untrack(pending_[k].temporary);
+  const std::string target = failed ? pending_[done].target : std::string();
+  pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(done));
+  if (failed) {
+    errno = failed;
+    throw Error(target, "cannot rename the finished output into place: " + errno_text());
+  }
+}
 
 std::string read_file(const std::string& path, std::uint64_t max_bytes) {
   if (path == "-") return read_fd(STDIN_FILENO, path, max_bytes);
@@ -105,7 +205,11 @@ class AtomicOutput::Buffer : public std::streambuf {
 
 AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {
   int fd = STDOUT_FILENO;
-  if (target_ != "-") {
+  if (target_ != "-" && write_through(target_)) {
+    fd = ::open(target_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0) throw Error(target_, "cannot open: " + errno_text());
+    direct_ = true;
+  } else if (target_ != "-") {
     std::filesystem::path p(target_);
     if (std::filesystem::is_directory(p)) throw Error(target_, "is a directory");
     std::string dir = p.parent_path().empty() ? std::string(".") : p.parent_path().string();
@@ -115,6 +219,7 @@ AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {
     fd = ::mkstemp(name.data());
     if (fd < 0) throw Error(target_, "cannot create a temporary file beside it: " + errno_text());
     temporary_ = name.data();
+    track(temporary_);
     // mkstemp makes the file 0600; give it the mode an ordinary create would,
     // or keep the mode of the file it replaces.
     struct stat st {};
@@ -136,7 +241,9 @@ AtomicOutput::~AtomicOutput() {
   if (!temporary_.empty() && !committed_) {
     ::close(buffer_->fd());
     ::unlink(temporary_.c_str());
+    untrack(temporary_);
   }
+  if (direct_ && !committed_) ::close(buffer_->fd());
 }
 
 std::ostream& AtomicOutput::stream() { return *stream_; }
@@ -153,6 +260,11 @@ void AtomicOutput::commit() {
     return;
   }
   int fd = buffer_->fd();
+  if (direct_) {
+    committed_ = true;
+    if (::close(fd) != 0) throw Error(name, "close failed: " + errno_text());
+    return;
+  }
   if (::fsync(fd) != 0 && errno != EINVAL) {
     throw Error(name, "write failed: " + errno_text());
   }
@@ -160,15 +272,22 @@ void AtomicOutput::commit() {
   if (::close(fd) != 0) {
     int saved = errno;
     ::unlink(temporary_.c_str());
+    untrack(temporary_);
     errno = saved;
     throw Error(name, "close failed: " + errno_text());
+  }
+  if (t_group) {
+    t_group->pending_.push_back({temporary_, target_});
+    return;
   }
   if (::rename(temporary_.c_str(), target_.c_str()) != 0) {
     int saved = errno;
     ::unlink(temporary_.c_str());
+    untrack(temporary_);
     errno = saved;
     throw Error(name, "cannot rename the finished output into place: " + errno_text());
   }
+  untrack(temporary_);
 }
 
 void write_file_atomically(const std::string& target, const std::string& bytes) {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -111,4 +113,69 @@ TEST(SameFile, SeesThroughDifferentSpellings) {
   EXPECT_TRUE(io::same_file(target.string(), other));
   EXPECT_THROW(io::refuse_output_over_input(other, target.string()), UsageError);
   EXPECT_FALSE(io::same_file("-", "-"));
+}
+
+TEST(CommitGroup, AFailedRunKeepsEveryOldFile) {
+  const fs::path a = scratch("group-a.txt"), b = scratch("group-b.txt");
+  io::write_file_atomically(a.string(), "old a");
+  io::write_file_atomically(b.string(), "old b");
+  const std::size_t before = entries(a.parent_path());
+  try {
+    io::CommitGroup group;
+    io::write_file_atomically(a.string(), "new a");  // finished, not yet in place
+    EXPECT_EQ(slurp(a), "old a");
+    throw Error(b.string(), "the second file fails");
+  } catch (const Error&) {
+  }
+  EXPECT_EQ(slurp(a), "old a");
+  EXPECT_EQ(slurp(b), "old b");
+  EXPECT_EQ(entries(a.parent_path()), before);  // no temporary left behind
+}
+
+TEST(CommitGroup, CommitPutsAllInPlaceAndGroupsNest) {
+  const fs::path a = scratch("nest-a.txt"), b = scratch("nest-b.txt");
+  {
+    io::CommitGroup outer;
+    {
+      io::CommitGroup inner;
+      io::write_file_atomically(a.string(), "A");
+      inner.commit();  // hands over to the outer group
+    }
+    io::write_file_atomically(b.string(), "B");
+    EXPECT_FALSE(fs::exists(a));
+    outer.commit();
+  }
+  EXPECT_EQ(slurp(a), "A");
+  EXPECT_EQ(slurp(b), "B");
+  // Without a group, a commit renames at once, as before.
+  io::write_file_atomically(a.string(), "again");
+  EXPECT_EQ(slurp(a), "again");
+}
+
+TEST(AtomicOutput, WritesThroughADeviceInsteadOfReplacingIt) {
+  if (!fs::exists("/dev/null") || !fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/null or /dev/full";
+  io::write_file_atomically("/dev/null", "discarded");
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+  EXPECT_THROW(io::write_file_atomically("/dev/full", std::string(1 << 17, 'x')), Error);
+  EXPECT_TRUE(fs::is_character_file("/dev/full"));
+}
+
+TEST(AtomicOutput, SigtermRemovesTheTemporary) {
+  const fs::path target = scratch("signalled.txt");
+  io::write_file_atomically(target.string(), "old");
+  const std::size_t before = entries(target.parent_path());
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    io::AtomicOutput out(target.string());
+    out.stream() << "half" << std::flush;
+    ::kill(::getpid(), SIGTERM);
+    ::_exit(0);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  EXPECT_EQ(slurp(target), "old");
+  EXPECT_EQ(entries(target.parent_path()), before);
 }

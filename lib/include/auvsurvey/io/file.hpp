@@ -4,12 +4,14 @@
 // Every output goes to a temporary file beside its target and is renamed into
 // place only once every write, the flush and the close have succeeded, so a
 // failed or killed run leaves whatever the user had untouched. "-" names the
-// standard input or output.
+// standard input or output. Temporaries still open when the process gets
+// SIGTERM, SIGINT or SIGHUP are removed before it dies.
 
 #include <cstdint>
 #include <memory>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace auvsurvey::io {
 
@@ -39,6 +41,32 @@ class AtomicOutput {
   std::unique_ptr<Buffer> buffer_;
   std::unique_ptr<std::ostream> stream_;
   bool committed_ = false;
+  bool direct_ = false;  // writing straight into a device or FIFO
+};
+
+// Makes the outputs of a run all-or-nothing. While a group is alive on this
+// thread, AtomicOutput::commit() writes, syncs and closes its temporary file
+// but leaves the rename to the group's commit(), which renames them all at the
+// end; a group destroyed without commit() removes every temporary it holds, so
+// a run that fails on its third file keeps the user's first two. Groups nest:
+// only the outermost one renames. A target that is not a regular file (a
+// device, a FIFO) is written through at once, as there is nothing to rename.
+class CommitGroup {
+ public:
+  CommitGroup();
+  ~CommitGroup();
+  CommitGroup(const CommitGroup&) = delete;
+  CommitGroup& operator=(const CommitGroup&) = delete;
+  // Renames every finished temporary into place, in the order they finished.
+  void commit();
+
+ private:
+  friend class AtomicOutput;
+  struct Pending {
+    std::string temporary, target;
+  };
+  CommitGroup* outer_ = nullptr;
+  std::vector<Pending> pending_;
 };
 
 // Convenience: write `bytes` to `target` atomically.
