@@ -6,6 +6,7 @@
 #include <auvsurvey/sim/camera_sim.hpp>
 
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 
 using namespace auvsurvey;
@@ -71,6 +72,10 @@ int main(int argc, char** argv) {
     }
     if (output.empty()) throw UsageError("--output is required");
     if (poses_path.empty() == path_path.empty()) throw UsageError("give --poses or --path");
+    // A folder's poses.csv and calibration.yml are outputs too.
+    for (const auto& in : {poses_path, path_path, terrain_path})
+      for (const char* name : {"", "poses.csv", "calibration.yml"})
+        if (!in.empty()) io::refuse_output_over_input((std::filesystem::path(output) / name).string(), in);
     if (!(hfov_deg > 1.0 && hfov_deg < 179.0)) throw UsageError("--hfov must be between 1 and 179 degrees");
     if (width < 16 || height < 16 || width > 16384 || height > 16384)
       throw UsageError("--width and --height must be 16 to 16384");

@@ -53,6 +53,8 @@ int main(int argc, char** argv) {
     io::refuse_output_over_input(output, input);
     if (!poses.empty()) io::refuse_output_over_input(output, poses);
     if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
+    if (app.count("--layer") && metrics::grid_format_for(output) != metrics::GridFormat::png)
+      throw UsageError("--layer draws a PNG; it does nothing for " + output);
     if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
     options.camera = sensors::CameraModel::from_fov(options.camera.width, options.camera.height,
                                                     hfov_deg * M_PI / 180.0, options.camera.baseline);
@@ -85,6 +87,7 @@ int main(int argc, char** argv) {
     };
     if (!poses.empty()) {
       const io::CsvTable table = io::CsvTable::read(poses);
+      table.check_finite({"x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "qw", "qx", "qy", "qz", "s_m"});
       std::vector<metrics::ViewPoint> views;
       std::vector<metrics::ViewGain> gains;
       views = metrics::views_from_table(occupancy, table, options, app.count("--altitude") > 0);

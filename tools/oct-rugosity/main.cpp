@@ -49,7 +49,10 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     io::refuse_output_over_input(output, input);
-    metrics::grid_format_for(output);  // a bad output name fails before any work
+    for (const auto& file : path_files) io::refuse_output_over_input(output, file);
+    // A bad output name fails before any work.
+    if (metrics::grid_format_for(output) != metrics::GridFormat::png && (app.count("--layer") || !path_files.empty()))
+      throw UsageError("--layer and --path draw a PNG; they do nothing for " + output);
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
     if (!occupancy.camera_coverage().has_record())

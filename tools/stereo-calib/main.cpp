@@ -37,10 +37,11 @@ int main(int argc, char** argv) {
     std::vector<sensors::ImagePair> pairs;
     if (!list.empty()) pairs = sensors::read_image_list(list);
     for (std::size_t i = 0; i + 1 < images.size(); i += 2) pairs.emplace_back(images[i], images[i + 1]);
-    for (const auto& p : pairs) {
-      io::refuse_output_over_input(output, p.first);
-      io::refuse_output_over_input(output, p.second);
-    }
+    std::vector<std::string> inputs = {list};
+    for (const auto& p : pairs) inputs.insert(inputs.end(), {p.first, p.second});
+    for (const auto& o : {output, report})
+      for (const auto& i : inputs)
+        if (!o.empty() && !i.empty()) io::refuse_output_over_input(o, i);
     const auto result = sensors::calibrate_chessboard(pairs, options, tool.progress());
     for (const auto& r : result.rejected) tool.note("board not found in both images of " + r + "; pair skipped");
     for (const auto& r : result.outliers) tool.note("reprojection RMS of " + r + " is above --max-view-rms; pair dropped");

@@ -82,6 +82,12 @@ int main(int argc, char** argv) {
     if (!pairs.empty() && (!disparity_out.empty() || !disparity_view.empty() || !depth_out.empty() || !ground_truth.empty() || !pose_values.empty()))
       throw UsageError("--disparity-out, --disparity-view, --depth-out, --ground-truth and --pose apply to a single pair");
     if (!metrics_out.empty() && ground_truth.empty()) throw UsageError("--metrics-out needs --ground-truth");
+    std::vector<std::string> inputs = images;
+    for (const auto& i : {calibration_path, ground_truth, pairs})
+      if (!i.empty()) inputs.push_back(i);
+    for (const auto& o : {output, disparity_out, depth_out, disparity_view, metrics_out})
+      for (const auto& i : inputs)
+        if (!o.empty()) io::refuse_output_over_input(o, i);
     matcher.mode = sensors::parse_sgbm_mode(mode);
     cloud_options.color = !no_color;
     matcher.border = sensors::parse_stereo_border(border);
@@ -108,10 +114,6 @@ int main(int argc, char** argv) {
 
     if (pairs.empty()) {
       if (images[0] == "-" && images[1] == "-") throw UsageError("only one input can be read from stdin");
-      for (const auto& i : images) {
-        io::refuse_output_over_input(output, i);
-        io::refuse_output_over_input(output, calibration_path);
-      }
       Pose pose;
       if (!pose_values.empty())
         pose = Pose::from_rpy(Eigen::Vector3d(pose_values[0], pose_values[1], pose_values[2]), pose_values[3],

@@ -6,6 +6,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
+#include <CGAL/Random.h>
 #include <CGAL/poisson_surface_reconstruction.h>
 
 #include <CGAL/exceptions.h>
@@ -92,6 +93,10 @@ io::TriangleMesh poisson_cgal(const std::vector<Eigen::Vector3d>& points, const 
                        Vector(normals[i].x(), normals[i].y(), normals[i].z()));
   CGAL::Surface_mesh<Point> surface;
   bool ok = false;
+  // The Delaunay insertion shuffles its points with CGAL's default random
+  // generator, which seeds itself from the clock: reseed it so that the same
+  // points give the same mesh in every run (mesh-eval promises identical bytes).
+  CGAL::get_default_random() = CGAL::Random(0);
   try {
     ok = CGAL::poisson_surface_reconstruction_delaunay(
         input.begin(), input.end(), CGAL::First_of_pair_property_map<PointWithNormal>(),

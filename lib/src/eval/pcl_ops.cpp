@@ -150,7 +150,12 @@ void run_icp(Icp& icp, const IcpOptions& options, double max_range, bool& conver
   icp.setTransformationEpsilon(1e-12);
   icp.setEuclideanFitnessEpsilon(1e-12);
   typename Icp::PointCloudSource aligned;
-  icp.align(aligned);
+  {
+    // PCL reports "not enough correspondences" on stderr; the library never
+    // prints (an unconverged ICP is in the result).
+    const SilencedFd quiet(STDERR_FILENO);
+    icp.align(aligned);
+  }
   converged = icp.hasConverged();
   transform = icp.getFinalTransformation();
   fitness = icp.getFitnessScore(max_range);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "polygon.hpp"
 
 namespace auvsurvey::eval {
@@ -66,8 +67,11 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
   validate_area(area);
   const double columns_real = std::floor(area.width() / size + 1e-9);
   const double rows_real = std::floor(area.height() / size + 1e-9);
-  if (columns_real * rows_real > static_cast<double>(std::size_t{1} << 26))
-    throw UsageError("windows of " + std::to_string(size) + " m over the area would be more than 2^26 windows");
+  // 128 bytes of moments a window: 2^21 windows is 256 MB. The area is the
+  // data's extent unless --area says otherwise, so too many is bad data.
+  if (columns_real * rows_real > static_cast<double>(std::size_t{1} << 21))
+    throw Error("windows of " + human_number(size) + " m over an area of " + human_number(area.width()) + " x " +
+                human_number(area.height()) + " m would be more than 2^21 windows");
   const auto columns = static_cast<std::size_t>(columns_real), rows = static_cast<std::size_t>(rows_real);
   std::vector<WindowRugosity> windows;
   if (columns == 0 || rows == 0) return windows;

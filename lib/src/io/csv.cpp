@@ -157,6 +157,12 @@ std::optional<double> CsvTable::optional_number(std::size_t row, std::size_t col
   return value;
 }
 
+void CsvTable::check_finite(const std::vector<std::string>& columns) const {
+  for (const auto& c : columns)
+    if (auto index = find_column(c))
+      for (std::size_t r = 0; r < rows(); ++r) optional_number(r, *index);
+}
+
 double CsvTable::number(std::size_t row, std::size_t column) const {
   auto value = optional_number(row, column);
   if (!value) throw Error(name_, lines_[row], "column " + header_[column] + ": empty field");

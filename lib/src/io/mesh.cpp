@@ -346,6 +346,8 @@ TriangleMesh read_ply(const std::string& bytes, const std::string& name) {
             (e.properties[k].name == "vertex_indices" || e.properties[k].name == "vertex_index"))
           list_index = static_cast<int>(k);
       if (list_index < 0 && e.count > 0) throw Error(name, "PLY face element has no vertex_indices list");
+      if (list_index >= 0 && (e.properties[list_index].type == Scalar::f32 || e.properties[list_index].type == Scalar::f64))
+        throw Error(name, "PLY vertex_indices are of a floating-point type, not an integer type");
       mesh.faces.reserve(mesh.faces.size() + e.count);
       for (std::uint64_t i = 0; i < e.count; ++i) {
         const Where where{&e.name, i};
@@ -430,11 +432,19 @@ TriangleMesh read_off(const std::string& bytes, const std::string& name) {
     v.x() = parse_coordinate(name, line, x);
     v.y() = parse_coordinate(name, line, next_word("vertex " + std::to_string(i)));
     v.z() = parse_coordinate(name, line, next_word("vertex " + std::to_string(i)));
-    if (colored_header && word < words.size()) {
+    if (colored_header) {
+      // COFF promises a colour on every vertex line: r g b (and maybe a), numbers.
+      if (words.size() - word < 3)
+        throw Error(name, line, "COFF vertex " + std::to_string(i) + " has no r g b colour");
       double rgb[3] = {0, 0, 0};
-      for (int c = 0; c < 3 && word < words.size(); ++c) rgb[c] = parse_double(words[word++]).value_or(0.0);
+      for (int c = 0; c < 3; ++c) {
+        auto value = parse_double(words[word++]);
+        if (!value || !std::isfinite(*value))
+          throw Error(name, line, "COFF vertex " + std::to_string(i) + ": colour is not a number");
+        rgb[c] = *value;
+      }
       if (mesh.colors.empty()) mesh.colors.reserve(nv);
-      if (mesh.colors.size() == mesh.vertices.size()) mesh.colors.push_back(pack_rgb(rgb[0], rgb[1], rgb[2]));
+      mesh.colors.push_back(pack_rgb(rgb[0], rgb[1], rgb[2]));
     }
     word = words.size();  // the rest of a vertex line (colour, alpha) is not geometry
     mesh.vertices.push_back(v);
@@ -456,6 +466,15 @@ TriangleMesh read_off(const std::string& bytes, const std::string& name) {
     }
     word = words.size();  // a face colour may follow
     add_polygon(mesh, corners, name, line);
+  }
+  // Anything after the declared faces means the counts are wrong (one face
+  // fewer than the file holds silently dropped the last face).
+  std::string_view rest;
+  while (lines.next(rest)) {
+    std::size_t hash = rest.find('#');
+    if (hash != std::string_view::npos) rest = rest.substr(0, hash);
+    if (!split_words(rest).empty())
+      throw Error(name, lines.line(), "data after the " + std::to_string(nf) + " faces the header declares");
   }
   return mesh;
 }
@@ -496,6 +515,14 @@ TriangleMesh read_obj(const std::string& bytes, const std::string& name) {
       const long long n = static_cast<long long>(mesh.vertices.size());
       for (std::size_t k = 1; k < w.size(); ++k) {
         std::string_view ref = w[k].substr(0, w[k].find('/'));
+        // The texture and normal references after the slashes must be
+        // indices too ("1/abc" is not a face corner), though they are not kept.
+        for (std::string_view more = w[k].substr(ref.size()); !more.empty();) {
+          more.remove_prefix(1);
+          std::string_view part = more.substr(0, more.find('/'));
+          if (!part.empty()) parse_index(name, lines.line(), part);
+          more.remove_prefix(part.size());
+        }
         long long idx = parse_index(name, lines.line(), ref);
         // OBJ counts from 1; negative indices count back from the last vertex.
         if (idx > 0) corners.push_back(idx - 1);

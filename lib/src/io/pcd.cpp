@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <set>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
@@ -59,6 +60,7 @@ Header parse_header(const std::string& bytes, const std::string& name, const Pcd
   long line_no = 0;
   std::vector<std::string> sizes, types, counts;
   bool have_fields = false;
+  std::set<std::string> seen;
   while (true) {
     if (pos >= bytes.size()) throw Error(name, line_no, "PCD header ends before its DATA line");
     if (pos > limits.max_header_bytes)
@@ -73,6 +75,9 @@ Header parse_header(const std::string& bytes, const std::string& name, const Pcd
     if (words.empty() || words[0][0] == '#') continue;
     const std::string& key = words[0];
     std::vector<std::string> args(words.begin() + 1, words.end());
+    // A second WIDTH or POINTS would silently win over the first.
+    if (!seen.insert(key == "COLUMNS" ? "FIELDS" : key).second)
+      throw Error(name, line_no, "PCD header repeats " + key);
     if (key == "VERSION") {
       continue;
     } else if (key == "FIELDS" || key == "COLUMNS") {
@@ -118,12 +123,15 @@ Header parse_header(const std::string& bytes, const std::string& name, const Pcd
     }
   }
   if (!have_fields) throw Error(name, line_no, "PCD header has no FIELDS line");
+  // PCD v0.7 names the size of the cloud three ways; all must be there and agree.
+  for (const char* required : {"SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "POINTS"})
+    if (!seen.count(required)) throw Error(name, line_no, std::string("PCD header has no ") + required + " line");
   if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed")
     throw Error(name, line_no, "unknown DATA encoding '" + h.data + "'");
   const std::size_t n = h.fields.size();
   if (sizes.size() != n) throw Error(name, "SIZE has " + std::to_string(sizes.size()) + " entries for " + std::to_string(n) + " fields");
   if (types.size() != n) throw Error(name, "TYPE has " + std::to_string(types.size()) + " entries for " + std::to_string(n) + " fields");
-  if (!counts.empty() && counts.size() != n)
+  if (counts.size() != n)
     throw Error(name, "COUNT has " + std::to_string(counts.size()) + " entries for " + std::to_string(n) + " fields");
   std::size_t offset = 0, values = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -223,6 +231,11 @@ PointCloud parse_pcd(const std::string& bytes, const std::string& name, const Pc
       throw Error(name, "truncated: POINTS " + std::to_string(n) + " needs " +
                             std::to_string(n * h.point_bytes) + " bytes of data, the file has " +
                             std::to_string(available));
+    // More bytes than the points need: not the file the header describes (an
+    // ascii body declared binary reads as garbage floats).
+    if (available != n * h.point_bytes)
+      throw Error(name, "binary data of " + std::to_string(available) + " bytes, POINTS x point size is " +
+                            std::to_string(n * h.point_bytes));
     cloud.points.reserve(n);
     for (std::uint64_t i = 0; i < n; ++i) {
       const unsigned char* rec = data + i * h.point_bytes;
@@ -273,7 +286,12 @@ PointCloud parse_pcd(const std::string& bytes, const std::string& name, const Pc
     std::vector<std::string_view> values;
     while (pos < bytes.size()) {
       std::size_t eol = bytes.find('\n', pos);
-      if (eol == std::string::npos) eol = bytes.size();
+      if (eol == std::string::npos) {
+        // A cut last row still parses, as a different point.
+        if (bytes.find_first_not_of(" \t\r", pos) != std::string::npos)
+          throw Error(name, "truncated: the last ascii row has no line end");
+        eol = bytes.size();
+      }
       std::string_view line(bytes.data() + pos, eol - pos);
       pos = eol + 1;
       values.clear();

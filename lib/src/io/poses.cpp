@@ -10,6 +10,9 @@ namespace auvsurvey::io {
 Pose pose_of_row(const CsvTable& table, std::size_t row) {
   const Eigen::Vector3d position(table.number(row, table.column("x_m")), table.number(row, table.column("y_m")),
                                  table.number(row, table.column("z_m")));
+  // Past 1e9 m no survey frame holds a position (and Embree aborts on 1e18).
+  if (!(position.cwiseAbs().maxCoeff() <= 1e9))
+    throw Error(table.name(), table.line_of(row), "position is more than 1e9 m from the origin");
   if (auto qw = table.find_column("qw")) {
     Eigen::Quaterniond q(table.number(row, *qw), table.number(row, table.column("qx")),
                          table.number(row, table.column("qy")), table.number(row, table.column("qz")));
@@ -29,6 +32,7 @@ Pose pose_of_row(const CsvTable& table, std::size_t row) {
 }
 
 std::vector<Pose> read_poses(const CsvTable& table) {
+  table.check_finite({"x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad", "qw", "qx", "qy", "qz", "s_m"});
   std::vector<Pose> poses;
   poses.reserve(table.rows());
   for (std::size_t r = 0; r < table.rows(); ++r) poses.push_back(pose_of_row(table, r));

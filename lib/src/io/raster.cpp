@@ -14,7 +14,9 @@
 #include <cerrno>
 #include <cstring>
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
 
 #include "auvsurvey/core/error.hpp"
@@ -84,6 +86,74 @@ class MemFile {
   std::string bytes_;
 };
 
+// libtiff and GDAL take a classic TIFF whose size tags were changed: a width
+// of 65535 over tiles that cover 80 columns reads as a huge raster of missing
+// blocks (minutes of work downstream), and a ModelTiepoint without its
+// ModelPixelScale reads as cells of 1 m. Checked here on the first IFD.
+// `bytes` is the file's head, or all of it when `complete`; a directory past
+// the head is left to GDAL.
+void check_tiff_structure(const std::string& bytes, bool complete, const std::string& name) {
+  if (bytes.size() < 8) return;
+  const bool little = bytes.compare(0, 4, std::string("II*\0", 4)) == 0;
+  if (!little && bytes.compare(0, 4, std::string("MM\0*", 4)) != 0) return;  // not classic TIFF (BigTIFF, other)
+  auto u16 = [&](std::size_t at) -> std::uint32_t {
+    if (at + 2 > bytes.size()) throw Error(name, "truncated TIFF directory");
+    const auto a = static_cast<std::uint8_t>(bytes[at]), b = static_cast<std::uint8_t>(bytes[at + 1]);
+    return little ? (a | b << 8) : (a << 8 | b);
+  };
+  auto u32 = [&](std::size_t at) -> std::uint32_t {
+    return little ? (u16(at) | u16(at + 2) << 16) : (u16(at) << 16 | u16(at + 2));
+  };
+  const std::size_t ifd = u32(4);
+  if (!complete && ifd + 2 > bytes.size()) return;
+  const std::uint32_t entries = u16(ifd);
+  if (!complete && ifd + 2 + 12 * std::size_t{entries} > bytes.size()) return;
+  std::map<std::uint32_t, std::pair<std::uint32_t, std::uint32_t>> tags;  // tag -> (type, count)
+  std::map<std::uint32_t, std::uint32_t> values;                          // first value of SHORT/LONG tags
+  for (std::uint32_t k = 0; k < entries; ++k) {
+    const std::size_t at = ifd + 2 + 12 * std::size_t{k};
+    const std::uint32_t tag = u16(at), type = u16(at + 2), count = u32(at + 4);
+    tags[tag] = {type, count};
+    if (count >= 1 && type == 3) values[tag] = u16(at + 8);
+    if (count >= 1 && type == 4 && count == 1) values[tag] = u32(at + 8);
+  }
+  auto value = [&](std::uint32_t tag, std::uint32_t fallback) {
+    auto it = values.find(tag);
+    return it == values.end() ? fallback : it->second;
+  };
+  const std::uint64_t width = value(256, 0), height = value(257, 0);
+  const std::uint64_t planes = value(284, 1) == 2 ? value(277, 1) : 1;  // PlanarConfiguration separate
+  if (width == 0 || height == 0) return;  // GDAL reports these itself
+  std::uint64_t blocks = 0, declared = 0;
+  if (tags.count(324)) {  // TileOffsets
+    const std::uint64_t tw = value(322, 0), th = value(323, 0);
+    if (tw == 0 || th == 0) throw Error(name, "TIFF tiles have no width or height");
+    blocks = (width + tw - 1) / tw * ((height + th - 1) / th) * planes;
+    declared = tags[324].second;
+  } else if (tags.count(273)) {  // StripOffsets
+    const std::uint64_t rows = std::min<std::uint64_t>(value(278, static_cast<std::uint32_t>(height)), height);
+    if (rows == 0) throw Error(name, "TIFF strips have no rows");
+    blocks = (height + rows - 1) / rows * planes;
+    declared = tags[273].second;
+  }
+  if (blocks != 0 && declared != blocks)
+    throw Error(name, "TIFF of " + std::to_string(width) + " x " + std::to_string(height) + " cells needs " +
+                          std::to_string(blocks) + " tiles or strips, its directory holds " + std::to_string(declared));
+  const bool tiepoint = tags.count(33922) && tags[33922].second >= 6;
+  const bool scale = tags.count(33550) && tags[33550].second >= 2;
+  const bool transform = tags.count(34264) && tags[34264].second == 16;
+  if ((tags.count(33922) || tags.count(33550) || tags.count(34264)) && !((tiepoint && scale) || transform))
+    throw Error(name, "GeoTIFF georeferencing is incomplete (ModelTiepoint needs ModelPixelScale, or a ModelTransformation)");
+}
+
+std::string read_head(const std::string& path, std::size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(n, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(n));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
+}
+
 }  // namespace
 
 Raster read_raster(const std::string& path) {
@@ -92,7 +162,9 @@ Raster read_raster(const std::string& path) {
   std::unique_ptr<MemFile> stdin_copy;
   std::string open_path = path;
   if (path == "-") {
-    stdin_copy = std::make_unique<MemFile>(unique_vsimem_name(".raster"), read_file(path));
+    std::string bytes = read_file(path);
+    check_tiff_structure(bytes, true, name);
+    stdin_copy = std::make_unique<MemFile>(unique_vsimem_name(".raster"), std::move(bytes));
     open_path = stdin_copy->name();
   } else {
     // A missing, unreadable or empty file gets a clearer message from us than from GDAL.
@@ -101,6 +173,11 @@ Raster read_raster(const std::string& path) {
       throw Error(name, std::string("cannot open: ") + std::strerror(errno));
     if (S_ISDIR(st.st_mode)) throw Error(name, "is a directory");
     if (S_ISREG(st.st_mode) && st.st_size == 0) throw Error(name, "empty file, not a raster");
+  }
+  if (path != "-") {
+    // The first IFD lies near the start of the files GDAL writes.
+    const std::string head = read_head(path, 1 << 20);
+    check_tiff_structure(head, head.size() < (1 << 20), name);
   }
   GdalErrors errors;
   DatasetPtr ds(GDALDataset::Open(open_path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
@@ -118,6 +195,11 @@ Raster read_raster(const std::string& path) {
   r.rows = static_cast<std::size_t>(rows);
   double gt[6] = {0.0, 1.0, 0.0, 0.0, 0.0, -1.0};
   const bool georeferenced = ds->GetGeoTransform(gt) == CE_None;
+  // A GeoTIFF that names its CRS but lost its pixel size (a ModelPixelScale
+  // of count 0, say) is broken, not a plain picture of one unit a cell.
+  const char* projection = ds->GetProjectionRef();
+  if (!georeferenced && projection && *projection)
+    throw Error(name, "raster has a coordinate reference system but no cell size or origin (geotransform)");
   if (!georeferenced) {
     // No georeferencing: one unit a cell, row 0 at the top, the grid starting at the origin.
     gt[0] = 0.0;

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <set>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
@@ -59,6 +60,7 @@ MapHeader parse_header(const std::string& bytes, const std::string& name) {
 
   std::size_t pos = 0;
   long line_no = 0;
+  std::set<std::string> seen;
   while (true) {
     if (pos >= bytes.size()) throw Error(name, line_no, "map header ends before its 'data' line");
     if (line_no > 1000) throw Error(name, line_no, "map header is longer than 1000 lines");
@@ -73,20 +75,33 @@ MapHeader parse_header(const std::string& bytes, const std::string& name) {
     std::string key;
     in >> key;
     if (key.empty()) continue;
+    // A repeated keyword would silently override the first one.
+    auto once = [&](const std::string& what) {
+      if (!seen.insert(what).second) throw Error(name, line_no, "map header repeats '" + what + "'");
+    };
+    auto nothing_after = [&](const std::string& what) {
+      std::string extra;
+      if (in >> extra) throw Error(name, line_no, "unexpected '" + extra + "' after " + what);
+    };
     if (key[0] == '#') {
       std::string tag, field;
       in >> tag >> field;
       if (tag != "auvsurvey") continue;
       if (field == "frame_origin") h.has_frame = true;
       if (field == "frame_origin") {
+        once(field);
         std::string v[3];
         in >> v[0] >> v[1] >> v[2];
         for (int i = 0; i < 3; ++i) {
           auto d = io::parse_double(v[i]);
-          if (!d || !std::isfinite(*d)) throw Error(name, line_no, "frame_origin needs three finite numbers");
+          // Beyond 1e9 m (past any planet) no double keeps the map's resolution.
+          if (!d || !std::isfinite(*d) || std::abs(*d) > 1e9)
+            throw Error(name, line_no, "frame_origin needs three finite numbers of at most 1e9 m");
           h.frame.origin[i] = *d;
         }
+        nothing_after("the three frame_origin numbers");
       } else if (field == "crs") {
+        once(field);
         std::string rest;
         std::getline(in, rest);
         std::size_t b = rest.find_first_not_of(' ');
@@ -96,6 +111,10 @@ MapHeader parse_header(const std::string& bytes, const std::string& name) {
     }
     std::string value;
     in >> value;
+    if (key == "id" || key == "size" || key == "res" || key == "data") {
+      once(key);
+      nothing_after(key + " " + value);
+    }
     if (key == "data") {
       h.data_offset = std::min(pos, bytes.size());
       break;
@@ -287,8 +306,11 @@ std::string frame_sidecar_path(const std::string& map_path) {
 OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   MapHeader h = parse_header(bytes, name);
   OccupancyMap map(h.resolution, h.frame);
+  // Bytes after the tree and the coverage record (garbage, a second tree)
+  // are not what the header describes.
   if (h.size == 0) {
-    map.coverage_.read(bytes, h.data_offset, name);
+    if (!map.coverage_.read(bytes, h.data_offset, name) && h.data_offset < bytes.size())
+      throw Error(name, std::to_string(bytes.size() - h.data_offset) + " bytes after the data line of an empty map");
     return map;
   }
   TreeWalker walker(bytes, h.data_offset, name, h.format);
@@ -301,7 +323,8 @@ OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   else
     map.tree_->readData(data);
   if (!data || map.tree_->size() != h.size) throw Error(name, "OctoMap could not read the tree data");
-  map.coverage_.read(bytes, walker.end(), name);
+  if (!map.coverage_.read(bytes, walker.end(), name) && walker.end() != bytes.size())
+    throw Error(name, std::to_string(bytes.size() - walker.end()) + " bytes after the end of the tree");
   return map;
 }
 

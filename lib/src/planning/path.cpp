@@ -24,6 +24,7 @@ void write_path_file(const std::string& target, const Path& path) {
 
 Path read_path(const io::CsvTable& table) {
   if (table.rows() == 0) throw Error(table.name(), "path table has no waypoints");
+  table.check_finite(kPathColumns);
   const std::size_t cx = table.column("x_m"), cy = table.column("y_m"), cz = table.column("z_m");
   const auto cyaw = table.find_column("yaw_rad");
   const auto cs = table.find_column("s_m");
@@ -31,6 +32,8 @@ Path read_path(const io::CsvTable& table) {
   for (std::size_t r = 0; r < table.rows(); ++r) {
     Waypoint& w = path[r];
     w.position = Eigen::Vector3d(table.number(r, cx), table.number(r, cy), table.number(r, cz));
+    if (!(w.position.cwiseAbs().maxCoeff() <= 1e9))
+      throw Error(table.name(), table.line_of(r), "waypoint is more than 1e9 m from the origin");
     if (cyaw) w.yaw = table.number(r, *cyaw);
     if (cs) {
       w.s = table.number(r, *cs);

@@ -35,14 +35,8 @@ std::vector<ImagePair> read_image_list(const std::string& path) {
   const std::string text = io::read_file(path, 1u << 20);
   const std::string name = display_name(path);
   if (text.empty()) throw Error(name, "empty image list");
-  // FileStorage recursion is bounded by refusing anything nested: an image
-  // list is one flat sequence.
-  int depth = 0, max_depth = 0;
-  for (char c : text) {
-    if (c == '<' || c == '[' || c == '{') max_depth = std::max(max_depth, ++depth);
-    if (c == '>' || c == ']' || c == '}') --depth;
-  }
-  if (max_depth > 16) throw Error(name, "image list nests too deeply");
+  // (Counting '<' against '>' saw 50,000 nested tags as depth 1.)
+  detail::check_filestorage_nesting(text, name, "image list");
   std::vector<std::string> names;
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);

@@ -13,6 +13,11 @@
 
 namespace auvsurvey::sensors::detail {
 
+// OpenCV 4.6's FileStorage parsers recurse once per nesting level and
+// overflow the stack on deeply nested input: throws Error "`what` nests
+// deeper than ..." when `text` (XML, YAML or JSON) nests too deep.
+void check_filestorage_nesting(const std::string& text, const std::string& name, const char* what);
+
 template <int R, int C>
 Eigen::Matrix<double, R, C> to_eigen(const cv::Mat& m) {
   if (m.rows != R || m.cols != C || m.channels() != 1)

@@ -33,6 +33,9 @@ void check_side(std::uint64_t width, std::uint64_t height, const std::string& na
   if (width > kMaxImageSide || height > kMaxImageSide)
     throw Error(name, "image of " + std::to_string(width) + " x " + std::to_string(height) +
                           " pixels is larger than the limit of " + std::to_string(kMaxImageSide) + " a side");
+  if (width * height > kMaxImagePixels)
+    throw Error(name, "image of " + std::to_string(width) + " x " + std::to_string(height) +
+                          " pixels is larger than the limit of " + std::to_string(kMaxImagePixels) + " pixels");
 }
 
 // Sizes from the header, checked before a decoder allocates what a corrupt

@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -20,14 +21,17 @@ namespace {
 constexpr std::size_t kMaxCalibrationBytes = 4u << 20;
 constexpr int kMaxNesting = 32;
 
-// OpenCV 4.6's FileStorage parsers recurse once per nesting level and
-// overflow the stack on deeply nested input, so nesting is bounded here first.
-void check_nesting(const std::string& text, const std::string& name) {
+}  // namespace
+
+void detail::check_filestorage_nesting(const std::string& text, const std::string& name, const char* what) {
   auto too_deep = [&](int depth) {
     if (depth > kMaxNesting)
-      throw Error(name, "calibration nests deeper than " + std::to_string(kMaxNesting) + " levels");
+      throw Error(name, std::string(what) + " nests deeper than " + std::to_string(kMaxNesting) + " levels");
   };
-  const bool xml = text.compare(0, 5, "<?xml") == 0 || text.compare(0, 15, "<opencv_storage") == 0;
+  // FileStorage skips a byte-order mark and white space before it looks for "<?xml".
+  std::size_t first = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  while (first < text.size() && std::isspace(static_cast<unsigned char>(text[first]))) ++first;
+  const bool xml = text.compare(first, 1, "<") == 0;
   if (xml) {
     int depth = 0;
     for (std::size_t i = 0; i < text.size(); ++i) {
@@ -64,11 +68,13 @@ void check_nesting(const std::string& text, const std::string& name) {
         ++j;
       }
       if (indent > 4 * kMaxNesting || dashes > static_cast<std::size_t>(kMaxNesting))
-        throw Error(name, "calibration nests deeper than " + std::to_string(kMaxNesting) + " levels");
+        throw Error(name, std::string(what) + " nests deeper than " + std::to_string(kMaxNesting) + " levels");
       line_start = i + 1;
     }
   }
 }
+
+namespace {
 
 bool all_finite(const cv::Mat& m) {
   for (int r = 0; r < m.rows; ++r)
@@ -92,7 +98,7 @@ cv::Mat to_cv(const std::vector<double>& d) {
 }
 
 StereoCalibration parse_filestorage(const std::string& text, const std::string& name, double unit) {
-  check_nesting(text, name);
+  detail::check_filestorage_nesting(text, name, "calibration");
   StereoCalibration calib;
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
@@ -173,14 +179,20 @@ StereoCalibration parse_filestorage(const std::string& text, const std::string& 
     }
     if (!calib.has_intrinsics && !calib.has_rectification)
       throw Error(name, "calibration holds neither M1 D1 M2 D2 R T nor R1 R2 P1 P2");
-    for (const char* w : {"image_width", "width", "imageWidth"}) {
-      cv::FileNode n = fs[w];
-      if (!n.empty() && n.isInt()) calib.width = static_cast<int>(n);
-    }
-    for (const char* h : {"image_height", "height", "imageHeight"}) {
-      cv::FileNode n = fs[h];
-      if (!n.empty() && n.isInt()) calib.height = static_cast<int>(n);
-    }
+    // A size that is there but not a positive whole number (nan, abc, 0,
+    // 1e400, empty) is an error, not a reason to skip the image-size check.
+    const std::vector<std::string> present = fs.root().keys();
+    auto image_side = [&](std::initializer_list<const char*> keys, int& side) {
+      for (const char* key : keys) {
+        if (std::find(present.begin(), present.end(), key) == present.end()) continue;
+        cv::FileNode n = fs[key];
+        if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > (1 << 15))
+          throw Error(name, std::string(key) + " must be a whole number of pixels, 1 to 32768");
+        side = static_cast<int>(n);
+      }
+    };
+    image_side({"image_width", "width", "imageWidth"}, calib.width);
+    image_side({"image_height", "height", "imageHeight"}, calib.height);
   } catch (const cv::Exception& e) {
     throw Error(name, "malformed OpenCV FileStorage calibration: " + e.err);
   }
@@ -240,8 +252,14 @@ StereoCalibration parse_middlebury(const std::string& text, const std::string& n
   calib.M2 = parse_bracket_matrix(values["cam1"].first, name, values["cam1"].second);
   const double baseline = *number("baseline", true) * unit;
   const double doffs = number("doffs", false).value_or(calib.M2(0, 2) - calib.M1(0, 2));
-  if (auto w = number("width", false)) calib.width = static_cast<int>(*w);
-  if (auto h = number("height", false)) calib.height = static_cast<int>(*h);
+  // A size of 0 would turn the image-size check off: a size given must be a
+  // whole positive number of pixels.
+  for (auto [key, field] : {std::pair{"width", &calib.width}, {"height", &calib.height}})
+    if (auto v = number(key, false)) {
+      if (!(*v >= 1.0 && *v <= (1 << 15) && std::floor(*v) == *v))
+        throw Error(name, values[key].second, std::string(key) + " must be a whole number of pixels, 1 to 32768");
+      *field = static_cast<int>(*v);
+    }
   if (auto n = number("ndisp", false)) calib.ndisp = static_cast<int>(std::clamp(*n, 0.0, 65536.0));
   calib.has_intrinsics = true;
   calib.D1.assign(5, 0.0);

@@ -42,6 +42,9 @@ std::vector<SonarPing> read_soundings(const io::CsvTable& table, double max_dist
     const long long id = table.integer(r, c_ping);
     const Eigen::Vector3d sensor(table.number(r, c_sx), table.number(r, c_sy), table.number(r, c_sz));
     const Eigen::Vector3d point(table.number(r, c_x), table.number(r, c_y), table.number(r, c_z));
+    // Past 1e9 m (any planet) no map frame keeps the map's resolution.
+    if (!(sensor.cwiseAbs().maxCoeff() <= 1e9) || !(point.cwiseAbs().maxCoeff() <= 1e9))
+      throw Error(table.name(), table.line_of(r), "a coordinate is larger than 1e9 m");
     const double distance = (point - sensor).norm();
     if (!(distance <= max_distance))
       throw Error(table.name(), table.line_of(r),

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 
 namespace auvsurvey::sim {
 
@@ -32,6 +33,11 @@ void check_device(RTCDevice device, const char* what) {
 }
 
 bool finite(const Eigen::Vector3d& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+// Embree aborts the process (an assertion, not an error code) on a ray whose
+// float origin exceeds ~1.8e18, and loses all precision long before: rays and
+// meshes are kept within 10,000 km of the mesh's centre, beyond any survey.
+constexpr double kMaxReach = 1e7;
 
 }  // namespace
 
@@ -58,6 +64,9 @@ struct Raycaster::Impl {
     if (!(length > 0.0)) throw Error("ray direction has zero length");
     const Eigen::Vector3d dir = direction / length;
     const Eigen::Vector3d local = origin - centre;
+    if (!(local.cwiseAbs().maxCoeff() <= kMaxReach))
+      throw Error("ray origin (" + human_number(origin.x()) + ", " + human_number(origin.y()) + ", " +
+                  human_number(origin.z()) + ") is more than 10,000 km from the terrain");
 
     RTCRayHit query;
     query.ray.org_x = static_cast<float>(local.x());
@@ -125,6 +134,7 @@ Raycaster::Raycaster(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl
     for (int k = 0; k < 3; ++k)
       if (f[k] < 0 || static_cast<std::size_t>(f[k]) >= n) throw Error("mesh face index out of range");
   if (n > 0) impl_->centre = 0.5 * (lo + hi);
+  if (n > 0 && !((hi - lo).maxCoeff() <= 2.0 * kMaxReach)) throw Error("mesh spans more than 20,000 km");
   impl_->vertices = mesh.vertices;
   impl_->faces = mesh.faces;
 

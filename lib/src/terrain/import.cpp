@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/terrain/grid.hpp"
 #include "auvsurvey/terrain/synthetic.hpp"
@@ -106,9 +107,18 @@ double median_edge_xy(const io::TriangleMesh& mesh) {
   return e[e.size() / 2];
 }
 
+// The sizes follow from the data's extent: too many cells is bad data (exit 1).
 void check_cells(std::uint64_t n, std::uint64_t limit, const char* what) {
   if (n > limit)
-    throw UsageError(std::string(what) + ": " + std::to_string(n) + " cells exceed the limit of " + std::to_string(limit));
+    throw Error(std::string(what) + ": " + std::to_string(n) + " cells exceed the limit of " + std::to_string(limit));
+}
+
+// Heights beyond 10,000 km and positions beyond 1e9 m are no seafloor: they
+// come from corrupt data, and the ray caster and the map cannot hold them.
+void check_reach(double x, double y, double z, const std::string& name) {
+  if (!(std::abs(x) <= 1e9 && std::abs(y) <= 1e9))
+    throw Error(name, "a position of (" + human_number(x) + ", " + human_number(y) + ") m is beyond 1e9 m");
+  if (!(std::abs(z) <= 1e7)) throw Error(name, "a height of " + human_number(z) + " m is beyond 10,000 km");
 }
 
 }  // namespace
@@ -179,6 +189,7 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
     rep.from_mesh = true;
     t.mesh = io::read_mesh(path);
     if (t.mesh.faces.empty()) throw Error(name, "mesh has no faces");
+    for (const auto& v : t.mesh.vertices) check_reach(v.x(), v.y(), v.z(), name);
     // Winding seen from above depends on x and y only, so faces that faced up
     // still do once depths become heights.
     if (o.depth_positive_down)
@@ -200,8 +211,15 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
     }
     const double cols = std::ceil((x1 - x0) / cell), rows = std::ceil((y1 - y0) / cell);
     if (!(cols >= 1.0) || !(rows >= 1.0) || cols * rows > static_cast<double>(kMaxDemCells))
-      throw UsageError("a DEM of " + std::to_string(cols) + " x " + std::to_string(rows) +
-                       " cells for the mesh is empty or larger than the limit; choose another --resolution");
+      throw Error(name, "a DEM of " + human_number(cols) + " x " + human_number(rows) +
+                            " cells for the mesh is empty or larger than the limit; choose another --resolution");
+    // The texture's size follows from the same extent: check it before the
+    // DEM is rasterised, not after (a far vertex made a 2.5 GB DEM first).
+    const double tex_res = o.texture_resolution_m > 0.0 ? o.texture_resolution_m : std::min(cell, 0.01);
+    const double tex_pixels = std::max(1.0, std::round((x1 - x0) / tex_res)) * std::max(1.0, std::round((y1 - y0) / tex_res));
+    if (!(tex_pixels <= static_cast<double>(kMaxTexturePixels)))
+      throw Error(name, "a texture of " + human_number(tex_pixels) + " pixels for the mesh's extent is larger than the limit of " +
+                            std::to_string(kMaxTexturePixels) + "; choose another --texture-resolution");
     report_progress(progress, "rasterising", 0, 1);
     t.dem = rasterise_top_surface(t.mesh, x0, y1, cell, static_cast<std::size_t>(cols), static_cast<std::size_t>(rows));
     report_progress(progress, "rasterising", 1, 1);
@@ -235,6 +253,9 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
     t.dem.band_names = {"height_m"};
     t.dem.bands = {std::move(raster.bands[0])};  // a DEM is the first band
     if (o.resolution_m != 0.0) throw UsageError("--resolution applies to synthetic terrain and meshes; a DEM keeps its cells");
+    check_reach(t.dem.x_min, t.dem.y_max, 0.0, name);
+    for (float z : t.dem.bands[0])
+      if (std::isfinite(z)) check_reach(0.0, 0.0, z, name);
     if (o.depth_positive_down)
       for (float& z : t.dem.bands[0]) z = -z;
     if (count_valid(t.dem) == 0) throw Error(name, "the DEM has no valid cell (all no data)");

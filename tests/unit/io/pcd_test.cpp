@@ -157,6 +157,24 @@ TEST(Pcd, MalformedFilesAreErrorsNotCrashes) {
   }
 }
 
+// Headers and bodies that the reader once took, each now an error (issue 11).
+TEST(Pcd, IncompleteHeadersAndMismatchedBodiesAreRefused) {
+  const std::string fields = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n";
+  const std::string good = fields + "COUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n";
+  ASSERT_EQ(io::parse_pcd(good, "good.pcd").points.size(), 2u);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"no POINTS", fields + "COUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nDATA ascii\n1 2 3\n4 5 6\n"},
+      {"no COUNT", fields + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n"},
+      {"no HEIGHT", fields + "COUNT 1 1 1\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n"},
+      {"WIDTH twice", fields + "COUNT 1 1 1\nWIDTH 2\nWIDTH 1\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n"},
+      {"ascii body declared binary", fields + "COUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary\n1 2 3\n4 5 6\n"},
+      {"trailing bytes after binary",
+       fields + "COUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA binary\n" + std::string(12, '\0') + "x"},
+      {"cut last ascii row", fields + "COUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6.2"},
+  };
+  for (const auto& [what, bytes] : cases) EXPECT_THROW(io::parse_pcd(bytes, "bad.pcd"), Error) << what;
+}
+
 TEST(Pcd, OversizedHeaderIsRefused) {
   std::string bytes;
   while (bytes.size() < (2u << 20)) bytes += "# comment comment comment comment\n";
@@ -164,7 +182,7 @@ TEST(Pcd, OversizedHeaderIsRefused) {
 }
 
 TEST(Pcd, EmptyCloudIsValid) {
-  auto c = io::parse_pcd("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nPOINTS 0\nDATA binary\n", "e.pcd");
+  auto c = io::parse_pcd("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n", "e.pcd");
   EXPECT_TRUE(c.points.empty());
   EXPECT_FALSE(c.has_viewpoint);
 }

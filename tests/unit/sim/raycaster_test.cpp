@@ -183,3 +183,16 @@ TEST(Raycaster, EmptyMeshMissesEverything) {
   const Raycaster caster(TriangleMesh{});
   EXPECT_FALSE(caster.cast(Vector3d(0, 0, 1), Vector3d(0, 0, -1), 10.0));
 }
+
+TEST(Raycaster, RaysAndMeshesOutOfEmbreesReachAreErrors) {
+  // Embree asserts (aborts the process) on float origins past ~1.8e18; a pose
+  // at 1e308 or 2^63 m did that to cam-sim (issue 11).
+  const Raycaster caster(grid_mesh(-5, -5, 10, 4, [](double, double) { return 0.0; }));
+  for (const double far : {1e308, 9223372036854775808.0, 2e7})
+    EXPECT_THROW(caster.cast(Vector3d(far, 0, 3), Vector3d(0, 0, -1), 100.0), auvsurvey::Error) << far;
+  EXPECT_TRUE(caster.cast(Vector3d(1, 1, 3), Vector3d(0, 0, -1), 100.0).has_value());
+  // A finite but absurd height (a byte-flipped DEM) is refused when the scene is built.
+  TriangleMesh tall = grid_mesh(-5, -5, 10, 2, [](double, double) { return 0.0; });
+  tall.vertices[4].z() = 3e38;
+  EXPECT_THROW(Raycaster{tall}, auvsurvey::Error);
+}

@@ -46,6 +46,10 @@ class CsvTable {
   // nullopt for an empty field; throws as number() otherwise.
   std::optional<double> optional_number(std::size_t row, std::size_t column) const;
   long long integer(std::size_t row, std::size_t column) const;
+  // Throws as number() for the first field of these columns (those the table
+  // has) that is not empty and not a finite number: a reader that uses only
+  // some columns of a known format still refuses nan and inf in the others.
+  void check_finite(const std::vector<std::string>& columns) const;
 
  private:
   std::string name_;

@@ -28,8 +28,9 @@ struct FloatImage {
   float& at(int x, int y) { return values[static_cast<std::size_t>(y) * width + x]; }
 };
 
-// Images larger than this on a side are refused before decoding.
+// Images larger than this on a side, or in all, are refused before decoding.
 inline constexpr int kMaxImageSide = 1 << 15;
+inline constexpr std::uint64_t kMaxImagePixels = std::uint64_t{1} << 27;  // 400 MB as RGB
 
 // PNG, JPEG, TIFF, BMP or PNM, told apart by content; always returned as RGB.
 Image8 read_image(const std::string& path);
