@@ -12,6 +12,20 @@ if [ -f "$case_dir/requires-shared" ] && [ ! -d "$shared_dir" ]; then
     exit 77
 fi
 
+# Under sh -e a "! cmd" that is not the script's last command cannot fail it
+# (POSIX exempts negated pipelines from -e): such a check is dead. Refuse it.
+dead=$(awk '
+    { line = $0; sub(/^[ \t]+/, "", line) }
+    cont { cont = (line ~ /\\$/); next }
+    line == "" || line ~ /^#/ { next }
+    { n++; text[n] = line; at[n] = NR; cont = (line ~ /\\$/) }
+    END { for (i = 1; i < n; i++) if (text[i] ~ /^! /) print at[i] }' "$case_dir/cmd")
+if [ -n "$dead" ]; then
+    echo "FAIL: cmd line(s) $(echo $dead) negate a command that is not the last one; under sh -e it never fails:" \
+        "write 'if cmd; then exit 1; fi'"
+    exit 1
+fi
+
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cd "$work" || exit 1
@@ -22,6 +36,11 @@ status=$?
 
 expected_status=0
 [ -f "$case_dir/exit-code" ] && expected_status=$(cat "$case_dir/exit-code")
+# A case that cannot run here (it needs to mount a tmpfs, say) exits 77.
+if [ "$status" = 77 ] && [ "$expected_status" != 77 ]; then
+    head -n 3 "$work/.stderr"
+    exit 77
+fi
 
 fail=0
 if [ "$status" != "$expected_status" ]; then

@@ -13,6 +13,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/sensors/stereo.hpp"
+#include "../scratch_dir.hpp"
 
 using namespace auvsurvey;
 using namespace auvsurvey::sensors;
@@ -173,15 +174,17 @@ TEST(Stereo, DisparityScoresFollowTheirDefinitions) {
   EXPECT_NEAR(e.median_abs_depth_error_m, 0.5 * (0.0 + (10.0 / 20.0 - 10.0 / 23.0)), 1e-9);
 }
 
-TEST(Stereo, Disparity16BitPngIsScaledBy256) {
+class StereoFiles : public test_support::ScratchDirTest {};
+
+TEST_F(StereoFiles, Disparity16BitPngIsScaledBy256) {
   FloatImage img;
   img.width = 2;
   img.height = 1;
   img.values = {1.5f, std::numeric_limits<float>::quiet_NaN()};
-  const std::string path = (std::filesystem::temp_directory_path() / "auvsurvey-disp16.png").string();
+  // In a folder of this test's own: a fixed /tmp name races with parallel runs.
+  const std::string path = this->path("disp16.png");
   write_float_image(path, img, 256.0);
   const cv::Mat back = cv::imread(path, cv::IMREAD_UNCHANGED);
-  std::filesystem::remove(path);
   ASSERT_EQ(back.type(), CV_16UC1);
   EXPECT_EQ(back.at<std::uint16_t>(0, 0), 384);
   EXPECT_EQ(back.at<std::uint16_t>(0, 1), 0);

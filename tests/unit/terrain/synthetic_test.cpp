@@ -6,6 +6,7 @@
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -47,30 +48,44 @@ TEST(Synthetic, SameSeedSameBytesOtherSeedOtherSurface) {
 }
 
 TEST(Synthetic, DemMeshAndTextureSampleOneSurface) {
+  // Checked against each other and against closed-form placements, never
+  // against SyntheticSurface itself, which generates all three.
   SyntheticOptions o = small(SeafloorKind::even, 4.0);
   o.x_min = 100.0;
   o.y_min = -50.0;
   const Terrain t = make_synthetic_terrain(o);
-  const SyntheticSurface s(o);
   EXPECT_EQ(t.dem.cols, 100u);
   EXPECT_EQ(t.dem.rows, 100u);
   EXPECT_DOUBLE_EQ(t.x_min(), 100.0);
   EXPECT_DOUBLE_EQ(t.y_min(), -50.0);
   EXPECT_DOUBLE_EQ(t.x_max(), 104.0);
-  for (std::size_t i : {0u, 517u, 9999u}) {
-    const std::size_t r = i / t.dem.cols, c = i % t.dem.cols;
-    EXPECT_EQ(t.dem.bands[0][i], static_cast<float>(s.height(t.dem.x_of(c), t.dem.y_of(r))));
-  }
+  // DEM cells are sampled at their centres, row 0 at the north edge.
+  EXPECT_NEAR(t.dem.x_of(0), 100.02, 1e-12);
+  EXPECT_NEAR(t.dem.y_of(0), -46.02, 1e-12);
   ASSERT_EQ(t.mesh.vertices.size(), 40u * 40u);
   EXPECT_EQ(t.mesh.faces.size(), 2u * 39u * 39u);
-  for (const auto& v : t.mesh.vertices) ASSERT_EQ(v.z(), s.height(v.x(), v.y()));
-  // The mesh lies on the DEM's surface to within what 4 cm cells can resolve.
-  double worst = 0.0;
-  for (const auto& v : t.mesh.vertices) worst = std::max(worst, std::abs(t.height_at(v.x(), v.y()) - v.z()));
-  EXPECT_LT(worst, 0.1);
+  // Mesh vertices lie on a regular lattice of the mesh resolution, inside the extent.
+  const Eigen::Vector3d& first = t.mesh.vertices.front();
+  for (const auto& v : t.mesh.vertices) {
+    ASSERT_NEAR(std::remainder(v.x() - first.x(), 0.1), 0.0, 1e-9);
+    ASSERT_NEAR(std::remainder(v.y() - first.y(), 0.1), 0.0, 1e-9);
+    ASSERT_TRUE(v.x() >= 100.0 && v.x() <= 104.0 && v.y() >= -50.0 && v.y() <= -46.0);
+  }
+  // The mesh lies on the DEM's surface: the DEM interpolated at each vertex
+  // agrees to what 4 cm cells resolve (worst) and to millimetres (typical).
+  std::vector<double> gaps;
+  for (const auto& v : t.mesh.vertices) {
+    const double z = t.height_at(v.x(), v.y());
+    if (std::isfinite(z)) gaps.push_back(std::abs(z - v.z()));
+  }
+  ASSERT_GT(gaps.size(), 1400u);
+  std::sort(gaps.begin(), gaps.end());
+  EXPECT_LT(gaps.back(), 0.1);
+  EXPECT_LT(gaps[gaps.size() / 2], 0.01);
+  // Relief there is: a flat DEM would pass the agreement trivially.
+  const auto [lo_z, hi_z] = std::minmax_element(t.dem.bands[0].begin(), t.dem.bands[0].end());
+  EXPECT_GT(*hi_z - *lo_z, 0.1);
   EXPECT_EQ(t.texture.width, 80u);
-  const Eigen::Vector3d a = s.albedo(100.0 + 0.025, -50.0 + 4.0 - 0.025);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ(t.texture.rgb[k], static_cast<std::uint8_t>(std::lround(a[k] * 255.0)));
   // Not a flat colour: the texture has contrast at every scale.
   double lo = 1, hi = 0;
   for (std::uint8_t v : t.texture.rgb) lo = std::min(lo, v / 255.0), hi = std::max(hi, v / 255.0);
