@@ -39,6 +39,24 @@ foreach(case_dir ${AUVSURVEY_CLI_CASES})
   endif()
 endforeach()
 
+# Malformed inputs (tests/malformed/README.md): the kept corpus of
+# tests/data/malformed/<format>/ and a few generated variants of its seeds,
+# through every tool that reads the format. `make -f Makefile.data malformed`
+# runs the full-size suite.
+add_executable(malform tools/malform.cpp)
+set(AUVSURVEY_MALFORMED_VARIANTS 12 CACHE STRING "Generated variants per seed file in each malformed/* test")
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/malformed/readers.txt AUVSURVEY_MALFORMED_READERS REGEX "^[a-z]")
+foreach(line ${AUVSURVEY_MALFORMED_READERS})
+  string(REGEX MATCHALL "[^ ]+" words "${line}")
+  list(GET words 0 format)
+  list(GET words 1 tool)
+  add_test(NAME malformed/${format}/${tool}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/malformed/replay.sh ${PROJECT_BINARY_DIR}/bin
+                      ${CMAKE_CURRENT_SOURCE_DIR}/data ${format} ${tool} ${AUVSURVEY_MALFORMED_VARIANTS} 1)
+  set_tests_properties(malformed/${format}/${tool} PROPERTIES TIMEOUT 600 LABELS malformed
+                       ENVIRONMENT "AUVSURVEY_MALFORM=$<TARGET_FILE:malform>")
+endforeach()
+
 # Man pages: mandoc lint, and every option in a tool's --help is in its page.
 find_program(MANDOC mandoc)
 if(MANDOC)
