@@ -1,4 +1,5 @@
 // cam-sim: render rectified stereo pairs (or fast depth clouds) of a terrain.
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -99,7 +100,7 @@ int main(int argc, char** argv) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note(std::to_string(report.views) + " views, " +
               (fast ? std::to_string(report.points) + " points" : std::to_string(report.views) + " pairs") + "; " +
-              std::to_string(report.rays) + " rays in " + io::format_double(std::round(seconds * 100) / 100) + " s (" +
-              io::format_double(std::round(report.rays / std::max(seconds, 1e-9) / 1e4) / 100) + " Mrays/s)");
+              std::to_string(report.rays) + " rays in " + human_number(std::round(seconds * 100) / 100) + " s (" +
+              human_number(std::round(report.rays / std::max(seconds, 1e-9) / 1e4) / 100) + " Mrays/s)");
   });
 }

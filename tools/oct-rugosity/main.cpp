@@ -1,5 +1,6 @@
 // oct-rugosity: the 2D occupancy grid, column states, top-surface height and
 // the paper's fast rugosity of a map, as CSV, GeoTIFF or PNG.
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -67,7 +68,7 @@ int main(int argc, char** argv) {
     if (!app.count("--window") && window_cells == 0 && options.window_m < metrics::min_window_m(occupancy.resolution())) {
       options.window_m = metrics::min_window_m(occupancy.resolution());
       tool.note("the default 1 m window is under " + std::to_string(static_cast<int>(metrics::kMinWindowColumns)) +
-                " map columns: widened to " + io::format_double(options.window_m) + " m");
+                " map columns: widened to " + human_number(options.window_m) + " m");
     }
     metrics::Grid grid;
     try {
@@ -92,6 +93,6 @@ int main(int argc, char** argv) {
     if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);  // names a layer
     metrics::write_grid(output, grid, png);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " cells of " +
-              std::to_string(grid.lattice.cell) + " m");
+              human_number(grid.lattice.cell) + " m");
   });
 }

@@ -1,6 +1,7 @@
 // plan-path: coverage patterns (Zamboni racetrack, lawnmower, spiral) and one
 // replanning step of the adaptive planners (the paper's proposed method, FB)
 // as path tables.
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -121,8 +122,8 @@ int main(int argc, char** argv) {
       const planning::PlannedPath planned = planning::plan_pattern(kind, options);
       planning::write_path_file(output, planned.path);
       const std::string lines = pattern == "spiral" ? " legs " : " lanes ";
-      tool.note(pattern + ": " + std::to_string(planned.lanes) + lines + io::format_double(planned.lane_spacing) +
-                " m apart, path length " + io::format_double(planned.length()) + " m, " +
+      tool.note(pattern + ": " + std::to_string(planned.lanes) + lines + human_number(planned.lane_spacing) +
+                " m apart, path length " + human_number(planned.length()) + " m, " +
                 std::to_string(planned.path.size()) + " waypoints, " + std::to_string(planned.loop_turns) +
                 " loop turns");
       return;
@@ -167,24 +168,24 @@ int main(int argc, char** argv) {
     }
     if (step.seeded) {
       tool.note(method + ": nothing camera-observed in the area yet: the start is the first frontier; " +
-                io::format_double(step.path.back().s) + " m straight ahead, " + std::to_string(step.path.size()) +
+                human_number(step.path.back().s) + " m straight ahead, " + std::to_string(step.path.size()) +
                 " waypoints");
       return;
     }
     const planning::FrontierCluster& c = step.clusters[*step.chosen];
     const planning::StepTimings& t = step.timings;
     tool.note(method + ": " + std::to_string(step.clusters.size()) + " frontier clusters; chose cluster " +
-              std::to_string(c.id) + " (rank " + std::to_string(c.rank) + ", rugosity " + io::format_double(c.rugosity) +
-              ", " + io::format_double(c.path_length_m) + " m away); path " +
-              io::format_double(step.grid_path.length_m) + " m on the grid, " +
-              io::format_double(step.smoothed_length_m) + " m smoothed (Dubins adds " +
-              io::format_double(step.dubins_added_m()) + " m, " + std::to_string(step.sharp_turns) +
+              std::to_string(c.id) + " (rank " + std::to_string(c.rank) + ", rugosity " + human_number(c.rugosity) +
+              ", " + human_number(c.path_length_m) + " m away); path " +
+              human_number(step.grid_path.length_m) + " m on the grid, " +
+              human_number(step.smoothed_length_m) + " m smoothed (Dubins adds " +
+              human_number(step.dubins_added_m()) + " m, " + std::to_string(step.sharp_turns) +
               " sharp turns kept), " + std::to_string(step.path.size()) +  " waypoints to the next replanning; gain at " +
               std::to_string(step.grid_path.gain_evaluations) + " cells from " + std::to_string(step.views_cast) +
-              " views; " + io::format_double(std::round(t.total_s() * 1e3) / 1e3) +
-              " s (2D maps " + io::format_double(std::round(t.maps_s * 1e3) / 1e3) + ", frontiers " +
-              io::format_double(std::round(t.frontiers_s * 1e3) / 1e3) + ", gain " +
-              io::format_double(std::round(t.gain_s * 1e3) / 1e3) + ", A* " +
-              io::format_double(std::round(t.astar_s * 1e3) / 1e3) + ")");
+              " views; " + human_number(std::round(t.total_s() * 1e3) / 1e3) +
+              " s (2D maps " + human_number(std::round(t.maps_s * 1e3) / 1e3) + ", frontiers " +
+              human_number(std::round(t.frontiers_s * 1e3) / 1e3) + ", gain " +
+              human_number(std::round(t.gain_s * 1e3) / 1e3) + ", A* " +
+              human_number(std::round(t.astar_s * 1e3) / 1e3) + ")");
   });
 }

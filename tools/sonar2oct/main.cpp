@@ -1,5 +1,6 @@
 // sonar2oct: a multibeam pass into an occupancy map, from real soundings or
 // simulated over a terrain along a path.
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -123,7 +124,7 @@ int main(int argc, char** argv) {
         sim::insert_pings(occupancy, pings, model, new_map, footprint, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
     occupancy->write(output, map::map_format_for(output, format == "bt" ? map::MapFormat::bt : map::MapFormat::ot));
-    auto range = [](double a, double b) { return io::format_double(a) + ".." + io::format_double(b); };
+    auto range = [](double a, double b) { return human_number(a) + ".." + human_number(b); };
     tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
               " pings (x " + range(report.min.x(), report.max.x()) + ", y " + range(report.min.y(), report.max.y()) +
               ", z " + range(report.min.z(), report.max.z()) + "); the map has " +
@@ -137,9 +138,9 @@ int main(int argc, char** argv) {
       const sim::SurfaceAgreement agreement = sim::compare_top_surface(*occupancy, *terrain);
       if (!compare_grid.empty()) io::write_geotiff(compare_grid, agreement.grid);
       tool.note("top surface vs terrain over " + std::to_string(agreement.compared) + " of " +
-                std::to_string(agreement.columns) + " columns: mean |dz| " + io::format_double(agreement.mean_abs_error) +
-                " m, 95% " + io::format_double(agreement.p95_abs_error) + " m, max " +
-                io::format_double(agreement.max_abs_error) + " m, bias " + io::format_double(agreement.mean_error) + " m");
+                std::to_string(agreement.columns) + " columns: mean |dz| " + human_number(agreement.mean_abs_error) +
+                " m, 95% " + human_number(agreement.p95_abs_error) + " m, max " +
+                human_number(agreement.max_abs_error) + " m, bias " + human_number(agreement.mean_error) + " m");
     }
   });
 }

@@ -1,4 +1,5 @@
 // stereo-calib: chessboard stereo calibration to the YAML stereo2cloud reads.
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -54,9 +55,9 @@ int main(int argc, char** argv) {
     w.end_row();
     if (!report.empty()) io::write_file_atomically(report, csv.str());
     sensors::write_stereo_calibration(output, result.calibration);
-    tool.note("RMS " + io::format_double(result.rms_px) + " px from " + std::to_string(result.pairs_used) +
-              " pairs; fx " + io::format_double(result.calibration.M1(0, 0)) + " px; rectified row error mean " +
-              io::format_double(result.mean_row_error_px) + " px, max " + io::format_double(result.max_row_error_px) +
+    tool.note("RMS " + human_number(result.rms_px) + " px from " + std::to_string(result.pairs_used) +
+              " pairs; fx " + human_number(result.calibration.M1(0, 0)) + " px; rectified row error mean " +
+              human_number(result.mean_row_error_px) + " px, max " + human_number(result.max_row_error_px) +
               " px");
   });
 }

@@ -1,4 +1,5 @@
 // terrain-make: synthetic seafloor, or a real DEM or mesh, as a terrain (mesh + DEM + texture).
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -108,8 +109,8 @@ int main(int argc, char** argv) {
                   " m cells, recorded in the terrain's .tif");
       if (report.negated) tool.note("depths are positive down: negated to heights (z up)");
       if (import.recentre)
-        tool.note("recentred: subtracted x " + io::format_double(report.offset.x()) + ", y " +
-                  io::format_double(report.offset.y()) + ", z " + io::format_double(report.offset.z()));
+        tool.note("recentred: subtracted x " + human_number(report.offset.x()) + ", y " +
+                  human_number(report.offset.y()) + ", z " + human_number(report.offset.z()));
       tool.note(std::string("imported ") + (report.from_mesh ? "a mesh, rasterised" : "a DEM") + ": " +
                 std::to_string(report.valid_cells) + " of " + std::to_string(t.dem.cols * t.dem.rows) +
                 " cells have a height");
@@ -118,22 +119,22 @@ int main(int argc, char** argv) {
     // A terrain smaller than one window (a single coral head) gets no summary, unless a grid was asked for.
     const bool fits = t.x_max() - t.x_min() >= window && t.y_max() - t.y_min() >= window;
     if (!fits && !rugosity_out.empty())
-      throw UsageError("the terrain is smaller than one --rugosity-window of " + io::format_double(window) + " m");
+      throw UsageError("the terrain is smaller than one --rugosity-window of " + human_number(window) + " m");
     std::optional<io::Raster> rugosity;
     if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
     terrain::save_terrain(stem, t);
     if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, *rugosity);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
-              io::format_double(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
+              human_number(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
               std::to_string(t.mesh.faces.size()) + " triangles, texture " + std::to_string(t.texture.width) + " x " +
               std::to_string(t.texture.height) + "; " + fixed(seconds, 1) + " s");
     if (!rugosity) {
-      tool.note("the terrain is smaller than one " + io::format_double(window) + " m rugosity window: no summary");
+      tool.note("the terrain is smaller than one " + human_number(window) + " m rugosity window: no summary");
       return;
     }
     const terrain::Summary s = terrain::summarise(rugosity->bands[0]);
-    tool.note("rugosity in " + io::format_double(window) + " m windows (" + std::to_string(s.count) +
+    tool.note("rugosity in " + human_number(window) + " m windows (" + std::to_string(s.count) +
               "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
               fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
   });
