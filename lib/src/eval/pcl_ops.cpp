@@ -1,6 +1,7 @@
 // The parts of the evaluation done with PCL: normals, PCL's Poisson, ICP and
 // nearest-point queries. PCL works in float, so every cloud handed to it is
 // recentred first and results are moved back in double.
+#include <Eigen/Eigenvalues>
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
@@ -42,6 +43,17 @@ std::vector<Eigen::Vector3d> thinned(const std::vector<Eigen::Vector3d>& points,
   out.reserve(max_points);
   for (std::size_t i = 0; i < max_points; ++i) out.push_back(points[i * points.size() / max_points]);
   return out;
+}
+
+// True when the points lie on one plane to within rounding.
+bool planar(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) covariance += (p - mean) * (p - mean).transpose();
+  const Eigen::Vector3d eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance).eigenvalues();
+  return !(eigenvalues(0) > 1e-12 * eigenvalues(2));
 }
 
 }  // namespace
@@ -183,7 +195,10 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
   Eigen::Matrix4f local_f = Eigen::Matrix4f::Identity();
   double fitness = std::numeric_limits<double>::max();
   IcpResult result;
-  if (target_normals.empty()) {
+  // Point-to-plane ICP onto a plane (a flat seafloor) leaves the in-plane
+  // motion undetermined: PCL's solver returns NaN and its k-d tree then
+  // asserts (abort). The point-to-point form is well defined there.
+  if (target_normals.empty() || planar(target_points)) {
     auto source_cloud = detail::to_cloud(source_points, origin);
     auto target_cloud = detail::to_cloud(target_points, origin);
     pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
