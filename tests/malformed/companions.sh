@@ -12,6 +12,6 @@ esac
 terrain-make -q -k uneven --size 4,4 -r 0.05 --mesh-resolution 0.1 --texture-resolution 0.02 --seed 1 -o t
 for e in ply tif png; do cp "t.$e" "dt.$e"; done
 cp t.ply truth.ply
-printf 'x_m,y_m,yaw_rad\n2,2,0\n' >path.csv
+printf 'x_m,y_m,z_m,yaw_rad\n2,2,0,0\n' >path.csv
 cam-sim -q t --fast --path path.csv --width 64 --height 48 -o cloud.pcd
 oct-insert -q -r 0.1 cloud.pcd -o map.ot

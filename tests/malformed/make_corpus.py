@@ -30,7 +30,7 @@ def read(name):
 run("terrain-make", "-q", "-k", "uneven", "--size", "4,4", "-r", "0.05", "--mesh-resolution", "0.2",
     "--texture-resolution", "0.05", "--seed", "1", "-o", "t")
 with open(os.path.join(work, "path.csv"), "w") as f:
-    f.write("x_m,y_m,yaw_rad\n2,2,0\n")
+    f.write("x_m,y_m,z_m,yaw_rad\n2,2,0,0\n")
 run("cam-sim", "-q", "t", "--fast", "--path", "path.csv", "--width", "48", "--height", "36",
     "--encoding", "ascii", "-o", "cloud.pcd")
 run("oct-insert", "-q", "-r", "0.2", "cloud.pcd", "-o", "map.ot")
