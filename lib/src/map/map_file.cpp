@@ -370,9 +370,12 @@ void OccupancyMap::write(const std::string& path, std::optional<MapFormat> forma
   // Written even when empty: a map without it is one a stock tool rewrote.
   coverage_.write(out.stream());
   out.commit();
-  // Only beside regular files: not for stdout, /dev/null or a pipe.
+  // Only beside regular files: not for stdout, /dev/null or a pipe. Within a
+  // tool's run the map is renamed into place at the end (io::CommitGroup), so
+  // a map not there yet is a new regular file.
   std::error_code ec;
-  if (path != "-" && std::filesystem::is_regular_file(path, ec)) write_sidecar(path, frame_, resolution());
+  const bool regular = !std::filesystem::exists(path, ec) || std::filesystem::is_regular_file(path, ec);
+  if (path != "-" && regular) write_sidecar(path, frame_, resolution());
 }
 
 }  // namespace auvsurvey::map
