@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <algorithm>
 #include <unordered_map>
 
 #include "auvsurvey/core/error.hpp"
