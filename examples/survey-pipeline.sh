@@ -30,7 +30,7 @@ plan-path -q --pattern "$method" --area "$area" --altitude "$altitude" --swath 6
 # update period ends, as survey joins its pieces) and the frame poses on it,
 # one every FRAME_SPACING metres, interpolated between waypoints.
 awk -F, -v budget="$budget" -v d="$spacing" -v period="$period" -v path="$out/path.csv" -v frames="$out/frames.csv" '
-    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; print > path; print "x_m,y_m,yaw_rad,s_m" > frames; next }
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; print > path; print "x_m,y_m,z_m,yaw_rad,s_m" > frames; next }
     { n++; x[n] = $c["x_m"]; y[n] = $c["y_m"]; z[n] = $c["z_m"]; yaw[n] = $c["yaw_rad"]; s[n] = $c["s_m"] }
     END { end = s[n] < budget ? s[n] : budget; b = period
           for (i = 1; i <= n && s[i] < end; i++) {
@@ -38,7 +38,7 @@ awk -F, -v budget="$budget" -v d="$spacing" -v period="$period" -v path="$out/pa
               if (i == 1 || s[i] != b - period) printf "%.17g,%.17g,%.17g,%.17g,%.17g\n", x[i], y[i], z[i], yaw[i], s[i] > path }
           for (; b < end; b += period) point(b)
           point(end)
-          for (f = 0; f * d <= end + 1e-9; f++) { at(f * d); printf "%.17g,%.17g,%.17g,%.17g\n", px, py, pyaw, f * d > frames } }
+          for (f = 0; f * d <= end + 1e-9; f++) { at(f * d); printf "%.17g,%.17g,0,%.17g,%.17g\n", px, py, pyaw, f * d > frames } }
     function point(t) { at(t); printf "%.17g,%.17g,%.17g,%.17g,%.17g\n", px, py, 0, pyaw, t > path }
     function at(t,   k, u) { for (k = 1; k < n && s[k + 1] <= t + 1e-9; k++) ;
           if (k >= n) { px = x[n]; py = y[n]; pyaw = yaw[n]; return }
@@ -66,7 +66,7 @@ score 0
 while awk -v f="$flown" -v e="$length" 'BEGIN { exit !(f < e - 1e-9) }'; do
     fly=$(awk -v f="$flown" -v p="$period" -v e="$length" 'BEGIN { t = f + p; if (t > e) t = e; printf "%.17g", t }')
     # This step's frames: s in (flown, fly], and the first frame at 0.
-    awk -F, -v a="$flown" -v b="$fly" 'NR == 1 || ($4 + 0 <= b + 1e-9 && ($4 + 0 > a + 1e-9 || $4 + 0 == 0 && a == 0))' \
+    awk -F, -v a="$flown" -v b="$fly" 'NR == 1 || ($5 + 0 <= b + 1e-9 && ($5 + 0 > a + 1e-9 || $5 + 0 == 0 && a == 0))' \
         "$out/frames.csv" > "$out/step.csv"
     n=$(($(wc -l < "$out/step.csv") - 1))
     if [ "$n" -gt 0 ]; then

@@ -113,6 +113,9 @@ bool write_through(const std::string& target) {
 
 CommitGroup::CommitGroup() : outer_(t_group) { t_group = this; }
 
+CommitNow::CommitNow() : saved_(t_group) { t_group = nullptr; }
+CommitNow::~CommitNow() { t_group = saved_; }
+
 CommitGroup::~CommitGroup() {
   for (const auto& p : pending_) {
     ::unlink(p.temporary.c_str());

@@ -112,6 +112,7 @@ LogFile::LogFile(std::string path, std::vector<std::string> header) : path_(std:
   std::ostringstream out;
   io::CsvWriter csv(out, header);
   text_ = out.str();
+  const io::CommitNow now;
   io::write_file_atomically(path_, text_);
 }
 
@@ -122,6 +123,7 @@ void LogFile::append(const std::vector<std::string>& values) {
     line += values[i];
   }
   text_ += line + "\n";
+  const io::CommitNow now;
   io::write_file_atomically(path_, text_);
 }
 

@@ -69,6 +69,21 @@ class CommitGroup {
   std::vector<Pending> pending_;
 };
 
+// Outputs a run writes progressively (survey's log, rewritten after every row)
+// must survive an interrupted run up to their last update, so they cannot wait
+// for the group: while one of these is alive on the thread, commits rename at
+// once, each still atomic on its own.
+class CommitNow {
+ public:
+  CommitNow();
+  ~CommitNow();
+  CommitNow(const CommitNow&) = delete;
+  CommitNow& operator=(const CommitNow&) = delete;
+
+ private:
+  CommitGroup* saved_;
+};
+
 // Convenience: write `bytes` to `target` atomically.
 void write_file_atomically(const std::string& target, const std::string& bytes);
 
