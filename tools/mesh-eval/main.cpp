@@ -10,23 +10,6 @@
 
 using namespace auvsurvey;
 
-namespace {
-
-std::vector<double> parse_sizes(const std::string& text) {
-  std::vector<double> sizes;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    const auto value = io::parse_double(item);
-    if (!value || !(*value > 0.0) || *value > 1e6) throw UsageError("--windows: '" + item + "' is not a positive length");
-    sizes.push_back(*value);
-  }
-  if (sizes.empty() || sizes.size() > 32) throw UsageError("--windows takes 1 to 32 sizes, comma-separated");
-  return sizes;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   cli::Tool tool("mesh-eval",
                  "Reconstruct the surface a map (or cloud) holds and measure it against a ground-truth mesh: "
@@ -82,7 +65,7 @@ int main(int argc, char** argv) {
       }
     if (output == "-") throw UsageError("--output must name a .ply file (a binary mesh does not go to a terminal)");
     if (json && no_header) throw UsageError("--no-header applies to the CSV summary, not --json");
-    options.window_sizes = parse_sizes(windows);
+    options.window_sizes = cli::parse_window_sizes(windows);
     options.reconstruction.method = eval::parse_reconstruction_method(method);
     options.reconstruction.engine = eval::parse_poisson_engine(engine);
     options.icp = !no_icp;

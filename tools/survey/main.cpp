@@ -16,19 +16,6 @@ namespace {
 volatile std::sig_atomic_t interrupted = 0;
 void on_signal(int) { interrupted = 1; }
 
-std::vector<double> parse_sizes(const std::string& text) {
-  std::vector<double> sizes;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ',')) {
-    const auto value = io::parse_double(item);
-    if (!value || !(*value > 0.0) || *value > 1e6) throw UsageError("--windows: '" + item + "' is not a positive length");
-    sizes.push_back(*value);
-  }
-  if (sizes.empty() || sizes.size() > 32) throw UsageError("--windows takes 1 to 32 sizes, comma-separated");
-  return sizes;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -157,7 +144,7 @@ int main(int argc, char** argv) {
     options.camera.exposure_range = options.camera_altitude;
     options.camera.seed = options.multibeam.seed = options.scoring.evaluation.seed = seed;
     options.scoring.evaluation.reconstruction.method = eval::parse_reconstruction_method(recon);
-    options.scoring.evaluation.window_sizes = parse_sizes(windows);
+    options.scoring.evaluation.window_sizes = cli::parse_window_sizes(windows);
 
     const terrain::Terrain terrain = terrain::load_terrain(terrain_path);
     options.validate(terrain);

@@ -10,9 +10,11 @@
 #include <cstring>
 #include <iostream>
 #include <new>
+#include <sstream>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/warning.hpp"
+#include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/version.hpp"
 
@@ -150,6 +152,19 @@ void add_sensor_model_options(CLI::App& app, map::SensorModel& model) {
       ->capture_default_str()->group("Sensor model");
   app.add_option("--clamp-max", model.clamp_max, "Highest probability a voxel can reach")
       ->capture_default_str()->group("Sensor model");
+}
+
+std::vector<double> parse_window_sizes(const std::string& text) {
+  std::vector<double> sizes;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    const auto value = io::parse_double(item);
+    if (!value || !(*value > 0.0) || *value > 1e6) throw UsageError("--windows: '" + item + "' is not a positive length");
+    sizes.push_back(*value);
+  }
+  if (sizes.empty() || sizes.size() > 32) throw UsageError("--windows takes 1 to 32 sizes, comma-separated");
+  return sizes;
 }
 
 CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vector<double>& values, std::size_t n,

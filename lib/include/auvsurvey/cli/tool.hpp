@@ -51,4 +51,8 @@ void add_sensor_model_options(CLI::App& app, map::SensorModel& model);
 CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vector<double>& values,
                                std::size_t n, const std::string& description);
 
+// The rugosity window sizes of a --windows option ("0.5,1,2"): 1 to 32
+// positive lengths up to 1e6 m. Throws UsageError naming the bad item.
+std::vector<double> parse_window_sizes(const std::string& text);
+
 }  // namespace auvsurvey::cli
