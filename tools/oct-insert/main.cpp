@@ -26,6 +26,18 @@ int main(int argc, char** argv) {
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first cloud)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32758)");
   cli::add_sensor_model_options(app, options.model);
+  std::string sensor_model = "constant";
+  app.add_option("--sensor-model", sensor_model,
+                 "Evidence of each return: constant (--p-hit, --p-miss for all, stock OctoMap) or stereo (weighted "
+                 "by the stereo depth error z^2 sigma_d / (f b))")
+      ->check(CLI::IsMember({"constant", "stereo"}))->capture_default_str()->group("Sensor model");
+  app.add_option("--focal-px", options.stereo.focal_px, "Stereo model: rectified focal length, pixels")
+      ->capture_default_str()->group("Sensor model");
+  app.add_option("--baseline-m", options.stereo.baseline_m, "Stereo model: baseline, metres")
+      ->capture_default_str()->group("Sensor model");
+  app.add_option("--disparity-sigma-px", options.stereo.disparity_sigma_px,
+                 "Stereo model: disparity error (standard deviation), pixels")
+      ->capture_default_str()->group("Sensor model");
   bool not_camera = false;
   app.add_flag("--not-camera", not_camera,
                "The clouds come from another sensor (sonar, lidar): they update occupancy but mark no column as "
@@ -41,7 +53,12 @@ int main(int argc, char** argv) {
     if (!origin.empty()) options.sensor_origin = Eigen::Vector3d(origin[0], origin[1], origin[2]);
     if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     new_map.crs = crs;
+    options.evidence = map::parse_evidence_model(sensor_model);
+    if (options.evidence != map::EvidenceModel::stereo &&
+        (app.count("--focal-px") || app.count("--baseline-m") || app.count("--disparity-sigma-px")))
+      throw UsageError("--focal-px, --baseline-m and --disparity-sigma-px need --sensor-model stereo");
     options.model.validate();
+    if (options.evidence == map::EvidenceModel::stereo) options.stereo.validate();
     options.model.camera_evidence = !not_camera;
 
     std::optional<map::OccupancyMap> occupancy;

@@ -1,8 +1,52 @@
 #include "auvsurvey/map/insert.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "auvsurvey/core/error.hpp"
 
 namespace auvsurvey::map {
+
+void StereoModel::validate() const {
+  if (!(focal_px > 0.0) || !std::isfinite(focal_px)) throw UsageError("focal-px must be positive");
+  if (!(baseline_m > 0.0) || !std::isfinite(baseline_m)) throw UsageError("baseline-m must be positive");
+  if (!(disparity_sigma_px >= 0.0) || !std::isfinite(disparity_sigma_px))
+    throw UsageError("disparity-sigma-px must be 0 or positive");
+}
+
+double StereoModel::weight(double z, double resolution) const {
+  const double sigma = depth_sigma(z);
+  if (!(sigma > 0.0)) return 1.0;
+  return std::max(1e-6, std::erf(resolution / (2.0 * std::sqrt(2.0) * sigma)));
+}
+
+EvidenceModel parse_evidence_model(const std::string& text) {
+  if (text == "constant") return EvidenceModel::constant;
+  if (text == "stereo") return EvidenceModel::stereo;
+  throw UsageError("unknown sensor model '" + text + "' (constant or stereo)");
+}
+
+std::vector<PointEvidence> stereo_evidence(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
+                                           const std::optional<Eigen::Vector3d>& optical_axis,
+                                           const SensorModel& model, const StereoModel& stereo, double resolution) {
+  stereo.validate();
+  const double l_hit = std::log(model.p_hit / (1.0 - model.p_hit));
+  const double l_miss = std::log(model.p_miss / (1.0 - model.p_miss));
+  auto probability = [](double l) { return 1.0 / (1.0 + std::exp(-l)); };
+  std::vector<PointEvidence> evidence;
+  evidence.reserve(points.size());
+  for (const auto& p : points) {
+    const Eigen::Vector3d ray = p - origin;
+    double z = optical_axis ? ray.dot(*optical_axis) : 0.0;
+    if (!(z > 0.0)) z = ray.norm();
+    const double c = stereo.weight(z, resolution);
+    // c = 1 must give the model's own probabilities bit for bit (the
+    // constant model's leaves), not a round trip through log and exp.
+    evidence.push_back(c >= 1.0 ? PointEvidence{model.p_hit, model.p_miss}
+                                : PointEvidence{probability(c * l_hit), probability(c * l_miss)});
+  }
+  return evidence;
+}
 
 Eigen::Vector3d sensor_origin_of(const io::PointCloud& cloud, const std::string& name, const InsertOptions& options) {
   if (options.sensor_origin) return *options.sensor_origin;
@@ -15,7 +59,14 @@ void insert_cloud(OccupancyMap& map, const io::PointCloud& cloud, const std::str
                   const InsertOptions& options, InsertReport& report) {
   const Eigen::Vector3d origin = sensor_origin_of(cloud, name, options);
   try {
-    map.insert_scan(cloud.points, origin, options.model);
+    if (options.evidence == EvidenceModel::stereo) {
+      std::optional<Eigen::Vector3d> axis;
+      if (cloud.has_viewpoint) axis = cloud.viewpoint_orientation.normalized() * Eigen::Vector3d::UnitZ();
+      map.insert_scan(cloud.points, origin, options.model,
+                      stereo_evidence(cloud.points, origin, axis, options.model, options.stereo, map.resolution()));
+    } else {
+      map.insert_scan(cloud.points, origin, options.model);
+    }
   } catch (const Error& e) {
     throw Error(name, e.message());
   }
@@ -28,6 +79,7 @@ InsertReport insert_cloud_files(std::optional<OccupancyMap>& map, const std::vec
                                 const InsertOptions& options, const NewMapOptions& new_map,
                                 const ProgressFn& progress) {
   options.model.validate();
+  if (options.evidence == EvidenceModel::stereo) options.stereo.validate();
   InsertReport report;
   for (std::size_t i = 0; i < paths.size(); ++i) {
     report_progress(progress, "inserting clouds", i, paths.size());

@@ -13,11 +13,52 @@
 
 namespace auvsurvey::map {
 
+// A stereo camera's range-dependent evidence (issue 13 item 6, the paper's
+// future work). Depth from disparity has the error sigma_z = z^2 sigma_d /
+// (f b) at depth z, so a far return is weaker evidence than a near one. A
+// return counts as a fraction c of a full measurement, the chance that its
+// depth error stays within the voxel's edge r (a Gaussian error):
+//   c = erf(r / (2 sqrt(2) sigma_z)),
+// and both its hit and the misses along its ray move the log-odds by c times
+// the model's constant p_hit and p_miss (l_hit = c logit(p_hit), l_miss =
+// c logit(p_miss)). sigma_d = 0 gives c = 1: the constant model exactly. The
+// misses take one weight a ray, so free space far in front of a return is
+// weakened as much as the voxels next to it; it is passed by many rays and
+// saturates at the clamp all the same.
+struct StereoModel {
+  double focal_px = 886.8;          // the rectified focal length, pixels (the paper's camera)
+  double baseline_m = 0.12;         // metres
+  double disparity_sigma_px = 0.2;  // the disparity error, pixels (cam-sim's fast-mode default)
+
+  // Throws UsageError naming the bad parameter.
+  void validate() const;
+  double depth_sigma(double z) const { return z * z * disparity_sigma_px / (focal_px * baseline_m); }
+  // The weight c of a return at depth z in a map of voxel edge `resolution`,
+  // at least 1e-6 so that a hit stays evidence of occupancy.
+  double weight(double z, double resolution) const;
+};
+
+enum class EvidenceModel { constant, stereo };
+// "constant" or "stereo"; UsageError otherwise.
+EvidenceModel parse_evidence_model(const std::string& text);
+
 struct InsertOptions {
   SensorModel model = SensorModel::camera();
   // Ray origin for every cloud, overriding the clouds' VIEWPOINT.
   std::optional<Eigen::Vector3d> sensor_origin;
+  // constant: the model's p_hit and p_miss for every return (stock OctoMap);
+  // stereo: weighted by each return's depth error (StereoModel).
+  EvidenceModel evidence = EvidenceModel::constant;
+  StereoModel stereo;
 };
+
+// The stereo model's evidence for each point of a view from `origin`. The
+// depth z is measured along `optical_axis` (the camera's +z, a unit vector),
+// or is the range to the point when there is none or the point does not lie
+// in front of it.
+std::vector<PointEvidence> stereo_evidence(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
+                                           const std::optional<Eigen::Vector3d>& optical_axis,
+                                           const SensorModel& model, const StereoModel& stereo, double resolution);
 
 struct InsertReport {
   std::size_t clouds = 0;
