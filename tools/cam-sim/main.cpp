@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--score", score_clouds,
                  "Instead of rendering: distance of each cloud's points to the terrain mesh, as CSV on stdout");
 
+  tool.add_threads_option();
+
   return tool.run(argc, argv, [&] {
     if (!score_clouds.empty()) {
       const terrain::Terrain terrain = terrain::load_terrain(terrain_path);

@@ -37,8 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--stride", options.stride, "Cast a ray every STRIDE pixels in each direction (2: half resolution)")
       ->capture_default_str();
   app.add_option("--max-range", options.max_range, "Rays longer than this meet nothing, metres")->capture_default_str();
-  app.add_option("-j,--threads", options.threads, "Worker threads (the output does not depend on them)")
-      ->capture_default_str();
+  tool.add_threads_option();
   cli::add_vector_option(app, "--range", range, 2, "PNG colour scale MIN,MAX (default: the layer's range)");
   app.add_option("--method", method,
                  "exact: cast every ray; footprint: the fast approximation (a footprint sum of per-column entropy)")
@@ -60,6 +59,7 @@ int main(int argc, char** argv) {
                                                     hfov_deg * M_PI / 180.0, options.camera.baseline);
     options.yaw = yaw_deg * M_PI / 180.0;
     options.method = metrics::gain_method_from_name(method);
+    options.threads = tool.threads();
     options.validate();
     if (!poses.empty() && options.method != metrics::GainMethod::exact)
       throw UsageError("--method footprint makes gain maps; the gain of --poses is always exact");

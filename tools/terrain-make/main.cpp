@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
   app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")->capture_default_str();
   app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
 
+  tool.add_threads_option();
+
   return tool.run(argc, argv, [&] {
     if (output == "-") throw UsageError("a terrain is three files: give --output a stem, not '-'");
     const std::string stem = output;

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -103,6 +104,14 @@ void Tool::note(const std::string& message) const {
   if (!quiet_) std::cerr << name_ << ": " << message << '\n';
 }
 
+void Tool::add_threads_option() {
+  app_.add_option("-j,--threads", threads_,
+                  "Worker threads (default: the machine's cores, at most 16); the output does not depend on them")
+      ->check(CLI::Range(1u, 256u));
+}
+
+unsigned Tool::threads() const { return threads_ ? threads_ : default_threads(); }
+
 int Tool::run(int argc, char** argv, const std::function<void()>& body) {
   try {
     app_.parse(argc, argv);
@@ -117,6 +126,7 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     std::cerr << name_ << ": " << e.what() << hint << " (see " << name_ << " --help)\n";
     return kUsageError;
   }
+  if (threads_) set_default_threads(threads_);
   try {
     // All of a run's files appear together or not at all, and only once
     // whatever went to stdout reached it.

@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
-#include <mutex>
-#include <thread>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/planning/path.hpp"
 
 namespace auvsurvey::sim {
@@ -47,40 +46,17 @@ Eigen::Vector3d shading_normal(const terrain::Terrain& terrain, const Hit& hit) 
   return n.dot(hit.normal) < 0.0 ? Eigen::Vector3d(-n) : n;
 }
 
-// Runs body(i) for i in [0, n) on every core in contiguous slices; each
+// Rays are traced in chunks of this many on the library's pool (a ray costs
+// microseconds, so smaller chunks spend more on hand-out than on work); each
 // result lands at its own index, so the output never depends on the thread
 // count or schedule (Embree traces a committed scene from any thread).
-template <typename Body>
-void parallel_for(std::size_t n, const Body& body) {
-  const std::size_t threads = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, 16);
-  if (threads == 1 || n < 4096) {
-    for (std::size_t i = 0; i < n; ++i) body(i);
-    return;
-  }
-  std::vector<std::thread> pool;
-  const std::size_t slice = (n + threads - 1) / threads;
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  for (std::size_t t = 0; t < threads; ++t) {
-    const std::size_t begin = t * slice, end = std::min(n, begin + slice);
-    if (begin >= end) break;
-    pool.emplace_back([&, begin, end] {
-      try {
-        for (std::size_t i = begin; i < end; ++i) body(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-      }
-    });
-  }
-  for (auto& thread : pool) thread.join();
-  if (failure) std::rethrow_exception(failure);
-}
+constexpr std::size_t kRayGrain = 1024;
 
 std::vector<std::optional<Hit>> cast_parallel(const Raycaster& raycaster, const Eigen::Vector3d& origin,
                                               const std::vector<Eigen::Vector3d>& rays, double max_range) {
   std::vector<std::optional<Hit>> hits(rays.size());
-  parallel_for(rays.size(), [&](std::size_t i) { hits[i] = raycaster.cast(origin, rays[i], max_range); });
+  parallel_for(
+      rays.size(), [&](std::size_t i) { hits[i] = raycaster.cast(origin, rays[i], max_range); }, 0, kRayGrain);
   return hits;
 }
 
@@ -184,7 +160,7 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
       const double distance = to_point.norm();
       const auto seen = raycaster_.cast(right_origin, to_point / distance, distance + 1.0);
       if (seen && seen->distance < distance - 1e-3 * std::max(1.0, distance)) seen_by_right[i] = 0;
-    });
+    }, 0, kRayGrain);
   for (std::size_t i = 0; i < rays.size(); ++i) {
     const auto& hit = hits[i];
     if (!hit || hit->distance < options.min_range) continue;

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <thread>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 
 namespace auvsurvey::terrain {
 namespace {
@@ -24,26 +24,10 @@ void check_dem(const io::Raster& dem, const char* what) {
 
 void for_each_row(std::size_t rows, const std::function<void(std::size_t)>& fn, const ProgressFn& progress,
                   const std::string& stage) {
-  const std::size_t threads = std::max<std::size_t>(1, std::min<std::size_t>(std::thread::hardware_concurrency(), 16));
-  // Chunks keep the progress callback on this thread only.
-  const std::size_t chunk = std::max<std::size_t>(threads * 4, rows / 100 + 1);
-  for (std::size_t start = 0; start < rows; start += chunk) {
-    const std::size_t end = std::min(rows, start + chunk);
-    std::vector<std::thread> pool;
-    std::vector<std::exception_ptr> errors(threads);
-    for (std::size_t t = 0; t < threads; ++t)
-      pool.emplace_back([&, t] {
-        try {
-          for (std::size_t r = start + t; r < end; r += threads) fn(r);
-        } catch (...) {
-          errors[t] = std::current_exception();
-        }
-      });
-    for (auto& th : pool) th.join();
-    for (auto& e : errors)
-      if (e) std::rethrow_exception(e);
-    report_progress(progress, stage, end, rows);
-  }
+  if (rows == 0) return;
+  parallel_for(rows, fn, 0, 1, [&](std::size_t done) { report_progress(progress, stage, done, rows); });
+  // The last rows may finish on a worker, which never reports.
+  report_progress(progress, stage, rows, rows);
 }
 
 io::TriangleMesh mesh_from_dem(const io::Raster& dem) {

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <auvsurvey/core/error.hpp>
+#include <auvsurvey/core/parallel.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
@@ -9,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <random>
 
@@ -199,4 +201,40 @@ TEST(DemRugosity, NeverBelowOneOnRandomDems) {
       }
     }
   }
+}
+
+// The rows of the DEM, texture and rugosity run on the shared pool: the same
+// bytes for any thread count, and a row's exception reaches the caller.
+TEST(Synthetic, SameBytesForAnyThreadCount) {
+  auto make = [](unsigned threads) {
+    set_default_threads(threads);
+    Terrain t = make_synthetic_terrain(small(SeafloorKind::uneven, 4.0));
+    io::Raster rug = dem_rugosity(t.dem, 0.5);
+    set_default_threads(0);
+    return std::make_pair(std::move(t), std::move(rug));
+  };
+  const auto one = make(1);
+  for (unsigned threads : {2u, 3u}) {
+    const auto many = make(threads);
+    ASSERT_EQ(one.first.dem.bands[0].size(), many.first.dem.bands[0].size());
+    EXPECT_EQ(0, std::memcmp(one.first.dem.bands[0].data(), many.first.dem.bands[0].data(),
+                             one.first.dem.bands[0].size() * sizeof(float)));
+    EXPECT_EQ(one.first.texture.rgb, many.first.texture.rgb);
+    EXPECT_EQ(one.first.mesh.vertices, many.first.mesh.vertices);
+    ASSERT_EQ(one.second.bands[0].size(), many.second.bands[0].size());
+    EXPECT_EQ(0, std::memcmp(one.second.bands[0].data(), many.second.bands[0].data(),
+                             one.second.bands[0].size() * sizeof(float)));
+  }
+  set_default_threads(3);
+  std::size_t last = 0;
+  try {
+    for_each_row(
+        100, [](std::size_t r) { if (r >= 40) throw Error("row " + std::to_string(r)); },
+        [&](const std::string&, std::size_t done, std::size_t) { last = done; }, "rows");
+    ADD_FAILURE() << "no exception";
+  } catch (const Error& e) {
+    EXPECT_STREQ("row 40", e.what());
+  }
+  set_default_threads(0);
+  EXPECT_LE(last, 100u);
 }

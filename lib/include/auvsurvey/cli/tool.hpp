@@ -33,6 +33,12 @@ class Tool {
   // A line "tool: message" on stderr, unless -q.
   void note(const std::string& message) const;
 
+  // Adds -j/--threads for a tool whose library calls run on the shared pool
+  // (core/parallel.hpp): run() makes it the pool's default before the body.
+  void add_threads_option();
+  // The threads a run uses: -j, else the pool's default (the machine's cores).
+  unsigned threads() const;
+
   // Parses the arguments, runs `body`, and maps every failure to its exit code
   // and one-line message. Returns the exit code for main() to return.
   int run(int argc, char** argv, const std::function<void()>& body);
@@ -41,6 +47,7 @@ class Tool {
   std::string name_;
   CLI::App app_;
   bool quiet_ = false;
+  unsigned threads_ = 0;  // 0: -j not given
 };
 
 // Adds --p-hit, --p-miss, --max-range, --clamp-min, --clamp-max, with the
