@@ -20,10 +20,18 @@ fi
 : "${RESOLUTION:=0.1}"
 : "${STRIDE:=8}"                    # the proposed planner's gain rays: every STRIDE-th pixel
 : "${SUMMARY_WINDOW:=1}"            # the rugosity window (m) of the summary table
+: "${SCORE_SEED:=1}"                # one sample draw scores every run alike (and shares the prior's score cache)
 export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
-    START_STEP CAMERA RECON RESOLUTION STRIDE SUMMARY_WINDOW
+    START_STEP CAMERA RECON RESOLUTION STRIDE SUMMARY_WINDOW SCORE_SEED
 
 # start_xy INDEX: the start position X,Y of start INDEX.
 start_xy() {
     awk -v i="$1" -v x0="$START_X0" -v y0="$START_Y0" -v d="$START_STEP" 'BEGIN { printf "%g,%g", x0 + i * d, y0 }'
+}
+
+# The scoring options of every run, and of the prior's score cache that
+# prepare.sh makes with them (survey --score-cache takes a tile from it only
+# when they match).
+score_options() {
+    echo "--tile $TILE --windows $WINDOWS --samples $SAMPLES --recon $RECON -r $RESOLUTION --score-seed $SCORE_SEED"
 }

@@ -1,7 +1,9 @@
 #!/bin/sh
 # The inputs every run of one terrain kind shares, in DIR: the terrain
-# (terrain-make) and its sonar prior (a Zamboni pass at 10 m through
-# sonar2oct: the very pass survey would fly, made once).
+# (terrain-make), its sonar prior (a Zamboni pass at 10 m through sonar2oct:
+# the very pass survey would fly, made once) and the prior's score (survey
+# --score-cache, from a run of no length), which every run with the prior
+# would otherwise compute again.
 #   sh examples/experiments/prepare.sh DIR KIND
 set -eu
 . "$(dirname "$0")/params.sh"
@@ -15,4 +17,11 @@ fi
 if [ ! -f "$dir/prior-$kind.ot" ]; then
     plan-path -q --pattern zamboni --area "0,0,$width,$length" --altitude 10 -R 5 -o "$dir/zamboni-$kind.csv"
     sonar2oct -q -t "$dir/terrain-$kind" -r "$RESOLUTION" --ping-rate 10 -o "$dir/prior-$kind.ot" "$dir/zamboni-$kind.csv"
+fi
+if [ ! -f "$dir/score-cache-$kind.bin" ]; then
+    # shellcheck disable=SC2046
+    survey -q "$dir/terrain-$kind" --method lawnmower --prior-map "$dir/prior-$kind.ot" --start "$(start_xy 0)" \
+        --budget 0 $(score_options) --score-cache "$dir/score-cache-$kind.bin" \
+        --log "$dir/tmp-prior-score-$kind.csv" -o "$dir/tmp-prior-score-$kind.ot"
+    rm -f "$dir/tmp-prior-score-$kind.csv" "$dir/tmp-prior-score-$kind.ot"
 fi

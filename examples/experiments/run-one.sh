@@ -17,13 +17,13 @@ fi
 run=$dir/runs/$kind-$scenario-$method-$start
 mkdir -p "$run"
 case $scenario in
-    prior) prior="--prior-map $dir/prior-$kind.ot" ;;
+    prior) prior="--prior-map $dir/prior-$kind.ot --score-cache $dir/score-cache-$kind.bin" ;;
     no-prior) prior=--no-prior ;;
     *) echo "run-one: unknown scenario '$scenario'" >&2; exit 2 ;;
 esac
 # shellcheck disable=SC2086
 survey -q "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
-    --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" --tile "$TILE" \
-    --windows "$WINDOWS" --samples "$SAMPLES" --recon "$RECON" --stride "$STRIDE" -r "$RESOLUTION" --seed $((start + 1)) \
+    --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" $(score_options) \
+    --stride "$STRIDE" --seed $((start + 1)) \
     --log "$run/log.part.csv" --path-out "$run/path.csv" -o "$run/map.ot"
 mv "$run/log.part.csv" "$run/log.csv"

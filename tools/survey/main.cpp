@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 using namespace auvsurvey;
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   int width = 1024, height = 768;
   double hfov_deg = 60.0, baseline = 0.12;
   std::uint64_t seed = 1;
+  std::optional<std::uint64_t> score_seed;
   survey::SurveyOptions options;
   survey::SurveyCallbacks callbacks;
   options.multibeam.ping_rate_hz = 10.0;
@@ -111,12 +113,18 @@ int main(int argc, char** argv) {
       ->capture_default_str()->group(score);
   app.add_option("--recon", recon, "Reconstruction: poisson or heightfield")
       ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str()->group(score);
+  app.add_option("--score-seed", score_seed,
+                 "Seed of the score's surface samples (default: --seed); one value across runs scores them alike")
+      ->group(score);
   app.add_option("--samples", options.scoring.evaluation.samples, "Surface samples per direction over the whole area")
       ->check(CLI::Range(3, 100000000))->capture_default_str()->group(score);
+  app.add_option("--score-cache", options.score_cache,
+                 "File of scored tiles: read before the first score, written after it (runs from one prior score it once)")
+      ->group(score);
   app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str()->group(score);
 
   const int code = tool.run(argc, argv, [&] {
-    for (const std::string* out : {&output, &log_path, &path_out, &mesh_out}) {
+    for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache}) {
       if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
       if (!out->empty()) {
         io::refuse_output_over_input(*out, terrain_path);
@@ -143,6 +151,7 @@ int main(int argc, char** argv) {
     options.camera.camera = sensors::CameraModel::from_fov(width, height, hfov_deg * M_PI / 180.0, baseline);
     options.camera.exposure_range = options.camera_altitude;
     options.camera.seed = options.multibeam.seed = options.scoring.evaluation.seed = seed;
+    if (score_seed) options.scoring.evaluation.seed = *score_seed;
     options.scoring.evaluation.reconstruction.method = eval::parse_reconstruction_method(recon);
     options.scoring.evaluation.window_sizes = cli::parse_window_sizes(windows);
 
@@ -166,6 +175,7 @@ int main(int argc, char** argv) {
       if (!mesh_out.empty()) last_mesh = row.score.result.reconstruction.mesh;
     };
     callbacks.progress = tool.progress();
+    callbacks.note = [&](const std::string& text) { tool.note(text); };
     callbacks.stop = [] { return interrupted != 0; };
     if (!snapshot_dir.empty()) {
       callbacks.snapshot = [&](const map::OccupancyMap& map, const planning::Path& path, std::size_t i) {

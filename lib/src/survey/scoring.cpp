@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <random>
+#include <unordered_map>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
@@ -63,9 +66,85 @@ struct Sums {
   }
 };
 
+// 64-bit FNV-1a: a fingerprint that is the same on every run and machine
+// of one byte order (the cache is a local file, not an exchange format).
+class Fingerprint {
+ public:
+  void bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) hash_ = (hash_ ^ p[i]) * 0x100000001b3ULL;
+  }
+  template <class T>
+  void add(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    bytes(&v, sizeof v);
+  }
+  void add_points(const std::vector<Eigen::Vector3d>& points) {
+    add(points.size());
+    if (!points.empty()) bytes(points.data(), points.size() * sizeof(Eigen::Vector3d));
+  }
+  std::uint64_t value() const { return hash_; }
+
+ private:
+  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
+};
+
+// The state's binary body: host-order scalars, appended and read back with
+// every count checked against the bytes left (a truncated or corrupt cache
+// is an error, never a huge allocation).
+class Bytes {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    out_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  template <class S, int R>
+  void put(const Eigen::Matrix<S, R, 1>& v) {
+    for (int i = 0; i < R; ++i) put(v[i]);
+  }
+  std::string& text() { return out_; }
+
+ private:
+  std::string out_;
+};
+
+class ByteReader {
+ public:
+  ByteReader(const std::string& bytes, std::size_t offset) : bytes_(bytes), at_(offset) {}
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    if (bytes_.size() - at_ < sizeof(T)) throw Error("score cache: truncated");
+    T v;
+    std::memcpy(&v, bytes_.data() + at_, sizeof v);
+    at_ += sizeof v;
+    return v;
+  }
+  template <class S, int R>
+  void get(Eigen::Matrix<S, R, 1>& v) {
+    for (int i = 0; i < R; ++i) v[i] = get<S>();
+  }
+  // A count of items of `item_bytes` each that the rest of the state can hold.
+  std::size_t count(std::size_t item_bytes) {
+    const auto n = get<std::uint64_t>();
+    if (n > (bytes_.size() - at_) / std::max<std::size_t>(item_bytes, 1)) throw Error("score cache: truncated");
+    return static_cast<std::size_t>(n);
+  }
+  bool done() const { return at_ == bytes_.size(); }
+
+ private:
+  const std::string& bytes_;
+  std::size_t at_;
+};
+
+constexpr const char* kCacheMagic = "auvsurvey-score-cache 1\n";
+
 struct Tile {
   eval::Area core, outer;
   bool dirty = true;
+  bool built = false;             // its numbers below come from input_hash's input
+  std::uint64_t input_hash = 0;
   bool has_surface = false;
   std::size_t core_points = 0;
   std::size_t observed_columns = 0;
@@ -134,6 +213,25 @@ class TiledScorer::Impl {
       for (const auto& w : eval::window_rugosity(truth_, area_, ev.window_sizes[k]))
         tiles_[tile_of(w.center.x(), w.center.y())].truth[k].push_back(w);
     truth_distance_ = std::make_unique<eval::SurfaceDistance>(truth_);
+
+    // Everything a tile's numbers depend on besides its points and index.
+    Fingerprint key;
+    key.add(kCacheVersion);
+    key.add(truth_.vertices.size());
+    if (!truth_.vertices.empty()) key.bytes(truth_.vertices.data(), truth_.vertices.size() * sizeof(truth_.vertices[0]));
+    key.add(truth_.faces.size());
+    if (!truth_.faces.empty()) key.bytes(truth_.faces.data(), truth_.faces.size() * sizeof(truth_.faces[0]));
+    for (double v : {area_.min.x(), area_.min.y(), area_.max.x(), area_.max.y(), options_.tile_m, options_.margin_m,
+                     options_.occupied, ev.reconstruction.trim_distance, ev.reconstruction.cell, ev.min_coverage})
+      key.add(v);
+    for (int v : {static_cast<int>(ev.reconstruction.method), static_cast<int>(ev.reconstruction.engine),
+                  ev.reconstruction.depth, ev.reconstruction.normal_neighbours})
+      key.add(v);
+    key.add(ev.samples);
+    key.add(ev.seed);
+    key.add(ev.window_sizes.size());
+    for (double w : ev.window_sizes) key.add(w);
+    options_key_ = key.value();
   }
 
   void mark_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
@@ -177,7 +275,120 @@ class TiledScorer::Impl {
 
   const ScoreOptions& options() const { return options_; }
 
+  std::string save_state() const {
+    Bytes out;
+    out.text() = kCacheMagic;
+    out.put(options_key_);
+    std::uint64_t built = 0;
+    for (const auto& t : tiles_) built += t.built ? 1 : 0;
+    out.put(built);
+    for (std::size_t index = 0; index < tiles_.size(); ++index) {
+      const Tile& t = tiles_[index];
+      if (!t.built) continue;
+      out.put(static_cast<std::uint64_t>(index));
+      out.put(t.input_hash);
+      out.put(static_cast<std::uint8_t>(t.has_surface));
+      out.put(static_cast<std::uint64_t>(t.core_points));
+      out.put(static_cast<std::int32_t>(t.depth));
+      out.put(t.trim);
+      for (const Sums* sums : {&t.to, &t.from}) {
+        out.put(static_cast<std::uint64_t>(sums->n));
+        out.put(sums->sum);
+        out.put(sums->sq);
+        out.put(sums->max);
+      }
+      out.put(static_cast<std::uint64_t>(t.core_mesh.vertices.size()));
+      for (const auto& v : t.core_mesh.vertices) out.put(v);
+      out.put(static_cast<std::uint64_t>(t.core_mesh.faces.size()));
+      for (const auto& f : t.core_mesh.faces) out.put(f);
+      out.put(static_cast<std::uint64_t>(t.estimate.size()));
+      for (const auto& windows : t.estimate) {
+        out.put(static_cast<std::uint64_t>(windows.size()));
+        for (const auto& w : windows) put_window(out, w);
+      }
+    }
+    return std::move(out.text());
+  }
+
+  std::size_t load_state(const std::string& bytes) {
+    const std::string magic = kCacheMagic;
+    if (bytes.compare(0, magic.size(), magic) != 0) throw Error("score cache: not a score cache (no '" +
+                                                                magic.substr(0, magic.size() - 1) + "' line)");
+    ByteReader in(bytes, magic.size());
+    if (in.get<std::uint64_t>() != options_key_) return 0;  // other options, truth or version
+    std::unordered_map<std::size_t, Tile> loaded;
+    const std::size_t n = in.count(16);
+    for (std::size_t e = 0; e < n; ++e) {
+      const auto index = in.get<std::uint64_t>();
+      if (index >= tiles_.size()) throw Error("score cache: tile " + std::to_string(index) + " beyond the grid");
+      Tile t = tiles_[index];  // geometry and truth from this run
+      t.input_hash = in.get<std::uint64_t>();
+      t.built = true;
+      t.has_surface = in.get<std::uint8_t>() != 0;
+      t.core_points = in.get<std::uint64_t>();
+      t.depth = in.get<std::int32_t>();
+      t.trim = in.get<double>();
+      for (Sums* sums : {&t.to, &t.from}) {
+        sums->n = in.get<std::uint64_t>();
+        sums->sum = in.get<double>();
+        sums->sq = in.get<double>();
+        sums->max = in.get<double>();
+      }
+      t.core_mesh.vertices.resize(in.count(sizeof(Eigen::Vector3d)));
+      for (auto& v : t.core_mesh.vertices) in.get(v);
+      t.core_mesh.faces.resize(in.count(sizeof(t.core_mesh.faces[0])));
+      for (auto& f : t.core_mesh.faces) {
+        in.get(f);
+        for (int c = 0; c < 3; ++c)
+          if (f[c] < 0 || static_cast<std::size_t>(f[c]) >= t.core_mesh.vertices.size())
+            throw Error("score cache: a face names a vertex the tile lacks");
+      }
+      if (in.count(8) != t.estimate.size()) throw Error("score cache: window sizes differ");
+      for (std::size_t k = 0; k < t.estimate.size(); ++k) {
+        t.estimate[k].resize(in.count(kWindowBytes));
+        if (t.estimate[k].size() != t.truth[k].size()) throw Error("score cache: windows differ from the truth's");
+        for (auto& w : t.estimate[k]) w = get_window(in);
+      }
+      loaded[index] = std::move(t);
+    }
+    if (!in.done()) throw Error("score cache: bytes after the last tile");
+    loaded_ = std::move(loaded);
+    return loaded_.size();
+  }
+
  private:
+  static constexpr std::uint64_t kCacheVersion = 1;
+  static constexpr std::size_t kWindowBytes = 14 * 8;
+
+  static void put_window(Bytes& out, const eval::WindowRugosity& w) {
+    out.put(w.size);
+    out.put(static_cast<std::uint64_t>(w.column));
+    out.put(static_cast<std::uint64_t>(w.row));
+    out.put(w.center);
+    out.put(w.surface_area);
+    out.put(w.xy_area);
+    out.put(w.plane_area);
+    out.put(w.plane_normal);
+    out.put(w.coverage);
+    out.put(w.rugosity);
+    out.put(w.xy_rugosity);
+  }
+  static eval::WindowRugosity get_window(ByteReader& in) {
+    eval::WindowRugosity w;
+    w.size = in.get<double>();
+    w.column = in.get<std::uint64_t>();
+    w.row = in.get<std::uint64_t>();
+    in.get(w.center);
+    w.surface_area = in.get<double>();
+    w.xy_area = in.get<double>();
+    w.plane_area = in.get<double>();
+    in.get(w.plane_normal);
+    w.coverage = in.get<double>();
+    w.rugosity = in.get<double>();
+    w.xy_rugosity = in.get<double>();
+    return w;
+  }
+
   std::size_t tile_of(double x, double y) const {
     const double tile = options_.tile_m;
     const auto i = static_cast<std::size_t>(std::clamp(std::floor((x - area_.min.x()) / tile), 0.0, double(nx_ - 1)));
@@ -214,10 +425,38 @@ class TiledScorer::Impl {
     for (std::size_t index = 0; index < tiles_.size(); ++index) {
       Tile& t = tiles_[index];
       if (!t.dirty) continue;
-      rebuild_tile(map, index, t, eval::points_in_area(points, t.outer), map.resolution());
       t.dirty = false;
+      const auto input = eval::points_in_area(points, t.outer);
+      const std::uint64_t hash = input_hash(index, input, map.resolution());
+      if (t.built && t.input_hash == hash) {
+        // Re-observed without a change in the surface points: same numbers.
+        t.observed_columns = count_observed(map, t.core);
+        ++score.tiles_reused;
+        continue;
+      }
+      const auto cached = loaded_.find(index);
+      if (cached != loaded_.end() && cached->second.input_hash == hash) {
+        t = std::move(cached->second);
+        loaded_.erase(cached);
+        t.dirty = false;
+        t.observed_columns = count_observed(map, t.core);
+        ++score.tiles_reused;
+        continue;
+      }
+      rebuild_tile(map, index, t, input, map.resolution());
+      t.built = true;
+      t.input_hash = hash;
       ++score.tiles_rebuilt;
     }
+  }
+
+  std::uint64_t input_hash(std::size_t index, const std::vector<Eigen::Vector3d>& input, double resolution) const {
+    Fingerprint f;
+    f.add(options_key_);
+    f.add(index);
+    f.add(resolution);
+    f.add_points(input);
+    return f.value();
   }
 
   // Columns whose centre lies in [core.min, core.max) and that the camera observed.
@@ -350,6 +589,8 @@ class TiledScorer::Impl {
   double resolution_ = 0.0;
   std::vector<Eigen::Vector3d> truth_samples_;
   std::unique_ptr<eval::SurfaceDistance> truth_distance_;
+  std::uint64_t options_key_ = 0;
+  std::unordered_map<std::size_t, Tile> loaded_;  // from load_state, until their tile is dirty
 };
 
 TiledScorer::TiledScorer(const io::TriangleMesh& truth, ScoreOptions options)
@@ -363,5 +604,7 @@ Score TiledScorer::score(const map::OccupancyMap& map) { return impl_->score(map
 std::vector<std::string> TiledScorer::summary_header() const { return impl_->header(); }
 std::vector<std::string> TiledScorer::summary_values(const Score& score) const { return impl_->values(score); }
 const ScoreOptions& TiledScorer::options() const { return impl_->options(); }
+std::string TiledScorer::save_state() const { return impl_->save_state(); }
+std::size_t TiledScorer::load_state(const std::string& bytes) { return impl_->load_state(bytes); }
 
 }  // namespace auvsurvey::survey

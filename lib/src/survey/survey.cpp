@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
@@ -180,6 +181,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   times.sonar_s = seconds_since(t0);
 
   double flown = 0.0;
+  std::size_t last_score_rebuilt = 0;
   std::string progress_text;
   auto emit_row = [&] {
     const auto start_score = Clock::now();
@@ -187,6 +189,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
     row.path_m = flown;
     row.frames = result.frames;
     row.score = scorer.score(result.map);
+    last_score_rebuilt = row.score.tiles_rebuilt;
     row.observed_area_m2 = row.score.observed_area_m2;
     times.score_s += seconds_since(start_score);
     row.times = times;
@@ -203,7 +206,19 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
       text << ", rugosity MSE " << rug.front().mse << " (" << eval::size_label(rug.front().size) << " m)";
     progress_text = text.str();
   };
+  if (!options.score_cache.empty() && std::filesystem::exists(options.score_cache)) {
+    try {
+      if (scorer.load_state(io::read_file(options.score_cache, std::uint64_t{1} << 34)) == 0 && callbacks.note)
+        callbacks.note(options.score_cache + ": score cache made with other options or another terrain; not used");
+    } catch (const Error& e) {
+      if (callbacks.note) callbacks.note(options.score_cache + ": " + e.what() + "; not used");
+    }
+  }
   emit_row();
+  if (!options.score_cache.empty() && last_score_rebuilt > 0) {
+    const io::CommitNow now;  // for the runs that start meanwhile, not at the end of this one
+    io::write_file_atomically(options.score_cache, scorer.save_state());
+  }
 
   // Pass 2.
   const sim::CameraSimulator simulator(terrain, options.camera);

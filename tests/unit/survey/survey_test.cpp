@@ -206,6 +206,40 @@ TEST(TiledScorer, IncrementalEqualsFresh) {
   EXPECT_EQ(scorer.summary_values(third), scorer.summary_values(second));
 }
 
+// A saved state scores a map like a rebuild, tile by tile: the tiles whose
+// input matches come from it, the changed ones are rebuilt, and the numbers
+// are the very bytes of a scorer without it.
+TEST(TiledScorer, SavedStateGivesTheSameScore) {
+  const map::OccupancyMap west = camera_map(1.0, 3.0), both = camera_map(1.0, 7.0);
+  survey::TiledScorer first(reef().mesh, score_options(4.0, 1.0));
+  const survey::Score a = first.score(west);
+  const std::string state = first.save_state();
+
+  survey::TiledScorer same(reef().mesh, score_options(4.0, 1.0));
+  EXPECT_EQ(same.load_state(state), 4u);
+  const survey::Score b = same.score(west);
+  EXPECT_EQ(b.tiles_rebuilt, 0u);
+  EXPECT_EQ(b.tiles_reused, 4u);
+  EXPECT_EQ(same.summary_values(b), first.summary_values(a));
+
+  // Another map: the tiles whose points differ are rebuilt, and the score is a fresh one's.
+  survey::TiledScorer other(reef().mesh, score_options(4.0, 1.0));
+  other.load_state(state);
+  const survey::Score c = other.score(both);
+  EXPECT_GT(c.tiles_rebuilt, 0u);
+  survey::TiledScorer fresh(reef().mesh, score_options(4.0, 1.0));
+  EXPECT_EQ(other.summary_values(c), fresh.summary_values(fresh.score(both)));
+
+  // Other options: nothing usable. A damaged state: an error, never a crash.
+  auto changed = score_options(4.0, 1.0);
+  changed.evaluation.samples = 20001;
+  survey::TiledScorer unrelated(reef().mesh, changed);
+  EXPECT_EQ(unrelated.load_state(state), 0u);
+  for (std::size_t cut : {std::size_t{0}, std::size_t{10}, state.size() / 2, state.size() - 1})
+    EXPECT_THROW(same.load_state(state.substr(0, cut)), Error) << cut;
+  EXPECT_THROW(same.load_state(state + "x"), Error);
+}
+
 TEST(TiledScorer, TilesMustHoldWholeWindows) {
   auto o = score_options(3.0, 1.0);  // 2 m windows do not divide 3 m tiles
   EXPECT_THROW(survey::TiledScorer(reef().mesh, o), UsageError);

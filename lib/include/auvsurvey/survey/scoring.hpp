@@ -29,6 +29,16 @@
 //
 // With tile_m = 0 the score is one call of eval::evaluate over the whole
 // area, exactly what mesh-eval prints for the same map and options.
+//
+// A tile is known by a fingerprint of its input (the occupied voxel centres
+// in its core and margin, in the order the map gives them, its index, the
+// map's resolution, the truth and every option the tile's numbers depend
+// on). A dirty tile whose input is unchanged keeps its numbers without a
+// rebuild. save_state() and load_state() carry the tiles' numbers across
+// runs (survey --score-cache): the grid of experiments scores the same sonar
+// prior in every run, and a tile is taken from the cache only when its
+// fingerprint matches, so a run with the cache gives the same bytes as one
+// without.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -47,7 +57,11 @@ struct ScoreOptions {
   eval::EvaluationOptions evaluation;
   double occupied = 0.5;  // probability above which a voxel is surface (mesh-eval --occupied)
   double tile_m = 8.0;    // 0: the whole area at once, through eval::evaluate
-  double margin_m = 2.0;
+  // An 8 m tile with 1.5 m margins spans 11 m, which PCL Poisson's automatic
+  // depth covers at depth 7: cells of 0.094 m at 0.1 m voxels, the point
+  // spacing. 2 m margins tipped it to depth 8, half the spacing, at three
+  // times the cost.
+  double margin_m = 1.5;
   metrics::ObservedRule observed;  // what counts as a camera-observed column
   void validate() const;  // throws UsageError
 };
@@ -56,6 +70,7 @@ struct Score {
   bool valid = false;               // false: no tile holds a surface yet
   eval::EvaluationResult result;    // reconstruction = the tiles' cores, joined
   std::size_t tiles = 0, tiles_scored = 0, tiles_rebuilt = 0;
+  std::size_t tiles_reused = 0;     // dirty tiles whose input was unchanged or found in a loaded state
   // Area of the columns the camera observed (metrics::ColumnState::observed,
   // as oct-rugosity's state layer), over the survey area.
   double observed_area_m2 = 0.0;
@@ -78,6 +93,14 @@ class TiledScorer {
   std::vector<std::string> summary_header() const;
   std::vector<std::string> summary_values(const Score& score) const;
   const ScoreOptions& options() const;
+
+  // The built tiles' numbers and fingerprints (auvsurvey-formats(5), "Score
+  // cache"), and back: load_state keeps them for the tiles to come whose
+  // fingerprints match. It returns how many tiles the state holds and throws
+  // Error on a malformed state; a state made with other options or another
+  // truth holds nothing usable and returns 0.
+  std::string save_state() const;
+  std::size_t load_state(const std::string& bytes);
 
  private:
   class Impl;

@@ -72,6 +72,10 @@ struct SurveyOptions {
   double score_every_m = 10.0;
   bool log_times = true;            // false: the time columns stay empty
   ScoreOptions scoring;             // area filled in from the survey area
+  // A file of scored tiles (TiledScorer::save_state) read before the first
+  // score when it exists, and written after it when that score rebuilt any
+  // tile: runs from the same prior then score it once. Empty: none.
+  std::string score_cache;
 
   // Throws UsageError naming the bad option; `terrain` for the area and start.
   void validate(const terrain::Terrain& terrain) const;
@@ -110,6 +114,7 @@ struct SurveyCallbacks {
   std::function<void(const map::OccupancyMap&, const planning::Path&, std::size_t index)> snapshot;
   ProgressFn progress;                     // stage text carries metres, budget and rugosity MSE
   std::function<bool()> stop;              // polled between frames; true ends the run early
+  std::function<void(const std::string&)> note;  // a remark for the user (an unusable score cache)
 };
 
 struct SurveyResult {
