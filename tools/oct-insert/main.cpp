@@ -31,13 +31,15 @@ int main(int argc, char** argv) {
                  "Evidence of each return: constant (--p-hit, --p-miss for all, stock OctoMap) or stereo (weighted "
                  "by the stereo depth error z^2 sigma_d / (f b))")
       ->check(CLI::IsMember({"constant", "stereo"}))->capture_default_str()->group("Sensor model");
-  app.add_option("--focal-px", options.stereo.focal_px, "Stereo model: rectified focal length, pixels")
-      ->capture_default_str()->group("Sensor model");
-  app.add_option("--baseline-m", options.stereo.baseline_m, "Stereo model: baseline, metres")
-      ->capture_default_str()->group("Sensor model");
-  app.add_option("--disparity-sigma-px", options.stereo.disparity_sigma_px,
-                 "Stereo model: disparity error (standard deviation), pixels")
-      ->capture_default_str()->group("Sensor model");
+  double focal = 0.0, baseline = 0.0, sigma = 0.0;
+  app.add_option("--focal-px", focal,
+                 "Stereo model: rectified focal length, pixels (default: the cloud's auvsurvey-stereo line, else 886.8)")
+      ->group("Sensor model");
+  app.add_option("--baseline-m", baseline, "Stereo model: baseline, metres (default: the cloud's, else 0.12)")
+      ->group("Sensor model");
+  app.add_option("--disparity-sigma-px", sigma,
+                 "Stereo model: disparity error (standard deviation), pixels (default: the cloud's, else 0.2)")
+      ->group("Sensor model");
   bool not_camera = false;
   app.add_flag("--not-camera", not_camera,
                "The clouds come from another sensor (sonar, lidar): they update occupancy but mark no column as "
@@ -57,8 +59,10 @@ int main(int argc, char** argv) {
     if (options.evidence != map::EvidenceModel::stereo &&
         (app.count("--focal-px") || app.count("--baseline-m") || app.count("--disparity-sigma-px")))
       throw UsageError("--focal-px, --baseline-m and --disparity-sigma-px need --sensor-model stereo");
+    if (app.count("--focal-px")) options.focal_px = focal;
+    if (app.count("--baseline-m")) options.baseline_m = baseline;
+    if (app.count("--disparity-sigma-px")) options.disparity_sigma_px = sigma;
     options.model.validate();
-    if (options.evidence == map::EvidenceModel::stereo) options.stereo.validate();
     options.model.camera_evidence = !not_camera;
 
     std::optional<map::OccupancyMap> occupancy;

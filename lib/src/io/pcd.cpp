@@ -35,7 +35,25 @@ struct Header {
   std::size_t values_per_point = 0;
   double viewpoint[7] = {0, 0, 0, 1, 0, 0, 0};
   bool has_viewpoint = false;
+  std::optional<StereoSource> stereo;
 };
+
+// "# auvsurvey-stereo focal_px F baseline_m B [disparity_sigma_px S]".
+StereoSource parse_stereo_comment(const std::vector<std::string>& words, const std::string& name, long line) {
+  StereoSource s;
+  bool focal = false, baseline = false;
+  if (words.size() % 2 != 0) throw Error(name, line, "auvsurvey-stereo takes name value pairs");
+  for (std::size_t i = 2; i + 1 < words.size(); i += 2) {
+    const auto v = parse_double(words[i + 1]);
+    if (!v || !std::isfinite(*v)) throw Error(name, line, "auvsurvey-stereo " + words[i] + " '" + words[i + 1] + "' is not a number");
+    if (words[i] == "focal_px" && *v > 0.0) s.focal_px = *v, focal = true;
+    else if (words[i] == "baseline_m" && *v > 0.0) s.baseline_m = *v, baseline = true;
+    else if (words[i] == "disparity_sigma_px" && *v >= 0.0) s.disparity_sigma_px = *v;
+    else throw Error(name, line, "auvsurvey-stereo " + words[i] + " " + words[i + 1] + " is not a known positive parameter");
+  }
+  if (!focal || !baseline) throw Error(name, line, "auvsurvey-stereo needs focal_px and baseline_m");
+  return s;
+}
 
 std::vector<std::string> split_words(const std::string& line) {
   std::vector<std::string> words;
@@ -72,6 +90,11 @@ Header parse_header(const std::string& bytes, const std::string& name, const Pcd
     ++line_no;
     if (line.find('\0') != std::string::npos) throw Error(name, line_no, "not a PCD file (binary data in the header)");
     auto words = split_words(line);
+    if (words.size() >= 2 && words[0] == "#" && words[1] == "auvsurvey-stereo") {
+      if (h.stereo) throw Error(name, line_no, "PCD header repeats auvsurvey-stereo");
+      h.stereo = parse_stereo_comment(words, name, line_no);
+      continue;
+    }
     if (words.empty() || words[0][0] == '#') continue;
     const std::string& key = words[0];
     std::vector<std::string> args(words.begin() + 1, words.end());
@@ -206,6 +229,7 @@ PointCloud parse_pcd(const std::string& bytes, const std::string& name, const Pc
 
   PointCloud cloud;
   cloud.has_viewpoint = h.has_viewpoint;
+  cloud.stereo = h.stereo;
   cloud.viewpoint_position = Eigen::Vector3d(h.viewpoint[0], h.viewpoint[1], h.viewpoint[2]);
   cloud.viewpoint_orientation =
       Eigen::Quaterniond(h.viewpoint[3], h.viewpoint[4], h.viewpoint[5], h.viewpoint[6]).normalized();
@@ -356,8 +380,15 @@ void write_pcd(std::ostream& out, const PointCloud& cloud, PcdEncoding encoding)
   for (const auto& p : cloud.points)
     if (p.cwiseAbs().maxCoeff() >= 8192.0) { wide = true; break; }
   const std::size_t cs = wide ? 8 : 4;
-  out << "# .PCD v0.7 - Point Cloud Data file format (written by auvsurvey)\n"
-      << "VERSION 0.7\n"
+  out << "# .PCD v0.7 - Point Cloud Data file format (written by auvsurvey)\n";
+  if (cloud.stereo) {
+    out << "# auvsurvey-stereo focal_px " << format_double(cloud.stereo->focal_px) << " baseline_m "
+        << format_double(cloud.stereo->baseline_m);
+    if (cloud.stereo->disparity_sigma_px >= 0.0)
+      out << " disparity_sigma_px " << format_double(cloud.stereo->disparity_sigma_px);
+    out << "\n";
+  }
+  out << "VERSION 0.7\n"
       << (with_rgb ? "FIELDS x y z rgba\n" : "FIELDS x y z\n")
       << "SIZE " << cs << ' ' << cs << ' ' << cs << (with_rgb ? " 4\n" : "\n")
       << (with_rgb ? "TYPE F F F U\n" : "TYPE F F F\n")

@@ -26,6 +26,19 @@ EvidenceModel parse_evidence_model(const std::string& text) {
   throw UsageError("unknown sensor model '" + text + "' (constant or stereo)");
 }
 
+StereoModel stereo_model_for(const io::PointCloud& cloud, const InsertOptions& options) {
+  StereoModel m;
+  if (cloud.stereo) {
+    m.focal_px = cloud.stereo->focal_px;
+    m.baseline_m = cloud.stereo->baseline_m;
+    if (cloud.stereo->disparity_sigma_px >= 0.0) m.disparity_sigma_px = cloud.stereo->disparity_sigma_px;
+  }
+  if (options.focal_px) m.focal_px = *options.focal_px;
+  if (options.baseline_m) m.baseline_m = *options.baseline_m;
+  if (options.disparity_sigma_px) m.disparity_sigma_px = *options.disparity_sigma_px;
+  return m;
+}
+
 std::vector<PointEvidence> stereo_evidence(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
                                            const std::optional<Eigen::Vector3d>& optical_axis,
                                            const SensorModel& model, const StereoModel& stereo, double resolution) {
@@ -63,7 +76,8 @@ void insert_cloud(OccupancyMap& map, const io::PointCloud& cloud, const std::str
       std::optional<Eigen::Vector3d> axis;
       if (cloud.has_viewpoint) axis = cloud.viewpoint_orientation.normalized() * Eigen::Vector3d::UnitZ();
       map.insert_scan(cloud.points, origin, options.model,
-                      stereo_evidence(cloud.points, origin, axis, options.model, options.stereo, map.resolution()));
+                      stereo_evidence(cloud.points, origin, axis, options.model, stereo_model_for(cloud, options),
+                                      map.resolution()));
     } else {
       map.insert_scan(cloud.points, origin, options.model);
     }
@@ -79,7 +93,7 @@ InsertReport insert_cloud_files(std::optional<OccupancyMap>& map, const std::vec
                                 const InsertOptions& options, const NewMapOptions& new_map,
                                 const ProgressFn& progress) {
   options.model.validate();
-  if (options.evidence == EvidenceModel::stereo) options.stereo.validate();
+  if (options.evidence == EvidenceModel::stereo) stereo_model_for(io::PointCloud{}, options).validate();
   InsertReport report;
   for (std::size_t i = 0; i < paths.size(); ++i) {
     report_progress(progress, "inserting clouds", i, paths.size());

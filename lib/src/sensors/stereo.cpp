@@ -270,6 +270,7 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   cloud.viewpoint_position = camera_pose.position;
   cloud.viewpoint_orientation = camera_pose.orientation;
   cloud.has_viewpoint = true;
+  cloud.stereo = io::StereoSource{g.f, g.baseline, -1.0};  // SGBM's own error is not known here
   if (options.voxel > 0.0) cloud = voxel_downsample(cloud, options.voxel, name);
   return result;
 }
@@ -313,6 +314,7 @@ io::PointCloud voxel_downsample(const io::PointCloud& cloud, double voxel, const
   result.viewpoint_position = cloud.viewpoint_position;
   result.viewpoint_orientation = cloud.viewpoint_orientation;
   result.has_viewpoint = cloud.has_viewpoint;
+  result.stereo = cloud.stereo;
   result.points.reserve(out.size());
   for (const auto& q : out.points) {
     result.points.push_back(anchor + Eigen::Vector3d(q.x, q.y, q.z));

@@ -144,6 +144,7 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
   cloud.viewpoint_position = left_camera.position;
   cloud.viewpoint_orientation = left_camera.orientation;
   cloud.has_viewpoint = true;
+  cloud.stereo = io::StereoSource{cam.fx, cam.baseline, options.disparity_sigma};
   // Whether the right camera sees each hit: inside its image and not occluded.
   std::vector<char> seen_by_right(rays.size(), 1);
   if (options.require_right_view)

@@ -196,3 +196,29 @@ TEST(Pcd, WriteIsAtomic) {
   EXPECT_THROW(io::write_pcd_file(path.string(), bad), Error);
   EXPECT_EQ(io::read_file(path.string()), "old");
 }
+
+TEST(Pcd, StereoSourceLineRoundTripsAndPclSkipsIt) {
+  io::PointCloud cloud;
+  cloud.points.emplace_back(1.0, 2.0, 3.0);
+  cloud.stereo = io::StereoSource{886.8, 0.12, 0.2};
+  const fs::path path = scratch("stereo.pcd");
+  io::write_pcd_file(path.string(), cloud, io::PcdEncoding::ascii);
+  const io::PointCloud back = io::read_pcd(path.string());
+  ASSERT_TRUE(back.stereo);
+  EXPECT_EQ(back.stereo->focal_px, 886.8);
+  EXPECT_EQ(back.stereo->baseline_m, 0.12);
+  EXPECT_EQ(back.stereo->disparity_sigma_px, 0.2);
+  pcl::PointCloud<pcl::PointXYZ> stock;
+  ASSERT_EQ(pcl::io::loadPCDFile(path.string(), stock), 0);
+  EXPECT_EQ(stock.size(), 1u);
+  // A matcher's cloud: no disparity error known, none written.
+  cloud.stereo->disparity_sigma_px = -1.0;
+  io::write_pcd_file(path.string(), cloud, io::PcdEncoding::ascii);
+  EXPECT_EQ(io::read_pcd(path.string()).stereo->disparity_sigma_px, -1.0);
+  EXPECT_FALSE(io::parse_pcd(kHeader + "1 2 3\n4 5 6\n", "t.pcd").stereo);
+  for (const std::string bad : {"# auvsurvey-stereo focal_px 0 baseline_m 0.1\n",
+                                "# auvsurvey-stereo focal_px 500\n", "# auvsurvey-stereo focal_px x baseline_m 0.1\n",
+                                "# auvsurvey-stereo focal_px 500 baseline_m 0.1 colour 3\n",
+                                "# auvsurvey-stereo focal_px 500 baseline_m\n"})
+    EXPECT_THROW(io::parse_pcd(bad + kHeader + "1 2 3\n4 5 6\n", "t.pcd"), Error) << bad;
+}

@@ -38,7 +38,7 @@ TEST(StereoEvidence, NoDisparityErrorGivesStockLeaves) {
   for (double res : {0.1, 0.05}) {
     map::InsertOptions stereo;
     stereo.evidence = map::EvidenceModel::stereo;
-    stereo.stereo.disparity_sigma_px = 0.0;
+    stereo.disparity_sigma_px = 0.0;
     map::OccupancyMap ours(res);
     octomap::OcTree stock(res);
     map::InsertReport report;
@@ -65,7 +65,7 @@ TEST(StereoEvidence, TinyDisparityErrorIsTheConstantModel) {
   const auto scan = synthetic::stereo_view(0.0, 0.0, 3.0, 64, 48);
   map::InsertOptions constant, stereo;
   stereo.evidence = map::EvidenceModel::stereo;
-  stereo.stereo.disparity_sigma_px = 1e-6;
+  stereo.disparity_sigma_px = 1e-6;
   map::OccupancyMap a(0.05), b(0.05);
   map::InsertReport report;
   map::insert_cloud(a, downward_view(scan), "view", constant, report);
@@ -83,7 +83,9 @@ TEST(StereoEvidence, EachReturnCarriesThePrescribedLogOdds) {
   const double res = 0.1, f = 500.0, b = 0.1, sigma_d = 0.5;
   map::InsertOptions options;
   options.evidence = map::EvidenceModel::stereo;
-  options.stereo = {f, b, sigma_d};
+  options.focal_px = f;
+  options.baseline_m = b;
+  options.disparity_sigma_px = sigma_d;
   options.model.max_range = -1.0;
   map::OccupancyMap map(res);
   map::InsertReport report;
@@ -139,4 +141,21 @@ TEST(StereoEvidence, BadParametersAreRefused) {
     EXPECT_THROW(map::stereo_evidence(points, Eigen::Vector3d(0, 0, 3), std::nullopt, map::SensorModel{}, bad, 0.1),
                  UsageError);
   EXPECT_THROW(map::parse_evidence_model("gaussian"), UsageError);
+}
+
+TEST(StereoEvidence, ParametersComeFromTheOptionsElseTheCloud) {
+  io::PointCloud cloud;
+  EXPECT_EQ(map::stereo_model_for(cloud, {}).focal_px, map::StereoModel{}.focal_px);
+  cloud.stereo = io::StereoSource{700.0, 0.1, -1.0};  // a matcher's cloud: no disparity error known
+  map::InsertOptions options;
+  map::StereoModel m = map::stereo_model_for(cloud, options);
+  EXPECT_EQ(m.focal_px, 700.0);
+  EXPECT_EQ(m.baseline_m, 0.1);
+  EXPECT_EQ(m.disparity_sigma_px, map::StereoModel{}.disparity_sigma_px);
+  cloud.stereo->disparity_sigma_px = 0.7;
+  options.baseline_m = 0.3;
+  m = map::stereo_model_for(cloud, options);
+  EXPECT_EQ(m.focal_px, 700.0);
+  EXPECT_EQ(m.baseline_m, 0.3);
+  EXPECT_EQ(m.disparity_sigma_px, 0.7);
 }

@@ -14,11 +14,22 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
 
 namespace auvsurvey::io {
+
+// The stereo camera that made a cloud, when its writer knew it (cam-sim,
+// stereo2cloud): a header comment that stock PCD readers skip,
+//   # auvsurvey-stereo focal_px F baseline_m B [disparity_sigma_px S]
+// for oct-insert's stereo sensor model.
+struct StereoSource {
+  double focal_px = 0.0;             // rectified focal length, pixels
+  double baseline_m = 0.0;           // metres
+  double disparity_sigma_px = -1.0;  // the disparity error; < 0: not known
+};
 
 struct PointCloud {
   std::vector<Eigen::Vector3d> points;
@@ -29,6 +40,7 @@ struct PointCloud {
   Eigen::Quaterniond viewpoint_orientation = Eigen::Quaterniond::Identity();
   // False when the file had no VIEWPOINT line; a sensor origin must then be given.
   bool has_viewpoint = false;
+  std::optional<StereoSource> stereo;
   // Points dropped on reading because x, y or z was NaN (PCL's "no return").
   std::size_t dropped_nan = 0;
 };

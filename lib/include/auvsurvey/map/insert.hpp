@@ -49,8 +49,14 @@ struct InsertOptions {
   // constant: the model's p_hit and p_miss for every return (stock OctoMap);
   // stereo: weighted by each return's depth error (StereoModel).
   EvidenceModel evidence = EvidenceModel::constant;
-  StereoModel stereo;
+  // The stereo model's parameters: one set here wins; one left unset comes
+  // from the cloud's auvsurvey-stereo header line (io::StereoSource), else
+  // is StereoModel's default (the paper's camera).
+  std::optional<double> focal_px, baseline_m, disparity_sigma_px;
 };
+
+// The stereo model for a cloud under `options` (see InsertOptions).
+StereoModel stereo_model_for(const io::PointCloud& cloud, const InsertOptions& options);
 
 // The stereo model's evidence for each point of a view from `origin`. The
 // depth z is measured along `optical_axis` (the camera's +z, a unit vector),
