@@ -1,15 +1,31 @@
 // oct-insert's insertion (map::OccupancyMap::insert_scan) against stock
 // octomap::OcTree::insertPointCloud on the same scans, side by side in one
-// process: multibeam-like pings (600 beams from 10 m) and stereo-like views
-// (256 x 192 points from 3 m), at 0.1 m and 0.05 m. Prints points per second
-// for both and their ratio (ours / stock; 1.0 = same speed).
-//   build/bench/bench_insert [--benchmark_repetitions=5]
-#include <benchmark/benchmark.h>
+// process, runs interleaved: multibeam-like pings (40 x 600 beams from 10 m)
+// and stereo-like views (4 x 256 x 192 points from 3 m), at 0.1 m and 0.05 m.
+//
+// Per scan: stock insertPointCloud (which updates its tree as it goes)
+// against ours, whose scans update the block grid and whose tree is written
+// once when the map is next read: that write is timed apart, and "ours, all"
+// is insertion plus the write. End to end: read a map of the first half of
+// the scans (.bt), insert the second half, write it (.bt), stock's readBinary
+// / insertPointCloud / writeBinary against OccupancyMap::read / insert_scan /
+// write. Thread CPU seconds (the machine is shared), min / median / max over
+// the repetitions; ratios are stock / ours of the medians (above 1: ours is
+// faster). Every run also counts the leaves whose log-odds differ from stock's.
+//   build/bench/bench_insert [REPETITIONS=5]
+//   build/bench/bench_insert --peak ours|stock multibeam|stereo RES_CM MAP.bt OUT.bt
+// (--peak: one end-to-end run, for /usr/bin/time -f %M; tests/bench/insert_memory.sh)
 #include <octomap/OcTree.h>
+#include <time.h>
+#include <unistd.h>
 
-#include <iomanip>
-#include <iostream>
-#include <map>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "../unit/map/scans.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
@@ -18,105 +34,201 @@ using namespace auvsurvey;
 
 namespace {
 
-std::vector<synthetic::Scan> make_scans(int kind) {
-  std::vector<synthetic::Scan> scans;
-  if (kind == 0)
-    for (int i = 0; i < 40; ++i) scans.push_back(synthetic::multibeam_ping(0.0, 0.25 * i, 10.0, 600));
-  else
-    for (int i = 0; i < 4; ++i) scans.push_back(synthetic::stereo_view(0.5 * i, 0.0, 3.0, 256, 192, i + 1));
-  return scans;
+double cpu_seconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
-std::size_t points_in(const std::vector<synthetic::Scan>& scans) {
-  std::size_t n = 0;
-  for (const auto& s : scans) n += s.points.size();
-  return n;
-}
-
-void BM_Ours(benchmark::State& state) {
-  const auto scans = make_scans(static_cast<int>(state.range(0)));
-  const double res = state.range(1) / 100.0;
-  const map::SensorModel model = state.range(0) == 0 ? map::SensorModel::sonar() : map::SensorModel::camera();
-  for (auto _ : state) {
-    map::OccupancyMap m(res);
-    for (const auto& s : scans) m.insert_scan(s.points, s.origin, model);
-    benchmark::DoNotOptimize(m.leaf_count());
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * points_in(scans)));
-}
-
-void BM_Stock(benchmark::State& state) {
-  const auto scans = make_scans(static_cast<int>(state.range(0)));
-  const double res = state.range(1) / 100.0;
-  const map::SensorModel model = state.range(0) == 0 ? map::SensorModel::sonar() : map::SensorModel::camera();
-  std::vector<octomap::Pointcloud> clouds;
-  for (const auto& s : scans) {
-    octomap::Pointcloud c;
-    for (const auto& p : s.points) c.push_back(p.x(), p.y(), p.z());
-    clouds.push_back(c);
-  }
-  for (auto _ : state) {
-    octomap::OcTree tree(res);
-    tree.setProbHit(model.p_hit);
-    tree.setProbMiss(model.p_miss);
-    tree.setClampingThresMin(model.clamp_min);
-    tree.setClampingThresMax(model.clamp_max);
-    for (std::size_t i = 0; i < clouds.size(); ++i) {
-      const auto& o = scans[i].origin;
-      tree.insertPointCloud(clouds[i], octomap::point3d(o.x(), o.y(), o.z()), model.max_range);
-    }
-    benchmark::DoNotOptimize(tree.getNumLeafNodes());
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * points_in(scans)));
-}
-
-// Alternate ours and stock per configuration so drift on a shared machine hits both.
-void register_all() {
-  for (int kind : {0, 1})
-    for (int res_cm : {10, 5}) {
-      benchmark::RegisterBenchmark("ours", BM_Ours)->Args({kind, res_cm})->Unit(benchmark::kMillisecond);
-      benchmark::RegisterBenchmark("stock", BM_Stock)->Args({kind, res_cm})->Unit(benchmark::kMillisecond);
-    }
-}
-
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const auto& run : runs) {
-      if (run.run_type == Run::RT_Aggregate && run.aggregate_name != "median") continue;
-      auto it = run.counters.find("items_per_second");
-      if (it == run.counters.end()) continue;
-      const std::string name = run.run_name.function_name;
-      const std::string config = run.run_name.args;
-      rates_[config][name] = it->second.value;
-    }
-  }
-  void Finalize() override {
-    ConsoleReporter::Finalize();
-    std::cout << "\nscan type   res    ours pts/s    stock pts/s   ratio ours/stock\n";
-    for (const auto& [config, by] : rates_) {
-      if (!by.count("ours") || !by.count("stock")) continue;
-      const bool multibeam = config.rfind("0/", 0) == 0;
-      const std::string res = config.substr(config.find('/') + 1) == "10" ? "0.10" : "0.05";
-      std::cout << std::left << std::setw(11) << (multibeam ? "multibeam" : "stereo") << ' ' << res << "  "
-                << std::right << std::setw(12) << std::fixed << std::setprecision(0) << by.at("ours") << "  "
-                << std::setw(13) << by.at("stock") << "  " << std::setprecision(3) << by.at("ours") / by.at("stock")
-                << '\n';
-    }
-  }
-
- private:
-  std::map<std::string, std::map<std::string, double>> rates_;
+struct Spread {
+  double min, median, max;
 };
+Spread spread(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return {v.front(), v[v.size() / 2], v.back()};
+}
+
+struct Case {
+  bool multibeam;
+  double resolution;
+  std::vector<synthetic::Scan> scans;
+  std::vector<octomap::Pointcloud> clouds;
+  map::SensorModel model;
+};
+
+Case make_case(bool multibeam, double resolution) {
+  Case c{multibeam, resolution, {}, {}, multibeam ? map::SensorModel::sonar() : map::SensorModel::camera()};
+  if (multibeam)
+    for (int i = 0; i < 40; ++i) c.scans.push_back(synthetic::multibeam_ping(0.0, 0.25 * i, 10.0, 600));
+  else
+    for (int i = 0; i < 4; ++i) c.scans.push_back(synthetic::stereo_view(0.5 * i, 0.0, 3.0, 256, 192, i + 1));
+  for (const auto& s : c.scans) {
+    octomap::Pointcloud cloud;
+    for (const auto& p : s.points) cloud.push_back(p.x(), p.y(), p.z());
+    c.clouds.push_back(cloud);
+  }
+  return c;
+}
+
+octomap::OcTree stock_tree(const Case& c) {
+  octomap::OcTree tree(c.resolution);
+  tree.setProbHit(c.model.p_hit);
+  tree.setProbMiss(c.model.p_miss);
+  tree.setClampingThresMin(c.model.clamp_min);
+  tree.setClampingThresMax(c.model.clamp_max);
+  return tree;
+}
+
+void stock_insert(octomap::OcTree& tree, const Case& c, std::size_t first, std::size_t last) {
+  for (std::size_t i = first; i < last; ++i) {
+    const auto& o = c.scans[i].origin;
+    tree.insertPointCloud(c.clouds[i], octomap::point3d(o.x(), o.y(), o.z()), c.model.max_range);
+  }
+}
+
+void ours_insert(map::OccupancyMap& m, const Case& c, std::size_t first, std::size_t last) {
+  for (std::size_t i = first; i < last; ++i) m.insert_scan(c.scans[i].points, c.scans[i].origin, c.model);
+}
+
+// Leaves of `stock` whose log-odds `ours` does not have at the same key and depth.
+std::size_t leaves_differing(const octomap::OcTree& ours, const octomap::OcTree& stock) {
+  std::size_t bad = ours.getNumLeafNodes() == stock.getNumLeafNodes() ? 0 : 1;
+  for (auto it = stock.begin_leafs(), end = stock.end_leafs(); it != end; ++it) {
+    const octomap::OcTreeNode* node = ours.search(it.getKey(), it.getDepth());
+    if (!node || node->getLogOdds() != it->getLogOdds()) ++bad;
+  }
+  return bad;
+}
+
+struct Timings {
+  std::vector<double> stock, ours_insert, ours_write, ours_all;    // seconds a scan (write: a map)
+  std::vector<double> stock_e2e, ours_e2e;                          // seconds a run
+  std::size_t leaves = 0, differing = 0, e2e_differing = 0;
+};
+
+void run_once(const Case& c, const std::string& base, const std::string& out, Timings& t) {
+  const double n = static_cast<double>(c.scans.size());
+  octomap::OcTree stock = stock_tree(c);
+  double t0 = cpu_seconds();
+  stock_insert(stock, c, 0, c.scans.size());
+  t.stock.push_back((cpu_seconds() - t0) / n);
+
+  map::OccupancyMap ours(c.resolution);
+  t0 = cpu_seconds();
+  ours_insert(ours, c, 0, c.scans.size());
+  const double inserted = cpu_seconds() - t0;
+  t0 = cpu_seconds();
+  const octomap::OcTree& tree = ours.octree();  // writes the block grid into the tree
+  const double written = cpu_seconds() - t0;
+  t.ours_insert.push_back(inserted / n);
+  t.ours_write.push_back(written);
+  t.ours_all.push_back((inserted + written) / n);
+  t.leaves = stock.getNumLeafNodes();
+  t.differing = std::max(t.differing, leaves_differing(tree, stock));
+
+  // End to end, from the map of the first half.
+  const std::size_t half = c.scans.size() / 2;
+  t0 = cpu_seconds();
+  {
+    octomap::OcTree s(base);
+    s.setProbHit(c.model.p_hit);
+    s.setProbMiss(c.model.p_miss);
+    s.setClampingThresMin(c.model.clamp_min);
+    s.setClampingThresMax(c.model.clamp_max);
+    stock_insert(s, c, half, c.scans.size());
+    s.writeBinary(out + ".stock.bt");
+  }
+  t.stock_e2e.push_back(cpu_seconds() - t0);
+  t0 = cpu_seconds();
+  {
+    map::OccupancyMap m = map::OccupancyMap::read(base);
+    ours_insert(m, c, half, c.scans.size());
+    m.write(out + ".ours.bt");
+  }
+  t.ours_e2e.push_back(cpu_seconds() - t0);
+  octomap::OcTree a(out + ".stock.bt"), b(out + ".ours.bt");
+  t.e2e_differing = std::max(t.e2e_differing, leaves_differing(b, a));
+}
+
+void write_base(const Case& c, const std::string& path) {
+  octomap::OcTree tree = stock_tree(c);
+  stock_insert(tree, c, 0, c.scans.size() / 2);
+  tree.writeBinary(path);
+}
+
+void print_row(const char* what, const Spread& s, double scale, const char* unit) {
+  std::printf("  %-26s min %9.3f  median %9.3f  max %9.3f %s\n", what, s.min * scale, s.median * scale,
+              s.max * scale, unit);
+}
+
+int peak(int argc, char** argv) {
+  if (argc != 7) {
+    std::fprintf(stderr, "usage: bench_insert --peak ours|stock multibeam|stereo RES_CM MAP.bt OUT.bt\n");
+    return 2;
+  }
+  const bool ours = std::strcmp(argv[2], "ours") == 0;
+  const Case c = make_case(std::strcmp(argv[3], "multibeam") == 0, std::atoi(argv[4]) / 100.0);
+  const std::string base = argv[5], out = argv[6];
+  if (!std::filesystem::exists(base)) write_base(c, base);
+  const std::size_t half = c.scans.size() / 2;
+  if (ours) {
+    map::OccupancyMap m = map::OccupancyMap::read(base);
+    ours_insert(m, c, half, c.scans.size());
+    m.write(out);
+  } else {
+    octomap::OcTree s(base);
+    s.setProbHit(c.model.p_hit);
+    s.setProbMiss(c.model.p_miss);
+    s.setClampingThresMin(c.model.clamp_min);
+    s.setClampingThresMax(c.model.clamp_max);
+    stock_insert(s, c, half, c.scans.size());
+    s.writeBinary(out);
+  }
+  return 0;
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  register_all();
-  RatioReporter reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::Shutdown();
+  if (argc > 1 && std::strcmp(argv[1], "--peak") == 0) return peak(argc, argv);
+  const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  const auto dir = std::filesystem::temp_directory_path() / ("bench_insert." + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::printf("insertion, thread CPU seconds; %d repetitions, ours and stock interleaved\n", reps);
+  for (bool multibeam : {true, false})
+    for (int res_cm : {10, 5}) {
+      const Case c = make_case(multibeam, res_cm / 100.0);
+      const std::string base = (dir / "base.bt").string(), out = (dir / "out").string();
+      write_base(c, base);
+      Timings t;
+      for (int r = 0; r < reps; ++r) run_once(c, base, out, t);
+      std::size_t points = 0;
+      for (const auto& s : c.scans) points += s.points.size();
+      std::printf("\n%s at %.2f m: %zu scans, %zu points; %zu leaves, %zu differ from stock (end to end: %zu)\n",
+                  multibeam ? "multibeam" : "stereo", c.resolution, c.scans.size(), points, t.leaves, t.differing,
+                  t.e2e_differing);
+      const Spread stock = spread(t.stock), ins = spread(t.ours_insert), all = spread(t.ours_all);
+      (void)all;
+      const Spread se = spread(t.stock_e2e), oe = spread(t.ours_e2e);
+      print_row("stock insertPointCloud", stock, 1e3, "ms a scan");
+      print_row("ours insert_scan", ins, 1e3, "ms a scan");
+      print_row("ours tree write", spread(t.ours_write), 1e3, "ms a map");
+      print_row("ours, all", all, 1e3, "ms a scan");
+      print_row("stock end to end", se, 1e3, "ms");
+      print_row("ours end to end", oe, 1e3, "ms");
+      // Ratios of the runs side by side (repetition r of each).
+      auto ratios = [](const std::vector<double>& a, const std::vector<double>& b) {
+        std::vector<double> r;
+        for (std::size_t i = 0; i < a.size(); ++i) r.push_back(a[i] / b[i]);
+        return spread(r);
+      };
+      const Spread per_scan = ratios(t.stock, t.ours_insert), with_write = ratios(t.stock, t.ours_all),
+                   e2e = ratios(t.stock_e2e, t.ours_e2e);
+      std::printf("  ratio stock/ours (min/median/max): per scan %.2f/%.2f/%.2f, with the write %.2f/%.2f/%.2f, "
+                  "end to end %.2f/%.2f/%.2f\n",
+                  per_scan.min, per_scan.median, per_scan.max, with_write.min, with_write.median, with_write.max,
+                  e2e.min, e2e.median, e2e.max);
+    }
+  std::filesystem::remove_all(dir);
   return 0;
 }

@@ -104,6 +104,133 @@ void BlockGrid::write_into(octomap::OcTree& tree) {
   tree.prune();
 }
 
+// --- per-scan ray marks --------------------------------------------------------
+
+bool ScanMarks::reset(const int lo_key[3], const int hi_key[3], std::size_t max_voxels) {
+  std::size_t volume = 1;
+  for (int i = 0; i < 3; ++i) {
+    lo[i] = std::max(0, lo_key[i] - 1);
+    n[i] = std::min(65535, hi_key[i] + 1) - lo[i] + 1;
+    volume *= static_cast<std::size_t>(n[i]);
+  }
+  if (volume > max_voxels) return false;
+  if (mark.size() < volume) mark.resize(volume, 0);
+  outside.clear();
+  return true;
+}
+
+namespace {
+
+// One ray in flight: OcTreeBaseImpl::computeRayKeys' state (OctoMap 1.9),
+// with the key kept as an offset into the box.
+struct KeyWalk {
+  double t_max[3], t_delta[3];
+  std::ptrdiff_t stride[3];
+  int k[3], step[3];
+  std::size_t idx, end_idx;
+  float length;
+};
+
+// computeRayKeys' initialisation, expression for expression, so that every
+// double rounds the same way. False when the ray has no key at all.
+bool start_walk(const octomap::OcTree& tree, const octomap::point3d& origin, const octomap::OcTreeKey& origin_key,
+                const RayEnd& ray, const ScanMarks& m, KeyWalk& w) {
+  if (origin_key == ray.key) return false;
+  octomap::point3d direction = (ray.end - origin);
+  w.length = static_cast<float>(direction.norm());
+  direction /= w.length;
+  const double resolution = tree.getResolution();
+  for (unsigned i = 0; i < 3; ++i) {
+    if (direction(i) > 0.0) w.step[i] = 1;
+    else if (direction(i) < 0.0) w.step[i] = -1;
+    else w.step[i] = 0;
+    if (w.step[i] != 0) {
+      double voxel_border = tree.keyToCoord(origin_key[i]);
+      voxel_border += static_cast<float>(w.step[i] * resolution * 0.5);
+      w.t_max[i] = (voxel_border - origin(i)) / direction(i);
+      w.t_delta[i] = resolution / std::fabs(direction(i));
+    } else {
+      w.t_max[i] = std::numeric_limits<double>::max();
+      w.t_delta[i] = std::numeric_limits<double>::max();
+    }
+    w.k[i] = origin_key[i] - m.lo[i];
+  }
+  w.stride[0] = w.step[0];
+  w.stride[1] = std::ptrdiff_t{w.step[1]} * m.n[0];
+  w.stride[2] = std::ptrdiff_t{w.step[2]} * m.n[0] * m.n[1];
+  w.idx = m.index(origin_key);
+  w.end_idx = m.index(ray.key);
+  return true;
+}
+
+// computeRayKeys' loop, marking each key on the ray. The state lives in
+// locals rather than arrays indexed by the axis, so that it stays in
+// registers: a step is then a few compares and one add. Returns false when
+// the ray left the box, with `w` at the key that lies outside it.
+inline bool walk_in_box(KeyWalk& w, const int n[3], std::uint8_t* mark) {
+  double t0 = w.t_max[0], t1 = w.t_max[1], t2 = w.t_max[2];
+  const double d0 = w.t_delta[0], d1 = w.t_delta[1], d2 = w.t_delta[2];
+  int k0 = w.k[0], k1 = w.k[1], k2 = w.k[2];
+  std::size_t idx = w.idx;
+  const std::size_t end_idx = w.end_idx;
+  const double length = w.length;
+  bool inside = true;
+  for (;;) {
+    if (t0 < t1 ? t0 < t2 : false) {
+      k0 += w.step[0];
+      t0 += d0;
+      if (static_cast<unsigned>(k0) >= static_cast<unsigned>(n[0])) { inside = false; break; }
+      idx += w.stride[0];
+    } else if (!(t0 < t1) && t1 < t2) {
+      k1 += w.step[1];
+      t1 += d1;
+      if (static_cast<unsigned>(k1) >= static_cast<unsigned>(n[1])) { inside = false; break; }
+      idx += w.stride[1];
+    } else {
+      k2 += w.step[2];
+      t2 += d2;
+      if (static_cast<unsigned>(k2) >= static_cast<unsigned>(n[2])) { inside = false; break; }
+      idx += w.stride[2];
+    }
+    if (idx == end_idx) break;
+    if (std::min(std::min(t0, t1), t2) > length) break;
+    mark[idx] = ScanMarks::kFree;
+  }
+  w.t_max[0] = t0, w.t_max[1] = t1, w.t_max[2] = t2;
+  w.k[0] = k0, w.k[1] = k1, w.k[2] = k2;
+  return inside;
+}
+
+// The rest of a ray that left the box (it never comes back: each key moves
+// one way), walked as stock walks it, keys and all.
+void finish_outside(KeyWalk& w, const octomap::OcTreeKey& end_key, ScanMarks& m) {
+  octomap::OcTreeKey key(static_cast<octomap::key_type>(w.k[0] + m.lo[0]),
+                         static_cast<octomap::key_type>(w.k[1] + m.lo[1]),
+                         static_cast<octomap::key_type>(w.k[2] + m.lo[2]));
+  for (;;) {
+    if (key == end_key) return;
+    const double dist_from_origin = std::min(std::min(w.t_max[0], w.t_max[1]), w.t_max[2]);
+    if (dist_from_origin > w.length) return;
+    m.outside.push_back(key);
+    const unsigned dim = w.t_max[0] < w.t_max[1] ? (w.t_max[0] < w.t_max[2] ? 0 : 2) : (w.t_max[1] < w.t_max[2] ? 1 : 2);
+    key[dim] = static_cast<octomap::key_type>(key[dim] + w.step[dim]);
+    w.t_max[dim] += w.t_delta[dim];
+  }
+}
+
+}  // namespace
+
+void mark_rays(const octomap::OcTree& tree, const octomap::point3d& origin, const octomap::OcTreeKey& origin_key,
+               const RayEnd* rays, std::size_t count, ScanMarks& m) {
+  std::uint8_t* mark = m.mark.data();
+  KeyWalk w;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!start_walk(tree, origin, origin_key, rays[i], m, w)) continue;
+    mark[w.idx] = ScanMarks::kFree;
+    if (!walk_in_box(w, m.n, mark)) finish_outside(w, rays[i].key, m);
+  }
+}
+
 // --- ray index ---------------------------------------------------------------
 
 namespace {

@@ -66,6 +66,36 @@ class BlockGrid {
   std::uint16_t stamp_ = 0;
 };
 
+// One scan's rays, marked in a dense byte grid over the key box of its sensor
+// origin and ray ends, so that each voxel a ray passes costs a byte store
+// rather than a hash lookup. The keys are computeRayKeys' own: mark_ray
+// repeats its arithmetic step for step (tests/unit/map/conformance_test.cpp).
+struct ScanMarks {
+  static constexpr std::uint8_t kFree = 1, kHit = 2;  // a hit overwrites a free mark
+  int lo[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+  std::vector<std::uint8_t> mark;  // all zero between scans
+  // Keys a ray reached outside the box (rounding where a ray ends on a face).
+  std::vector<octomap::OcTreeKey> outside;
+
+  // Sizes the box to [lo, hi] (inclusive keys) grown by one voxel; false when
+  // it would hold more than `max_voxels`.
+  bool reset(const int lo_key[3], const int hi_key[3], std::size_t max_voxels);
+  std::size_t index(const octomap::OcTreeKey& k) const {
+    return (static_cast<std::size_t>(k[2] - lo[2]) * n[1] + (k[1] - lo[1])) * n[0] + (k[0] - lo[0]);
+  }
+  std::size_t volume() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
+};
+
+// A ray's end and its key (in the box).
+struct RayEnd {
+  octomap::point3d end;
+  octomap::OcTreeKey key;
+};
+// Sets kFree on every key of tree.computeRayKeys(origin, ray.end) for each
+// of the rays (origin_key is the key of origin; it lies in the box).
+void mark_rays(const octomap::OcTree& tree, const octomap::point3d& origin, const octomap::OcTreeKey& origin_key,
+               const RayEnd* rays, std::size_t count, ScanMarks& marks);
+
 // --- ray casting -----------------------------------------------------------------
 
 struct OccupiedBrick {
@@ -128,6 +158,7 @@ struct Engine {
   std::unordered_map<std::uint64_t, std::uint64_t> changed_at;  // brick -> version of its last update
   std::shared_ptr<const RayIndex> index;
   octomap::KeyRay ray;
+  ScanMarks marks;
 };
 
 }  // namespace auvsurvey::map::detail

@@ -299,6 +299,22 @@ void write_sidecar(const std::string& map_path, const MapFrame& frame, double re
 
 }  // namespace
 
+namespace {
+
+// A read-only stream buffer over bytes that someone else owns.
+class ByteStream : public std::streambuf {
+ public:
+  ByteStream(const char* data, std::size_t size) {
+    char* p = const_cast<char*>(data);  // never written: no put area, no putback
+    setg(p, p, p + size);
+  }
+
+ protected:
+  int_type pbackfail(int_type) override { return traits_type::eof(); }
+};
+
+}  // namespace
+
 std::string frame_sidecar_path(const std::string& map_path) {
   return std::filesystem::path(map_path).replace_extension(".frame").string();
 }
@@ -317,7 +333,10 @@ OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   const std::uint64_t nodes = walker.walk();
   if (nodes != h.size)
     throw Error(name, "header says " + std::to_string(h.size) + " nodes, the tree data hold " + std::to_string(nodes));
-  std::istringstream data(bytes.substr(h.data_offset, walker.end() - h.data_offset));
+  // OctoMap reads from a stream: one over the bytes already in memory, not a
+  // copy of them (a map is the largest thing most tools hold).
+  ByteStream view(bytes.data() + h.data_offset, walker.end() - h.data_offset);
+  std::istream data(&view);
   if (h.format == MapFormat::bt)
     map.tree_->readBinaryData(data);
   else

@@ -29,6 +29,68 @@ void check_probability(const char* name, double p) {
   if (!(p > 0.0 && p < 1.0)) throw UsageError(std::string(name) + " must lie strictly between 0 and 1");
 }
 
+
+// OccupancyOcTreeBase::computeUpdate's voxels (stock insertPointCloud's):
+// hits at the points within max_range, misses along the rays (to the point,
+// or cut at max_range) where no hit is, each voxel once; update(key, is_hit)
+// is called once for each. The rays are marked in the engine's byte box, not
+// gathered in hash sets. False, having done nothing, when the scan's box is
+// too large for its rays (a few long rays far apart): the caller walks them.
+template <typename Update>
+bool insert_marked(const octomap::OcTree& tree, detail::ScanMarks& marks, const std::vector<octomap::point3d>& cloud,
+                   const octomap::point3d& origin, double max_range, const Update& update) {
+  octomap::OcTreeKey origin_key;
+  const bool rays = tree.coordToKeyChecked(origin, origin_key);
+  int lo[3] = {65535, 65535, 65535}, hi[3] = {0, 0, 0};
+  auto grow = [&](const octomap::OcTreeKey& k) {
+    for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], int(k[i])), hi[i] = std::max(hi[i], int(k[i]));
+  };
+  if (rays) grow(origin_key);
+  std::vector<detail::RayEnd> traced, hits;
+  traced.reserve(cloud.size());
+  hits.reserve(cloud.size());
+  std::size_t steps = 0;
+  for (const octomap::point3d& p : cloud) {
+    const bool in_range = max_range < 0.0 || (p - origin).norm() <= max_range;
+    detail::RayEnd r;
+    if (in_range) {
+      r.end = p;
+    } else {
+      const octomap::point3d direction = (p - origin).normalized();
+      r.end = origin + direction * static_cast<float>(max_range);
+    }
+    if (!tree.coordToKeyChecked(r.end, r.key)) continue;
+    grow(r.key);
+    if (in_range) hits.push_back(r);
+    if (!rays) continue;
+    traced.push_back(r);
+    for (int d = 0; d < 3; ++d) steps += static_cast<std::size_t>(std::abs(int(r.key[d]) - int(origin_key[d])));
+  }
+  if (lo[0] > hi[0]) return true;  // no voxel to update
+  // The box is cleared voxel by voxel as it is read, so its size is paid for
+  // twice; a few bytes a ray step is cheaper than walking the rays' keys.
+  const std::size_t budget = std::min<std::size_t>(std::size_t{1} << 25, std::max<std::size_t>(1 << 16, 4 * steps));
+  if (!marks.reset(lo, hi, budget)) return false;
+  detail::mark_rays(tree, origin, origin_key, traced.data(), traced.size(), marks);
+  for (const detail::RayEnd& r : hits) marks.mark[marks.index(r.key)] = detail::ScanMarks::kHit;
+  std::uint8_t* mark = marks.mark.data();
+  for (int z = 0; z < marks.n[2]; ++z)
+    for (int y = 0; y < marks.n[1]; ++y) {
+      std::uint8_t* row = mark + (static_cast<std::size_t>(z) * marks.n[1] + y) * marks.n[0];
+      for (int x = 0; x < marks.n[0]; ++x) {
+        if (!row[x]) continue;
+        update(octomap::OcTreeKey(static_cast<octomap::key_type>(x + marks.lo[0]),
+                                  static_cast<octomap::key_type>(y + marks.lo[1]),
+                                  static_cast<octomap::key_type>(z + marks.lo[2])),
+               (row[x] & detail::ScanMarks::kHit) != 0);
+        row[x] = 0;
+      }
+    }
+  for (const octomap::OcTreeKey& k : marks.outside) update(k, false);
+  marks.outside.clear();
+  return true;
+}
+
 }  // namespace
 
 void SensorModel::validate() const {
@@ -166,6 +228,14 @@ void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const
   };
 
   if (!evidence) {
+    if (insert_marked(tree, e.marks, cloud, origin, max_range, [&](const octomap::OcTreeKey& key, bool is_hit) {
+          detail::Block& b = voxel(key);
+          const unsigned v = detail::voxel_index(key);
+          if (b.stamp[v] == stamp) return;
+          b.stamp[v] = stamp;
+          update(b, v, is_hit ? hit : miss);
+        }))
+      return;
     // Each voxel once a scan, hits first so that they win over misses.
     for (const auto& p : cloud) {
       octomap::OcTreeKey key;
