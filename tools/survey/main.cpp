@@ -91,6 +91,17 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"fast", "rendered"}))->capture_default_str()->group(pass2);
   app.add_option("--pixel-step", options.fast.pixel_step, "Fast camera: every n-th pixel in each direction")
       ->capture_default_str()->group(pass2);
+  app.add_option("--disparity-sigma", options.fast.disparity_sigma, "Fast camera: disparity noise, pixels (as cam-sim)")
+      ->capture_default_str()->group(pass2);
+  std::string sensor_model = "constant";
+  app.add_option("--sensor-model", sensor_model,
+                 "Evidence of each camera return: constant (stock OctoMap) or stereo (weighted by the depth error "
+                 "z^2 sigma_d / (f b), as oct-insert)")
+      ->check(CLI::IsMember({"constant", "stereo"}))->capture_default_str()->group(pass2);
+  double evidence_sigma = 0.0;
+  app.add_option("--disparity-sigma-px", evidence_sigma,
+                 "Stereo sensor model: disparity error, pixels (default: the fast camera's --disparity-sigma)")
+      ->group(pass2);
   app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
       ->capture_default_str()->group(pass2);
 
@@ -139,7 +150,14 @@ int main(int argc, char** argv) {
     if (no_prior && !prior_map.empty()) throw UsageError("--no-prior and --prior-map contradict each other");
     if (callbacks.snapshot_every_m < 0.0) throw UsageError("--snapshot-every must be 0 or positive");
     if (callbacks.snapshot_every_m > 0.0 && snapshot_dir.empty()) throw UsageError("--snapshot-every needs --snapshot-dir");
-    if (camera == "rendered" && app.count("--pixel-step")) throw UsageError("--pixel-step applies to --camera fast");
+    if (camera == "rendered" && (app.count("--pixel-step") || app.count("--disparity-sigma")))
+      throw UsageError("--pixel-step and --disparity-sigma apply to --camera fast");
+    options.camera_evidence = map::parse_evidence_model(sensor_model);
+    if (app.count("--disparity-sigma-px")) {
+      if (options.camera_evidence != map::EvidenceModel::stereo)
+        throw UsageError("--disparity-sigma-px needs --sensor-model stereo");
+      options.evidence_disparity_sigma_px = evidence_sigma;
+    }
     options.method = survey::parse_method(method);
     options.log_times = !no_times;
     options.prior = !no_prior;

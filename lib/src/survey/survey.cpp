@@ -68,6 +68,10 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   if (prior) multibeam.validate();
   sonar_model.validate();
   camera_model.validate();
+  if (!(fast.disparity_sigma >= 0.0) || !std::isfinite(fast.disparity_sigma))
+    throw UsageError("--disparity-sigma must be 0 or positive");
+  if (evidence_disparity_sigma_px && !(*evidence_disparity_sigma_px >= 0.0 && std::isfinite(*evidence_disparity_sigma_px)))
+    throw UsageError("--disparity-sigma-px must be 0 or positive");
   camera.validate();
   if (camera_mode == CameraMode::rendered) matcher.validate();
   if (fast.pixel_step < 1 || fast.pixel_step > 64) throw UsageError("--pixel-step must be 1 to 64");
@@ -225,6 +229,10 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   const sensors::StereoCalibration calibration = sensors::ideal_calibration(options.camera.camera);
   map::InsertOptions insert_options;
   insert_options.model = options.camera_model;
+  insert_options.evidence = options.camera_evidence;
+  insert_options.focal_px = options.camera.camera.fx;
+  insert_options.baseline_m = options.camera.camera.baseline;
+  insert_options.disparity_sigma_px = options.evidence_disparity_sigma_px.value_or(options.fast.disparity_sigma);
   map::InsertReport insert_report;
   VehicleState vehicle = start;
   double next_frame = 0.0, next_score = options.score_every_m, next_snapshot = callbacks.snapshot_every_m;

@@ -315,3 +315,32 @@ TEST(RunSurvey, StopsWhenAskedAndRefusesBadStarts) {
   o.area = planning::Area{0.0, 0.0, 30.0, 8.0};
   EXPECT_THROW(survey::run_survey(reef(), o, {}), UsageError);
 }
+
+TEST(RunSurvey, StereoSensorModelReachesTheMap) {
+  auto leaves = [](const survey::SurveyOptions& o) {
+    std::vector<std::pair<double, float>> l;
+    survey::run_survey(reef(), o, {}).map.for_each_leaf(
+        [&](const map::Leaf& leaf) { l.emplace_back(leaf.center.sum(), leaf.log_odds); });
+    return l;
+  };
+  auto o = loop_options();
+  o.budget_m = 8.0;
+  o.score_every_m = 100.0;
+  const auto constant = leaves(o);
+  o.camera_evidence = map::EvidenceModel::stereo;
+  o.evidence_disparity_sigma_px = 0.0;
+  EXPECT_EQ(leaves(o), constant);  // no disparity error: the constant model
+  o.evidence_disparity_sigma_px = 2.0;
+  const auto weak = leaves(o);
+  EXPECT_NE(weak, constant);
+  float strongest = 0.0f, strongest_constant = 0.0f;
+  for (const auto& [c, l] : weak) strongest = std::max(strongest, l);
+  for (const auto& [c, l] : constant) strongest_constant = std::max(strongest_constant, l);
+  EXPECT_LT(strongest, strongest_constant);
+  // Without a sigma of its own the model takes the fast camera's noise.
+  o.fast.disparity_sigma = 1.0;
+  o.evidence_disparity_sigma_px = 1.0;
+  const auto own = leaves(o);
+  o.evidence_disparity_sigma_px.reset();
+  EXPECT_EQ(leaves(o), own);
+}

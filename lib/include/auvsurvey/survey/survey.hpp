@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/planning/path.hpp"
 #include "auvsurvey/sensors/stereo.hpp"
@@ -68,6 +69,11 @@ struct SurveyOptions {
   double voxel = 0.05;              // VoxelGrid leaf of each view's cloud, metres (0: none)
   sensors::MatcherOptions matcher;  // rendered mode
   map::SensorModel camera_model = map::SensorModel::camera();
+  // Each return's evidence (map/insert.hpp): constant, or stereo, weighted by
+  // its depth error with the camera's focal length and baseline and this
+  // disparity error (nullopt: the fast camera's own noise, fast.disparity_sigma).
+  map::EvidenceModel camera_evidence = map::EvidenceModel::constant;
+  std::optional<double> evidence_disparity_sigma_px;
 
   double score_every_m = 10.0;
   bool log_times = true;            // false: the time columns stay empty
