@@ -134,6 +134,8 @@ int main(int argc, char** argv) {
       ->group(score);
   app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str()->group(score);
 
+  tool.add_threads_option();
+
   const int code = tool.run(argc, argv, [&] {
     for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache}) {
       if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
