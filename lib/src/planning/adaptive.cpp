@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <limits>
 #include <queue>
 #include <tuple>
@@ -116,6 +118,7 @@ const char* method_name(Method method) { return method == Method::proposed ? "pr
 metrics::InfoGainOptions AdaptiveOptions::default_gain_options() {
   metrics::InfoGainOptions g;
   g.stride = 8;
+  g.method = metrics::GainMethod::footprint;
   return g;
 }
 
@@ -148,44 +151,101 @@ void AdaptiveOptions::validate() const {
 
 // ---------------------------------------------------------------- 2D maps
 
-PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& options) {
-  PlanningMaps m;
+namespace {
+
+// The tiles of the planning lattice, kPlanningTileCells on a side.
+std::size_t tiles_along(std::size_t cells) { return (cells + kPlanningTileCells - 1) / kPlanningTileCells; }
+
+// The 2D maps' lattice over the area, every cell unknown.
+void init_maps(const AdaptiveOptions& options, PlanningMaps& m) {
   const metrics::Area area{{options.area.x_min, options.area.y_min}, {options.area.x_max, options.area.y_max}};
-  metrics::Grid grid;
-  if (map.empty()) {
-    m.lattice = metrics::lattice_over(area, options.cell);
-  } else {
-    metrics::RugosityOptions ro;
-    ro.cell = options.cell;
-    ro.area = area;
-    ro.window_m = options.rugosity_window_m;
-    ro.observed = options.observed;
-    grid = metrics::rugosity_grid(map, ro);
-    m.lattice = grid.lattice;
-  }
+  m = PlanningMaps{};
+  m.lattice = metrics::lattice_over(area, options.cell);
   const metrics::Lattice& g = m.lattice;
   const std::size_t n = g.size();
   m.inside.assign(n, 0);
   for (std::size_t j = 0; j < g.ny; ++j)
     for (std::size_t i = 0; i < g.nx; ++i)
       m.inside[j * g.nx + i] = g.x_of(i) <= options.area.x_max && g.y_of(j) <= options.area.y_max;
-  if (map.empty()) {
-    m.state.assign(n, ColumnState::unknown);
-    m.rugosity.assign(n, kNaN);
-    m.top_z.assign(n, kNaN);
-  } else {
-    const auto& state = grid.layer("state").values;
-    m.state.resize(n);
-    for (std::size_t k = 0; k < n; ++k) m.state[k] = static_cast<ColumnState>(static_cast<int>(state[k]));
-    m.rugosity = grid.layer("rugosity").values;
-    m.top_z = grid.layer("top_z_m").values;
-  }
+  m.state.assign(n, ColumnState::unknown);
+  m.rugosity.assign(n, kNaN);
+  m.top_z.assign(n, kNaN);
+}
+
+bool overlaps_bounds(const map::OccupancyMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
+  Eigen::Vector3d bmin, bmax;
+  map.bounds(bmin, bmax);
+  return !(max.x() <= bmin.x() || min.x() >= bmax.x() || max.y() <= bmin.y() || min.y() >= bmax.y());
+}
+
+// Reads tile t of the 2D maps from the map; false when the tile lies outside
+// the map's bounds (left unknown, and read again next time: the bounds grow).
+bool read_tile(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps& m, std::size_t t) {
+  const metrics::Lattice& g = m.lattice;
+  const std::size_t tnx = tiles_along(g.nx);
+  const std::size_t i0 = (t % tnx) * kPlanningTileCells, j0 = (t / tnx) * kPlanningTileCells;
+  const std::size_t ni = std::min(g.nx, i0 + kPlanningTileCells) - i0, nj = std::min(g.ny, j0 + kPlanningTileCells) - j0;
+  const Eigen::Vector2d min(g.x_min + static_cast<double>(i0) * g.cell, g.y_min + static_cast<double>(j0) * g.cell);
+  const Eigen::Vector2d max = min + Eigen::Vector2d(static_cast<double>(ni), static_cast<double>(nj)) * g.cell;
+  for (std::size_t j = 0; j < nj; ++j)
+    for (std::size_t i = 0; i < ni; ++i) {
+      const std::size_t k = (j0 + j) * g.nx + i0 + i;
+      m.state[k] = ColumnState::unknown;
+      m.rugosity[k] = m.top_z[k] = kNaN;
+    }
+  if (!overlaps_bounds(map, min, max)) return false;
+  metrics::RugosityOptions ro;
+  ro.cell = options.cell;
+  ro.area = metrics::Area{min, max};
+  ro.window_m = options.rugosity_window_m;
+  ro.observed = options.observed;
+  const metrics::Grid grid = metrics::rugosity_grid(map, ro);
+  if (grid.lattice.nx != ni || grid.lattice.ny != nj) throw Error("planning tile lattice mismatch (internal error)");
+  const auto& state = grid.layer("state").values;
+  const auto& rugosity = grid.layer("rugosity").values;
+  const auto& top_z = grid.layer("top_z_m").values;
+  for (std::size_t j = 0; j < nj; ++j)
+    for (std::size_t i = 0; i < ni; ++i) {
+      const std::size_t k = (j0 + j) * g.nx + i0 + i, q = j * ni + i;
+      m.state[k] = static_cast<ColumnState>(static_cast<int>(state[q]));
+      m.rugosity[k] = rugosity[q];
+      m.top_z[k] = top_z[q];
+    }
+  return true;
+}
+
+void finish_maps(const AdaptiveOptions& options, PlanningMaps& m) {
   m.highest_top_z = options.unknown_surface_z;
-  for (std::size_t k = 0; k < n; ++k)
+  m.any_surface = false;
+  for (std::size_t k = 0; k < m.lattice.size(); ++k)
     if (m.inside[k] && finite(m.top_z[k]) && (!m.any_surface || m.top_z[k] > m.highest_top_z)) {
       m.highest_top_z = m.top_z[k];
       m.any_surface = true;
     }
+}
+
+void check_area(const map::OccupancyMap& map, const AdaptiveOptions& options) {
+  const Area& a = options.area;
+  if (map.empty() || overlaps_bounds(map, {a.x_min, a.y_min}, {a.x_max, a.y_max})) return;
+  Eigen::Vector3d bmin, bmax;
+  map.bounds(bmin, bmax);
+  throw Error("area " + io::format_double(a.x_min) + "," + io::format_double(a.y_min) + "," +
+              io::format_double(a.x_max) + "," + io::format_double(a.y_max) + " lies outside the map, whose XY bounds are " +
+              io::format_double(bmin.x()) + "," + io::format_double(bmin.y()) + "," + io::format_double(bmax.x()) + "," +
+              io::format_double(bmax.y()));
+}
+
+}  // namespace
+
+PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& options) {
+  check_area(map, options);
+  PlanningMaps m;
+  init_maps(options, m);
+  if (!map.empty()) {
+    const std::size_t tiles = tiles_along(m.lattice.nx) * tiles_along(m.lattice.ny);
+    for (std::size_t t = 0; t < tiles; ++t) read_tile(map, options, m, t);
+  }
+  finish_maps(options, m);
   return m;
 }
 
@@ -442,10 +502,92 @@ Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, c
   return path;
 }
 
-}  // namespace
 
-ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
-                  const AdaptiveOptions& options, GainMemo* memo) {
+// The options the 2D maps depend on, and the map's lattice, as text.
+std::string maps_key(const map::OccupancyMap& map, const AdaptiveOptions& o) {
+  char buffer[512];
+  const Eigen::Vector3d origin = map.frame().origin;
+  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a", o.area.x_min, o.area.y_min,
+                o.area.x_max, o.area.y_max, o.cell, o.rugosity_window_m, o.observed.observed_p, o.observed.free_p,
+                o.observed.clearance_m, map.resolution(), origin.x(), origin.y(), origin.z());
+  return buffer;
+}
+
+// The options the footprint gain depends on beyond the 2D maps'.
+std::string gain_key(const AdaptiveOptions& o) {
+  char buffer[256];
+  const sensors::CameraModel& c = o.gain.camera;
+  std::snprintf(buffer, sizeof buffer, "%a %a %d %d %a %a %a %a %d", o.altitude, o.surface_radius, c.width, c.height,
+                c.fx, c.fy, c.cx, c.cy, o.gain.stride);
+  return buffer;
+}
+
+// Brings the cache's 2D maps up to date with the map: the tiles that a brick
+// changed since the last call can reach are read again.
+const PlanningMaps& cached_maps(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps& m,
+                                std::vector<unsigned char>& valid, const map::OccupancyMap*& seen,
+                                std::uint64_t& version, std::string& key, ReplanCache::Stats& stats) {
+  check_area(map, options);
+  const std::string now = maps_key(map, options);
+  if (seen != &map || key != now || m.lattice.size() == 0) {
+    init_maps(options, m);
+    valid.assign(tiles_along(m.lattice.nx) * tiles_along(m.lattice.ny), 0);
+    seen = &map;
+    key = now;
+  } else if (map.version() != version) {
+    const metrics::Lattice& g = m.lattice;
+    const std::size_t tnx = tiles_along(g.nx), tny = tiles_along(g.ny);
+    const double tile = static_cast<double>(kPlanningTileCells) * g.cell;
+    // rugosity_grid reads the columns within half a window and a voxel of a
+    // tile; one more voxel of slack for the voxel lattice's snapping.
+    const double reach = 0.5 * options.rugosity_window_m + 2.0 * map.resolution();
+    for (const map::Brick& b : map.changed_since(version)) {
+      const double a0 = std::floor((b.min.x() - reach - g.x_min) / tile), a1 = std::floor((b.max.x() + reach - g.x_min) / tile);
+      const double c0 = std::floor((b.min.y() - reach - g.y_min) / tile), c1 = std::floor((b.max.y() + reach - g.y_min) / tile);
+      if (a1 < 0.0 || c1 < 0.0 || a0 >= static_cast<double>(tnx) || c0 >= static_cast<double>(tny)) continue;
+      const auto i0 = static_cast<std::size_t>(std::max(0.0, a0)), j0 = static_cast<std::size_t>(std::max(0.0, c0));
+      const auto i1 = static_cast<std::size_t>(std::min(static_cast<double>(tnx) - 1, a1));
+      const auto j1 = static_cast<std::size_t>(std::min(static_cast<double>(tny) - 1, c1));
+      for (std::size_t j = j0; j <= j1; ++j)
+        for (std::size_t i = i0; i <= i1; ++i) valid[j * tnx + i] = 0;
+    }
+  }
+  version = map.version();
+  if (!map.empty())
+    for (std::size_t t = 0; t < valid.size(); ++t) {
+      if (valid[t]) {
+        ++stats.tiles_reused;
+        continue;
+      }
+      valid[t] = read_tile(map, options, m, t) ? 1 : 0;
+      ++stats.tiles_computed;
+    }
+  finish_maps(options, m);
+  return m;
+}
+
+// The footprint gain fraction of every planning cell's downward view.
+std::vector<double> footprint_fractions(const map::OccupancyMap& map, const AdaptiveOptions& options,
+                                        const PlanningMaps& maps) {
+  std::vector<double> fraction(maps.lattice.size(), 1.0);  // no surface known: every ray meets nothing
+  if (map.empty() || !maps.any_surface) return fraction;
+  metrics::InfoGainOptions go = options.gain;
+  go.altitude = options.altitude;
+  go.surface_radius = options.surface_radius;
+  go.yaw = 0.0;
+  go.threads = 1;
+  const metrics::FootprintGain f = metrics::footprint_gains(map, maps.lattice, go);
+  for (std::size_t k = 0; k < fraction.size(); ++k) {
+    const metrics::ViewGain& v = f.gains[k];
+    if (v.rays > 0) fraction[k] = v.gain_nats / (static_cast<double>(v.rays) * kLn2);
+  }
+  return fraction;
+}
+
+ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
+                       const AdaptiveOptions& options, GainMemo* memo, ReplanCache* cache,
+                       const std::function<const PlanningMaps&()>& get_maps,
+                       const std::function<const std::vector<double>&(const PlanningMaps&)>& get_footprint) {
   options.validate();
   if (!finite(pose.x) || !finite(pose.y) || !finite(pose.yaw)) throw UsageError("start pose must be finite");
   if (!in_area(options.area, pose.x, pose.y))
@@ -455,8 +597,9 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
                      io::format_double(options.area.y_max));
   ReplanStep step;
   auto t0 = Clock::now();
-  const PlanningMaps maps = planning_maps(map, options);
+  const PlanningMaps& maps = get_maps();
   step.timings.maps_s = seconds_since(t0);
+  (void)cache;
   const metrics::Lattice& g = maps.lattice;
   step.lattice = g;
   const std::size_t nx = g.nx, n = g.size();
@@ -567,7 +710,15 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
   GainMemo local;
   GainMemo& gains = memo ? *memo : local;
   double gain_seconds = 0.0;
+  const bool exact = options.gain.method == metrics::GainMethod::exact;
+  const std::vector<double>* footprint = nullptr;
+  if (!exact && beta != 0.0) {
+    const auto tg = Clock::now();
+    footprint = &get_footprint(maps);
+    step.timings.gain_s = seconds_since(tg);
+  }
   auto gain_fraction = [&](std::size_t k) {
+    if (footprint) return (*footprint)[k];
     const auto tg = Clock::now();
     const double gc = options.gain_cell;
     const double vx = options.area.x_min + (std::floor((g.x_of(k % nx) - options.area.x_min) / gc) + 0.5) * gc;
@@ -591,7 +742,7 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
   };
   t0 = Clock::now();
   step.grid_path = astar(g, maps.inside, start, target.goal_cell, options.alpha, beta, gain_fraction);
-  step.timings.gain_s = gain_seconds;
+  step.timings.gain_s += gain_seconds;
   step.timings.astar_s = seconds_since(t0) - gain_seconds;
   const GridPath& gp = step.grid_path;
   if (gp.cells.empty()) throw Error("no path inside the area to the chosen frontier (internal error)");
@@ -657,6 +808,41 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
   step.path = fly(corners, pose, options, step, waypoint_at);
   return step;
 }
+
+}  // namespace
+
+ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
+                  const AdaptiveOptions& options, GainMemo* memo) {
+  PlanningMaps maps;
+  std::vector<double> footprint;
+  return replan_step(
+      map, pose, method, options, memo, nullptr,
+      [&]() -> const PlanningMaps& { return maps = planning_maps(map, options); },
+      [&](const PlanningMaps& m) -> const std::vector<double>& { return footprint = footprint_fractions(map, options, m); });
+}
+
+ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
+                  const AdaptiveOptions& options, ReplanCache& cache) {
+  return replan_step(
+      map, pose, method, options, &cache.memo_, &cache,
+      [&]() -> const PlanningMaps& {
+        return cached_maps(map, options, cache.maps_, cache.tile_valid_, cache.map_, cache.version_, cache.key_,
+                           cache.stats_);
+      },
+      [&](const PlanningMaps& m) -> const std::vector<double>& {
+        const std::string key = cache.key_ + " " + gain_key(options);
+        if (!cache.gain_valid_ || cache.gain_version_ != map.version() || cache.gain_key_ != key) {
+          cache.gain_key_ = key;
+          cache.gain_fraction_ = footprint_fractions(map, options, m);
+          cache.gain_version_ = map.version();
+          cache.gain_valid_ = true;
+          ++cache.stats_.gain_maps;
+        }
+        return cache.gain_fraction_;
+      });
+}
+
+void ReplanCache::clear() { *this = ReplanCache{}; }
 
 // ---------------------------------------------------------------- explain
 

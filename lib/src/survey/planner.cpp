@@ -111,28 +111,28 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
 
 namespace {
 
-// planning::replan every step; the gains it ray casts are kept across steps
-// and dropped only where the map changed.
+// planning::replan every step with one ReplanCache: the 2D maps and gains are
+// kept across steps and recomputed only where the map changed.
 class AdaptivePlanner : public Planner {
  public:
   AdaptivePlanner(planning::Method method, planning::AdaptiveOptions options)
       : method_(method), options_(std::move(options)) {}
   PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) override {
     const planning::ReplanStep step =
-        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw}, method_, options_, &memo_);
+        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw}, method_, options_, cache_);
     PlanStep out;
     out.done = step.done;
     out.path = step.path;
     return out;
   }
   void map_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) override {
-    memo_.invalidate(min, max, options_.gain.max_range);
+    cache_.memo().invalidate(min, max, options_.gain.max_range);
   }
 
  private:
   planning::Method method_;
   planning::AdaptiveOptions options_;
-  planning::GainMemo memo_;
+  planning::ReplanCache cache_;
 };
 
 }  // namespace

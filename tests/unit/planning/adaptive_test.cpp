@@ -368,7 +368,8 @@ TEST(Replan, FullyObservedMapIsDone) {
 
 TEST(Replan, DeterministicAndGainOnlyWherePopped) {
   const map::OccupancyMap m = strip_site(rough, flat);
-  const AdaptiveOptions o = small_options(12.0, 4.0);
+  AdaptiveOptions o = small_options(12.0, 4.0);
+  o.gain.method = metrics::GainMethod::exact;
   const ReplanStep a = replan(m, {7.0, 2.0, 0.0}, Method::proposed, o);
   const ReplanStep b = replan(m, {7.0, 2.0, 0.0}, Method::proposed, o);
   EXPECT_EQ(path_bytes(a.path), path_bytes(b.path));
@@ -435,4 +436,54 @@ TEST(Replan, ClearErrors) {
     bad(b);
     EXPECT_THROW(replan(m, {7.0, 2.0, 0.0}, Method::proposed, b), UsageError);
   }
+}
+
+TEST(Replan, FootprintGainIsTheDefaultAndCastsNoRay) {
+  const map::OccupancyMap m = strip_site(rough, flat);
+  const AdaptiveOptions o = small_options(12.0, 4.0);
+  EXPECT_EQ(o.gain.method, metrics::GainMethod::footprint);
+  const ReplanStep s = replan(m, {7.0, 2.0, 0.0}, Method::proposed, o);
+  EXPECT_EQ(s.views_cast, 0u);
+  EXPECT_GT(s.grid_path.gain_evaluations, 0u);
+  ASSERT_FALSE(s.grid_path.cells.empty());
+  // Cells in the camera-surveyed strip have lost gain; the unobserved ones keep most.
+  for (std::size_t k = 1; k < s.grid_path.cells.size(); ++k) {
+    const double g = s.grid_path.gain_fractions[k];
+    EXPECT_GE(g, 0.0);
+    EXPECT_LE(g, 1.0);
+  }
+  EXPECT_TRUE(std::isfinite(s.gain_sum_nats));
+}
+
+// A cache kept across steps gives the bytes of fresh steps while the map
+// grows, and reads again only the tiles the insertions reached.
+TEST(Replan, CacheGivesTheFreshStepsAndReusesTiles) {
+  // 40 x 12 m: 4 x 1 tiles of 24 x 0.5 m cells (the last one part-filled).
+  map::OccupancyMap m(0.1);
+  add_surface(m, rough, 0.0, 0.0, 40.0, 12.0, map::SensorModel::sonar());
+  add_surface(m, rough, 2.0, 2.0, 8.0, 8.0, map::SensorModel::camera());
+  AdaptiveOptions o = small_options(40.0, 12.0);
+  o.turn_radius = 1.0;
+  ReplanCache cache;
+  VehiclePose pose{7.5, 5.0, 0.0};
+  for (int k = 0; k < 4; ++k) {
+    for (Method method : {Method::proposed, Method::fb}) {
+      ReplanCache* c = method == Method::proposed ? &cache : nullptr;
+      const ReplanStep fresh = replan(m, pose, method, o);
+      const ReplanStep kept = c ? replan(m, pose, method, o, *c) : fresh;
+      EXPECT_EQ(path_bytes(kept.path), path_bytes(fresh.path)) << "step " << k;
+      std::ostringstream a, b;
+      write_explain(a, fresh, pose);
+      write_explain(b, kept, pose);
+      EXPECT_EQ(a.str(), b.str()) << "step " << k;
+    }
+    // The camera sees another 2 m of the strip, near the first tile only.
+    add_surface(m, rough, 8.0 + 2.0 * k, 2.0, 10.0 + 2.0 * k, 8.0, map::SensorModel::camera());
+    pose.x += 2.0;
+  }
+  const ReplanCache::Stats& st = cache.stats();
+  EXPECT_EQ(st.tiles_computed + st.tiles_reused, 4u * 4u);  // 4 tiles, 4 steps
+  EXPECT_GE(st.tiles_reused, 3u * 2u);     // the tiles east of x = 24 m were kept
+  EXPECT_GE(st.tiles_computed, 4u + 3u);   // all at first, then at least one a step
+  EXPECT_EQ(st.gain_maps, 4u);             // once a map version
 }

@@ -47,12 +47,16 @@
 //     the price of keeping every edge non-negative. beta = 0 gives the
 //     shortest path; fb always uses beta = 0. The heuristic alpha x octile
 //     distance is consistent.
-//     Gain is evaluated lazily: a cell enters the open list with the lower
-//     bound alpha len(e) (as if its gain were G_max) and its view is ray cast
-//     only when the search pops it (lazy weighted A*, Cohen et al. 2014, with
-//     weight 1: still optimal). Views are placed every gain_cell metres and
-//     each is ray cast once a call (GainMemo); a GainMemo kept by the caller
-//     carries gains across calls under the rule documented there.
+//     The gain g of a cell is, by default (gain.method footprint), the
+//     footprint approximation (metrics::footprint_gains) of the downward view
+//     over the cell centre, found for every planning cell at once in
+//     milliseconds. With gain.method exact it is ray cast, lazily: a cell
+//     enters the open list with the lower bound alpha len(e) (as if its gain
+//     were G_max) and its view is ray cast only when the search pops it (lazy
+//     weighted A*, Cohen et al. 2014, with weight 1: still optimal). Exact
+//     views are placed every gain_cell metres and each is ray cast once a call
+//     (GainMemo); a GainMemo kept by the caller carries gains across calls
+//     under the rule documented there.
 //  5. Path. The cell path becomes a polyline from the vehicle's exact position
 //     through cell centres, simplified (Douglas-Peucker, half a cell). A goal
 //     is the edge of what the camera has seen, so the polyline carries on
@@ -74,6 +78,7 @@
 //     highest top surface known in the area; in an empty map unknown_surface_z).
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <ostream>
@@ -103,8 +108,9 @@ struct VehiclePose {
 struct AdaptiveOptions {
   Area area;                        // survey area, world metres
   double cell = 0.5;                // planning cell edge, metres
-  // Gain views every gain_cell metres (from area.min): a planning cell takes
+  // Exact gain: views every gain_cell metres (from area.min): a planning cell takes
   // the gain of the view at the centre of the gain cell holding its centre.
+  // The footprint gain is found at every planning cell and ignores this.
   // The camera sees 3.5 x 2.6 m at 3 m, so the gain changes little over a
   // metre, and 1 m views cost a quarter of 0.5 m ones.
   double gain_cell = 1.0;
@@ -119,14 +125,15 @@ struct AdaptiveOptions {
   double step = 0.5;                // largest distance between waypoints, metres
   std::size_t min_cluster_cells = 4;
   metrics::ObservedRule observed;
-  // Camera, stride and range of the gain views; its altitude and
-  // surface_radius are ignored (the ones above are used).
+  // Camera, stride, range and method (footprint, the default, or exact) of
+  // the gain views; its altitude, surface_radius, yaw and threads are ignored
+  // (the ones above are used; views look north).
   metrics::InfoGainOptions gain = default_gain_options();
 
   // Throws UsageError naming the bad parameter.
   void validate() const;
   // The paper's camera, every 8th pixel: ~12 000 rays a view, within a few
-  // per cent of stride 2 for the coarse ranking A* needs.
+  // per cent of stride 2 for the coarse ranking A* needs; the footprint gain.
   static metrics::InfoGainOptions default_gain_options();
 };
 
@@ -140,7 +147,17 @@ struct PlanningMaps {
   double highest_top_z = 0.0;            // over the area; unknown_surface_z when none known
   bool any_surface = false;
 };
+// Computed by tiles of kPlanningTileCells x kPlanningTileCells planning
+// cells, each from metrics::rugosity_grid over the tile alone (it reads the
+// columns within half a rugosity window around the tile), so that a
+// ReplanCache can recompute only the tiles the map's changes reach and still
+// give the same bytes as a fresh call. A tile outside the map's XY bounds is
+// unknown.
+constexpr std::size_t kPlanningTileCells = 24;
 PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& options);
+
+struct ReplanStep;
+class ReplanCache;
 
 struct FrontierCluster {
   std::size_t id = 0;               // order of the cluster's lowest cell: stable across rankings
@@ -184,6 +201,41 @@ class GainMemo {
   };
   static Key key(double x, double y, double z);
   std::unordered_map<Key, double, KeyHash> gains_;
+};
+
+// What replan keeps between the steps of one survey over one map, so that a
+// step recomputes only what the insertions since the last step can have
+// changed (map::OccupancyMap::changed_since): the 2D maps' tiles within half
+// a rugosity window (and a voxel) of a changed brick, the footprint gains
+// when anything changed (the whole lattice: milliseconds), and the exact gains
+// (memo(), under GainMemo's rule: the caller invalidates it). A step with a
+// cache gives the same path as one without. The cache follows one map
+// object; another map, or other options, start it afresh.
+class ReplanCache {
+ public:
+  GainMemo& memo() { return memo_; }
+  void clear();
+  struct Stats {
+    std::size_t tiles_computed = 0;   // 2D map tiles read from the map
+    std::size_t tiles_reused = 0;     // kept from an earlier step
+    std::size_t gain_maps = 0;        // footprint gain maps computed
+  };
+  const Stats& stats() const { return stats_; }
+
+ private:
+  friend ReplanStep replan(const map::OccupancyMap&, const VehiclePose&, Method, const AdaptiveOptions&,
+                           ReplanCache&);
+  GainMemo memo_;
+  const map::OccupancyMap* map_ = nullptr;
+  std::uint64_t version_ = 0;
+  std::string key_;                           // the options the maps were made with
+  PlanningMaps maps_;
+  std::vector<unsigned char> tile_valid_;     // tiles kept; outside the map's bounds: never kept
+  std::uint64_t gain_version_ = 0;
+  bool gain_valid_ = false;
+  std::string gain_key_;
+  std::vector<double> gain_fraction_;         // footprint, over the planning lattice
+  Stats stats_;
 };
 
 // A* on the 8-connected lattice inside the area with the cost F' above.
@@ -233,6 +285,9 @@ struct ReplanStep {
 // the area, Error for an area that does not overlap a non-empty map.
 ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
                   const AdaptiveOptions& options, GainMemo* memo = nullptr);
+// The same, keeping what it can across the calls of one survey.
+ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
+                  const AdaptiveOptions& options, ReplanCache& cache);
 
 // The "explain" table: x_m, y_m, kind (vehicle | frontier | goal |
 // chosen_goal), cluster, rank, rugosity, path_length_m, cells, then the A*

@@ -63,7 +63,7 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
                                               const VehicleState& start);
 
 // The planner of `method`: a pattern, or planning::replan (proposed, fb)
-// every step with one GainMemo kept across steps.
+// every step with one ReplanCache kept across steps.
 std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start);
 
 }  // namespace auvsurvey::survey
