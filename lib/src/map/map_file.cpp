@@ -224,6 +224,118 @@ std::string header_text(MapFormat format, const MapFrame& frame, std::size_t siz
   return s.str();
 }
 
+// What OcTree::writeBinary writes for a tree, without changing the tree or
+// copying it (a copy would double the peak memory of every map written):
+// writeBinary converts the tree to maximum likelihood, prunes it and writes
+// two bits a child. The pruning is reproduced exactly, including prune()'s
+// habit of stopping at the first depth (from the leaves up) at which no node
+// collapsed.
+class MaxLikelihoodBinary {
+ public:
+  explicit MaxLikelihoodBinary(const octomap::OcTree& tree) : tree_(tree) {
+    const float threshold = tree.getOccupancyThresLog();
+    occupied_bits_ = tree.getClampingThresMaxLog() >= threshold ? 0b10 : 0b01;
+    free_bits_ = tree.getClampingThresMinLog() >= threshold ? 0b10 : 0b01;
+    if (!tree.getRoot()) return;
+    children_.reserve(tree.size() / 4);
+    std::size_t pruned[17] = {};
+    classify(tree.getRoot(), 0, pruned);
+    for (unsigned d = tree.getTreeDepth() - 1; d > 0; --d)
+      if (pruned[d] == 0) {
+        stop_depth_ = d;
+        break;
+      }
+    std::size_t next = 0;
+    size_ = walk(nullptr, tree.getRoot(), 0, next);
+  }
+
+  std::size_t size() const { return size_; }
+
+  void write(std::ostream& out) const {
+    if (!tree_.getRoot()) return;
+    std::size_t next = 0;
+    walk(&out, tree_.getRoot(), 0, next);
+  }
+
+ private:
+  enum : unsigned { kKeeps = 0, kFree = 1, kOccupied = 2 };
+
+  unsigned leaf_class(const octomap::OcTreeNode* node) const {
+    return tree_.isNodeOccupied(node) ? kOccupied : kFree;
+  }
+
+  // Post-order: the class each child of an inner node would have as a
+  // maximum-likelihood leaf were every deeper prune pass run (kKeeps: it
+  // stays inner), two bits a child, kept per inner node in pre-order.
+  unsigned classify(const octomap::OcTreeNode* node, unsigned depth, std::size_t* pruned) {
+    if (!tree_.nodeHasChildren(node)) return leaf_class(node);
+    const std::size_t slot = children_.size();
+    children_.push_back(0);
+    unsigned codes = 0, common = kKeeps;
+    bool same = true;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (!tree_.nodeChildExists(node, i)) {
+        same = false;
+        continue;
+      }
+      const unsigned c = classify(tree_.getNodeChild(node, i), depth + 1, pruned);
+      codes |= c << (2 * i);
+      if (i == 0) common = c;
+      else if (c != common) same = false;
+    }
+    children_[slot] = static_cast<std::uint16_t>(codes);
+    if (!same || common == kKeeps || depth == 0) return kKeeps;
+    ++pruned[depth];
+    return common;
+  }
+
+  // Skips the pre-order slots of a subtree that the pruned tree lacks.
+  void skip(const octomap::OcTreeNode* node, std::size_t& next) const {
+    if (!tree_.nodeHasChildren(node)) return;
+    ++next;
+    for (unsigned i = 0; i < 8; ++i)
+      if (tree_.nodeChildExists(node, i)) skip(tree_.getNodeChild(node, i), next);
+  }
+
+  // Walks the pruned tree from an inner node (or the root): writes
+  // writeBinaryNode's two bytes a node when `out` is given, and returns the
+  // nodes it holds.
+  std::size_t walk(std::ostream* out, const octomap::OcTreeNode* node, unsigned depth, std::size_t& next) const {
+    const unsigned codes = tree_.nodeHasChildren(node) ? children_[next++] : 0;
+    // Bits a child: 00 unknown, 01 free, 10 occupied, 11 inner.
+    unsigned bits = 0;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (!tree_.nodeChildExists(node, i)) continue;
+      const octomap::OcTreeNode* child = tree_.getNodeChild(node, i);
+      unsigned c = (codes >> (2 * i)) & 3u;
+      if (tree_.nodeHasChildren(child) && depth + 1 <= stop_depth_) c = kKeeps;
+      bits |= (c == kKeeps ? 0b11u : (c == kOccupied ? occupied_bits_ : free_bits_)) << (2 * i);
+    }
+    if (out) {
+      const char bytes[2] = {static_cast<char>(bits & 0xffu), static_cast<char>(bits >> 8)};
+      out->write(bytes, 2);
+    }
+    std::size_t n = 1;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (!tree_.nodeChildExists(node, i)) continue;
+      const octomap::OcTreeNode* child = tree_.getNodeChild(node, i);
+      if (((bits >> (2 * i)) & 3u) == 0b11u) {
+        n += walk(out, child, depth + 1, next);
+      } else {
+        ++n;
+        skip(child, next);
+      }
+    }
+    return n;
+  }
+
+  const octomap::OcTree& tree_;
+  std::vector<std::uint16_t> children_;  // per inner node, in pre-order
+  unsigned stop_depth_ = 0;              // prune() collapses nothing at this depth or above
+  std::size_t size_ = 0;
+  unsigned occupied_bits_ = 0b10, free_bits_ = 0b01;
+};
+
 bool default_frame(const MapFrame& frame) { return frame.origin.isZero(0.0) && frame.crs.empty(); }
 
 std::string one_line(std::string text) {
@@ -375,13 +487,11 @@ void OccupancyMap::write(const std::string& path, std::optional<MapFormat> forma
   const MapFormat f = format ? *format : map_format_for(path);
   io::AtomicOutput out(path);
   if (f == MapFormat::bt) {
-    // .bt holds the maximum-likelihood tree; convert a copy so this map keeps
-    // its probabilities, exactly as OcTree::writeBinary does to itself.
-    octomap::OcTree ml(*tree_);
-    ml.toMaxLikelihood();
-    ml.prune();
-    out.stream() << header_text(f, frame_, ml.size(), ml.getResolution());
-    if (ml.size() > 0) ml.writeBinaryData(out.stream());
+    // .bt holds the maximum-likelihood tree, as OcTree::writeBinary makes it
+    // of itself; this map keeps its probabilities.
+    const MaxLikelihoodBinary ml(*tree_);
+    out.stream() << header_text(f, frame_, ml.size(), tree_->getResolution());
+    if (ml.size() > 0) ml.write(out.stream());
   } else {
     out.stream() << header_text(f, frame_, tree_->size(), tree_->getResolution());
     if (tree_->size() > 0) tree_->writeData(out.stream());

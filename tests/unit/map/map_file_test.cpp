@@ -164,3 +164,42 @@ TEST(MapFile, OutputNameMustSayTheFormat) {
   map::OccupancyMap m(0.2);
   EXPECT_THROW(m.write(scratch("map.txt").string()), UsageError);
 }
+
+// A .bt is written from the map's own tree, not from a maximum-likelihood
+// copy of it; its bytes must be what the copy would have written (what
+// OcTree::writeBinary writes), prune()'s early stop included.
+TEST(MapFile, BinaryIsWhatAMaximumLikelihoodCopyWrites) {
+  struct Setup {
+    double res;
+    bool stereo;
+    int scans;
+    double clamp_min, clamp_max;
+  };
+  for (const Setup& s : {Setup{0.1, false, 12, 0.12, 0.97}, Setup{0.05, true, 3, 0.12, 0.97},
+                         Setup{0.1, true, 2, 0.4, 0.6}, Setup{0.2, false, 1, 0.12, 0.97}}) {
+    map::OccupancyMap m(s.res);
+    map::SensorModel model = s.stereo ? map::SensorModel::camera() : map::SensorModel::sonar();
+    model.clamp_min = s.clamp_min;
+    model.clamp_max = s.clamp_max;
+    for (int i = 0; i < s.scans; ++i) {
+      const auto scan = s.stereo ? synthetic::stereo_view(0.6 * i, 0.2 * i, 3.0, 64, 48, i + 1)
+                                 : synthetic::multibeam_ping(0.0, 0.3 * i, 10.0, 200);
+      m.insert_scan(scan.points, scan.origin, model);
+    }
+    octomap::OcTree copy(m.octree());
+    copy.toMaxLikelihood();
+    copy.prune();
+    std::ostringstream reference;
+    copy.writeBinaryData(reference);
+    const std::string path = scratch("ml.bt").string();
+    m.write(path);
+    const std::string bytes = io::read_file(path);
+    const std::size_t data = bytes.find("\ndata\n");
+    ASSERT_NE(data, std::string::npos);
+    EXPECT_NE(bytes.find("\nsize " + std::to_string(copy.size()) + "\n"), std::string::npos) << s.res;
+    EXPECT_EQ(bytes.substr(data + 6, reference.str().size()), reference.str()) << s.res << ' ' << s.stereo;
+    EXPECT_GT(copy.size(), 100u);
+    // And the map itself keeps its probabilities.
+    EXPECT_EQ(m.octree().size(), octomap::OcTree(m.octree()).size());
+  }
+}
