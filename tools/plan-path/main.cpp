@@ -53,8 +53,13 @@ int main(int argc, char** argv) {
   app.add_flag("--inward", inward, "Spiral: fly it from the outside in, ending at --start");
   // The adaptive planners (see plan-path(1) for the method and the cost form).
   app.add_option("--cell", adaptive.cell, "Methods: planning cell edge, metres")->capture_default_str();
+  std::string gain = "footprint";
+  app.add_option("--gain", gain,
+                 "Proposed: information gain: footprint (approximate, every cell at once) or exact (ray cast)")
+      ->check(CLI::IsMember({"footprint", "exact"}))->capture_default_str();
   app.add_option("--gain-cell", adaptive.gain_cell,
-                 "Proposed: distance between gain views, metres (a planning cell takes the nearest view's gain)")
+                 "Proposed, exact gain: distance between gain views, metres (a planning cell takes the nearest "
+                 "view's gain)")
       ->capture_default_str();
   app.add_option("--alpha", adaptive.alpha, "Proposed: weight of path length")->capture_default_str();
   app.add_option("--beta", adaptive.beta, "Proposed: weight of missed information gain (0: shortest path)")
@@ -95,7 +100,7 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     const bool adaptive_mode = method_opt->count() > 0;
-    for (const char* name : {"--cell", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
+    for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
                              "--unknown-z", "--min-cluster", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
@@ -139,6 +144,7 @@ int main(int argc, char** argv) {
     if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
     adaptive.gain.camera = sensors::CameraModel::from_fov(adaptive.gain.camera.width, adaptive.gain.camera.height,
                                                           hfov_deg * M_PI / 180.0, adaptive.gain.camera.baseline);
+    adaptive.gain.method = metrics::gain_method_from_name(gain);
     adaptive.area = {area[0], area[1], area[2], area[3]};
     adaptive.altitude = app.count("--altitude") ? altitude : 3.0;
     adaptive.turn_radius = app.count("--turn-radius") ? options.turn_radius : 1.0;

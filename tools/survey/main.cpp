@@ -115,6 +115,9 @@ int main(int argc, char** argv) {
                  "Fast rugosity support window for ranking frontiers, metres")->capture_default_str()->group(plan);
   app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
       ->capture_default_str()->group(plan);
+  std::string gain = "footprint";
+  app.add_option("--gain", gain, "Proposed: information gain: footprint (approximate, every cell at once) or exact (ray cast)")
+      ->check(CLI::IsMember({"footprint", "exact"}))->capture_default_str()->group(plan);
 
   const std::string score = "Scoring (as mesh-eval)";
   app.add_option("--score-every", options.score_every_m, "Metres flown between log rows")->capture_default_str()->group(score);
@@ -137,6 +140,7 @@ int main(int argc, char** argv) {
   tool.add_threads_option();
 
   const int code = tool.run(argc, argv, [&] {
+    options.planner.adaptive.gain.method = metrics::gain_method_from_name(gain);
     for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache}) {
       if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
       if (!out->empty()) {
