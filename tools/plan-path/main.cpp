@@ -77,6 +77,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--min-cluster", adaptive.min_cluster_cells, "Methods: smallest frontier cluster kept, cells")
       ->capture_default_str();
+  app.add_option("--segment", adaptive.segment_m,
+                 "Methods: frontier clusters are split into segments by squares of this edge, metres (0: whole)")
+      ->capture_default_str();
+  app.add_option("--rank-distance", adaptive.rank_distance_m,
+                 "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone)")
+      ->capture_default_str();
+  std::string lanes = "on";
+  app.add_option("--lanes", lanes, "Methods: the leg beyond the goal may run along the frontier one lane over: on, off")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   app.add_option("--observed-p", adaptive.observed.observed_p,
                  "Methods: probability a column's surface needs to count as camera-observed")
       ->capture_default_str();
@@ -101,7 +110,7 @@ int main(int argc, char** argv) {
   return tool.run(argc, argv, [&] {
     const bool adaptive_mode = method_opt->count() > 0;
     for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
-                             "--unknown-z", "--min-cluster", "--observed-p", "--free-p",
+                             "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--lanes", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
     if (!start.empty()) {
@@ -145,6 +154,7 @@ int main(int argc, char** argv) {
     adaptive.gain.camera = sensors::CameraModel::from_fov(adaptive.gain.camera.width, adaptive.gain.camera.height,
                                                           hfov_deg * M_PI / 180.0, adaptive.gain.camera.baseline);
     adaptive.gain.method = metrics::gain_method_from_name(gain);
+    adaptive.lanes = lanes == "on";
     adaptive.area = {area[0], area[1], area[2], area[3]};
     adaptive.altitude = app.count("--altitude") ? altitude : 3.0;
     adaptive.turn_radius = app.count("--turn-radius") ? options.turn_radius : 1.0;

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <map>
+#include <optional>
 #include <queue>
 #include <tuple>
 
@@ -88,6 +90,39 @@ DubinsPath straight_piece(const Eigen::Vector2d& from, const Eigen::Vector2d& to
   return p;
 }
 
+// The shortest path from `from` to the point `to` with a free final heading
+// that turns first: an arc of the radius towards the point (to the side it
+// lies on; with other_side, the other), then straight to it. nullopt when the
+// point lies inside that turning circle.
+std::optional<DubinsPath> turn_then_straight(const Pose2& from, const Eigen::Vector2d& to, double radius,
+                                             bool other_side) {
+  const Eigen::Vector2d p(from.x, from.y), h(std::cos(from.yaw), std::sin(from.yaw)), d = to - p;
+  DubinsPath path;
+  path.start = from;
+  path.radius = radius;
+  const double cross = h.x() * d.y() - h.y() * d.x();
+  if (std::abs(cross) <= 1e-9 * std::max(1.0, d.norm()) && h.dot(d) >= 0.0 && !other_side) {
+    path.lengths = {d.norm(), 0.0, 0.0};
+    return path;
+  }
+  double side = cross >= 0.0 ? 1.0 : -1.0;  // +1: left
+  if (other_side) side = -side;
+  const Eigen::Vector2d centre = p + side * radius * Eigen::Vector2d(-h.y(), h.x());
+  const Eigen::Vector2d c = to - centre;
+  const double dist = c.norm();
+  if (dist < radius * (1.0 + 1e-9)) return std::nullopt;
+  const double phi = std::atan2(c.y(), c.x()), beta = std::acos(radius / dist);
+  const double a0 = from.yaw - side * 0.5 * M_PI;  // the vehicle's angle on the circle
+  const double a1 = side > 0.0 ? phi - beta : phi + beta;
+  double arc = side > 0.0 ? a1 - a0 : a0 - a1;
+  arc = std::fmod(arc, 2.0 * M_PI);
+  if (arc < 0.0) arc += 2.0 * M_PI;
+  if (arc > 2.0 * M_PI - 1e-9) arc = 0.0;
+  path.word = {side > 0.0 ? 'L' : 'R', 'S', 'S'};
+  path.lengths = {arc * radius, std::sqrt(std::max(0.0, dist * dist - radius * radius)), 0.0};
+  return path;
+}
+
 bool piece_inside(const DubinsPath& piece, const Area& area, double step) {
   const double length = piece.length();
   const auto n = static_cast<std::size_t>(std::ceil(length / std::max(1e-3, 0.25 * step))) + 1;
@@ -145,6 +180,10 @@ void AdaptiveOptions::validate() const {
   if (!(step > 0.0) || !finite(step)) throw UsageError("waypoint step must be positive and finite");
   if (update_period_m / step > 1e7) throw UsageError("update period / step would need over 1e7 waypoints");
   if (min_cluster_cells < 1) throw UsageError("minimum cluster size must be at least one cell");
+  if (!(segment_m >= 0.0) || !finite(segment_m)) throw UsageError("frontier segment must be a non-negative length");
+  if (!(rank_distance_m >= 0.0) || !finite(rank_distance_m))
+    throw UsageError("rank distance must be a non-negative length");
+  if (!(overlap >= 0.0) || !(overlap < 1.0)) throw UsageError("lane overlap must be in [0, 1)");
   observed.validate();
   gain.validate();
 }
@@ -252,7 +291,8 @@ PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& 
 // -------------------------------------------------------------- frontiers
 
 std::vector<FrontierCluster> find_frontiers(const metrics::Lattice& g, const std::vector<unsigned char>& inside,
-                                            const std::vector<ColumnState>& state, std::size_t min_cluster_cells) {
+                                            const std::vector<ColumnState>& state, std::size_t min_cluster_cells,
+                                            std::size_t segment_cells) {
   const std::size_t nx = g.nx, ny = g.ny, n = g.size();
   if (inside.size() != n || state.size() != n) throw Error("frontiers: layers do not match the lattice");
   auto at = [&](long long i, long long j) -> long long {
@@ -296,23 +336,38 @@ std::vector<FrontierCluster> find_frontiers(const metrics::Lattice& g, const std
     }
     if (c.cells.size() < min_cluster_cells) continue;
     std::sort(c.cells.begin(), c.cells.end());
-    double si = 0.0, sj = 0.0;
-    for (std::size_t k : c.cells) {
-      si += static_cast<double>(k % nx);
-      sj += static_cast<double>(k / nx);
+    // Segments: the cluster's cells in each square of segment_cells, in
+    // order of the square (row-major); pieces under the minimum are dropped
+    // (their cells stay frontier, for the next step), unless that leaves none.
+    std::vector<std::vector<std::size_t>> pieces;
+    if (segment_cells > 0) {
+      std::map<std::pair<std::size_t, std::size_t>, std::vector<std::size_t>> bins;
+      for (std::size_t k : c.cells) bins[{(k / nx) / segment_cells, (k % nx) / segment_cells}].push_back(k);
+      for (auto& [bin, cells] : bins)
+        if (cells.size() >= min_cluster_cells) pieces.push_back(std::move(cells));
     }
-    const double ci = si / static_cast<double>(c.cells.size()), cj = sj / static_cast<double>(c.cells.size());
-    double best = kInf;
-    for (std::size_t k : c.cells) {  // ascending, so ties keep the lowest index
-      const double di = static_cast<double>(k % nx) - ci, dj = static_cast<double>(k / nx) - cj;
-      if (di * di + dj * dj < best - 1e-12) {
-        best = di * di + dj * dj;
-        c.goal_cell = k;
+    if (pieces.empty()) pieces.push_back(c.cells);
+    for (auto& cells : pieces) {
+      FrontierCluster piece;
+      piece.cells = std::move(cells);
+      double si = 0.0, sj = 0.0;
+      for (std::size_t k : piece.cells) {
+        si += static_cast<double>(k % nx);
+        sj += static_cast<double>(k / nx);
       }
+      const double ci = si / static_cast<double>(piece.cells.size()), cj = sj / static_cast<double>(piece.cells.size());
+      double best = kInf;
+      for (std::size_t k : piece.cells) {  // ascending, so ties keep the lowest index
+        const double di = static_cast<double>(k % nx) - ci, dj = static_cast<double>(k / nx) - cj;
+        if (di * di + dj * dj < best - 1e-12) {
+          best = di * di + dj * dj;
+          piece.goal_cell = k;
+        }
+      }
+      piece.goal = Eigen::Vector2d(g.x_of(piece.goal_cell % nx), g.y_of(piece.goal_cell / nx));
+      piece.id = clusters.size();
+      clusters.push_back(std::move(piece));
     }
-    c.goal = Eigen::Vector2d(g.x_of(c.goal_cell % nx), g.y_of(c.goal_cell / nx));
-    c.id = clusters.size();
-    clusters.push_back(std::move(c));
   }
   return clusters;
 }
@@ -457,24 +512,29 @@ Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, c
     return path;
   }
   if (options.turn_radius > 0.0) {
-    std::vector<Pose2> at{{pose.x, pose.y, pose.yaw}};
+    // Turn towards each corner at the full rate, then straight to it, from
+    // the heading the last piece left: no heading is imposed at a corner, so
+    // no piece loops to meet one. A corner inside the turning circle on its
+    // side cannot be reached so; it is passed by (but the last one, reached
+    // turning the other way).
+    std::vector<DubinsPath> smooth;
+    Pose2 at{pose.x, pose.y, pose.yaw};
     for (std::size_t k = 0; k < pieces.size(); ++k) {
       const Pose2 end = pieces[k].at(pieces[k].length());
-      // At a corner the heading between the legs' directions, at the end the last leg's.
-      const double yaw = k + 1 < pieces.size()
-                             ? std::atan2(std::sin(pieces[k].start.yaw) + std::sin(pieces[k + 1].start.yaw),
-                                          std::cos(pieces[k].start.yaw) + std::cos(pieces[k + 1].start.yaw))
-                             : pieces[k].start.yaw;
-      at.push_back({end.x, end.y, yaw});
-    }
-    for (std::size_t k = 0; k < pieces.size(); ++k) {
-      const DubinsPath smooth = shortest_dubins(at[k], at[k + 1], options.turn_radius);
-      if (piece_inside(smooth, options.area, options.step)) {
-        pieces[k] = smooth;
-      } else {
+      const Eigen::Vector2d to(end.x, end.y);
+      const bool last = k + 1 == pieces.size();
+      std::optional<DubinsPath> piece = turn_then_straight(at, to, options.turn_radius, false);
+      if (!piece && !last) continue;
+      if (!piece) piece = turn_then_straight(at, to, options.turn_radius, true);
+      if (!piece || !piece_inside(*piece, options.area, options.step)) {
         ++step.sharp_turns;  // flown straight: a turn tighter than the radius at its start
+        piece = straight_piece(Eigen::Vector2d(at.x, at.y), to);
       }
+      if (piece->length() <= 1e-9) continue;
+      smooth.push_back(*piece);
+      at = piece->at(piece->length());
     }
+    if (!smooth.empty()) pieces = std::move(smooth);
   }
   for (const auto& p : pieces) step.smoothed_length_m += p.length();
 
@@ -650,7 +710,9 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     step.path = fly({p, p + ahead * d}, pose, options, step, waypoint_at);
     return step;
   }
-  step.clusters = find_frontiers(g, maps.inside, maps.state, options.min_cluster_cells);
+  const auto segment_cells =
+      options.segment_m > 0.0 ? static_cast<std::size_t>(std::max(1.0, std::round(options.segment_m / g.cell))) : 0;
+  step.clusters = find_frontiers(g, maps.inside, maps.state, options.min_cluster_cells, segment_cells);
 
   // Ranking inputs: rugosity beyond the frontier, grid distance from the vehicle.
   const long long si = static_cast<long long>(start % nx), sj = static_cast<long long>(start / nx);
@@ -681,11 +743,32 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
                               : kNaN;
     c.path_length_m = g.cell * octile(static_cast<long long>(c.goal_cell % nx) - si,
                                       static_cast<long long>(c.goal_cell / nx) - sj);
+    // The turn: what the shortest Dubins path from the vehicle's pose to the
+    // goal (arriving along the line to it) adds to the straight line, so that
+    // a goal behind the vehicle costs its U-turn.
+    if (options.turn_radius > 0.0) {
+      const Eigen::Vector2d d = c.goal - Eigen::Vector2d(pose.x, pose.y);
+      if (d.norm() > 1e-9) {
+        const double turn =
+            shortest_dubins({pose.x, pose.y, pose.yaw}, {c.goal.x(), c.goal.y(), std::atan2(d.y(), d.x())},
+                            options.turn_radius)
+                .length() -
+            d.norm();
+        c.path_length_m += std::max(0.0, turn);
+      }
+    }
   }
-  auto rugosity_key = [](double r) { return finite(r) ? std::llround(r * 1e6) : std::numeric_limits<long long>::min(); };
+  // 1e-6 steps, so that values equal but for rounding tie.
+  auto key = [](double v) { return finite(v) ? std::llround(v * 1e6) : std::numeric_limits<long long>::min(); };
+  // proposed: the rugosity in excess of flat ground per metre to go, the
+  // distance counted from rank_distance_m ahead (0: rugosity alone).
+  auto score = [&](const FrontierCluster& c) {
+    if (options.rank_distance_m <= 0.0) return c.rugosity;
+    return (c.rugosity - 1.0) / (c.path_length_m + options.rank_distance_m) * options.rank_distance_m;
+  };
   std::sort(step.clusters.begin(), step.clusters.end(), [&](const FrontierCluster& a, const FrontierCluster& b) {
     if (method == Method::proposed) {
-      const long long ra = rugosity_key(a.rugosity), rb = rugosity_key(b.rugosity);
+      const long long ra = key(score(a)), rb = key(score(b));
       if (ra != rb) return ra > rb;
     }
     if (a.path_length_m != b.path_length_m) return a.path_length_m < b.path_length_m;
@@ -788,9 +871,34 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   if (normal.norm() < 1e-9) normal = corners.back() - corners.front();
   if (normal.norm() < 1e-9) normal = Eigen::Vector2d(std::cos(pose.yaw), std::sin(pose.yaw));
   normal.normalize();
-  step.beyond_direction = normal;
-  const double beyond = std::min(std::max(0.0, options.update_period_m - to_goal),
-                                 0.999999 * reach_in_area(options.area, corners.back(), normal));
+  // On along the frontier, one lane over, or straight across it: whichever
+  // turns least from the heading the vehicle arrives with (the last leg's,
+  // or the vehicle's own when it is at the goal). Along the frontier the
+  // lane's centre lies lane_spacing - half a footprint beyond the frontier's
+  // edge (half a cell beyond the goal's centre), so the footprint overlaps the
+  // ground seen by `overlap` of its width, as the lawnmower's lanes do.
+  Eigen::Vector2d arrive(std::cos(pose.yaw), std::sin(pose.yaw));
+  if (corners.size() >= 2 && (corners.back() - corners[corners.size() - 2]).norm() > 0.5 * g.cell)
+    arrive = (corners.back() - corners[corners.size() - 2]).normalized();
+  Eigen::Vector2d direction = normal;
+  Eigen::Vector2d entry = corners.back();
+  if (options.lanes) {
+    const Eigen::Vector2d tangent(-normal.y(), normal.x());
+    const Eigen::Vector2d along = tangent.dot(arrive) >= 0.0 ? tangent : Eigen::Vector2d(-tangent);
+    if (along.dot(arrive) > normal.dot(arrive) + 1e-9) {
+      const sensors::CameraModel& cam = options.gain.camera;
+      const double half = options.altitude * 0.5 * static_cast<double>(cam.width) / cam.fx;
+      const double offset = std::max(0.0, 0.5 * g.cell + 2.0 * half * (1.0 - options.overlap) - half);
+      const Eigen::Vector2d p = corners.back() + offset * normal;
+      if (in_area(options.area, p.x(), p.y())) {
+        direction = along;
+        entry = p;
+      }
+    }
+  }
+  step.beyond_direction = direction;
+  const double beyond = std::min(std::max(0.0, options.update_period_m - to_goal - (entry - corners.back()).norm()),
+                                 0.999999 * reach_in_area(options.area, entry, direction));
   // Corners closer than 2 R to their neighbours would make Dubins loops:
   // keep the vehicle, the goal and the end, and the corners between the
   // vehicle and the goal that lie 2 R from the last kept one and from the goal.
@@ -804,7 +912,8 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     kept.push_back(goal);
     corners = std::move(kept);
   }
-  if (beyond > 1e-9) corners.push_back(corners.back() + beyond * normal);
+  if ((entry - corners.back()).norm() > 1e-9) corners.push_back(entry);
+  if (beyond > 1e-9) corners.push_back(corners.back() + beyond * direction);
   step.path = fly(corners, pose, options, step, waypoint_at);
   return step;
 }

@@ -487,3 +487,29 @@ TEST(Replan, CacheGivesTheFreshStepsAndReusesTiles) {
   EXPECT_GE(st.tiles_computed, 4u + 3u);   // all at first, then at least one a step
   EXPECT_EQ(st.gain_maps, 4u);             // once a map version
 }
+
+// The smoothed path turns no tighter than the radius and never circles: a
+// step's headings turn through less than a full turn, from every start
+// heading, goals behind the vehicle included.
+TEST(Replan, PathTurnsNoTighterThanTheRadiusAndMakesNoLoop) {
+  map::OccupancyMap m(0.1);
+  add_surface(m, rough, 0.0, 0.0, 30.0, 12.0, map::SensorModel::sonar());
+  add_surface(m, rough, 2.0, 2.0, 14.0, 8.0, map::SensorModel::camera());
+  AdaptiveOptions o = small_options(30.0, 12.0);
+  o.turn_radius = 1.5;
+  o.step = 0.25;
+  for (Method method : {Method::proposed, Method::fb})
+    for (int k = 0; k < 8; ++k) {
+      const ReplanStep s = replan(m, {8.0, 5.0, k * M_PI / 4}, method, o);
+      ASSERT_GE(s.path.size(), 3u);
+      double turned = 0.0;
+      for (std::size_t i = 1; i < s.path.size(); ++i) {
+        const double dyaw = std::abs(std::remainder(s.path[i].yaw - s.path[i - 1].yaw, 2.0 * M_PI));
+        const double ds = s.path[i].s - s.path[i - 1].s;
+        EXPECT_LE(dyaw, ds / o.turn_radius + 1e-6) << "heading " << k << " waypoint " << i;
+        turned += dyaw;
+      }
+      EXPECT_LT(turned, 2.0 * M_PI) << "heading " << k;
+      EXPECT_EQ(s.sharp_turns, 0u) << "heading " << k;
+    }
+}

@@ -15,7 +15,9 @@
 //     least one 4-neighbour inside the area that is not observed (unknown, or
 //     uncertain: seen by the sonar only). Frontier cells are grouped into
 //     8-connected clusters; clusters of fewer than min_cluster_cells cells are
-//     dropped (speckle in the camera map). A cluster's goal is its cell nearest
+//     dropped (speckle in the camera map). Clusters are split into segments
+//     by squares of segment_m (see find_frontiers), and from here on a
+//     "cluster" is a segment. A cluster's goal is its cell nearest
 //     the cluster's centroid (ties: the lowest cell index, row-major from the
 //     south-west), so the goal is always a frontier cell.
 //     Seed: when no cell of the area is observed (an empty map, or a sonar
@@ -27,11 +29,15 @@
 //     not-observed 4-neighbours of its cells (what lies beyond the frontier,
 //     known from the prior where the camera has not been), or, where none of
 //     them has a rugosity (no prior), the mean over the cluster's own cells.
-//     proposed: by rugosity, highest first (NaN last), ties (equal to 1e-6)
-//     broken by path length, then by goal cell. fb: by path length alone,
-//     nearest first. The path length is the 8-connected grid distance from the
-//     vehicle's cell to the goal (exact: the area is a rectangle without
-//     obstacles, since the vehicle follows the terrain at survey altitude).
+//     proposed: by (rugosity - 1) D / (path length + D), D = rank_distance_m
+//     (by rugosity alone when D = 0), highest first (NaN last), ties (equal to
+//     1e-6) broken by path length, then by goal cell. fb: by path length
+//     alone, nearest first. The path length is the 8-connected grid distance
+//     from the vehicle's cell to the goal (exact: the area is a rectangle
+//     without obstacles, since the vehicle follows the terrain at survey
+//     altitude), plus, with a turning radius, what the shortest Dubins path
+//     from the vehicle's pose to the goal adds to the straight line (a goal
+//     behind the vehicle costs its U-turn).
 //     The first in rank is chosen; with no cluster left the step is done.
 //  4. A* (8-connected, inside the area) from the vehicle's cell to the goal.
 //     The paper's cost F(a) = alpha Length(a) - beta_paper sum_i G_i can fall
@@ -60,18 +66,23 @@
 //  5. Path. The cell path becomes a polyline from the vehicle's exact position
 //     through cell centres, simplified (Douglas-Peucker, half a cell). A goal
 //     is the edge of what the camera has seen, so the polyline carries on
-//     from the goal along the frontier's outward normal there (the mean
-//     direction from the cluster's cells within 4 cells of the goal to their
-//     unobserved 4-neighbours; where those cancel, the direction from the
-//     vehicle to the goal) for what is left of the update
-//     period, within the area: the camera sees what lies beyond the frontier,
-//     and a vehicle already at its goal still moves on. With a turning
-//     radius R, corners between the vehicle and the goal closer than 2 R to
-//     the previous kept corner or to the goal are dropped (Dubins paths
-//     between them would loop). Then, for
-//     turn_radius > 0, smoothed by shortest Dubins paths between its corners,
-//     with the vehicle's heading at the start; a Dubins piece that would leave
-//     the area is flown straight instead (counted in sharp_turns). It is cut at
+//     for what is left of the update period, within the area, either across
+//     the frontier along its outward normal n there (the mean direction from
+//     the cluster's cells within 4 cells of the goal to their unobserved
+//     4-neighbours; where those cancel, the direction from the vehicle to the
+//     goal), or (with `lanes`) along the frontier one lane over: from the goal
+//     moved 0.5 cell + S - W/2 along n (W the camera's across-track footprint
+//     at `altitude`, S = W (1 - overlap) the lane spacing, so the new lane
+//     overlaps the seen ground as a lawnmower's does) along the tangent,
+//     whichever of n and the tangent turns least from the heading the vehicle
+//     arrives with. With a turning radius R, corners between the vehicle and
+//     the goal closer than 2 R to the previous kept corner or to the goal are
+//     dropped. Then, for turn_radius > 0, it is smoothed from the vehicle's
+//     heading: towards each corner an arc of radius R until the corner lies
+//     ahead, then straight to it (no heading imposed at a corner, so no loop
+//     to meet one; a corner inside the turning circle is passed by, but the
+//     last); a piece that would leave the area is flown straight instead
+//     (counted in sharp_turns). It is cut at
 //     update_period_m of path length (the loop replans there) and sampled at
 //     `step`; z is `altitude` above the highest top surface among the planning
 //     cells within surface_radius of the waypoint (where none is known, the
@@ -124,6 +135,19 @@ struct AdaptiveOptions {
   double turn_radius = 1.0;         // vehicle turning radius for Dubins smoothing; 0: no smoothing
   double step = 0.5;                // largest distance between waypoints, metres
   std::size_t min_cluster_cells = 4;
+  // Frontier clusters are split into segments, their cells in each square of
+  // this edge (from the area's corner), so that a long frontier offers goals
+  // along it, not only one near its centroid; 0: whole clusters.
+  double segment_m = 4.0;
+  // proposed ranks segments by (rugosity - 1) / (path length + this) (the
+  // rugosity in excess of flat ground per metre to go, counted from this far
+  // ahead); 0: by rugosity alone.
+  double rank_distance_m = 10.0;
+  // The leg beyond the goal may run along the frontier, one lane over
+  // (lanes spaced by the camera's across-track footprint at `altitude`, less
+  // this overlap), where that turns less than crossing it; false: always across.
+  bool lanes = true;
+  double overlap = 0.2;
   metrics::ObservedRule observed;
   // Camera, stride, range and method (footprint, the default, or exact) of
   // the gain views; its altitude, surface_radius, yaw and threads are ignored
@@ -171,9 +195,12 @@ struct FrontierCluster {
 
 // The frontier clusters of a state grid (nx x ny, row-major), unranked, in
 // order of their lowest cell; goals chosen as documented above.
+// With segment_cells > 0, each cluster is split into the pieces in squares
+// of segment_cells (from the lattice's corner, in row-major order of the
+// squares); pieces under min_cluster_cells are dropped unless none is left.
 std::vector<FrontierCluster> find_frontiers(const metrics::Lattice& lattice, const std::vector<unsigned char>& inside,
                                             const std::vector<metrics::ColumnState>& state,
-                                            std::size_t min_cluster_cells);
+                                            std::size_t min_cluster_cells, std::size_t segment_cells = 0);
 
 // Gains of planning cells, keyed by cell centre and camera z, so one memo
 // serves steps over the same lattice. Recomputation rule: a gain is valid as
