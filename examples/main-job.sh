@@ -56,8 +56,7 @@ survey -q terrain --method "$method" --prior-map prior.ot --start 25,2 --budget 
     --log survey-log.csv -o survey.ot --path-out camera-path.csv --mesh-out reconstruction.ply
 
 say "products"
-oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.tif
-oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.png
+oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.tif -o survey-rugosity.png
 oct-rugosity -q survey.ot -r 0.25 --area 0,0,50,75 --layer state --path zamboni.csv --path camera-path.csv \
     -o paths.png
 # The last log row is the final score: mesh-eval's columns, as mesh-eval writes them.

@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
                  "2D occupancy, observed state, top-surface height and fast rugosity of an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, output, layer = "rugosity", top = "voxel";
+  std::string input, layer = "rugosity", top = "voxel";
+  std::vector<std::string> outputs;
   std::string marks_file;
   std::vector<std::string> path_files;
   std::vector<double> area, range;
@@ -22,8 +23,12 @@ int main(int argc, char** argv) {
   int window_cells = 0;
   metrics::RugosityOptions options;
   app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
-  app.add_option("-o,--output", output, "Grid to write: .csv, .tif or .png by extension, '-' for CSV on stdout")
-      ->required();
+  app.add_option("-o,--output", outputs,
+                 "Grid to write: .csv, .tif or .png by extension, '-' for CSV on stdout (repeatable: one map read, "
+                 "one grid computed, every file written)")
+      ->required()
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)");
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
   auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")->capture_default_str();
@@ -49,11 +54,18 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   return tool.run(argc, argv, [&] {
-    io::refuse_output_over_input(output, input);
-    for (const auto& file : path_files) io::refuse_output_over_input(output, file);
-    // A bad output name fails before any work.
-    if (metrics::grid_format_for(output) != metrics::GridFormat::png && (app.count("--layer") || !path_files.empty()))
-      throw UsageError("--layer and --path draw a PNG; they do nothing for " + output);
+    bool any_png = false;
+    for (std::size_t i = 0; i < outputs.size(); ++i) {
+      const std::string& output = outputs[i];
+      io::refuse_output_over_input(output, input);
+      for (const auto& file : path_files) io::refuse_output_over_input(output, file);
+      for (std::size_t j = 0; j < i; ++j)
+        if (outputs[j] == output) throw UsageError("-o " + output + " is given twice");
+      // A bad output name fails before any work.
+      any_png |= metrics::grid_format_for(output) == metrics::GridFormat::png;
+    }
+    if (!any_png && (app.count("--layer") || !path_files.empty()))
+      throw UsageError("--layer and --path draw a PNG; they do nothing for " + outputs.front());
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
     if (!occupancy.camera_coverage().has_record())
@@ -90,8 +102,8 @@ int main(int argc, char** argv) {
       png.path_names.push_back(io::display_name(file));
     }
     if (!marks_file.empty()) png.marks = metrics::read_marks_file(marks_file);
-    if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);  // names a layer
-    metrics::write_grid(output, grid, png);
+    if (any_png) grid.layer(layer);  // names a layer
+    for (const auto& output : outputs) metrics::write_grid(output, grid, png);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " cells of " +
               human_number(grid.lattice.cell) + " m");
   });
