@@ -1,7 +1,7 @@
 # libFuzzer targets (README.md): one executable a reader, each from
 # fuzz_readers.cpp with its own AUVSURVEY_FUZZ_<READER> definition.
 set(AUVSURVEY_FUZZ_TARGETS
-    pcd:auvsurvey_io map:auvsurvey_map mesh:auvsurvey_io raster:auvsurvey_io csv:auvsurvey_planning
+    pcd:auvsurvey_io map:auvsurvey_map mesh:auvsurvey_io raster:auvsurvey_raster csv:auvsurvey_planning
     calibration:auvsurvey_sensors image:auvsurvey_sensors imagelist:auvsurvey_sensors)
 foreach(entry ${AUVSURVEY_FUZZ_TARGETS})
   string(REPLACE ":" ";" parts ${entry})

@@ -1,15 +1,20 @@
 #!/bin/sh
 # Runs every fuzz target for RUNS executions from its seed corpus and prints,
 # per target, the executions done and the findings (crash/timeout/oom files).
-# usage: sh tests/fuzz/run-all.sh BUILD_DIR [RUNS [SECONDS_EACH]]
+# usage: sh tests/fuzz/run-all.sh BUILD_DIR [RUNS [SECONDS_EACH [TARGET...]]]
+#   SECONDS_EACH: stop a target after this long even short of RUNS (0: no limit)
+#   TARGET: only these (pcd, map, mesh, raster, csv, calibration, image, imagelist)
 set -u
 build=$1 runs=${2:-1000000} seconds=${3:-0}
+shift $(($# < 3 ? $# : 3))
+only=" $* "
 top=$(cd "$(dirname "$0")/../.." && pwd)
 data=$top/tests/data/malformed
 out=${AUVSURVEY_FUZZ_OUT:-fuzz-out}
 for entry in pcd:pcd map:ot mesh:mesh raster:dem csv:poses,path,soundings,pairs calibration:calibration \
              image:image imagelist:imagelist; do
     target=${entry%%:*} seeds=${entry#*:}
+    [ "$only" = "  " ] || case $only in *" $target "*) ;; *) continue ;; esac
     mkdir -p "$out/$target/corpus" "$out/$target/findings"
     for s in $(echo "$seeds" | tr ',' ' '); do
         find "$data/$s" -type f -exec cp {} "$out/$target/corpus/" \;

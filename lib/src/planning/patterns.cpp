@@ -5,6 +5,7 @@
 #include <string>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/planning/dubins.hpp"
 
@@ -80,8 +81,10 @@ std::vector<Leg> spiral_legs(const PatternOptions& o) {
     return lo + 0.5 * s <= hi - 0.5 * s ? std::pair{lo + 0.5 * s, hi - 0.5 * s}
                                         : std::pair{0.5 * (lo + hi), 0.5 * (lo + hi)};
   };
-  const auto [lo_x, hi_x] = inner(a.x_min, a.x_max);
-  const auto [lo_y, hi_y] = inner(a.y_min, a.y_max);
+  // Plain variables, not structured bindings: C++17 lets no lambda capture
+  // those (clang refuses it).
+  const std::pair<double, double> xs = inner(a.x_min, a.x_max), ys = inner(a.y_min, a.y_max);
+  const double lo_x = xs.first, hi_x = xs.second, lo_y = ys.first, hi_y = ys.second;
   const Eigen::Vector2d centre = o.start.value_or(Eigen::Vector2d(0.5 * (a.x_min + a.x_max), 0.5 * (a.y_min + a.y_max)));
   const auto clamp = [&](const Eigen::Vector2d& p) {
     return Eigen::Vector2d(std::clamp(p.x(), lo_x, hi_x), std::clamp(p.y(), lo_y, hi_y));
@@ -134,7 +137,7 @@ void PatternOptions::validate() const {
   if (!finite(z)) throw UsageError("waypoint z must be finite");
   if (start && (!start->allFinite() || start->x() < a.x_min || start->x() > a.x_max || start->y() < a.y_min ||
                 start->y() > a.y_max))
-    throw UsageError("start " + io::format_double(start->x()) + "," + io::format_double(start->y()) +
+    throw UsageError("start " + human_number(start->x()) + "," + human_number(start->y()) +
                      " lies outside the area");
   const double width = std::max(a.x_max - a.x_min, a.y_max - a.y_min);
   const double lanes = std::ceil(width / spacing);
