@@ -28,6 +28,12 @@ namespace {
 // Rasters larger than this many cells (all bands together) are refused, so a
 // header claiming a huge size cannot exhaust memory (2^31 floats = 8 GiB).
 constexpr std::uint64_t kMaxRasterCells = std::uint64_t{1} << 31;
+// GDAL decodes a block (a tile or a strip) at a time, of every band at once
+// when they are interleaved by pixel: a header of a few bytes can claim 32,769
+// bands in 256 x 256 tiles, 8.6 GB for one block of an 8 x 8 raster. A grid
+// has tens of layers, and a block of a real raster a few megabytes.
+constexpr int kMaxRasterBands = 1024;
+constexpr std::uint64_t kMaxBlockBytes = std::uint64_t{1} << 28;
 
 void register_gdal() {
   static std::once_flag once;
@@ -189,6 +195,23 @@ Raster read_raster(const std::string& path) {
     throw Error(name, "raster of " + std::to_string(cols) + " x " + std::to_string(rows) + " x " +
                           std::to_string(bands) + " cells is larger than the limit of " +
                           std::to_string(kMaxRasterCells) + " cells");
+  if (bands > kMaxRasterBands)
+    throw Error(name, "raster of " + std::to_string(bands) + " bands: more than " + std::to_string(kMaxRasterBands));
+  const char* interleave = ds->GetMetadataItem("INTERLEAVE", "IMAGE_STRUCTURE");
+  const std::uint64_t bands_a_block =
+      interleave && std::string(interleave) == "BAND" ? 1 : static_cast<std::uint64_t>(bands);
+  for (int b = 1; b <= bands; ++b) {
+    int block_cols = 0, block_rows = 0;
+    GDALRasterBand* band = ds->GetRasterBand(b);
+    band->GetBlockSize(&block_cols, &block_rows);
+    const std::uint64_t bytes = static_cast<std::uint64_t>(std::max(block_cols, 0)) *
+                                static_cast<std::uint64_t>(std::max(block_rows, 0)) * bands_a_block *
+                                static_cast<std::uint64_t>(std::max(GDALGetDataTypeSizeBytes(band->GetRasterDataType()), 1));
+    if (bytes > kMaxBlockBytes)
+      throw Error(name, "a block (tile or strip) of " + std::to_string(block_cols) + " x " + std::to_string(block_rows) +
+                            " cells x " + std::to_string(bands_a_block) + " bands takes " + std::to_string(bytes) +
+                            " bytes, more than the limit of " + std::to_string(kMaxBlockBytes));
+  }
 
   Raster r;
   r.cols = static_cast<std::size_t>(cols);
