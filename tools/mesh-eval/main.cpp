@@ -1,5 +1,6 @@
 // mesh-eval: the paper's evaluation of a survey against a ground-truth mesh.
 #include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/core/stage_error.hpp>
 #include <auvsurvey/eval/evaluate.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
@@ -97,11 +98,9 @@ int main(int argc, char** argv) {
       }
       try {
         result = eval::evaluate(points, spacing, truth, options, tool.progress());
-      } catch (const Error& e) {
-        // Name the survey file, not the stage that refused it.
-        if (e.file() == "reconstruction" || e.file() == "normals" || e.file() == "poisson" || e.file() == "heightfield")
-          throw Error(display_name(input), e.file() + ": " + e.message());
-        throw;
+      } catch (const StageError& e) {
+        // A stage refused the data: name the file it came from.
+        throw e.in_file(display_name(e.stage() == "truth" ? truth_path : input));
       }
     }
 

@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/eval/distance.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
@@ -109,9 +110,9 @@ io::TriangleMesh poisson_cgal(const std::vector<Eigen::Vector3d>& points, const 
     for (char& c : why)
       if (c == '\n') c = ' ';
     while (!why.empty() && why.back() == ' ') why.pop_back();
-    throw Error("poisson", "CGAL's Poisson reconstruction failed: " + why + "; try --poisson pcl");
+    throw StageError("poisson", "CGAL's Poisson reconstruction failed: " + why + "; try --poisson pcl");
   }
-  if (!ok) throw Error("poisson", "CGAL's Poisson reconstruction failed (solver or meshing)");
+  if (!ok) throw StageError("poisson", "CGAL's Poisson reconstruction failed (solver or meshing)");
   io::TriangleMesh mesh;
   std::vector<int> index(surface.number_of_vertices() + surface.number_of_removed_vertices(), -1);
   for (auto v : surface.vertices()) {

@@ -7,6 +7,7 @@
 #include <unordered_set>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/io/csv.hpp"
 
 namespace auvsurvey::eval {
@@ -77,7 +78,7 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
       }
   }
   if (truth_samples.size() < 3)
-    throw Error("truth", "fewer than 3 ground-truth samples fall inside the " +
+    throw StageError("truth", "fewer than 3 ground-truth samples fall inside the " +
                              std::string(options.observed_only ? "observed " : "") + "area");
 
   const double sampling_s = seconds_since(start);
@@ -99,7 +100,7 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     const double before = mesh_area(result.reconstruction.mesh);
     result.reconstruction.mesh = clip_mesh(result.reconstruction.mesh, area);
     if (result.reconstruction.mesh.faces.empty())
-      throw Error("reconstruction", "no part of the reconstruction lies inside the area");
+      throw StageError("reconstruction", "no part of the reconstruction lies inside the area");
     result.outside_area_m2 = std::max(0.0, before - mesh_area(result.reconstruction.mesh));
   }
   report_progress(progress, "distances", 0, 2);

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stage_error.hpp"
 #include "pcl_cloud.hpp"
 
 namespace auvsurvey::eval {
@@ -68,14 +69,14 @@ const char* spread_name(PointSpread spread) {
 void validate_points(const std::vector<Eigen::Vector3d>& points, const std::string& what, std::size_t min_points,
                      PointSpread needed, double tolerance) {
   for (std::size_t i = 0; i < points.size(); ++i)
-    if (!points[i].allFinite()) throw Error(what, "point " + std::to_string(i) + " has a non-finite coordinate");
+    if (!points[i].allFinite()) throw StageError(what, "point " + std::to_string(i) + " has a non-finite coordinate");
   if (points.size() < min_points)
-    throw Error(what, std::to_string(points.size()) + " point" + (points.size() == 1 ? "" : "s") +
-                          " in the area; at least " + std::to_string(min_points) + " are needed");
+    throw StageError(what, std::to_string(points.size()) + " point" + (points.size() == 1 ? "" : "s") +
+                               " in the area; at least " + std::to_string(min_points) + " are needed");
   const PointSpread spread = point_spread(points, tolerance);
   if (static_cast<int>(spread) < static_cast<int>(needed))
-    throw Error(what, std::string("the ") + std::to_string(points.size()) + " points are " + spread_name(spread) +
-                          "; the surface needs " + spread_name(needed));
+    throw StageError(what, std::string("the ") + std::to_string(points.size()) + " points are " +
+                               spread_name(spread) + "; the surface needs " + spread_name(needed));
 }
 
 double triangle_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {

@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 
 namespace auvsurvey::eval {
@@ -106,7 +107,7 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
                   poisson ? PointSpread::volumetric : PointSpread::coplanar, 0.0);
   Reconstruction result;
   result.spacing = spacing > 0.0 ? spacing : median_spacing(points);
-  if (!(result.spacing > 0.0)) throw Error("reconstruction", "cannot estimate the point spacing");
+  if (!(result.spacing > 0.0)) throw StageError("reconstruction", "cannot estimate the point spacing");
 
   // Recentred: Poisson's octree and PCL's float arithmetic lose millimetres
   // at UTM offsets.
@@ -144,7 +145,7 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
   }
   mesh = compact_mesh(mesh);
   if (mesh.faces.empty())
-    throw Error("reconstruction", std::string(method_name(options.method)) +
+    throw StageError("reconstruction", std::string(method_name(options.method)) +
                                       " produced no surface near the points (try a larger --trim-distance or --depth)");
   for (auto& v : mesh.vertices) v += origin;
   result.mesh = std::move(mesh);

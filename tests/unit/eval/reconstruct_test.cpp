@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/eval/evaluate.hpp"
 #include "synthetic.hpp"
 
@@ -57,6 +59,22 @@ TEST(Reconstruction, DegenerateInputIsAnError) {
   EXPECT_THROW(estimate_normals({}, 16), Error);
   EXPECT_THROW(poisson_cgal({{0, 0, 0}}, {{0, 0, 1}}, 0.1), Error);
   EXPECT_THROW(poisson_pcl({{0, 0, 0}}, {{0, 0, 1}}, 8), Error);
+}
+
+// A stage's refusal names the stage, not a file; the tool names the file.
+TEST(Reconstruction, RefusalCarriesItsStage) {
+  try {
+    reconstruct_surface({{1, 2, 3}}, 0.1, ReconstructionOptions{});
+    FAIL() << "one point was reconstructed";
+  } catch (const StageError& e) {
+    EXPECT_EQ(e.file(), "");
+    EXPECT_EQ(e.stage(), "reconstruction");
+    EXPECT_EQ(std::string(e.what()), "reconstruction: " + e.what_failed());
+    const StageError named = e.in_file("survey.pcd");
+    EXPECT_EQ(named.file(), "survey.pcd");
+    EXPECT_EQ(named.stage(), "reconstruction");
+    EXPECT_EQ(std::string(named.what()), "survey.pcd: reconstruction: " + e.what_failed());
+  }
 }
 
 TEST(Reconstruction, NormalsPointUp) {
