@@ -1,6 +1,7 @@
 // oct-infogain: the paper's information gain of downward camera views, as a
 // 2D map over a grid or for each pose of a table.
 #include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
@@ -109,7 +110,7 @@ int main(int argc, char** argv) {
     metrics::PngOptions png;
     png.layer = layer;
     png.map_name = io::display_name(input);
-    png.settings = "views every " + io::format_double(step) + " m at " + io::format_double(options.altitude) +
+    png.settings = "views every " + human_number(step) + " m at " + human_number(options.altitude) +
                    " m altitude, stride " + std::to_string(options.stride);
     if (!range.empty()) png.min = range[0], png.max = range[1];
     if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);

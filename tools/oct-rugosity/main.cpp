@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
     png.layer = layer;
     png.map_name = io::display_name(input);
     if (layer.rfind("rugosity", 0) == 0)
-      png.settings = "window " + io::format_double(options.window_m) + " m, top " + top;
+      png.settings = "window " + human_number(options.window_m) + " m, top " + top;
     if (!range.empty()) png.min = range[0], png.max = range[1];
     for (const auto& file : path_files) {
       std::vector<Eigen::Vector2d> line;

@@ -130,9 +130,9 @@ int main(int argc, char** argv) {
               ", z " + range(report.min.z(), report.max.z()) + "); the map has " +
               std::to_string(occupancy->leaf_count()) + " leaves");
     if (report.ping_spacing_m > report.footprint_m)
-      tool.note("warning: pings are " + io::format_double(report.ping_spacing_m) +
+      tool.note("warning: pings are " + human_number(report.ping_spacing_m) +
                 " m apart (median), more than a beam's footprint along the track (" +
-                io::format_double(report.footprint_m) + " m at nadir): the seafloor between pings is not seen" +
+                human_number(report.footprint_m) + " m at nadir): the seafloor between pings is not seen" +
                 (terrain ? "; raise --ping-rate or lower --speed" : ""));
     if (terrain && (compare || !compare_grid.empty())) {
       const sim::SurfaceAgreement agreement = sim::compare_top_surface(*occupancy, *terrain);

@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
       t = terrain::import_terrain(input, import, &report, tool.progress());
       if (!report.reprojected_to.empty())
         tool.note(std::string(report.reprojected_from_geographic ? "the DEM is in degrees (a geographic CRS): " : "") +
-                  "reprojected to " + report.reprojected_to + " at " + io::format_double(t.dem.dx) +
+                  "reprojected to " + report.reprojected_to + " at " + human_number(t.dem.dx) +
                   " m cells, recorded in the terrain's .tif");
       if (report.negated) tool.note("depths are positive down: negated to heights (z up)");
       if (import.recentre)

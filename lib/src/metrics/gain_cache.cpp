@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/pose.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -209,8 +210,8 @@ void GainCache::compute(const map::OccupancyMap& map, const std::vector<std::siz
   for (std::size_t k : todo) {
     const Eigen::Vector3d p(lattice_.x_of(k % lattice_.nx), lattice_.y_of(k / lattice_.nx), cells_[k].camera_z);
     if (!map.addressable(p))
-      throw Error("camera position " + io::format_double(p.x()) + "," + io::format_double(p.y()) + "," +
-                  io::format_double(p.z()) + " lies outside the map's addressable cube");
+      throw Error("camera position " + human_number(p.x()) + "," + human_number(p.y()) + "," +
+                  human_number(p.z()) + " lies outside the map's addressable cube");
   }
   parallel_for(
       todo.size(),

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/poses.hpp"
 #include "auvsurvey/metrics/gain_cache.hpp"
@@ -17,7 +18,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const double kLn2 = std::log(2.0);
 
-std::string metres(double v) { return io::format_double(v) + " m"; }
+std::string metres(double v) { return human_number(v) + " m"; }
 
 }  // namespace
 
@@ -109,8 +110,8 @@ std::vector<ViewGain> view_gains(const map::OccupancyMap& map, const std::vector
   std::vector<ViewGain> gains(views.size());
   for (const auto& v : views)
     if (!map.addressable(v.position))
-      throw Error("camera position " + io::format_double(v.position.x()) + "," + io::format_double(v.position.y()) + "," +
-                  io::format_double(v.position.z()) + " lies outside the map's addressable cube");
+      throw Error("camera position " + human_number(v.position.x()) + "," + human_number(v.position.y()) + "," +
+                  human_number(v.position.z()) + " lies outside the map's addressable cube");
   // Each view is computed whole by one thread, so sums (and so the output)
   // do not depend on the thread count.
   parallel_for(

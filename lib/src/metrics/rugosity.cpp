@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
 
 namespace auvsurvey::metrics {
@@ -249,10 +250,10 @@ Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requeste
   if (!a.min.allFinite() || !a.max.allFinite() || (a.max.array() <= a.min.array()).any())
     throw UsageError("area must have finite corners with xmin < xmax and ymin < ymax");
   if (a.max.x() <= bmin.x() || a.min.x() >= bmax.x() || a.max.y() <= bmin.y() || a.min.y() >= bmax.y())
-    throw Error("area " + io::format_double(a.min.x()) + "," + io::format_double(a.min.y()) + "," +
-                io::format_double(a.max.x()) + "," + io::format_double(a.max.y()) +
-                " lies outside the map, whose XY bounds are " + io::format_double(bmin.x()) + "," +
-                io::format_double(bmin.y()) + "," + io::format_double(bmax.x()) + "," + io::format_double(bmax.y()));
+    throw Error("area " + human_number(a.min.x()) + "," + human_number(a.min.y()) + "," +
+                human_number(a.max.x()) + "," + human_number(a.max.y()) +
+                " lies outside the map, whose XY bounds are " + human_number(bmin.x()) + "," +
+                human_number(bmin.y()) + "," + human_number(bmax.x()) + "," + human_number(bmax.y()));
   return a;
 }
 
@@ -264,9 +265,9 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
     throw UsageError("window must be a positive number of metres");
   if (options.window_m > 1e4) throw UsageError("window must be at most 10 km");
   if (options.window_m < min_window_m(res) - kEdgeSlack)
-    throw UsageError("window " + io::format_double(options.window_m) + " m is under " +
-                     io::format_double(kMinWindowColumns) + " columns of the map's " + io::format_double(res) +
-                     " m: use a window of at least " + io::format_double(min_window_m(res)) + " m");
+    throw UsageError("window " + human_number(options.window_m) + " m is under " +
+                     human_number(kMinWindowColumns) + " columns of the map's " + human_number(res) +
+                     " m: use a window of at least " + human_number(min_window_m(res)) + " m");
   const Area area = grid_area(map, options.area);
 
   Grid grid;

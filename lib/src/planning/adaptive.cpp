@@ -12,6 +12,7 @@
 #include <tuple>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/pose.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/planning/dubins.hpp"
@@ -165,7 +166,7 @@ void AdaptiveOptions::validate() const {
   if (!(cell > 0.0) || !finite(cell)) throw UsageError("planning cell must be positive and finite");
   if (!(gain_cell > 0.0) || !finite(gain_cell)) throw UsageError("gain cell must be positive and finite");
   if (a.x_max - a.x_min < cell || a.y_max - a.y_min < cell)
-    throw UsageError("area must be at least one planning cell (" + io::format_double(cell) + " m) on each side");
+    throw UsageError("area must be at least one planning cell (" + human_number(cell) + " m) on each side");
   if ((a.x_max - a.x_min) / cell * ((a.y_max - a.y_min) / cell) > 1e8)
     throw UsageError("area holds more than 1e8 planning cells; use a larger cell");
   if (!(alpha > 0.0) || !finite(alpha)) throw UsageError("alpha (weight of length) must be positive and finite");
@@ -651,10 +652,10 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   options.validate();
   if (!finite(pose.x) || !finite(pose.y) || !finite(pose.yaw)) throw UsageError("start pose must be finite");
   if (!in_area(options.area, pose.x, pose.y))
-    throw UsageError("start " + io::format_double(pose.x) + "," + io::format_double(pose.y) +
-                     " lies outside the area " + io::format_double(options.area.x_min) + "," +
-                     io::format_double(options.area.y_min) + "," + io::format_double(options.area.x_max) + "," +
-                     io::format_double(options.area.y_max));
+    throw UsageError("start " + human_number(pose.x) + "," + human_number(pose.y) +
+                     " lies outside the area " + human_number(options.area.x_min) + "," +
+                     human_number(options.area.y_min) + "," + human_number(options.area.x_max) + "," +
+                     human_number(options.area.y_max));
   ReplanStep step;
   auto t0 = Clock::now();
   const PlanningMaps& maps = get_maps();
@@ -811,8 +812,8 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     if (const auto cached = gains.find(position.x(), position.y(), position.z())) {
       fraction = *cached;
     } else if (!map.empty()) {
-      if (!map.addressable(position)) throw Error("gain view at " + io::format_double(position.x()) + "," +
-                                                  io::format_double(position.y()) +
+      if (!map.addressable(position)) throw Error("gain view at " + human_number(position.x()) + "," +
+                                                  human_number(position.y()) +
                                                   " lies outside the map's addressable cube");
       const metrics::ViewGain v =
           metrics::view_gain(map, downward_camera_pose(position, 0.0), rays, options.gain.max_range);

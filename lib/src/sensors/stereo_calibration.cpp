@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "cv_eigen.hpp"
@@ -373,10 +374,10 @@ RectifiedGeometry rectified_geometry(const StereoCalibration& calib, const std::
     throw Error(name, "vertical stereo (P2 row offset) is not supported");
   g.baseline = -calib.P2(0, 3) / calib.P2(0, 0);
   if (!std::isfinite(g.baseline) || g.baseline <= 0.0)
-    throw Error(name, "baseline " + io::format_double(g.baseline) +
+    throw Error(name, "baseline " + human_number(g.baseline) +
                           " m is not positive: is the right camera to the right of the left one?");
   if (g.baseline < 1e-4 || g.baseline > 100.0)
-    throw Error(name, "baseline of " + io::format_double(g.baseline) +
+    throw Error(name, "baseline of " + human_number(g.baseline) +
                           " m is absurd (expected 0.1 mm to 100 m; check the units of T)");
   if (!std::isfinite(g.doffs) || std::abs(g.doffs) > 1e5) throw Error(name, "principal points are absurd");
   return g;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
 
 namespace auvsurvey::sim {
@@ -21,7 +22,7 @@ constexpr double kMaxRaysPerPing = 1e7;
 
 bool positive(double v) { return v > 0.0 && std::isfinite(v); }
 
-std::string xy(const Eigen::Vector3d& p) { return "(" + io::format_double(p.x()) + ", " + io::format_double(p.y()) + ")"; }
+std::string xy(const Eigen::Vector3d& p) { return "(" + human_number(p.x()) + ", " + human_number(p.y()) + ")"; }
 
 // Position and heading at arc length s, interpolated between track points.
 TrackPoint track_at(const std::vector<TrackPoint>& track, double s) {
@@ -120,9 +121,9 @@ std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::ve
   }
   if (!over_terrain) {
     throw Error("the track never passes over the terrain (track from " + xy(track.front().position) + " to " +
-                xy(track.back().position) + ", terrain x " + io::format_double(terrain.x_min()) + ".." +
-                io::format_double(terrain.x_max()) + ", y " + io::format_double(terrain.y_min()) + ".." +
-                io::format_double(terrain.y_max()) + ")");
+                xy(track.back().position) + ", terrain x " + human_number(terrain.x_min()) + ".." +
+                human_number(terrain.x_max()) + ", y " + human_number(terrain.y_min()) + ".." +
+                human_number(terrain.y_max()) + ")");
   }
   if (options.hold_altitude) {
     // Off the terrain, keep the last held z (the first one for a track that

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::sim {
@@ -48,8 +49,8 @@ std::vector<SonarPing> read_soundings(const io::CsvTable& table, double max_dist
     const double distance = (point - sensor).norm();
     if (!(distance <= max_distance))
       throw Error(table.name(), table.line_of(r),
-                  "sounding lies " + io::format_double(distance) + " m from its sensor (more than " +
-                      io::format_double(max_distance) + " m)");
+                  "sounding lies " + human_number(distance) + " m from its sensor (more than " +
+                      human_number(max_distance) + " m)");
     const double time = c_time ? table.optional_number(r, *c_time).value_or(0.0) : 0.0;
     if (pings.empty() || pings.back().id != id || pings.back().origin != sensor) {
       SonarPing ping;
@@ -119,7 +120,7 @@ std::vector<Eigen::Vector3d> footprint_voxels(const map::OccupancyMap& map, cons
   }
   if (estimate > kMaxFootprintVoxelsPerPing)
     throw UsageError("the beams' footprints would cover about " + std::to_string(static_cast<long long>(estimate)) +
-                     " voxels a ping at " + io::format_double(res) +
+                     " voxels a ping at " + human_number(res) +
                      " m; use a coarser resolution or the axis footprint");
 
   // Voxel indices in the local frame, packed 21 bits each, for one sort.

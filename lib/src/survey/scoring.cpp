@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/eval/distance.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
@@ -28,8 +29,8 @@ void ScoreOptions::validate() const {
     for (double s : evaluation.window_sizes) {
       const double k = tile_m / s;
       if (!(s > 0.0) || std::abs(k - std::round(k)) > 1e-9 || std::round(k) < 1.0)
-        throw UsageError("--tile " + io::format_double(tile_m) + " must be a multiple of every rugosity window (" +
-                         io::format_double(s) + " m is not a divisor)");
+        throw UsageError("--tile " + human_number(tile_m) + " must be a multiple of every rugosity window (" +
+                         human_number(s) + " m is not a divisor)");
     }
 }
 
