@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -49,6 +50,9 @@ std::vector<ImagePair> read_image_list(const std::string& path) {
     }
   } catch (const cv::Exception& e) {
     throw Error(name, "malformed image list: " + e.err);
+  } catch (const std::logic_error& e) {
+    // OpenCV's parser lets some malformed files through to std::string.
+    throw Error(name, std::string("malformed image list: ") + e.what());
   }
   if (names.empty() || names.size() % 2 != 0)
     throw Error(name, "imagelist must hold left and right names in pairs (found " + std::to_string(names.size()) + ")");

@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
@@ -196,6 +197,10 @@ StereoCalibration parse_filestorage(const std::string& text, const std::string& 
     image_side({"image_height", "height", "imageHeight"}, calib.height);
   } catch (const cv::Exception& e) {
     throw Error(name, "malformed OpenCV FileStorage calibration: " + e.err);
+  } catch (const std::logic_error& e) {
+    // OpenCV's parser lets some malformed files through to std::string
+    // (std::length_error, found by fuzz_calibration).
+    throw Error(name, std::string("malformed OpenCV FileStorage calibration: ") + e.what());
   }
   if (calib.width < 0 || calib.height < 0 || calib.width > (1 << 15) || calib.height > (1 << 15))
     throw Error(name, "image size in the calibration is out of range");
