@@ -14,8 +14,9 @@
 namespace auvsurvey::sensors::detail {
 
 // OpenCV 4.6's FileStorage parsers recurse once per nesting level and
-// overflow the stack on deeply nested input: throws Error "`what` nests
-// deeper than ..." when `text` (XML, YAML or JSON) nests too deep.
+// overflow the stack on deeply nested input, and the XML one crashes on a NUL
+// byte: throws Error when `text` (XML, YAML or JSON) nests too deep or holds
+// a NUL byte.
 void check_filestorage_nesting(const std::string& text, const std::string& name, const char* what);
 
 template <int R, int C>

@@ -26,6 +26,10 @@ constexpr int kMaxNesting = 32;
 }  // namespace
 
 void detail::check_filestorage_nesting(const std::string& text, const std::string& name, const char* what) {
+  // OpenCV 4.6's XML parser reads past a NUL byte into the zero page (found
+  // by fuzz_imagelist); no text calibration or image list holds one.
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos)
+    throw Error(name, std::string(what) + " holds a NUL byte at offset " + std::to_string(nul) + ": not a text file");
   auto too_deep = [&](int depth) {
     if (depth > kMaxNesting)
       throw Error(name, std::string(what) + " nests deeper than " + std::to_string(kMaxNesting) + " levels");
