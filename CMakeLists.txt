@@ -22,7 +22,9 @@ if(AUVSURVEY_FUZZ)
 endif()
 
 if(AUVSURVEY_SANITIZE)
-  add_compile_options(-fsanitize=${AUVSURVEY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1 whatever the build type: the sanitized suite must fit CI's time limit,
+  # and -O2's inlining makes reports harder to read for little speed.
+  add_compile_options(-fsanitize=${AUVSURVEY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1)
   add_link_options(-fsanitize=${AUVSURVEY_SANITIZE})
 endif()
 
