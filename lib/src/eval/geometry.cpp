@@ -66,10 +66,17 @@ const char* spread_name(PointSpread spread) {
   return "?";
 }
 
+constexpr double kMaxCoordinate = 1e15;
+
 void validate_points(const std::vector<Eigen::Vector3d>& points, const std::string& what, std::size_t min_points,
                      PointSpread needed, double tolerance) {
-  for (std::size_t i = 0; i < points.size(); ++i)
+  for (std::size_t i = 0; i < points.size(); ++i) {
     if (!points[i].allFinite()) throw StageError(what, "point " + std::to_string(i) + " has a non-finite coordinate");
+    // PCL holds points in floats: 1e308 would become inf there and abort a
+    // k-d tree search (found by the malformed-input suite).
+    if (points[i].cwiseAbs().maxCoeff() > kMaxCoordinate)
+      throw StageError(what, "point " + std::to_string(i) + " has a coordinate beyond 1e15 m");
+  }
   if (points.size() < min_points)
     throw StageError(what, std::to_string(points.size()) + " point" + (points.size() == 1 ? "" : "s") +
                                " in the area; at least " + std::to_string(min_points) + " are needed");
