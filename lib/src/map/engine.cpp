@@ -74,34 +74,114 @@ void BlockGrid::begin_scan() {
   }
 }
 
+namespace {
+
+// OccupancyOcTreeBase::updateNodeRecurs' way down: the child at `idx`,
+// expanding a pruned leaf or creating the child as it does.
+octomap::OcTreeNode* child_for_update(octomap::OcTree& tree, octomap::OcTreeNode* node, unsigned idx,
+                                      bool& just_created) {
+  if (tree.nodeChildExists(node, idx)) {
+    just_created = false;
+  } else if (!tree.nodeHasChildren(node) && !just_created) {
+    tree.expandNode(node);
+    just_created = false;
+  } else {
+    tree.createNodeChild(node, idx);
+    just_created = true;
+  }
+  return tree.getNodeChild(node, idx);
+}
+
+// updateNodeRecurs' way up, for a node some update passed through.
+void settle(octomap::OcTree& tree, octomap::OcTreeNode* node) {
+  if (!tree.pruneNode(node)) node->updateOccupancyChildren();
+}
+
+}  // namespace
+
 void BlockGrid::write_into(octomap::OcTree& tree) {
-  // The values are already clamped by the model that made them: write them
-  // as they are, then restore the tree's own clamping.
-  const double lo = tree.getClampingThresMin(), hi = tree.getClampingThresMax();
-  const float lo_log = tree.getClampingThresMinLog(), hi_log = tree.getClampingThresMaxLog();
-  tree.setClampingThresMin(1e-6);
-  tree.setClampingThresMax(1.0 - 1e-6);
+  // Stock updateNode, done once a voxel: down each path creating or
+  // expanding nodes, the leaf set to the block's (already clamped) value,
+  // then every node passed through pruned or given its children's maximum,
+  // deepest first. A brick's own subtree is settled as soon as it is
+  // written, so the tree never holds a brick's unpruned voxels for long.
   std::vector<std::uint64_t> ids;
   ids.reserve(blocks_.size());
   for (const auto& [id, b] : blocks_) ids.push_back(id);
   std::sort(ids.begin(), ids.end());
+  if (!tree.getRoot()) {
+    // Only setNodeValue makes a root: it makes the path to one updated voxel
+    // (whose value is written again below).
+    for (std::uint64_t id : ids) {
+      const Block& b = *blocks_[id];
+      unsigned w = 0;
+      while (w < 8 && !b.dirty[w]) ++w;
+      if (w == 8) continue;
+      const unsigned v = w * 64 + static_cast<unsigned>(__builtin_ctzll(b.dirty[w]));
+      const double lo = tree.getClampingThresMin(), hi = tree.getClampingThresMax();
+      tree.setClampingThresMin(1e-6);
+      tree.setClampingThresMax(1.0 - 1e-6);
+      tree.setNodeValue(brick_key(id, v), b.value[v], /*lazy_eval=*/true);
+      tree.setClampingThresMin(lo);
+      tree.setClampingThresMax(hi);
+      break;
+    }
+  }
+  const unsigned depth = tree.getTreeDepth();  // 16
+  std::vector<std::vector<octomap::OcTreeNode*>> passed(kBrickDepth);  // nodes above the bricks, by depth
   for (std::uint64_t id : ids) {
     std::unique_ptr<Block>& b = blocks_[id];
+    bool any = false;
+    for (unsigned w = 0; w < 8; ++w) any |= b->dirty[w] != 0;
+    if (!any) {
+      b.reset();
+      continue;
+    }
+    const octomap::OcTreeKey base = brick_key(id, 0);
+    octomap::OcTreeNode* node = tree.getRoot();
+    bool just_created = false;
+    for (unsigned d = 0; d < kBrickDepth; ++d) {
+      passed[d].push_back(node);
+      node = child_for_update(tree, node, octomap::computeChildIdx(base, static_cast<int>(depth - 1 - d)),
+                              just_created);
+    }
+    octomap::OcTreeNode* const brick = node;
+    const bool brick_created = just_created;
+    std::uint8_t touched14 = 0;  // children of the brick node passed through
+    std::uint64_t touched15 = 0;  // their children (8 x 8)
     for (unsigned w = 0; w < 8; ++w)
       for (std::uint64_t bits = b->dirty[w]; bits; bits &= bits - 1) {
         const unsigned v = w * 64 + static_cast<unsigned>(__builtin_ctzll(bits));
-        tree.setNodeValue(brick_key(id, v), b->value[v], /*lazy_eval=*/true);
+        const octomap::OcTreeKey key = brick_key(id, v);
+        const unsigned c14 = octomap::computeChildIdx(key, 2), c15 = octomap::computeChildIdx(key, 1),
+                       c16 = octomap::computeChildIdx(key, 0);
+        bool created = brick_created;
+        octomap::OcTreeNode* n14 = child_for_update(tree, brick, c14, created);
+        octomap::OcTreeNode* n15 = child_for_update(tree, n14, c15, created);
+        octomap::OcTreeNode* leaf = child_for_update(tree, n15, c16, created);
+        leaf->setLogOdds(b->value[v]);
+        touched14 |= std::uint8_t(1u << c14);
+        touched15 |= std::uint64_t{1} << (c14 * 8 + c15);
       }
+    for (unsigned c14 = 0; c14 < 8; ++c14) {
+      if (!(touched14 >> c14 & 1u)) continue;
+      octomap::OcTreeNode* n14 = tree.getNodeChild(brick, c14);
+      for (unsigned c15 = 0; c15 < 8; ++c15)
+        if (touched15 >> (c14 * 8 + c15) & 1u) settle(tree, tree.getNodeChild(n14, c15));
+      settle(tree, n14);
+    }
+    settle(tree, brick);
     b.reset();  // give the memory back as the tree grows
+  }
+  for (unsigned d = kBrickDepth; d-- > 0;) {
+    auto& nodes = passed[d];
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    for (octomap::OcTreeNode* n : nodes) settle(tree, n);
   }
   blocks_.clear();
   last_id_ = ~std::uint64_t{0};
   last_ = nullptr;
-  tree.setClampingThresMin(lo);
-  tree.setClampingThresMax(hi);
-  (void)lo_log, (void)hi_log;
-  tree.updateInnerOccupancy();
-  tree.prune();
 }
 
 // --- per-scan ray marks --------------------------------------------------------

@@ -53,9 +53,10 @@ class BlockGrid {
  public:
   // The block holding `key`, read from the tree when first met.
   Block& block(const octomap::OcTree& tree, const octomap::OcTreeKey& key);
+  bool empty() const { return blocks_.empty(); }
+  std::size_t bytes() const { return blocks_.size() * sizeof(Block); }
   void begin_scan();  // a fresh stamp for the next scan
   std::uint16_t stamp() const { return stamp_; }
-  bool empty() const { return blocks_.empty(); }
   // Writes every updated voxel into the tree, prunes it, and empties the grid.
   void write_into(octomap::OcTree& tree);
 
@@ -86,10 +87,11 @@ struct ScanMarks {
   std::size_t volume() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
 };
 
-// A ray's end and its key (in the box).
+// A ray's end and its key (in the box); hit: a return ends there.
 struct RayEnd {
   octomap::point3d end;
   octomap::OcTreeKey key;
+  bool hit;
 };
 // Sets kFree on every key of tree.computeRayKeys(origin, ray.end) for each
 // of the rays (origin_key is the key of origin; it lies in the box).
