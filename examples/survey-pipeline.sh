@@ -13,11 +13,13 @@
 # (the camera pass as flown), OUT/map.ot and OUT/log.csv: path_m, then
 # mesh-eval's summary columns. The same settings as survey's defaults:
 # SEED (1), FRAME_SPACING (1 m), UPDATE_PERIOD (10 m), SCORE_EVERY (10 m),
-# ALTITUDE (3 m), PIXEL_STEP (4), VOXEL (0.05 m), SAMPLES (200000), R (0.1 m).
+# ALTITUDE (3 m), PIXEL_STEP (4), VOXEL (0.05 m), SAMPLES (200000), R (0.1 m),
+# SUPERSEDE (0.5 m: oct-insert --supersede, survey's default).
 set -eu
 terrain=$1 method=$2 area=$3 budget=$4 out=$5 prior=${6:-}
 seed=${SEED:-1} spacing=${FRAME_SPACING:-1} period=${UPDATE_PERIOD:-10} every=${SCORE_EVERY:-10}
 altitude=${ALTITUDE:-3} step=${PIXEL_STEP:-4} voxel=${VOXEL:-0.05} samples=${SAMPLES:-200000} r=${R:-0.1}
+supersede=${SUPERSEDE:-0.5}
 stem=${terrain%.ply}
 mkdir -p "$out"
 
@@ -74,9 +76,9 @@ while awk -v f="$flown" -v e="$length" 'BEGIN { exit !(f < e - 1e-9) }'; do
         cam-sim -q "$stem" --path "$out/step.csv" --altitude "$altitude" --fast --pixel-step "$step" --voxel "$voxel" \
             --seed "$seed" --first-view "$first" -o "$out/views"
         if [ -f "$map" ]; then
-            oct-insert -q -m "$map" -o "$map" "$out"/views/*.pcd
+            oct-insert -q --supersede "$supersede" -m "$map" -o "$map" "$out"/views/*.pcd
         else
-            oct-insert -q -r "$r" -o "$map" "$out"/views/*.pcd
+            oct-insert -q --supersede "$supersede" -r "$r" -o "$map" "$out"/views/*.pcd
         fi
         first=$((first + n))
     fi

@@ -3,6 +3,7 @@
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/map/insert.hpp>
 
+#include <cmath>
 #include <optional>
 
 using namespace auvsurvey;
@@ -40,6 +41,10 @@ int main(int argc, char** argv) {
   app.add_option("--disparity-sigma-px", sigma,
                  "Stereo model: disparity error (standard deviation), pixels (default: the cloud's, else 0.2)")
       ->group("Sensor model");
+  app.add_option("--supersede", options.supersede_m,
+                 "Camera clouds replace what the map knew within this distance of their first hits in a column, "
+                 "metres (0: off, stock OctoMap's update)")
+      ->capture_default_str()->group("Sensor model");
   bool not_camera = false;
   app.add_flag("--not-camera", not_camera,
                "The clouds come from another sensor (sonar, lidar): they update occupancy but mark no column as "
@@ -64,6 +69,9 @@ int main(int argc, char** argv) {
     if (app.count("--disparity-sigma-px")) options.disparity_sigma_px = sigma;
     options.model.validate();
     options.model.camera_evidence = !not_camera;
+    if (!(options.supersede_m >= 0.0) || !std::isfinite(options.supersede_m) || options.supersede_m > 100.0)
+      throw UsageError("--supersede must be 0 to 100 m");
+    if (not_camera && options.supersede_m > 0.0) throw UsageError("--supersede applies to camera clouds, not with --not-camera");
 
     std::optional<map::OccupancyMap> occupancy;
     if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);

@@ -102,6 +102,9 @@ int main(int argc, char** argv) {
   app.add_option("--disparity-sigma-px", evidence_sigma,
                  "Stereo sensor model: disparity error, pixels (default: the fast camera's --disparity-sigma)")
       ->group(pass2);
+  app.add_option("--supersede", options.supersede_m,
+                 "Camera evidence replaces the map's within this distance of its first hits in a column, metres (0: off)")
+      ->capture_default_str()->group(pass2);
   app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
       ->capture_default_str()->group(pass2);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "auvsurvey/core/error.hpp"
 
@@ -68,10 +69,49 @@ Eigen::Vector3d sensor_origin_of(const io::PointCloud& cloud, const std::string&
   return cloud.viewpoint_position;
 }
 
+namespace {
+
+// The voxels within `band` metres of the cloud's hits in the columns no
+// camera has hit yet (InsertOptions::supersede_m).
+std::vector<Eigen::Vector3d> superseded_voxels(const OccupancyMap& map, const io::PointCloud& cloud,
+                                               const Eigen::Vector3d& origin, const SensorModel& model, double band) {
+  const double r = map.resolution();
+  const Eigen::Vector3d o = map.frame().origin;  // voxel faces lie on multiples of r from it
+  struct Span {
+    double x, y, lo, hi;
+  };
+  std::map<std::pair<long, long>, Span> columns;  // ordered: the same voxels in the same order every run
+  for (const auto& p : cloud.points) {
+    if (model.max_range > 0.0 && (p - origin).norm() > model.max_range) continue;  // no hit, as insert_scan
+    const std::pair<long, long> c{std::lround(std::floor((p.x() - o.x()) / r)),
+                                  std::lround(std::floor((p.y() - o.y()) / r))};
+    auto it = columns.find(c);
+    if (it == columns.end()) {
+      const double x = o.x() + (c.first + 0.5) * r, y = o.y() + (c.second + 0.5) * r;
+      if (map.camera_hits(x, y) > 0) continue;
+      columns.emplace(c, Span{x, y, p.z(), p.z()});
+    } else {
+      it->second.lo = std::min(it->second.lo, p.z());
+      it->second.hi = std::max(it->second.hi, p.z());
+    }
+  }
+  std::vector<Eigen::Vector3d> voxels;
+  for (const auto& [c, s] : columns) {
+    const long k0 = std::lround(std::floor((s.lo - band - o.z()) / r));
+    const long k1 = std::lround(std::floor((s.hi + band - o.z()) / r));
+    for (long k = k0; k <= k1; ++k) voxels.emplace_back(s.x, s.y, o.z() + (k + 0.5) * r);
+  }
+  return voxels;
+}
+
+}  // namespace
+
 void insert_cloud(OccupancyMap& map, const io::PointCloud& cloud, const std::string& name,
                   const InsertOptions& options, InsertReport& report) {
   const Eigen::Vector3d origin = sensor_origin_of(cloud, name, options);
   try {
+    if (options.supersede_m > 0.0 && options.model.camera_evidence)
+      map.forget(superseded_voxels(map, cloud, origin, options.model, options.supersede_m));
     if (options.evidence == EvidenceModel::stereo) {
       std::optional<Eigen::Vector3d> axis;
       if (cloud.has_viewpoint) axis = cloud.viewpoint_orientation.normalized() * Eigen::Vector3d::UnitZ();

@@ -293,6 +293,28 @@ void OccupancyMap::sync() const {
   engine_->pending.store(false, std::memory_order_release);
 }
 
+void OccupancyMap::forget(const std::vector<Eigen::Vector3d>& points) {
+  if (points.empty()) return;
+  std::lock_guard<std::mutex> lock(engine_->mutex);
+  detail::Engine& e = *engine_;
+  const std::uint64_t version = ++e.version;
+  for (const auto& p : points) {
+    octomap::OcTreeKey key;
+    if (!addressable(p) || !tree_->coordToKeyChecked(to_local(p, frame_), key)) continue;
+    // In the block grid, like an insertion, so that nothing is written into
+    // the tree until the map is next read.
+    detail::Block& b = e.blocks.block(*tree_, key);
+    const unsigned v = detail::voxel_index(key);
+    const std::uint64_t bit = std::uint64_t{1} << (v & 63);
+    if (!(b.known[v >> 6] & bit) || b.value[v] == 0.0f) continue;
+    b.value[v] = 0.0f;
+    b.dirty[v >> 6] |= bit;
+    b.version = version;
+    e.changed_at[detail::brick_id(key)] = version;
+    e.pending = true;
+  }
+}
+
 std::uint64_t OccupancyMap::version() const { return engine_->version; }
 
 Brick OccupancyMap::brick_at(const Eigen::Vector3d& world) const {

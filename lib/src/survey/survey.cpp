@@ -76,6 +76,8 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   if (camera_mode == CameraMode::rendered) matcher.validate();
   if (fast.pixel_step < 1 || fast.pixel_step > 64) throw UsageError("--pixel-step must be 1 to 64");
   if (!(voxel >= 0.0) || !std::isfinite(voxel)) throw UsageError("--voxel must be 0 or a positive length");
+  if (!(supersede_m >= 0.0) || !std::isfinite(supersede_m) || supersede_m > 100.0)
+    throw UsageError("--supersede must be 0 to 100 m");
   PlannerOptions p = planner;
   p.area = a;
   p.validate();
@@ -229,6 +231,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   const sensors::StereoCalibration calibration = sensors::ideal_calibration(options.camera.camera);
   map::InsertOptions insert_options;
   insert_options.model = options.camera_model;
+  insert_options.supersede_m = options.supersede_m;
   insert_options.evidence = options.camera_evidence;
   insert_options.focal_px = options.camera.camera.fx;
   insert_options.baseline_m = options.camera.camera.baseline;

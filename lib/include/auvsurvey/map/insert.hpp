@@ -53,6 +53,14 @@ struct InsertOptions {
   // from the cloud's auvsurvey-stereo header line (io::StereoSource), else
   // is StereoModel's default (the paper's camera).
   std::optional<double> focal_px, baseline_m, disparity_sigma_px;
+  // Camera evidence supersedes coarser evidence (metres; 0: off, stock
+  // OctoMap's update). In a column a camera hits for the first time, what
+  // the map knew within this distance of the scan's hits there (above and
+  // below) is forgotten before the scan is inserted. The sonar's footprint
+  // puts occupied voxels under the true surface, where no camera ray
+  // reaches to clear them; without this they stay in the map for good and
+  // thicken the surface the camera resolves.
+  double supersede_m = 0.0;
 };
 
 // The stereo model for a cloud under `options` (see InsertOptions).

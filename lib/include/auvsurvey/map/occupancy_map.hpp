@@ -163,6 +163,12 @@ class OccupancyMap {
   void insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
                    const SensorModel& model, const std::vector<PointEvidence>& evidence);
 
+  // Forgets what the map knew of the voxels holding these points: a known
+  // voxel goes back to even odds (log-odds 0, no evidence either way), an
+  // unknown one stays unknown. A change, for version() and changed_since.
+  // Points outside the addressable cube are skipped.
+  void forget(const std::vector<Eigen::Vector3d>& points);
+
   // Counts insertions: 0 for a new or freshly read map, one more after each
   // insert_scan. With changed_since, a cache of anything derived from the map
   // (information gain) recomputes only where the map changed.

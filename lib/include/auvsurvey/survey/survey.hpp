@@ -69,6 +69,12 @@ struct SurveyOptions {
   double voxel = 0.05;              // VoxelGrid leaf of each view's cloud, metres (0: none)
   sensors::MatcherOptions matcher;  // rendered mode
   map::SensorModel camera_model = map::SensorModel::camera();
+  // map::InsertOptions::supersede_m for the camera pass: 0.5 m, the sonar
+  // footprint at 10 m altitude. Without it the prior's voxels under the
+  // surface stay for good: on a 16 x 16 m patch of the uneven terrain fully
+  // seen by the camera, the 1 m rugosity MSE fell only from 0.00177 to
+  // 0.00159, where the camera alone reached 0.00106 and with this 0.00109.
+  double supersede_m = 0.5;
   // Each return's evidence (map/insert.hpp): constant, or stereo, weighted by
   // its depth error with the camera's focal length and baseline and this
   // disparity error (nullopt: the fast camera's own noise, fast.disparity_sigma).
