@@ -5,14 +5,17 @@
 #   sh examples/experiments/jobs.sh
 set -eu
 . "$(dirname "$0")/params.sh"
+# Starts before methods: a grid stopped part way holds every method for the
+# starts it reached, which compares; the other way round it would lack whole
+# methods.
 for kind in $KINDS; do
     for scenario in $SCENARIOS; do
-        for method in $METHODS; do
-            i=0
-            while [ "$i" -lt "$STARTS" ]; do
+        i=0
+        while [ "$i" -lt "$STARTS" ]; do
+            for method in $METHODS; do
                 echo "$kind $scenario $method $i"
-                i=$((i + 1))
             done
+            i=$((i + 1))
         done
     done
 done
