@@ -13,7 +13,7 @@
 // the repetitions; ratios are stock / ours of the medians (above 1: ours is
 // faster). Every run also counts the leaves whose log-odds differ from stock's.
 //   build/bench/bench_insert [REPETITIONS=5]
-//   build/bench/bench_insert --peak ours|stock multibeam|stereo RES_CM MAP.bt OUT.bt
+//   build/bench/bench_insert --peak ours|stock multibeam|stereo RES_CM SCALE MAP.bt OUT.bt
 // (--peak: one end-to-end run, for /usr/bin/time -f %M; tests/bench/insert_memory.sh)
 #include <octomap/OcTree.h>
 #include <time.h>
@@ -56,12 +56,15 @@ struct Case {
   map::SensorModel model;
 };
 
-Case make_case(bool multibeam, double resolution) {
+// `scale` times the scans over `scale` times the track (the peak memory runs
+// want a map large enough to outweigh the libraries).
+Case make_case(bool multibeam, double resolution, int scale = 1) {
   Case c{multibeam, resolution, {}, {}, multibeam ? map::SensorModel::sonar() : map::SensorModel::camera()};
   if (multibeam)
-    for (int i = 0; i < 40; ++i) c.scans.push_back(synthetic::multibeam_ping(0.0, 0.25 * i, 10.0, 600));
+    for (int i = 0; i < 40 * scale; ++i) c.scans.push_back(synthetic::multibeam_ping(0.0, 0.25 * i, 10.0, 600));
   else
-    for (int i = 0; i < 4; ++i) c.scans.push_back(synthetic::stereo_view(0.5 * i, 0.0, 3.0, 256, 192, i + 1));
+    for (int i = 0; i < 4 * scale; ++i)
+      c.scans.push_back(synthetic::stereo_view(0.5 * (i % 8), 2.0 * (i / 8), 3.0, 256, 192, i + 1));
   for (const auto& s : c.scans) {
     octomap::Pointcloud cloud;
     for (const auto& p : s.points) cloud.push_back(p.x(), p.y(), p.z());
@@ -162,12 +165,14 @@ void print_row(const char* what, const Spread& s, double scale, const char* unit
 }
 
 int peak(int argc, char** argv) {
-  if (argc != 7) {
-    std::fprintf(stderr, "usage: bench_insert --peak ours|stock multibeam|stereo RES_CM MAP.bt OUT.bt\n");
+  if (argc != 8) {
+    std::fprintf(stderr, "usage: bench_insert --peak ours|stock multibeam|stereo RES_CM SCALE MAP.bt OUT.bt\n");
     return 2;
   }
   const bool ours = std::strcmp(argv[2], "ours") == 0;
-  const Case c = make_case(std::strcmp(argv[3], "multibeam") == 0, std::atoi(argv[4]) / 100.0);
+  const Case c =
+      make_case(std::strcmp(argv[3], "multibeam") == 0, std::atoi(argv[4]) / 100.0, std::max(1, std::atoi(argv[5])));
+  argv += 1;
   const std::string base = argv[5], out = argv[6];
   if (!std::filesystem::exists(base)) write_base(c, base);
   const std::size_t half = c.scans.size() / 2;

@@ -54,7 +54,6 @@ Block& BlockGrid::block(const octomap::OcTree& tree, const octomap::OcTreeKey& k
     slot = std::make_unique<Block>();
     Block& b = *slot;
     std::fill(std::begin(b.value), std::end(b.value), 0.0f);  // OctoMap's new nodes start at log-odds 0
-    std::fill(std::begin(b.stamp), std::end(b.stamp), std::uint16_t{0});
     std::fill(std::begin(b.known), std::end(b.known), std::uint64_t{0});
     std::fill(std::begin(b.dirty), std::end(b.dirty), std::uint64_t{0});
     for_each_known_voxel(tree, id, [&](unsigned v, float lo) {
@@ -65,13 +64,6 @@ Block& BlockGrid::block(const octomap::OcTree& tree, const octomap::OcTreeKey& k
   last_id_ = id;
   last_ = slot.get();
   return *last_;
-}
-
-void BlockGrid::begin_scan() {
-  if (++stamp_ == 0) {
-    for (auto& [id, b] : blocks_) std::fill(std::begin(b->stamp), std::end(b->stamp), std::uint16_t{0});
-    stamp_ = 1;
-  }
 }
 
 namespace {

@@ -43,7 +43,6 @@ void for_each_known_voxel(const octomap::OcTree& tree, std::uint64_t id, const V
 
 struct Block {
   float value[512];
-  std::uint16_t stamp[512];   // the scan that last updated the voxel
   std::uint64_t known[8];     // bit set: the voxel exists (in the tree or updated)
   std::uint64_t dirty[8];     // bit set: updated since the last write into the tree
   std::uint64_t version = 0;  // map version of the last update
@@ -55,8 +54,6 @@ class BlockGrid {
   Block& block(const octomap::OcTree& tree, const octomap::OcTreeKey& key);
   bool empty() const { return blocks_.empty(); }
   std::size_t bytes() const { return blocks_.size() * sizeof(Block); }
-  void begin_scan();  // a fresh stamp for the next scan
-  std::uint16_t stamp() const { return stamp_; }
   // Writes every updated voxel into the tree, prunes it, and empties the grid.
   void write_into(octomap::OcTree& tree);
 
@@ -64,7 +61,6 @@ class BlockGrid {
   std::unordered_map<std::uint64_t, std::unique_ptr<Block>> blocks_;
   std::uint64_t last_id_ = ~std::uint64_t{0};
   Block* last_ = nullptr;
-  std::uint16_t stamp_ = 0;
 };
 
 // One scan's rays, marked in a dense byte grid over the key box of its sensor

@@ -46,9 +46,8 @@ bool insert_marked(const octomap::OcTree& tree, detail::ScanMarks& marks, const 
     for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], int(k[i])), hi[i] = std::max(hi[i], int(k[i]));
   };
   if (rays) grow(origin_key);
-  std::vector<detail::RayEnd> traced, hits;
-  traced.reserve(cloud.size());
-  hits.reserve(cloud.size());
+  std::vector<detail::RayEnd> ends;
+  ends.reserve(cloud.size());
   std::size_t steps = 0;
   for (const octomap::point3d& p : cloud) {
     const bool in_range = max_range < 0.0 || (p - origin).norm() <= max_range;
@@ -60,19 +59,20 @@ bool insert_marked(const octomap::OcTree& tree, detail::ScanMarks& marks, const 
       r.end = origin + direction * static_cast<float>(max_range);
     }
     if (!tree.coordToKeyChecked(r.end, r.key)) continue;
+    r.hit = in_range;
     grow(r.key);
-    if (in_range) hits.push_back(r);
-    if (!rays) continue;
-    traced.push_back(r);
-    for (int d = 0; d < 3; ++d) steps += static_cast<std::size_t>(std::abs(int(r.key[d]) - int(origin_key[d])));
+    ends.push_back(r);
+    if (rays)
+      for (int d = 0; d < 3; ++d) steps += static_cast<std::size_t>(std::abs(int(r.key[d]) - int(origin_key[d])));
   }
   if (lo[0] > hi[0]) return true;  // no voxel to update
   // The box is cleared voxel by voxel as it is read, so its size is paid for
   // twice; a few bytes a ray step is cheaper than walking the rays' keys.
   const std::size_t budget = std::min<std::size_t>(std::size_t{1} << 25, std::max<std::size_t>(1 << 16, 4 * steps));
   if (!marks.reset(lo, hi, budget)) return false;
-  detail::mark_rays(tree, origin, origin_key, traced.data(), traced.size(), marks);
-  for (const detail::RayEnd& r : hits) marks.mark[marks.index(r.key)] = detail::ScanMarks::kHit;
+  if (rays) detail::mark_rays(tree, origin, origin_key, ends.data(), ends.size(), marks);
+  for (const detail::RayEnd& r : ends)
+    if (r.hit) marks.mark[marks.index(r.key)] = detail::ScanMarks::kHit;
   std::uint8_t* mark = marks.mark.data();
   for (int z = 0; z < marks.n[2]; ++z)
     for (int y = 0; y < marks.n[1]; ++y) {
@@ -194,8 +194,11 @@ void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const
 
   detail::Engine& e = *engine_;
   detail::BlockGrid& blocks = e.blocks;
-  blocks.begin_scan();
-  const std::uint16_t stamp = blocks.stamp();
+  // Blocks hold every voxel of a brick where the tree would hold a pruned
+  // leaf: a long run of scans (a sonar pass) is written into the tree now and
+  // then, so that the grid never outgrows what the tree would hold.
+  constexpr std::size_t kMaxBlockBytes = std::size_t{64} << 20;
+  if (blocks.bytes() > kMaxBlockBytes) blocks.write_into(tree);
   const std::uint64_t version = ++e.version;
   e.pending = true;
   // OccupancyOcTreeBase::updateNode and updateNodeLogOdds, on a block voxel.
@@ -227,39 +230,40 @@ void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const
     return tree.computeRayKeys(origin, new_end, e.ray);
   };
 
+  auto id_of = [](const octomap::OcTreeKey& k) { return detail::brick_id(k) << 9 | detail::voxel_index(k); };
+  auto update_id = [&](std::uint64_t id, float u) {
+    const octomap::OcTreeKey key = detail::brick_key(id >> 9, static_cast<unsigned>(id & 511));
+    update(voxel(key), detail::voxel_index(key), u);
+  };
   if (!evidence) {
     if (insert_marked(tree, e.marks, cloud, origin, max_range, [&](const octomap::OcTreeKey& key, bool is_hit) {
-          detail::Block& b = voxel(key);
-          const unsigned v = detail::voxel_index(key);
-          if (b.stamp[v] == stamp) return;
-          b.stamp[v] = stamp;
-          update(b, v, is_hit ? hit : miss);
+          update(voxel(key), detail::voxel_index(key), is_hit ? hit : miss);
         }))
       return;
-    // Each voxel once a scan, hits first so that they win over misses.
+    // Rays too far apart for the byte box: their keys, each voxel once, hits
+    // winning over misses.
+    std::vector<std::uint64_t> hit_ids, miss_ids;
     for (const auto& p : cloud) {
       octomap::OcTreeKey key;
-      if (!in_range(p) || !tree.coordToKeyChecked(p, key)) continue;
-      detail::Block& b = voxel(key);
-      const unsigned v = detail::voxel_index(key);
-      if (b.stamp[v] == stamp) continue;
-      b.stamp[v] = stamp;
-      update(b, v, hit);
+      if (in_range(p) && tree.coordToKeyChecked(p, key)) hit_ids.push_back(id_of(key));
     }
-    for (const auto& p : cloud) {
-      if (!ray_keys(p)) continue;
-      for (const auto& key : e.ray) {
-        detail::Block& b = voxel(key);
-        const unsigned v = detail::voxel_index(key);
-        if (b.stamp[v] == stamp) continue;
-        b.stamp[v] = stamp;
-        update(b, v, miss);
-      }
+    for (const auto& p : cloud)
+      if (ray_keys(p))
+        for (const auto& key : e.ray) miss_ids.push_back(id_of(key));
+    for (auto* ids : {&hit_ids, &miss_ids}) {
+      std::sort(ids->begin(), ids->end());
+      ids->erase(std::unique(ids->begin(), ids->end()), ids->end());
+    }
+    for (std::uint64_t id : hit_ids) update_id(id, hit);
+    std::size_t h = 0;
+    for (std::uint64_t id : miss_ids) {
+      while (h < hit_ids.size() && hit_ids[h] < id) ++h;
+      if (h < hit_ids.size() && hit_ids[h] == id) continue;
+      update_id(id, miss);
     }
     return;
   }
   // Per-point evidence: gather each voxel's strongest evidence, then update once.
-  auto id_of = [](const octomap::OcTreeKey& k) { return detail::brick_id(k) << 9 | detail::voxel_index(k); };
   std::unordered_map<std::uint64_t, float> hits, misses;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     octomap::OcTreeKey key;
