@@ -99,8 +99,13 @@ double mesh_area(const io::TriangleMesh& mesh) {
 void validate_mesh(const io::TriangleMesh& mesh, const std::string& what) {
   if (mesh.faces.empty()) throw Error(what, "the mesh has no faces");
   const auto n = static_cast<long long>(mesh.vertices.size());
-  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     if (!mesh.vertices[i].allFinite()) throw Error(what, "vertex " + std::to_string(i) + " is not finite");
+    // Areas and distances of a vertex at 1e308 overflow to inf (CGAL then
+    // aborts; found by the malformed-input suite).
+    if (mesh.vertices[i].cwiseAbs().maxCoeff() > kMaxCoordinate)
+      throw Error(what, "vertex " + std::to_string(i) + " has a coordinate beyond 1e15 m");
+  }
   for (std::size_t i = 0; i < mesh.faces.size(); ++i)
     for (int k = 0; k < 3; ++k)
       if (mesh.faces[i][k] < 0 || mesh.faces[i][k] >= n)

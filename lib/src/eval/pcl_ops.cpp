@@ -56,6 +56,27 @@ bool planar(const std::vector<Eigen::Vector3d>& points) {
   return !(eigenvalues(0) > 1e-12 * eigenvalues(2));
 }
 
+// Point-to-plane ICP constrains the motion by rows [p x n, n], one a point:
+// two planes (a quad folded along a diagonal) leave a translation free, the
+// solver returns NaN and PCL's k-d tree then asserts (found by the
+// malformed-input suite). The rows must span all six dimensions.
+bool plane_constraints_determine_motion(const std::vector<Eigen::Vector3d>& points,
+                                        const std::vector<Eigen::Vector3d>& normals, const Eigen::Vector3d& origin) {
+  double scale = 0.0;
+  for (const auto& p : points) scale = std::max(scale, (p - origin).norm());
+  if (!(scale > 0.0) || normals.size() != points.size()) return false;
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!normals[i].allFinite()) return false;
+    const Eigen::Vector3d p = (points[i] - origin) / scale;
+    Eigen::Matrix<double, 6, 1> row;
+    row << p.cross(normals[i]), normals[i];
+    a += row * row.transpose();
+  }
+  const auto eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>>(a).eigenvalues();
+  return eigenvalues(0) > 1e-6 * eigenvalues(5);
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> estimate_normals(const std::vector<Eigen::Vector3d>& points, int neighbours) {
@@ -198,7 +219,9 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
   // Point-to-plane ICP onto a plane (a flat seafloor) leaves the in-plane
   // motion undetermined: PCL's solver returns NaN and its k-d tree then
   // asserts (abort). The point-to-point form is well defined there.
-  if (target_normals.empty() || planar(target_points)) {
+  const auto normals = target_normals.empty() ? target_normals : thinned(target_normals, max_points);
+  if (target_normals.empty() || planar(target_points) ||
+      !plane_constraints_determine_motion(target_points, normals, origin)) {
     auto source_cloud = detail::to_cloud(source_points, origin);
     auto target_cloud = detail::to_cloud(target_points, origin);
     pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
@@ -206,7 +229,6 @@ IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vecto
     icp.setInputTarget(target_cloud);
     run_icp(icp, options, max_range, result.converged, local_f, fitness);
   } else {
-    const auto normals = thinned(target_normals, max_points);
     auto with_normals = [&](const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>* n) {
       pcl::PointCloud<pcl::PointNormal>::Ptr cloud(new pcl::PointCloud<pcl::PointNormal>);
       cloud->reserve(points.size());
