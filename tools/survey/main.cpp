@@ -1,5 +1,6 @@
 // survey: the closed survey loop (plan, fly, sense, insert, score) in one process.
 #include <auvsurvey/cli/tool.hpp>
+#include <auvsurvey/core/format.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/survey/survey.hpp>
@@ -219,7 +220,7 @@ int main(int argc, char** argv) {
     result.map.write(output);
     if (!path_out.empty()) planning::write_path_file(path_out, result.flown);
     if (!mesh_out.empty() && !last_mesh.faces.empty()) io::write_ply(mesh_out, last_mesh);
-    tool.note("flew " + io::format_double(result.flown.empty() ? 0.0 : result.flown.back().s) + " m, " +
+    tool.note("flew " + human_number(result.flown.empty() ? 0.0 : result.flown.back().s) + " m, " +
               std::to_string(result.frames) + " frames, " + std::to_string(result.rows) + " log rows; ended: " +
               result.end);
     if (result.end == "stopped") interrupted = 2;

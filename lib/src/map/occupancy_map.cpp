@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "engine.hpp"
 
@@ -167,10 +168,10 @@ void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const
   model.validate();
   auto outside = [&](const Eigen::Vector3d& p, const std::string& what) {
     auto xyz = [](const Eigen::Vector3d& v) {
-      return "(" + io::format_double(v.x()) + ", " + io::format_double(v.y()) + ", " + io::format_double(v.z()) + ")";
+      return "(" + human_number(v.x()) + ", " + human_number(v.y()) + ", " + human_number(v.z()) + ")";
     };
     return Error(what + " " + xyz(p) + " lies outside the map's addressable cube of +-" +
-                 io::format_double(addressable_half_extent()) + " m around its frame origin " + xyz(frame_.origin) +
+                 human_number(addressable_half_extent()) + " m around its frame origin " + xyz(frame_.origin) +
                  "; use a coarser resolution or another frame origin");
   };
   if (!addressable(sensor_origin)) throw outside(sensor_origin, "sensor origin");

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/pose.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -45,14 +46,14 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   const double eps = 1e-9;
   if (a.x_min < terrain.x_min() - eps || a.x_max > terrain.x_max() + eps || a.y_min < terrain.y_min() - eps ||
       a.y_max > terrain.y_max() + eps)
-    throw UsageError("--area " + io::format_double(a.x_min) + "," + io::format_double(a.y_min) + "," +
-                     io::format_double(a.x_max) + "," + io::format_double(a.y_max) + " reaches beyond the terrain (" +
-                     io::format_double(terrain.x_min()) + "," + io::format_double(terrain.y_min()) + "," +
-                     io::format_double(terrain.x_max()) + "," + io::format_double(terrain.y_max()) + ")");
+    throw UsageError("--area " + human_number(a.x_min) + "," + human_number(a.y_min) + "," +
+                     human_number(a.x_max) + "," + human_number(a.y_max) + " reaches beyond the terrain (" +
+                     human_number(terrain.x_min()) + "," + human_number(terrain.y_min()) + "," +
+                     human_number(terrain.x_max()) + "," + human_number(terrain.y_max()) + ")");
   if (!start.allFinite() || start.x() < a.x_min || start.x() > a.x_max || start.y() < a.y_min || start.y() > a.y_max)
-    throw UsageError("--start " + io::format_double(start.x()) + "," + io::format_double(start.y()) +
-                     " lies outside the survey area " + io::format_double(a.x_min) + "," + io::format_double(a.y_min) +
-                     "," + io::format_double(a.x_max) + "," + io::format_double(a.y_max));
+    throw UsageError("--start " + human_number(start.x()) + "," + human_number(start.y()) +
+                     " lies outside the survey area " + human_number(a.x_min) + "," + human_number(a.y_min) +
+                     "," + human_number(a.x_max) + "," + human_number(a.y_max));
   if (!std::isfinite(start_yaw)) throw UsageError("--start-yaw must be finite");
   if (!(budget_m >= 0.0) || !std::isfinite(budget_m) || budget_m > 1e6)
     throw UsageError("--budget must be a path length from 0 to 1e6 m");
