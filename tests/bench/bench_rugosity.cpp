@@ -3,7 +3,10 @@
 // surface) as camera scans; and how well fast rugosity ranks windows against
 // the Friedman rugosity of the same surface's DEM (terrain::dem_rugosity),
 // with the paper's voxel top surface and the sub-voxel one, on the uneven and
-// the even terrain, over all windows, sand windows and reef windows.
+// the even terrain, over all windows, sand windows and reef windows; "exact
+// heights" is the ceiling (the formula on the true heights at the column
+// centres), "subv-4pn" the sub-voxel surface of a map of four noisy points a
+// column (17 mm, the fast camera's depth error at 3 m).
 //
 // Baseline: OccupancyMap::columns() over the same area, the octree read that
 // every 2D product needs; the ratio is what rugosity and the column states
@@ -112,15 +115,54 @@ int main(int argc, char** argv) {
   t0 = Clock::now();
   const io::Raster dem = surface_dem(surface, so.width_m, so.length_m, 0.02);
   std::printf("DEM %zu x %zu at 0.02 m in %.1f s\n", dem.cols, dem.rows, seconds_since(t0));
+  // The ceiling of any top surface on this lattice: the paper's formula on
+  // the exact heights at the column centres (what the map's points were).
+  const std::size_t cnx = static_cast<std::size_t>(std::lround(so.width_m / res));
+  const std::size_t cny = static_cast<std::size_t>(std::lround(so.length_m / res));
+  std::vector<double> exact_r(cnx * cny, NAN);
+  for (std::size_t j = 0; j + 1 < cny; ++j)
+    for (std::size_t i = 0; i + 1 < cnx; ++i) {
+      const double x = (i + 0.5) * res, y = (j + 0.5) * res, z = surface.height(x, y);
+      const double gu = (surface.height(x + res, y) - z) / res, gv = (surface.height(x, y + res) - z) / res;
+      exact_r[j * cnx + i] = std::sqrt(1.0 + gu * gu + gv * gv);
+    }
+  // The same site as a camera pass sees it: four noisy points a column.
+  const map::OccupancyMap noisy = bench::site_map(surface, so.width_m, so.length_m, res, tile, true);
   for (double w : {1.0, 2.0, 4.0}) {
     const io::Raster truth = terrain::dem_rugosity(dem, w);
-    for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel}) {
+    {
+      std::vector<float> fast[3], reference[3];
+      const long n = std::lround(w / res);
+      for (long wj = 0; wj < std::lround(so.length_m / w); ++wj)
+        for (long wi = 0; wi < std::lround(so.width_m / w); ++wi) {
+          double sum = 0.0;
+          int count = 0;
+          for (long j = wj * n; j < (wj + 1) * n; ++j)
+            for (long i = wi * n; i < (wi + 1) * n; ++i)
+              if (std::isfinite(exact_r[j * cnx + i])) sum += exact_r[j * cnx + i], ++count;
+          const double x = (wi + 0.5) * w, y = (wj + 0.5) * w;
+          const auto col = static_cast<std::size_t>(std::floor((x - truth.x_min) / truth.dx));
+          const auto row = static_cast<std::size_t>(std::floor((truth.y_max - y) / truth.dy));
+          if (col >= truth.cols || row >= truth.rows || count == 0) continue;
+          const float f = static_cast<float>(sum / count), t = truth.bands[0][row * truth.cols + col];
+          const double weight = window_reef_weight(surface, x, y, w);
+          fast[0].push_back(f), reference[0].push_back(t);
+          if (weight < 0.05) fast[1].push_back(f), reference[1].push_back(t);
+          if (weight > 0.3) fast[2].push_back(f), reference[2].push_back(t);
+        }
+      auto rho = [&](int k) { return fast[k].size() > 2 ? terrain::rank_correlation(fast[k], reference[k]) : NAN; };
+      std::printf("%-8s %-14s window %.0f m: Spearman all %.3f (%zu), sand %.3f (%zu), reef %.3f (%zu)\n", "exact",
+                  "heights", w, rho(0), fast[0].size(), rho(1), fast[1].size(), rho(2), fast[2].size());
+    }
+    for (const int variant : {0, 1, 2}) {
+      // voxel and subvoxel on the exact map, subvoxel on the noisy one.
+      const auto top = variant == 0 ? metrics::TopSurface::voxel : metrics::TopSurface::subvoxel;
       metrics::RugosityOptions o;
       o.area = area;
       o.cell = w;
       o.window_m = w;
       o.top = top;
-      const metrics::Grid g = metrics::rugosity_grid(m, o);
+      const metrics::Grid g = metrics::rugosity_grid(variant == 2 ? noisy : m, o);
       // rugosity: the paper's (over the horizontal); rugosity_plane: over the
       // window's best-fit plane, as the Friedman reference is.
       for (const char* layer_name : {"rugosity", "rugosity_plane"}) {
@@ -143,7 +185,7 @@ int main(int argc, char** argv) {
         std::printf(
             "%-8s %-14s window %.0f m: true %.3f..%.3f (median %.3f); Spearman all %.3f (%zu), sand %.3f (%zu), "
             "reef %.3f (%zu)\n",
-            top == metrics::TopSurface::voxel ? "voxel" : "subvoxel", layer_name, w, s.min, s.max, s.median, rho(0),
+            variant == 0 ? "voxel" : variant == 1 ? "subvoxel" : "subv-4pn", layer_name, w, s.min, s.max, s.median, rho(0),
             fast[0].size(), rho(1), fast[1].size(), rho(2), fast[2].size());
       }
     }

@@ -69,6 +69,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("-w,--rugosity-window", adaptive.rugosity_window_m, "Methods: fast rugosity support window, metres")
       ->capture_default_str();
+  std::string top = "voxel";
+  app.add_option("--top", top,
+                 "Methods: top surface of the fast rugosity, voxel (the paper's) or subvoxel (as oct-rugosity)")
+      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str();
   app.add_option("--surface-radius", adaptive.surface_radius,
                  "Methods: the local top surface is the highest within this many metres (a square)")
       ->capture_default_str();
@@ -109,7 +113,7 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     const bool adaptive_mode = method_opt->count() > 0;
-    for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--surface-radius",
+    for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--top", "--surface-radius",
                              "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--lanes", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
@@ -151,6 +155,7 @@ int main(int argc, char** argv) {
     if (!explain.empty() && explain == output && output != "-") throw UsageError("--explain and -o name the same file");
     if (explain == "-" && output == "-") throw UsageError("--explain and -o cannot both be stdout");
     if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
+    adaptive.rugosity_top = metrics::parse_top_surface(top);
     adaptive.gain.camera = sensors::CameraModel::from_fov(adaptive.gain.camera.width, adaptive.gain.camera.height,
                                                           hfov_deg * M_PI / 180.0, adaptive.gain.camera.baseline);
     adaptive.gain.method = metrics::gain_method_from_name(gain);

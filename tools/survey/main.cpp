@@ -117,6 +117,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()->group(plan);
   app.add_option("--rugosity-window", options.planner.adaptive.rugosity_window_m,
                  "Fast rugosity support window for ranking frontiers, metres")->capture_default_str()->group(plan);
+  std::string top = "voxel";
+  app.add_option("--top", top, "Top surface of that fast rugosity: voxel (the paper's) or subvoxel (as oct-rugosity)")
+      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(plan);
   app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
       ->capture_default_str()->group(plan);
   std::string gain = "footprint";
@@ -163,6 +166,7 @@ int main(int argc, char** argv) {
     if (camera == "rendered" && (app.count("--pixel-step") || app.count("--disparity-sigma")))
       throw UsageError("--pixel-step and --disparity-sigma apply to --camera fast");
     options.camera_evidence = map::parse_evidence_model(sensor_model);
+    options.planner.adaptive.rugosity_top = metrics::parse_top_surface(top);
     if (app.count("--disparity-sigma-px")) {
       if (options.camera_evidence != map::EvidenceModel::stereo)
         throw UsageError("--disparity-sigma-px needs --sensor-model stereo");

@@ -436,9 +436,15 @@ OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   OccupancyMap map(h.resolution, h.frame);
   // Bytes after the tree and the coverage record (garbage, a second tree)
   // are not what the header describes.
+  // The records beside the tree, in their order: camera coverage, surface heights.
+  auto read_records = [&](std::size_t at, const char* what) {
+    if (map.coverage_.read(bytes, at, name)) at = map.coverage_.end();
+    if (!map.heights_.read(bytes, at, name) && at != bytes.size())
+      throw Error(name, std::to_string(bytes.size() - at) + " bytes after " +
+                            (at == map.coverage_.end() && map.coverage_.has_record() ? "the camera-coverage record" : what));
+  };
   if (h.size == 0) {
-    if (!map.coverage_.read(bytes, h.data_offset, name) && h.data_offset < bytes.size())
-      throw Error(name, std::to_string(bytes.size() - h.data_offset) + " bytes after the data line of an empty map");
+    read_records(h.data_offset, "the data line of an empty map");
     return map;
   }
   TreeWalker walker(bytes, h.data_offset, name, h.format);
@@ -454,8 +460,7 @@ OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name) {
   else
     map.tree_->readData(data);
   if (!data || map.tree_->size() != h.size) throw Error(name, "OctoMap could not read the tree data");
-  if (!map.coverage_.read(bytes, walker.end(), name) && walker.end() != bytes.size())
-    throw Error(name, std::to_string(bytes.size() - walker.end()) + " bytes after the end of the tree");
+  read_records(walker.end(), "the end of the tree");
   return map;
 }
 
@@ -498,6 +503,7 @@ void OccupancyMap::write(const std::string& path, std::optional<MapFormat> forma
   }
   // Written even when empty: a map without it is one a stock tool rewrote.
   coverage_.write(out.stream());
+  heights_.write(out.stream());
   out.commit();
   // Only beside regular files: not for stdout, /dev/null or a pipe. Within a
   // tool's run the map is renamed into place at the end (io::CommitGroup), so

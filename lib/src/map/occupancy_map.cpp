@@ -147,7 +147,7 @@ bool OccupancyMap::addressable(const Eigen::Vector3d& world) const {
 void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
                                const SensorModel& model) {
   insert_keys(points, sensor_origin, model, nullptr);
-  if (model.camera_evidence) record_camera_hits(points, sensor_origin, model.max_range > 0.0 ? model.max_range : -1.0);
+  record_hits(points, sensor_origin, model.max_range > 0.0 ? model.max_range : -1.0, model.camera_evidence);
 }
 
 void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
@@ -160,7 +160,7 @@ void OccupancyMap::insert_scan(const std::vector<Eigen::Vector3d>& points, const
     if (!(e.p_miss > 0.0 && e.p_miss < 0.5)) throw UsageError("per-point p-miss must lie strictly between 0 and 0.5");
   }
   insert_keys(points, sensor_origin, model, &evidence);
-  if (model.camera_evidence) record_camera_hits(points, sensor_origin, model.max_range > 0.0 ? model.max_range : -1.0);
+  record_hits(points, sensor_origin, model.max_range > 0.0 ? model.max_range : -1.0, model.camera_evidence);
 }
 
 void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
@@ -610,6 +610,17 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
       }
     }
   }
+  if (!heights_.empty())
+    for (std::size_t iy = 0; iy < grid.ny; ++iy)
+      for (std::size_t ix = 0; ix < grid.nx; ++ix) {
+        ColumnSummary& cell = grid.cells[iy * grid.nx + ix];
+        if (std::isnan(cell.top_occupied_z)) continue;
+        const double kz = std::round((cell.top_occupied_z - frame_.origin.z()) / res - 0.5);
+        const auto key = [](double k) { return static_cast<std::uint16_t>(static_cast<long long>(k) + 32768); };
+        double offset = 0.0;
+        if (heights_.mean_offset(SurfaceHeights::voxel(key(kx0 + double(ix)), key(ky0 + double(iy)), key(kz)), offset))
+          cell.top_hit_z = frame_.origin.z() + (kz + 0.5) * res + std::clamp(offset, -0.5 * res, 0.5 * res);
+      }
   return grid;
 }
 

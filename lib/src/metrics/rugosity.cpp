@@ -142,14 +142,14 @@ struct PlaneMoments {
   }
 };
 
-// The smoothest heights inside each column's top voxel, [q - res/2, q + res/2]:
-// projected SOR on the discrete Laplace equation (Cryer's method for the
-// obstacle problem), red and black columns in turn so that the result does not
-// depend on a visiting order. Columns without a top are holes: the Laplacian
-// uses the neighbours that have one.
-std::vector<double> subvoxel_surface(const std::vector<double>& q, std::size_t nx, std::size_t ny, double res) {
-  std::vector<double> h = q;
-  const double half = 0.5 * res;
+// The smoothest heights h with lo <= h <= hi column by column: projected SOR
+// on the discrete Laplace equation (Cryer's method for the obstacle problem),
+// red and black columns in turn so that the result does not depend on a
+// visiting order. Columns where lo is NaN are holes: the Laplacian uses the
+// neighbours that have a top. A column with lo == hi is pinned there.
+std::vector<double> smoothest_surface(const std::vector<double>& start, const std::vector<double>& lo,
+                                      const std::vector<double>& hi, std::size_t nx, std::size_t ny, double res) {
+  std::vector<double> h = start;
   // Over-relaxation near the optimum for a few dozen columns between voxel
   // steps (a 5 % slope at 5 cm voxels: 40); the bounds keep it stable.
   constexpr double kOmega = 1.85;
@@ -161,11 +161,11 @@ std::vector<double> subvoxel_surface(const std::vector<double>& q, std::size_t n
       for (std::size_t j = 0; j < ny; ++j)
         for (std::size_t i = (j + colour) % 2; i < nx; i += 2) {
           const std::size_t k = j * nx + i;
-          if (std::isnan(q[k])) continue;
+          if (std::isnan(lo[k]) || lo[k] == hi[k]) continue;
           double sum = 0.0;
           int n = 0;
           auto add = [&](std::size_t kk) {
-            if (!std::isnan(q[kk])) {
+            if (!std::isnan(lo[kk])) {
               sum += h[kk];
               ++n;
             }
@@ -175,7 +175,7 @@ std::vector<double> subvoxel_surface(const std::vector<double>& q, std::size_t n
           if (j > 0) add(k - nx);
           if (j + 1 < ny) add(k + nx);
           if (n == 0) continue;
-          const double v = std::clamp(h[k] + kOmega * (sum / n - h[k]), q[k] - half, q[k] + half);
+          const double v = std::clamp(h[k] + kOmega * (sum / n - h[k]), lo[k], hi[k]);
           change = std::max(change, std::abs(v - h[k]));
           h[k] = v;
         }
@@ -213,10 +213,30 @@ std::vector<double> column_rugosity(const map::ColumnGrid& columns) {
 }
 
 std::vector<double> top_heights(const map::ColumnGrid& columns, TopSurface top) {
-  std::vector<double> heights(columns.cells.size());
-  for (std::size_t k = 0; k < heights.size(); ++k) heights[k] = columns.cells[k].top_occupied_z;
-  if (top == TopSurface::subvoxel) heights = subvoxel_surface(heights, columns.nx, columns.ny, columns.resolution);
-  return heights;
+  const std::size_t n = columns.cells.size();
+  std::vector<double> heights(n);
+  for (std::size_t k = 0; k < n; ++k) heights[k] = columns.cells[k].top_occupied_z;
+  if (top == TopSurface::voxel) return heights;
+  // Pinned at the mean height of the hits in the top voxel where the map
+  // recorded them; free within the top voxel elsewhere.
+  const double half = 0.5 * columns.resolution;
+  std::vector<double> lo(n), hi(n), start(n);
+  bool free_columns = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    const map::ColumnSummary& c = columns.cells[k];
+    if (std::isnan(c.top_occupied_z)) {
+      lo[k] = hi[k] = start[k] = kNaN;
+    } else if (std::isfinite(c.top_hit_z)) {
+      lo[k] = hi[k] = start[k] = std::clamp(c.top_hit_z, c.top_occupied_z - half, c.top_occupied_z + half);
+    } else {
+      lo[k] = c.top_occupied_z - half;
+      hi[k] = c.top_occupied_z + half;
+      start[k] = c.top_occupied_z;
+      free_columns = true;
+    }
+  }
+  if (!free_columns) return start;
+  return smoothest_surface(start, lo, hi, columns.nx, columns.ny, columns.resolution);
 }
 
 ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary& summary, double x, double y,

@@ -238,6 +238,7 @@ bool read_tile(const map::OccupancyMap& map, const AdaptiveOptions& options, Pla
   ro.cell = options.cell;
   ro.area = metrics::Area{min, max};
   ro.window_m = options.rugosity_window_m;
+  ro.top = options.rugosity_top;
   ro.observed = options.observed;
   const metrics::Grid grid = metrics::rugosity_grid(map, ro);
   if (grid.lattice.nx != ni || grid.lattice.ny != nj) throw Error("planning tile lattice mismatch (internal error)");
@@ -568,9 +569,10 @@ Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, c
 std::string maps_key(const map::OccupancyMap& map, const AdaptiveOptions& o) {
   char buffer[512];
   const Eigen::Vector3d origin = map.frame().origin;
-  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a", o.area.x_min, o.area.y_min,
+  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a %d", o.area.x_min, o.area.y_min,
                 o.area.x_max, o.area.y_max, o.cell, o.rugosity_window_m, o.observed.observed_p, o.observed.free_p,
-                o.observed.clearance_m, map.resolution(), origin.x(), origin.y(), origin.z());
+                o.observed.clearance_m, map.resolution(), origin.x(), origin.y(), origin.z(),
+                static_cast<int>(o.rugosity_top));
   return buffer;
 }
 

@@ -161,3 +161,81 @@ TEST(CameraCoverage, DamagedRecordsAreErrors) {
   for (const auto& [what, b] : cases) EXPECT_THROW(map::read_map_bytes(b, "bad.ot"), Error) << what;
   EXPECT_NO_THROW(map::read_map_bytes(bytes, "good.ot"));
 }
+
+// The surface-heights record: the mean height of the hits in each column's
+// top occupied voxel, against the mean computed here from the points.
+TEST(SurfaceHeights, TopHitIsTheMeanOfTheHitsInTheTopVoxel) {
+  const double res = 0.1;
+  map::OccupancyMap m(res);
+  // Four points in voxel (0, 0, 0) at heights 0.01..0.04 from two scans, and
+  // one point in the column beside it; a lone point lower in that column.
+  m.insert_scan({{0.05, 0.05, 0.01}, {0.02, 0.08, 0.02}, {0.15, 0.05, 0.07}}, {0.1, 0.05, 3.0},
+                map::SensorModel::camera());
+  m.insert_scan({{0.03, 0.03, 0.03}, {0.07, 0.01, 0.04}, {0.15, 0.05, -0.25}}, {0.1, 0.05, 3.0},
+                map::SensorModel::sonar());
+  const map::ColumnGrid g = m.columns({0.0, 0.0}, {0.19, 0.09});
+  ASSERT_EQ(g.nx, 2u);
+  EXPECT_NEAR(g.at(0, 0).top_occupied_z, 0.05, 1e-6);
+  // Points are handed to the map in float, as OctoMap takes them.
+  EXPECT_NEAR(g.at(0, 0).top_hit_z, 0.025, 1e-7);
+  EXPECT_NEAR(g.at(1, 0).top_hit_z, 0.07, 1e-7);
+  EXPECT_EQ(m.surface_heights().size(), 3u);
+  // A column whose top voxel holds no recorded hit (an empty map here) has none.
+  EXPECT_TRUE(std::isnan(map::OccupancyMap(res).columns({0.0, 0.0}, {0.1, 0.1}).at(0, 0).top_hit_z));
+}
+
+TEST(SurfaceHeights, RecordTravelsInOtAndBtFilesStockToolsStillRead) {
+  const map::OccupancyMap m = sonar_then_camera(true);
+  for (const char* name : {"heights.ot", "heights.bt"}) {
+    const fs::path path = scratch(name);
+    m.write(path.string());
+    const auto back = map::OccupancyMap::read(path.string());
+    EXPECT_EQ(back.surface_heights().size(), m.surface_heights().size());
+    expect_same_coverage(m, back);
+    const map::ColumnGrid a = m.columns({-1.0, -1.0}, {1.0, 1.0}), b = back.columns({-1.0, -1.0}, {1.0, 1.0});
+    std::size_t with_height = 0;
+    for (std::size_t k = 0; k < a.cells.size(); ++k) {
+      if (std::isnan(a.cells[k].top_hit_z)) continue;
+      EXPECT_EQ(a.cells[k].top_hit_z, b.cells[k].top_hit_z);
+      ++with_height;
+    }
+    EXPECT_GT(with_height, 100u);
+    std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(path.string()));
+    if (std::string(name).find(".ot") != std::string::npos) {
+      ASSERT_NE(tree, nullptr);
+      EXPECT_EQ(tree->size(), m.octree().size());
+    }
+  }
+  // A stock rewrite drops it: no heights, and reading is no error.
+  octomap::OcTree stock(m.octree());
+  const fs::path ot = scratch("stock-heights.ot");
+  ASSERT_TRUE(stock.write(ot.string()));
+  EXPECT_TRUE(map::OccupancyMap::read(ot.string()).surface_heights().empty());
+}
+
+TEST(SurfaceHeights, DamagedRecordsAreErrors) {
+  const fs::path ot = scratch("heights-good.ot");
+  sonar_then_camera(true).write(ot.string());
+  const std::string bytes = io::read_file(ot.string());
+  const std::size_t at = bytes.rfind("auvsurvey surface_heights 1 ");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t data = bytes.find('\n', at) + 1;
+  std::string out_of_order = bytes;
+  std::swap_ranges(out_of_order.begin() + static_cast<long>(data), out_of_order.begin() + static_cast<long>(data) + 18,
+                   out_of_order.begin() + static_cast<long>(data) + 18);
+  std::string zero = bytes;
+  for (int i = 6; i < 10; ++i) zero[data + i] = '\0';
+  std::string not_finite = bytes;
+  for (int i = 10; i < 18; ++i) not_finite[data + i] = '\xff';
+  const std::pair<const char*, std::string> cases[] = {
+      {"truncated", bytes.substr(0, bytes.size() - 5)},
+      {"trailing bytes", bytes + "x"},
+      {"no count", bytes.substr(0, at) + "auvsurvey surface_heights 1 \n"},
+      {"bad count", bytes.substr(0, at) + "auvsurvey surface_heights 1 x\n"},
+      {"out of order", out_of_order},
+      {"zero hits", zero},
+      {"NaN sum", not_finite},
+  };
+  for (const auto& [what, b] : cases) EXPECT_THROW(map::read_map_bytes(b, "bad.ot"), Error) << what;
+  EXPECT_NO_THROW(map::read_map_bytes(bytes, "good.ot"));
+}

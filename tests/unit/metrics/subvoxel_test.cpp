@@ -8,6 +8,9 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <sstream>
+
+#include <octomap/OcTree.h>
 
 #include "synthetic.hpp"
 
@@ -134,8 +137,34 @@ TEST(SubvoxelTop, MoundOnASlopeReadsSmooth) {
               << ", mean |R - true| " << x.mean << ", max |R - true| " << x.max << "\n";
   }
   EXPECT_GT(e[0].max, 0.1);  // the rings the issue saw
-  EXPECT_LT(e[1].max, 0.01);
-  EXPECT_LT(e[1].mean, 0.003);
+  EXPECT_LT(e[1].max, 0.002);
+  EXPECT_LT(e[1].mean, 0.0005);
+}
+
+// A map without the surface-heights record (a stock tool rewrote it): the
+// sub-voxel top falls back to the smoothest surface inside the top voxels,
+// which still removes the rings, but less exactly than the recorded heights.
+TEST(SubvoxelTop, WithoutRecordedHeightsTheSmoothestSurface) {
+  const double res = 0.1, w = 0.5;
+  const test::Surface f = [](double x, double y) {
+    const double r2 = (x - 5.0) * (x - 5.0) + (y - 5.0) * (y - 5.0);
+    return 0.013 + 0.05 * x + 0.15 * std::exp(-r2 / (2.0 * 1.5 * 1.5));
+  };
+  const auto m = surface_map(f, 0.0, 0.0, 10.0, 10.0, res);
+  std::ostringstream stock;
+  ASSERT_TRUE(octomap::OcTree(m.octree()).write(stock));
+  const map::OccupancyMap stripped = map::read_map_bytes(stock.str(), "stock.ot");
+  ASSERT_TRUE(stripped.surface_heights().empty());
+  ASSERT_FALSE(m.surface_heights().empty());
+  const Errors recorded = errors_against_truth(grid_of(m, w, w, metrics::TopSurface::subvoxel, {{1.0, 1.0}, {9.0, 9.0}}), f, w);
+  const Errors smoothest =
+      errors_against_truth(grid_of(stripped, w, w, metrics::TopSurface::subvoxel, {{1.0, 1.0}, {9.0, 9.0}}), f, w);
+  const Errors voxel = errors_against_truth(grid_of(stripped, w, w, metrics::TopSurface::voxel, {{1.0, 1.0}, {9.0, 9.0}}), f, w);
+  std::cout << "mound on 5 % slope, max |R - true|: voxel " << voxel.max << ", smoothest " << smoothest.max
+            << ", recorded heights " << recorded.max << "\n";
+  EXPECT_GT(voxel.max, 0.1);
+  EXPECT_LT(smoothest.max, 0.01);
+  EXPECT_LT(recorded.max, smoothest.max);
 }
 
 TEST(SubvoxelTop, SinusoidCloserToItsAreaRatio) {
@@ -150,10 +179,11 @@ TEST(SubvoxelTop, SinusoidCloserToItsAreaRatio) {
     std::cout << "sinusoid A=0.2 L=2, " << name(top) << ": mean |R - true| " << e[static_cast<int>(top)].mean
               << ", max " << e[static_cast<int>(top)].max << "\n";
   }
-  // Measured 0.053 (voxel) and 0.016 (sub-voxel): the least-energy surface
-  // shaves crests and troughs by up to half a voxel, so it reads a little smooth.
-  EXPECT_LT(e[1].max, 0.02);
-  EXPECT_LT(e[1].max, 0.5 * e[0].max);
+  // Measured 0.053 (voxel) and 0.0002 (sub-voxel, the recorded heights; the
+  // least-energy surface alone, which shaves crests and troughs by up to half
+  // a voxel, gave 0.016).
+  EXPECT_LT(e[1].max, 0.002);
+  EXPECT_LT(e[1].max, 0.1 * e[0].max);
 }
 
 TEST(SubvoxelTop, FlatGroundStaysOneAndParsesItsName) {

@@ -53,12 +53,58 @@ class CameraCoverage {
   // Parses bytes[offset..). Returns false (and leaves has_record() false)
   // when they do not start with the record's line (a stock file, or bytes a
   // stock reader ignores too); throws Error naming `name` when the record is
-  // damaged (truncated, trailing bytes, columns out of order, zero counts).
+  // damaged (truncated, columns out of order, zero counts). What follows it
+  // (the surface-heights record) is the caller's to read: see end().
   bool read(const std::string& bytes, std::size_t offset, const std::string& name);
+  // Where the record read last ended (bytes.size() when none was read).
+  std::size_t end() const { return end_; }
 
  private:
   std::unordered_map<std::uint32_t, std::uint32_t> hits_;
   bool has_record_ = true;
+  std::size_t end_ = 0;
+};
+
+// Where inside their voxels the hits fell: per voxel that any scan's point
+// landed in (a ray end within the sensor's range, every sensor), the number
+// of hits and the sum of their heights above the voxel's centre. The map
+// quantises a surface to its voxels; this keeps the sub-voxel height of the
+// surface the sensors saw, for oct-rugosity's --top subvoxel: the mean height
+// of the hits in a column's top occupied voxel (ColumnSummary::top_hit_z).
+//
+// It travels in the map file after the camera-coverage record, where stock
+// readers have stopped; a map without it (written before it existed, or by a
+// stock tool) reads back with none, and the sub-voxel top surface falls back
+// to the smoothest surface inside the top voxels (metrics/rugosity.hpp).
+class SurfaceHeights {
+ public:
+  // Voxel key (kx, ky, kz) as one number.
+  static std::uint64_t voxel(std::uint16_t kx, std::uint16_t ky, std::uint16_t kz) {
+    return (std::uint64_t{kx} << 32) | (std::uint64_t{ky} << 16) | kz;
+  }
+  // A hit `offset` metres above the centre of `voxel`.
+  void add(std::uint64_t voxel, double offset);
+  // Mean offset of the voxel's hits; false where none were recorded.
+  bool mean_offset(std::uint64_t voxel, double& offset) const;
+  std::size_t size() const { return hits_.size(); }
+  bool empty() const { return hits_.empty(); }
+
+  // After the camera-coverage record: a line
+  //   "auvsurvey surface_heights 1 <voxels>\n"
+  // then per voxel, in increasing key order, kx, ky, kz (uint16), the hit
+  // count (uint32) and the sum of offsets (float64), little-endian.
+  // Nothing is written when it is empty.
+  void write(std::ostream& out) const;
+  // Parses bytes[offset..), which must then end; false when they do not
+  // start with the record's line. Throws Error naming `name` when damaged.
+  bool read(const std::string& bytes, std::size_t offset, const std::string& name);
+
+ private:
+  struct Sum {
+    std::uint32_t n = 0;
+    double offset = 0.0;
+  };
+  std::unordered_map<std::uint64_t, Sum> hits_;
 };
 
 }  // namespace auvsurvey::map

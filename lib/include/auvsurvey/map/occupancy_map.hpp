@@ -86,6 +86,9 @@ struct TopSurface {
 struct ColumnSummary {
   double max_probability = 0.5;    // over the known voxels of the column; 0.5 when none
   double top_occupied_z = std::numeric_limits<double>::quiet_NaN();  // highest occupied voxel centre
+  // Mean height of the hits recorded inside that voxel (SurfaceHeights,
+  // map/coverage.hpp); NaN where the map recorded none there.
+  double top_hit_z = std::numeric_limits<double>::quiet_NaN();
   std::size_t known_voxels = 0;
   std::size_t occupied_voxels = 0;
 };
@@ -223,6 +226,8 @@ class OccupancyMap {
   // holds world (x, y); 0 where only other sensors, or nothing, saw it.
   std::uint32_t camera_hits(double x, double y) const;
   const CameraCoverage& camera_coverage() const { return coverage_; }
+  // Where inside their voxels the hits fell (map/coverage.hpp).
+  const SurfaceHeights& surface_heights() const { return heights_; }
 
   // For code that must talk to OctoMap directly (conformance tests, ray
   // casting engines). Coordinates inside are local: world - frame().origin.
@@ -240,8 +245,10 @@ class OccupancyMap {
   MapFrame frame_;
   std::unique_ptr<octomap::OcTree> tree_;
   CameraCoverage coverage_;
-  void record_camera_hits(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin,
-                          double max_range);
+  SurfaceHeights heights_;
+  // Every scan's hits into heights_, a camera's also into coverage_.
+  void record_hits(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_origin, double max_range,
+                   bool camera);
   std::unique_ptr<detail::Engine> engine_;
   friend OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
 };

@@ -101,6 +101,7 @@
 
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/metrics/grid.hpp"
+#include "auvsurvey/metrics/rugosity.hpp"
 #include "auvsurvey/metrics/infogain.hpp"
 #include "auvsurvey/metrics/rugosity.hpp"
 #include "auvsurvey/planning/path.hpp"
@@ -129,6 +130,7 @@ struct AdaptiveOptions {
   double beta = 1.0;                // weight of missed gain (per metre over a view of no gain)
   double update_period_m = 10.0;    // metres flown before replanning; the path is cut there
   double rugosity_window_m = 2.0;   // support window of the fast rugosity, metres
+  metrics::TopSurface rugosity_top = metrics::TopSurface::voxel;  // its top surface (metrics/rugosity.hpp)
   double altitude = 3.0;            // camera altitude above the local top surface, metres
   double surface_radius = 0.5;      // the local top surface is the highest within this (a square), metres
   double unknown_surface_z = 0.0;   // top surface assumed where the map knows none at all, metres
