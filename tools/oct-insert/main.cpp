@@ -69,8 +69,8 @@ int main(int argc, char** argv) {
     if (app.count("--disparity-sigma-px")) options.disparity_sigma_px = sigma;
     options.model.validate();
     options.model.camera_evidence = !not_camera;
-    if (!(options.supersede_m >= 0.0) || !std::isfinite(options.supersede_m) || options.supersede_m > 100.0)
-      throw UsageError("--supersede must be 0 to 100 m");
+    if (!(options.supersede_m >= 0.0) || !std::isfinite(options.supersede_m) || options.supersede_m > 10.0)
+      throw UsageError("--supersede must be 0 to 10 m");
     if (not_camera && options.supersede_m > 0.0) throw UsageError("--supersede applies to camera clouds, not with --not-camera");
 
     std::optional<map::OccupancyMap> occupancy;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "auvsurvey/core/error.hpp"
@@ -72,34 +73,35 @@ Eigen::Vector3d sensor_origin_of(const io::PointCloud& cloud, const std::string&
 namespace {
 
 // The voxels within `band` metres of the cloud's hits in the columns no
-// camera has hit yet (InsertOptions::supersede_m).
+// camera has hit yet (InsertOptions::supersede_m): per column, the union of
+// each hit's band, so a cloud's cost is bounded by its points even when
+// outliers spread a column over hundreds of metres.
 std::vector<Eigen::Vector3d> superseded_voxels(const OccupancyMap& map, const io::PointCloud& cloud,
                                                const Eigen::Vector3d& origin, const SensorModel& model, double band) {
   const double r = map.resolution();
   const Eigen::Vector3d o = map.frame().origin;  // voxel faces lie on multiples of r from it
-  struct Span {
-    double x, y, lo, hi;
-  };
-  std::map<std::pair<long, long>, Span> columns;  // ordered: the same voxels in the same order every run
+  const long reach = std::lround(std::ceil(band / r));
+  // Ordered: the same voxels in the same order every run.
+  std::map<std::pair<long, long>, std::vector<long>> columns;
+  std::map<std::pair<long, long>, bool> seen_by_camera;
   for (const auto& p : cloud.points) {
-    if (model.max_range > 0.0 && (p - origin).norm() > model.max_range) continue;  // no hit, as insert_scan
-    const std::pair<long, long> c{std::lround(std::floor((p.x() - o.x()) / r)),
-                                  std::lround(std::floor((p.y() - o.y()) / r))};
-    auto it = columns.find(c);
-    if (it == columns.end()) {
-      const double x = o.x() + (c.first + 0.5) * r, y = o.y() + (c.second + 0.5) * r;
-      if (map.camera_hits(x, y) > 0) continue;
-      columns.emplace(c, Span{x, y, p.z(), p.z()});
-    } else {
-      it->second.lo = std::min(it->second.lo, p.z());
-      it->second.hi = std::max(it->second.hi, p.z());
-    }
+    // Points insert_scan refuses or ignores: beyond the cube, no hit past the range.
+    if (!map.addressable(p) || (model.max_range > 0.0 && (p - origin).norm() > model.max_range)) continue;
+    const Eigen::Vector3d local = (p - o) / r;
+    const std::pair<long, long> c{std::lround(std::floor(local.x())), std::lround(std::floor(local.y()))};
+    auto seen = seen_by_camera.find(c);
+    if (seen == seen_by_camera.end())
+      seen = seen_by_camera.emplace(c, map.camera_hits(o.x() + (c.first + 0.5) * r, o.y() + (c.second + 0.5) * r) > 0)
+                 .first;
+    if (!seen->second) columns[c].push_back(std::lround(std::floor(local.z())));
   }
   std::vector<Eigen::Vector3d> voxels;
-  for (const auto& [c, s] : columns) {
-    const long k0 = std::lround(std::floor((s.lo - band - o.z()) / r));
-    const long k1 = std::lround(std::floor((s.hi + band - o.z()) / r));
-    for (long k = k0; k <= k1; ++k) voxels.emplace_back(s.x, s.y, o.z() + (k + 0.5) * r);
+  for (auto& [c, ks] : columns) {
+    std::sort(ks.begin(), ks.end());
+    const double x = o.x() + (c.first + 0.5) * r, y = o.y() + (c.second + 0.5) * r;
+    long next = std::numeric_limits<long>::min();  // first voxel not yet listed
+    for (long k : ks)
+      for (long z = std::max(k - reach, next); z <= k + reach; ++z, next = z) voxels.emplace_back(x, y, o.z() + (z + 0.5) * r);
   }
   return voxels;
 }

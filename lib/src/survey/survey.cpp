@@ -77,8 +77,8 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   if (camera_mode == CameraMode::rendered) matcher.validate();
   if (fast.pixel_step < 1 || fast.pixel_step > 64) throw UsageError("--pixel-step must be 1 to 64");
   if (!(voxel >= 0.0) || !std::isfinite(voxel)) throw UsageError("--voxel must be 0 or a positive length");
-  if (!(supersede_m >= 0.0) || !std::isfinite(supersede_m) || supersede_m > 100.0)
-    throw UsageError("--supersede must be 0 to 100 m");
+  if (!(supersede_m >= 0.0) || !std::isfinite(supersede_m) || supersede_m > 10.0)
+    throw UsageError("--supersede must be 0 to 10 m");
   PlannerOptions p = planner;
   p.area = a;
   p.validate();
