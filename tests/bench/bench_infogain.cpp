@@ -25,6 +25,7 @@
 #include <octomap/OcTree.h>
 
 #include "synthetic_site.hpp"
+#include "timing.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -35,24 +36,15 @@
 #include <vector>
 
 using namespace auvsurvey;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::cpu_seconds;
+using bench::seconds_since;
+using bench::Spread;
+using bench::spread;
 
 namespace {
 
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-double cpu_seconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
-struct Spread {
-  double min, median, max;
-};
-Spread spread(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return {v.front(), v[v.size() / 2], v.back()};
-}
 void print_row(const char* what, const Spread& s, const char* unit) {
   std::printf("  %-34s min %9.5f  median %9.5f  max %9.5f %s\n", what, s.min, s.median, s.max, unit);
 }
@@ -111,12 +103,7 @@ int main(int argc, char** argv) {
   const int n_views = argc > 1 ? std::max(1, std::atoi(argv[1])) : 8;
   const int reps = argc > 2 ? std::max(1, std::atoi(argv[2])) : 3;
   const bool skip_spearman = argc > 3 && std::atoi(argv[3]) != 0;
-  terrain::SyntheticOptions so;
-  so.kind = terrain::SeafloorKind::uneven;
-  so.width_m = 50.0;
-  so.length_m = 75.0;
-  so.seed = 1;
-  const terrain::SyntheticSurface surface(so);
+  const terrain::SyntheticSurface surface = bench::paper_site();
   auto t0 = Clock::now();
   map::OccupancyMap m = bench::site_map(surface, 50.0, 75.0, 0.1);
   std::printf("map: 50 x 75 m at 0.1 m, %zu leaves, built in %.1f s\n", m.leaf_count(), seconds_since(t0));
@@ -254,9 +241,7 @@ int main(int argc, char** argv) {
   std::printf("  %-8s %-6s %10s %12s %12s\n", "terrain", "prior", "spearman", "exact s", "footprint s");
   for (terrain::SeafloorKind kind : {terrain::SeafloorKind::uneven, terrain::SeafloorKind::even})
     for (bool prior : {false, true}) {
-      terrain::SyntheticOptions to = so;
-      to.kind = kind;
-      const terrain::SyntheticSurface ts(to);
+      const terrain::SyntheticSurface ts = bench::paper_site(kind);
       const map::OccupancyMap hm = half_surveyed(ts, prior);
       const metrics::Area site{{0.0, 0.0}, {50.0, 75.0}};
       auto eo = o;

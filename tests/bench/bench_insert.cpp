@@ -29,24 +29,16 @@
 
 #include "../unit/map/scans.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
+#include "timing.hpp"
 
 using namespace auvsurvey;
+using bench::cpu_seconds;
+using bench::Spread;
+using bench::spread;
 
 namespace {
 
-double cpu_seconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
-struct Spread {
-  double min, median, max;
-};
-Spread spread(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return {v.front(), v[v.size() / 2], v.back()};
-}
 
 struct Case {
   bool multibeam;

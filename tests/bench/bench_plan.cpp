@@ -29,12 +29,14 @@
 #include <string>
 #include <vector>
 
+#include "synthetic_site.hpp"
+#include "timing.hpp"
+
 using namespace auvsurvey;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::seconds_since;
 
 namespace {
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // The surface sampled once a column, inserted tile by tile from `height`
 // above each tile, over [x0, x1) x [y0, y1).
@@ -157,12 +159,7 @@ void run(const char* name, map::OccupancyMap& m, const planning::VehiclePose& po
 int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::max(1, std::atoi(argv[1])) : 3;
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // a line at a time: the runs take minutes
-  terrain::SyntheticOptions so;
-  so.kind = terrain::SeafloorKind::uneven;
-  so.width_m = 50.0;
-  so.length_m = 75.0;
-  so.seed = 1;
-  const terrain::SyntheticSurface surface(so);
+  const terrain::SyntheticSurface surface = bench::paper_site();
 
   // The sonar prior over the whole site, and camera scans over the boxes.
   auto build = [&](const std::vector<std::array<double, 4>>& camera) {

@@ -12,6 +12,16 @@
 
 namespace auvsurvey::bench {
 
+// The paper's site: 50 x 75 m of synthetic seafloor, seed 1.
+inline terrain::SyntheticSurface paper_site(terrain::SeafloorKind kind = terrain::SeafloorKind::uneven) {
+  terrain::SyntheticOptions so;
+  so.kind = kind;
+  so.width_m = 50.0;
+  so.length_m = 75.0;
+  so.seed = 1;
+  return terrain::SyntheticSurface(so);
+}
+
 // With `noisy` set, four points a column at random places in it, their
 // heights with the fast camera's depth error at 3 m (0.2 px: 17 mm), as a
 // camera pass gives them, instead of one exact point at the centre.
