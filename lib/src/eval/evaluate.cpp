@@ -1,12 +1,16 @@
 #include "auvsurvey/eval/evaluate.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <optional>
 #include <cmath>
 #include <random>
 #include <unordered_set>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/io/csv.hpp"
 
@@ -141,6 +145,19 @@ Eigen::Vector3d rpy(const Eigen::Matrix3d& r) {
 
 }  // namespace
 
+NearBox near_box(const io::TriangleMesh& truth, const Area& area) {
+  double z_min = std::numeric_limits<double>::infinity(), z_max = -z_min;
+  for (const auto& v : truth.vertices) {
+    z_min = std::min(z_min, v.z());
+    z_max = std::max(z_max, v.z());
+  }
+  NearBox box;
+  box.margin = std::max({area.width(), area.height(), z_max - z_min});
+  box.min = Eigen::Vector3d(area.min.x(), area.min.y(), z_min).array() - box.margin;
+  box.max = Eigen::Vector3d(area.max.x(), area.max.y(), z_max).array() + box.margin;
+  return box;
+}
+
 EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spacing, const io::TriangleMesh& truth,
                           const EvaluationOptions& options, const ProgressFn& progress) {
   validate_options(options);
@@ -149,13 +166,33 @@ EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spa
   validate_area(area);
   EvaluationResult result;
   result.input_points = points.size();
+  const NearBox box = near_box(truth, area);
+  std::vector<Eigen::Vector3d> near;
+  near.reserve(points.size());
+  const Eigen::Vector3d* first_far = nullptr;
+  for (const auto& p : points)
+    if (!box.excludes(p))
+      near.push_back(p);
+    else if (!first_far)
+      first_far = &p;
+  result.far_points = points.size() - near.size();
+  if (first_far) {
+    const auto h = [](double v) { return human_number(v); };
+    warn(std::to_string(result.far_points) + " of " + std::to_string(points.size()) + " survey point" +
+         (points.size() == 1 ? "" : "s") + (result.far_points == 1 ? " lies" : " lie") + " more than " +
+         h(box.margin) + " m beyond the area and the truth's heights (x " + h(box.min.x() + box.margin) + " to " +
+         h(box.max.x() - box.margin) + ", y " + h(box.min.y() + box.margin) + " to " + h(box.max.y() - box.margin) +
+         ", z " + h(box.min.z() + box.margin) + " to " + h(box.max.z() - box.margin) +
+         " m) and " + (result.far_points == 1 ? "is" : "are") + " left out; the first at " + h(first_far->x()) +
+         ", " + h(first_far->y()) + ", " + h(first_far->z()));
+  }
   const auto start = std::chrono::steady_clock::now();
-  result.reconstruction = reconstruct_surface(points, spacing, options.reconstruction, progress);
+  result.reconstruction = reconstruct_surface(near, spacing, options.reconstruction, progress);
   result.times.reconstruct_s = seconds_since(start);
   result.method = options.reconstruction.method == ReconstructionMethod::heightfield
                       ? "heightfield"
                       : std::string("poisson-") + engine_name(options.reconstruction.engine);
-  measure(result, points, result.reconstruction.spacing, truth, area, options, progress);
+  measure(result, near, result.reconstruction.spacing, truth, area, options, progress);
   return result;
 }
 

@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <sstream>
 
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/eval/evaluate.hpp"
 #include "synthetic.hpp"
 
@@ -112,4 +114,49 @@ TEST(Clipping, CutsTrianglesExactlyAtTheArea) {
   EXPECT_NEAR(mesh_area(cut), area.width() * area.height() * std::sqrt(1 + 0.09 + 0.01), 1e-9);
   for (const auto& v : cut.vertices) EXPECT_TRUE(area.contains(v.x(), v.y()));
   EXPECT_TRUE(clip_mesh(mesh, Area{{100, 100}, {101, 101}}).faces.empty());
+}
+
+TEST(FarPoints, AreLeftOutWithAWarningAndChangeNothingElse) {
+  EvaluationOptions options;
+  options.icp = false;
+  options.samples = 5000;
+  options.window_sizes = {1.0};
+  options.reconstruction.method = ReconstructionMethod::heightfield;
+  const auto height = [](double x, double y) { return 0.2 * std::sin(x) * std::cos(y); };
+  const auto truth = grid_mesh(0, 0, 40, 40, 0.1, height);  // 4 x 4 m, the margin is 4 m
+  std::vector<Eigen::Vector3d> points;
+  for (int j = 0; j < 40; ++j)
+    for (int i = 0; i < 40; ++i) points.emplace_back(0.05 + 0.1 * i, 0.05 + 0.1 * j, height(0.05 + 0.1 * i, 0.05 + 0.1 * j));
+  std::vector<std::string> warnings;
+  const auto previous = set_warning_handler([&](const std::string& m) { warnings.push_back(m); });
+  const auto clean = evaluate(points, 0.1, truth, options);
+  EXPECT_EQ(clean.far_points, 0u);
+  EXPECT_TRUE(warnings.empty());
+  // Each far in one axis: past x, past y, below z, and at the corner of 2^31 m.
+  auto noisy = points;
+  for (const Eigen::Vector3d p : {Eigen::Vector3d(8.1, 2, 0), Eigen::Vector3d(2, -4.1, 0), Eigen::Vector3d(2, 2, -4.5),
+                                  Eigen::Vector3d(2147483649.0, 2147483649.0, 0)})
+    noisy.push_back(p);
+  const auto dropped = evaluate(noisy, 0.1, truth, options);
+  set_warning_handler(previous);
+  EXPECT_EQ(dropped.far_points, 4u);
+  EXPECT_EQ(dropped.input_points, noisy.size());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("4 of 1604 survey points lie more than 4 m beyond"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("the first at 8.1, 2, 0"), std::string::npos) << warnings[0];
+  // The same surface and scores as without them.
+  std::ostringstream a, b;
+  write_summary_csv(a, clean, options, false);
+  write_summary_csv(b, dropped, options, false);
+  EXPECT_EQ(a.str().substr(a.str().find(',', a.str().find(',') + 1)), b.str().substr(b.str().find(',', b.str().find(',') + 1)));
+  EXPECT_EQ(dropped.reconstruction.mesh.vertices, clean.reconstruction.mesh.vertices);
+  // Inside the margin a point is kept: it is the surveyor's business.
+  auto near = points;
+  near.emplace_back(7.9, 2, 0);
+  EXPECT_EQ(evaluate(near, 0.1, truth, options).far_points, 0u);
+  // All far: the empty-input error, not a blow-up.
+  EXPECT_THROW(evaluate({Eigen::Vector3d(1e5, 0, 0), Eigen::Vector3d(1e5, 1, 0), Eigen::Vector3d(1e5, 0, 1),
+                         Eigen::Vector3d(1e5, 1, 1)},
+                        0.1, truth, options),
+               Error);
 }

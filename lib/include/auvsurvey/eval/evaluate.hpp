@@ -62,14 +62,32 @@ struct EvaluationResult {
   DistanceStats from_truth;       // ground-truth samples -> reconstruction
   double hausdorff = 0.0;         // max of both maxima, metres
   double outside_area_m2 = 0.0;   // reconstruction clipped away outside the area (0 with whole_mesh)
+  std::size_t far_points = 0;     // survey points beyond near_box(), left out (evaluate() only)
   std::vector<RugosityComparison> rugosity;
   std::vector<SampleDistance> samples;
   std::vector<WindowPair> windows;
   StageTimes times;  // wall clock; never written to the tables (they must be reproducible)
 };
 
-// `points` are world points of the surface (voxel centres or a cloud) already
-// restricted to the area; `spacing` as for reconstruct_surface.
+// Where survey points count (mesh-eval(1), "Far points"): the box of the
+// area's XY and the truth's heights, grown on every side by the largest of the
+// area's width, its depth and the truth's height range. A point beyond it
+// cannot be the surface the truth describes, and one such point (a glitch at
+// 1e5 m) stretches the Poisson octree or the height field over the whole span:
+// minutes and gigabytes for a surface that is then too coarse to keep.
+struct NearBox {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();
+  double margin = 0.0;
+  // Non-finite points are not far: validation refuses them by name.
+  bool excludes(const Eigen::Vector3d& p) const {
+    return p.allFinite() && ((p.array() < min.array()).any() || (p.array() > max.array()).any());
+  }
+};
+NearBox near_box(const io::TriangleMesh& truth, const Area& area);
+
+// `points` are world points of the surface (voxel centres or a cloud);
+// `spacing` as for reconstruct_surface. Points outside near_box() are left
+// out with a warning (core/warning.hpp) and counted in `far_points`.
 EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spacing, const io::TriangleMesh& truth,
                           const EvaluationOptions& options, const ProgressFn& progress = {});
 
