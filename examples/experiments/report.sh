@@ -42,27 +42,55 @@ awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" '
             for (j = 1; j <= 4; j++) printf ",%s,%s", mean(k, j), sd(k, j)
             printf "\n" } }' "$tmp/logs.csv" > "$tmp/curves.csv"
 
-# summary.md: the path length each method needs to reach half the sonar-only
-# prior's rugosity MSE (the prior scenario's row at path 0); where some method
-# never gets there, also the lowest level every method reaches.
+# summary.md, three tables per terrain and scenario:
+#  - where each method stands at the end of its run (last row): rugosity MSE
+#    and mesh error, mean and sd over starts, the MSE against the sonar-only
+#    prior's (the prior scenario's row at path 0), and the ground the camera
+#    observed per metre flown;
+#  - the path length each method needs to reach half the prior's rugosity MSE;
+#  - the path length to the lowest level every method reaches on average:
+#    the largest, over methods, of the minimum of the method's mean curve
+#    (mean over starts at each score point).
 awk -F, -v w="$SUMMARY_WINDOW" '
     NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = "rugosity_mse_" w "m"; gsub(/\./, "p", rug); next }
     { t = $c["terrain"]; sc = $c["scenario"]; me = $c["method"]; st = $c["start"]; p = $c["path_m"] + 0; v = $c[rug]
+      g = t SUBSEP sc SUBSEP me; r = g SUBSEP st
+      if (!(r in seen)) { seen[r] = 1; runs[++nr] = r; if (!(g in gm)) { gm[g] = 1; groups[++ng] = g } }
+      last_p[r] = p; last_v[r] = v; last_mesh[r] = $c["to_truth_mean_m"]; last_area[r] = $c["observed_area_m2"]
       if (v == "") next
       if (sc == "prior" && p == 0) { ref[t] += v; nref[t]++ }
-      r = t SUBSEP sc SUBSEP me SUBSEP st
-      if (!(r in seen)) { seen[r] = 1; runs[++nr] = r; if (!((t SUBSEP sc SUBSEP me) in gm)) { gm[t SUBSEP sc SUBSEP me] = 1; groups[++ng] = t SUBSEP sc SUBSEP me } }
       rows[r] = rows[r] " " p ":" v
-      if (!(r in best) || v < best[r]) best[r] = v }
+      if (!((g SUBSEP p) in gn)) gpaths[g] = gpaths[g] " " p
+      gn[g SUBSEP p]++; gs[g SUBSEP p] += v }
     function first_below(r, level,   a, i, pv, n) { n = split(rows[r], a, " ")
       for (i = 1; i <= n; i++) { split(a[i], pv, ":"); if (pv[2] + 0 <= level) return pv[1] + 0 }
       return -1 }
+    function prior_of(t) { return nref[t] ? ref[t] / nref[t] : "" }
+    function stats(x, n,   i, s, q, mu) { s = 0; q = 0; for (i = 1; i <= n; i++) { s += x[i]; q += x[i] * x[i] }
+      mu = s / n; sdv = q / n - mu * mu > 0 ? sqrt(q / n - mu * mu) : 0; return mu }
+    function ending(   g, f, i, k, n, rv, mv, av, pv, mu_r, sd_r, mu_m, sd_m, mu_a, mu_p, pr) {
+      print "### At the end of each run"; print ""
+      print "Each run'"'"'s last row (the budget, or where its plan ran out): mean and sd over starts. \"vs prior\" is the mean MSE over the sonar-only prior'"'"'s; \"observed per metre\" the ground the camera observed over the path flown."
+      print ""
+      print "| terrain | scenario | method | starts | path (m) | MSE mean | MSE sd | vs prior | mesh error mean (m) | sd (m) | observed per metre (m2/m) |"
+      print "|---|---|---|---|---|---|---|---|---|---|---|"
+      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); n = 0; delete rv; delete mv; delete av; delete pv
+        for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); if (k[1] != f[1] || k[2] != f[2] || k[3] != f[3]) continue
+          if (last_v[runs[i]] == "") continue
+          n++; rv[n] = last_v[runs[i]]; mv[n] = last_mesh[runs[i]]; pv[n] = last_p[runs[i]]
+          av[n] = last_p[runs[i]] > 0 ? last_area[runs[i]] / last_p[runs[i]] : 0 }
+        if (n == 0) continue
+        mu_r = stats(rv, n); sd_r = sdv; mu_m = stats(mv, n); sd_m = sdv; mu_a = stats(av, n); mu_p = stats(pv, n)
+        pr = prior_of(f[1])
+        printf "| %s | %s | %s | %d | %.0f | %.4g | %.2g | %s | %.4f | %.4f | %.2f |\n", f[1], f[2], f[3], n, mu_p, mu_r, sd_r,
+               pr != "" ? sprintf("%.1f %%", 100 * mu_r / pr) : "", mu_m, sd_m, mu_a }
+      print "" }
     function table(title, levelkind,   g, f, i, k, cnt, s, q, reached, p, mu, sd, level, ts) {
       print "### " title; print ""
       print "| terrain | scenario | method | level (MSE) | starts reaching | path to reach, mean (m) | sd (m) |"
       print "|---|---|---|---|---|---|---|"
       for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); ts = f[1] SUBSEP f[2]
-        level = levelkind == "half" ? (nref[f[1]] ? ref[f[1]] / nref[f[1]] / 2 : "") : common[ts]
+        level = levelkind == "half" ? (prior_of(f[1]) != "" ? prior_of(f[1]) / 2 : "") : common[ts]
         if (level == "") continue
         cnt = 0; reached = 0; s = 0; q = 0
         for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); if (k[1] != f[1] || k[2] != f[2] || k[3] != f[3]) continue
@@ -72,14 +100,16 @@ awk -F, -v w="$SUMMARY_WINDOW" '
                reached ? sprintf("%.0f", mu) : "not reached", reached ? sprintf("%.0f", sd) : "" }
       print "" }
     END {
-      # The lowest level all runs of a terrain and scenario reach: the largest of their minima.
-      for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); ts = k[1] SUBSEP k[2]
-        if (!(ts in common) || best[runs[i]] > common[ts]) common[ts] = best[runs[i]] }
-      print "## Path length to a rugosity error level (" rug ")"; print ""
-      print "Mean and standard deviation over the starts that reach the level; a start that never reaches it within the budget is counted in the second number only."
+      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); ts = f[1] SUBSEP f[2]
+        n = split(gpaths[groups[g]], a, " "); low = ""
+        for (i = 1; i <= n; i++) { m = gs[groups[g] SUBSEP a[i]] / gn[groups[g] SUBSEP a[i]]; if (low == "" || m < low) low = m }
+        if (low != "" && (!(ts in common) || low > common[ts])) common[ts] = low }
+      print "## Rugosity error (" rug ") by method"; print ""
+      ending()
+      print "Path to a level: mean and standard deviation over the starts that reach it; a start that never reaches it within the budget is counted in \"starts reaching\" only."
       print ""
-      table("Half the sonar-only prior'"'"'s rugosity MSE", "half")
-      table("The lowest level every run of the terrain and scenario reaches", "common") }' "$tmp/logs.csv" > "$tmp/summary.md"
+      table("Path to half the sonar-only prior'"'"'s rugosity MSE", "half")
+      table("Path to the lowest level every method reaches on average (the largest minimum of the methods'"'"' mean curves)", "common") }' "$tmp/logs.csv" > "$tmp/summary.md"
 
 sh "$here/figures.sh" "$dir" "$tmp/curves.csv" "$tmp"
 for f in logs.csv curves.csv summary.md; do mv "$tmp/$f" "$dir/$f"; done
