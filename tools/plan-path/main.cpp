@@ -87,6 +87,10 @@ int main(int argc, char** argv) {
   app.add_option("--rank-distance", adaptive.rank_distance_m,
                  "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone)")
       ->capture_default_str();
+  std::string rank_rugosity = "beyond";
+  app.add_option("--rank-rugosity", rank_rugosity,
+                 "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
+      ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str();
   std::string lanes = "on";
   app.add_option("--lanes", lanes, "Methods: the leg beyond the goal may run along the frontier one lane over: on, off")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
@@ -114,7 +118,7 @@ int main(int argc, char** argv) {
   return tool.run(argc, argv, [&] {
     const bool adaptive_mode = method_opt->count() > 0;
     for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--top", "--surface-radius",
-                             "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--lanes", "--observed-p", "--free-p",
+                             "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
     if (!start.empty()) {
@@ -160,6 +164,7 @@ int main(int argc, char** argv) {
                                                           hfov_deg * M_PI / 180.0, adaptive.gain.camera.baseline);
     adaptive.gain.method = metrics::gain_method_from_name(gain);
     adaptive.lanes = lanes == "on";
+    adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
     adaptive.area = {area[0], area[1], area[2], area[3]};
     adaptive.altitude = app.count("--altitude") ? altitude : 3.0;
     adaptive.turn_radius = app.count("--turn-radius") ? options.turn_radius : 1.0;

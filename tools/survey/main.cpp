@@ -120,6 +120,13 @@ int main(int argc, char** argv) {
   std::string top = "voxel";
   app.add_option("--top", top, "Top surface of that fast rugosity: voxel (the paper's) or subvoxel (as oct-rugosity)")
       ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(plan);
+  app.add_option("--rank-distance", options.planner.adaptive.rank_distance_m,
+                 "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone)")
+      ->capture_default_str()->group(plan);
+  std::string rank_rugosity = "beyond";
+  app.add_option("--rank-rugosity", rank_rugosity,
+                 "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
+      ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str()->group(plan);
   app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
       ->capture_default_str()->group(plan);
   std::string gain = "footprint";
@@ -167,6 +174,7 @@ int main(int argc, char** argv) {
       throw UsageError("--pixel-step and --disparity-sigma apply to --camera fast");
     options.camera_evidence = map::parse_evidence_model(sensor_model);
     options.planner.adaptive.rugosity_top = metrics::parse_top_surface(top);
+    options.planner.adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
     if (app.count("--disparity-sigma-px")) {
       if (options.camera_evidence != map::EvidenceModel::stereo)
         throw UsageError("--disparity-sigma-px needs --sensor-model stereo");

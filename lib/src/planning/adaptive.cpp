@@ -151,6 +151,14 @@ double reach_in_area(const Area& a, const Eigen::Vector2d& p, const Eigen::Vecto
 
 const char* method_name(Method method) { return method == Method::proposed ? "proposed" : "fb"; }
 
+RankRugosity parse_rank_rugosity(const std::string& name) {
+  if (name == "beyond") return RankRugosity::beyond;
+  if (name == "frontier") return RankRugosity::frontier;
+  throw UsageError("unknown frontier rugosity '" + name + "' (beyond or frontier)");
+}
+
+const char* rank_rugosity_name(RankRugosity r) { return r == RankRugosity::beyond ? "beyond" : "frontier"; }
+
 metrics::InfoGainOptions AdaptiveOptions::default_gain_options() {
   metrics::InfoGainOptions g;
   g.stride = 8;
@@ -717,7 +725,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
       options.segment_m > 0.0 ? static_cast<std::size_t>(std::max(1.0, std::round(options.segment_m / g.cell))) : 0;
   step.clusters = find_frontiers(g, maps.inside, maps.state, options.min_cluster_cells, segment_cells);
 
-  // Ranking inputs: rugosity beyond the frontier, grid distance from the vehicle.
+  // Ranking inputs: rugosity beyond the frontier or at it, grid distance from the vehicle.
   const long long si = static_cast<long long>(start % nx), sj = static_cast<long long>(start / nx);
   std::vector<std::size_t> counted(n, 0);
   for (FrontierCluster& c : step.clusters) {
@@ -741,9 +749,12 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
         }
       }
     }
-    c.rugosity = n_beyond > 0 ? beyond / static_cast<double>(n_beyond)
-                 : n_own > 0  ? own / static_cast<double>(n_own)
-                              : kNaN;
+    const double mean_beyond = n_beyond > 0 ? beyond / static_cast<double>(n_beyond) : kNaN;
+    const double mean_own = n_own > 0 ? own / static_cast<double>(n_own) : kNaN;
+    if (options.rank_rugosity == RankRugosity::frontier)
+      c.rugosity = n_own > 0 ? mean_own : mean_beyond;
+    else
+      c.rugosity = n_beyond > 0 ? mean_beyond : mean_own;
     c.path_length_m = g.cell * octile(static_cast<long long>(c.goal_cell % nx) - si,
                                       static_cast<long long>(c.goal_cell / nx) - sj);
     // The turn: what the shortest Dubins path from the vehicle's pose to the

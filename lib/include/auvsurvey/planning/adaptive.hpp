@@ -25,10 +25,13 @@
 //     runs straight ahead from the start along the vehicle's heading (to the
 //     update period or the area's edge; the start alone when it faces the
 //     edge): the camera views it, and the next step finds real frontiers.
-//  3. Ranking. A cluster's rugosity is the mean fast rugosity of the
-//     not-observed 4-neighbours of its cells (what lies beyond the frontier,
-//     known from the prior where the camera has not been), or, where none of
-//     them has a rugosity (no prior), the mean over the cluster's own cells.
+//  3. Ranking. A cluster's rugosity is read where rank_rugosity says:
+//     beyond (the default), the mean fast rugosity of the not-observed
+//     4-neighbours of its cells (what lies beyond the frontier, known from the
+//     prior where the camera has not been), or, where none of them has a
+//     rugosity (no prior), the mean over the cluster's own cells; frontier,
+//     the mean over its own cells (camera-observed: the paper's "rugosity in
+//     these locations"), or, where none has one, beyond.
 //     proposed: by (rugosity - 1) D / (path length + D), D = rank_distance_m
 //     (by rugosity alone when D = 0), highest first (NaN last), ties (equal to
 //     1e-6) broken by path length, then by goal cell. fb: by path length
@@ -110,6 +113,11 @@
 namespace auvsurvey::planning {
 
 enum class Method { proposed, fb };
+
+// Where the proposed planner reads a frontier segment's rugosity (step 3).
+enum class RankRugosity { beyond, frontier };
+RankRugosity parse_rank_rugosity(const std::string& name);  // "beyond" or "frontier"; UsageError otherwise
+const char* rank_rugosity_name(RankRugosity r);
 const char* method_name(Method method);
 
 // Position and heading (radians counter-clockwise from +x) in world metres.
@@ -145,6 +153,9 @@ struct AdaptiveOptions {
   // rugosity in excess of flat ground per metre to go, counted from this far
   // ahead); 0: by rugosity alone.
   double rank_distance_m = 10.0;
+  // The segment's rugosity: beyond the frontier (the prior's, where the camera
+  // has not been) or at the frontier cells (what the camera measured there).
+  RankRugosity rank_rugosity = RankRugosity::beyond;
   // The leg beyond the goal may run along the frontier, one lane over
   // (lanes spaced by the camera's across-track footprint at `altitude`, less
   // this overlap), where that turns less than crossing it; false: always across.
