@@ -10,7 +10,7 @@ if [ "$GRID" = quick ]; then
     : "${RECON:=heightfield}" "${STRIDE:=16}"
 else
     : "${SIZE:=50,75}" "${KINDS:=uneven even}" "${STARTS:=5}" "${START_X0:=15}" "${START_Y0:=10}"
-    : "${BUDGET:=400}" "${SCORE_EVERY:=20}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
+    : "${BUDGET:=300}" "${SCORE_EVERY:=25}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
 fi
 : "${SCENARIOS:=prior no-prior}"
 : "${METHODS:=proposed fb zamboni spiral lawnmower}"
