@@ -111,6 +111,28 @@ awk -F, -v w="$SUMMARY_WINDOW" '
       table("Path to half the sonar-only prior'"'"'s rugosity MSE", "half")
       table("Path to the lowest level every method reaches on average (the largest minimum of the methods'"'"' mean curves)", "common") }' "$tmp/logs.csv" > "$tmp/summary.md"
 
+# Where the time goes: per terrain, scenario and method, each stage's
+# seconds summed over a run's rows (the log's *_s columns are per row; wall_s
+# is the run's running total), mean over its runs.
+awk -F, '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; ns = split("sonar_s plan_s sense_s insert_s score_s", st, " "); next }
+    { g = $c["terrain"] SUBSEP $c["scenario"] SUBSEP $c["method"]; r = g SUBSEP $c["start"]
+      if (!(g in gm)) { gm[g] = 1; groups[++ng] = g }
+      if (!(r in rm)) { rm[r] = 1; nruns[g]++ }
+      for (j = 1; j <= ns; j++) sum[g, j] += $c[st[j]]
+      if ($c["wall_s"] + 0 > wall[r]) wall[r] = $c["wall_s"] + 0 }
+    END { for (r in wall) { split(r, k, SUBSEP); w[k[1] SUBSEP k[2] SUBSEP k[3]] += wall[r] }
+      print "### Where the time goes"; print ""
+      print "Seconds a run, mean over its runs: each stage summed over the run, and the run'"'"'s wall time (the rest is reading the terrain and the prior, and writing)."
+      print ""
+      print "| terrain | scenario | method | runs | wall (s) | sonar (s) | plan (s) | sense (s) | insert (s) | score (s) | score share |"
+      print "|---|---|---|---|---|---|---|---|---|---|---|"
+      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); n = nruns[groups[g]]; tw = w[groups[g]] / n
+        printf "| %s | %s | %s | %d | %.0f", f[1], f[2], f[3], n, tw
+        for (j = 1; j <= ns; j++) printf " | %.1f", sum[groups[g], j] / n
+        printf " | %.0f %% |\n", (tw > 0 ? 100 * sum[groups[g], ns] / n / tw : 0) }
+      print "" }' "$tmp/logs.csv" >> "$tmp/summary.md"
+
 sh "$here/figures.sh" "$dir" "$tmp/curves.csv" "$tmp"
 for f in logs.csv curves.csv summary.md; do mv "$tmp/$f" "$dir/$f"; done
 for f in "$tmp"/*.png; do [ -f "$f" ] && mv "$f" "$dir/"; done
