@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   cli::add_vector_option(app, "--origin", origin, 3, "Sensor origin X,Y,Z for every cloud, instead of each cloud's VIEWPOINT");
-  app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")->capture_default_str();
+  app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
+      ->check(cli::in_range(1e-4, 1e3))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first cloud)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32758)");

@@ -31,9 +31,10 @@ int main(int argc, char** argv) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)");
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
-  auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")->capture_default_str();
+  auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")
+                          ->check(cli::positive_at_most(1e4))->capture_default_str();
   app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")
-      ->excludes(window_opt);
+      ->check(cli::positive_at_most(1e6))->excludes(window_opt);
   app.add_option("--top", top,
                  "Top surface of a column for rugosity: voxel (the paper's voxel centre) or subvoxel (the "
                  "smoothest surface inside the top voxels)")
@@ -73,7 +74,6 @@ int main(int argc, char** argv) {
                 "counts as observed");
     if (app.count("--resolution")) options.cell = resolution;
     if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
-    if (window_cells < 0) throw UsageError("--window-cells must be positive");
     options.top = metrics::parse_top_surface(top);
     options.window_m = window_cells > 0 ? window_cells * occupancy.resolution() : window;
     // The default window widens on a coarse map; a window the user asked for is refused instead.

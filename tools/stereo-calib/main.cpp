@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
   app.add_option("-l,--list", list, "OpenCV image list (stereo_calib.xml: 'imagelist' of left, right names)");
   app.add_option("-o,--output", output, "Calibration to write (OpenCV FileStorage YAML; '-' for stdout)")->required();
   app.add_option("--board", board, "Inner corners of the chessboard: COLS ROWS")->expected(2)->capture_default_str();
-  app.add_option("--square-size", options.square_size, "Edge of one chessboard square, metres (the unit of T)")->required();
+  app.add_option("--square-size", options.square_size, "Edge of one chessboard square, metres (the unit of T)")
+      ->check(cli::positive_at_most(10.0))->required();
   bool free_aspect = false;
   app.add_flag("--free-aspect", free_aspect, "Estimate fx and fy separately instead of assuming square pixels");
   app.add_option("--max-view-rms", options.max_view_rms,

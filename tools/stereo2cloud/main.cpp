@@ -92,6 +92,7 @@ int main(int argc, char** argv) {
     cloud_options.color = !no_color;
     matcher.border = sensors::parse_stereo_border(border);
     const double unit_to_metres = sensors::length_unit_to_metres(unit);
+    matcher.validate();  // what was given, before any input is read; again below with the calibration's ndisp
     sensors::StereoCalibration calibration = sensors::read_stereo_calibration(calibration_path, unit_to_metres);
     if (!app.count("--num-disparities") && calibration.ndisp > 0)
       matcher.num_disparities = std::min(1024, (calibration.ndisp + 15) / 16 * 16);

@@ -46,7 +46,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "Camera-pass planner: proposed, fb, zamboni, spiral or lawnmower")
       ->check(CLI::IsMember({"proposed", "fb", "zamboni", "spiral", "lawnmower"}))->required();
   cli::add_vector_option(app, "--start", start, 2, "Start position X,Y of the camera pass, world metres")->required();
-  app.add_option("--budget", options.budget_m, "Camera-pass path length to fly at most, metres")->required();
+  app.add_option("--budget", options.budget_m, "Camera-pass path length to fly at most, metres")
+      ->check(cli::in_range(0.0, 1e6))->required();
   app.add_option("--log", log_path, "Log table to write, one row a score (CSV)")->required();
   app.add_option("-o,--output", output, "Final map to write (.ot or .bt)")->required();
   app.add_flag("--no-prior", no_prior, "No sonar pass: the camera pass starts from an empty map");

@@ -9,10 +9,12 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <limits>
 #include <new>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/csv.hpp"
@@ -162,6 +164,34 @@ void add_sensor_model_options(CLI::App& app, map::SensorModel& model) {
       ->capture_default_str()->group("Sensor model");
   app.add_option("--clamp-max", model.clamp_max, "Highest probability a voxel can reach")
       ->capture_default_str()->group("Sensor model");
+}
+
+namespace {
+// The option's value as a number, or NaN where it is none.
+double number_of(const std::string& text) {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  if (!CLI::detail::lexical_cast(text, value)) return std::numeric_limits<double>::quiet_NaN();
+  return value;
+}
+}  // namespace
+
+CLI::Validator in_range(double min, double max) {
+  const std::string range = human_number(min) + " to " + human_number(max);
+  return CLI::Validator(
+      [min, max, range](std::string& text) -> std::string {
+        const double v = number_of(text);
+        return v >= min && v <= max ? std::string() : "value " + text + " is not a number from " + range;
+      },
+      "NUMBER in [" + human_number(min) + ", " + human_number(max) + "]");
+}
+
+CLI::Validator positive_at_most(double max) {
+  return CLI::Validator(
+      [max](std::string& text) -> std::string {
+        const double v = number_of(text);
+        return v > 0.0 && v <= max ? std::string() : "value " + text + " is not a positive number up to " + human_number(max);
+      },
+      "NUMBER in (0, " + human_number(max) + "]");
 }
 
 std::vector<double> parse_window_sizes(const std::string& text) {

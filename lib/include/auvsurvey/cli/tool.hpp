@@ -58,6 +58,12 @@ void add_sensor_model_options(CLI::App& app, map::SensorModel& model);
 CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vector<double>& values,
                                std::size_t n, const std::string& description);
 
+// CLI11 checks that run while the arguments are parsed, so that a value out
+// of its domain is a usage error (exit 2) before any input is read, whatever
+// the input holds. Unlike CLI::Range and CLI::PositiveNumber they refuse NaN.
+CLI::Validator in_range(double min, double max);  // min <= value <= max
+CLI::Validator positive_at_most(double max);      // 0 < value <= max
+
 // The rugosity window sizes of a --windows option ("0.5,1,2"): 1 to 32
 // positive lengths up to 1e6 m. Throws UsageError naming the bad item.
 std::vector<double> parse_window_sizes(const std::string& text);
