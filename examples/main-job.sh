@@ -70,13 +70,14 @@ awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "recon_method") first = i
   grep 'top surface vs terrain' sonar.log | sed 's/^sonar2oct: /prior map: /'
   printf 'camera pass: %s, %s m budget, from (25, 2)\n' "$method" "$budget"
   # Six significant digits for people; metrics.csv and the log keep them all.
-  awk -F, 'function g(v) { return v ~ /^-?[0-9]+$/ || v !~ /^[-+0-9.eE]+$/ ? v : sprintf("%.6g", v) }
+  six_digits='function g(v) { return v ~ /^-?[0-9]+$/ || v !~ /^[-+0-9.eE]+$/ ? v : sprintf("%.6g", v) }'
+  awk -F, "$six_digits"'
       NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
       NR == 2 { printf "before the camera pass: to_truth_mean_m %s, rugosity_mse_1m %s\n", g($c["to_truth_mean_m"]), g($c["rugosity_mse_1m"]) }
       { last = $0 }
       END { split(last, f, ","); printf "after %s m: to_truth_mean_m %s, rugosity_mse_1m %s, camera-observed %s m2, %s frames\n",
             g(f[c["path_m"]]), g(f[c["to_truth_mean_m"]]), g(f[c["rugosity_mse_1m"]]), g(f[c["observed_area_m2"]]), f[c["frames"]] }' survey-log.csv
-  awk -F, 'function g(v) { return v ~ /^-?[0-9]+$/ || v !~ /^[-+0-9.eE]+$/ ? v : sprintf("%.6g", v) }
+  awk -F, "$six_digits"'
       NR == 1 { for (i = 1; i <= NF; i++) h[i] = $i; next } { for (i = 1; i <= NF; i++) print h[i] ": " g($i) }' metrics.csv
 } > report.txt
 cat report.txt

@@ -2,6 +2,7 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/map/insert.hpp>
+#include <auvsurvey/map/resolution.hpp>
 
 #include <cmath>
 #include <optional>
@@ -23,7 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   cli::add_vector_option(app, "--origin", origin, 3, "Sensor origin X,Y,Z for every cloud, instead of each cloud's VIEWPOINT");
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
-      ->check(cli::in_range(1e-4, 1e3))->capture_default_str();
+      ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first cloud)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32758)");

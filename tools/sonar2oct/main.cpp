@@ -5,6 +5,7 @@
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/raster.hpp>
+#include <auvsurvey/map/resolution.hpp>
 #include <auvsurvey/planning/path.hpp>
 #include <auvsurvey/sim/multibeam.hpp>
 #include <auvsurvey/sim/multibeam_soundings.hpp>
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
-      ->check(cli::in_range(1e-4, 1e3))->capture_default_str();
+      ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first ping)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658)");

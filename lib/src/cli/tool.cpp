@@ -176,13 +176,13 @@ double number_of(const std::string& text) {
 }  // namespace
 
 CLI::Validator in_range(double min, double max) {
-  const std::string range = human_number(min) + " to " + human_number(max);
+  const std::string lo = human_number(min), hi = human_number(max);
   return CLI::Validator(
-      [min, max, range](std::string& text) -> std::string {
+      [min, max, lo, hi](std::string& text) -> std::string {
         const double v = number_of(text);
-        return v >= min && v <= max ? std::string() : "value " + text + " is not a number from " + range;
+        return v >= min && v <= max ? std::string() : "value " + text + " is not a number from " + lo + " to " + hi;
       },
-      "NUMBER in [" + human_number(min) + ", " + human_number(max) + "]");
+      "NUMBER in [" + lo + ", " + hi + "]");
 }
 
 CLI::Validator positive_at_most(double max) {

@@ -30,6 +30,7 @@
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/map/resolution.hpp"
 
 namespace auvsurvey::map {
 namespace {
@@ -127,7 +128,7 @@ MapHeader parse_header(const std::string& bytes, const std::string& name) {
       h.has_size = true;
     } else if (key == "res") {
       auto v = io::parse_double(value);
-      if (!v || !std::isfinite(*v) || *v < 1e-4 || *v > 1e3)
+      if (!v || !std::isfinite(*v) || *v < kMinResolution || *v > kMaxResolution)
         throw Error(name, line_no, "resolution '" + value + "' is not between 0.0001 and 1000 m");
       h.resolution = *v;
       h.has_res = true;

@@ -8,6 +8,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/map/resolution.hpp"
 #include "engine.hpp"
 
 namespace auvsurvey::map {
@@ -118,7 +119,7 @@ const char* label_name(Label label) {
 }
 
 OccupancyMap::OccupancyMap(double resolution, MapFrame frame) : frame_(std::move(frame)) {
-  if (!std::isfinite(resolution) || resolution < 1e-4 || resolution > 1e3)
+  if (!std::isfinite(resolution) || resolution < kMinResolution || resolution > kMaxResolution)
     throw UsageError("resolution must be between 0.0001 and 1000 m");
   if (!frame_.origin.allFinite()) throw UsageError("map frame origin must be finite");
   tree_ = std::make_unique<octomap::OcTree>(resolution);

@@ -157,8 +157,6 @@ RankRugosity parse_rank_rugosity(const std::string& name) {
   throw UsageError("unknown frontier rugosity '" + name + "' (beyond or frontier)");
 }
 
-const char* rank_rugosity_name(RankRugosity r) { return r == RankRugosity::beyond ? "beyond" : "frontier"; }
-
 metrics::InfoGainOptions AdaptiveOptions::default_gain_options() {
   metrics::InfoGainOptions g;
   g.stride = 8;

@@ -117,7 +117,6 @@ enum class Method { proposed, fb };
 // Where the proposed planner reads a frontier segment's rugosity (step 3).
 enum class RankRugosity { beyond, frontier };
 RankRugosity parse_rank_rugosity(const std::string& name);  // "beyond" or "frontier"; UsageError otherwise
-const char* rank_rugosity_name(RankRugosity r);
 const char* method_name(Method method);
 
 // Position and heading (radians counter-clockwise from +x) in world metres.
