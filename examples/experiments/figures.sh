@@ -8,7 +8,10 @@ set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/params.sh"
 dir=$1 curves=$2 out=$3
-rug=$(echo "rugosity_mse_${SUMMARY_WINDOW}m" | tr . p)
+case $SUMMARY_METRIC in
+    rugosity_site_mse) scope="every window, one not mapped counting as flat" ;;
+    *) scope="the windows the map covers" ;;
+esac
 for kind in $KINDS; do
     # The terrain's height at 0.5 m as x y z rows for the path figures.
     [ -f "$out/dem-$kind.xyz" ] || gdal_translate -q -of XYZ -tr 0.5 0.5 -r average "$dir/terrain-$kind.tif" "$out/dem-$kind.xyz"
@@ -40,7 +43,7 @@ set title "Mean mesh error (reconstruction to truth) against path length\n$label
 set ylabel 'mean distance to the true mesh (m)'
 plot ${plots_err%,}
 set output '$out/rugosity-$kind-$scenario.png'
-set title "Rugosity error (${SUMMARY_WINDOW} m windows) against path length\n$label; mean and sd over $STARTS starts"
+set title "Rugosity error ($SUMMARY_METRIC, ${SUMMARY_WINDOW} m windows) against path length\n$label; $scope; mean and sd over $STARTS starts"
 set ylabel 'rugosity MSE (dimensionless ratio, squared)'
 plot ${plots_rug%,}
 GP

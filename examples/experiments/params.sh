@@ -20,9 +20,14 @@ fi
 : "${RESOLUTION:=0.1}"
 : "${STRIDE:=8}"                    # the proposed planner's gain rays: every STRIDE-th pixel
 : "${SUMMARY_WINDOW:=1}"            # the rugosity window (m) of the summary table
+# The rugosity score of the summary and figures: rugosity_site_mse (every
+# window of the site, one the map does not cover counting as flat ground, so
+# that maps covering different ground compare) or rugosity_mse (the windows
+# the map covers only: without the prior, a score of the ground each path saw).
+: "${SUMMARY_METRIC:=rugosity_site_mse}"
 : "${SCORE_SEED:=1}"                # one sample draw scores every run alike (and shares the prior's score cache)
 export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
-    START_STEP CAMERA RECON RESOLUTION STRIDE SUMMARY_WINDOW SCORE_SEED
+    START_STEP CAMERA RECON RESOLUTION STRIDE SUMMARY_WINDOW SUMMARY_METRIC SCORE_SEED
 
 # start_xy INDEX: the start position X,Y of start INDEX.
 start_xy() {

@@ -24,8 +24,8 @@ done > "$tmp/logs.csv"
 
 # curves.csv: per terrain, scenario, method and score point (multiples of
 # SCORE_EVERY, which every run logs), mean and standard deviation over starts.
-awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" '
-    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = "rugosity_mse_" w "m"; gsub(/\./, "p", rug)
+awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = metric "_" w "m"; gsub(/\./, "p", rug)
               if (!(rug in c)) { print "report: no column " rug > "/dev/stderr"; exit 1 }
               print "terrain,scenario,method,path_m,starts,to_truth_mean_m,to_truth_sd_m,from_truth_mean_m,from_truth_sd_m," rug "," rug "_sd,observed_area_m2,observed_area_sd_m2"
               next }
@@ -51,8 +51,8 @@ awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" '
 #  - the path length to the lowest level every method reaches on average:
 #    the largest, over methods, of the minimum of the method's mean curve
 #    (mean over starts at each score point).
-awk -F, -v w="$SUMMARY_WINDOW" '
-    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = "rugosity_mse_" w "m"; gsub(/\./, "p", rug); next }
+awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = metric "_" w "m"; gsub(/\./, "p", rug); next }
     { t = $c["terrain"]; sc = $c["scenario"]; me = $c["method"]; st = $c["start"]; p = $c["path_m"] + 0; v = $c[rug]
       g = t SUBSEP sc SUBSEP me; r = g SUBSEP st
       if (!(r in seen)) { seen[r] = 1; runs[++nr] = r; if (!(g in gm)) { gm[g] = 1; groups[++ng] = g } }
@@ -105,6 +105,9 @@ awk -F, -v w="$SUMMARY_WINDOW" '
         for (i = 1; i <= n; i++) { m = gs[groups[g] SUBSEP a[i]] / gn[groups[g] SUBSEP a[i]]; if (low == "" || m < low) low = m }
         if (low != "" && (!(ts in common) || low > common[ts])) common[ts] = low }
       print "## Rugosity error (" rug ") by method"; print ""
+      if (metric == "rugosity_site_mse") print "Over every " w " m window of the site: a window the map does not cover counts as flat ground (rugosity 1), so maps that cover different ground compare."
+      else print "Over the " w " m windows the map covers: without the prior, a score of the ground each path saw, which does not compare between methods."
+      print ""
       ending()
       print "Path to a level: mean and standard deviation over the starts that reach it; a start that never reaches it within the budget is counted in \"starts reaching\" only."
       print ""

@@ -243,6 +243,8 @@ std::vector<std::string> summary_columns(const EvaluationOptions& options) {
     columns.push_back("rugosity_mse_" + s + "m");
     columns.push_back("rugosity_xy_mse_" + s + "m");
     columns.push_back("truth_rugosity_mean_" + s + "m");
+    columns.push_back("rugosity_site_windows_" + s + "m");
+    columns.push_back("rugosity_site_mse_" + s + "m");
   }
   return columns;
 }
@@ -289,6 +291,7 @@ std::vector<Field> summary_fields(const EvaluationResult& result) {
   for (const auto& r : result.rugosity) {
     num(static_cast<double>(r.windows));
     num(r.mse), num(r.xy_mse), num(r.truth_mean);
+    num(static_cast<double>(r.site_windows)), num(r.site_mse);
   }
   return f;
 }

@@ -140,14 +140,16 @@ RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
   if (estimate.size() != truth.size()) throw Error("rugosity: the two window grids differ");
   RugosityComparison result;
   result.size = truth.empty() ? 0.0 : truth.front().size;
-  double squared = 0.0, xy_squared = 0.0, truth_sum = 0.0;
+  double squared = 0.0, xy_squared = 0.0, truth_sum = 0.0, site_squared = 0.0;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const auto& e = estimate[i];
     const auto& t = truth[i];
-    if (e.coverage < min_coverage || t.coverage < min_coverage) continue;
-    if (!std::isfinite(e.rugosity) || !std::isfinite(t.rugosity) || !std::isfinite(e.xy_rugosity) ||
-        !std::isfinite(t.xy_rugosity))
-      continue;
+    if (t.coverage < min_coverage || !std::isfinite(t.rugosity) || !std::isfinite(t.xy_rugosity)) continue;
+    const bool covered = e.coverage >= min_coverage && std::isfinite(e.rugosity) && std::isfinite(e.xy_rugosity);
+    const double claimed = covered ? e.rugosity : 1.0;
+    ++result.site_windows;
+    site_squared += (claimed - t.rugosity) * (claimed - t.rugosity);
+    if (!covered) continue;
     ++result.windows;
     squared += (e.rugosity - t.rugosity) * (e.rugosity - t.rugosity);
     xy_squared += (e.xy_rugosity - t.xy_rugosity) * (e.xy_rugosity - t.xy_rugosity);
@@ -157,6 +159,7 @@ RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
   result.mse = result.windows ? squared / n : std::nan("");
   result.xy_mse = result.windows ? xy_squared / n : std::nan("");
   result.truth_mean = result.windows ? truth_sum / n : std::nan("");
+  result.site_mse = result.site_windows ? site_squared / static_cast<double>(result.site_windows) : std::nan("");
   return result;
 }
 

@@ -261,7 +261,6 @@ class TiledScorer::Impl {
 
   std::vector<std::string> values(const Score& score) const {
     std::vector<std::string> out;
-    if (!score.valid) return std::vector<std::string>(header().size());
     std::ostringstream text;
     eval::write_summary_csv(text, score.result, options_.evaluation, false);
     std::string line = text.str();
@@ -270,7 +269,13 @@ class TiledScorer::Impl {
     std::string field;
     while (std::getline(fields, field, ',')) out.push_back(field);
     if (!line.empty() && line.back() == ',') out.emplace_back();
-    out.resize(header().size());
+    const auto columns = header();
+    out.resize(columns.size());
+    // With no surface yet (no prior, before the first frame) only the
+    // site-wide rugosity scores mean something: every window as flat ground.
+    if (!score.valid)
+      for (std::size_t i = 0; i < columns.size(); ++i)
+        if (columns[i].rfind("rugosity_site_", 0) != 0) out[i].clear();
     return out;
   }
 
@@ -529,16 +534,17 @@ class TiledScorer::Impl {
         const eval::WindowRugosity* found = nullptr;
         for (const auto& w : windows)
           if ((w.center - truth.center).norm() < 1e-6 * ev.window_sizes[k]) found = &w;
-        if (found) {
-          t.estimate[k].push_back(*found);
-        } else {
-          eval::WindowRugosity empty = truth;
-          empty.surface_area = empty.xy_area = empty.plane_area = empty.coverage = 0.0;
-          empty.rugosity = empty.xy_rugosity = std::nan("");
-          t.estimate[k].push_back(empty);
-        }
+        t.estimate[k].push_back(found ? *found : unmapped(truth));
       }
     }
+  }
+
+  // A window of the truth's grid where the map holds no surface.
+  static eval::WindowRugosity unmapped(const eval::WindowRugosity& truth) {
+    eval::WindowRugosity empty = truth;
+    empty.surface_area = empty.xy_area = empty.plane_area = empty.coverage = 0.0;
+    empty.rugosity = empty.xy_rugosity = std::nan("");
+    return empty;
   }
 
   void combine(Score& score) {
@@ -551,7 +557,15 @@ class TiledScorer::Impl {
     std::vector<std::vector<eval::WindowRugosity>> estimate(ev.window_sizes.size()), truth(ev.window_sizes.size());
     for (const auto& t : tiles_) {
       score.observed_area_m2 += static_cast<double>(t.observed_columns) * resolution_ * resolution_;
-      if (!t.has_surface) continue;
+      if (!t.has_surface) {
+        // Its windows still count for the site-wide scores, as unmapped.
+        for (std::size_t k = 0; k < ev.window_sizes.size(); ++k)
+          for (const auto& w : t.truth[k]) {
+            truth[k].push_back(w);
+            estimate[k].push_back(unmapped(w));
+          }
+        continue;
+      }
       ++score.tiles_scored;
       r.input_points += t.core_points;
       to.add(t.to);

@@ -101,6 +101,34 @@ TEST(Rugosity, ComparisonIsTheMeanSquaredDifference) {
   EXPECT_GT(differ.mse, 0.0);
 }
 
+TEST(Rugosity, SiteScoreCountsUnseenWindowsAsFlat) {
+  // The truth is a bumpy surface over the whole 4 x 4 m area; the estimate is
+  // the truth itself, but only over its left half (columns 0 and 1).
+  const auto bumps = [](double x, double y) { return 0.2 * std::sin(3.0 * x) * std::cos(2.0 * y); };
+  const Area area{{0, 0}, {4, 4}};
+  const auto truth = window_rugosity(grid_mesh(0, 0, 16, 16, 0.25, bumps), area, 1.0);
+  const auto half = window_rugosity(grid_mesh(0, 0, 8, 16, 0.25, bumps), area, 1.0);
+  const auto score = compare_rugosity(half, truth, 0.95);
+  EXPECT_EQ(score.windows, 8u);
+  EXPECT_EQ(score.mse, 0.0);  // where it claims anything it is right
+  EXPECT_EQ(score.site_windows, 16u);
+  double unseen = 0.0;
+  for (const auto& w : truth)
+    if (w.column >= 2) unseen += (w.rugosity - 1.0) * (w.rugosity - 1.0);
+  EXPECT_GT(unseen, 0.0);
+  EXPECT_NEAR(score.site_mse, unseen / 16.0, 1e-15);
+  // A map covering everything scores the same on both.
+  const auto whole = compare_rugosity(truth, truth, 0.95);
+  EXPECT_EQ(whole.site_windows, whole.windows);
+  EXPECT_EQ(whole.site_mse, whole.mse);
+  // Nothing at all: the flat-ground score, not NaN.
+  const auto nothing = compare_rugosity(window_rugosity(io::TriangleMesh{}, area, 1.0), truth, 0.95);
+  EXPECT_EQ(nothing.windows, 0u);
+  EXPECT_TRUE(std::isnan(nothing.mse));
+  EXPECT_EQ(nothing.site_windows, 16u);
+  EXPECT_GT(nothing.site_mse, score.site_mse);
+}
+
 namespace {
 
 // Two triangles for the quad a, b, c, d (counter-clockwise seen from outside).

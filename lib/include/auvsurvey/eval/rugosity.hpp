@@ -49,10 +49,18 @@ struct RugosityComparison {
   double mse = 0.0;            // of the best-fit-plane rugosity (the Friedman one); NaN when windows == 0
   double xy_mse = 0.0;         // of the XY-projected one
   double truth_mean = 0.0;     // mean ground-truth best-fit-plane rugosity over those windows
+  // Over every window the truth covers, a window the estimate does not cover
+  // scoring as flat ground (rugosity 1): what a map that knows nothing there
+  // claims. Unlike `mse`, it compares maps that cover different ground, such
+  // as camera-only maps of different paths; where the estimate covers every
+  // window it equals `mse`.
+  std::size_t site_windows = 0;
+  double site_mse = 0.0;       // NaN when site_windows == 0
 };
 
-// `estimate` and `truth` are the same window grid; a window counts when both
-// cover at least `min_coverage` of it.
+// `estimate` and `truth` are the same window grid; a window counts for `mse`
+// when both cover at least `min_coverage` of it, and for `site_mse` when the
+// truth does.
 RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
                                     const std::vector<WindowRugosity>& truth, double min_coverage);
 
