@@ -114,9 +114,42 @@ void Tool::add_threads_option() {
 
 unsigned Tool::threads() const { return threads_ ? threads_ : default_threads(); }
 
+namespace {
+// The option's value as a number, or NaN where it is none.
+double number_of(const std::string& text) {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  if (!CLI::detail::lexical_cast(text, value)) return std::numeric_limits<double>::quiet_NaN();
+  return value;
+}
+
+// Every FLOAT option, whatever its own check, takes finite numbers only: NaN
+// and infinities (1e400 reads as one) mean nothing for any of them, and a
+// check of the value's domain that runs only once the input is read would
+// let a bad input's error hide the bad option. Returns the error, or "".
+std::string non_finite_option(const CLI::App& app) {
+  for (const CLI::Option* option : app.get_options()) {
+    if (option->count() == 0 || option->get_type_name().rfind("FLOAT", 0) != 0) continue;
+    for (const std::string& result : option->results()) {
+      std::stringstream items(result);
+      std::string item;
+      while (std::getline(items, item, ','))
+        if (!std::isfinite(number_of(item)))
+          return (option->get_lnames().empty() ? option->get_name() : "--" + option->get_lnames().front()) +
+                 ": value " + item + " is not a finite number";
+    }
+  }
+  return {};
+}
+}  // namespace
+
 int Tool::run(int argc, char** argv, const std::function<void()>& body) {
   try {
     app_.parse(argc, argv);
+    const std::string non_finite = non_finite_option(app_);
+    if (!non_finite.empty()) {
+      std::cerr << name_ << ": " << non_finite << " (see " << name_ << " --help)\n";
+      return kUsageError;
+    }
   } catch (const CLI::CallForHelp& e) {
     return app_.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -165,15 +198,6 @@ void add_sensor_model_options(CLI::App& app, map::SensorModel& model) {
   app.add_option("--clamp-max", model.clamp_max, "Highest probability a voxel can reach")
       ->capture_default_str()->group("Sensor model");
 }
-
-namespace {
-// The option's value as a number, or NaN where it is none.
-double number_of(const std::string& text) {
-  double value = std::numeric_limits<double>::quiet_NaN();
-  if (!CLI::detail::lexical_cast(text, value)) return std::numeric_limits<double>::quiet_NaN();
-  return value;
-}
-}  // namespace
 
 CLI::Validator in_range(double min, double max) {
   const std::string lo = human_number(min), hi = human_number(max);
