@@ -1,6 +1,7 @@
 #!/bin/sh
 # Runs every fuzz target for RUNS executions from its seed corpus and prints,
-# per target, the executions done and the findings (crash/timeout/oom files).
+# per target, the executions done, their rate, the findings (crash/timeout/oom
+# files) and the code edges covered from the seeds and at the end.
 # usage: sh tests/fuzz/run-all.sh BUILD_DIR [RUNS [SECONDS_EACH [TARGET...]]]
 #   SECONDS_EACH: stop a target after this long even short of RUNS (0: no limit)
 #   TARGET: only these (pcd, map, mesh, raster, csv, calibration, image, imagelist)
@@ -27,5 +28,10 @@ for entry in pcd:pcd map:ot mesh:mesh raster:dem csv:poses,path,soundings,pairs 
         >"$out/$target/log.txt" 2>&1
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$out/$target/log.txt" | grep -o '[0-9]*$')
     found=$(ls "$out/$target/findings" | wc -l)
-    echo "$target: ${execs:-?} executions, $found findings"
+    # libFuzzer's last status line: edges covered and corpus kept, at the end
+    # and from the seeds alone.
+    done_cov=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$out/$target/log.txt" | tail -n 1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*')
+    seed_cov=$(grep -E '^#[0-9]+[[:space:]]+INITED' "$out/$target/log.txt" | head -n 1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*')
+    rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$out/$target/log.txt" | grep -o '[0-9]*$')
+    echo "$target: ${execs:-?} executions (${rate:-?}/s), $found findings, edges ${seed_cov:-?} from the seeds -> ${done_cov:-?}"
 done
