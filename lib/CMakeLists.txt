@@ -39,6 +39,11 @@ function(auvsurvey_add_stage stage)
     $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/lib/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${target} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
+  if(AUVSURVEY_SANITIZE)
+    # A sanitized library needs its runtime first in every program that loads
+    # it (a plain consumer of the installed package crashed at start-up).
+    target_link_options(${target} INTERFACE -fsanitize=${AUVSURVEY_SANITIZE})
+  endif()
   install(TARGETS ${target} EXPORT auvsurveyTargets
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
