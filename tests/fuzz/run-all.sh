@@ -12,6 +12,11 @@ only=" $* "
 top=$(cd "$(dirname "$0")/../.." && pwd)
 data=$top/tests/data/malformed
 out=${AUVSURVEY_FUZZ_OUT:-fuzz-out}
+# final_stat NAME LOG: a number of -print_final_stats' "stat::NAME:" lines.
+final_stat() { grep -o "stat::$1: *[0-9]*" "$2" | grep -o '[0-9]*$'; }
+# edges EVENT LOG: the code edges covered ("cov:") on libFuzzer's status line
+# EVENT: INITED (the seeds alone) or DONE (the end).
+edges() { grep -E "^#[0-9]+[[:space:]]+$1" "$2" | tail -n 1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*$'; }
 for entry in pcd:pcd map:ot mesh:mesh raster:dem csv:poses,path,soundings,pairs calibration:calibration \
              image:image imagelist:imagelist; do
     target=${entry%%:*} seeds=${entry#*:}
@@ -20,18 +25,14 @@ for entry in pcd:pcd map:ot mesh:mesh raster:dem csv:poses,path,soundings,pairs 
     for s in $(echo "$seeds" | tr ',' ' '); do
         find "$data/$s" -type f -exec cp {} "$out/$target/corpus/" \;
     done
-    extra=
+    extra= log=$out/$target/log.txt
     [ "$seconds" -gt 0 ] && extra="-max_total_time=$seconds"
     ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
         "$build/tests/fuzz/fuzz_$target" -runs="$runs" $extra -max_len=65536 -timeout=10 -rss_limit_mb=1024 \
         -artifact_prefix="$out/$target/findings/" -print_final_stats=1 "$out/$target/corpus" \
-        >"$out/$target/log.txt" 2>&1
-    execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$out/$target/log.txt" | grep -o '[0-9]*$')
+        >"$log" 2>&1
+    execs=$(final_stat number_of_executed_units "$log") rate=$(final_stat average_exec_per_sec "$log")
     found=$(ls "$out/$target/findings" | wc -l)
-    # libFuzzer's last status line: edges covered and corpus kept, at the end
-    # and from the seeds alone.
-    done_cov=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$out/$target/log.txt" | tail -n 1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*')
-    seed_cov=$(grep -E '^#[0-9]+[[:space:]]+INITED' "$out/$target/log.txt" | head -n 1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*')
-    rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$out/$target/log.txt" | grep -o '[0-9]*$')
+    seed_cov=$(edges INITED "$log") done_cov=$(edges DONE "$log")
     echo "$target: ${execs:-?} executions (${rate:-?}/s), $found findings, edges ${seed_cov:-?} from the seeds -> ${done_cov:-?}"
 done
