@@ -199,24 +199,33 @@ void add_sensor_model_options(CLI::App& app, map::SensorModel& model) {
       ->capture_default_str()->group("Sensor model");
 }
 
-CLI::Validator in_range(double min, double max) {
-  const std::string lo = human_number(min), hi = human_number(max);
-  return CLI::Validator(
-      [min, max, lo, hi](std::string& text) -> std::string {
-        const double v = number_of(text);
-        return v >= min && v <= max ? std::string() : "value " + text + " is not a number from " + lo + " to " + hi;
-      },
-      "NUMBER in [" + lo + ", " + hi + "]");
-}
+namespace {
+constexpr bool kOpen = true, kClosed = false;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-CLI::Validator positive_at_most(double max) {
+// The check that a value lies in an interval, written as one in --help and
+// in the error: "(0, 1]", "[0, inf)". An open end excludes its bound. NaN
+// lies in none.
+CLI::Validator interval(double min, bool min_open, double max, bool max_open) {
+  const std::string domain = std::string("in ") + (min_open ? "(" : "[") + human_number(min) + ", " +
+                             human_number(max) + (max_open ? ")" : "]");
   return CLI::Validator(
-      [max](std::string& text) -> std::string {
+      [=](std::string& text) -> std::string {
         const double v = number_of(text);
-        return v > 0.0 && v <= max ? std::string() : "value " + text + " is not a positive number up to " + human_number(max);
+        const bool above = min_open ? v > min : v >= min;
+        const bool below = max_open ? v < max : v <= max;
+        return above && below ? std::string() : "value " + text + " is not a number " + domain;
       },
-      "NUMBER in (0, " + human_number(max) + "]");
+      "NUMBER " + domain);
 }
+}  // namespace
+
+CLI::Validator in_range(double min, double max) { return interval(min, kClosed, max, kClosed); }
+CLI::Validator in_open_range(double min, double max) { return interval(min, kOpen, max, kOpen); }
+CLI::Validator in_range_below(double min, double max) { return interval(min, kClosed, max, kOpen); }
+CLI::Validator positive_at_most(double max) { return interval(0.0, kOpen, max, kClosed); }
+CLI::Validator positive() { return interval(0.0, kOpen, kInfinity, kOpen); }
+CLI::Validator non_negative() { return interval(0.0, kClosed, kInfinity, kOpen); }
 
 std::vector<double> parse_window_sizes(const std::string& text) {
   std::vector<double> sizes;

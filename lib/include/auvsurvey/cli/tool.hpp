@@ -60,9 +60,16 @@ CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vect
 
 // CLI11 checks that run while the arguments are parsed, so that a value out
 // of its domain is a usage error (exit 2) before any input is read, whatever
-// the input holds. Unlike CLI::Range and CLI::PositiveNumber they refuse NaN.
-CLI::Validator in_range(double min, double max);  // min <= value <= max
-CLI::Validator positive_at_most(double max);      // 0 < value <= max
+// the input holds. Unlike CLI::Range and CLI::PositiveNumber they refuse NaN,
+// and they work on integer options too (the text is checked as a number
+// before CLI11 converts it, so "-1" is refused before an unsigned option
+// would wrap it round).
+CLI::Validator in_range(double min, double max);        // min <= value <= max
+CLI::Validator in_open_range(double min, double max);   // min < value < max
+CLI::Validator in_range_below(double min, double max);  // min <= value < max
+CLI::Validator positive_at_most(double max);            // 0 < value <= max
+CLI::Validator positive();                              // value > 0
+CLI::Validator non_negative();                          // value >= 0
 
 // The rugosity window sizes of a --windows option ("0.5,1,2"): 1 to 32
 // positive lengths up to 1e6 m. Throws UsageError naming the bad item.
