@@ -29,25 +29,29 @@ int main(int argc, char** argv) {
   auto* path_opt = app.add_option("--path", path_path, "Path table (x_m, y_m, z_m; yaw_rad or along the path): a downward camera at --altitude");
   poses_opt->excludes(path_opt);
   app.add_option("-o,--output", output, "Folder to write; with --fast, a .pcd file (one view, '-' stdout) or a folder");
-  app.add_option("--altitude", altitude, "Height above the seafloor under each waypoint, metres")->capture_default_str();
+  app.add_option("--altitude", altitude, "Height above the seafloor under each waypoint, metres")
+      ->check(cli::positive_at_most(1000.0))->capture_default_str();
   app.add_option("--width", width, "Image width, pixels")->capture_default_str();
   app.add_option("--height", height, "Image height, pixels")->capture_default_str();
   app.add_option("--hfov", hfov_deg, "Horizontal field of view, degrees")->capture_default_str();
-  app.add_option("--baseline", options.camera.baseline, "Stereo baseline, metres")->capture_default_str();
-  app.add_option("--attenuation", options.attenuation, "Water-column attenuation coefficient, 1/m")->capture_default_str();
+  app.add_option("--baseline", options.camera.baseline, "Stereo baseline, metres")
+      ->check(cli::positive_at_most(10.0))->capture_default_str();
+  app.add_option("--attenuation", options.attenuation, "Water-column attenuation coefficient, 1/m")
+      ->check(cli::in_range(0.0, 100.0))->capture_default_str();
   app.add_option("--backscatter", options.backscatter, "Backscatter at infinite range, fraction of full scale")
-      ->capture_default_str();
-  app.add_option("--noise", options.noise_sigma, "Sensor noise standard deviation, grey levels")->capture_default_str();
+      ->check(cli::in_range(0.0, 1.0))->capture_default_str();
+  app.add_option("--noise", options.noise_sigma, "Sensor noise standard deviation, grey levels")
+      ->check(cli::in_range(0.0, 255.0))->capture_default_str();
   app.add_option("--exposure-range", exposure_range, "Range at which white reads 80 % (default: --altitude)");
   app.add_option("--seed", options.seed, "Seed of the sensor noise")->capture_default_str();
   app.add_option("--first-view", first_view,
                  "Number of the first view (file names and noise streams), to continue a sequence")
-      ->capture_default_str();
+      ->check(cli::non_negative())->capture_default_str();
   app.add_flag("--fast", fast, "Write depth clouds (ray-cast depth + stereo error model) instead of images");
   app.add_option("--pixel-step", fast_options.pixel_step, "Fast mode: every n-th pixel in each direction")
-      ->capture_default_str();
+      ->check(CLI::Range(1, 1024))->capture_default_str();
   app.add_option("--disparity-sigma", fast_options.disparity_sigma, "Fast mode: disparity noise, pixels")
-      ->capture_default_str();
+      ->check(cli::non_negative())->capture_default_str();
   app.add_option("--min-range", fast_options.min_range, "Fast mode: nearest point kept, metres")->capture_default_str();
   app.add_option("--max-range", fast_options.max_range, "Fast mode: farthest point kept, metres (0: no limit)")
       ->capture_default_str();

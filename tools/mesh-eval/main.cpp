@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_flag("--no-icp", no_icp, "Do not align the reconstruction onto the truth");
   app.add_option("--icp-max-distance", options.icp_options.max_correspondence_distance,
-                 "ICP correspondence distance, metres")->capture_default_str();
+                 "ICP correspondence distance, metres")->check(cli::positive())->capture_default_str();
   app.add_option("--icp-iterations", options.icp_options.iterations, "ICP iterations")->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--samples", options.samples, "Surface samples per direction")->check(CLI::Range(3, 100000000))->capture_default_str();
   app.add_option("--seed", options.seed, "Seed of the surface sampling")->capture_default_str();
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
                "Score the whole reconstruction, not only its part inside the area (the truth's XY bounds by default)");
   app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str();
   app.add_option("--min-coverage", options.min_coverage, "Fraction of a window both surfaces must cover to count")
-      ->capture_default_str();
+      ->check(cli::positive_at_most(1.0))->capture_default_str();
 
   return tool.run(argc, argv, [&] {
     if (input == "-" && truth_path == "-") throw UsageError("only one input can be read from stdin");

@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--poses", poses, "Pose or path table (CSV, '-': stdin): the gain of each row instead of a grid");
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
-  app.add_option("-s,--grid-step", step, "Grid cell edge (distance between views), metres")->capture_default_str();
+  app.add_option("-s,--grid-step", step, "Grid cell edge (distance between views), metres")
+      ->check(cli::positive())->capture_default_str();
   app.add_option("-a,--altitude", options.altitude, "Camera altitude above the local top surface, metres")
       ->capture_default_str();
   app.add_option("--surface-radius", options.surface_radius,

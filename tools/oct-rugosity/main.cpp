@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
       ->required()
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)");
+  app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)")
+      ->check(cli::positive());
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
   auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")
                           ->check(cli::positive_at_most(1e4))->capture_default_str();
@@ -41,12 +42,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--observed-p", options.observed.observed_p,
                  "Probability a voxel of the column must reach for the column to be observed")
-      ->capture_default_str();
+      ->check(cli::in_open_range(0.5, 1.0))->capture_default_str();
   app.add_option("--free-p", options.observed.free_p, "Probability below which a voxel above the surface is known free")
-      ->capture_default_str();
+      ->check(cli::positive_at_most(0.5))->capture_default_str();
   app.add_option("--clearance", options.observed.clearance_m,
                  "Metres of known free water above the surface an observed column needs")
-      ->capture_default_str();
+      ->check(cli::in_range(0.0, 100.0))->capture_default_str();
   app.add_option("--path", path_files, "Path table to draw over a PNG (repeatable; plan-path's output)");
   app.add_option("--marks", marks_file,
                  "Table of points to mark over a PNG (x_m, y_m, kind): one marker a kind, as plan-path --explain writes");

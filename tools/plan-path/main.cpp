@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
                  "Methods: top surface z assumed where the map knows none in the area, metres")
       ->capture_default_str();
   app.add_option("--min-cluster", adaptive.min_cluster_cells, "Methods: smallest frontier cluster kept, cells")
-      ->capture_default_str();
+      ->check(cli::positive())->capture_default_str();
   app.add_option("--segment", adaptive.segment_m,
                  "Methods: frontier clusters are split into segments by squares of this edge, metres (0: whole)")
       ->capture_default_str();

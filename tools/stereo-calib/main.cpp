@@ -20,14 +20,15 @@ int main(int argc, char** argv) {
   app.add_option("images", images, "Image pairs: left1 right1 left2 right2 ...");
   app.add_option("-l,--list", list, "OpenCV image list (stereo_calib.xml: 'imagelist' of left, right names)");
   app.add_option("-o,--output", output, "Calibration to write (OpenCV FileStorage YAML; '-' for stdout)")->required();
-  app.add_option("--board", board, "Inner corners of the chessboard: COLS ROWS")->expected(2)->capture_default_str();
+  app.add_option("--board", board, "Inner corners of the chessboard: COLS ROWS")
+      ->expected(2)->check(CLI::Range(2, 100))->capture_default_str();
   app.add_option("--square-size", options.square_size, "Edge of one chessboard square, metres (the unit of T)")
       ->check(cli::positive_at_most(10.0))->required();
   bool free_aspect = false;
   app.add_flag("--free-aspect", free_aspect, "Estimate fx and fy separately instead of assuming square pixels");
   app.add_option("--max-view-rms", options.max_view_rms,
                  "Drop pairs whose reprojection RMS exceeds this (px) and calibrate again (0: keep all)")
-      ->capture_default_str();
+      ->check(cli::non_negative())->capture_default_str();
   app.add_option("--report", report, "Write RMS, focal length and rectified row error as CSV ('-': stdout)");
 
   return tool.run(argc, argv, [&] {

@@ -52,11 +52,12 @@ int main(int argc, char** argv) {
                  "The left band SGBM cannot search (min-disparity + num-disparities columns): none leaves it "
                  "unmatched, pad matches it where the scene allows")
       ->check(CLI::IsMember({"none", "pad"}))->capture_default_str();
-  app.add_option("--min-range", cloud_options.min_range, "Drop points nearer than this, metres")->capture_default_str();
+  app.add_option("--min-range", cloud_options.min_range, "Drop points nearer than this, metres")
+      ->check(cli::non_negative())->capture_default_str();
   app.add_option("--max-range", cloud_options.max_range, "Drop points farther than this, metres (0: no limit)")
       ->capture_default_str();
   app.add_option("--voxel", cloud_options.voxel, "VoxelGrid leaf size in metres, on the world grid (0: keep every point)")
-      ->capture_default_str();
+      ->check(cli::non_negative())->capture_default_str();
   app.add_flag("--no-color", no_color, "Write x y z only, without the left image's colour");
   app.add_option("--encoding", encoding, "PCD encoding")->check(CLI::IsMember({"ascii", "binary", "binary_compressed"}))
       ->capture_default_str();

@@ -61,7 +61,8 @@ int main(int argc, char** argv) {
                  "the UTM zone of its centre)");
   app.add_flag("--no-reproject", import.refuse_geographic,
                "Refuse a DEM in a geographic CRS (degrees) instead of reprojecting it to its UTM zone");
-  app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")->capture_default_str();
+  app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")
+      ->check(cli::positive())->capture_default_str();
   app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
 
   tool.add_threads_option();
@@ -117,7 +118,6 @@ int main(int argc, char** argv) {
                 std::to_string(report.valid_cells) + " of " + std::to_string(t.dem.cols * t.dem.rows) +
                 " cells have a height");
     }
-    if (!(window > 0.0) || !std::isfinite(window)) throw UsageError("--rugosity-window must be a positive number");
     // A terrain smaller than one window (a single coral head) gets no summary, unless a grid was asked for.
     const bool fits = t.x_max() - t.x_min() >= window && t.y_max() - t.y_min() >= window;
     if (!fits && !rugosity_out.empty())
