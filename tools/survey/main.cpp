@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
   app.add_option("--start-label", options.start_label, "Name of the start in the log's start column")->capture_default_str();
   app.add_option("--scenario", options.scenario, "Name of the scenario in the log (default: prior or no-prior)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the terrain's extent)");
-  app.add_option("-r,--resolution", options.resolution, "Voxel edge of the map, metres")->capture_default_str();
+  app.add_option("-r,--resolution", options.resolution, "Voxel edge of the map, metres")
+      ->check(cli::in_range(0.005, 10.0))->capture_default_str();
   app.add_option("--seed", seed, "Seed of the sonar range noise, the camera noise and the score's samples")
       ->capture_default_str();
   app.add_option("--path-out", path_out, "Also write the camera pass as flown (path table)");
@@ -68,33 +69,36 @@ int main(int argc, char** argv) {
 
   const std::string pass1 = "Sonar pass";
   app.add_option("--sonar-altitude", options.sonar_altitude, "Altitude of the sonar pass, metres")
-      ->capture_default_str()->group(pass1);
+      ->check(cli::positive())->capture_default_str()->group(pass1);
   app.add_option("--sonar-turn-radius", options.sonar_turn_radius, "Turning radius of the sonar pass, metres")
-      ->capture_default_str()->group(pass1);
+      ->check(cli::positive())->capture_default_str()->group(pass1);
   app.add_option("--ping-rate", options.multibeam.ping_rate_hz, "Pings per second (at 1 m/s)")
-      ->capture_default_str()->group(pass1);
+      ->check(cli::positive())->capture_default_str()->group(pass1);
 
   const std::string pass2 = "Camera pass";
   app.add_option("--altitude", options.camera_altitude, "Camera altitude above the seafloor, metres")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::positive())->capture_default_str()->group(pass2);
   app.add_option("--frame-spacing", options.frame_spacing_m, "Metres flown between camera frames")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::positive())->capture_default_str()->group(pass2);
   app.add_option("--update-period", options.planner.update_period_m, "Metres flown between replanning steps")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::positive())->capture_default_str()->group(pass2);
   app.add_option("-R,--turn-radius", options.planner.turn_radius, "Turning radius of the camera pass, metres")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::positive())->capture_default_str()->group(pass2);
   app.add_option("--overlap", options.lane_overlap, "Static patterns: fraction of the camera footprint shared by lanes")
-      ->capture_default_str()->group(pass2);
-  app.add_option("--width", width, "Image width, pixels (as cam-sim)")->capture_default_str()->group(pass2);
-  app.add_option("--height", height, "Image height, pixels")->capture_default_str()->group(pass2);
+      ->check(cli::in_range_below(0.0, 1.0))->capture_default_str()->group(pass2);
+  app.add_option("--width", width, "Image width, pixels (as cam-sim)")
+      ->check(CLI::Range(16, 16384))->capture_default_str()->group(pass2);
+  app.add_option("--height", height, "Image height, pixels")
+      ->check(CLI::Range(16, 16384))->capture_default_str()->group(pass2);
   app.add_option("--hfov", hfov_deg, "Horizontal field of view, degrees")->capture_default_str()->group(pass2);
-  app.add_option("--baseline", baseline, "Stereo baseline, metres")->capture_default_str()->group(pass2);
+  app.add_option("--baseline", baseline, "Stereo baseline, metres")
+      ->check(cli::positive_at_most(10.0))->capture_default_str()->group(pass2);
   app.add_option("--camera", camera, "Camera simulation: fast (ray-cast depth + stereo error model) or rendered (images + SGBM)")
       ->check(CLI::IsMember({"fast", "rendered"}))->capture_default_str()->group(pass2);
   app.add_option("--pixel-step", options.fast.pixel_step, "Fast camera: every n-th pixel in each direction")
-      ->capture_default_str()->group(pass2);
+      ->check(CLI::Range(1, 64))->capture_default_str()->group(pass2);
   app.add_option("--disparity-sigma", options.fast.disparity_sigma, "Fast camera: disparity noise, pixels (as cam-sim)")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::non_negative())->capture_default_str()->group(pass2);
   std::string sensor_model = "constant";
   app.add_option("--sensor-model", sensor_model,
                  "Evidence of each camera return: constant (stock OctoMap) or stereo (weighted by the depth error "
@@ -103,43 +107,46 @@ int main(int argc, char** argv) {
   double evidence_sigma = 0.0;
   app.add_option("--disparity-sigma-px", evidence_sigma,
                  "Stereo sensor model: disparity error, pixels (default: the fast camera's --disparity-sigma)")
-      ->group(pass2);
+      ->check(cli::non_negative())->group(pass2);
   app.add_option("--supersede", options.supersede_m,
                  "Camera evidence replaces the map's within this distance of its first hits in a column, metres (0: off)")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::in_range(0.0, 10.0))->capture_default_str()->group(pass2);
   app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
-      ->capture_default_str()->group(pass2);
+      ->check(cli::non_negative())->capture_default_str()->group(pass2);
 
   const std::string plan = "Adaptive planners (proposed, fb; as plan-path)";
-  app.add_option("--cell", options.planner.adaptive.cell, "Planning cell edge, metres")->capture_default_str()->group(plan);
+  app.add_option("--cell", options.planner.adaptive.cell, "Planning cell edge, metres")
+      ->check(cli::positive())->capture_default_str()->group(plan);
   app.add_option("--alpha", options.planner.adaptive.alpha, "Proposed: weight of path length")
-      ->capture_default_str()->group(plan);
+      ->check(cli::positive())->capture_default_str()->group(plan);
   app.add_option("--beta", options.planner.adaptive.beta, "Proposed: weight of missed information gain (0: shortest path)")
-      ->capture_default_str()->group(plan);
+      ->check(cli::non_negative())->capture_default_str()->group(plan);
   app.add_option("--rugosity-window", options.planner.adaptive.rugosity_window_m,
-                 "Fast rugosity support window for ranking frontiers, metres")->capture_default_str()->group(plan);
+                 "Fast rugosity support window for ranking frontiers, metres")
+      ->check(cli::positive_at_most(1e4))->capture_default_str()->group(plan);
   std::string top = "voxel";
   app.add_option("--top", top, "Top surface of that fast rugosity: voxel (the paper's) or subvoxel (as oct-rugosity)")
       ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(plan);
   app.add_option("--rank-distance", options.planner.adaptive.rank_distance_m,
                  "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone)")
-      ->capture_default_str()->group(plan);
+      ->check(cli::non_negative())->capture_default_str()->group(plan);
   std::string rank_rugosity = "beyond";
   app.add_option("--rank-rugosity", rank_rugosity,
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
       ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str()->group(plan);
   app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
-      ->capture_default_str()->group(plan);
+      ->check(CLI::Range(1, 16384))->capture_default_str()->group(plan);
   std::string gain = "footprint";
   app.add_option("--gain", gain, "Proposed: information gain: footprint (approximate, every cell at once) or exact (ray cast)")
       ->check(CLI::IsMember({"footprint", "exact"}))->capture_default_str()->group(plan);
 
   const std::string score = "Scoring (as mesh-eval)";
-  app.add_option("--score-every", options.score_every_m, "Metres flown between log rows")->capture_default_str()->group(score);
+  app.add_option("--score-every", options.score_every_m, "Metres flown between log rows")
+      ->check(cli::positive())->capture_default_str()->group(score);
   app.add_option("--tile", options.scoring.tile_m, "Tile edge of the incremental score, metres (0: whole area at once)")
-      ->capture_default_str()->group(score);
+      ->check(cli::non_negative())->capture_default_str()->group(score);
   app.add_option("--tile-margin", options.scoring.margin_m, "Overlap margin around each tile, metres")
-      ->capture_default_str()->group(score);
+      ->check(cli::non_negative())->capture_default_str()->group(score);
   app.add_option("--recon", recon, "Reconstruction: poisson or heightfield")
       ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str()->group(score);
   app.add_option("--score-seed", score_seed,
