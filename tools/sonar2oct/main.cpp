@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658)");
   app.add_option("--soundings-out", soundings_out, "Also write the soundings inserted, as a soundings table ('-': stdout)");
   app.add_option("--max-distance", max_distance,
-                 "Soundings farther than this from their sensor (metres) are refused as absurd")->capture_default_str();
+                 "Soundings farther than this from their sensor (metres) are refused as absurd")
+      ->check(cli::positive())->capture_default_str();
   cli::add_sensor_model_options(app, model);
   app.add_option("--footprint", footprint_model,
                  "How a sounding updates the map: cone (every voxel of the beam's footprint) or axis (one voxel)")
@@ -91,6 +92,13 @@ int main(int argc, char** argv) {
     if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     new_map.crs = crs;
     model.validate();
+    // Checked here, not only by insert_pings, so that a bad --beam-width is
+    // refused before the soundings are read.
+    sim::FootprintOptions footprint;
+    footprint.model = footprint_model == "axis" ? sim::Footprint::axis : sim::Footprint::cone;
+    footprint.beam_width_deg = beams.beam_width_deg;
+    footprint.across = footprint_across == "cone" ? sim::FootprintAcross::cone : sim::FootprintAcross::neighbours;
+    footprint.validate();
     beams.hold_altitude = !use_path_z;
     beams.detection = detection == "median" ? sim::BeamDetection::median
                       : detection == "min"  ? sim::BeamDetection::minimum
@@ -118,10 +126,6 @@ int main(int argc, char** argv) {
 
     std::optional<map::OccupancyMap> occupancy;
     if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
-    sim::FootprintOptions footprint;
-    footprint.model = footprint_model == "axis" ? sim::Footprint::axis : sim::Footprint::cone;
-    footprint.beam_width_deg = beams.beam_width_deg;
-    footprint.across = footprint_across == "cone" ? sim::FootprintAcross::cone : sim::FootprintAcross::neighbours;
     const sim::SoundingInsertReport report =
         sim::insert_pings(occupancy, pings, model, new_map, footprint, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
