@@ -307,6 +307,10 @@ void OccupancyMap::forget(const std::vector<Eigen::Vector3d>& points) {
   for (const auto& p : points) {
     octomap::OcTreeKey key;
     if (!addressable(p) || !tree_->coordToKeyChecked(to_local(p, frame_), key)) continue;
+    // Where the forgotten sensor's hits fell inside the voxel goes with its
+    // evidence: kept, the sonar's heights would pull the sub-voxel surface of
+    // the camera's later hits toward the sonar's smoothed one.
+    heights_.erase(SurfaceHeights::voxel(key[0], key[1], key[2]));
     // In the block grid, like an insertion, so that nothing is written into
     // the tree until the map is next read.
     detail::Block& b = e.blocks.block(*tree_, key);

@@ -88,3 +88,42 @@ TEST(Supersede, TheCameraReplacesTheLowPriorWhereItLooks) {
     EXPECT_EQ(fused.probability(Eigen::Vector3d(0.05, 0.05, z)), then_plain.probability(Eigen::Vector3d(0.05, 0.05, z)))
         << z;
 }
+
+// Where in its voxels the prior's hits fell goes with the prior's evidence:
+// the sonar put the surface near the top of voxel (0, 0, 0), the camera near
+// its bottom, and after superseding the sub-voxel surface is the camera's
+// alone, as a camera-only map has it (not a mean of both sensors' hits).
+TEST(Supersede, TheCamerasSubvoxelHeightsReplaceThePriors) {
+  map::OccupancyMap fused(0.1);
+  std::vector<Eigen::Vector3d> sonar;
+  for (double x = -1.0; x <= 1.0 + 1e-9; x += 0.05)
+    for (double y = -1.0; y <= 1.0 + 1e-9; y += 0.05) sonar.emplace_back(x, y, 0.09);
+  for (int i = 0; i < 30; ++i) fused.insert_scan(sonar, Eigen::Vector3d(0.0, 0.0, 10.0), map::SensorModel::sonar());
+  const std::size_t prior_heights = fused.surface_heights().size();
+
+  const io::PointCloud view = flat_view(0.0, 0.0, 0.5);  // hits at z = 0.01
+  map::InsertReport report;
+  map::InsertOptions supersede;
+  supersede.supersede_m = 0.3;
+  map::insert_cloud(fused, view, "view", supersede, report);
+  map::OccupancyMap camera(0.1);
+  map::insert_cloud(camera, view, "view", map::InsertOptions{}, report);
+
+  const map::ColumnGrid f = fused.columns({0.0, 0.0}, {0.09, 0.09});
+  const map::ColumnGrid c = camera.columns({0.0, 0.0}, {0.09, 0.09});
+  EXPECT_NEAR(f.at(0, 0).top_hit_z, 0.01, 1e-6);
+  EXPECT_EQ(f.at(0, 0).top_hit_z, c.at(0, 0).top_hit_z);
+  // Where the camera did not look, the sonar's heights stay.
+  EXPECT_NEAR(fused.columns({0.9, 0.9}, {0.99, 0.99}).at(0, 0).top_hit_z, 0.09, 1e-6);
+  EXPECT_LT(fused.surface_heights().size(), prior_heights + camera.surface_heights().size());
+}
+
+TEST(Forget, ForgetsWhereTheHitsFellInsideTheVoxel) {
+  map::OccupancyMap m(0.1);
+  m.insert_scan({{0.05, 0.05, 0.02}, {0.15, 0.05, 0.03}}, Eigen::Vector3d(0.1, 0.05, 3.0), map::SensorModel::sonar());
+  ASSERT_EQ(m.surface_heights().size(), 2u);
+  m.forget({Eigen::Vector3d(0.05, 0.05, 0.05)});
+  EXPECT_EQ(m.surface_heights().size(), 1u);
+  double offset = 0.0;
+  EXPECT_FALSE(m.surface_heights().mean_offset(map::SurfaceHeights::voxel(32768, 32768, 32768), offset));
+}

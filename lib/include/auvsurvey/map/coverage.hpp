@@ -86,6 +86,8 @@ class SurfaceHeights {
   void add(std::uint64_t voxel, double offset);
   // Mean offset of the voxel's hits; false where none were recorded.
   bool mean_offset(std::uint64_t voxel, double& offset) const;
+  // Drops the voxel's hits, with its evidence (OccupancyMap::forget).
+  void erase(std::uint64_t voxel) { hits_.erase(voxel); }
   std::size_t size() const { return hits_.size(); }
   bool empty() const { return hits_.empty(); }
 

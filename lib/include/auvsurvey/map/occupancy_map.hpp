@@ -168,7 +168,8 @@ class OccupancyMap {
 
   // Forgets what the map knew of the voxels holding these points: a known
   // voxel goes back to even odds (log-odds 0, no evidence either way), an
-  // unknown one stays unknown. A change, for version() and changed_since.
+  // unknown one stays unknown, and the sub-voxel heights recorded in either
+  // are dropped (SurfaceHeights). A change, for version() and changed_since.
   // Points outside the addressable cube are skipped.
   void forget(const std::vector<Eigen::Vector3d>& points);
 
