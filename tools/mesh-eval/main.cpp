@@ -42,6 +42,11 @@ int main(int argc, char** argv) {
   app.add_option("--trim-distance", options.reconstruction.trim_distance,
                  "Remove faces farther than this from the points, metres (default 2.5 x spacing)");
   app.add_option("--cell", options.reconstruction.cell, "Height-field cell, metres (default: the point spacing)");
+  std::string top = "voxel";
+  app.add_option("--top", top,
+                 "Surface points of a map: voxel (every occupied voxel's centre, the paper's) or subvoxel (one per "
+                 "column, at its sub-voxel top height)")
+      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str();
   app.add_option("--occupied", occupied, "Occupancy probability above which a voxel is surface")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_flag("--no-icp", no_icp, "Do not align the reconstruction onto the truth");
@@ -93,7 +98,7 @@ int main(int argc, char** argv) {
         if (options.area) points = eval::points_in_area(points, *options.area);
       } else {
         const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
-        points = eval::occupied_voxel_centres(occupancy, options.area, occupied);
+        points = eval::surface_points(occupancy, options.area, metrics::parse_top_surface(top), occupied);
         spacing = occupancy.resolution();
       }
       try {

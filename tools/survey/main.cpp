@@ -149,6 +149,11 @@ int main(int argc, char** argv) {
       ->check(cli::non_negative())->capture_default_str()->group(score);
   app.add_option("--recon", recon, "Reconstruction: poisson or heightfield")
       ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str()->group(score);
+  std::string score_top = "voxel";
+  app.add_option("--score-top", score_top,
+                 "Surface points the reconstruction takes: voxel (every occupied voxel's centre) or subvoxel (one per "
+                 "column, at its sub-voxel top height; as mesh-eval --top)")
+      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(score);
   app.add_option("--score-seed", score_seed,
                  "Seed of the score's surface samples (default: --seed); one value across runs scores them alike")
       ->group(score);
@@ -201,6 +206,7 @@ int main(int argc, char** argv) {
     options.camera.seed = options.multibeam.seed = options.scoring.evaluation.seed = seed;
     if (score_seed) options.scoring.evaluation.seed = *score_seed;
     options.scoring.evaluation.reconstruction.method = eval::parse_reconstruction_method(recon);
+    options.scoring.top = metrics::parse_top_surface(score_top);
     options.scoring.evaluation.window_sizes = cli::parse_window_sizes(windows);
 
     const terrain::Terrain terrain = terrain::load_terrain(terrain_path);

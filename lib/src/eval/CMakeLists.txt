@@ -1,5 +1,5 @@
 auvsurvey_add_stage(eval
-  PUBLIC auvsurvey_map
+  PUBLIC auvsurvey_map auvsurvey_metrics
   PRIVATE auvsurvey_pcl CGAL::CGAL)
 
 # CGAL's Poisson_reconstruction_function::Cell_hint::get() binds *nullptr to

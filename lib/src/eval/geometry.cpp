@@ -158,6 +158,37 @@ std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map
   return centres;
 }
 
+std::vector<Eigen::Vector3d> surface_points(const map::OccupancyMap& map, const std::optional<Area>& area,
+                                            metrics::TopSurface top, double occupied_probability) {
+  if (top == metrics::TopSurface::voxel) return occupied_voxel_centres(map, area, occupied_probability);
+  if (map.empty()) return {};
+  // Every column whose centre lies within half a column of the area, not
+  // only inside it: a height field joins column centres, and would stop half
+  // a column short of the area's edges (edge windows 95 % covered).
+  const double half = 0.5 * map.resolution() * (1.0 + 1e-9);
+  Eigen::Vector2d min, max;
+  if (area) {
+    min = area->min.array() - half;
+    max = area->max.array() + half;
+  } else {
+    Eigen::Vector3d bmin, bmax;
+    map.bounds(bmin, bmax);
+    min = bmin.head<2>();
+    max = bmax.head<2>();
+  }
+  const map::ColumnGrid columns = map.columns(min, max);
+  const std::vector<double> heights = metrics::top_heights(columns, top);
+  std::vector<Eigen::Vector3d> points;
+  for (std::size_t j = 0; j < columns.ny; ++j)
+    for (std::size_t i = 0; i < columns.nx; ++i) {
+      const double z = heights[j * columns.nx + i];
+      const double x = columns.x0 + static_cast<double>(i) * columns.resolution;
+      const double y = columns.y0 + static_cast<double>(j) * columns.resolution;
+      if (std::isfinite(z) && x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y()) points.emplace_back(x, y, z);
+    }
+  return points;
+}
+
 std::vector<Eigen::Vector3d> points_in_area(const std::vector<Eigen::Vector3d>& points, const Area& area) {
   std::vector<Eigen::Vector3d> inside;
   for (const auto& p : points)

@@ -141,6 +141,12 @@ RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
   RugosityComparison result;
   result.size = truth.empty() ? 0.0 : truth.front().size;
   double squared = 0.0, xy_squared = 0.0, truth_sum = 0.0, site_squared = 0.0;
+  // Coverage is a sum of clipped areas: a window covered exactly to the
+  // threshold (a height field of column centres stops half a column short of
+  // the area's edge, 0.95 of a 1 m window at 0.1 m) must not count on one
+  // side of a rounding and not on the other, as a tile or the whole area
+  // happens to add it up.
+  min_coverage -= 1e-9;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const auto& e = estimate[i];
     const auto& t = truth[i];

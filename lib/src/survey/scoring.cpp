@@ -225,7 +225,8 @@ class TiledScorer::Impl {
     for (double v : {area_.min.x(), area_.min.y(), area_.max.x(), area_.max.y(), options_.tile_m, options_.margin_m,
                      options_.occupied, ev.reconstruction.trim_distance, ev.reconstruction.cell, ev.min_coverage})
       key.add(v);
-    for (int v : {static_cast<int>(ev.reconstruction.method), static_cast<int>(ev.reconstruction.engine),
+    for (int v : {static_cast<int>(options_.top), static_cast<int>(ev.reconstruction.method),
+                  static_cast<int>(ev.reconstruction.engine),
                   ev.reconstruction.depth, ev.reconstruction.normal_neighbours})
       key.add(v);
     key.add(ev.samples);
@@ -403,7 +404,7 @@ class TiledScorer::Impl {
   }
 
   void score_whole(const map::OccupancyMap& map, Score& score) {
-    const auto points = eval::occupied_voxel_centres(map, area_, options_.occupied);
+    const auto points = eval::surface_points(map, area_, options_.top, options_.occupied);
     score.tiles_rebuilt = 1;
     score.observed_area_m2 =
         static_cast<double>(count_observed(map, area_)) * map.resolution() * map.resolution();
@@ -427,7 +428,7 @@ class TiledScorer::Impl {
       }
     if (!any) return;
     resolution_ = map.resolution();
-    const auto points = eval::occupied_voxel_centres(map, eval::Area{lo, hi}, options_.occupied);
+    const auto points = eval::surface_points(map, eval::Area{lo, hi}, options_.top, options_.occupied);
     for (std::size_t index = 0; index < tiles_.size(); ++index) {
       Tile& t = tiles_[index];
       if (!t.dirty) continue;

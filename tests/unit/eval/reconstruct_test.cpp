@@ -146,3 +146,43 @@ TEST(Reconstruction, SurveyedSurfaceComesBackWithinAVoxel) {
     EXPECT_LT(result.rugosity[0].mse, 0.01) << name;
   }
 }
+
+// The sub-voxel top surface as a reconstruction's input: one point per
+// column, near the surface the camera saw, where voxel centres step by a
+// voxel. On a tilted plane (rugosity 1 about its own plane) the height field
+// of the sub-voxel points scores almost exactly 1; that of the voxel centres
+// scores the steps.
+TEST(Reconstruction, SubvoxelTopSurfaceHasNoVoxelSteps) {
+  const double resolution = 0.1;
+  const auto plane = [](double x, double y) { return 0.15 * x + 0.04 * y + 0.013; };
+  const auto occupancy = synthetic::surveyed_map(0, 0, 6, 6, resolution, 0.025, plane);
+  const auto truth = synthetic::grid_mesh(-1, -1, 160, 160, 0.05, plane);
+  const Area area{{0, 0}, {6, 6}};
+  const auto voxels = surface_points(occupancy, area, metrics::TopSurface::voxel);
+  EXPECT_EQ(voxels, occupied_voxel_centres(occupancy, area));
+  const auto tops = surface_points(occupancy, area, metrics::TopSurface::subvoxel);
+  ASSERT_EQ(tops.size(), 3600u);  // every 0.1 m column of the 6 x 6 m map once
+  double worst = 0.0;
+  for (const auto& p : tops) {
+    EXPECT_NEAR(std::fmod(p.x() + 1e-6, resolution), 0.05, 1e-5);  // on the column centres
+    // A column's hits span 0.019 m; where they straddle two voxels only the
+    // top voxel's count, so the mean sits up to half of that above the plane.
+    worst = std::max(worst, std::abs(p.z() - plane(p.x(), p.y())));
+  }
+  EXPECT_LT(worst, 0.01);
+  EXPECT_TRUE(surface_points(occupancy, Area{{10, 10}, {11, 11}}, metrics::TopSurface::subvoxel).empty());
+
+  EvaluationOptions options;
+  options.area = Area{{0.5, 0.5}, {5.5, 5.5}};
+  options.samples = 20000;
+  options.icp = false;
+  options.window_sizes = {1.0};
+  options.reconstruction.method = ReconstructionMethod::heightfield;
+  const auto stepped = evaluate(voxels, resolution, truth, options);
+  const auto smooth = evaluate(tops, resolution, truth, options);
+  ASSERT_EQ(smooth.rugosity.size(), 1u);
+  EXPECT_EQ(smooth.rugosity[0].windows, 25u);
+  EXPECT_LT(smooth.rugosity[0].mse, 1e-4);
+  EXPECT_GT(stepped.rugosity[0].mse, 10.0 * smooth.rugosity[0].mse);
+  EXPECT_LT(smooth.to_truth.mean, 0.005);
+}

@@ -166,6 +166,34 @@ TEST(TiledScorer, SeamsDoNotChangeTheScore) {
   EXPECT_GT(a.observed_area_m2, 30.0);
 }
 
+// With the sub-voxel top surface and the height-field reconstruction, a
+// window's rugosity depends on its own columns alone: tiles give each window
+// the very number one reconstruction of the area gives it (to rounding),
+// where Poisson's solve and iso-level depend on all the tile holds.
+TEST(TiledScorer, SubvoxelHeightfieldTilesMatchTheWholeArea) {
+  const map::OccupancyMap m = camera_map(1.0, 7.0);
+  auto options = [](double tile) {
+    survey::ScoreOptions o = score_options(tile, 1.0);
+    o.evaluation.reconstruction.method = eval::ReconstructionMethod::heightfield;
+    o.top = metrics::TopSurface::subvoxel;
+    return o;
+  };
+  survey::TiledScorer whole(reef().mesh, options(8.0)), tiled(reef().mesh, options(2.0));
+  const survey::Score a = whole.score(m), b = tiled.score(m);
+  ASSERT_TRUE(a.valid && b.valid);
+  EXPECT_EQ(a.tiles, 1u);
+  EXPECT_EQ(b.tiles, 16u);
+  for (const char* c : {"rugosity_windows_1m", "rugosity_windows_2m"}) {
+    EXPECT_EQ(column(whole, a, c), column(tiled, b, c)) << c;
+    EXPECT_GT(column(whole, a, c), 0.0) << c;
+  }
+  for (const char* c : {"rugosity_mse_1m", "rugosity_mse_2m", "rugosity_site_mse_1m"}) {
+    const double ra = column(whole, a, c), rb = column(tiled, b, c);
+    EXPECT_GT(ra, 0.0) << c;
+    EXPECT_NEAR(rb, ra, 1e-9 * ra) << c;
+  }
+}
+
 // Rebuilding only the tiles whose voxels changed gives exactly the numbers of
 // a fresh score of the whole map.
 TEST(TiledScorer, IncrementalEqualsFresh) {

@@ -12,6 +12,7 @@
 
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/metrics/rugosity.hpp"
 
 namespace auvsurvey::eval {
 
@@ -64,6 +65,26 @@ double mesh_area(const io::TriangleMesh& mesh);
 std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map, const std::optional<Area>& area,
                                                     double occupied_probability = 0.5,
                                                     std::size_t max_points = std::size_t{1} << 27);
+
+// The map's surface as points for a reconstruction, over `area` (the whole
+// map when nullopt), in a deterministic order:
+//   TopSurface::voxel:    occupied_voxel_centres, every occupied voxel (the
+//                         paper's input, walls and overhangs included);
+//   TopSurface::subvoxel: one point per XY column that has an occupied voxel
+//                         and whose centre lies within half a column of the
+//                         area (so that a height field of them reaches the
+//                         area's edges), at the
+//                         column's sub-voxel top height
+//                         (metrics::top_heights: the mean height of the hits
+//                         recorded in its top voxel). A 2.5D surface whose
+//                         heights do not step by voxels, and whose every
+//                         column depends on that column alone where the map
+//                         recorded its hits, so a window's score does not
+//                         depend on what the map holds elsewhere.
+// `occupied_probability` applies to TopSurface::voxel; the top surface uses
+// the map's own occupancy test, as oct-rugosity does.
+std::vector<Eigen::Vector3d> surface_points(const map::OccupancyMap& map, const std::optional<Area>& area,
+                                            metrics::TopSurface top, double occupied_probability = 0.5);
 
 // The points whose XY lies in `area`.
 std::vector<Eigen::Vector3d> points_in_area(const std::vector<Eigen::Vector3d>& points, const Area& area);
