@@ -19,14 +19,14 @@ trap 'rm -rf "$tmp"' EXIT
 for m in prior:$dir/prior-$kind.ot camera:$dir/runs/$kind-no-prior-$method-$start/map.ot \
          fused:$dir/runs/$kind-prior-$method-$start/map.ot; do
     [ -f "${m#*:}" ] || { echo "fusion-fidelity: no ${m#*:} (run the grid first)" >&2; exit 1; }
-    mesh-eval -q --no-icp --method "$RECON" --area "0,0,$width,$length" --windows 1 --samples "$SAMPLES" --seed "$SCORE_SEED" \
+    mesh-eval -q --no-icp --method "$RECON" --top "$SCORE_TOP" --area "0,0,$width,$length" --windows 1 --samples "$SAMPLES" --seed "$SCORE_SEED" \
         --windows-out "$tmp/${m%%:*}.csv" "${m#*:}" "$dir/terrain-$kind.ply" > /dev/null
 done
 echo "windows,class,count,truth_mean,prior_bias,prior_mse,camera_bias,camera_mse,fused_bias,fused_mse,fused_vs_prior"
 awk -F, -v rough="$rough" '
     FNR == 1 { f++; for (i = 1; i <= NF; i++) c[f, $i] = i; next }
     { k = $c[f, "column"] "," $c[f, "row"]; t[k] = $c[f, "truth_rugosity"]; tc[k] = $c[f, "truth_coverage"]
-      if ($c[f, "recon_coverage"] >= 0.95 && $c[f, "recon_rugosity"] != "") e[f, k] = $c[f, "recon_rugosity"] }
+      if ($c[f, "recon_coverage"] >= 0.95 - 1e-9 && $c[f, "recon_rugosity"] != "") e[f, k] = $c[f, "recon_rugosity"] }
     function add(g, k, j) { d = e[j, k] - t[k]; s[g, j] += d; q[g, j] += d * d }
     function row(w, g, j) { if (!n[g]) return
         printf "%s,%s,%d,%.4f", w, substr(g, 2), n[g], tr[g] / n[g]
