@@ -39,11 +39,11 @@ set grid
 set key top right
 set xlabel 'camera-pass path length (m)'
 set output '$out/error-$kind-$scenario.png'
-set title "Mean mesh error (reconstruction to truth) against path length\n$label; mean and sd over $STARTS starts"
+set title "Mean mesh error (reconstruction to truth) against path length\n$label; $(scoring_words); mean and sd over $STARTS starts"
 set ylabel 'mean distance to the true mesh (m)'
 plot ${plots_err%,}
 set output '$out/rugosity-$kind-$scenario.png'
-set title "Rugosity error ($SUMMARY_METRIC, ${SUMMARY_WINDOW} m windows) against path length\n$label; $scope; mean and sd over $STARTS starts"
+set title "Rugosity error ($SUMMARY_METRIC, ${SUMMARY_WINDOW} m windows) against path length\n$label; $scope;\n$(scoring_words); mean and sd over $STARTS starts"
 set ylabel 'rugosity MSE (dimensionless ratio, squared)'
 plot ${plots_rug%,}
 GP

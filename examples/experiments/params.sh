@@ -34,6 +34,14 @@ fi
 export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
     START_STEP CAMERA RECON SCORE_TOP RESOLUTION STRIDE SUMMARY_WINDOW SUMMARY_METRIC SCORE_SEED
 
+# How the scores reconstruct the map, in words, for titles and the summary.
+scoring_words() {
+    case $SCORE_TOP in
+        subvoxel) echo "scored by a $RECON reconstruction of the sub-voxel top surface" ;;
+        *) echo "scored by a $RECON reconstruction of the occupied voxel centres" ;;
+    esac
+}
+
 # start_xy INDEX: the start position X,Y of start INDEX.
 start_xy() {
     awk -v i="$1" -v x0="$START_X0" -v y0="$START_Y0" -v d="$START_STEP" 'BEGIN { printf "%g,%g", x0 + i * d, y0 }'

@@ -51,7 +51,7 @@ awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRI
 #  - the path length to the lowest level every method reaches on average:
 #    the largest, over methods, of the minimum of the method's mean curve
 #    (mean over starts at each score point).
-awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" '
+awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring_words)" '
     NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = metric "_" w "m"; gsub(/\./, "p", rug); next }
     { t = $c["terrain"]; sc = $c["scenario"]; me = $c["method"]; st = $c["start"]; p = $c["path_m"] + 0; v = $c[rug]
       g = t SUBSEP sc SUBSEP me; r = g SUBSEP st
@@ -107,6 +107,7 @@ awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" '
       print "## Rugosity error (" rug ") by method"; print ""
       if (metric == "rugosity_site_mse") print "Over every " w " m window of the site: a window the map does not cover counts as flat ground (rugosity 1), so maps that cover different ground compare."
       else print "Over the " w " m windows the map covers: without the prior, a score of the ground each path saw, which does not compare between methods."
+      print "Every map is " scoring " (survey --recon, --score-top)."
       print ""
       ending()
       print "Path to a level: mean and standard deviation over the starts that reach it; a start that never reaches it within the budget is counted in \"starts reaching\" only."
