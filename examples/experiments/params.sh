@@ -1,13 +1,11 @@
 # Parameters of the experiment grid, shared by every script here (sourced).
 # Each can be overridden from the environment; GRID=quick selects the reduced
-# grid (small site, 2 starts, one terrain, and the height-field reconstruction
-# of the sub-voxel top surface instead of Poisson, which is most of a score's
-# cost) for a first look and for the tests.
+# grid (small site, 2 starts, one terrain) for a first look and for the tests.
 GRID=${GRID:-full}
 if [ "$GRID" = quick ]; then
     : "${SIZE:=16,16}" "${KINDS:=uneven}" "${STARTS:=2}" "${START_X0:=3}" "${START_Y0:=3}"
     : "${BUDGET:=30}" "${SCORE_EVERY:=10}" "${TILE:=4}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=20000}"
-    : "${RECON:=heightfield}" "${SCORE_TOP:=subvoxel}" "${STRIDE:=16}"
+    : "${STRIDE:=16}"
 else
     : "${SIZE:=50,75}" "${KINDS:=uneven even}" "${STARTS:=5}" "${START_X0:=15}" "${START_Y0:=10}"
     : "${BUDGET:=300}" "${SCORE_EVERY:=25}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
@@ -16,12 +14,15 @@ fi
 : "${METHODS:=proposed fb zamboni spiral lawnmower}"
 : "${START_STEP:=5}"                # starts 5 m apart along x (the paper's stand-in for navigation error)
 : "${CAMERA:=fast}"
-: "${RECON:=poisson}"
-# The map's points the score reconstructs (survey --score-top, mesh-eval
-# --top): voxel, every occupied voxel's centre (the paper's), or subvoxel, one
-# point a column at its sub-voxel top height; with RECON=heightfield a
-# window's score then depends on its own columns alone (survey(1)).
-: "${SCORE_TOP:=voxel}"
+# How a score reconstructs the map (survey --recon and --score-top, mesh-eval
+# --method and --top): by default a height field of the sub-voxel top surface,
+# one point a column, so that a window's score depends on its own columns
+# alone and tiles give the whole site's numbers (survey(1)); RECON=poisson
+# SCORE_TOP=voxel is the paper's Poisson of the occupied voxel centres, whose
+# score of the same voxels changes with what lies around them, at about five
+# times the grid's time.
+: "${RECON:=heightfield}"
+: "${SCORE_TOP:=subvoxel}"
 : "${RESOLUTION:=0.1}"
 : "${STRIDE:=8}"                    # the proposed planner's gain rays: every STRIDE-th pixel
 : "${SUMMARY_WINDOW:=1}"            # the rugosity window (m) of the summary table
