@@ -73,8 +73,7 @@ std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map
 //   TopSurface::subvoxel: one point per XY column that has an occupied voxel
 //                         and whose centre lies within half a column of the
 //                         area (so that a height field of them reaches the
-//                         area's edges), at the
-//                         column's sub-voxel top height
+//                         area's edges), at the column's sub-voxel top height
 //                         (metrics::top_heights: the mean height of the hits
 //                         recorded in its top voxel). A 2.5D surface whose
 //                         heights do not step by voxels, and whose every
