@@ -15,13 +15,15 @@
 // on a smooth slope the top steps by one voxel every res / slope columns and
 // each step adds sqrt 2 - 1 to one column's r_uv, so windows that hold one step
 // more or fewer draw contour-like rings. TopSurface::subvoxel replaces each
-// height by the smoothest surface that stays inside the column's top voxel
-// (the least Dirichlet energy, sum of squared height differences between
-// neighbouring columns, under |h_uv - p_uv| <= res / 2, solved by projected
-// red-black SOR): where the map has a slope it recovers the slope between the
-// steps, and where neighbouring tops differ by voxels (rough ground) the
-// bounds hold the heights where they are. The rugosity layers then use h_uv
-// (top_z_m stays the voxel centre).
+// height by the mean height of the hits the map recorded in the column's top
+// voxel (map::SurfaceHeights) and, in a column whose top voxel holds none, by
+// the smoothest surface that stays inside that voxel (the least Dirichlet
+// energy, sum of squared height differences between neighbouring columns,
+// under |h_uv - p_uv| <= res / 2, solved by projected red-black SOR): where
+// the map has a slope it recovers the slope between the steps, and where
+// neighbouring tops differ by voxels (rough ground) the bounds hold the
+// heights where they are. The rugosity layers then use h_uv (top_z_m stays
+// the voxel centre).
 
 #include <cstddef>
 #include <optional>
