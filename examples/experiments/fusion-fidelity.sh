@@ -23,16 +23,19 @@ for m in prior:$dir/prior-$kind.ot camera:$dir/runs/$kind-no-prior-$method-$star
         --windows-out "$tmp/${m%%:*}.csv" "${m#*:}" "$dir/terrain-$kind.ply" > /dev/null
 done
 echo "windows,class,count,truth_mean,prior_bias,prior_mse,camera_bias,camera_mse,fused_bias,fused_mse,fused_vs_prior"
-awk -F, -v rough="$rough" '
+# A window counts where both surfaces cover mesh-eval's --min-coverage of it,
+# to within 1e-9, as mesh-eval counts it.
+awk -F, -v rough="$rough" -v min_coverage=0.95 '
+    function covered(x) { return x >= min_coverage - 1e-9 }
     FNR == 1 { f++; for (i = 1; i <= NF; i++) c[f, $i] = i; next }
     { k = $c[f, "column"] "," $c[f, "row"]; t[k] = $c[f, "truth_rugosity"]; tc[k] = $c[f, "truth_coverage"]
-      if ($c[f, "recon_coverage"] >= 0.95 - 1e-9 && $c[f, "recon_rugosity"] != "") e[f, k] = $c[f, "recon_rugosity"] }
+      if (covered($c[f, "recon_coverage"]) && $c[f, "recon_rugosity"] != "") e[f, k] = $c[f, "recon_rugosity"] }
     function add(g, k, j) { d = e[j, k] - t[k]; s[g, j] += d; q[g, j] += d * d }
     function row(w, g, j) { if (!n[g]) return
         printf "%s,%s,%d,%.4f", w, substr(g, 2), n[g], tr[g] / n[g]
         for (j = 1; j <= 3; j++) printf (j == 2 && w != "seen" ? ",," : ",%+.4f,%.6f"), s[g, j] / n[g], q[g, j] / n[g]
         printf ",%.3f\n", q[g, 3] / q[g, 1] }
-    END { for (k in t) { if (tc[k] < 0.95 || !((1, k) in e) || !((3, k) in e)) continue
+    END { for (k in t) { if (!covered(tc[k]) || !((1, k) in e) || !((3, k) in e)) continue
             w = (2, k) in e ? "s" : "u"; cls = t[k] > rough ? "rough" : "smooth"
             for (gi = 1; gi <= 2; gi++) { g = w (gi == 1 ? cls : "all"); n[g]++; tr[g] += t[k]
                 add(g, k, 1); add(g, k, 3); if (w == "s") add(g, k, 2) } }

@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
     options.window_sizes = cli::parse_window_sizes(windows);
     options.reconstruction.method = eval::parse_reconstruction_method(method);
     options.reconstruction.engine = eval::parse_poisson_engine(engine);
+    const metrics::TopSurface top_surface = metrics::parse_top_surface(top);
     options.icp = !no_icp;
     options.keep_samples = !distances_out.empty();
     options.keep_windows = !windows_out.empty();
@@ -98,7 +99,7 @@ int main(int argc, char** argv) {
         if (options.area) points = eval::points_in_area(points, *options.area);
       } else {
         const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
-        points = eval::surface_points(occupancy, options.area, metrics::parse_top_surface(top), occupied);
+        points = eval::surface_points(occupancy, options.area, top_surface, occupied);
         spacing = occupancy.resolution();
       }
       try {

@@ -146,12 +146,12 @@ RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
   // the area's edge, 0.95 of a 1 m window at 0.1 m) must not count on one
   // side of a rounding and not on the other, as a tile or the whole area
   // happens to add it up.
-  min_coverage -= 1e-9;
+  const double enough = min_coverage - 1e-9;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const auto& e = estimate[i];
     const auto& t = truth[i];
-    if (t.coverage < min_coverage || !std::isfinite(t.rugosity) || !std::isfinite(t.xy_rugosity)) continue;
-    const bool covered = e.coverage >= min_coverage && std::isfinite(e.rugosity) && std::isfinite(e.xy_rugosity);
+    if (t.coverage < enough || !std::isfinite(t.rugosity) || !std::isfinite(t.xy_rugosity)) continue;
+    const bool covered = e.coverage >= enough && std::isfinite(e.rugosity) && std::isfinite(e.xy_rugosity);
     const double claimed = covered ? e.rugosity : 1.0;
     ++result.site_windows;
     site_squared += (claimed - t.rugosity) * (claimed - t.rugosity);
