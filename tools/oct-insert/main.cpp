@@ -69,13 +69,11 @@ int main(int argc, char** argv) {
     if (app.count("--focal-px")) options.focal_px = focal;
     if (app.count("--baseline-m")) options.baseline_m = baseline;
     if (app.count("--disparity-sigma-px")) options.disparity_sigma_px = sigma;
-    options.model.validate();
-    // insert_cloud_files checks these too, but only after --map is read; a
-    // cloud's own stereo line may still fill in what is not given here.
-    if (options.evidence == map::EvidenceModel::stereo) map::stereo_model_for(io::PointCloud{}, options).validate();
     options.model.camera_evidence = !not_camera;
     if (!(options.supersede_m >= 0.0) || !std::isfinite(options.supersede_m) || options.supersede_m > 10.0)
       throw UsageError("--supersede must be 0 to 10 m");
+    // insert_cloud_files checks them too, but only after --map is read.
+    options.validate();
     if (not_camera && options.supersede_m > 0.0) throw UsageError("--supersede applies to camera clouds, not with --not-camera");
 
     std::optional<map::OccupancyMap> occupancy;

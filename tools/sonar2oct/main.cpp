@@ -95,14 +95,12 @@ int main(int argc, char** argv) {
     // Checked here, not only by insert_pings, so that a bad --beam-width is
     // refused before the soundings are read.
     sim::FootprintOptions footprint;
-    footprint.model = footprint_model == "axis" ? sim::Footprint::axis : sim::Footprint::cone;
+    footprint.model = sim::parse_footprint(footprint_model);
     footprint.beam_width_deg = beams.beam_width_deg;
-    footprint.across = footprint_across == "cone" ? sim::FootprintAcross::cone : sim::FootprintAcross::neighbours;
+    footprint.across = sim::parse_footprint_across(footprint_across);
     footprint.validate();
     beams.hold_altitude = !use_path_z;
-    beams.detection = detection == "median" ? sim::BeamDetection::median
-                      : detection == "min"  ? sim::BeamDetection::minimum
-                                            : sim::BeamDetection::mean;
+    beams.detection = sim::parse_beam_detection(detection);
     beams.max_range = model.max_range > 0.0 ? model.max_range : 1e6;
 
     std::vector<sim::SonarPing> pings;

@@ -28,6 +28,27 @@ EvidenceModel parse_evidence_model(const std::string& text) {
   throw UsageError("unknown sensor model '" + text + "' (constant or stereo)");
 }
 
+namespace {
+
+// The parameters an InsertOptions sets win over the cloud's and the defaults.
+void apply_given(const InsertOptions& options, StereoModel& m) {
+  if (options.focal_px) m.focal_px = *options.focal_px;
+  if (options.baseline_m) m.baseline_m = *options.baseline_m;
+  if (options.disparity_sigma_px) m.disparity_sigma_px = *options.disparity_sigma_px;
+}
+
+}  // namespace
+
+void InsertOptions::validate() const {
+  model.validate();
+  if (!(supersede_m >= 0.0 && supersede_m <= 10.0)) throw UsageError("supersede must be 0 to 10 m");
+  if (evidence == EvidenceModel::stereo) {
+    StereoModel given;
+    apply_given(*this, given);
+    given.validate();
+  }
+}
+
 StereoModel stereo_model_for(const io::PointCloud& cloud, const InsertOptions& options) {
   StereoModel m;
   if (cloud.stereo) {
@@ -35,9 +56,7 @@ StereoModel stereo_model_for(const io::PointCloud& cloud, const InsertOptions& o
     m.baseline_m = cloud.stereo->baseline_m;
     if (cloud.stereo->disparity_sigma_px >= 0.0) m.disparity_sigma_px = cloud.stereo->disparity_sigma_px;
   }
-  if (options.focal_px) m.focal_px = *options.focal_px;
-  if (options.baseline_m) m.baseline_m = *options.baseline_m;
-  if (options.disparity_sigma_px) m.disparity_sigma_px = *options.disparity_sigma_px;
+  apply_given(options, m);
   return m;
 }
 
@@ -134,8 +153,7 @@ void insert_cloud(OccupancyMap& map, const io::PointCloud& cloud, const std::str
 InsertReport insert_cloud_files(std::optional<OccupancyMap>& map, const std::vector<std::string>& paths,
                                 const InsertOptions& options, const NewMapOptions& new_map,
                                 const ProgressFn& progress) {
-  options.model.validate();
-  if (options.evidence == EvidenceModel::stereo) stereo_model_for(io::PointCloud{}, options).validate();
+  options.validate();
   InsertReport report;
   for (std::size_t i = 0; i < paths.size(); ++i) {
     report_progress(progress, "inserting clouds", i, paths.size());

@@ -42,6 +42,13 @@ TrackPoint track_at(const std::vector<TrackPoint>& track, double s) {
 
 }  // namespace
 
+BeamDetection parse_beam_detection(const std::string& text) {
+  if (text == "mean") return BeamDetection::mean;
+  if (text == "median") return BeamDetection::median;
+  if (text == "min") return BeamDetection::minimum;
+  throw UsageError("unknown detection '" + text + "' (mean, median or min)");
+}
+
 void MultibeamOptions::validate() const {
   if (!(swath_deg > 0.0 && swath_deg < 180.0)) throw UsageError("swath must be between 0 and 180 degrees");
   if (!positive(beam_spacing_deg) || beam_spacing_deg > swath_deg)

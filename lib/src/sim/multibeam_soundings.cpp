@@ -92,6 +92,18 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
+Footprint parse_footprint(const std::string& text) {
+  if (text == "cone") return Footprint::cone;
+  if (text == "axis") return Footprint::axis;
+  throw UsageError("unknown footprint '" + text + "' (cone or axis)");
+}
+
+FootprintAcross parse_footprint_across(const std::string& text) {
+  if (text == "cone") return FootprintAcross::cone;
+  if (text == "neighbours") return FootprintAcross::neighbours;
+  throw UsageError("unknown footprint-across '" + text + "' (cone or neighbours)");
+}
+
 void FootprintOptions::validate() const {
   if (!(beam_width_deg > 0.0 && beam_width_deg < 90.0)) throw UsageError("beam width must be between 0 and 90 degrees");
 }

@@ -159,3 +159,21 @@ TEST(StereoEvidence, ParametersComeFromTheOptionsElseTheCloud) {
   EXPECT_EQ(m.baseline_m, 0.3);
   EXPECT_EQ(m.disparity_sigma_px, 0.7);
 }
+
+TEST(StereoEvidence, OptionsAreCheckedWithoutACloud) {
+  map::InsertOptions options;
+  EXPECT_NO_THROW(options.validate());
+  options.evidence = map::EvidenceModel::stereo;
+  EXPECT_NO_THROW(options.validate());  // the defaults, the paper's camera
+  options.baseline_m = 0.0;
+  EXPECT_THROW(options.validate(), UsageError);
+  options.evidence = map::EvidenceModel::constant;  // the stereo parameters are not used then
+  EXPECT_NO_THROW(options.validate());
+  options.supersede_m = 10.5;
+  EXPECT_THROW(options.validate(), UsageError);
+  options.supersede_m = NAN;
+  EXPECT_THROW(options.validate(), UsageError);
+  options.supersede_m = 0.5;
+  options.model.p_hit = 1.5;
+  EXPECT_THROW(options.validate(), UsageError);
+}

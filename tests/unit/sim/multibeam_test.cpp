@@ -357,3 +357,16 @@ TEST(Footprint, SpacingBeyondTheFootprintIsReported) {
   pass(t, caster, lane(12.0, 0.0, 10.0, 0.5), 1.0, sim::Footprint::cone, &report);
   EXPECT_GT(report.ping_spacing_m, report.footprint_m);  // 1 m against 0.52 m
 }
+
+TEST(Multibeam, OptionNamesParse) {
+  EXPECT_EQ(sim::parse_beam_detection("mean"), sim::BeamDetection::mean);
+  EXPECT_EQ(sim::parse_beam_detection("median"), sim::BeamDetection::median);
+  EXPECT_EQ(sim::parse_beam_detection("min"), sim::BeamDetection::minimum);
+  EXPECT_THROW(sim::parse_beam_detection("minimum"), UsageError);
+  EXPECT_EQ(sim::parse_footprint("cone"), sim::Footprint::cone);
+  EXPECT_EQ(sim::parse_footprint("axis"), sim::Footprint::axis);
+  EXPECT_THROW(sim::parse_footprint("beam"), UsageError);
+  EXPECT_EQ(sim::parse_footprint_across("cone"), sim::FootprintAcross::cone);
+  EXPECT_EQ(sim::parse_footprint_across("neighbours"), sim::FootprintAcross::neighbours);
+  EXPECT_THROW(sim::parse_footprint_across("neighbors"), UsageError);
+}

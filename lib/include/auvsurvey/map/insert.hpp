@@ -61,6 +61,12 @@ struct InsertOptions {
   // reaches to clear them; without this they stay in the map for good and
   // thicken the surface the camera resolves.
   double supersede_m = 0.0;
+
+  // Throws UsageError naming the bad option: the sensor model, supersede_m,
+  // and with the stereo model the parameters set here (a cloud's own line
+  // is checked with its cloud). Needs no cloud, so a tool checks its options
+  // before it reads any input.
+  void validate() const;
 };
 
 // The stereo model for a cloud under `options` (see InsertOptions).

@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "auvsurvey/core/progress.hpp"
@@ -40,6 +41,8 @@ namespace auvsurvey::sim {
 //   minimum the leading edge of the echo (least depth, the hydrographer's
 //           safe choice), which dilates peaks by the footprint.
 enum class BeamDetection { mean, median, minimum };
+// "mean", "median" or "min" (sonar2oct --detection); UsageError otherwise.
+BeamDetection parse_beam_detection(const std::string& text);
 
 struct MultibeamOptions {
   double swath_deg = 60.0;

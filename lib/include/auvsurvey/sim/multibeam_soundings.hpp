@@ -50,6 +50,8 @@ std::vector<SonarPing> read_soundings_file(const std::string& path, double max_d
 //   axis: one hit at the sounding and free space along its ray (a thin beam;
 //         pings farther apart than a voxel leave stripes).
 enum class Footprint { cone, axis };
+// "cone" or "axis" (sonar2oct --footprint); UsageError otherwise.
+Footprint parse_footprint(const std::string& text);
 // Across the track, a ping's neighbouring beams already sample one
 // footprint many times (601 beams over 60 degrees land 2 cm apart at 10 m):
 //   cone:       the cone's full width across the track too (smooths the
@@ -64,6 +66,8 @@ enum class Footprint { cone, axis };
 //               spread over its neighbours' columns (the thin beam's surface
 //               error, without its stripes).
 enum class FootprintAcross { cone, neighbours };
+// "cone" or "neighbours" (sonar2oct --footprint-across); UsageError otherwise.
+FootprintAcross parse_footprint_across(const std::string& text);
 struct FootprintOptions {
   Footprint model = Footprint::cone;
   FootprintAcross across = FootprintAcross::cone;
