@@ -6,7 +6,9 @@
 // the even terrain, over all windows, sand windows and reef windows; "exact
 // heights" is the ceiling (the formula on the true heights at the column
 // centres), "subv-4pn" the sub-voxel surface of a map of four noisy points a
-// column (17 mm, the fast camera's depth error at 3 m).
+// column (17 mm, the fast camera's depth error at 3 m), and "mean-4pn" the
+// formula on the mean of four such points a column (drawn as the noisy map's
+// are, not the same draws), the ceiling of any top surface built from them.
 //
 // Baseline: OccupancyMap::columns() over the same area, the octree read that
 // every 2D product needs; the ratio is what rugosity and the column states
@@ -24,6 +26,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <vector>
 
 using namespace auvsurvey;
@@ -119,18 +122,41 @@ int main(int argc, char** argv) {
   // the exact heights at the column centres (what the map's points were).
   const std::size_t cnx = static_cast<std::size_t>(std::lround(so.width_m / res));
   const std::size_t cny = static_cast<std::size_t>(std::lround(so.length_m / res));
-  std::vector<double> exact_r(cnx * cny, NAN);
-  for (std::size_t j = 0; j + 1 < cny; ++j)
-    for (std::size_t i = 0; i + 1 < cnx; ++i) {
-      const double x = (i + 0.5) * res, y = (j + 0.5) * res, z = surface.height(x, y);
-      const double gu = (surface.height(x + res, y) - z) / res, gv = (surface.height(x, y + res) - z) / res;
-      exact_r[j * cnx + i] = std::sqrt(1.0 + gu * gu + gv * gv);
-    }
+  // The paper's formula on heights at the column centres, per column.
+  auto formula_on = [&](const std::vector<double>& z) {
+    std::vector<double> r(cnx * cny, NAN);
+    for (std::size_t j = 0; j + 1 < cny; ++j)
+      for (std::size_t i = 0; i + 1 < cnx; ++i) {
+        const double here = z[j * cnx + i];
+        const double gu = (z[j * cnx + i + 1] - here) / res, gv = (z[(j + 1) * cnx + i] - here) / res;
+        r[j * cnx + i] = std::sqrt(1.0 + gu * gu + gv * gv);
+      }
+    return r;
+  };
+  std::vector<double> exact_z(cnx * cny), mean_z(cnx * cny);
+  {
+    // The mean of four noisy points a column, drawn as the noisy map's are:
+    // the ceiling of any estimator of a column's height from its own hits.
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> within(0.0, 1.0);
+    std::normal_distribution<double> depth_error(0.0, 0.017);
+    for (std::size_t j = 0; j < cny; ++j)
+      for (std::size_t i = 0; i < cnx; ++i) {
+        exact_z[j * cnx + i] = surface.height((i + 0.5) * res, (j + 0.5) * res);
+        double sum = 0.0;
+        for (int k = 0; k < 4; ++k) {
+          const double x = (i + within(rng)) * res, y = (j + within(rng)) * res;
+          sum += surface.height(x, y) + depth_error(rng);
+        }
+        mean_z[j * cnx + i] = sum / 4.0;
+      }
+  }
+  const std::vector<double> exact_r = formula_on(exact_z), mean_r = formula_on(mean_z);
   // The same site as a camera pass sees it: four noisy points a column.
   const map::OccupancyMap noisy = bench::site_map(surface, so.width_m, so.length_m, res, tile, true);
   for (double w : {1.0, 2.0, 4.0}) {
     const io::Raster truth = terrain::dem_rugosity(dem, w);
-    {
+    for (const auto* column_r : {&exact_r, &mean_r}) {
       std::vector<float> fast[3], reference[3];
       const long n = std::lround(w / res);
       for (long wj = 0; wj < std::lround(so.length_m / w); ++wj)
@@ -139,7 +165,7 @@ int main(int argc, char** argv) {
           int count = 0;
           for (long j = wj * n; j < (wj + 1) * n; ++j)
             for (long i = wi * n; i < (wi + 1) * n; ++i)
-              if (std::isfinite(exact_r[j * cnx + i])) sum += exact_r[j * cnx + i], ++count;
+              if (std::isfinite((*column_r)[j * cnx + i])) sum += (*column_r)[j * cnx + i], ++count;
           const double x = (wi + 0.5) * w, y = (wj + 0.5) * w;
           const auto col = static_cast<std::size_t>(std::floor((x - truth.x_min) / truth.dx));
           const auto row = static_cast<std::size_t>(std::floor((truth.y_max - y) / truth.dy));
@@ -151,8 +177,9 @@ int main(int argc, char** argv) {
           if (weight > 0.3) fast[2].push_back(f), reference[2].push_back(t);
         }
       auto rho = [&](int k) { return fast[k].size() > 2 ? terrain::rank_correlation(fast[k], reference[k]) : NAN; };
-      std::printf("%-8s %-14s window %.0f m: Spearman all %.3f (%zu), sand %.3f (%zu), reef %.3f (%zu)\n", "exact",
-                  "heights", w, rho(0), fast[0].size(), rho(1), fast[1].size(), rho(2), fast[2].size());
+      std::printf("%-8s %-14s window %.0f m: Spearman all %.3f (%zu), sand %.3f (%zu), reef %.3f (%zu)\n",
+                  column_r == &exact_r ? "exact" : "mean-4pn", "heights", w, rho(0), fast[0].size(), rho(1),
+                  fast[1].size(), rho(2), fast[2].size());
     }
     for (const int variant : {0, 1, 2}) {
       // voxel and subvoxel on the exact map, subvoxel on the noisy one.

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
       ->check(cli::positive_at_most(1e6))->excludes(window_opt);
   app.add_option("--top", top,
                  "Top surface of a column for rugosity: voxel (the paper's voxel centre) or subvoxel (the mean "
-                 "height of the points recorded in the top voxel; the smoothest surface inside it where none were)")
+                 "height of the points recorded in the top voxel and the voxels above and below it; the smoothest surface "
+                 "inside the top voxel where none were)")
       ->capture_default_str();
   app.add_option("--observed-p", options.observed.observed_p,
                  "Probability a voxel of the column must reach for the column to be observed")

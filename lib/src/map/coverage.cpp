@@ -109,6 +109,13 @@ bool SurfaceHeights::mean_offset(std::uint64_t voxel, double& offset) const {
   return true;
 }
 
+std::uint32_t SurfaceHeights::hits(std::uint64_t voxel, double& offset_sum) const {
+  const auto it = hits_.find(voxel);
+  if (it == hits_.end()) return 0;
+  offset_sum = it->second.offset;
+  return it->second.n;
+}
+
 void SurfaceHeights::write(std::ostream& out) const {
   if (hits_.empty()) return;
   std::vector<std::pair<std::uint64_t, Sum>> sorted(hits_.begin(), hits_.end());

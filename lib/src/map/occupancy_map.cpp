@@ -622,9 +622,22 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
         if (std::isnan(cell.top_occupied_z)) continue;
         const double kz = std::round((cell.top_occupied_z - frame_.origin.z()) / res - 0.5);
         const auto key = [](double k) { return static_cast<std::uint16_t>(static_cast<long long>(k) + 32768); };
-        double offset = 0.0;
-        if (heights_.mean_offset(SurfaceHeights::voxel(key(kx0 + double(ix)), key(ky0 + double(iy)), key(kz)), offset))
-          cell.top_hit_z = frame_.origin.z() + (kz + 0.5) * res + std::clamp(offset, -0.5 * res, 0.5 * res);
+        // The hits of the top voxel and of its neighbours above and below.
+        // Depth noise spreads a surface that lies near a voxel face over the
+        // voxels on both sides, and the top voxel alone keeps one tail of
+        // that spread: a bias of up to the noise's deviation, which changes
+        // sign where the surface crosses a face (the rings again).
+        double sum = 0.0;
+        std::uint64_t n = 0;
+        for (int dz = -1; dz <= 1; ++dz) {
+          double offsets = 0.0;
+          const std::uint32_t k = heights_.hits(
+              SurfaceHeights::voxel(key(kx0 + double(ix)), key(ky0 + double(iy)), key(kz + dz)), offsets);
+          n += k;
+          sum += offsets + dz * res * k;
+        }
+        if (n > 0)
+          cell.top_hit_z = frame_.origin.z() + (kz + 0.5) * res + std::clamp(sum / double(n), -1.5 * res, 1.5 * res);
       }
   return grid;
 }

@@ -217,8 +217,9 @@ std::vector<double> top_heights(const map::ColumnGrid& columns, TopSurface top) 
   std::vector<double> heights(n);
   for (std::size_t k = 0; k < n; ++k) heights[k] = columns.cells[k].top_occupied_z;
   if (top == TopSurface::voxel) return heights;
-  // Pinned at the mean height of the hits in the top voxel where the map
-  // recorded them; free within the top voxel elsewhere.
+  // Pinned at the mean height of the hits around the top voxel where the map
+  // recorded them (ColumnSummary::top_hit_z); free within the top voxel
+  // elsewhere.
   const double half = 0.5 * columns.resolution;
   std::vector<double> lo(n), hi(n), start(n);
   bool free_columns = false;
@@ -227,7 +228,7 @@ std::vector<double> top_heights(const map::ColumnGrid& columns, TopSurface top) 
     if (std::isnan(c.top_occupied_z)) {
       lo[k] = hi[k] = start[k] = kNaN;
     } else if (std::isfinite(c.top_hit_z)) {
-      lo[k] = hi[k] = start[k] = std::clamp(c.top_hit_z, c.top_occupied_z - half, c.top_occupied_z + half);
+      lo[k] = hi[k] = start[k] = c.top_hit_z;
     } else {
       lo[k] = c.top_occupied_z - half;
       hi[k] = c.top_occupied_z + half;

@@ -184,6 +184,22 @@ TEST(SurfaceHeights, TopHitIsTheMeanOfTheHitsInTheTopVoxel) {
   EXPECT_TRUE(std::isnan(map::OccupancyMap(res).columns({0.0, 0.0}, {0.1, 0.1}).at(0, 0).top_hit_z));
 }
 
+// A flat surface 2 mm under a voxel face, seen with +-10 mm of depth noise:
+// the hits fall on both sides of the face. The top voxel alone holds the
+// upper tail (its mean 12 mm too high); with the voxels beside it the mean
+// is the surface's height.
+TEST(SurfaceHeights, TopHitPoolsTheVoxelsAboveAndBelowTheTopOne) {
+  const double res = 0.1, surface = 0.098;
+  map::OccupancyMap m(res);
+  std::vector<Eigen::Vector3d> hits;
+  for (int k = 0; k < 8; ++k) hits.emplace_back(0.02 + 0.01 * k, 0.05, surface + (k % 2 ? 0.01 : -0.01));
+  m.insert_scan(hits, {0.05, 0.05, 3.0}, map::SensorModel::camera());
+  const map::ColumnGrid g = m.columns({0.0, 0.0}, {0.09, 0.09});
+  ASSERT_EQ(g.nx, 1u);
+  EXPECT_NEAR(g.at(0, 0).top_occupied_z, 0.15, 1e-6);  // the voxel above the face holds hits: it is the top
+  EXPECT_NEAR(g.at(0, 0).top_hit_z, surface, 1e-7);
+}
+
 TEST(SurfaceHeights, RecordTravelsInOtAndBtFilesStockToolsStillRead) {
   const map::OccupancyMap m = sonar_then_camera(true);
   for (const char* name : {"heights.ot", "heights.bt"}) {

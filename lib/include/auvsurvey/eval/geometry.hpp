@@ -75,7 +75,8 @@ std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map
 //                         area (so that a height field of them reaches the
 //                         area's edges), at the column's sub-voxel top height
 //                         (metrics::top_heights: the mean height of the hits
-//                         recorded in its top voxel). A 2.5D surface whose
+//                         recorded in its top voxel and the voxels above and
+//                         below it). A 2.5D surface whose
 //                         heights do not step by voxels, and whose every
 //                         column depends on that column alone where the map
 //                         recorded its hits, so a window's score does not

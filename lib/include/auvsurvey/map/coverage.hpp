@@ -70,7 +70,8 @@ class CameraCoverage {
 // of hits and the sum of their heights above the voxel's centre. The map
 // quantises a surface to its voxels; this keeps the sub-voxel height of the
 // surface the sensors saw, for oct-rugosity's --top subvoxel: the mean height
-// of the hits in a column's top occupied voxel (ColumnSummary::top_hit_z).
+// of the hits in a column's top occupied voxel and the voxels just above and
+// below it (ColumnSummary::top_hit_z).
 //
 // It travels in the map file after the camera-coverage record, where stock
 // readers have stopped; a map without it (written before it existed, or by a
@@ -86,6 +87,8 @@ class SurfaceHeights {
   void add(std::uint64_t voxel, double offset);
   // Mean offset of the voxel's hits; false where none were recorded.
   bool mean_offset(std::uint64_t voxel, double& offset) const;
+  // The voxel's hit count and the sum of their offsets; 0 where none.
+  std::uint32_t hits(std::uint64_t voxel, double& offset_sum) const;
   // Drops the voxel's hits, with its evidence (OccupancyMap::forget).
   void erase(std::uint64_t voxel) { hits_.erase(voxel); }
   std::size_t size() const { return hits_.size(); }

@@ -86,8 +86,9 @@ struct TopSurface {
 struct ColumnSummary {
   double max_probability = 0.5;    // over the known voxels of the column; 0.5 when none
   double top_occupied_z = std::numeric_limits<double>::quiet_NaN();  // highest occupied voxel centre
-  // Mean height of the hits recorded inside that voxel (SurfaceHeights,
-  // map/coverage.hpp); NaN where the map recorded none there.
+  // Mean height of the hits recorded inside that voxel and the voxels just
+  // above and below it (SurfaceHeights, map/coverage.hpp); NaN where the map
+  // recorded none there.
   double top_hit_z = std::numeric_limits<double>::quiet_NaN();
   std::size_t known_voxels = 0;
   std::size_t occupied_voxels = 0;

@@ -16,7 +16,8 @@
 // each step adds sqrt 2 - 1 to one column's r_uv, so windows that hold one step
 // more or fewer draw contour-like rings. TopSurface::subvoxel replaces each
 // height by the mean height of the hits the map recorded in the column's top
-// voxel (map::SurfaceHeights) and, in a column whose top voxel holds none, by
+// voxel and the voxels just above and below it (map::SurfaceHeights,
+// ColumnSummary::top_hit_z) and, in a column whose voxels hold none, by
 // the smoothest surface that stays inside that voxel (the least Dirichlet
 // energy, sum of squared height differences between neighbouring columns,
 // under |h_uv - p_uv| <= res / 2, solved by projected red-black SOR): where
