@@ -186,7 +186,7 @@ TEST(SurfaceHeights, TopHitIsTheMeanOfTheHitsInTheTopVoxel) {
 
 // A flat surface 2 mm under a voxel face, seen with +-10 mm of depth noise:
 // the hits fall on both sides of the face. The top voxel alone holds the
-// upper tail (its mean 12 mm too high); with the voxels beside it the mean
+// upper tail (its mean 10 mm too high); with the voxels beside it the mean
 // is the surface's height.
 TEST(SurfaceHeights, TopHitPoolsTheVoxelsAboveAndBelowTheTopOne) {
   const double res = 0.1, surface = 0.098;

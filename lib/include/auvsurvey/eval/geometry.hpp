@@ -76,11 +76,11 @@ std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map
 //                         area's edges), at the column's sub-voxel top height
 //                         (metrics::top_heights: the mean height of the hits
 //                         recorded in its top voxel and the voxels above and
-//                         below it). A 2.5D surface whose
-//                         heights do not step by voxels, and whose every
-//                         column depends on that column alone where the map
-//                         recorded its hits, so a window's score does not
-//                         depend on what the map holds elsewhere.
+//                         below it). A 2.5D surface whose heights do not step
+//                         by voxels, and whose every column depends on that
+//                         column alone where the map recorded its hits, so a
+//                         window's score does not depend on what the map
+//                         holds elsewhere.
 // `occupied_probability` applies to TopSurface::voxel; the top surface uses
 // the map's own occupancy test, as oct-rugosity does.
 std::vector<Eigen::Vector3d> surface_points(const map::OccupancyMap& map, const std::optional<Area>& area,
