@@ -630,6 +630,7 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
         double sum = 0.0;
         std::uint64_t n = 0;
         for (int dz = -1; dz <= 1; ++dz) {
+          if (kz + dz < -32768.0 || kz + dz > 32767.0) continue;  // past the addressable cube's top or bottom face
           double offsets = 0.0;
           const std::uint32_t k = heights_.hits(
               SurfaceHeights::voxel(key(kx0 + double(ix)), key(ky0 + double(iy)), key(kz + dz)), offsets);

@@ -200,6 +200,31 @@ TEST(SurfaceHeights, TopHitPoolsTheVoxelsAboveAndBelowTheTopOne) {
   EXPECT_NEAR(g.at(0, 0).top_hit_z, surface, 1e-7);
 }
 
+// The voxel "above" the addressable cube's top voxel is not its bottom one:
+// keys do not wrap round. Only a map file can put a voxel on the cube's face
+// (insert_scan keeps a voxel inside): the kept corpus map whose one leaf is
+// the corner voxel (keys 65535), with hits recorded in it and in the bottom
+// voxel of its column (key z 0, 4 cm above that voxel's centre).
+TEST(SurfaceHeights, PoolingStopsAtTheCubesFaces) {
+  std::string bytes = io::read_file(std::string(AUVSURVEY_TEST_DATA) + "/malformed/ot/valid-corner-leaf.ot");
+  bytes += "auvsurvey surface_heights 1 2\n";
+  auto entry = [&](std::uint16_t kz, double sum) {
+    const std::uint16_t k[3] = {65535, 65535, kz};
+    const std::uint32_t n = 1;
+    bytes.append(reinterpret_cast<const char*>(k), sizeof k);  // little-endian, as the record is
+    bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
+    bytes.append(reinterpret_cast<const char*>(&sum), sizeof sum);
+  };
+  entry(0, 0.04);
+  entry(65535, 0.0);
+  const map::OccupancyMap m = map::read_map_bytes(bytes, "corner.ot");
+  const double corner = (32767 + 0.5) * 0.1;
+  const map::ColumnGrid g = m.columns({corner - 0.01, corner - 0.01}, {corner + 0.01, corner + 0.01});
+  ASSERT_EQ(g.nx, 1u);
+  EXPECT_NEAR(g.at(0, 0).top_occupied_z, corner, 1e-3);
+  EXPECT_NEAR(g.at(0, 0).top_hit_z, corner, 1e-3);
+}
+
 TEST(SurfaceHeights, RecordTravelsInOtAndBtFilesStockToolsStillRead) {
   const map::OccupancyMap m = sonar_then_camera(true);
   for (const char* name : {"heights.ot", "heights.bt"}) {
