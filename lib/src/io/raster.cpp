@@ -25,9 +25,13 @@
 namespace auvsurvey::io {
 namespace {
 
-// Rasters larger than this many cells (all bands together) are refused, so a
-// header claiming a huge size cannot exhaust memory (2^31 floats = 8 GiB).
-constexpr std::uint64_t kMaxRasterCells = std::uint64_t{1} << 31;
+// Rasters larger than this many cells (all bands together, 512 MiB of
+// floats) are refused, so a header claiming a huge size cannot exhaust
+// memory. A size check of the file is no bound: a sparse GeoTIFF (tiles of
+// offset 0, which GDAL reads as nodata) of 66 KB claimed 2^29 cells and
+// terrain-make read them, past 60 s and 14 GB. A 1 cm DEM of 100 x 130 m
+// fits.
+constexpr std::uint64_t kMaxRasterCells = std::uint64_t{1} << 27;
 // GDAL decodes a block (a tile or a strip) at a time, of every band at once
 // when they are interleaved by pixel: a header of a few bytes can claim 32,769
 // bands in 256 x 256 tiles, 8.6 GB for one block of an 8 x 8 raster. A grid
