@@ -5,6 +5,7 @@
 #include <octomap/OcTree.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -208,12 +209,15 @@ TEST(SurfaceHeights, TopHitPoolsTheVoxelsAboveAndBelowTheTopOne) {
 TEST(SurfaceHeights, PoolingStopsAtTheCubesFaces) {
   std::string bytes = io::read_file(std::string(AUVSURVEY_TEST_DATA) + "/malformed/ot/valid-corner-leaf.ot");
   bytes += "auvsurvey surface_heights 1 2\n";
+  auto little_endian = [&](std::uint64_t v, int size) {
+    for (int i = 0; i < size; ++i) bytes += static_cast<char>((v >> (8 * i)) & 0xff);
+  };
   auto entry = [&](std::uint16_t kz, double sum) {
-    const std::uint16_t k[3] = {65535, 65535, kz};
-    const std::uint32_t n = 1;
-    bytes.append(reinterpret_cast<const char*>(k), sizeof k);  // little-endian, as the record is
-    bytes.append(reinterpret_cast<const char*>(&n), sizeof n);
-    bytes.append(reinterpret_cast<const char*>(&sum), sizeof sum);
+    little_endian(65535, 2), little_endian(65535, 2), little_endian(kz, 2);
+    little_endian(1, 4);  // one hit
+    std::uint64_t bits;
+    std::memcpy(&bits, &sum, sizeof bits);
+    little_endian(bits, 8);
   };
   entry(0, 0.04);
   entry(65535, 0.0);
