@@ -163,8 +163,10 @@ int main(int argc, char** argv) {
         for (long wi = 0; wi < std::lround(so.width_m / w); ++wi) {
           double sum = 0.0;
           int count = 0;
-          for (long j = wj * n; j < (wj + 1) * n; ++j)
-            for (long i = wi * n; i < (wi + 1) * n; ++i)
+          // The site's last row of 2 m windows (and of 4 m) runs past its
+          // 75 m edge: only the columns inside count.
+          for (long j = wj * n; j < std::min<long>((wj + 1) * n, static_cast<long>(cny)); ++j)
+            for (long i = wi * n; i < std::min<long>((wi + 1) * n, static_cast<long>(cnx)); ++i)
               if (std::isfinite((*column_r)[j * cnx + i])) sum += (*column_r)[j * cnx + i], ++count;
           const double x = (wi + 0.5) * w, y = (wj + 0.5) * w;
           const auto col = static_cast<std::size_t>(std::floor((x - truth.x_min) / truth.dx));
