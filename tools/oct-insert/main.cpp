@@ -4,7 +4,6 @@
 #include <auvsurvey/map/insert.hpp>
 #include <auvsurvey/map/resolution.hpp>
 
-#include <cmath>
 #include <optional>
 
 using namespace auvsurvey;
@@ -46,7 +45,7 @@ int main(int argc, char** argv) {
   app.add_option("--supersede", options.supersede_m,
                  "Camera clouds replace what the map knew within this distance of their first hits in a column, "
                  "metres (0: off, stock OctoMap's update)")
-      ->capture_default_str()->group("Sensor model");
+      ->check(cli::in_range(0.0, 10.0))->capture_default_str()->group("Sensor model");
   bool not_camera = false;
   app.add_flag("--not-camera", not_camera,
                "The clouds come from another sensor (sonar, lidar): they update occupancy but mark no column as "
@@ -70,8 +69,6 @@ int main(int argc, char** argv) {
     if (app.count("--baseline-m")) options.baseline_m = baseline;
     if (app.count("--disparity-sigma-px")) options.disparity_sigma_px = sigma;
     options.model.camera_evidence = !not_camera;
-    if (!(options.supersede_m >= 0.0) || !std::isfinite(options.supersede_m) || options.supersede_m > 10.0)
-      throw UsageError("--supersede must be 0 to 10 m");
     // insert_cloud_files checks them too, but only after --map is read.
     options.validate();
     if (not_camera && options.supersede_m > 0.0) throw UsageError("--supersede applies to camera clouds, not with --not-camera");

@@ -102,13 +102,6 @@ void SurfaceHeights::add(std::uint64_t voxel, double offset) {
   s.offset += offset;
 }
 
-bool SurfaceHeights::mean_offset(std::uint64_t voxel, double& offset) const {
-  const auto it = hits_.find(voxel);
-  if (it == hits_.end()) return false;
-  offset = it->second.offset / it->second.n;
-  return true;
-}
-
 std::uint32_t SurfaceHeights::hits(std::uint64_t voxel, double& offset_sum) const {
   const auto it = hits_.find(voxel);
   if (it == hits_.end()) return 0;

@@ -124,6 +124,6 @@ TEST(Forget, ForgetsWhereTheHitsFellInsideTheVoxel) {
   ASSERT_EQ(m.surface_heights().size(), 2u);
   m.forget({Eigen::Vector3d(0.05, 0.05, 0.05)});
   EXPECT_EQ(m.surface_heights().size(), 1u);
-  double offset = 0.0;
-  EXPECT_FALSE(m.surface_heights().mean_offset(map::SurfaceHeights::voxel(32768, 32768, 32768), offset));
+  double offsets = 0.0;
+  EXPECT_EQ(m.surface_heights().hits(map::SurfaceHeights::voxel(32768, 32768, 32768), offsets), 0u);
 }

@@ -85,8 +85,6 @@ class SurfaceHeights {
   }
   // A hit `offset` metres above the centre of `voxel`.
   void add(std::uint64_t voxel, double offset);
-  // Mean offset of the voxel's hits; false where none were recorded.
-  bool mean_offset(std::uint64_t voxel, double& offset) const;
   // The voxel's hit count and the sum of their offsets; 0 where none.
   std::uint32_t hits(std::uint64_t voxel, double& offset_sum) const;
   // Drops the voxel's hits, with its evidence (OccupancyMap::forget).
