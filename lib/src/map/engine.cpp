@@ -516,122 +516,214 @@ ViewStart view_start(const octomap::OcTree& tree, const RayIndex& index, const o
 float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index, const octomap::point3d& origin,
                               const octomap::point3d& direction_in, double max_range, octomap::OcTreeKey* hit,
                               const ViewStart* view) {
-  Walk w{tree, index, origin, direction_in.normalized(), max_range, {}, {}, {}, {}};
+  const octomap::point3d direction = direction_in.normalized();  // as castRay normalises it
   octomap::OcTreeKey start;
   if (view) {
     start = view->origin_key;
   } else {
     if (!tree.coordToKeyChecked(origin, start)) return kNotOccupied;
   }
-  w.key = start;
-  float v = w.lookup(start);
-  if (v >= index.occupied_log_odds) {
+  const float occupied = index.occupied_log_odds;
+  auto lookup = [&index](const octomap::OcTreeKey& k) {
+    const OccupiedBrick* b = index.brick_at(k[0] >> 3, k[1] >> 3, k[2] >> 3);
+    return b ? b->log_odds[voxel_index(k)] : kNotOccupied;
+  };
+  float v = lookup(start);
+  if (v >= occupied) {
     if (hit) *hit = start;
     return v;
   }
+  if (index.n[0] == 0) return kNotOccupied;
+  // castRay's initialisation, expression for expression.
   const double res = tree.getResolution();
+  int step[3];
+  double t_max[3], t_delta[3];
   for (unsigned i = 0; i < 3; ++i) {
-    if (w.direction(i) > 0.0) w.step[i] = 1;
-    else if (w.direction(i) < 0.0) w.step[i] = -1;
-    else w.step[i] = 0;
-    if (w.step[i] != 0) {
+    if (direction(i) > 0.0) step[i] = 1;
+    else if (direction(i) < 0.0) step[i] = -1;
+    else step[i] = 0;
+    if (step[i] != 0) {
       double voxelBorder = tree.keyToCoord(start[i]);
-      voxelBorder += double(w.step[i] * res * 0.5);
-      w.t_max[i] = (voxelBorder - origin(i)) / w.direction(i);
-      w.t_delta[i] = res / std::fabs(w.direction(i));
+      voxelBorder += double(step[i] * res * 0.5);
+      t_max[i] = (voxelBorder - origin(i)) / direction(i);
+      t_delta[i] = res / std::fabs(direction(i));
     } else {
-      w.t_max[i] = std::numeric_limits<double>::max();
-      w.t_delta[i] = std::numeric_limits<double>::max();
+      t_max[i] = std::numeric_limits<double>::max();
+      t_delta[i] = std::numeric_limits<double>::max();
     }
   }
-  if (w.step[0] == 0 && w.step[1] == 0 && w.step[2] == 0) return kNotOccupied;
-  for (unsigned i = 0; i < 3; ++i)
-    if (w.step[i] != 0 && w.gone(i)) return kNotOccupied;
+  if (step[0] == 0 && step[1] == 0 && step[2] == 0) return kNotOccupied;
 
-  // The fast walk: the same voxels, skipping the empty ones a brick or a
-  // column at a time.
-  long n[3] = {0, 0, 0};
-  double t[3];
-  for (unsigned i = 0; i < 3; ++i) t[i] = w.step[i] ? w.t_max[i] : kInf;
-  double inv_delta[3];
-  for (unsigned i = 0; i < 3; ++i) inv_delta[i] = w.step[i] ? 1.0 / w.t_delta[i] : 0.0;
-  auto crossing = [&](unsigned i, long m) { return w.step[i] ? w.t_max[i] + double(m) * w.t_delta[i] : kInf; };
-  // Crossings (of axis i) that leave the current brick.
-  auto brick_exit = [&](unsigned i) {
-    if (!w.step[i]) return kInf;
-    const long m = w.step[i] > 0 ? 8 - long(w.key[i] & 7u) : long(w.key[i] & 7u) + 1;
-    return crossing(i, n[i] + m - 1);
-  };
+  // Per axis, what the walk compares a key with, signed by the step so that
+  // one comparison serves both directions: the ray has left the occupied
+  // bricks' box for good (it is convex), or is below every occupied voxel
+  // going down, once step * key >= gone_at; it would leave the key range
+  // (castRay gives up there) once key == overflow_at.
+  int gone_at[3], overflow_at[3];
+  for (unsigned i = 0; i < 3; ++i) {
+    const int lo = i == 2 ? std::max(index.b0[2] * 8, index.lowest) : index.b0[i] * 8;
+    const int hi = (index.b0[i] + index.n[i]) * 8;
+    gone_at[i] = step[i] > 0 ? hi : step[i] < 0 ? 1 - lo : std::numeric_limits<int>::max();
+    overflow_at[i] = step[i] > 0 ? 2 * 32768 - 1 : step[i] < 0 ? 0 : -1;
+  }
+  octomap::OcTreeKey key = start;
+  auto gone = [&](unsigned i) { return step[i] * int(key[i]) >= gone_at[i]; };
+  for (unsigned i = 0; i < 3; ++i)
+    if (step[i] != 0 && gone(i)) return kNotOccupied;
+
+  // The ray can reach beyond max_range only in a voxel it enters after
+  // `near_t`: a voxel's centre lies within sqrt(3)/2 voxel sizes of the
+  // point where the ray enters it. The margin covers stock's float arithmetic
+  // (coordinates and differences rounded to float, relative 6e-8).
   const bool ranged = max_range > 0.0;
-  int ceiling = view && w.step[2] < 0 ? view->ceiling : -1;
+  const double near_t =
+      ranged ? max_range - res - 1e-5 * (std::fabs(origin(0)) + std::fabs(origin(1)) + std::fabs(origin(2)) + 2.0 * max_range) - 1e-6
+             : kInf;
+  auto beyond_range = [&](const octomap::OcTreeKey& k) {
+    const octomap::point3d end = tree.keyToCoord(k);
+    double d2 = 0.0;
+    for (unsigned j = 0; j < 3; j++) d2 += ((end(j) - origin(j)) * (end(j) - origin(j)));
+    return d2 > max_range * max_range;
+  };
   auto finish = [&](float value) {
-    if (hit && !std::isnan(value)) *hit = w.key;
+    if (hit) *hit = key;
     return value;
   };
-  for (;;) {
-    // Skip: above every occupied voxel of this brick column (going down), or
-    // through a brick with none.
-    double target = kInf;
-    const int bx = w.key[0] >> 3, by = w.key[1] >> 3, bz = w.key[2] >> 3;
-    if (ceiling >= 0 && int(w.key[2]) > ceiling) {
+
+  // The fast walk: the same voxels, skipping the empty ones a brick or a
+  // column at a time. An axis the ray does not move along crosses at
+  // infinity (tm = inf, td = 0), so that the crossings need no test.
+  long n[3] = {0, 0, 0};
+  double tm[3], td[3], inv_delta[3], t[3];
+  const double inv_res = 1.0 / res;
+  for (unsigned i = 0; i < 3; ++i) {
+    tm[i] = step[i] ? t_max[i] : kInf;
+    td[i] = step[i] ? t_delta[i] : 0.0;
+    inv_delta[i] = std::fabs(direction(i)) * inv_res;  // only for estimates
+    t[i] = tm[i];
+  }
+  auto crossing = [&](unsigned i, long m) { return tm[i] + double(m) * td[i]; };
+  // Where a skip goes: crossing number `m` of `axis`, at t.
+  struct Target {
+    double t = kInf;
+    unsigned axis = 0;
+    long m = 0;
+  };
+  auto consider = [&](Target& best, unsigned axis, long m) {
+    const double c = crossing(axis, m);
+    if (c < best.t) best = Target{c, axis, m};
+  };
+  // The crossing (of axis i) that leaves the current brick.
+  auto brick_exit = [&](Target& best, unsigned i) {
+    if (!step[i]) return;
+    const long m = step[i] > 0 ? 8 - long(key[i] & 7u) : long(key[i] & 7u) + 1;
+    consider(best, i, n[i] + m - 1);
+  };
+  int ceiling = view && step[2] < 0 ? view->ceiling : -1;
+  // The brick of the last look for a skip. Looking again before the walk
+  // leaves it would find nothing: the brick's exits and its column's top
+  // stay where they were, and a ray going down stays below the top once
+  // there.
+  std::uint64_t looked_from = ~std::uint64_t{0};
+  // The brick the key lies in, found again only when the key leaves it.
+  std::uint64_t brick_of_key = brick_id(key);
+  const OccupiedBrick* brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
+  // Skips above every occupied voxel of the key's brick column (going down),
+  // or through its brick when that has none.
+  auto skip = [&] {
+    Target target;
+    const int bx = key[0] >> 3, by = key[1] >> 3;
+    if (ceiling >= 0 && int(key[2]) > ceiling) {
       // Down to the view's ceiling in one go.
-      target = crossing(2, n[2] + (long(w.key[2]) - ceiling) - 1);
+      consider(target, 2, n[2] + (long(key[2]) - ceiling) - 1);
       ceiling = -1;
     } else {
-      const int top = w.step[2] < 0 ? index.top_of_column(bx, by) : 0;
-      if (w.step[2] < 0 && int(w.key[2]) > top) {
-        target = std::min(brick_exit(0), brick_exit(1));
-        if (top >= 0) target = std::min(target, crossing(2, n[2] + (long(w.key[2]) - top) - 1));
-      } else if (!index.brick_at(bx, by, bz)) {
-        target = std::min({brick_exit(0), brick_exit(1), brick_exit(2)});
+      const int top = step[2] < 0 ? index.top_of_column(bx, by) : 0;
+      if (step[2] < 0 && int(key[2]) > top) {
+        brick_exit(target, 0);
+        brick_exit(target, 1);
+        if (top >= 0) consider(target, 2, n[2] + (long(key[2]) - top) - 1);
+      } else if (!brick) {
+        brick_exit(target, 0);
+        brick_exit(target, 1);
+        brick_exit(target, 2);
       }
     }
     const double now = std::min({t[0], t[1], t[2]});
-    if (target < kInf && target > now && !(ranged && target + 2.0 * res > max_range)) {
+    if (target.t < kInf && target.t > now && !(ranged && target.t + 2.0 * res > max_range)) {
+      // Each axis goes to its first crossing at or after the target: the
+      // target's own axis to the target, the others to the next integer of
+      // an estimate, which is exact unless the target lies within a few
+      // kTie of one of their crossings (then: step instead; a step settles
+      // ties exactly where it can).
       bool ok = true;
-      long to[3] = {0, 0, 0};
+      long to[3] = {n[0], n[1], n[2]};
       for (unsigned i = 0; i < 3; ++i) {
-        if (!w.step[i]) continue;
-        // An estimate, corrected to the exact crossing below.
-        long m = std::max(n[i], long((target - w.t_max[i]) * inv_delta[i]));
-        while (m > n[i] && crossing(i, m - 1) >= target) --m;
-        while (crossing(i, m) < target) ++m;
-        const double next = crossing(i, m);
-        // Too close to call: step instead (a step settles ties exactly where it can).
-        if ((next != target && next - target <= kTie) || (m > 0 && target - crossing(i, m - 1) <= kTie)) {
+        if (!step[i]) continue;
+        if (i == target.axis) {
+          to[i] = target.m;
+          continue;
+        }
+        const double x = (target.t - tm[i]) * inv_delta[i];
+        // ceil(x), without a call to libm or a branch that half the rays mispredict
+        const long m = long(x) + long(double(long(x)) < x);
+        const double mx = double(m) - x;
+        if (mx * td[i] <= 4.0 * kTie || (m > 0 && (1.0 - mx) * td[i] <= 4.0 * kTie)) {
           ok = false;
           break;
         }
-        to[i] = m;
+        to[i] = std::max(n[i], m);
       }
       if (ok)
         for (unsigned i = 0; i < 3; ++i) {
-          if (!w.step[i]) continue;
-          w.key[i] = static_cast<octomap::key_type>(int(w.key[i]) + w.step[i] * int(to[i] - n[i]));
+          if (!step[i]) continue;
+          key[i] = static_cast<octomap::key_type>(int(key[i]) + step[i] * int(to[i] - n[i]));
           n[i] = to[i];
           t[i] = crossing(i, n[i]);
         }
+      if (ok) {
+        brick_of_key = brick_id(key);
+        brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
+      }
+    }
+  };
+  for (;;) {
+    if (brick_of_key != looked_from || ceiling >= 0) {
+      looked_from = brick_of_key;
+      skip();
     }
     // One step of the stock walk.
     const unsigned dim = Walk::min_dim(t);
-    for (unsigned j = 0; j < 3; ++j) {
-      if (j == dim || !(t[j] < kInf) || t[j] - t[dim] > kTie) continue;
+    const double entered = t[dim];
+    if ((t[0] - entered <= kTie) + (t[1] - entered <= kTie) + (t[2] - entered <= kTie) > 1) {
       // A near tie is decided as stock decides it when both values are stock's
       // own bits (at most one addition so far), or when both axes run the
       // same sequence (stock's sums are then equal too, and the same rule
       // breaks the tie). Anything else: the stock walk from the start.
-      const bool stock_bits = n[j] <= 1 && n[dim] <= 1;
-      const bool same_sequence =
-          n[j] == n[dim] && w.t_max[j] == w.t_max[dim] && w.t_delta[j] == w.t_delta[dim];
-      if (!stock_bits && !same_sequence) return finish(w.exact(start));
+      for (unsigned j = 0; j < 3; ++j) {
+        if (j == dim || t[j] - entered > kTie) continue;
+        const bool stock_bits = n[j] <= 1 && n[dim] <= 1;
+        const bool same_sequence = n[j] == n[dim] && tm[j] == tm[dim] && td[j] == td[dim];
+        if (!stock_bits && !same_sequence) {
+          Walk w{tree, index, origin, direction, max_range, start, {step[0], step[1], step[2]},
+                 {t_max[0], t_max[1], t_max[2]}, {t_delta[0], t_delta[1], t_delta[2]}};
+          const float value = w.exact(start);
+          if (hit && !std::isnan(value)) *hit = w.key;
+          return value;
+        }
+      }
     }
-    if (w.overflow(dim)) return kNotOccupied;
-    w.key[dim] += w.step[dim];
+    if (int(key[dim]) == overflow_at[dim]) return kNotOccupied;
+    key[dim] = static_cast<octomap::key_type>(key[dim] + step[dim]);
     t[dim] = crossing(dim, ++n[dim]);
-    if (w.beyond_range(w.key)) return kNotOccupied;
-    v = w.lookup(w.key);
-    if (v >= index.occupied_log_odds) return finish(v);
-    if (w.gone(dim)) return kNotOccupied;
+    if (entered > near_t && beyond_range(key)) return kNotOccupied;
+    if (brick_id(key) != brick_of_key) {
+      brick_of_key = brick_id(key);
+      brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
+    }
+    v = brick ? brick->log_odds[voxel_index(key)] : kNotOccupied;
+    if (v >= occupied) return finish(v);
+    if (gone(dim)) return kNotOccupied;
   }
 }
 

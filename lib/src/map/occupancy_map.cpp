@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include <unordered_map>
 
@@ -447,11 +448,23 @@ void OccupancyMap::first_occupied_probabilities(const Eigen::Vector3d& origin,
   view.origin_key = key;
   // Margin for the float directions OctoMap walks.
   if (down) view = detail::view_start(*tree_, *index, key, sx * (1 + 1e-6) + 1e-6, sy * (1 + 1e-6) + 1e-6);
+  // A map holds few distinct log-odds (clamped voxels, a few updates): each
+  // one's probability is computed once.
+  struct Memo {
+    float log_odds = std::numeric_limits<float>::quiet_NaN();
+    double probability = 0.0;
+  };
+  Memo memo[64];
   for (std::size_t i = 0; i < directions.size(); ++i) {
     const Eigen::Vector3d& d = directions[i];
-    if (!d.allFinite() || d.norm() == 0.0) continue;
+    if (!d.allFinite() || d.squaredNorm() == 0.0) continue;
     const float lo = detail::first_occupied_log_odds(*tree_, *index, o, ray_direction(d), max_range, nullptr, &view);
-    if (!std::isnan(lo)) probabilities[i] = octomap::probability(lo);
+    if (std::isnan(lo)) continue;
+    std::uint32_t bits;
+    std::memcpy(&bits, &lo, sizeof bits);
+    Memo& m = memo[(bits ^ (bits >> 13) ^ (bits >> 23)) & 63];
+    if (!(m.log_odds == lo)) m = Memo{lo, octomap::probability(lo)};
+    probabilities[i] = m.probability;
   }
 }
 

@@ -63,9 +63,12 @@ ViewGain view_gain(const map::OccupancyMap& map, const Pose& camera_pose, const 
                    double max_range) {
   ViewGain gain;
   const Eigen::Matrix3d rotation = camera_pose.orientation.toRotationMatrix();
-  std::vector<Eigen::Vector3d> directions(rays.size());
+  // Kept between views (6 MB a thread at stride 1): fresh pages for every
+  // view cost more than a tenth of casting its rays.
+  thread_local std::vector<Eigen::Vector3d> directions;
+  thread_local std::vector<double> p;
+  directions.resize(rays.size());
   for (std::size_t i = 0; i < rays.size(); ++i) directions[i] = rotation * rays[i];
-  std::vector<double> p;
   map.first_occupied_probabilities(camera_pose.position, directions, max_range, p);
   // Summed in ray order, so the total is the same bytes however it was cast.
   // A map holds few distinct probabilities (clamped voxels, a few updates):

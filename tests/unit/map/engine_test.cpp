@@ -94,6 +94,39 @@ TEST(Engine, FirstOccupiedIsStockCastRayOnRandomMapsAndRays) {
   EXPECT_GT(hits, rays / 3);
 }
 
+TEST(Engine, MaxRangeEndsTheWalkInTheSameVoxelAsStock) {
+  // The engine checks the range only near its end: ranges set just around the
+  // distance (as stock computes it, in floats) of each ray's first occupied
+  // voxel and of the voxels before it must end both walks alike.
+  const map::OccupancyMap m = random_map(0.1, 4);
+  const octomap::OcTree& tree = m.octree();
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::size_t compared = 0, cut = 0;
+  for (int k = 0; k < 1500; ++k) {
+    const Eigen::Vector3d o(-0.5 + 4.0 * u(rng), -1.0 + 2.0 * u(rng), 0.5 + 3.0 * u(rng));
+    const Eigen::Vector3d d(u(rng) - 0.5, u(rng) - 0.5, -0.3 - u(rng));
+    const StockHit far = stock_cast(tree, o, d, -1.0);
+    if (!far.hit) continue;
+    const octomap::point3d c = tree.keyToCoord(far.key);
+    const octomap::point3d of(float(o.x()), float(o.y()), float(o.z()));
+    double d2 = 0.0;
+    for (unsigned j = 0; j < 3; ++j) d2 += (c(j) - of(j)) * (c(j) - of(j));
+    const double r = std::sqrt(d2);
+    for (double range : {r * (1 - 1e-7), r * (1 + 1e-7), r - 0.05, r - 0.1, r - 0.17, r + 0.05}) {
+      if (!(range > 0.0)) continue;
+      const StockHit stock = stock_cast(tree, o, d, range);
+      const auto ours = m.first_occupied(o, d, range);
+      ++compared;
+      cut += !stock.hit;
+      ASSERT_EQ(ours.has_value(), stock.hit) << "ray " << k << " range " << range;
+      if (stock.hit) EXPECT_EQ(ours->probability, stock.probability);
+    }
+  }
+  EXPECT_GT(compared, 3000u);
+  EXPECT_GT(cut, compared / 4);  // the ranges do cut walks short
+}
+
 TEST(Engine, ViewBatchesAreStockCastRayToo) {
   // Many rays from one origin take the view's ceiling shortcut.
   for (double res : {0.1, 0.05}) {
