@@ -3,8 +3,9 @@
 //  1. per view: stock OctoMap (OcTree::castRay ignoring unknown cells, then
 //     a tree search for the probability, ray by ray) against ours
 //     (metrics::view_gain on the engine's brick index), same tree, poses and
-//     rays; min / median / max seconds a view over repeated runs, the ratio
-//     of medians, and how many rays and sums differ;
+//     rays, after one untimed view each; min / median / max seconds a view
+//     over repeated runs, the ratio of medians, and how many rays and sums
+//     differ;
 //  2. threads: view_gains over the same views on 1 and 2 threads;
 //  3. the gain cache: one replanning step's update after 10 m of camera views
 //     (0.5 m cells, stride 2), against recomputing the same window afresh,
@@ -127,6 +128,13 @@ int main(int argc, char** argv) {
   std::printf("\n1. per view, %zu rays (1024 x 768 camera, stride %d), %d views x %d runs, 1 thread\n", rays.size(),
               o.stride, n_views, reps);
   std::vector<double> t_stock, t_ours, ratios;
+  {
+    // One untimed view each first: the first view of a process pays for its
+    // pages and cold caches, which no view after it does.
+    std::vector<double> p;
+    stock_view(tree, poses[0], rays, o.max_range, p);
+    metrics::view_gain(m, poses[0], rays, o.max_range);
+  }
   std::size_t rays_differ = 0, rays_total = 0, sums_differ = 0;
   double worst_rel = 0.0;
   for (int r = 0; r < reps; ++r)

@@ -346,6 +346,11 @@ void finish_index(RayIndex& index) {
         break;  // voxels run z-major: the first is the lowest
       }
   }
+  for (int i = 0; i < 3; ++i) {
+    index.key_lo[i] = index.b0[i] * 8;
+    index.key_hi[i] = (index.b0[i] + index.n[i]) * 8;
+  }
+  index.key_lo[2] = std::max(index.key_lo[2], index.lowest);
 }
 
 std::shared_ptr<OccupiedBrick> read_brick(const octomap::OcTree& tree, std::uint64_t id, float threshold) {
@@ -483,10 +488,18 @@ constexpr double kTie = 1e-9;
 
 }  // namespace
 
-ViewStart view_start(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key,
-                     double slope_x, double slope_y) {
+ViewStart view_origin(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key) {
   ViewStart v;
   v.origin_key = origin_key;
+  for (unsigned i = 0; i < 3; ++i) v.centre[i] = tree.keyToCoord(origin_key[i]);
+  const OccupiedBrick* b = index.brick_at(origin_key[0] >> 3, origin_key[1] >> 3, origin_key[2] >> 3);
+  if (b) v.origin_log_odds = b->log_odds[voxel_index(origin_key)];
+  return v;
+}
+
+ViewStart view_start(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key,
+                     double slope_x, double slope_y) {
+  ViewStart v = view_origin(tree, index, origin_key);
   if (index.n[0] == 0) return v;
   // The highest occupied voxel where the rays can be while above key z `level`.
   auto highest_under = [&](int level) {
@@ -517,21 +530,18 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
                               const octomap::point3d& direction_in, double max_range, octomap::OcTreeKey* hit,
                               const ViewStart* view) {
   const octomap::point3d direction = direction_in.normalized();  // as castRay normalises it
-  octomap::OcTreeKey start;
-  if (view) {
-    start = view->origin_key;
-  } else {
-    if (!tree.coordToKeyChecked(origin, start)) return kNotOccupied;
+  ViewStart single;
+  if (!view) {
+    octomap::OcTreeKey k;
+    if (!tree.coordToKeyChecked(origin, k)) return kNotOccupied;
+    single = view_origin(tree, index, k);
+    view = &single;
   }
+  const octomap::OcTreeKey start = view->origin_key;
   const float occupied = index.occupied_log_odds;
-  auto lookup = [&index](const octomap::OcTreeKey& k) {
-    const OccupiedBrick* b = index.brick_at(k[0] >> 3, k[1] >> 3, k[2] >> 3);
-    return b ? b->log_odds[voxel_index(k)] : kNotOccupied;
-  };
-  float v = lookup(start);
-  if (v >= occupied) {
+  if (view->origin_log_odds >= occupied) {
     if (hit) *hit = start;
-    return v;
+    return view->origin_log_odds;
   }
   if (index.n[0] == 0) return kNotOccupied;
   // castRay's initialisation, expression for expression.
@@ -543,7 +553,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
     else if (direction(i) < 0.0) step[i] = -1;
     else step[i] = 0;
     if (step[i] != 0) {
-      double voxelBorder = tree.keyToCoord(start[i]);
+      double voxelBorder = view->centre[i];
       voxelBorder += double(step[i] * res * 0.5);
       t_max[i] = (voxelBorder - origin(i)) / direction(i);
       t_delta[i] = res / std::fabs(direction(i));
@@ -561,9 +571,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
   // (castRay gives up there) once key == overflow_at.
   int gone_at[3], overflow_at[3];
   for (unsigned i = 0; i < 3; ++i) {
-    const int lo = i == 2 ? std::max(index.b0[2] * 8, index.lowest) : index.b0[i] * 8;
-    const int hi = (index.b0[i] + index.n[i]) * 8;
-    gone_at[i] = step[i] > 0 ? hi : step[i] < 0 ? 1 - lo : std::numeric_limits<int>::max();
+    gone_at[i] = step[i] > 0 ? index.key_hi[i] : step[i] < 0 ? 1 - index.key_lo[i] : std::numeric_limits<int>::max();
     overflow_at[i] = step[i] > 0 ? 2 * 32768 - 1 : step[i] < 0 ? 0 : -1;
   }
   octomap::OcTreeKey key = start;
@@ -619,7 +627,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
     const long m = step[i] > 0 ? 8 - long(key[i] & 7u) : long(key[i] & 7u) + 1;
     consider(best, i, n[i] + m - 1);
   };
-  int ceiling = view && step[2] < 0 ? view->ceiling : -1;
+  int ceiling = step[2] < 0 ? view->ceiling : -1;
   // The brick of the last look for a skip. Looking again before the walk
   // leaves it would find nothing: the brick's exits and its column's top
   // stay where they were, and a ray going down stays below the top once
@@ -721,7 +729,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
       brick_of_key = brick_id(key);
       brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
     }
-    v = brick ? brick->log_odds[voxel_index(key)] : kNotOccupied;
+    const float v = brick ? brick->log_odds[voxel_index(key)] : kNotOccupied;
     if (v >= occupied) return finish(v);
     if (gone(dim)) return kNotOccupied;
   }

@@ -17,6 +17,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <unordered_map>
@@ -111,6 +112,9 @@ struct RayIndex {
   std::vector<const OccupiedBrick*> grid;
   std::vector<int> column_top;  // per brick column: highest occupied voxel key z, or -1
   int lowest = 0;               // lowest occupied voxel key z
+  // A walk has passed every occupied voxel for good once its key, along an
+  // axis, reaches key_hi going up or falls below key_lo going down.
+  int key_lo[3] = {0, 0, 0}, key_hi[3] = {0, 0, 0};
 
   const OccupiedBrick* brick_at(int bx, int by, int bz) const {
     bx -= b0[0], by -= b0[1], bz -= b0[2];
@@ -135,12 +139,16 @@ std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std
 // rays from one origin share.
 struct ViewStart {
   octomap::OcTreeKey origin_key;  // checked by the caller
+  double centre[3] = {0.0, 0.0, 0.0};  // of the origin's voxel, as keyToCoord gives it
+  float origin_log_odds = std::numeric_limits<float>::quiet_NaN();  // NaN: not occupied
   // No occupied voxel at or above key z `ceiling` + 1 lies where any of the
   // view's rays can pass before they reach that height; -1: none known.
   int ceiling = -1;
 };
-// The ViewStart of rays from `origin` whose horizontal travel per metre of
-// descent is at most slope_x, slope_y (all going down).
+// The ViewStart of any rays from the voxel at `origin_key`, with no ceiling.
+ViewStart view_origin(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key);
+// The ViewStart of rays from `origin_key` whose horizontal travel per metre
+// of descent is at most slope_x, slope_y (all going down).
 ViewStart view_start(const octomap::OcTree& tree, const RayIndex& index, const octomap::OcTreeKey& origin_key,
                      double slope_x, double slope_y);
 float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index, const octomap::point3d& origin,

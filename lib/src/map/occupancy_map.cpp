@@ -444,10 +444,9 @@ void OccupancyMap::first_occupied_probabilities(const Eigen::Vector3d& origin,
     sx = std::max(sx, std::abs(d.x() / d.z()));
     sy = std::max(sy, std::abs(d.y() / d.z()));
   }
-  detail::ViewStart view;
-  view.origin_key = key;
   // Margin for the float directions OctoMap walks.
-  if (down) view = detail::view_start(*tree_, *index, key, sx * (1 + 1e-6) + 1e-6, sy * (1 + 1e-6) + 1e-6);
+  const detail::ViewStart view = down ? detail::view_start(*tree_, *index, key, sx * (1 + 1e-6) + 1e-6, sy * (1 + 1e-6) + 1e-6)
+                                      : detail::view_origin(*tree_, *index, key);
   // A map holds few distinct log-odds (clamped voxels, a few updates): each
   // one's probability is computed once.
   struct Memo {
