@@ -361,6 +361,7 @@ std::shared_ptr<OccupiedBrick> read_brick(const octomap::OcTree& tree, std::uint
     if (lo >= threshold) {
       b->log_odds[v] = lo;
       b->top = std::max(b->top, int(v >> 6));
+      b->bottom = std::min(b->bottom, int(v >> 6));
       any = true;
     }
   });
@@ -406,6 +407,8 @@ std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std
             const unsigned v = voxel_index(key);
             b->log_odds[v] = lo;
             b->top = std::max(b->top, int(v >> 6));
+            b->bottom = std::min(b->bottom, int(v >> 6));
+      b->bottom = std::min(b->bottom, int(v >> 6));
           }
     }
     for (auto& [id, b] : bricks) {

@@ -100,6 +100,7 @@ void mark_rays(const octomap::OcTree& tree, const octomap::point3d& origin, cons
 struct OccupiedBrick {
   float log_odds[512];  // NaN where the voxel is not occupied
   int top = -1;         // highest occupied voxel's z within the brick (0..7)
+  int bottom = 8;       // lowest occupied voxel's z within the brick (0..7)
   std::uint64_t hash = 0;  // of the occupied voxels and their log-odds
 };
 

@@ -475,6 +475,7 @@ std::vector<Brick> OccupancyMap::occupied_bricks() const {
   for (const auto& [id, b] : index->bricks) {
     bricks.push_back(brick(id));
     bricks.back().hash = b->hash;
+    bricks.back().lowest_z = bricks.back().min.z() + b->bottom * resolution();
   }
   std::sort(bricks.begin(), bricks.end(), [](const Brick& a, const Brick& b) { return a.id < b.id; });
   return bricks;

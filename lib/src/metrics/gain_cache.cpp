@@ -18,6 +18,7 @@ namespace auvsurvey::metrics {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
 const char* const kMagic = "# auvsurvey gain cache 1";
 
 std::string exact(double v) {
@@ -43,17 +44,36 @@ GainCache::GainCache(const Lattice& lattice, const InfoGainOptions& options)
     : lattice_(lattice), options_(options), cells_(lattice.size()) {
   options_.validate();
   rays_ = view_rays(options_.camera, options_.stride);
-  for (const auto& r : rays_) reach_slope_ = std::max(reach_slope_, std::hypot(r.x(), r.y()) / r.z());
+  const Eigen::Matrix3d r = downward_camera_pose(Eigen::Vector3d::Zero(), options_.yaw).orientation.toRotationMatrix();
+  for (const auto& ray : rays_) {
+    const Eigen::Vector3d d = r * ray;
+    for (int i = 0; i < 2; ++i) {
+      // A ray that does not go down could reach anything in range.
+      const double slope = d.z() < 0.0 ? d[i] / -d.z() : (d[i] < 0.0 ? -kInf : kInf);
+      slope_lo_[i] = std::min(slope_lo_[i], slope);
+      slope_hi_[i] = std::max(slope_hi_[i], slope);
+    }
+  }
 }
 
-void GainCache::invalidate(const map::Brick& brick) {
+void GainCache::invalidate(const map::Brick& brick, double lowest_z) {
   const double res = resolution_ > 0.0 ? resolution_ : 0.0;
   const double half = 0.5 * lattice_.cell;
+  const double z_low = std::isnan(lowest_z) ? brick.min.z() : lowest_z;
+  // A view at depth d below its camera covers offsets d * [slope_lo_, slope_hi_]
+  // (the frustum's rectangle, in world axes); the margin is for the float
+  // directions the walk uses.
+  auto covers = [&](double camera, double drop, int axis, double lo, double hi) {
+    const double margin = res + 1e-6 * drop;
+    return hi >= camera + std::min(0.0, drop * slope_lo_[axis]) - margin &&
+           lo <= camera + std::max(0.0, drop * slope_hi_[axis]) + margin;
+  };
   // Cells whose camera could see the brick, or whose surface window meets it.
-  const double ray_reach =
-      surfaces_ ? std::min(options_.max_range, std::max(0.0, highest_ + options_.altitude - brick.min.z()) * reach_slope_)
-                : options_.max_range;
-  const double reach = std::max(ray_reach, options_.surface_radius + res) + half;
+  const double window = options_.surface_radius + res;  // columns() snaps the window to the voxel lattice
+  const double deepest = surfaces_ ? std::max(0.0, highest_ + options_.altitude - z_low) : kInf;
+  double reach[2];
+  for (int i = 0; i < 2; ++i)
+    reach[i] = std::max(std::min(options_.max_range, deepest * std::max(-slope_lo_[i], slope_hi_[i]) + res), window) + half;
   auto index_range = [&](double lo, double hi, double origin, std::size_t n, std::size_t& first, std::size_t& last) {
     const double a = std::floor((lo - origin) / lattice_.cell), b = std::floor((hi - origin) / lattice_.cell);
     if (b < 0 || a >= static_cast<double>(n)) return false;
@@ -62,8 +82,8 @@ void GainCache::invalidate(const map::Brick& brick) {
     return true;
   };
   std::size_t i0, i1, j0, j1;
-  if (!index_range(brick.min.x() - reach, brick.max.x() + reach, lattice_.x_min, lattice_.nx, i0, i1)) return;
-  if (!index_range(brick.min.y() - reach, brick.max.y() + reach, lattice_.y_min, lattice_.ny, j0, j1)) return;
+  if (!index_range(brick.min.x() - reach[0], brick.max.x() + reach[0], lattice_.x_min, lattice_.nx, i0, i1)) return;
+  if (!index_range(brick.min.y() - reach[1], brick.max.y() + reach[1], lattice_.y_min, lattice_.ny, j0, j1)) return;
   for (std::size_t j = j0; j <= j1; ++j)
     for (std::size_t i = i0; i <= i1; ++i) {
       Cell& c = cells_[j * lattice_.nx + i];
@@ -71,15 +91,15 @@ void GainCache::invalidate(const map::Brick& brick) {
       const double x = lattice_.x_of(i), y = lattice_.y_of(j);
       const double dx = std::max({0.0, brick.min.x() - x, x - brick.max.x()});
       const double dy = std::max({0.0, brick.min.y() - y, y - brick.max.y()});
-      const double window = options_.surface_radius + res;  // columns() snaps the window to the voxel lattice
       if (dx <= window && dy <= window) {
         if (c.state == State::gain) ++stats_.invalidated;
         c.state = State::none;
         continue;
       }
       if (c.state != State::gain) continue;
-      const double h = std::hypot(dx, dy), drop = c.camera_z - brick.min.z();
-      if (drop > 0.0 && h <= options_.max_range && h <= drop * reach_slope_ + res) {
+      const double drop = c.camera_z - z_low;
+      if (drop > 0.0 && std::hypot(dx, dy) <= options_.max_range && covers(x, drop, 0, brick.min.x(), brick.max.x()) &&
+          covers(y, drop, 1, brick.min.y(), brick.max.y())) {
         c.state = State::surface;
         ++stats_.invalidated;
       }
@@ -100,22 +120,29 @@ std::size_t GainCache::update(const map::OccupancyMap& map) {
     surfaces_ = false;
   } else {
     std::size_t a = 0, b = 0;
-    auto changed = [&](std::uint64_t id) {
+    // What changed lies no lower than the lowest occupied voxel of the brick
+    // before or after.
+    auto changed = [&](std::uint64_t id, double lowest_z) {
       ++stats_.changed_bricks;
-      invalidate(map.brick(id));
+      invalidate(map.brick(id), lowest_z);
     };
     while (a < bricks_.size() || b < now.size()) {
-      if (b == now.size() || (a < bricks_.size() && bricks_[a].first < now[b].id)) changed(bricks_[a++].first);
-      else if (a == bricks_.size() || now[b].id < bricks_[a].first) changed(now[b++].id);
-      else {
-        if (bricks_[a].second != now[b].hash) changed(now[b].id);
+      if (b == now.size() || (a < bricks_.size() && bricks_[a].id < now[b].id)) {
+        changed(bricks_[a].id, bricks_[a].lowest_z);
+        ++a;
+      } else if (a == bricks_.size() || now[b].id < bricks_[a].id) {
+        changed(now[b].id, now[b].lowest_z);
+        ++b;
+      } else {
+        if (bricks_[a].hash != now[b].hash)
+          changed(now[b].id, std::isnan(bricks_[a].lowest_z) ? kNaN : std::min(bricks_[a].lowest_z, now[b].lowest_z));
         ++a, ++b;
       }
     }
   }
   bricks_.clear();
   bricks_.reserve(now.size());
-  for (const auto& b : now) bricks_.emplace_back(b.id, b.hash);
+  for (const auto& b : now) bricks_.push_back(KnownBrick{b.id, b.hash, b.lowest_z});
   bricks_known_ = true;
   map_ = &map;
   version_ = map.version();
@@ -262,8 +289,9 @@ void GainCache::save(const std::string& path) const {
   s << "bricks " << (bricks_known_ ? bricks_.size() : 0) << '\n';
   char buf[64];
   if (bricks_known_)
-    for (const auto& [id, hash] : bricks_) {
-      std::snprintf(buf, sizeof buf, "%" PRIx64 " %" PRIx64 "\n", id, hash);
+    for (const KnownBrick& b : bricks_) {
+      // Without the lowest voxel: a cache read back invalidates from the brick's bottom.
+      std::snprintf(buf, sizeof buf, "%" PRIx64 " %" PRIx64 "\n", b.id, b.hash);
       s << buf;
     }
   std::size_t n = 0;
@@ -316,8 +344,8 @@ GainCache GainCache::load(const std::string& path, const Lattice& lattice, const
     std::istringstream s = next();
     std::uint64_t id, hash;
     if (!(s >> std::hex >> id >> hash)) throw bad("expected a brick 'ID HASH' in hexadecimal");
-    if (!loaded.bricks_.empty() && id <= loaded.bricks_.back().first) throw bad("bricks must be in increasing id order");
-    loaded.bricks_.emplace_back(id, hash);
+    if (!loaded.bricks_.empty() && id <= loaded.bricks_.back().id) throw bad("bricks must be in increasing id order");
+    loaded.bricks_.push_back(KnownBrick{id, hash});
   }
   loaded.bricks_known_ = bricks > 0;
   {

@@ -84,6 +84,38 @@ TEST(GainCache, AfterInsertionsOnlyReachableCellsAreRecomputedAndAllAgreeWithAFr
   expect_same(updated, metrics::infogain_grid(m, area, 0.5, o));
 }
 
+TEST(GainCache, TurnedWideCameraMissesNoCellThatSeesAChange) {
+  // The cells kept are those whose frustum (a rectangle turned by the yaw)
+  // misses every changed voxel: small patches, some high, some on the floor,
+  // land near the frustums' edges of many cells, and after each one every
+  // cell must equal a fresh computation.
+  map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 12, 12, 0.1);
+  auto o = small_camera();
+  o.camera = sensors::CameraModel::from_fov(80, 30, 70.0 * M_PI / 180.0);
+  o.yaw = 0.6;
+  const metrics::Area area{{0, 0}, {12, 12}};
+  const metrics::Lattice lattice = metrics::lattice_over(area, 0.5);
+  metrics::GainCache cache(lattice, o);
+  cache.grid(m);
+  std::size_t recomputed = 0, kept = 0;
+  for (int k = 0; k < 16; ++k) {
+    const double p[3] = {1.3 + std::fmod(2.71 * k, 9.5), 1.1 + std::fmod(4.13 * k, 9.7), 0.05 * (k % 5) * (k % 3)};
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) points.emplace_back(p[0] + 0.1 * i, p[1] + 0.1 * j, p[2]);
+    m.insert_scan(points, Eigen::Vector3d(p[0], p[1], 3.0), map::SensorModel::camera());
+    const std::size_t before = cache.stats().computed;
+    const metrics::Grid updated = cache.grid(m);
+    recomputed += cache.stats().computed - before;
+    kept += lattice.size() - (cache.stats().computed - before);
+    auto fresh = o;
+    fresh.threads = 2;
+    expect_same(updated, metrics::infogain_grid(m, area, 0.5, fresh));
+  }
+  EXPECT_GT(recomputed, 0u);
+  EXPECT_GT(kept, recomputed);  // most cells are kept
+}
+
 TEST(GainCache, SavedCacheIsReusedByTheNextProcessAndDroppedWhereTheMapChanged) {
   map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 10, 10, 0.1);
   const auto o = small_camera();

@@ -122,6 +122,8 @@ struct Brick {
   std::uint64_t id = 0;  // stable for the map's lattice
   Eigen::Vector3d min = Eigen::Vector3d::Zero(), max = Eigen::Vector3d::Zero();
   std::uint64_t hash = 0;  // occupied_bricks(): a fingerprint of its occupied voxels and their log-odds
+  // occupied_bricks(): the bottom of its lowest occupied voxel; else NaN
+  double lowest_z = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The first occupied voxel a ray meets.

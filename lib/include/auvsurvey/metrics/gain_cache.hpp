@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -75,13 +76,18 @@ class GainCache {
     double camera_z = 0.0;
   };
   void ensure_surfaces(const map::OccupancyMap& map);
-  void invalidate(const map::Brick& brick);
+  // Drops the cells whose views can reach the brick's occupied voxels,
+  // none lower than `lowest_z` (the brick's own bottom when NaN).
+  void invalidate(const map::Brick& brick, double lowest_z);
   double camera_z(const Cell& c) const { return (c.fallback ? highest_ : c.surface) + options_.altitude; }
 
   Lattice lattice_;
   InfoGainOptions options_;
   std::vector<Eigen::Vector3d> rays_;
-  double reach_slope_ = 0.0;  // horizontal reach of a ray per metre of descent
+  // The views' footprint per metre of descent, in world x and y: a ray
+  // moves between slope_lo_[i] and slope_hi_[i] along axis i for each metre
+  // it goes down (every view has the same yaw).
+  double slope_lo_[2] = {0.0, 0.0}, slope_hi_[2] = {0.0, 0.0};
   std::vector<Cell> cells_;
   bool surfaces_ = false;     // every cell's surface known
   double highest_ = 0.0;      // highest local surface of the lattice
@@ -90,7 +96,11 @@ class GainCache {
   std::uint64_t version_ = 0;
   double resolution_ = 0.0;
   Eigen::Vector3d frame_origin_ = Eigen::Vector3d::Zero();
-  std::vector<std::pair<std::uint64_t, std::uint64_t>> bricks_;  // (id, fingerprint), id order
+  struct KnownBrick {
+    std::uint64_t id = 0, hash = 0;
+    double lowest_z = std::numeric_limits<double>::quiet_NaN();  // NaN when read from a file
+  };
+  std::vector<KnownBrick> bricks_;  // id order
   bool bricks_known_ = false;
   Stats stats_;
 };
