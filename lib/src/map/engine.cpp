@@ -408,7 +408,6 @@ std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std
             b->log_odds[v] = lo;
             b->top = std::max(b->top, int(v >> 6));
             b->bottom = std::min(b->bottom, int(v >> 6));
-      b->bottom = std::min(b->bottom, int(v >> 6));
           }
     }
     for (auto& [id, b] : bricks) {
@@ -679,7 +678,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
         // ceil(x), without a call to libm or a branch that half the rays mispredict
         const long m = long(x) + long(double(long(x)) < x);
         const double mx = double(m) - x;
-        if (mx * td[i] <= 4.0 * kTie || (m > 0 && (1.0 - mx) * td[i] <= 4.0 * kTie)) {
+        if ((mx * td[i] <= 4.0 * kTie) | ((m > 0) & ((1.0 - mx) * td[i] <= 4.0 * kTie))) {
           ok = false;
           break;
         }
