@@ -11,6 +11,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/eval/distance.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
@@ -429,11 +430,17 @@ class TiledScorer::Impl {
     if (!any) return;
     resolution_ = map.resolution();
     const auto points = eval::surface_points(map, eval::Area{lo, hi}, options_.top, options_.occupied);
+    struct Job {
+      std::size_t index;
+      std::vector<Eigen::Vector3d> input;
+      std::uint64_t hash;
+    };
+    std::vector<Job> jobs;
     for (std::size_t index = 0; index < tiles_.size(); ++index) {
       Tile& t = tiles_[index];
       if (!t.dirty) continue;
       t.dirty = false;
-      const auto input = eval::points_in_area(points, t.outer);
+      auto input = eval::points_in_area(points, t.outer);
       const std::uint64_t hash = input_hash(index, input, map.resolution());
       if (t.built && t.input_hash == hash) {
         // Re-observed without a change in the surface points: same numbers.
@@ -450,11 +457,20 @@ class TiledScorer::Impl {
         ++score.tiles_reused;
         continue;
       }
-      rebuild_tile(map, index, t, input, map.resolution());
-      t.built = true;
-      t.input_hash = hash;
-      ++score.tiles_rebuilt;
+      jobs.push_back(Job{index, std::move(input), hash});
     }
+    // A tile's numbers depend on its own points only, so tiles are rebuilt
+    // in parallel and the output does not depend on the thread count. The
+    // Poisson solves themselves take turns (eval::reconstruct_surface), but
+    // the rest of a tile's work (normals, trimming, distances, windows,
+    // about a third of it) runs beside them.
+    parallel_for(jobs.size(), [&](std::size_t k) {
+      Tile& t = tiles_[jobs[k].index];
+      rebuild_tile(map, jobs[k].index, t, jobs[k].input, map.resolution());
+      t.built = true;
+      t.input_hash = jobs[k].hash;
+    });
+    score.tiles_rebuilt += jobs.size();
   }
 
   std::uint64_t input_hash(std::size_t index, const std::vector<Eigen::Vector3d>& input, double resolution) const {
