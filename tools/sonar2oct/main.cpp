@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
   app.add_option("--compare-grid", compare_grid,
                  "Write the map's top surface, the terrain and their difference per column as a GeoTIFF")->group(sim);
 
+  tool.add_threads_option();
+
   return tool.run(argc, argv, [&] {
     if (input == "-" && input_map == "-") throw UsageError("only one input can be read from stdin");
     io::refuse_output_over_input(output, input);

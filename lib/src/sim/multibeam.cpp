@@ -10,6 +10,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/csv.hpp"
 
 namespace auvsurvey::sim {
@@ -152,11 +153,10 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
   const std::size_t beams = options.beams();
   const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
 
-  MultibeamReport counts;
-  std::vector<Eigen::Vector3d> directions;
-  std::vector<double> ranges;
-  for (std::size_t i = 0; i < pings.size(); ++i) {
-    if (i % 64 == 0) report_progress(progress, "simulating pings", i, pings.size());
+  // Pings are simulated in parallel: each has its own generator and writes
+  // only itself, so the output does not depend on the thread count.
+  std::vector<std::size_t> missed(pings.size(), 0);
+  parallel_for(pings.size(), [&](std::size_t i) {
     SonarPing& ping = pings[i];
     // One generator per ping, seeded from the seed and the ping number: the
     // noise of a ping does not depend on how many beams earlier pings hit.
@@ -166,8 +166,8 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
     const Eigen::Vector3d starboard(std::sin(yaws[i]), -std::cos(yaws[i]), 0.0);
     const Eigen::Vector3d down(0.0, 0.0, -1.0);
 
-    directions.clear();
-    std::vector<Eigen::Vector3d> axes(beams);
+    std::vector<Eigen::Vector3d> directions, axes(beams);
+    std::vector<double> ranges;
     for (std::size_t b = 0; b < beams; ++b) {
       const double angle = (first_angle + static_cast<double>(b) * options.beam_spacing_deg) * kDeg;
       axes[b] = std::cos(angle) * down + std::sin(angle) * starboard;
@@ -182,7 +182,7 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
         if (const auto& h = hits[b * per_beam + r]) ranges.push_back(h->distance);
       const double draw = options.range_noise > 0.0 ? noise(rng) : 0.0;  // drawn for every beam: stable streams
       if (2 * ranges.size() < per_beam) {
-        ++counts.beams_missed;
+        ++missed[i];
         continue;
       }
       double range = 0.0;
@@ -209,8 +209,16 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
       ping.soundings.push_back(ping.origin + range * axes[b]);
       ping.beams.push_back(static_cast<int>(b));
     }
-    if (ping.soundings.empty()) ++counts.pings_empty;
-    counts.soundings += ping.soundings.size();
+  }, 0, 1, [&, reported = std::size_t{0}](std::size_t done) mutable {
+    if (done < reported + 64) return;
+    reported = done;
+    report_progress(progress, "simulating pings", done, pings.size());
+  });
+  MultibeamReport counts;
+  for (std::size_t i = 0; i < pings.size(); ++i) {
+    counts.beams_missed += missed[i];
+    if (pings[i].soundings.empty()) ++counts.pings_empty;
+    counts.soundings += pings[i].soundings.size();
   }
   report_progress(progress, "simulating pings", pings.size(), pings.size());
   counts.pings = pings.size() - counts.pings_empty;
