@@ -11,6 +11,7 @@
 
 #include <CGAL/exceptions.h>
 
+#include <mutex>
 #include <utility>
 
 #include "auvsurvey/core/error.hpp"
@@ -94,6 +95,9 @@ io::TriangleMesh poisson_cgal(const std::vector<Eigen::Vector3d>& points, const 
                        Vector(normals[i].x(), normals[i].y(), normals[i].z()));
   CGAL::Surface_mesh<Point> surface;
   bool ok = false;
+  // One solve at a time in a process, because of the reseeding below.
+  static std::mutex solving;
+  const std::lock_guard<std::mutex> one_at_a_time(solving);
   // The Delaunay insertion shuffles its points with CGAL's default random
   // generator, which seeds itself from the clock: reseed it so that the same
   // points give the same mesh in every run (mesh-eval promises identical bytes).

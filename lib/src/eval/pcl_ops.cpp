@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <mutex>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/silenced_fd.hpp"
@@ -119,6 +120,12 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
     p.normal_z = static_cast<float>(normals[i].z());
     cloud->push_back(p);
   }
+  // One solve at a time in a process: PCL's Poisson keeps its octree's node
+  // allocator in a static that every reconstruction resets (freeing the
+  // nodes of any other in flight), and the solve silences stdout, which is
+  // the process's.
+  static std::mutex solving;
+  const std::lock_guard<std::mutex> one_at_a_time(solving);
   pcl::Poisson<pcl::PointNormal> poisson;
   poisson.setDepth(depth);
   poisson.setThreads(1);  // byte-identical output whatever the machine

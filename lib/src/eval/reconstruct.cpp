@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <unordered_map>
 
 #include "auvsurvey/core/error.hpp"
@@ -124,24 +123,16 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
     report_progress(progress, "estimating normals", 0, 3);
     const auto normals = estimate_normals(local, options.normal_neighbours);
     report_progress(progress, "poisson reconstruction", 1, 3);
-    {
-      // One solve at a time in a process: PCL's Poisson keeps its octree's
-      // node allocator in a static that every reconstruction resets (freeing
-      // the nodes of any other in flight), and it silences stdout, which is
-      // the process's; CGAL's has not been checked for reentrancy here.
-      static std::mutex solving;
-      const std::lock_guard<std::mutex> one_at_a_time(solving);
-      if (options.engine == PoissonEngine::pcl) {
-        Eigen::Vector3d lo = local.front(), hi = lo;
-        for (const auto& p : local) {
-          lo = lo.cwiseMin(p);
-          hi = hi.cwiseMax(p);
-        }
-        result.depth = options.depth > 0 ? options.depth : automatic_depth((hi - lo).maxCoeff(), result.spacing);
-        mesh = poisson_pcl(local, normals, result.depth);
-      } else {
-        mesh = poisson_cgal(local, normals, result.spacing);
+    if (options.engine == PoissonEngine::pcl) {
+      Eigen::Vector3d lo = local.front(), hi = lo;
+      for (const auto& p : local) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
       }
+      result.depth = options.depth > 0 ? options.depth : automatic_depth((hi - lo).maxCoeff(), result.spacing);
+      mesh = poisson_pcl(local, normals, result.depth);
+    } else {
+      mesh = poisson_cgal(local, normals, result.spacing);
     }
     result.untrimmed_faces = mesh.faces.size();
     report_progress(progress, "trimming", 2, 3);

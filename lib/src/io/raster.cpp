@@ -28,7 +28,7 @@ namespace {
 // Rasters larger than this many cells (all bands together, 512 MiB of
 // floats) are refused, so a header claiming a huge size cannot exhaust
 // memory. A size check of the file is no bound: a sparse GeoTIFF (tiles of
-// offset 0, which GDAL reads as nodata) of 66 KB claimed 2^29 cells and
+// offset 0, which GDAL reads as nodata) of 4.5 KB claimed 2^29 cells and
 // terrain-make read them, past 60 s and 14 GB. A 1 cm DEM of 100 x 130 m
 // fits.
 constexpr std::uint64_t kMaxRasterCells = std::uint64_t{1} << 27;

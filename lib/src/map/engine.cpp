@@ -423,6 +423,16 @@ std::shared_ptr<const RayIndex> build_ray_index(const octomap::OcTree& tree, std
 
 namespace {
 
+// Stock castRay's range check: the voxel's centre, in floats, farther than
+// max_range from the origin.
+bool centre_beyond_range(const octomap::OcTree& tree, const octomap::point3d& origin, double max_range,
+                         const octomap::OcTreeKey& k) {
+  const octomap::point3d end = tree.keyToCoord(k);
+  double d2 = 0.0;
+  for (unsigned j = 0; j < 3; j++) d2 += ((end(j) - origin(j)) * (end(j) - origin(j)));
+  return d2 > max_range * max_range;
+}
+
 // Stock castRay's walk (OccupancyOcTreeBase::castRay, OctoMap 1.9), step for
 // step and with the same arithmetic, but looking voxels up in the index
 // instead of searching the tree.
@@ -436,25 +446,11 @@ struct Walk {
   int step[3];
   double t_max[3], t_delta[3];
 
-  float lookup(const octomap::OcTreeKey& k) const {
-    const OccupiedBrick* b = index.brick_at(k[0] >> 3, k[1] >> 3, k[2] >> 3);
-    return b ? b->log_odds[voxel_index(k)] : kNotOccupied;
-  }
   // True when the ray has left the occupied bricks' box along `dim` for good
   // (the box is convex) or is below every occupied voxel and going down.
   bool gone(unsigned dim) const {
     if (index.n[0] == 0) return true;
-    const int b = key[dim] >> 3;
-    if (step[dim] > 0 && b >= index.b0[dim] + index.n[dim]) return true;
-    if (step[dim] < 0 && b < index.b0[dim]) return true;
-    return dim == 2 && step[2] < 0 && int(key[2]) < index.lowest;
-  }
-  bool beyond_range(const octomap::OcTreeKey& k) const {
-    if (!(max_range > 0.0)) return false;
-    const octomap::point3d end = tree.keyToCoord(k);
-    double d2 = 0.0;
-    for (unsigned j = 0; j < 3; j++) d2 += ((end(j) - origin(j)) * (end(j) - origin(j)));
-    return d2 > max_range * max_range;
+    return step[dim] > 0 ? int(key[dim]) >= index.key_hi[dim] : step[dim] < 0 && int(key[dim]) < index.key_lo[dim];
   }
   static unsigned min_dim(const double t[3]) {
     if (t[0] < t[1]) return t[0] < t[2] ? 0 : 2;
@@ -473,8 +469,8 @@ struct Walk {
       if (overflow(dim)) return kNotOccupied;
       key[dim] += step[dim];
       t[dim] += t_delta[dim];
-      if (beyond_range(key)) return kNotOccupied;
-      const float v = lookup(key);
+      if (max_range > 0.0 && centre_beyond_range(tree, origin, max_range, key)) return kNotOccupied;
+      const float v = index.log_odds_at(key);
       if (v >= index.occupied_log_odds) return v;
       if (gone(dim)) return kNotOccupied;
     }
@@ -494,8 +490,7 @@ ViewStart view_origin(const octomap::OcTree& tree, const RayIndex& index, const 
   ViewStart v;
   v.origin_key = origin_key;
   for (unsigned i = 0; i < 3; ++i) v.centre[i] = tree.keyToCoord(origin_key[i]);
-  const OccupiedBrick* b = index.brick_at(origin_key[0] >> 3, origin_key[1] >> 3, origin_key[2] >> 3);
-  if (b) v.origin_log_odds = b->log_odds[voxel_index(origin_key)];
+  v.origin_log_odds = index.log_odds_at(origin_key);
   return v;
 }
 
@@ -589,12 +584,6 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
   const double near_t =
       ranged ? max_range - res - 1e-5 * (std::fabs(origin(0)) + std::fabs(origin(1)) + std::fabs(origin(2)) + 2.0 * max_range) - 1e-6
              : kInf;
-  auto beyond_range = [&](const octomap::OcTreeKey& k) {
-    const octomap::point3d end = tree.keyToCoord(k);
-    double d2 = 0.0;
-    for (unsigned j = 0; j < 3; j++) d2 += ((end(j) - origin(j)) * (end(j) - origin(j)));
-    return d2 > max_range * max_range;
-  };
   auto finish = [&](float value) {
     if (hit) *hit = key;
     return value;
@@ -726,7 +715,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
     if (int(key[dim]) == overflow_at[dim]) return kNotOccupied;
     key[dim] = static_cast<octomap::key_type>(key[dim] + step[dim]);
     t[dim] = crossing(dim, ++n[dim]);
-    if (entered > near_t && beyond_range(key)) return kNotOccupied;
+    if (entered > near_t && centre_beyond_range(tree, origin, max_range, key)) return kNotOccupied;
     if (brick_id(key) != brick_of_key) {
       brick_of_key = brick_id(key);
       brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);

@@ -122,6 +122,12 @@ struct RayIndex {
     if (bx < 0 || by < 0 || bz < 0 || bx >= n[0] || by >= n[1] || bz >= n[2]) return nullptr;
     return grid[(static_cast<std::size_t>(bz) * n[1] + by) * n[0] + bx];
   }
+  // The log-odds of the voxel at `k` when it is occupied, else NaN.
+  float log_odds_at(const octomap::OcTreeKey& k) const {
+    const OccupiedBrick* b = brick_at(k[0] >> 3, k[1] >> 3, k[2] >> 3);
+    return b ? b->log_odds[(k[0] & 7u) | (k[1] & 7u) << 3 | (k[2] & 7u) << 6]
+             : std::numeric_limits<float>::quiet_NaN();
+  }
   int top_of_column(int bx, int by) const {
     bx -= b0[0], by -= b0[1];
     if (bx < 0 || by < 0 || bx >= n[0] || by >= n[1]) return -1;

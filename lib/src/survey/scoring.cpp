@@ -461,7 +461,7 @@ class TiledScorer::Impl {
     }
     // A tile's numbers depend on its own points only, so tiles are rebuilt
     // in parallel and the output does not depend on the thread count. The
-    // Poisson solves themselves take turns (eval::reconstruct_surface), but
+    // Poisson solves themselves take turns (in eval's Poisson engines), but
     // the rest of a tile's work (normals, trimming, distances, windows,
     // about a third of it) runs beside them.
     parallel_for(jobs.size(), [&](std::size_t k) {
