@@ -10,15 +10,24 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/poisson.h>
 
+#include <dlfcn.h>
 #include <fcntl.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <mutex>
+#include <optional>
+#include <string>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/silenced_fd.hpp"
@@ -26,6 +35,7 @@
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
 #include "pcl_cloud.hpp"
+#include "pcl_poisson.hpp"
 
 namespace auvsurvey::eval {
 
@@ -103,8 +113,98 @@ std::vector<Eigen::Vector3d> estimate_normals(const std::vector<Eigen::Vector3d>
   return out;
 }
 
+namespace {
+
+// auvsurvey-poisson where the installation puts it, relative to this
+// library (AUVSURVEY_WORKER_FROM_LIBDIR, from CMake), or where the build tree
+// does: build/libexec/auvsurvey beside build/lib.
+const std::optional<std::string>& poisson_worker_path() {
+  static const std::optional<std::string> path = []() -> std::optional<std::string> {
+    Dl_info info;
+    if (::dladdr(reinterpret_cast<const void*>(&poisson_worker_path), &info) == 0 || !info.dli_fname)
+      return std::nullopt;
+    std::error_code error;
+    const std::filesystem::path library = std::filesystem::canonical(info.dli_fname, error);
+    if (error) return std::nullopt;
+    for (const char* relative : {AUVSURVEY_WORKER_FROM_LIBDIR, "../libexec/auvsurvey"}) {
+      const std::filesystem::path worker = library.parent_path() / relative / "auvsurvey-poisson";
+      if (::access(worker.c_str(), X_OK) == 0) return worker.lexically_normal().string();
+    }
+    return std::nullopt;
+  }();
+  return path;
+}
+
+// One solve in a worker process: the request on a socket that is the
+// worker's standard input, the reply on the same socket. Every descriptor
+// here is close-on-exec, so a worker another thread starts meanwhile holds
+// no end of this socket, and this read ends when this worker does.
+detail::PoissonMesh solve_in_worker(const std::string& worker, const pcl::PointCloud<pcl::PointNormal>& cloud,
+                                    int depth) {
+  int ends[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0)
+    throw Error(std::string("poisson: cannot make a socket for the worker: ") + std::strerror(errno));
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, ends[1], STDIN_FILENO);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  std::vector<char> argv0(worker.begin(), worker.end());
+  argv0.push_back('\0');
+  char* argv[] = {argv0.data(), nullptr};
+  pid_t pid = 0;
+  const int spawned = ::posix_spawn(&pid, worker.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(ends[1]);
+  if (spawned != 0) {
+    ::close(ends[0]);
+    throw Error("poisson: cannot start " + worker + ": " + std::strerror(spawned));
+  }
+  std::vector<float> values;
+  values.reserve(cloud.size() * 6);
+  for (const auto& p : cloud) values.insert(values.end(), {p.x, p.y, p.z, p.normal_x, p.normal_y, p.normal_z});
+  const std::int32_t d = depth;
+  const std::uint64_t n = cloud.size();
+  // A worker that fails stops reading; its reply says why.
+  const bool sent = detail::send_all(ends[0], detail::kRequestMagic, sizeof detail::kRequestMagic) &&
+                    detail::send_all(ends[0], &d, sizeof d) && detail::send_all(ends[0], &n, sizeof n) &&
+                    detail::send_all(ends[0], values.data(), values.size() * sizeof(float));
+  std::string reply;
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t got = ::read(ends[0], buffer, sizeof buffer);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;
+    reply.append(buffer, static_cast<std::size_t>(got));
+  }
+  ::close(ends[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!reply.empty() && static_cast<std::uint8_t>(reply[0]) == detail::kReplyError) throw Error(reply.substr(1));
+  if (WIFSIGNALED(status))
+    throw Error("poisson: the worker " + worker + " died (signal " + std::to_string(WTERMSIG(status)) + ")");
+  detail::PoissonMesh mesh;
+  std::uint64_t counts[2] = {0, 0};
+  const bool framed = reply.size() >= 1 + sizeof counts && static_cast<std::uint8_t>(reply[0]) == detail::kReplyMesh;
+  if (framed) std::memcpy(counts, reply.data() + 1, sizeof counts);
+  const std::size_t vertex_bytes = counts[0] * sizeof mesh.vertices[0];
+  const std::size_t triangle_bytes = counts[1] * sizeof mesh.triangles[0];
+  if (!framed || !WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
+      reply.size() != 1 + sizeof counts + vertex_bytes + triangle_bytes)
+    throw Error("poisson: the worker " + worker + " gave no mesh (exit " + std::to_string(WEXITSTATUS(status)) + ", " +
+                std::to_string(reply.size()) + " bytes back" + (sent ? "" : ", the request not all sent") + ")");
+  mesh.vertices.resize(counts[0]);
+  mesh.triangles.resize(counts[1]);
+  const char* p = reply.data() + 1 + sizeof counts;
+  std::memcpy(mesh.vertices.data(), p, vertex_bytes);
+  std::memcpy(mesh.triangles.data(), p + vertex_bytes, triangle_bytes);
+  return mesh;
+}
+
+}  // namespace
+
 io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-                             int depth) {
+                             int depth, PoissonProcess where) {
   if (points.size() != normals.size()) throw Error("poisson: one normal per point is needed");
   if (depth < 1 || depth > 14) throw UsageError("--depth must be between 1 and 14");
   validate_points(points, "poisson", 4, PointSpread::volumetric, 0.0);
@@ -120,36 +220,27 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
     p.normal_z = static_cast<float>(normals[i].z());
     cloud->push_back(p);
   }
-  // One solve at a time in a process: PCL's Poisson keeps its octree's node
-  // allocator in a static that every reconstruction resets (freeing the
-  // nodes of any other in flight), and the solve silences stdout, which is
-  // the process's.
-  static std::mutex solving;
-  const std::lock_guard<std::mutex> one_at_a_time(solving);
-  pcl::Poisson<pcl::PointNormal> poisson;
-  poisson.setDepth(depth);
-  poisson.setThreads(1);  // byte-identical output whatever the machine
-  poisson.setInputCloud(cloud);
-  pcl::PointCloud<pcl::PointNormal> vertices;
-  std::vector<pcl::Vertices> polygons;
-  {
-    // PCL's bundled Poisson code printf()s diagnostics to stdout, where the tools write data.
+  // One solve at a time in this process (pcl_poisson.hpp), with stdout
+  // silenced: PCL's solver printf()s there, where the tools write data. A
+  // solve asked for while it runs (survey scores tiles on several threads)
+  // goes to a worker process; without one, it waits its turn.
+  static std::mutex in_process;
+  std::unique_lock<std::mutex> lock(in_process, std::defer_lock);
+  const auto& worker = poisson_worker_path();
+  detail::PoissonMesh solved;
+  if (where == PoissonProcess::shared && (lock.try_lock() || !worker)) {
+    if (!lock.owns_lock()) lock.lock();
     const SilencedFd silence(STDOUT_FILENO);
-    poisson.reconstruct(vertices, polygons);
+    solved = detail::solve_pcl_poisson(cloud, depth);
+  } else {
+    if (!worker) throw Error("poisson: the worker auvsurvey-poisson is not installed beside the library");
+    solved = solve_in_worker(*worker, *cloud, depth);
   }
   io::TriangleMesh mesh;
-  mesh.vertices.reserve(vertices.size());
-  for (const auto& v : vertices) mesh.vertices.emplace_back(v.x, v.y, v.z);
-  const auto n = static_cast<std::uint32_t>(vertices.size());
-  for (const auto& polygon : polygons) {
-    const auto& idx = polygon.vertices;
-    if (idx.size() < 3) continue;
-    bool valid = true;
-    for (auto i : idx) valid = valid && i >= 0 && static_cast<std::uint32_t>(i) < n;
-    if (!valid) continue;
-    for (std::size_t k = 1; k + 1 < idx.size(); ++k)
-      mesh.faces.emplace_back(static_cast<int>(idx[0]), static_cast<int>(idx[k]), static_cast<int>(idx[k + 1]));
-  }
+  mesh.vertices.reserve(solved.vertices.size());
+  for (const auto& v : solved.vertices) mesh.vertices.emplace_back(v[0], v[1], v[2]);
+  mesh.faces.reserve(solved.triangles.size());
+  for (const auto& t : solved.triangles) mesh.faces.emplace_back(t[0], t[1], t[2]);
   return mesh;
 }
 

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/stage_error.hpp"
@@ -185,4 +187,26 @@ TEST(Reconstruction, SubvoxelTopSurfaceHasNoVoxelSteps) {
   EXPECT_LT(smooth.rugosity[0].mse, 1e-4);
   EXPECT_GT(stepped.rugosity[0].mse, 10.0 * smooth.rugosity[0].mse);
   EXPECT_LT(smooth.to_truth.mean, 0.005);
+}
+
+// PCL's Poisson runs one solve at a time in a process; the others run in
+// worker processes, which must give the same mesh to the bit.
+TEST(Reconstruction, PclPoissonInAWorkerProcessIsTheSameMesh) {
+  const auto points =
+      grid_points(30, 0.1, [](double x, double y) { return 0.3 * std::sin(2 * x) * std::cos(3 * y); });
+  const auto normals = estimate_normals(points, 16);
+  const io::TriangleMesh here = poisson_pcl(points, normals, 6);
+  ASSERT_GT(here.faces.size(), 100u);
+  const io::TriangleMesh worker = poisson_pcl(points, normals, 6, PoissonProcess::worker);
+  EXPECT_TRUE(worker.vertices == here.vertices);
+  EXPECT_TRUE(worker.faces == here.faces);
+  // Three threads at once: one solves in this process, the others in workers.
+  std::vector<io::TriangleMesh> meshes(3);
+  std::vector<std::thread> threads;
+  for (auto& mesh : meshes) threads.emplace_back([&] { mesh = poisson_pcl(points, normals, 6); });
+  for (auto& t : threads) t.join();
+  for (const auto& mesh : meshes) {
+    EXPECT_TRUE(mesh.vertices == here.vertices);
+    EXPECT_TRUE(mesh.faces == here.faces);
+  }
 }

@@ -60,10 +60,18 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
 // The automatic depth for points spanning `extent` metres at `spacing`.
 int automatic_depth(double extent, double spacing);
 
+// Where PCL's Poisson solve runs. PCL's solver keeps its state in statics,
+// so a process runs one solve at a time: `shared` runs it here when no other
+// is in flight and in a worker process (auvsurvey-poisson, installed in
+// libexec/auvsurvey/) when one is, or waits its turn when there is no worker;
+// `worker` always uses the worker (for tests). The mesh is the same bytes
+// either way.
+enum class PoissonProcess { shared, worker };
+
 // The untrimmed Poisson surfaces, for callers that compare the engines.
 // Points are used as given (callers recentre).
 io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
-                             int depth);
+                             int depth, PoissonProcess where = PoissonProcess::shared);
 io::TriangleMesh poisson_cgal(const std::vector<Eigen::Vector3d>& points,
                               const std::vector<Eigen::Vector3d>& normals, double spacing);
 
