@@ -135,15 +135,14 @@ const std::optional<std::string>& poisson_worker_path() {
   return path;
 }
 
-// One solve in a worker process: the request on a socket that is the
-// worker's standard input, the reply on the same socket. Every descriptor
-// here is close-on-exec, so a worker another thread starts meanwhile holds
-// no end of this socket, and this read ends when this worker does.
-detail::PoissonMesh solve_in_worker(const std::string& worker, const pcl::PointCloud<pcl::PointNormal>& cloud,
-                                    int depth) {
+// A worker process started with its standard input on a Unix socket, whose
+// other end comes back in `connection`; 0 or the errno of what failed. Every
+// descriptor here is close-on-exec, so a worker another thread starts
+// meanwhile holds no end of this socket, and a read of it ends when this
+// worker does.
+int start_worker(const std::string& worker, pid_t& pid, int& connection) {
   int ends[2];
-  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0)
-    throw Error(std::string("poisson: cannot make a socket for the worker: ") + std::strerror(errno));
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0) return errno;
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, ends[1], STDIN_FILENO);
@@ -151,32 +150,39 @@ detail::PoissonMesh solve_in_worker(const std::string& worker, const pcl::PointC
   std::vector<char> argv0(worker.begin(), worker.end());
   argv0.push_back('\0');
   char* argv[] = {argv0.data(), nullptr};
-  pid_t pid = 0;
   const int spawned = ::posix_spawn(&pid, worker.c_str(), &actions, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
   ::close(ends[1]);
   if (spawned != 0) {
     ::close(ends[0]);
-    throw Error("poisson: cannot start " + worker + ": " + std::strerror(spawned));
+    return spawned;
   }
+  connection = ends[0];
+  return 0;
+}
+
+// One solve in the started worker: the request, then its reply up to the
+// end of the socket.
+detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int connection,
+                                    const pcl::PointCloud<pcl::PointNormal>& cloud, int depth) {
   std::vector<float> values;
   values.reserve(cloud.size() * 6);
   for (const auto& p : cloud) values.insert(values.end(), {p.x, p.y, p.z, p.normal_x, p.normal_y, p.normal_z});
   const std::int32_t d = depth;
   const std::uint64_t n = cloud.size();
   // A worker that fails stops reading; its reply says why.
-  const bool sent = detail::send_all(ends[0], detail::kRequestMagic, sizeof detail::kRequestMagic) &&
-                    detail::send_all(ends[0], &d, sizeof d) && detail::send_all(ends[0], &n, sizeof n) &&
-                    detail::send_all(ends[0], values.data(), values.size() * sizeof(float));
+  const bool sent = detail::send_all(connection, detail::kRequestMagic, sizeof detail::kRequestMagic) &&
+                    detail::send_all(connection, &d, sizeof d) && detail::send_all(connection, &n, sizeof n) &&
+                    detail::send_all(connection, values.data(), values.size() * sizeof(float));
   std::string reply;
   char buffer[1 << 16];
   for (;;) {
-    const ssize_t got = ::read(ends[0], buffer, sizeof buffer);
+    const ssize_t got = ::read(connection, buffer, sizeof buffer);
     if (got < 0 && errno == EINTR) continue;
     if (got <= 0) break;
     reply.append(buffer, static_cast<std::size_t>(got));
   }
-  ::close(ends[0]);
+  ::close(connection);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
@@ -223,18 +229,25 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
   // One solve at a time in this process (pcl_poisson.hpp), with stdout
   // silenced: PCL's solver printf()s there, where the tools write data. A
   // solve asked for while it runs (survey scores tiles on several threads)
-  // goes to a worker process; without one, it waits its turn.
+  // goes to a worker process; where none can start, it waits its turn.
   static std::mutex in_process;
   std::unique_lock<std::mutex> lock(in_process, std::defer_lock);
   const auto& worker = poisson_worker_path();
+  pid_t pid = 0;
+  int connection = -1;
+  int not_started = ENOENT;
+  if (!(where == PoissonProcess::shared && lock.try_lock()) && worker)
+    not_started = start_worker(*worker, pid, connection);
   detail::PoissonMesh solved;
-  if (where == PoissonProcess::shared && (lock.try_lock() || !worker)) {
+  if (connection >= 0) {
+    solved = solve_in_worker(*worker, pid, connection, *cloud, depth);
+  } else if (where == PoissonProcess::worker) {
+    throw Error(worker ? "poisson: cannot start " + *worker + ": " + std::strerror(not_started)
+                       : "poisson: the worker auvsurvey-poisson is not installed beside the library");
+  } else {
     if (!lock.owns_lock()) lock.lock();
     const SilencedFd silence(STDOUT_FILENO);
     solved = detail::solve_pcl_poisson(cloud, depth);
-  } else {
-    if (!worker) throw Error("poisson: the worker auvsurvey-poisson is not installed beside the library");
-    solved = solve_in_worker(*worker, *cloud, depth);
   }
   io::TriangleMesh mesh;
   mesh.vertices.reserve(solved.vertices.size());
