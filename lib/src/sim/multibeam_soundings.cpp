@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/file.hpp"
 
@@ -211,19 +213,39 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
   std::vector<double> spacings, footprints;
   const SonarPing* previous = nullptr;
   const double t = std::tan(0.5 * footprint.beam_width_deg * kDeg);
+  // A new map takes its frame from the first ping with soundings.
+  const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
+  if (!map && first != pings.end()) {
+    map::MapFrame frame;
+    frame.crs = new_map.crs;
+    frame.origin = new_map.frame_origin ? *new_map.frame_origin
+                                        : map::choose_frame_origin(first->soundings, first->origin, new_map.resolution);
+    map.emplace(new_map.resolution, frame);
+  }
+  // A ping's footprint depends on the map's frame only, not on what earlier
+  // pings inserted, so a chunk of pings gets its footprints in parallel; the
+  // insertion stays in ping order, and a ping whose footprint failed throws
+  // when its turn comes, as it would in a serial loop.
+  constexpr std::size_t kChunk = 64;
+  std::vector<std::vector<Eigen::Vector3d>> chunk_voxels(kChunk);
+  std::vector<std::exception_ptr> chunk_failed(kChunk);
   for (std::size_t i = 0; i < pings.size(); ++i) {
     const SonarPing& ping = pings[i];
     if (i % 16 == 0) report_progress(progress, "inserting pings", i, pings.size());
+    if (footprint.model == Footprint::cone && map && i % kChunk == 0)
+      parallel_for(std::min(kChunk, pings.size() - i), [&](std::size_t k) {
+        chunk_voxels[k].clear();
+        chunk_failed[k] = nullptr;
+        try {
+          if (!pings[i + k].soundings.empty()) chunk_voxels[k] = footprint_voxels(*map, pings[i + k], footprint);
+        } catch (...) {
+          chunk_failed[k] = std::current_exception();
+        }
+      });
     if (ping.soundings.empty()) continue;
-    if (!map) {
-      map::MapFrame frame;
-      frame.crs = new_map.crs;
-      frame.origin = new_map.frame_origin ? *new_map.frame_origin
-                                          : map::choose_frame_origin(ping.soundings, ping.origin, new_map.resolution);
-      map.emplace(new_map.resolution, frame);
-    }
     if (footprint.model == Footprint::cone) {
-      const std::vector<Eigen::Vector3d> voxels = footprint_voxels(*map, ping, footprint);
+      if (chunk_failed[i % kChunk]) std::rethrow_exception(chunk_failed[i % kChunk]);
+      const std::vector<Eigen::Vector3d>& voxels = chunk_voxels[i % kChunk];
       map->insert_scan(voxels, ping.origin, scan_model);
       report.footprint_voxels += voxels.size();
     } else {
