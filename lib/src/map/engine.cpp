@@ -259,15 +259,29 @@ inline bool walk_in_box(KeyWalk& w, const int n[3], std::uint8_t* mark) {
       if (static_cast<unsigned>(k1) >= static_cast<unsigned>(n[1])) { inside = false; break; }
       idx += w.stride[1];
     } else {
-      k2 += w.step[2];
-      t2 += d2;
-      if (static_cast<unsigned>(k2) >= static_cast<unsigned>(n[2])) { inside = false; break; }
-      idx += w.stride[2];
+      // A run of z steps, the most a steep ray takes: with t0 and t1 fixed,
+      // stock picks z again exactly while t2 <= min(t0, t1), so the run's
+      // loop tests that alone, besides the three ways a walk ends.
+      const double m = std::min(t0, t1);
+      const bool past_length = m > length;
+      do {
+        k2 += w.step[2];
+        t2 += d2;
+        if (static_cast<unsigned>(k2) >= static_cast<unsigned>(n[2])) {
+          inside = false;
+          goto done;
+        }
+        idx += w.stride[2];
+        if (idx == end_idx || (past_length && t2 > length)) goto done;
+        mark[idx] = ScanMarks::kFree;
+      } while (t2 <= m);
+      continue;
     }
     if (idx == end_idx) break;
     if (std::min(std::min(t0, t1), t2) > length) break;
     mark[idx] = ScanMarks::kFree;
   }
+done:
   w.t_max[0] = t0, w.t_max[1] = t1, w.t_max[2] = t2;
   w.k[0] = k0, w.k[1] = k1, w.k[2] = k2;
   return inside;
