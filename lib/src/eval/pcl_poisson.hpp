@@ -8,7 +8,7 @@
 // reconstruction resets, freeing the nodes of any other in flight
 // (pcl/surface/impl/poisson.hpp, poisson4/multi_grid_octree_data.hpp). A
 // second solve at the same time runs in the worker, a process of its own.
-#include <pcl/PolygonMesh.h>
+#include <pcl/Vertices.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/surface/poisson.h>

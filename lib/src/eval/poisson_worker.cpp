@@ -2,9 +2,10 @@
 // its own (see pcl_poisson.hpp). Started by eval::poisson_pcl with its
 // standard input a Unix socket and its standard output /dev/null, where PCL's
 // diagnostics go; not a tool for users.
-#include <cstdio>
+#include <cstdint>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include "pcl_poisson.hpp"
 

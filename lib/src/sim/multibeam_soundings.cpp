@@ -5,8 +5,8 @@
 #include <exception>
 
 #include "auvsurvey/core/error.hpp"
-#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/format.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::sim {

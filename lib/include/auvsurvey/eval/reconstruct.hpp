@@ -63,7 +63,7 @@ int automatic_depth(double extent, double spacing);
 // Where PCL's Poisson solve runs. PCL's solver keeps its state in statics,
 // so a process runs one solve at a time: `shared` runs it here when no other
 // is in flight and in a worker process (auvsurvey-poisson, installed in
-// libexec/auvsurvey/) when one is, or waits its turn when there is no worker;
+// libexec/auvsurvey/) when one is, or waits its turn when no worker can start;
 // `worker` always uses the worker (for tests). The mesh is the same bytes
 // either way.
 enum class PoissonProcess { shared, worker };
