@@ -19,6 +19,7 @@
 #include <iosfwd>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace auvsurvey::map {
@@ -83,8 +84,9 @@ class SurfaceHeights {
   static std::uint64_t voxel(std::uint16_t kx, std::uint16_t ky, std::uint16_t kz) {
     return (std::uint64_t{kx} << 32) | (std::uint64_t{ky} << 16) | kz;
   }
-  // A hit `offset` metres above the centre of `voxel`.
-  void add(std::uint64_t voxel, double offset);
+  // Hits (voxel, offset: metres above the voxel's centre), added in this
+  // order; a run of hits in one voxel (neighbouring pixels) looks it up once.
+  void add(const std::vector<std::pair<std::uint64_t, double>>& hits);
   // The voxel's hit count and the sum of their offsets; 0 where none.
   std::uint32_t hits(std::uint64_t voxel, double& offset_sum) const;
   // Drops the voxel's hits, with its evidence (OccupancyMap::forget).
