@@ -95,16 +95,12 @@ const std::string kHeightsTag = "auvsurvey surface_heights 1 ";
 constexpr std::size_t kHeightBytes = 18;  // kx, ky, kz: uint16; n: uint32; sum: float64
 }  // namespace
 
-void SurfaceHeights::add(const std::vector<std::pair<std::uint64_t, double>>& hits) {
-  Sum* s = nullptr;
-  std::uint64_t last = 0;
-  for (const auto& [voxel, offset] : hits) {
-    if (!s || voxel != last) s = &hits_[voxel];  // elements stay put when the table grows
-    last = voxel;
-    if (s->n == std::numeric_limits<std::uint32_t>::max()) continue;
-    ++s->n;
-    s->offset += offset;
-  }
+void SurfaceHeights::add(std::uint64_t voxel, double offset, Cursor& cursor) {
+  if (!cursor.sum || cursor.voxel != voxel) cursor = {voxel, &hits_[voxel]};  // elements stay put as the table grows
+  Sum& s = *cursor.sum;
+  if (s.n == std::numeric_limits<std::uint32_t>::max()) return;
+  ++s.n;
+  s.offset += offset;
 }
 
 std::uint32_t SurfaceHeights::hits(std::uint64_t voxel, double& offset_sum) const {
@@ -174,8 +170,7 @@ void OccupancyMap::record_hits(const std::vector<Eigen::Vector3d>& points, const
                                double max_range, bool camera) {
   std::vector<std::uint32_t> columns;
   if (camera) columns.reserve(points.size());
-  std::vector<std::pair<std::uint64_t, double>> hits;
-  hits.reserve(points.size());
+  SurfaceHeights::Cursor run;
   for (const auto& p : points) {
     // A point beyond the range is no hit: OctoMap only clears the ray up to it.
     if (max_range > 0.0 && (p - sensor_origin).norm() > max_range) continue;
@@ -188,9 +183,8 @@ void OccupancyMap::record_hits(const std::vector<Eigen::Vector3d>& points, const
     const std::uint32_t column = CameraCoverage::column(key[0], key[1]);
     if (camera && (columns.empty() || columns.back() != column)) columns.push_back(column);
     const double centre = (static_cast<double>(key[2]) - 32768.0 + 0.5) * tree_->getResolution();
-    hits.emplace_back(SurfaceHeights::voxel(key[0], key[1], key[2]), static_cast<double>(q.z()) - centre);
+    heights_.add(SurfaceHeights::voxel(key[0], key[1], key[2]), static_cast<double>(q.z()) - centre, run);
   }
-  heights_.add(hits);
   if (camera) coverage_.add_scan(std::move(columns));
 }
 

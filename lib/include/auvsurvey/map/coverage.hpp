@@ -19,7 +19,6 @@
 #include <iosfwd>
 #include <string>
 #include <unordered_map>
-#include <utility>
 #include <vector>
 
 namespace auvsurvey::map {
@@ -84,9 +83,18 @@ class SurfaceHeights {
   static std::uint64_t voxel(std::uint16_t kx, std::uint16_t ky, std::uint16_t kz) {
     return (std::uint64_t{kx} << 32) | (std::uint64_t{ky} << 16) | kz;
   }
-  // Hits (voxel, offset: metres above the voxel's centre), added in this
-  // order; a run of hits in one voxel (neighbouring pixels) looks it up once.
-  void add(const std::vector<std::pair<std::uint64_t, double>>& hits);
+  struct Sum {
+    std::uint32_t n = 0;
+    double offset = 0.0;
+  };
+  // Where the last add() of a scan went: a run of hits in one voxel
+  // (neighbouring pixels) looks it up once. Valid until erase() or read().
+  struct Cursor {
+    std::uint64_t voxel = 0;
+    Sum* sum = nullptr;
+  };
+  // A hit `offset` metres above the centre of `voxel`.
+  void add(std::uint64_t voxel, double offset, Cursor& cursor);
   // The voxel's hit count and the sum of their offsets; 0 where none.
   std::uint32_t hits(std::uint64_t voxel, double& offset_sum) const;
   // Drops the voxel's hits, with its evidence (OccupancyMap::forget).
@@ -105,10 +113,6 @@ class SurfaceHeights {
   bool read(const std::string& bytes, std::size_t offset, const std::string& name);
 
  private:
-  struct Sum {
-    std::uint32_t n = 0;
-    double offset = 0.0;
-  };
   std::unordered_map<std::uint64_t, Sum> hits_;
 };
 
