@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::terrain {
@@ -52,7 +54,7 @@ Texture read_png_texture(const std::string& path) {
   return t;
 }
 
-void write_png_texture(const std::string& path, const Texture& t) {
+std::string encode_png_texture(const std::string& path, const Texture& t) {
   if (t.width == 0 || t.height == 0 || t.rgb.size() != t.width * t.height * 3)
     throw Error(path, "texture size does not match its pixels");
   if (t.width > static_cast<std::size_t>(std::numeric_limits<int>::max() / 3) ||
@@ -68,7 +70,7 @@ void write_png_texture(const std::string& path, const Texture& t) {
   // Level 3: noise textures barely compress further, and level 9 is several times slower.
   if (!cv::imencode(".png", image, encoded, {cv::IMWRITE_PNG_COMPRESSION, 3}))
     throw Error(path, "cannot encode the PNG texture");
-  io::write_file_atomically(path, std::string(encoded.begin(), encoded.end()));
+  return std::string(encoded.begin(), encoded.end());
 }
 
 std::string stem_of(const std::string& path) {
@@ -146,9 +148,21 @@ void save_terrain(const std::string& stem_or_path, const Terrain& terrain) {
   if (stem.empty() || stem == "-") throw UsageError("a terrain is three files and needs a file stem, not '" + stem + "'");
   io::Raster dem = terrain.dem;
   if (dem.band_names.empty()) dem.band_names = {"height_m"};
+  // libpng encodes the texture on one thread for about a second: it runs
+  // beside the mesh's and the DEM's writes (unless -j 1). The files are all
+  // written here, on the calling thread, whose CommitGroup (if any) makes
+  // them all-or-nothing.
+  const std::string png_path = stem + ".png";
+  // OpenCV sets up its codecs on first use, and with them its GDAL decoder,
+  // which calls GDALAllRegister(): that must not run on the encoding thread
+  // while this one writes the GeoTIFF through GDAL (it crashed so).
+  cv::haveImageWriter(png_path);
+  std::future<std::string> png =
+      std::async(default_threads() > 1 ? std::launch::async : std::launch::deferred,
+                 [&] { return encode_png_texture(png_path, terrain.texture); });
   io::write_ply(stem + ".ply", terrain.mesh);
   io::write_geotiff(stem + ".tif", dem);
-  write_png_texture(stem + ".png", terrain.texture);
+  io::write_file_atomically(png_path, png.get());
 }
 
 }  // namespace auvsurvey::terrain
