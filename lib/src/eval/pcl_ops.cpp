@@ -8,7 +8,6 @@
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
 #include <pcl/search/kdtree.h>
-#include <pcl/surface/poisson.h>
 
 #include <dlfcn.h>
 #include <fcntl.h>

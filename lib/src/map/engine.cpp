@@ -639,8 +639,13 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
   // there.
   std::uint64_t looked_from = ~std::uint64_t{0};
   // The brick the key lies in, found again only when the key leaves it.
-  std::uint64_t brick_of_key = brick_id(key);
-  const OccupiedBrick* brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
+  std::uint64_t brick_of_key = 0;
+  const OccupiedBrick* brick = nullptr;
+  auto find_brick = [&] {
+    brick_of_key = brick_id(key);
+    brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
+  };
+  find_brick();
   // Skips above every occupied voxel of the key's brick column (going down),
   // or through its brick when that has none.
   auto skip = [&] {
@@ -687,16 +692,14 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
         }
         to[i] = std::max(n[i], m);
       }
-      if (ok)
+      if (ok) {
         for (unsigned i = 0; i < 3; ++i) {
           if (!step[i]) continue;
           key[i] = static_cast<octomap::key_type>(int(key[i]) + step[i] * int(to[i] - n[i]));
           n[i] = to[i];
           t[i] = crossing(i, n[i]);
         }
-      if (ok) {
-        brick_of_key = brick_id(key);
-        brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
+        find_brick();
       }
     }
   };
@@ -730,10 +733,7 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
     key[dim] = static_cast<octomap::key_type>(key[dim] + step[dim]);
     t[dim] = crossing(dim, ++n[dim]);
     if (entered > near_t && centre_beyond_range(tree, origin, max_range, key)) return kNotOccupied;
-    if (brick_id(key) != brick_of_key) {
-      brick_of_key = brick_id(key);
-      brick = index.brick_at(key[0] >> 3, key[1] >> 3, key[2] >> 3);
-    }
+    if (brick_id(key) != brick_of_key) find_brick();
     const float v = brick ? brick->log_odds[voxel_index(key)] : kNotOccupied;
     if (v >= occupied) return finish(v);
     if (gone(dim)) return kNotOccupied;

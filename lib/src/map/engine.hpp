@@ -125,8 +125,7 @@ struct RayIndex {
   // The log-odds of the voxel at `k` when it is occupied, else NaN.
   float log_odds_at(const octomap::OcTreeKey& k) const {
     const OccupiedBrick* b = brick_at(k[0] >> 3, k[1] >> 3, k[2] >> 3);
-    return b ? b->log_odds[(k[0] & 7u) | (k[1] & 7u) << 3 | (k[2] & 7u) << 6]
-             : std::numeric_limits<float>::quiet_NaN();
+    return b ? b->log_odds[voxel_index(k)] : std::numeric_limits<float>::quiet_NaN();
   }
   int top_of_column(int bx, int by) const {
     bx -= b0[0], by -= b0[1];

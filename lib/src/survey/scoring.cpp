@@ -460,10 +460,9 @@ class TiledScorer::Impl {
       jobs.push_back(Job{index, std::move(input), hash});
     }
     // A tile's numbers depend on its own points only, so tiles are rebuilt
-    // in parallel and the output does not depend on the thread count. The
-    // Poisson solves themselves take turns (in eval's Poisson engines), but
-    // the rest of a tile's work (normals, trimming, distances, windows,
-    // about a third of it) runs beside them.
+    // in parallel and the output does not depend on the thread count. PCL's
+    // Poisson solves run one in this process and the others in worker
+    // processes (eval::poisson_pcl); CGAL's take turns.
     parallel_for(jobs.size(), [&](std::size_t k) {
       Tile& t = tiles_[jobs[k].index];
       rebuild_tile(map, jobs[k].index, t, jobs[k].input, map.resolution());
