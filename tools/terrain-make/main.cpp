@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
                  "terrain: STEM.ply mesh, STEM.tif DEM and STEM.png texture.");
   CLI::App& app = tool.app();
 
-  std::string input, output, kind = "uneven", rugosity_out;
+  std::string input, output, kind = "uneven", rugosity_out, reef_mask_out;
   std::vector<double> size, origin, crop;
   terrain::SyntheticOptions synthetic;
   terrain::ImportOptions import;
@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
   app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")
       ->check(cli::positive())->capture_default_str();
   app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
+  app.add_option("--reef-mask", reef_mask_out,
+                 "Also write where the ground is reef (weight 0 sand to 1 reef, on the DEM's grid) as a GeoTIFF; "
+                 "not for an imported DEM or mesh, whose model says nothing of it");
 
   tool.add_threads_option();
 
@@ -72,6 +75,8 @@ int main(int argc, char** argv) {
     const std::string stem = output;
     for (const char* ext : {".ply", ".tif", ".png"})
       if (!input.empty()) io::refuse_output_over_input(stem + ext, input);
+    if (!reef_mask_out.empty() && !input.empty())
+      throw UsageError("--reef-mask needs a model of the terrain: a synthetic terrain, not an import");
     const auto start = std::chrono::steady_clock::now();
     terrain::Terrain t;
     if (input.empty()) {
@@ -126,6 +131,7 @@ int main(int argc, char** argv) {
     if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
     terrain::save_terrain(stem, t);
     if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, *rugosity);
+    if (!reef_mask_out.empty()) io::write_geotiff(reef_mask_out, t.reef);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
               human_number(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +

@@ -178,6 +178,12 @@ double SyntheticSurface::height(double x, double y) const {
   return z;
 }
 
+double SyntheticSurface::sand_height(double x, double y) const {
+  if (kind_ == SeafloorKind::flat) return 0.0;
+  return kBaseAmplitude * fractal_noise(x, y, kBaseWavelength, 2, 0.5, key_base_) +
+         kRippleAmplitude * sand_ripple(x, y);
+}
+
 Eigen::Vector3d SyntheticSurface::albedo(double x, double y) const { return albedo(x, y, reef_weight(x, y)); }
 
 Eigen::Vector3d SyntheticSurface::albedo(double x, double y, double m) const {
@@ -220,11 +226,17 @@ Terrain make_synthetic_terrain(const SyntheticOptions& o, const ProgressFn& prog
   dem.band_names = {"height_m"};
   dem.bands.assign(1, std::vector<float>(dem.cols * dem.rows));
   auto& h = dem.bands[0];
+  t.reef = dem;
+  t.reef.band_names = {"reef_weight"};
+  auto& w = t.reef.bands[0];
   for_each_row(
       dem.rows,
       [&](std::size_t r) {
         const double y = dem.y_of(r);
-        for (std::size_t c = 0; c < dem.cols; ++c) h[r * dem.cols + c] = static_cast<float>(surface.height(dem.x_of(c), y));
+        for (std::size_t c = 0; c < dem.cols; ++c) {
+          h[r * dem.cols + c] = static_cast<float>(surface.height(dem.x_of(c), y));
+          w[r * dem.cols + c] = static_cast<float>(surface.reef_weight(dem.x_of(c), y));
+        }
       },
       progress, "DEM");
 

@@ -44,6 +44,9 @@ class SyntheticSurface {
  public:
   explicit SyntheticSurface(const SyntheticOptions& options);
   double height(double x, double y) const;
+  // The bare sand of this surface (its swells and ripples, no reef): the
+  // ground a mosaic sets real reef tiles on.
+  double sand_height(double x, double y) const;
   // 0 on bare sand, up to 1 on the roughest reef.
   double reef_weight(double x, double y) const;
   // Albedo in [0, 1] per channel.

@@ -28,6 +28,12 @@ struct Terrain {
   io::TriangleMesh mesh;
   io::Raster dem;  // one band, "height_m"
   Texture texture;
+  // Where the ground is reef: weight 0 (bare sand) to 1 (reef) on the DEM's
+  // grid (band "reef_weight"), from the model that made the terrain; empty
+  // when nothing says (a loaded terrain). Not one of the three files:
+  // terrain-make --reef-mask writes it, and experiments read it to tell reef
+  // windows from sand windows.
+  io::Raster reef;
   double x_min() const { return dem.x_min; }
   double x_max() const { return dem.x_min + static_cast<double>(dem.cols) * dem.dx; }
   double y_min() const { return dem.y_max - static_cast<double>(dem.rows) * dem.dy; }
