@@ -1,10 +1,12 @@
-// terrain-make: synthetic seafloor, or a real DEM or mesh, as a terrain (mesh + DEM + texture).
+// terrain-make: synthetic seafloor, a real DEM or mesh, or real DEM tiles on synthetic sand, as a terrain
+// (mesh + DEM + texture).
 #include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/import.hpp>
+#include <auvsurvey/terrain/mosaic.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
 
 #include <chrono>
@@ -26,12 +28,15 @@ std::string fixed(double v, int digits) {
 
 int main(int argc, char** argv) {
   cli::Tool tool("terrain-make",
-                 "Make a synthetic seafloor, or import a DEM (any GDAL raster) or a mesh (PLY/OBJ/OFF), as a "
-                 "terrain: STEM.ply mesh, STEM.tif DEM and STEM.png texture.");
+                 "Make a synthetic seafloor, import a DEM (any GDAL raster) or a mesh (PLY/OBJ/OFF), or set real "
+                 "DEM tiles on synthetic sand (--mosaic), as a terrain: STEM.ply mesh, STEM.tif DEM and STEM.png "
+                 "texture.");
   CLI::App& app = tool.app();
 
-  std::string input, output, kind = "uneven", rugosity_out, reef_mask_out;
-  std::vector<double> size, origin, crop;
+  std::string input, output, kind = "uneven", rugosity_out, reef_mask_out, placements_out;
+  std::vector<double> size, origin, crop, piece;
+  std::vector<std::string> places;
+  terrain::MosaicOptions mosaic;
   terrain::SyntheticOptions synthetic;
   terrain::ImportOptions import;
   double resolution = 0.0, mesh_resolution = 0.0, texture_resolution = 0.0, window = 1.0;
@@ -68,6 +73,26 @@ int main(int argc, char** argv) {
                  "Also write where the ground is reef (weight 0 sand to 1 reef, on the DEM's grid) as a GeoTIFF; "
                  "not for an imported DEM or mesh, whose model says nothing of it");
 
+  app.add_option("--mosaic", mosaic.tiles,
+                 "Real DEM tiles (any GDAL raster, repeatable) to set on synthetic sand: each levelled, feathered, "
+                 "turned and mirrored by the seed, placed without overlap");
+  app.add_option("--tiles", mosaic.count, "Placements of a mosaic, tile i mod the tiles given (default: one a tile)")
+      ->check(cli::in_range(1, 100000));
+  cli::add_vector_option(app, "--piece", piece, 2,
+                         "Cut each placement as a WIDTH,LENGTH m piece of its tile at a seeded place (at least "
+                         "half valid)");
+  app.add_option("--feather", mosaic.feather_m, "Metres over which a tile's weight rises from its data's edge to 1")
+      ->check(cli::in_range(0, 1000))
+      ->capture_default_str();
+  app.add_option("--fill-holes", mosaic.fill_holes_m2,
+                 "Fill a tile's no-data holes enclosed by data up to this many square metres")
+      ->check(cli::in_range(0, 1e12))
+      ->capture_default_str();
+  app.add_option("--place", places,
+                 "Place the next tile's data centre at X,Y[,ANGLE_DEG[,MIRROR]] (repeatable; unset turns drawn by "
+                 "the seed)");
+  app.add_option("--placements", placements_out, "Also write the mosaic's placements as CSV");
+
   tool.add_threads_option();
 
   return tool.run(argc, argv, [&] {
@@ -76,13 +101,22 @@ int main(int argc, char** argv) {
     for (const char* ext : {".ply", ".tif", ".png"})
       if (!input.empty()) io::refuse_output_over_input(stem + ext, input);
     if (!reef_mask_out.empty() && !input.empty())
-      throw UsageError("--reef-mask needs a model of the terrain: a synthetic terrain, not an import");
+      throw UsageError("--reef-mask needs a model of the terrain: a synthetic terrain or a mosaic, not an import");
+    const bool is_mosaic = !mosaic.tiles.empty();
+    if (!is_mosaic && (app.count("--tiles") || !piece.empty() || app.count("--feather") || app.count("--fill-holes") ||
+                       !places.empty() || !placements_out.empty()))
+      throw UsageError("--tiles, --piece, --feather, --fill-holes, --place and --placements describe a --mosaic");
+    if (is_mosaic && !input.empty()) throw UsageError("give an input to import or --mosaic tiles, not both");
+    for (const auto& tile : mosaic.tiles)
+      for (const char* ext : {".ply", ".tif", ".png"}) io::refuse_output_over_input(stem + ext, tile);
     const auto start = std::chrono::steady_clock::now();
     terrain::Terrain t;
+    terrain::MosaicReport mosaic_report;
     if (input.empty()) {
-      if (!crop.empty() || import.recentre || import.depth_positive_down || !import.target_crs.empty() ||
-          import.refuse_geographic)
-        throw UsageError("--crop, --recentre, --depth-positive-down, --to-crs and --no-reproject apply to an imported input");
+      if (!crop.empty() || import.recentre || (import.depth_positive_down && !is_mosaic) ||
+          !import.target_crs.empty() || import.refuse_geographic)
+        throw UsageError("--crop, --recentre, --depth-positive-down, --to-crs and --no-reproject apply to an imported input"
+                         " (--depth-positive-down also to --mosaic tiles)");
       synthetic.kind = terrain::parse_seafloor_kind(kind);
       if (!size.empty()) {
         synthetic.width_m = size[0];
@@ -96,7 +130,16 @@ int main(int argc, char** argv) {
       if (app.count("--mesh-resolution")) synthetic.mesh_resolution_m = mesh_resolution;
       if (app.count("--texture-resolution")) synthetic.texture_resolution_m = texture_resolution;
       synthetic.seed = seed;
-      t = terrain::make_synthetic_terrain(synthetic, tool.progress());
+      if (is_mosaic) {
+        if (app.count("--roughness")) throw UsageError("--roughness is for synthetic reef; a mosaic's reef is its tiles");
+        mosaic.site = synthetic;
+        mosaic.depth_positive_down = import.depth_positive_down;
+        if (!piece.empty()) mosaic.piece_m = std::array<double, 2>{piece[0], piece[1]};
+        for (const auto& p : places) mosaic.places.push_back(terrain::parse_placement(p));
+        t = terrain::make_mosaic_terrain(mosaic, &mosaic_report, tool.progress());
+      } else {
+        t = terrain::make_synthetic_terrain(synthetic, tool.progress());
+      }
     } else {
       if (app.count("--kind") || !size.empty() || !origin.empty() || app.count("--roughness"))
         throw UsageError("--kind, --size, --origin and --roughness describe a synthetic terrain, not an import");
@@ -132,11 +175,22 @@ int main(int argc, char** argv) {
     terrain::save_terrain(stem, t);
     if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, *rugosity);
     if (!reef_mask_out.empty()) io::write_geotiff(reef_mask_out, t.reef);
+    if (!placements_out.empty()) terrain::write_placements_csv(placements_out, mosaic, mosaic_report);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
               human_number(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
               std::to_string(t.mesh.faces.size()) + " triangles, texture " + std::to_string(t.texture.width) + " x " +
               std::to_string(t.texture.height) + "; " + fixed(seconds, 1) + " s");
+    if (is_mosaic) {
+      double least = 1.0;
+      for (const auto& p : mosaic_report.placed) least = std::min(least, p.max_weight);
+      tool.note("placed " + std::to_string(mosaic_report.placed.size()) + " tiles from " +
+                std::to_string(mosaic.tiles.size()) + " files: reef (weight above 0) on " +
+                fixed(100.0 * mosaic_report.reef_fraction, 1) + " % of the site, weight 1 on " +
+                fixed(100.0 * mosaic_report.core_fraction, 1) + " %");
+      if (least < 1.0)
+        tool.note("a tile's data is narrower than twice --feather: its weight reaches only " + fixed(least, 3));
+    }
     if (!rugosity) {
       tool.note("the terrain is smaller than one " + human_number(window) + " m rugosity window: no summary");
       return;
@@ -145,5 +199,23 @@ int main(int argc, char** argv) {
     tool.note("rugosity in " + human_number(window) + " m windows (" + std::to_string(s.count) +
               "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
               fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
+    if (t.reef.bands.empty()) return;
+    // Reef windows against bare sand, by the model's own weight.
+    const io::Raster weight = terrain::window_mean(t.reef, window);
+    std::vector<float> reef, sand;
+    for (std::size_t i = 0; i < weight.bands[0].size(); ++i) {
+      const float r = rugosity->bands[0][i], w = weight.bands[0][i];
+      if (std::isnan(r) || std::isnan(w)) continue;
+      if (w >= 0.5f) reef.push_back(r);
+      else if (w == 0.0f) sand.push_back(r);
+    }
+    auto part = [&](const std::vector<float>& v) {
+      const terrain::Summary p = terrain::summarise(v);
+      return "(" + std::to_string(p.count) + ")" +
+             (p.count ? ": 5% " + fixed(p.p05, 3) + ", median " + fixed(p.median, 3) + ", 95% " + fixed(p.p95, 3)
+                      : std::string());
+    };
+    tool.note("rugosity in reef windows (mean weight 0.5 or more) " + part(reef) + "; in sand windows (weight 0) " +
+              part(sand));
   });
 }

@@ -180,6 +180,36 @@ io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid
   return out;
 }
 
+io::Raster window_mean(const io::Raster& raster, double window_m) {
+  check_dem(raster, "window_mean");
+  if (!(window_m > 0.0) || !std::isfinite(window_m)) throw UsageError("window must be positive");
+  const std::size_t k = static_cast<std::size_t>(std::max(1.0, std::round(window_m / raster.dx)));
+  io::Raster out;
+  out.cols = raster.cols / k;
+  out.rows = raster.rows / k;
+  out.x_min = raster.x_min;
+  out.y_max = raster.y_max;
+  out.dx = raster.dx * static_cast<double>(k);
+  out.dy = raster.dy * static_cast<double>(k);
+  out.crs_wkt = raster.crs_wkt;
+  out.band_names = {raster.band_names.empty() ? std::string("mean") : raster.band_names[0]};
+  out.bands.assign(1, std::vector<float>(out.cols * out.rows, kNaN));
+  for (std::size_t wr = 0; wr < out.rows; ++wr)
+    for (std::size_t wc = 0; wc < out.cols; ++wc) {
+      double sum = 0.0;
+      std::size_t n = 0;
+      for (std::size_t r = wr * k; r < (wr + 1) * k; ++r)
+        for (std::size_t c = wc * k; c < (wc + 1) * k; ++c) {
+          const float v = raster.bands[0][r * raster.cols + c];
+          if (std::isnan(v)) continue;
+          sum += v;
+          ++n;
+        }
+      if (n > 0) out.bands[0][wr * out.cols + wc] = static_cast<float>(sum / static_cast<double>(n));
+    }
+  return out;
+}
+
 io::Raster smooth_dem(const io::Raster& dem, double width_m) {
   check_dem(dem, "smooth_dem");
   const std::size_t half = static_cast<std::size_t>(std::max(0.0, std::round(0.5 * width_m / dem.dx)));

@@ -28,6 +28,11 @@ io::Raster rasterise_top_surface(const io::TriangleMesh& mesh, double x_min, dou
 // `min_valid` of the window's cell quads have a surface.
 io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid = 0.5);
 
+// The mean of band 0 over the same windows as dem_rugosity (no-data cells
+// ignored; NaN where a window has none): e.g. the reef weight of each
+// rugosity window.
+io::Raster window_mean(const io::Raster& raster, double window_m);
+
 // The DEM averaged over a square of `width_m` around each cell (no-data cells
 // ignored): what a sonar footprint of that size can resolve.
 io::Raster smooth_dem(const io::Raster& dem, double width_m);
