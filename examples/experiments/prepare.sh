@@ -1,6 +1,6 @@
 #!/bin/sh
 # The inputs every run of one terrain kind shares, in DIR: the terrain
-# (terrain-make), its sonar prior (a Zamboni pass at 10 m through sonar2oct:
+# (terrain-make) and its reef mask, its sonar prior (a Zamboni pass at 10 m through sonar2oct:
 # the very pass survey would fly, made once) and the prior's score (survey
 # --score-cache, from a run of no length), which every run with the prior
 # would otherwise compute again.
@@ -10,9 +10,16 @@ set -eu
 dir=$1 kind=$2
 mkdir -p "$dir"
 width=${SIZE%,*} length=${SIZE#*,}
-if [ ! -f "$dir/terrain-$kind.ply" ]; then
-    terrain-make -q -k "$kind" --size "$SIZE" -r 0.05 --seed 1 -o "$dir/tmp-terrain-$kind"
+# The terrain's reef weight (reef-KIND.tif, 0 sand .. 1 reef on the DEM's
+# grid) comes with it, for prior-fidelity.sh's reef and sand windows; a
+# terrain made again (a folder from before the masks) makes its prior and
+# score again.
+if [ ! -f "$dir/terrain-$kind.ply" ] || [ ! -f "$dir/reef-$kind.tif" ]; then
+    terrain-make -q -k "$kind" --size "$SIZE" -r 0.05 --seed 1 --reef-mask "$dir/tmp-reef-$kind.tif" \
+        -o "$dir/tmp-terrain-$kind"
     for ext in tif png ply; do mv "$dir/tmp-terrain-$kind.$ext" "$dir/terrain-$kind.$ext"; done
+    mv "$dir/tmp-reef-$kind.tif" "$dir/reef-$kind.tif"
+    rm -f "$dir/prior-$kind.ot" "$dir/score-cache-$kind.bin"
 fi
 if [ ! -f "$dir/prior-$kind.ot" ]; then
     plan-path -q --pattern zamboni --area "0,0,$width,$length" --altitude 10 -R 5 -o "$dir/zamboni-$kind.csv"

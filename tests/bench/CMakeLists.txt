@@ -10,3 +10,9 @@ foreach(source ${AUVSURVEY_BENCHES})
   target_link_libraries(${name} PRIVATE auvsurvey benchmark::benchmark auvsurvey_pcl auvsurvey_opencv auvsurvey_octomap)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+
+# Not a benchmark: the statistics of examples/experiments/prior-fidelity.sh
+# (rank correlation, reef/sand AUC, error share), over the tools' outputs.
+add_executable(prior_fidelity prior_fidelity.cpp)
+target_link_libraries(prior_fidelity PRIVATE auvsurvey auvsurvey_raster)
+set_target_properties(prior_fidelity PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
