@@ -474,8 +474,7 @@ class Occupancy {
   std::vector<std::uint8_t> taken_;
 };
 
-// Sets the turn and the box of a placement's support; returns the box's
-// half-extents about its data's centre through `ext`.
+// Sets the turn and the mirror of a placement.
 void orient(Placed& p, double angle_deg, bool mirror) {
   const double a = angle_deg * kPi / 180.0;
   p.cos_a = std::cos(a);
@@ -625,7 +624,7 @@ Terrain make_mosaic_terrain(const MosaicOptions& o, MosaicReport* report, const 
     }
     Placed p;
     p.tile = tile;
-    const std::string which = "tile " + std::to_string(i + 1) + " of " + std::to_string(count);
+    const std::string which = "placement " + std::to_string(i + 1) + " of " + std::to_string(count);
     double lo_x, lo_y, hi_x, hi_y;
     if (i < o.places.size()) {
       const TilePlacement& g = o.places[i];
@@ -644,7 +643,7 @@ Terrain make_mosaic_terrain(const MosaicOptions& o, MosaicReport* report, const 
         throw Error(src.name, which + ", placed at (" + human_number(g.x) + ", " + human_number(g.y) +
                                   "), overlaps a tile placed before it");
     } else {
-      bool fits = false;
+      bool fits = false, inside_site = false;
       for (std::size_t t = 0; t < o.max_tries && !fits; ++t) {
         info.tries = t + 1;
         info.angle_deg = unit(rng) * 360.0;
@@ -654,14 +653,18 @@ Terrain make_mosaic_terrain(const MosaicOptions& o, MosaicReport* report, const 
         const double ux = unit(rng), uy = unit(rng);
         const double x0 = o.site.x_min - lo_x, x1 = site_x1 - hi_x, y0 = o.site.y_min - lo_y, y1 = site_y1 - hi_y;
         if (!(x1 >= x0) || !(y1 >= y0)) continue;  // this turn does not fit the site at all
+        inside_site = true;
         p.x = x0 + ux * (x1 - x0);
         p.y = y0 + uy * (y1 - y0);
         fits = occupancy.free(p, false);
       }
+      if (!inside_site)
+        throw Error(src.name, which + ", " + human_number(tile->cols * tile->dx) + " x " +
+                                  human_number(tile->rows * tile->dy) + " m, fits inside the site at none of " +
+                                  std::to_string(o.max_tries) + " turns tried; give a larger --size or smaller pieces");
       if (!fits)
         throw Error(src.name, which + " found no place inside the site clear of the others in " +
-                                  std::to_string(o.max_tries) +
-                                  " tries; place fewer tiles, or give a larger --size or a smaller --feather");
+                                  std::to_string(o.max_tries) + " tries; place fewer tiles or give a larger --size");
       info.x = p.x;
       info.y = p.y;
     }
