@@ -22,8 +22,8 @@ int main(int argc, char** argv) {
                  "soundings simulated over a terrain along a path (--terrain).");
   CLI::App& app = tool.app();
 
-  std::string input, output, input_map, format = "ot", crs, terrain_path, soundings_out, detection = "mean",
-      footprint_model = "cone", footprint_across = "cone";
+  std::string input, output, input_map, format = "ot", crs, terrain_path, soundings_out, detection = "auto",
+      footprint_model = "axis", footprint_across = "cone";
   std::vector<double> frame_origin;
   map::SensorModel model = map::SensorModel::sonar();
   map::NewMapOptions new_map;
@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
       ->check(cli::positive())->capture_default_str();
   cli::add_sensor_model_options(app, model);
   app.add_option("--footprint", footprint_model,
-                 "How a sounding updates the map: cone (every voxel of the beam's footprint) or axis (one voxel)")
+                 "How a sounding updates the map: axis (one voxel, at the sounding: one a beam, as a multibeam reports "
+                 "it) or cone (every voxel of the beam's footprint)")
       ->check(CLI::IsMember({"cone", "axis"}))->capture_default_str();
   app.add_option("--footprint-across", footprint_across,
                  "Across the track a cone footprint has the cone's full width (cone) or reaches halfway to the "
@@ -62,8 +63,13 @@ int main(int argc, char** argv) {
   app.add_option("--swath", beams.swath_deg, "Full swath angle, degrees")->capture_default_str()->group(sim);
   app.add_option("--beam-spacing", beams.beam_spacing_deg, "Angle between beams, degrees")->capture_default_str()->group(sim);
   app.add_option("--rays-per-beam", beams.rays_per_beam, "Rays sampling each beam's cone")->capture_default_str()->group(sim);
-  app.add_option("--detection", detection, "How a beam's range is read from its rays: mean, median or min")
-      ->check(CLI::IsMember({"mean", "median", "min"}))->capture_default_str()->group(sim);
+  app.add_option("--detection", detection,
+                 "How a beam's range is read from its rays: mean (amplitude), median, min, phase (interferometric: "
+                 "the seafloor on the beam's axis plane) or auto (amplitude near nadir, phase beyond --phase-switch)")
+      ->check(CLI::IsMember({"mean", "median", "min", "phase", "auto"}))->capture_default_str()->group(sim);
+  app.add_option("--phase-switch", beams.phase_switch_deg,
+                 "With --detection auto: beams farther than this from nadir (degrees) use phase detection")
+      ->check(CLI::Range(0.0, 90.0))->capture_default_str()->group(sim);
   app.add_option("--altitude", beams.altitude, "Altitude held above the terrain, metres")->capture_default_str()->group(sim);
   app.add_flag("--use-path-z", use_path_z, "Fly the path's own z instead of holding --altitude")->group(sim);
   app.add_option("--range-noise", beams.range_noise, "Standard deviation of the range noise, metres")->capture_default_str()->group(sim);
@@ -87,7 +93,7 @@ int main(int argc, char** argv) {
     if (!input_map.empty() && (app.count("--resolution") || !frame_origin.empty() || !crs.empty()))
       throw UsageError("--resolution, --frame-origin and --crs describe a new map; they cannot change --map");
     if (terrain_path.empty()) {
-      for (const char* name : {"--swath", "--beam-spacing", "--rays-per-beam", "--detection", "--altitude",
+      for (const char* name : {"--swath", "--beam-spacing", "--rays-per-beam", "--detection", "--phase-switch", "--altitude",
                                "--use-path-z", "--range-noise", "--ping-rate", "--speed", "--seed", "--compare", "--compare-grid"})
         if (app.count(name)) throw UsageError(std::string(name) + " needs --terrain (it describes a simulated pass)");
     }
@@ -140,6 +146,14 @@ int main(int argc, char** argv) {
                 " m apart (median), more than a beam's footprint along the track (" +
                 human_number(report.footprint_m) + " m at nadir): the seafloor between pings is not seen" +
                 (terrain ? "; raise --ping-rate or lower --speed" : ""));
+    // A thin beam sees the rows its pings cross: pings more than two voxels
+    // apart leave whole rows between them unseen.
+    if (footprint.model == sim::Footprint::axis && report.ping_spacing_m > 2.0 * occupancy->resolution() &&
+        report.ping_spacing_m <= report.footprint_m)
+      tool.note("warning: pings are " + human_number(report.ping_spacing_m) + " m apart (median), more than two " +
+                human_number(occupancy->resolution()) +
+                " m voxels: with --footprint axis the rows between pings are not seen" +
+                (terrain ? "; raise --ping-rate, lower --speed or use a coarser map" : ""));
     if (terrain && (compare || !compare_grid.empty())) {
       const sim::SurfaceAgreement agreement = sim::compare_top_surface(*occupancy, *terrain);
       if (!compare_grid.empty()) io::write_geotiff(compare_grid, agreement.grid);
@@ -147,6 +161,11 @@ int main(int argc, char** argv) {
                 std::to_string(agreement.columns) + " columns: mean |dz| " + human_number(agreement.mean_abs_error) +
                 " m, 95% " + human_number(agreement.p95_abs_error) + " m, max " +
                 human_number(agreement.max_abs_error) + " m, bias " + human_number(agreement.mean_error) + " m");
+      const auto& sub = agreement.subvoxel;
+      tool.note("sub-voxel top surface vs terrain over " + std::to_string(sub.compared) + " of " +
+                std::to_string(agreement.columns) + " columns: mean |dz| " + human_number(sub.mean_abs_error) +
+                " m, 95% " + human_number(sub.p95_abs_error) + " m, max " + human_number(sub.max_abs_error) +
+                " m, bias " + human_number(sub.mean_error) + " m");
     }
   });
 }

@@ -47,7 +47,9 @@ BeamDetection parse_beam_detection(const std::string& text) {
   if (text == "mean") return BeamDetection::mean;
   if (text == "median") return BeamDetection::median;
   if (text == "min") return BeamDetection::minimum;
-  throw UsageError("unknown detection '" + text + "' (mean, median or min)");
+  if (text == "phase") return BeamDetection::phase;
+  if (text == "auto") return BeamDetection::automatic;
+  throw UsageError("unknown detection '" + text + "' (mean, median, min, phase or auto)");
 }
 
 void MultibeamOptions::validate() const {
@@ -56,6 +58,8 @@ void MultibeamOptions::validate() const {
     throw UsageError("beam spacing must be positive and at most the swath");
   if (!(beam_width_deg > 0.0 && beam_width_deg < 90.0)) throw UsageError("beam width must be between 0 and 90 degrees");
   if (rays_per_beam < 1 || rays_per_beam > 10000) throw UsageError("rays per beam must be between 1 and 10000");
+  if (!(phase_switch_deg >= 0.0 && phase_switch_deg <= 90.0))
+    throw UsageError("phase switch angle must be between 0 and 90 degrees");
   if (!positive(altitude)) throw UsageError("altitude must be positive");
   if (!(range_noise >= 0.0) || !std::isfinite(range_noise)) throw UsageError("range noise must be zero or positive");
   if (!positive(ping_rate_hz)) throw UsageError("ping rate must be positive");
@@ -89,6 +93,22 @@ std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen:
     const double rho = half * std::sqrt((j + 0.5) / rays);
     const double phi = golden * j;
     out.push_back((std::cos(rho) * a + std::sin(rho) * (std::cos(phi) * u + std::sin(phi) * v)).normalized());
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3d> beam_line_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
+                                            double beam_width_deg, int rays) {
+  const Eigen::Vector3d a = axis.normalized();
+  const Eigen::Vector3d u = (forward - forward.dot(a) * a).normalized();
+  const double half = 0.5 * beam_width_deg * kDeg;
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(static_cast<std::size_t>(rays));
+  // Equal angular steps, centred: the mean over rays is the mean over the
+  // transmit beam's along-track width (a top-hat pattern, as the disc's).
+  for (int j = 0; j < rays; ++j) {
+    const double along = half * (2.0 * (j + 0.5) / rays - 1.0);
+    out.push_back((std::cos(along) * a + std::sin(along) * u).normalized());
   }
   return out;
 }
@@ -168,10 +188,15 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
 
     std::vector<Eigen::Vector3d> directions, axes(beams);
     std::vector<double> ranges;
+    std::vector<char> by_phase(beams, 0);
     for (std::size_t b = 0; b < beams; ++b) {
-      const double angle = (first_angle + static_cast<double>(b) * options.beam_spacing_deg) * kDeg;
+      const double deg = first_angle + static_cast<double>(b) * options.beam_spacing_deg;
+      const double angle = deg * kDeg;
       axes[b] = std::cos(angle) * down + std::sin(angle) * starboard;
-      const auto rays = beam_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam);
+      by_phase[b] = options.detection == BeamDetection::phase ||
+                    (options.detection == BeamDetection::automatic && std::abs(deg) > options.phase_switch_deg);
+      const auto rays = by_phase[b] ? beam_line_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam)
+                                    : beam_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam);
       directions.insert(directions.end(), rays.begin(), rays.end());
     }
     const auto hits = caster.cast_many({ping.origin}, directions, options.max_range);
@@ -186,7 +211,13 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
         continue;
       }
       double range = 0.0;
-      switch (options.detection) {
+      // A phase-detected beam's rays lie on its axis plane: their mean is
+      // the range at the phase's zero crossing, over the along-track width.
+      const BeamDetection detection =
+          options.detection == BeamDetection::automatic || by_phase[b] ? BeamDetection::mean : options.detection;
+      switch (detection) {
+        case BeamDetection::phase:
+        case BeamDetection::automatic:
         case BeamDetection::mean:
           for (double r : ranges) range += r;
           range /= static_cast<double>(ranges.size());
@@ -245,8 +276,8 @@ SurfaceAgreement compare_top_surface(const map::OccupancyMap& map, const terrain
   grid.band_names = {"map_top_z_m", "terrain_z_m", "error_m"};
   const float nan = std::numeric_limits<float>::quiet_NaN();
   grid.bands.assign(3, std::vector<float>(grid.cols * grid.rows, nan));
-  std::vector<double> errors;
-  double sum = 0.0;
+  std::vector<double> errors, hit_errors;
+  double sum = 0.0, hit_sum = 0.0;
   for (std::size_t j = 0; j < columns.ny; ++j)
     for (std::size_t i = 0; i < columns.nx; ++i) {
       const double x = columns.x0 + static_cast<double>(i) * res, y = columns.y0 + static_cast<double>(j) * res;
@@ -256,24 +287,37 @@ SurfaceAgreement compare_top_surface(const map::OccupancyMap& map, const terrain
       // Raster rows run north to south, the column lattice south to north.
       const std::size_t cell = (columns.ny - 1 - j) * grid.cols + i;
       grid.bands[1][cell] = static_cast<float>(ground);
-      const double top = columns.at(i, j).top_occupied_z;
+      const map::ColumnSummary& column = columns.at(i, j);
+      if (std::isfinite(column.top_hit_z)) {
+        hit_errors.push_back(std::abs(column.top_hit_z - ground));
+        hit_sum += column.top_hit_z - ground;
+      }
+      const double top = column.top_occupied_z;
       if (!std::isfinite(top)) continue;
       grid.bands[0][cell] = static_cast<float>(top);
       grid.bands[2][cell] = static_cast<float>(top - ground);
       errors.push_back(std::abs(top - ground));
       sum += top - ground;
     }
-  out.compared = errors.size();
-  if (!errors.empty()) {
+  // Mean, mean |e|, 95th percentile and maximum of |e| (the list reordered).
+  auto summarise = [](std::vector<double>& abs_errors, double signed_sum, double& mean, double& mean_abs, double& p95,
+                      double& max) {
+    if (abs_errors.empty()) return;
     double total = 0.0;
-    for (double e : errors) total += e;
-    out.mean_abs_error = total / static_cast<double>(errors.size());
-    out.mean_error = sum / static_cast<double>(errors.size());
-    const auto rank = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(errors.size()))) - 1;
-    std::nth_element(errors.begin(), errors.begin() + static_cast<long>(rank), errors.end());
-    out.p95_abs_error = errors[rank];
-    out.max_abs_error = *std::max_element(errors.begin(), errors.end());
-  }
+    for (double e : abs_errors) total += e;
+    const auto n = static_cast<double>(abs_errors.size());
+    mean_abs = total / n;
+    mean = signed_sum / n;
+    const auto rank = static_cast<std::size_t>(std::ceil(0.95 * n)) - 1;
+    std::nth_element(abs_errors.begin(), abs_errors.begin() + static_cast<long>(rank), abs_errors.end());
+    p95 = abs_errors[rank];
+    max = *std::max_element(abs_errors.begin(), abs_errors.end());
+  };
+  out.compared = errors.size();
+  summarise(errors, sum, out.mean_error, out.mean_abs_error, out.p95_abs_error, out.max_abs_error);
+  out.subvoxel.compared = hit_errors.size();
+  summarise(hit_errors, hit_sum, out.subvoxel.mean_error, out.subvoxel.mean_abs_error, out.subvoxel.p95_abs_error,
+            out.subvoxel.max_abs_error);
   return out;
 }
 

@@ -148,6 +148,65 @@ TEST(Multibeam, FootprintSmoothsAStep) {
   EXPECT_LT(median, wide);
 }
 
+TEST(Multibeam, PhaseDetectionLocatesAnOffNadirStep) {
+  // A 1 m step along the track, 4 m to starboard of it (beams at about 21
+  // degrees, beyond the 9 degree switch). Amplitude detection averages the
+  // 2-D footprint and spreads the step over it across the track; phase
+  // detection sees the line of the beam's axis plane, so the soundings stay
+  // on the ground or on the step's face.
+  const auto t = make_terrain(0, 0, 10, 0.05, [](double x, double) { return x < 9.0 ? 0.0 : 1.0; });
+  const sim::Raycaster caster(t.mesh);
+  auto soundings = [&](sim::BeamDetection detection) {
+    auto o = quiet_options();
+    o.rays_per_beam = 64;
+    o.detection = detection;
+    o.hold_altitude = false;
+    return sim::simulate_multibeam(t, caster, north_track(5.0, 4.0, 6.0, 10.5), o);
+  };
+  auto transition_width = [](const std::vector<sim::SonarPing>& pings) {
+    double lo = 1e9, hi = -1e9;
+    for (const auto& ping : pings)
+      for (const auto& s : ping.soundings)
+        if (s.z() > 0.1 && s.z() < 0.9) {
+          lo = std::min(lo, s.x());
+          hi = std::max(hi, s.x());
+        }
+    return hi > lo ? hi - lo : 0.0;
+  };
+  const auto mean = soundings(sim::BeamDetection::mean), phase = soundings(sim::BeamDetection::phase),
+             automatic = soundings(sim::BeamDetection::automatic);
+  const double wide = transition_width(mean), sharp = transition_width(phase);
+  EXPECT_GT(wide, 0.15) << "phase " << sharp;
+  EXPECT_LT(sharp, wide / 3) << "mean " << wide;
+  EXPECT_EQ(transition_width(automatic), sharp);
+  // Within 9 degrees of nadir (beams 210 to 390 of 601) auto is amplitude
+  // detection: the same rays and noise give the same soundings as mean.
+  ASSERT_EQ(mean.size(), automatic.size());
+  for (std::size_t i = 0; i < mean.size(); ++i) {
+    ASSERT_EQ(mean[i].beams, automatic[i].beams);
+    for (std::size_t k = 0; k < mean[i].beams.size(); ++k) {
+      const int b = mean[i].beams[k];
+      if (b >= 210 && b <= 390) EXPECT_EQ(mean[i].soundings[k], automatic[i].soundings[k]) << "beam " << b;
+    }
+  }
+}
+
+TEST(Multibeam, PhaseRaysLieOnTheAxisPlane) {
+  const Vector3d axis(std::sin(0.4), 0, -std::cos(0.4)), forward(0, 1, 0);
+  const auto rays = sim::beam_line_rays(axis, forward, 3.0, 16);
+  ASSERT_EQ(rays.size(), 16u);
+  double widest = 0.0;
+  for (const auto& r : rays) {
+    EXPECT_NEAR(r.norm(), 1.0, 1e-12);
+    // The across-track angle is the axis's: no component off the plane of
+    // the axis and the track.
+    EXPECT_NEAR(r.dot(axis.cross(forward).normalized()), 0.0, 1e-12);
+    widest = std::max(widest, std::acos(std::clamp(r.dot(axis), -1.0, 1.0)));
+  }
+  EXPECT_LE(widest, 1.5 * M_PI / 180 + 1e-12);
+  EXPECT_GE(widest, 1.3 * M_PI / 180);
+}
+
 TEST(Multibeam, NoiseIsSeededAndHasTheRequestedSpread) {
   const auto t = make_terrain(0, 0, 10, 0.1, [](double, double) { return 0.0; });
   const sim::Raycaster caster(t.mesh);
@@ -362,7 +421,10 @@ TEST(Multibeam, OptionNamesParse) {
   EXPECT_EQ(sim::parse_beam_detection("mean"), sim::BeamDetection::mean);
   EXPECT_EQ(sim::parse_beam_detection("median"), sim::BeamDetection::median);
   EXPECT_EQ(sim::parse_beam_detection("min"), sim::BeamDetection::minimum);
+  EXPECT_EQ(sim::parse_beam_detection("phase"), sim::BeamDetection::phase);
+  EXPECT_EQ(sim::parse_beam_detection("auto"), sim::BeamDetection::automatic);
   EXPECT_THROW(sim::parse_beam_detection("minimum"), UsageError);
+  EXPECT_THROW(sim::parse_beam_detection("automatic"), UsageError);
   EXPECT_EQ(sim::parse_footprint("cone"), sim::Footprint::cone);
   EXPECT_EQ(sim::parse_footprint("axis"), sim::Footprint::axis);
   EXPECT_THROW(sim::parse_footprint("beam"), UsageError);

@@ -9,8 +9,10 @@
 // level: roll and pitch zero). A beam is a cone of full angle
 // `beam_width_deg` around its axis, sampled by `rays_per_beam` rays in a
 // sunflower pattern (even area density over the cone's disc). Its range is
-// the mean of the sampled rays' ranges (or their median or minimum, see
-// BeamDetection), plus seeded Gaussian range noise; its sounding lies on the
+// read from the sampled rays' ranges as a multibeam's bottom detection
+// reads it: their mean near nadir, the line of the beam's axis plane beyond
+// (see BeamDetection; or their mean, median or minimum everywhere; a phase-detected beam samples the line of its axis plane
+// instead), plus seeded Gaussian range noise; its sounding lies on the
 // beam axis at that range, as a real sonar reports range and angle. A beam of
 // which fewer than half the rays meet the terrain within max_range has no
 // return.
@@ -35,13 +37,32 @@
 namespace auvsurvey::sim {
 
 // How a beam's range is read from the ranges inside its cone:
-//   mean    the echo's centre of mass, as amplitude detection estimates it;
-//           a step is smoothed over the footprint, as a real beam smooths it;
+//   mean    the echo's centre of mass over the whole footprint, as amplitude
+//           detection estimates it (each ray weighs the same: a top-hat beam
+//           over ground of one backscatter strength); a step is smoothed over
+//           the footprint, as a real beam smooths it;
 //   median  robust to a few rays that hit an outlier, keeps edges sharper;
 //   minimum the leading edge of the echo (least depth, the hydrographer's
-//           safe choice), which dilates peaks by the footprint.
-enum class BeamDetection { mean, median, minimum };
-// "mean", "median" or "min" (sonar2oct --detection); UsageError otherwise.
+//           safe choice), which dilates peaks by the footprint;
+//   phase   interferometric (split-aperture) detection: the range at which
+//           the echo arrives from the beam's own across-track angle, the
+//           zero crossing of the phase difference between the receiver's
+//           two halves. The ground it sees is the line where the beam's
+//           axis plane (across-track angle fixed) meets the seafloor, over
+//           the transmit beam's along-track width: the beam's rays are laid
+//           along the track on that line, not over the disc, and their
+//           ranges averaged. Near nadir a real sonar cannot use it (the
+//           echo there comes from the whole footprint at once and the
+//           phase ramp is flat); it is offered everywhere for comparison;
+//   automatic  what a multibeam's bottom detection does: amplitude (mean)
+//           for beams within phase_switch_deg of nadir, phase beyond, where
+//           the echo is long and its centre of mass poorly defined (Lurton,
+//           An Introduction to Underwater Acoustics, 2nd ed. 2010, sec.
+//           8.3.4, bottom detection; Kongsberg EM series: amplitude near
+//           nadir, phase elsewhere, chosen per beam).
+enum class BeamDetection { mean, median, minimum, phase, automatic };
+// "mean", "median", "min", "phase" or "auto" (sonar2oct --detection);
+// UsageError otherwise.
 BeamDetection parse_beam_detection(const std::string& text);
 
 struct MultibeamOptions {
@@ -51,7 +72,14 @@ struct MultibeamOptions {
   // the seafloor that Li and Johnson-Roberson report for their sonar.
   double beam_width_deg = 3.0;
   int rays_per_beam = 16;
-  BeamDetection detection = BeamDetection::mean;
+  // automatic by default: a multibeam's own bottom detection (sonar2oct(1)
+  // gives the figures against mean, the previous default).
+  BeamDetection detection = BeamDetection::automatic;
+  // automatic: beams steered at most this far from nadir use amplitude
+  // detection, the rest phase. Three widths of the 3-degree beam: there a
+  // flat floor's echo spans about R w tan(theta) = 0.08 m of range, a 100 us
+  // pulse, beyond which the echo is longer than the pulse.
+  double phase_switch_deg = 9.0;
   double altitude = 10.0;      // metres above the terrain, with hold_altitude
   bool hold_altitude = true;   // false: fly the track's own z
   double range_noise = 0.02;   // standard deviation, metres
@@ -98,9 +126,15 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
                                           const std::vector<TrackPoint>& track, const MultibeamOptions& options,
                                           MultibeamReport* report = nullptr, const ProgressFn& progress = {});
 
-// The unit directions of every sub-ray of one beam (exposed for tests).
+// The unit directions of every sub-ray of one beam (exposed for tests): a
+// sunflower over the cone's disc.
 std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
                                        double beam_width_deg, int rays);
+// The rays a phase-detected beam sees: `rays` directions evenly over the
+// cone's width along `forward`, in the plane of the axis and `forward` (the
+// beam's across-track angle).
+std::vector<Eigen::Vector3d> beam_line_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
+                                            double beam_width_deg, int rays);
 
 // How well a map's top surface matches the terrain it was simulated over:
 // for each XY column of the map (over the terrain's extent) that holds an
@@ -113,6 +147,14 @@ struct SurfaceAgreement {
   double mean_abs_error = 0.0;
   double p95_abs_error = 0.0;
   double max_abs_error = 0.0;
+  // The same for the sub-voxel top (the mean height of the hits recorded
+  // around the top occupied voxel, ColumnSummary::top_hit_z), over the
+  // columns that have one: what a sounding's own height gives beyond the
+  // voxel's quantisation.
+  struct Heights {
+    std::size_t compared = 0;
+    double mean_error = 0.0, mean_abs_error = 0.0, p95_abs_error = 0.0, max_abs_error = 0.0;
+  } subvoxel;
   // Bands "map_top_z_m", "terrain_z_m", "error_m" on the map's column lattice
   // (NaN where a column has no occupied voxel or no terrain).
   io::Raster grid;

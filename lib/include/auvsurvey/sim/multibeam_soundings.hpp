@@ -35,6 +35,11 @@ std::vector<SonarPing> read_soundings(const io::CsvTable& table, double max_dist
 std::vector<SonarPing> read_soundings_file(const std::string& path, double max_distance = 20000.0);
 
 // How a sounding updates the map.
+//   axis (the default): one hit at the sounding and free space along its
+//         ray, as a multibeam reports its sounding: one a beam, on the
+//         beam's axis, at the range its bottom detection finds (the
+//         footprint is already in that range: BeamDetection). Pings farther
+//         apart than a voxel leave stripes of unseen rows.
 //   cone: the beam's footprint. A beam reports one range, but its echo comes
 //         from anywhere in its cone's footprint (about 0.5 m across for 3
 //         degrees at 10 m), so the hit goes to every voxel of the footprint:
@@ -46,9 +51,11 @@ std::vector<SonarPing> read_soundings_file(const std::string& path, double max_d
 //         such voxel's centre (OctoMap's discretised insertion: one ray per
 //         voxel hit). The evidence is uniform over the footprint (a top-hat
 //         beam pattern). Pings closer than the footprint's along-track
-//         length then leave no rows between them unseen.
-//   axis: one hit at the sounding and free space along its ray (a thin beam;
-//         pings farther apart than a voxel leave stripes).
+//         length then leave no rows between them unseen. It is not how a
+//         sounding forms: it spreads each beam's depth over ground the beam
+//         averaged, at voxel-centre heights (no sub-voxel height), and on
+//         the synthetic 20 x 30 m terrains at 10 Hz its top surface lay further from
+//         the truth than the axis's (sonar2oct(1)).
 enum class Footprint { cone, axis };
 // "cone" or "axis" (sonar2oct --footprint); UsageError otherwise.
 Footprint parse_footprint(const std::string& text);
@@ -69,7 +76,7 @@ enum class FootprintAcross { cone, neighbours };
 // "cone" or "neighbours" (sonar2oct --footprint-across); UsageError otherwise.
 FootprintAcross parse_footprint_across(const std::string& text);
 struct FootprintOptions {
-  Footprint model = Footprint::cone;
+  Footprint model = Footprint::axis;
   FootprintAcross across = FootprintAcross::cone;
   double beam_width_deg = 3.0;  // full cone angle
   void validate() const;        // throws UsageError
@@ -98,7 +105,7 @@ struct SoundingInsertReport {
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
                                   const FootprintOptions& footprint, const ProgressFn& progress = {});
-// The same with the default footprint (cone, 3 degrees).
+// The same with the default footprint (axis, 3 degrees).
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
                                   const ProgressFn& progress = {});
