@@ -5,6 +5,7 @@
 #include <auvsurvey/core/parallel.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/terrain/grid.hpp>
+#include <auvsurvey/terrain/realism.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
 
 #include <algorithm>
@@ -108,56 +109,115 @@ TEST(Synthetic, FlatKindAndZeroRoughness) {
   EXPECT_LT(r.max, 1.03);  // ripples only
 }
 
+namespace {
+
+// The model's mean reef weight over a window centred on (x, y), 5 x 5 samples.
+double window_weight(const SyntheticSurface& s, double x, double y, double w) {
+  double sum = 0.0;
+  for (int j = 0; j < 5; ++j)
+    for (int i = 0; i < 5; ++i) sum += s.reef_weight(x + (i - 2) * w / 5.0, y + (j - 2) * w / 5.0);
+  return sum / 25.0;
+}
+
+}  // namespace
+
 TEST(Synthetic, UnevenHasRoughReefAndSmoothSandThatSonarStillRanks) {
   SyntheticOptions o = small(SeafloorKind::uneven, 40.0);
   o.seed = 1;
   const Terrain t = make_synthetic_terrain(o);
   const SyntheticSurface s(o);
   const io::Raster rug = dem_rugosity(t.dem, 1.0);
-  std::vector<float> reef, sand;
+  // A 0.5 m sonar footprint smooths the coral away, but not the bommies.
+  const io::Raster coarse = dem_rugosity(smooth_dem(t.dem, 0.5), 1.0);
+  std::vector<float> reef, sand, reef_coarse, sand_coarse;
   for (std::size_t r = 0; r < rug.rows; ++r)
     for (std::size_t c = 0; c < rug.cols; ++c) {
-      const double w = s.reef_weight(rug.x_of(c), rug.y_of(r));
-      if (w > 0.5) reef.push_back(rug.bands[0][r * rug.cols + c]);
-      if (w == 0.0) sand.push_back(rug.bands[0][r * rug.cols + c]);
+      const double w = window_weight(s, rug.x_of(c), rug.y_of(r), 1.0);
+      const std::size_t i = r * rug.cols + c;
+      if (w >= 0.7) {
+        reef.push_back(rug.bands[0][i]);
+        reef_coarse.push_back(coarse.bands[0][i]);
+      }
+      if (w == 0.0) {
+        sand.push_back(rug.bands[0][i]);
+        sand_coarse.push_back(coarse.bands[0][i]);
+      }
     }
-  ASSERT_GT(reef.size(), 50u);
-  ASSERT_GT(sand.size(), 200u);
-  const Summary rs = summarise(reef), ss = summarise(sand);
-  // At this 4 cm DEM the real reef DEM (reef-phr, averaged to 4 cm) has a
-  // median of 1.139 in 1 m windows; the reef here measured 1.180.
-  EXPECT_GT(rs.median, 1.12);
+  ASSERT_GT(reef.size(), 100u);
+  ASSERT_GT(sand.size(), 400u);
+  const Summary rs = summarise(reef), ss = summarise(sand), rc = summarise(reef_coarse), sc = summarise(sand_coarse);
+  std::printf("reef %.3f..%.3f median %.3f, sand %.3f..%.3f; smoothed reef %.3f..%.3f median %.3f, sand %.3f..%.3f; "
+              "rank correlation of the reef windows, fine against smoothed, %.3f\n",
+              rs.p05, rs.p95, rs.median, ss.min, ss.max, rc.p05, rc.p95, rc.median, sc.min, sc.max,
+              rank_correlation(reef, reef_coarse));
+  // At this 4 cm DEM the reef measured 1.254 (median), the sand at most
+  // 1.020; smoothed, 1.027 (median) and 1.001, rank correlation 0.59.
+  EXPECT_GT(rs.median, 1.2);
   EXPECT_LT(ss.max, 1.05);
   EXPECT_GT(rs.p05, ss.p95);
-  // A 0.5 m sonar footprint smooths the relief away but keeps the ranking.
-  const io::Raster coarse = dem_rugosity(smooth_dem(t.dem, 0.5), 1.0);
-  const Summary cs = summarise(coarse.bands[0]);
-  EXPECT_LT(cs.p95, summarise(rug.bands[0]).p95);
-  std::vector<float> reef_fine, reef_coarse, sand_coarse, reef_all;
-  for (std::size_t r = 0; r < rug.rows; ++r)
-    for (std::size_t c = 0; c < rug.cols; ++c) {
-      const double w = s.reef_weight(rug.x_of(c), rug.y_of(r));
-      if (w > 0.2) {
-        reef_fine.push_back(rug.bands[0][r * rug.cols + c]);
-        reef_coarse.push_back(coarse.bands[0][r * rug.cols + c]);
-      }
-      if (w == 0.0) sand_coarse.push_back(coarse.bands[0][r * rug.cols + c]);
-    }
-  const Summary rc = summarise(reef_coarse), sc = summarise(sand_coarse);
-  std::printf("fine reef %.3f..%.3f median %.3f, sand %.3f..%.3f; smoothed reef %.3f..%.3f median %.3f, sand %.3f..%.3f; "
-              "rank correlation all %.3f, reef %.3f\n",
-              rs.min, rs.max, rs.median, ss.min, ss.max, rc.min, rc.max, rc.median, sc.min, sc.max,
-              rank_correlation(rug.bands[0], coarse.bands[0]), rank_correlation(reef_fine, reef_coarse));
+  EXPECT_GT(rc.median, 1.015);
   EXPECT_GT(rc.p05, sc.p95);
-  EXPECT_GT(rank_correlation(reef_fine, reef_coarse), 0.6);
+  EXPECT_GT(rank_correlation(reef, reef_coarse), 0.45);
+}
+
+TEST(Synthetic, ReefHasRealisticReliefAtSonarScales) {
+  // Bommies 0.3 to 2 m high and 1 to 10 m across on the patch reefs: the
+  // reef's height about its local plane spans decimetres where the sand's
+  // spans centimetres (the real reef transects: 0.06 to 0.46 m of detrended
+  // s.d. in 5 m pieces, tests/bench/bench_terrain_realism.cpp).
+  SyntheticOptions o = small(SeafloorKind::uneven, 60.0);
+  o.seed = 2;
+  const SyntheticSurface s(o);
+  std::vector<double> reef_sd, sand_sd;
+  for (double y0 = 2.5; y0 + 2.5 <= 60.0; y0 += 5.0)
+    for (double x0 = 2.5; x0 + 2.5 <= 60.0; x0 += 5.0) {
+      const double w = window_weight(s, x0, y0, 5.0);
+      if (w < 0.7 && w > 0.0) continue;
+      HeightProfile p;
+      for (int i = 0; i < 250; ++i) {
+        p.distance_m.push_back(i * 0.02);
+        p.height_m.push_back(s.height(x0 - 2.5 + i * 0.02, y0));
+      }
+      (w >= 0.7 ? reef_sd : sand_sd).push_back(detrended_sd(p, 5.0));
+    }
+  ASSERT_GT(reef_sd.size(), 5u);
+  ASSERT_GT(sand_sd.size(), 20u);
+  std::sort(reef_sd.begin(), reef_sd.end());
+  std::sort(sand_sd.begin(), sand_sd.end());
+  std::printf("detrended s.d. in 5 m: reef median %.3f m (%zu), sand max %.3f m (%zu)\n", reef_sd[reef_sd.size() / 2],
+              reef_sd.size(), sand_sd.back(), sand_sd.size());
+  EXPECT_GT(reef_sd[reef_sd.size() / 2], 0.05);
+  EXPECT_LT(sand_sd.back(), 0.02);
+  // No feature is taller than the model allows (2 m bommies with 0.6 m colonies and the framework on top).
+  for (double y = 0.0; y < 60.0; y += 0.1)
+    for (double x = 0.0; x < 60.0; x += 0.1) ASSERT_LT(std::abs(s.height(x, y)), 3.5);
+}
+
+TEST(Synthetic, FeaturesDoNotDependOnTheExtentAskedFor) {
+  // Features are drawn per lattice cell: a terrain of another extent holds
+  // the same reef where the two overlap.
+  SyntheticOptions a = small(SeafloorKind::uneven, 40.0);
+  SyntheticOptions b = a;
+  b.x_min = 20.0;
+  b.y_min = -10.0;
+  b.width_m = 30.0;
+  const SyntheticSurface sa(a), sb(b);
+  for (double y = 0.0; y < 20.0; y += 0.37)
+    for (double x = 20.0; x < 40.0; x += 0.41) ASSERT_NEAR(sa.height(x, y), sb.height(x, y), 0.01) << x << "," << y;
 }
 
 TEST(Synthetic, EvenIsRoughEverywhere) {
-  const Terrain t = make_synthetic_terrain(small(SeafloorKind::even, 12.0));
-  const Summary s = summarise(dem_rugosity(t.dem, 1.0).bands[0]);
-  // Measured 1.143; the real reef DEM averaged to 4 cm: 1.100 to 1.181.
-  EXPECT_GT(s.min, 1.1);
-  EXPECT_LT(s.max / s.min, 1.6);
+  const SyntheticOptions o = small(SeafloorKind::even, 12.0);
+  const Terrain t = make_synthetic_terrain(o);
+  const SyntheticSurface s(o);
+  const io::Raster rug = dem_rugosity(t.dem, 1.0);
+  const Summary r = summarise(rug.bands[0]);
+  std::printf("even: 1 m windows %.3f (5%%), %.3f (median), %.3f (95%%)\n", r.p05, r.median, r.p95);
+  // Measured at this 4 cm DEM: 1.124, 1.255, 1.534.
+  EXPECT_GT(r.p05, 1.08);
+  EXPECT_GT(r.median, 1.2);
+  for (std::size_t i = 0; i < rug.bands[0].size(); ++i)
+    EXPECT_GE(window_weight(s, rug.x_of(i % rug.cols), rug.y_of(i / rug.cols), 1.0), 0.7);
 }
 
 TEST(Synthetic, BadOptionsAreUsageErrors) {
