@@ -70,6 +70,18 @@ if(AUVSURVEY_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
+# The synthetic terrain against real reef sites (Makefile.data
+# terrain-realism runs it on several seeds): on one seed, every figure of the
+# synthetic reef must lie in the real sites' range widened by 10 %, the sand
+# at or below the smoothest real site. The real figures are computed from
+# ../shared/data where it is, and read from their record otherwise.
+add_executable(terrain_realism tools/terrain_realism.cpp)
+target_link_libraries(terrain_realism PRIVATE auvsurvey auvsurvey_raster)
+add_test(NAME terrain/realism
+         COMMAND terrain_realism --shared ${PROJECT_SOURCE_DIR}/../shared/data
+                 --real ${CMAKE_CURRENT_SOURCE_DIR}/data/terrain-realism/real-sites.csv --seeds 1 --check)
+set_tests_properties(terrain/realism PROPERTIES TIMEOUT 300)
+
 # Regenerates the PCD fixtures in tests/data (see tests/data/README.md).
 add_executable(make_fixtures tools/make_fixtures.cpp)
 target_link_libraries(make_fixtures PRIVATE auvsurvey_pcl)

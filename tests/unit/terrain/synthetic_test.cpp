@@ -164,7 +164,7 @@ TEST(Synthetic, ReefHasRealisticReliefAtSonarScales) {
   // Bommies 0.3 to 2 m high and 1 to 10 m across on the patch reefs: the
   // reef's height about its local plane spans decimetres where the sand's
   // spans centimetres (the real reef transects: 0.06 to 0.46 m of detrended
-  // s.d. in 5 m pieces, tests/bench/bench_terrain_realism.cpp).
+  // s.d. in 5 m pieces, tests/tools/terrain_realism.cpp).
   SyntheticOptions o = small(SeafloorKind::uneven, 60.0);
   o.seed = 2;
   const SyntheticSurface s(o);

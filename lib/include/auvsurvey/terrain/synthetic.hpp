@@ -2,7 +2,7 @@
 // Synthetic seafloor, seeded and reproducible, built to look like a real
 // reef at every scale a multibeam and a camera resolve (centimetres to tens
 // of metres), from a documented model calibrated on real reef data
-// (tests/bench/bench_terrain_realism.cpp, Makefile.data terrain-realism):
+// (tests/tools/terrain_realism.cpp, Makefile.data terrain-realism):
 //
 //   sand       swells of a few decimetres over tens of metres, and ripples
 //              12 mm high with wandering crests 0.3 m apart;

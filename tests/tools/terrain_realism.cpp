@@ -6,7 +6,7 @@
 // surface-area rugosity of 1 m windows where the data is 2-D. A row's figure
 // is the median over the row's profiles (or windows).
 //
-//   bench_terrain_realism [--shared DIR] [--real FILE] [--write-real FILE]
+//   terrain_realism [--shared DIR] [--real FILE] [--write-real FILE]
 //                         [--seeds 1,2,3] [--check]
 //
 // Real rows: every site of DIR/reef-profiles (the four Palau SfM lines, the
@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
       if (i + 1 >= argc) {
-        std::fprintf(stderr, "bench_terrain_realism: %s needs a value\n", a.c_str());
+        std::fprintf(stderr, "terrain_realism: %s needs a value\n", a.c_str());
         std::exit(2);
       }
       return argv[++i];
@@ -264,7 +264,7 @@ int main(int argc, char** argv) {
       std::stringstream ss(value());
       for (std::string s; std::getline(ss, s, ',');) seeds.push_back(std::stoull(s));
     } else {
-      std::fprintf(stderr, "usage: bench_terrain_realism [--shared DIR] [--real FILE] [--write-real FILE] [--seeds S,..] [--check]\n");
+      std::fprintf(stderr, "usage: terrain_realism [--shared DIR] [--real FILE] [--write-real FILE] [--seeds S,..] [--check]\n");
       return 2;
     }
   }
@@ -277,7 +277,7 @@ int main(int argc, char** argv) {
       rows = read_rows(real_file);
       std::printf("(real figures from %s: %s not found)\n", real_file.c_str(), shared.c_str());
     } else {
-      std::fprintf(stderr, "bench_terrain_realism: %s has no reef-profiles and no --real file was given\n",
+      std::fprintf(stderr, "terrain_realism: %s has no reef-profiles and no --real file was given\n",
                    shared.c_str());
       return 1;
     }
@@ -347,7 +347,7 @@ int main(int argc, char** argv) {
     std::printf("%d synthetic figures outside their targets\n", failures);
     return check && failures > 0 ? 1 : 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_terrain_realism: %s\n", e.what());
+    std::fprintf(stderr, "terrain_realism: %s\n", e.what());
     return 1;
   }
 }
