@@ -22,8 +22,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMaxPlacements = 100000;
-// All prepared tiles and pieces together: two floats a cell, 1 GiB.
-constexpr std::uint64_t kMaxPreparedCells = std::uint64_t{1} << 27;
+// All prepared tiles and pieces together: two floats a cell kept (512 MiB),
+// and about 30 bytes a cell of the largest while it is prepared.
+constexpr std::uint64_t kMaxPreparedCells = std::uint64_t{1} << 26;
 
 double smooth01(double t) {
   t = std::clamp(t, 0.0, 1.0);
@@ -659,8 +660,8 @@ Terrain make_mosaic_terrain(const MosaicOptions& o, MosaicReport* report, const 
         fits = occupancy.free(p, false);
       }
       if (!inside_site)
-        throw Error(src.name, which + ", " + human_number(tile->cols * tile->dx) + " x " +
-                                  human_number(tile->rows * tile->dy) + " m, fits inside the site at none of " +
+        throw Error(src.name, which + ", " + human_number(static_cast<double>(tile->cols) * tile->dx) + " x " +
+                                  human_number(static_cast<double>(tile->rows) * tile->dy) + " m, fits inside the site at none of " +
                                   std::to_string(o.max_tries) + " turns tried; give a larger --size or smaller pieces");
       if (!fits)
         throw Error(src.name, which + " found no place inside the site clear of the others in " +
