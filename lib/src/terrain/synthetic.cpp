@@ -21,7 +21,8 @@ constexpr double kRippleAmplitude = 0.012, kRippleWavelength = 0.30;
 constexpr double kBaseAmplitude = 0.30, kBaseWavelength = 25.0;
 // Framework: fractional Brownian relief, the first octave at 2.4 m and
 // kReefAmplitude, each next one at half the wavelength and kReefGain of the
-// amplitude, down to 2 cm. The fine octaves were set against the real reef
+// amplitude, down to 4 cm (an eighth octave at 2 cm read rougher than the
+// real reef DEM at 1 cm: 1.45 to 1.55 in 1 m windows against 1.40). The fine octaves were set against the real reef
 // DEM (reef-phr, SfM at 1 cm: the RMS height about a window's plane from 4
 // to 64 cm windows, and the surface-area rugosity of 1 m windows); the
 // coarse ones and the features below against the real transects' detrended

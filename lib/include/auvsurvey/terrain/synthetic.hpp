@@ -7,9 +7,10 @@
 //   sand       swells of a few decimetres over tens of metres, and ripples
 //              12 mm high with wandering crests 0.3 m apart;
 //   framework  the reef's own surface: self-affine (fractional Brownian)
-//              relief from 2.4 m down to 2 cm wavelength, 0.68 of the
-//              amplitude per halving (Hurst exponent 0.56, a 1-D spectrum
-//              falling as k^-2.1, as the real reef transects' -1.3 to -2.6),
+//              relief from 2.4 m down to 4 cm wavelength, 0.68 of the
+//              amplitude per halving (Hurst exponent 0.56; measured, a 1-D
+//              spectrum falling as k^-2.2 to k^-2.7, the real reef sites'
+//              -1.0 to -2.6),
 //              weighted by a reef mask;
 //   bommies    explicit coral heads 1 to 10 m across (diameters drawn from a
 //              power law, many small and few large) and 0.3 to 2 m high,
