@@ -15,6 +15,7 @@
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/terrain/grid.hpp"
+#include "sampling.hpp"
 
 namespace auvsurvey::terrain {
 namespace {
@@ -740,48 +741,19 @@ Terrain make_mosaic_terrain(const MosaicOptions& o, MosaicReport* report, const 
   rep.reef_fraction = static_cast<double>(reef) / static_cast<double>(w.size());
   rep.core_fraction = static_cast<double>(core) / static_cast<double>(w.size());
 
-  // Mesh: a grid of its own spacing on the same surface, heights in double.
-  io::Raster grid;
-  grid.cols = cells_for(o.site.width_m, o.site.mesh_resolution_m);
-  grid.rows = cells_for(o.site.length_m, o.site.mesh_resolution_m);
-  grid.dx = o.site.width_m / static_cast<double>(grid.cols);
-  grid.dy = o.site.length_m / static_cast<double>(grid.rows);
-  grid.x_min = dem.x_min;
-  grid.y_max = dem.y_max;
-  grid.bands.assign(1, std::vector<float>(grid.cols * grid.rows, 0.0f));
-  std::vector<double> mesh_z(grid.cols * grid.rows);
-  for_each_row(
-      grid.rows,
-      [&](std::size_t r) {
-        const double y = grid.y_of(r);
-        for (std::size_t c = 0; c < grid.cols; ++c) {
-          double weight;
-          surface.sample(grid.x_of(c), y, mesh_z[r * grid.cols + c], weight);
-        }
+  // Mesh and texture: the same surface at their own resolutions; the
+  // texture is the synthetic palette, coral where the tiles' weight says reef.
+  t.mesh = detail::sample_mesh(
+      dem, cells_for(o.site.width_m, o.site.mesh_resolution_m), cells_for(o.site.length_m, o.site.mesh_resolution_m),
+      [&](double x, double y) {
+        double z, weight;
+        surface.sample(x, y, z, weight);
+        return z;
       },
-      progress, "mesh");
-  t.mesh = mesh_from_dem(grid);
-  for (std::size_t i = 0; i < t.mesh.vertices.size(); ++i) t.mesh.vertices[i].z() = mesh_z[i];
-
-  // Texture: the synthetic palette, coral where the tiles' weight says reef.
-  Texture& tex = t.texture;
-  tex.width = cells_for(o.site.width_m, o.site.texture_resolution_m);
-  tex.height = cells_for(o.site.length_m, o.site.texture_resolution_m);
-  tex.rgb.resize(tex.width * tex.height * 3);
-  const double px = o.site.width_m / static_cast<double>(tex.width);
-  const double py = o.site.length_m / static_cast<double>(tex.height);
-  for_each_row(
-      tex.height,
-      [&](std::size_t r) {
-        const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
-        std::uint8_t* out = tex.rgb.data() + r * tex.width * 3;
-        for (std::size_t c = 0; c < tex.width; ++c) {
-          const double x = dem.x_min + (static_cast<double>(c) + 0.5) * px;
-          const Eigen::Vector3d a = surface.sand().albedo(x, y, std::min(1.0, surface.weight(x, y)));
-          for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
-        }
-      },
-      progress, "texture");
+      progress);
+  t.texture = detail::sample_texture(
+      dem, cells_for(o.site.width_m, o.site.texture_resolution_m), cells_for(o.site.length_m, o.site.texture_resolution_m),
+      [&](double x, double y) { return surface.sand().albedo(x, y, std::min(1.0, surface.weight(x, y))); }, progress);
   if (report) *report = std::move(rep);
   return t;
 }

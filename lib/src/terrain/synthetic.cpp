@@ -7,6 +7,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/terrain/grid.hpp"
 #include "noise.hpp"
+#include "sampling.hpp"
 
 namespace auvsurvey::terrain {
 namespace {
@@ -455,43 +456,13 @@ Terrain make_synthetic_terrain(const SyntheticOptions& o, const ProgressFn& prog
       },
       progress, "DEM");
 
-  // Mesh: a regular grid of vertices on the same analytic surface.
-  io::Raster grid;
-  grid.cols = cells_for(o.width_m, o.mesh_resolution_m, "mesh");
-  grid.rows = cells_for(o.length_m, o.mesh_resolution_m, "mesh");
-  grid.dx = o.width_m / static_cast<double>(grid.cols);
-  grid.dy = o.length_m / static_cast<double>(grid.rows);
-  grid.x_min = dem.x_min;
-  grid.y_max = dem.y_max;
-  grid.bands.assign(1, std::vector<float>(grid.cols * grid.rows, 0.0f));
-  std::vector<double> mesh_z(grid.cols * grid.rows);
-  for_each_row(
-      grid.rows,
-      [&](std::size_t r) {
-        const double y = grid.y_of(r);
-        for (std::size_t c = 0; c < grid.cols; ++c) mesh_z[r * grid.cols + c] = surface.height(grid.x_of(c), y);
-      },
-      progress, "mesh");
-  t.mesh = mesh_from_dem(grid);  // topology and x, y from the grid; z in double below
-  for (std::size_t i = 0; i < t.mesh.vertices.size(); ++i) t.mesh.vertices[i].z() = mesh_z[i];
-
-  // Texture.
-  Texture& tex = t.texture;
-  tex.width = cells_for(o.width_m, o.texture_resolution_m, "texture");
-  tex.height = cells_for(o.length_m, o.texture_resolution_m, "texture");
-  tex.rgb.resize(tex.width * tex.height * 3);
-  const double px = o.width_m / static_cast<double>(tex.width), py = o.length_m / static_cast<double>(tex.height);
-  for_each_row(
-      tex.height,
-      [&](std::size_t r) {
-        const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
-        std::uint8_t* out = tex.rgb.data() + r * tex.width * 3;
-        for (std::size_t c = 0; c < tex.width; ++c) {
-          const Eigen::Vector3d a = surface.albedo(dem.x_min + (static_cast<double>(c) + 0.5) * px, y);
-          for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
-        }
-      },
-      progress, "texture");
+  // Mesh and texture: the same analytic surface at their own resolutions.
+  t.mesh = detail::sample_mesh(dem, cells_for(o.width_m, o.mesh_resolution_m, "mesh"),
+                               cells_for(o.length_m, o.mesh_resolution_m, "mesh"),
+                               [&](double x, double y) { return surface.height(x, y); }, progress);
+  t.texture = detail::sample_texture(dem, cells_for(o.width_m, o.texture_resolution_m, "texture"),
+                                     cells_for(o.length_m, o.texture_resolution_m, "texture"),
+                                     [&](double x, double y) { return surface.albedo(x, y); }, progress);
   return t;
 }
 

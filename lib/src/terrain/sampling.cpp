@@ -1,0 +1,55 @@
+#include "sampling.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include "auvsurvey/terrain/grid.hpp"
+
+namespace auvsurvey::terrain::detail {
+
+io::TriangleMesh sample_mesh(const io::Raster& dem, std::size_t cols, std::size_t rows,
+                             const std::function<double(double, double)>& height, const ProgressFn& progress) {
+  io::Raster grid;
+  grid.cols = cols;
+  grid.rows = rows;
+  grid.dx = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(cols);
+  grid.dy = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(rows);
+  grid.x_min = dem.x_min;
+  grid.y_max = dem.y_max;
+  grid.bands.assign(1, std::vector<float>(cols * rows, 0.0f));
+  std::vector<double> z(cols * rows);
+  for_each_row(
+      rows,
+      [&](std::size_t r) {
+        const double y = grid.y_of(r);
+        for (std::size_t c = 0; c < cols; ++c) z[r * cols + c] = height(grid.x_of(c), y);
+      },
+      progress, "mesh");
+  io::TriangleMesh mesh = mesh_from_dem(grid);  // topology and x, y from the grid; z in double below
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) mesh.vertices[i].z() = z[i];
+  return mesh;
+}
+
+Texture sample_texture(const io::Raster& dem, std::size_t width, std::size_t height,
+                       const std::function<Eigen::Vector3d(double, double)>& albedo, const ProgressFn& progress) {
+  Texture tex;
+  tex.width = width;
+  tex.height = height;
+  tex.rgb.resize(width * height * 3);
+  const double px = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(width);
+  const double py = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(height);
+  for_each_row(
+      height,
+      [&](std::size_t r) {
+        const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
+        std::uint8_t* out = tex.rgb.data() + r * width * 3;
+        for (std::size_t c = 0; c < width; ++c) {
+          const Eigen::Vector3d a = albedo(dem.x_min + (static_cast<double>(c) + 0.5) * px, y);
+          for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
+        }
+      },
+      progress, "texture");
+  return tex;
+}
+
+}  // namespace auvsurvey::terrain::detail

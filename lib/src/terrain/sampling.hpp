@@ -1,0 +1,26 @@
+#pragma once
+// The mesh and the texture of a surface given as functions of (x, y), over a
+// DEM's extent: what a synthetic terrain and a mosaic both make from their
+// own surface model, each at its own resolution.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <functional>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/io/mesh.hpp"
+#include "auvsurvey/io/raster.hpp"
+#include "auvsurvey/terrain/terrain.hpp"
+
+namespace auvsurvey::terrain::detail {
+
+// A regular grid of cols x rows vertices at the cell centres of the DEM's
+// extent, heights in double (the DEM's floats would round them).
+io::TriangleMesh sample_mesh(const io::Raster& dem, std::size_t cols, std::size_t rows,
+                             const std::function<double(double, double)>& height, const ProgressFn& progress);
+
+// A width x height texture draped north-up over the DEM's extent.
+Texture sample_texture(const io::Raster& dem, std::size_t width, std::size_t height,
+                       const std::function<Eigen::Vector3d(double, double)>& albedo, const ProgressFn& progress);
+
+}  // namespace auvsurvey::terrain::detail
