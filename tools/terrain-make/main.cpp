@@ -200,22 +200,13 @@ int main(int argc, char** argv) {
               "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
               fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
     if (t.reef.bands.empty()) return;
-    // Reef windows against bare sand, by the model's own weight.
-    const io::Raster weight = terrain::window_mean(t.reef, window);
-    std::vector<float> reef, sand;
-    for (std::size_t i = 0; i < weight.bands[0].size(); ++i) {
-      const float r = rugosity->bands[0][i], w = weight.bands[0][i];
-      if (std::isnan(r) || std::isnan(w)) continue;
-      if (w >= 0.5f) reef.push_back(r);
-      else if (w == 0.0f) sand.push_back(r);
-    }
-    auto part = [&](const std::vector<float>& v) {
-      const terrain::Summary p = terrain::summarise(v);
+    const terrain::ReefSandRugosity by_reef = terrain::rugosity_by_reef(*rugosity, t.reef, window);
+    auto part = [&](const terrain::Summary& p) {
       return "(" + std::to_string(p.count) + ")" +
              (p.count ? ": 5% " + fixed(p.p05, 3) + ", median " + fixed(p.median, 3) + ", 95% " + fixed(p.p95, 3)
                       : std::string());
     };
-    tool.note("rugosity in reef windows (mean weight 0.5 or more) " + part(reef) + "; in sand windows (weight 0) " +
-              part(sand));
+    tool.note("rugosity in reef windows (mean weight 0.5 or more) " + part(by_reef.reef) +
+              "; in sand windows (weight 0) " + part(by_reef.sand));
   });
 }

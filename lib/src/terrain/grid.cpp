@@ -20,6 +20,21 @@ void check_dem(const io::Raster& dem, const char* what) {
     throw Error(std::string(what) + ": the DEM is empty or its band does not match its size");
 }
 
+// The lattice of square windows of `window_m` (k whole cells a side) over a
+// raster: one cell a window, no bands yet.
+io::Raster window_lattice(const io::Raster& raster, double window_m, std::size_t& k) {
+  k = static_cast<std::size_t>(std::max(1.0, std::round(window_m / raster.dx)));
+  io::Raster out;
+  out.cols = raster.cols / k;
+  out.rows = raster.rows / k;
+  out.x_min = raster.x_min;
+  out.y_max = raster.y_max;
+  out.dx = raster.dx * static_cast<double>(k);
+  out.dy = raster.dy * static_cast<double>(k);
+  out.crs_wkt = raster.crs_wkt;
+  return out;
+}
+
 }  // namespace
 
 void for_each_row(std::size_t rows, const std::function<void(std::size_t)>& fn, const ProgressFn& progress,
@@ -120,16 +135,9 @@ io::Raster rasterise_top_surface(const io::TriangleMesh& mesh, double x_min, dou
 io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid) {
   check_dem(dem, "dem_rugosity");
   if (!(window_m > 0.0) || !std::isfinite(window_m)) throw UsageError("rugosity window must be positive");
-  const std::size_t k = static_cast<std::size_t>(std::max(1.0, std::round(window_m / dem.dx)));
-  io::Raster out;
-  out.cols = dem.cols / k;
-  out.rows = dem.rows / k;
+  std::size_t k = 0;
+  io::Raster out = window_lattice(dem, window_m, k);
   if (out.cols == 0 || out.rows == 0) throw UsageError("the DEM is smaller than one rugosity window");
-  out.x_min = dem.x_min;
-  out.y_max = dem.y_max;
-  out.dx = dem.dx * static_cast<double>(k);
-  out.dy = dem.dy * static_cast<double>(k);
-  out.crs_wkt = dem.crs_wkt;
   out.band_names = {"rugosity"};
   out.bands.assign(1, std::vector<float>(out.cols * out.rows, kNaN));
   const auto& h = dem.bands[0];
@@ -183,15 +191,8 @@ io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid
 io::Raster window_mean(const io::Raster& raster, double window_m) {
   check_dem(raster, "window_mean");
   if (!(window_m > 0.0) || !std::isfinite(window_m)) throw UsageError("window must be positive");
-  const std::size_t k = static_cast<std::size_t>(std::max(1.0, std::round(window_m / raster.dx)));
-  io::Raster out;
-  out.cols = raster.cols / k;
-  out.rows = raster.rows / k;
-  out.x_min = raster.x_min;
-  out.y_max = raster.y_max;
-  out.dx = raster.dx * static_cast<double>(k);
-  out.dy = raster.dy * static_cast<double>(k);
-  out.crs_wkt = raster.crs_wkt;
+  std::size_t k = 0;
+  io::Raster out = window_lattice(raster, window_m, k);
   out.band_names = {raster.band_names.empty() ? std::string("mean") : raster.band_names[0]};
   out.bands.assign(1, std::vector<float>(out.cols * out.rows, kNaN));
   for (std::size_t wr = 0; wr < out.rows; ++wr)
@@ -208,6 +209,20 @@ io::Raster window_mean(const io::Raster& raster, double window_m) {
       if (n > 0) out.bands[0][wr * out.cols + wc] = static_cast<float>(sum / static_cast<double>(n));
     }
   return out;
+}
+
+ReefSandRugosity rugosity_by_reef(const io::Raster& rugosity, const io::Raster& reef, double window_m) {
+  const io::Raster weight = window_mean(reef, window_m);
+  if (weight.cols != rugosity.cols || weight.rows != rugosity.rows)
+    throw Error("rugosity_by_reef: the rugosity grid and the reef weight's windows differ");
+  std::vector<float> on_reef, on_sand;
+  for (std::size_t i = 0; i < weight.bands[0].size(); ++i) {
+    const float r = rugosity.bands[0][i], w = weight.bands[0][i];
+    if (std::isnan(r) || std::isnan(w)) continue;
+    if (w >= 0.5f) on_reef.push_back(r);
+    else if (w == 0.0f) on_sand.push_back(r);
+  }
+  return {summarise(on_reef), summarise(on_sand)};
 }
 
 io::Raster smooth_dem(const io::Raster& dem, double width_m) {

@@ -708,31 +708,12 @@ Terrain make_mosaic_terrain(const MosaicOptions& o, MosaicReport* report, const 
   const MosaicSurface surface(o.site, std::move(placed));
 
   Terrain t;
-  io::Raster& dem = t.dem;
-  dem.cols = cells_for(o.site.width_m, o.site.resolution_m);
-  dem.rows = cells_for(o.site.length_m, o.site.resolution_m);
-  dem.dx = o.site.width_m / static_cast<double>(dem.cols);
-  dem.dy = o.site.length_m / static_cast<double>(dem.rows);
-  dem.x_min = o.site.x_min;
-  dem.y_max = o.site.y_min + o.site.length_m;
-  dem.band_names = {"height_m"};
-  dem.bands.assign(1, std::vector<float>(dem.cols * dem.rows));
-  t.reef = dem;
-  t.reef.band_names = {"reef_weight"};
-  auto& h = dem.bands[0];
-  auto& w = t.reef.bands[0];
-  for_each_row(
-      dem.rows,
-      [&](std::size_t r) {
-        const double y = dem.y_of(r);
-        for (std::size_t c = 0; c < dem.cols; ++c) {
-          double z, weight;
-          surface.sample(dem.x_of(c), y, z, weight);
-          h[r * dem.cols + c] = static_cast<float>(z);
-          w[r * dem.cols + c] = static_cast<float>(weight);
-        }
-      },
-      progress, "DEM");
+  detail::sample_dem(
+      t, o.site.x_min, o.site.y_min, o.site.width_m, o.site.length_m, cells_for(o.site.width_m, o.site.resolution_m),
+      cells_for(o.site.length_m, o.site.resolution_m),
+      [&](double x, double y, double& z, double& weight) { surface.sample(x, y, z, weight); }, progress);
+  const io::Raster& dem = t.dem;
+  const auto& w = t.reef.bands[0];
   std::size_t reef = 0, core = 0;
   for (float v : w) {
     reef += v > 0.0f;

@@ -7,6 +7,36 @@
 
 namespace auvsurvey::terrain::detail {
 
+void sample_dem(Terrain& t, double x_min, double y_min, double width, double length, std::size_t cols,
+                std::size_t rows, const std::function<void(double, double, double&, double&)>& sample,
+                const ProgressFn& progress) {
+  io::Raster& dem = t.dem;
+  dem.cols = cols;
+  dem.rows = rows;
+  dem.dx = width / static_cast<double>(cols);
+  dem.dy = length / static_cast<double>(rows);
+  dem.x_min = x_min;
+  dem.y_max = y_min + length;
+  dem.band_names = {"height_m"};
+  dem.bands.assign(1, std::vector<float>(cols * rows));
+  t.reef = dem;
+  t.reef.band_names = {"reef_weight"};
+  auto& h = dem.bands[0];
+  auto& w = t.reef.bands[0];
+  for_each_row(
+      rows,
+      [&](std::size_t r) {
+        const double y = dem.y_of(r);
+        for (std::size_t c = 0; c < cols; ++c) {
+          double z = 0.0, weight = 0.0;
+          sample(dem.x_of(c), y, z, weight);
+          h[r * cols + c] = static_cast<float>(z);
+          w[r * cols + c] = static_cast<float>(weight);
+        }
+      },
+      progress, "DEM");
+}
+
 io::TriangleMesh sample_mesh(const io::Raster& dem, std::size_t cols, std::size_t rows,
                              const std::function<double(double, double)>& height, const ProgressFn& progress) {
   io::Raster grid;

@@ -14,6 +14,14 @@
 
 namespace auvsurvey::terrain::detail {
 
+// The DEM (band "height_m") and the reef weight (band "reef_weight") of
+// `terrain` over [x_min, x_min + width] x [y_min, y_min + length], cols x rows
+// cells sized to tile the extent exactly; sample(x, y, z, weight) gives both
+// at a cell centre.
+void sample_dem(Terrain& terrain, double x_min, double y_min, double width, double length, std::size_t cols,
+                std::size_t rows, const std::function<void(double, double, double&, double&)>& sample,
+                const ProgressFn& progress);
+
 // A regular grid of cols x rows vertices at the cell centres of the DEM's
 // extent, heights in double (the DEM's floats would round them).
 io::TriangleMesh sample_mesh(const io::Raster& dem, std::size_t cols, std::size_t rows,

@@ -431,30 +431,16 @@ Terrain make_synthetic_terrain(const SyntheticOptions& o, const ProgressFn& prog
   const SyntheticSurface surface(o);
   Terrain t;
 
-  // DEM: heights at cell centres; the cell size is adjusted to tile the extent exactly.
-  io::Raster& dem = t.dem;
-  dem.cols = cells_for(o.width_m, o.resolution_m, "DEM");
-  dem.rows = cells_for(o.length_m, o.resolution_m, "DEM");
-  dem.dx = o.width_m / static_cast<double>(dem.cols);
-  dem.dy = o.length_m / static_cast<double>(dem.rows);
-  dem.x_min = o.x_min;
-  dem.y_max = o.y_min + o.length_m;
-  dem.band_names = {"height_m"};
-  dem.bands.assign(1, std::vector<float>(dem.cols * dem.rows));
-  auto& h = dem.bands[0];
-  t.reef = dem;
-  t.reef.band_names = {"reef_weight"};
-  auto& w = t.reef.bands[0];
-  for_each_row(
-      dem.rows,
-      [&](std::size_t r) {
-        const double y = dem.y_of(r);
-        for (std::size_t c = 0; c < dem.cols; ++c) {
-          h[r * dem.cols + c] = static_cast<float>(surface.height(dem.x_of(c), y));
-          w[r * dem.cols + c] = static_cast<float>(surface.reef_weight(dem.x_of(c), y));
-        }
+  // DEM and reef weight at cell centres; the cell size is adjusted to tile the extent exactly.
+  detail::sample_dem(
+      t, o.x_min, o.y_min, o.width_m, o.length_m, cells_for(o.width_m, o.resolution_m, "DEM"),
+      cells_for(o.length_m, o.resolution_m, "DEM"),
+      [&](double x, double y, double& z, double& weight) {
+        z = surface.height(x, y);
+        weight = surface.reef_weight(x, y);
       },
-      progress, "DEM");
+      progress);
+  const io::Raster& dem = t.dem;
 
   // Mesh and texture: the same analytic surface at their own resolutions.
   t.mesh = detail::sample_mesh(dem, cells_for(o.width_m, o.mesh_resolution_m, "mesh"),

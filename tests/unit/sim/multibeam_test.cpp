@@ -118,6 +118,23 @@ TEST(Multibeam, FlatTerrainGivesSoundingsAtItsDepth) {
   EXPECT_EQ(agreement.grid.cols * agreement.grid.rows, agreement.grid.bands[2].size());
 }
 
+namespace {
+
+// Across-track width (m) over which the soundings climb a 1 m step: from
+// the first to the last sounding between 0.1 and 0.9 m high.
+double step_width(const std::vector<sim::SonarPing>& pings) {
+  double lo = 1e9, hi = -1e9;
+  for (const auto& ping : pings)
+    for (const auto& s : ping.soundings)
+      if (s.z() > 0.1 && s.z() < 0.9) {
+        lo = std::min(lo, s.x());
+        hi = std::max(hi, s.x());
+      }
+  return hi > lo ? hi - lo : 0.0;
+}
+
+}  // namespace
+
 TEST(Multibeam, FootprintSmoothsAStep) {
   // A 1 m step at x = 5: the mean detection spreads the step over about the
   // footprint (2 * 10 * tan(1.5 deg) = 0.52 m); a thin beam keeps it sharp.
@@ -129,15 +146,7 @@ TEST(Multibeam, FootprintSmoothsAStep) {
     o.rays_per_beam = 64;
     o.detection = detection;
     o.hold_altitude = false;
-    const auto pings = sim::simulate_multibeam(t, caster, north_track(5.0, 4.0, 6.0, 10.5), o);
-    double lo = 1e9, hi = -1e9;
-    for (const auto& ping : pings)
-      for (const auto& s : ping.soundings)
-        if (s.z() > 0.1 && s.z() < 0.9) {
-          lo = std::min(lo, s.x());
-          hi = std::max(hi, s.x());
-        }
-    return hi > lo ? hi - lo : 0.0;
+    return step_width(sim::simulate_multibeam(t, caster, north_track(5.0, 4.0, 6.0, 10.5), o));
   };
   const double wide = transition_width(3.0, sim::BeamDetection::mean);
   const double thin = transition_width(0.05, sim::BeamDetection::mean);
@@ -163,22 +172,12 @@ TEST(Multibeam, PhaseDetectionLocatesAnOffNadirStep) {
     o.hold_altitude = false;
     return sim::simulate_multibeam(t, caster, north_track(5.0, 4.0, 6.0, 10.5), o);
   };
-  auto transition_width = [](const std::vector<sim::SonarPing>& pings) {
-    double lo = 1e9, hi = -1e9;
-    for (const auto& ping : pings)
-      for (const auto& s : ping.soundings)
-        if (s.z() > 0.1 && s.z() < 0.9) {
-          lo = std::min(lo, s.x());
-          hi = std::max(hi, s.x());
-        }
-    return hi > lo ? hi - lo : 0.0;
-  };
   const auto mean = soundings(sim::BeamDetection::mean), phase = soundings(sim::BeamDetection::phase),
              automatic = soundings(sim::BeamDetection::automatic);
-  const double wide = transition_width(mean), sharp = transition_width(phase);
+  const double wide = step_width(mean), sharp = step_width(phase);
   EXPECT_GT(wide, 0.15) << "phase " << sharp;
   EXPECT_LT(sharp, wide / 3) << "mean " << wide;
-  EXPECT_EQ(transition_width(automatic), sharp);
+  EXPECT_EQ(step_width(automatic), sharp);
   // Within 9 degrees of nadir (beams 210 to 390 of 601) auto is amplitude
   // detection: the same rays and noise give the same soundings as mean.
   ASSERT_EQ(mean.size(), automatic.size());

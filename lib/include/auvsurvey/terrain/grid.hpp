@@ -43,6 +43,14 @@ struct Summary {
 };
 Summary summarise(const std::vector<float>& values);
 
+// The rugosity of reef windows (mean reef weight 0.5 or more) and of bare
+// sand windows (weight 0) apart: `rugosity` is dem_rugosity's grid of
+// `window_m` windows, `reef` a terrain's reef weight on its DEM's grid.
+struct ReefSandRugosity {
+  Summary reef, sand;
+};
+ReefSandRugosity rugosity_by_reef(const io::Raster& rugosity, const io::Raster& reef, double window_m);
+
 // Spearman rank correlation over the positions where both are finite.
 double rank_correlation(const std::vector<float>& a, const std::vector<float>& b);
 
