@@ -1,0 +1,42 @@
+#pragma once
+// Geographic positions (WGS 84 longitude and latitude) into a projected CRS,
+// through PROJ as GDAL gives it (OGRCoordinateTransformation), for sonar
+// records that give the ship's position in degrees (GSF).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace auvsurvey::io {
+
+// True when GDAL reads `crs` ("EPSG:32658", WKT, PROJ strings) as a
+// projected CRS (metres on a map, not angles).
+bool crs_is_projected(const std::string& crs);
+
+class LonLatProjector {
+ public:
+  // Throws Error when `crs` is unreadable or not projected.
+  explicit LonLatProjector(const std::string& crs);
+  ~LonLatProjector();
+  LonLatProjector(const LonLatProjector&) = delete;
+  LonLatProjector& operator=(const LonLatProjector&) = delete;
+
+  // lon (degrees east) and lat (degrees north) become easting and northing,
+  // in place, in one call to PROJ. Throws Error when a point cannot be
+  // transformed.
+  void project(std::vector<double>& lon_to_x, std::vector<double>& lat_to_y) const;
+  const std::string& crs() const { return crs_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string crs_;
+};
+
+// The point reached from (lon, lat) along the WGS 84 geodesic that leaves
+// toward `east_m` east and `north_m` north (true north, not grid north) for
+// their length: where a level offset measured at the ship lands. Projecting
+// the result then handles the grid's convergence and scale.
+void offset_lonlat(double lon_deg, double lat_deg, double east_m, double north_m, double& lon_out, double& lat_out);
+
+}  // namespace auvsurvey::io
