@@ -4,9 +4,11 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/raster.hpp>
 #include <auvsurvey/map/resolution.hpp>
 #include <auvsurvey/planning/path.hpp>
+#include <auvsurvey/sim/gsf_soundings.hpp>
 #include <auvsurvey/sim/multibeam.hpp>
 #include <auvsurvey/sim/multibeam_soundings.hpp>
 #include <auvsurvey/sim/raycaster.hpp>
@@ -18,7 +20,8 @@ using namespace auvsurvey;
 
 int main(int argc, char** argv) {
   cli::Tool tool("sonar2oct",
-                 "Insert a multibeam sonar pass into an OctoMap occupancy map (.bt/.ot): real soundings (CSV), or "
+                 "Insert a multibeam sonar pass into an OctoMap occupancy map (.bt/.ot): real soundings (GSF or a CSV "
+                 "soundings table), or "
                  "soundings simulated over a terrain along a path (--terrain).");
   CLI::App& app = tool.app();
 
@@ -34,7 +37,8 @@ int main(int argc, char** argv) {
   double max_distance = 20000.0;
 
   app.add_option("input", input,
-                 "Soundings table, or with --terrain the path table to fly ('-': stdin)")->required();
+                 "Soundings: a GSF file (known by its content) or a soundings table; with --terrain the path table "
+                 "to fly ('-': stdin)")->required();
   app.add_option("-o,--output", output, "Map to write: .bt or .ot, '-' for stdout")->required();
   app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
@@ -42,7 +46,8 @@ int main(int argc, char** argv) {
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first ping)");
-  app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658)");
+  app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658); GSF positions are projected into "
+                 "it (default for GSF: the UTM zone of the first ping)");
   app.add_option("--soundings-out", soundings_out, "Also write the soundings inserted, as a soundings table ('-': stdout)");
   app.add_option("--max-distance", max_distance,
                  "Soundings farther than this from their sensor (metres) are refused as absurd")
@@ -111,10 +116,39 @@ int main(int argc, char** argv) {
     beams.detection = sim::parse_beam_detection(detection);
     beams.max_range = model.max_range > 0.0 ? model.max_range : 1e6;
 
+    std::optional<map::OccupancyMap> occupancy;
+    if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
     std::vector<sim::SonarPing> pings;
     std::optional<terrain::Terrain> terrain;
     if (terrain_path.empty()) {
-      pings = sim::read_soundings_file(input, max_distance);
+      const std::string bytes = io::read_file(input);
+      if (io::looks_like_gsf(bytes)) {
+        // GSF gives degrees: they are projected into the map's CRS, --crs,
+        // or the first ping's UTM zone, which a new map then records.
+        sim::GsfSoundingOptions gsf;
+        gsf.max_distance = max_distance;
+        if (occupancy) {
+          gsf.crs = occupancy->frame().crs;
+          if (!io::crs_is_projected(gsf.crs))
+            throw Error(input_map, gsf.crs.empty() ? "the map records no CRS, so GSF positions cannot be placed in it"
+                                                   : "the map's CRS '" + gsf.crs + "' is not projected");
+        } else if (!crs.empty()) {
+          if (!io::crs_is_projected(crs))
+            throw UsageError("--crs '" + crs + "' is not a projected CRS (GSF positions are placed in metres)");
+          gsf.crs = crs;
+        }
+        sim::GsfSoundingReport r;
+        pings = sim::gsf_soundings(io::parse_gsf(bytes, input), input, gsf, &r);
+        new_map.crs = r.crs;
+        tool.note("read " + r.version + ": " + std::to_string(r.beams) + " beams of " + std::to_string(r.pings) +
+                  " pings in " + r.crs + (gsf.crs.empty() ? " (the first ping's UTM zone)" : "") + "; left out " +
+                  std::to_string(r.beams_flagged) + " flagged beams and " + std::to_string(r.pings_ignored) +
+                  " pings ignored or without a valid beam");
+        if (r.unknown_records)
+          tool.note("warning: skipped " + std::to_string(r.unknown_records) + " GSF records of unknown type");
+      } else {
+        pings = sim::read_soundings(io::CsvTable::parse(bytes, input), max_distance);
+      }
     } else {
       beams.validate();
       terrain = terrain::load_terrain(terrain_path);
@@ -130,8 +164,6 @@ int main(int argc, char** argv) {
     }
     if (!soundings_out.empty()) sim::write_soundings_file(soundings_out, pings);
 
-    std::optional<map::OccupancyMap> occupancy;
-    if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
     const sim::SoundingInsertReport report =
         sim::insert_pings(occupancy, pings, model, new_map, footprint, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
