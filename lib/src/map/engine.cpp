@@ -336,6 +336,8 @@ std::uint64_t hash_brick(const OccupiedBrick& b) {
 void finish_index(RayIndex& index) {
   index.grid.clear();
   index.column_top.clear();
+  index.sparse_tops.clear();
+  index.dense = true;
   if (index.bricks.empty()) {
     index.n[0] = index.n[1] = index.n[2] = 0;
     return;
@@ -346,13 +348,27 @@ void finish_index(RayIndex& index) {
     for (int i = 0; i < 3; ++i) lo[i] = std::min(lo[i], c[i]), hi[i] = std::max(hi[i], c[i]);
   }
   for (int i = 0; i < 3; ++i) index.b0[i] = lo[i], index.n[i] = hi[i] - lo[i] + 1;
-  index.grid.assign(static_cast<std::size_t>(index.n[0]) * index.n[1] * index.n[2], nullptr);
-  index.column_top.assign(static_cast<std::size_t>(index.n[0]) * index.n[1], -1);
+  // Dense while the grid costs at most 32 MB, or at most 64 cells (512
+  // bytes) an occupied brick, a quarter of what the bricks themselves hold.
+  const std::size_t cells = static_cast<std::size_t>(index.n[0]) * index.n[1] * index.n[2];
+  index.dense = cells <= std::max<std::size_t>(std::size_t{1} << 22, 64 * index.bricks.size());
+  index.sparse_tops.clear();
+  if (index.dense) {
+    index.grid.assign(cells, nullptr);
+    index.column_top.assign(static_cast<std::size_t>(index.n[0]) * index.n[1], -1);
+  }
   index.lowest = 1 << 30;
   for (const auto& [id, b] : index.bricks) {
     const int bx = int(id & 0xffff) - lo[0], by = int((id >> 16) & 0xffff) - lo[1], bz = int((id >> 32) & 0xffff);
-    index.grid[(static_cast<std::size_t>(bz - lo[2]) * index.n[1] + by) * index.n[0] + bx] = b.get();
-    int& top = index.column_top[static_cast<std::size_t>(by) * index.n[0] + bx];
+    int* top_of = nullptr;
+    if (index.dense) {
+      index.grid[(static_cast<std::size_t>(bz - lo[2]) * index.n[1] + by) * index.n[0] + bx] = b.get();
+      top_of = &index.column_top[static_cast<std::size_t>(by) * index.n[0] + bx];
+    } else {
+      top_of = &index.sparse_tops.try_emplace(std::uint32_t(id & 0xffff) | std::uint32_t((id >> 16) & 0xffff) << 16, -1)
+                    .first->second;
+    }
+    int& top = *top_of;
     top = std::max(top, bz * 8 + b->top);
     for (unsigned v = 0; v < 512; ++v)
       if (!std::isnan(b->log_odds[v])) {

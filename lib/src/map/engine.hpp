@@ -108,10 +108,16 @@ struct RayIndex {
   std::uint64_t version = 0;
   float occupied_log_odds = 0.0f;  // the tree's occupancy threshold
   std::unordered_map<std::uint64_t, std::shared_ptr<const OccupiedBrick>> bricks;
-  // Dense over the bricks' bounding box [b0, b0 + n).
+  // The bricks' bounding box [b0, b0 + n); n[0] == 0: no occupied voxel.
   int b0[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+  // Dense over the box while it is small beside the bricks it holds (see
+  // finish_index); otherwise empty, and the lookups go to `bricks` and
+  // `sparse_tops`: data far apart (a stray sounding a kilometre off, voxels
+  // at opposite corners of the cube) would need a grid of terabytes.
+  bool dense = true;
   std::vector<const OccupiedBrick*> grid;
   std::vector<int> column_top;  // per brick column: highest occupied voxel key z, or -1
+  std::unordered_map<std::uint32_t, int> sparse_tops;  // brick column bx | by << 16 -> its top
   int lowest = 0;               // lowest occupied voxel key z
   // A walk has passed every occupied voxel for good once its key, along an
   // axis, reaches key_hi going up or falls below key_lo going down.
@@ -120,7 +126,10 @@ struct RayIndex {
   const OccupiedBrick* brick_at(int bx, int by, int bz) const {
     bx -= b0[0], by -= b0[1], bz -= b0[2];
     if (bx < 0 || by < 0 || bz < 0 || bx >= n[0] || by >= n[1] || bz >= n[2]) return nullptr;
-    return grid[(static_cast<std::size_t>(bz) * n[1] + by) * n[0] + bx];
+    if (dense) return grid[(static_cast<std::size_t>(bz) * n[1] + by) * n[0] + bx];
+    const auto it = bricks.find(std::uint64_t(bx + b0[0]) | std::uint64_t(by + b0[1]) << 16 |
+                                std::uint64_t(bz + b0[2]) << 32);
+    return it == bricks.end() ? nullptr : it->second.get();
   }
   // The log-odds of the voxel at `k` when it is occupied, else NaN.
   float log_odds_at(const octomap::OcTreeKey& k) const {
@@ -130,7 +139,9 @@ struct RayIndex {
   int top_of_column(int bx, int by) const {
     bx -= b0[0], by -= b0[1];
     if (bx < 0 || by < 0 || bx >= n[0] || by >= n[1]) return -1;
-    return column_top[static_cast<std::size_t>(by) * n[0] + bx];
+    if (dense) return column_top[static_cast<std::size_t>(by) * n[0] + bx];
+    const auto it = sparse_tops.find(std::uint32_t(bx + b0[0]) | std::uint32_t(by + b0[1]) << 16);
+    return it == sparse_tops.end() ? -1 : it->second;
   }
 };
 

@@ -28,6 +28,17 @@ Eigen::Vector3d to_world(const octomap::point3d& local, const MapFrame& frame) {
   return Eigen::Vector3d(local.x(), local.y(), local.z()) + frame.origin;
 }
 
+// Where stock castRay starts a ray: any origin whose float local
+// coordinates have a key, the cube's outermost voxel layer included (castRay
+// stops at the key range's end itself), so that a ray from anywhere meets
+// what castRay meets. Far-off origins are refused before the float and int
+// conversions, which would overflow.
+bool ray_origin_key(const octomap::OcTree& tree, const MapFrame& frame, double half_extent,
+                    const Eigen::Vector3d& world, octomap::OcTreeKey& key) {
+  if (!world.allFinite() || (world - frame.origin).cwiseAbs().maxCoeff() > 2.0 * half_extent) return false;
+  return tree.coordToKeyChecked(to_local(world, frame), key);
+}
+
 void check_probability(const char* name, double p) {
   if (!(p > 0.0 && p < 1.0)) throw UsageError(std::string(name) + " must lie strictly between 0 and 1");
 }
@@ -379,7 +390,10 @@ Label OccupancyMap::label(const Eigen::Vector3d& world, const LabelThresholds& t
 
 std::optional<Eigen::Vector3d> OccupancyMap::cast_ray(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                                                       double max_range) const {
-  if (!addressable(origin) || !direction.allFinite() || direction.norm() == 0.0) return std::nullopt;
+  octomap::OcTreeKey key;
+  if (!ray_origin_key(*tree_, frame_, addressable_half_extent(), origin, key) || !direction.allFinite() ||
+      direction.norm() == 0.0)
+    return std::nullopt;
   sync();
   octomap::point3d end;
   const Eigen::Vector3d d = direction.normalized();
@@ -413,10 +427,12 @@ octomap::point3d ray_direction(const Eigen::Vector3d& direction) {
 
 std::optional<RayHit> OccupancyMap::first_occupied(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                                                    double max_range) const {
-  if (!addressable(origin) || !direction.allFinite() || direction.norm() == 0.0) return std::nullopt;
+  octomap::OcTreeKey key;
+  if (!ray_origin_key(*tree_, frame_, addressable_half_extent(), origin, key) || !direction.allFinite() ||
+      direction.norm() == 0.0)
+    return std::nullopt;
   sync();
   const auto index = current_index(*engine_, *tree_);
-  octomap::OcTreeKey key;
   const float lo = detail::first_occupied_log_odds(*tree_, *index, to_local(origin, frame_), ray_direction(direction),
                                                    max_range, &key);
   if (std::isnan(lo)) return std::nullopt;
@@ -427,12 +443,11 @@ void OccupancyMap::first_occupied_probabilities(const Eigen::Vector3d& origin,
                                                 const std::vector<Eigen::Vector3d>& directions, double max_range,
                                                 std::vector<double>& probabilities) const {
   probabilities.assign(directions.size(), std::numeric_limits<double>::quiet_NaN());
-  if (!addressable(origin)) return;
+  octomap::OcTreeKey key;
+  if (!ray_origin_key(*tree_, frame_, addressable_half_extent(), origin, key)) return;
   sync();
   const auto index = current_index(*engine_, *tree_);
   const octomap::point3d o = to_local(origin, frame_);
-  octomap::OcTreeKey key;
-  if (!tree_->coordToKeyChecked(o, key)) return;
   // The rays' spread, for the view's ceiling (only when all go down).
   double sx = 0.0, sy = 0.0;
   bool down = true;

@@ -167,3 +167,45 @@ TEST(InfoGain, ViewSumsEqualStockCastRayOnTheSameTreeAndRays) {
     EXPECT_LE(std::abs(ours.gain_nats - stock), 1e-9 * stock) << "view " << k;
   }
 }
+
+TEST(InfoGain, ViewSumsEqualStockCastRayAlongAndBeyondEveryEdgeAndCorner) {
+  // Views whose footprints run off the map: along and past each of its four
+  // edges and four corners, over it, high above it (past the max range),
+  // under its floor, and turned, so that rays leave the data, the view's
+  // ceiling is found at the edge and walks are cut at the range.
+  const auto m = test::surface_map([](double x, double y) { return 0.3 * std::sin(1.1 * x) * std::cos(0.7 * y); }, 0, 0,
+                                   6, 6, 0.1);
+  const octomap::OcTree& tree = m.octree();
+  auto o = small_camera();
+  o.camera = sensors::CameraModel::from_fov(64, 48, 60.0 * M_PI / 180.0);
+  o.max_range = 4.0;
+  const auto rays = metrics::view_rays(o.camera, 1);
+  std::size_t views = 0, cut = 0;
+  for (double x : {-2.0, -0.5, 0.05, 3.0, 5.95, 6.5, 8.0})
+    for (double y : {-2.0, 0.0, 3.0, 6.0, 7.5})
+      for (double z : {-1.0, 0.9, 3.05, 5.5}) {
+        const Eigen::Vector3d position(x, y, z);
+        const Pose pose = downward_camera_pose(position, 0.3 * views);
+        const auto ours = metrics::view_gain(m, pose, rays, o.max_range);
+        double stock = 0.0;
+        std::size_t hit = 0;
+        const Eigen::Matrix3d r = pose.orientation.toRotationMatrix();
+        for (const auto& ray : rays) {
+          const Eigen::Vector3d d = (r * ray).normalized();
+          octomap::point3d end;
+          if (tree.castRay(octomap::point3d(x, y, z), octomap::point3d(d.x(), d.y(), d.z()), end, true, o.max_range)) {
+            stock += metrics::binary_entropy(tree.search(end)->getOccupancy());
+            ++hit;
+          } else {
+            stock += kLn2;
+          }
+        }
+        ++views;
+        cut += z == 5.5;
+        ASSERT_EQ(ours.rays_hit, hit) << "view at " << x << "," << y << "," << z;
+        // Summed in the same order from the same probabilities: the same bits.
+        EXPECT_EQ(ours.gain_nats, stock) << "view at " << x << "," << y << "," << z;
+      }
+  EXPECT_EQ(views, 7u * 5u * 4u);
+  EXPECT_GT(cut, 0u);
+}
