@@ -140,4 +140,22 @@ DubinsPath shortest_dubins(const Pose2& start, const Pose2& goal, double radius)
   return best;
 }
 
+std::vector<std::pair<double, Pose2>> sample_dubins(const DubinsPath& path, double step) {
+  constexpr double kMaxArcStepRad = M_PI / 36.0;
+  std::vector<std::pair<double, Pose2>> samples;
+  double offset = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double length = path.lengths[k];
+    if (length <= 1e-12) continue;
+    double count = std::ceil(length / step);
+    if (path.word[k] != 'S') count = std::max(count, std::ceil(length / path.radius / kMaxArcStepRad));
+    const auto n = static_cast<std::size_t>(std::max(1.0, count));
+    for (std::size_t i = 1; i <= n; ++i) {
+      samples.emplace_back(length / static_cast<double>(n), path.at(offset + length * static_cast<double>(i) / static_cast<double>(n)));
+    }
+    offset += length;
+  }
+  return samples;
+}
+
 }  // namespace auvsurvey::planning

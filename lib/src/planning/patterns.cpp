@@ -28,20 +28,14 @@ class PathBuilder {
   // sampled at no more than step metres and 5 degrees apart, each piece's
   // ends included so that lane ends and tangent points are exact.
   void append(const DubinsPath& piece_path) {
-    double offset = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      const double length = piece_path.lengths[k];
-      if (length <= 1e-12) continue;
-      double count = std::ceil(length / step_);
-      if (piece_path.word[k] != 'S') count = std::max(count, std::ceil(length / piece_path.radius / kMaxArcStepRad));
-      const auto n = static_cast<std::size_t>(std::max(1.0, count));
-      if (path_.empty()) push(piece_path.at(offset), 0.0);
-      for (std::size_t i = 1; i <= n; ++i) {
-        const double along = length * static_cast<double>(i) / static_cast<double>(n);
-        push(piece_path.at(offset + along), length / static_cast<double>(n));
-      }
-      offset += length;
+    const auto samples = sample_dubins(piece_path, step_);
+    if (samples.empty()) return;
+    if (path_.empty()) {
+      double first = 0.0;  // where the first piece that is not empty starts
+      for (int k = 0; k < 3 && piece_path.lengths[k] <= 1e-12; ++k) first += piece_path.lengths[k];
+      push(piece_path.at(first), 0.0);
     }
+    for (const auto& [advanced, pose] : samples) push(pose, advanced);
   }
 
   Path take() { return std::move(path_); }

@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace auvsurvey::planning {
 
@@ -29,5 +31,10 @@ struct DubinsPath {
 // The shortest of the six Dubins words from `start` to `goal`. Throws
 // UsageError for a radius that is not positive and finite.
 DubinsPath shortest_dubins(const Pose2& start, const Pose2& goal, double radius);
+
+// Poses along a path, no more than `step` metres and 5 degrees of arc apart,
+// each piece's ends included (so lane ends and tangent points are exact), the
+// start left out: (metres from the previous sample, pose).
+std::vector<std::pair<double, Pose2>> sample_dubins(const DubinsPath& path, double step);
 
 }  // namespace auvsurvey::planning
