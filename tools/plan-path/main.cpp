@@ -1,11 +1,12 @@
 // plan-path: coverage patterns (Zamboni racetrack, lawnmower, spiral) and one
-// replanning step of the adaptive planners (the paper's proposed method, FB)
-// as path tables.
+// replanning step of the adaptive planners (the paper's proposed method, FB,
+// and informed, which plans the whole pass over the prior) as path tables.
 #include <auvsurvey/core/format.hpp>
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/planning/adaptive.hpp>
+#include <auvsurvey/planning/informed.hpp>
 #include <auvsurvey/planning/patterns.hpp>
 
 #include <cmath>
@@ -26,8 +27,9 @@ int main(int argc, char** argv) {
   bool inward = false;
   auto* pattern_opt = app.add_option("-p,--pattern", pattern, "Coverage pattern: zamboni (the default), lawnmower, spiral")
                           ->check(CLI::IsMember({"zamboni", "lawnmower", "spiral"}));
-  auto* method_opt = app.add_option("-m,--method", method, "Adaptive planner, one replanning step over MAP: proposed, fb")
-                         ->check(CLI::IsMember({"proposed", "fb"}))->excludes(pattern_opt);
+  auto* method_opt =
+      app.add_option("-m,--method", method, "Adaptive planner, one replanning step over MAP: proposed, fb, informed")
+          ->check(CLI::IsMember({"proposed", "fb", "informed"}))->excludes(pattern_opt);
   app.add_option("map", input,
                  "With --method: the map (.bt or .ot by content, '-': stdin); none: an empty map (no prior, first step)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres")->required();
@@ -69,9 +71,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("-w,--rugosity-window", adaptive.rugosity_window_m, "Methods: fast rugosity support window, metres")
       ->capture_default_str();
-  std::string top = "voxel";
+  std::string top = "subvoxel";
   app.add_option("--top", top,
-                 "Methods: top surface of the fast rugosity, voxel (the paper's) or subvoxel (as oct-rugosity)")
+                 "Methods: top surface of the fast rugosity, subvoxel (as oct-rugosity) or voxel (the paper's)")
       ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str();
   app.add_option("--surface-radius", adaptive.surface_radius,
                  "Methods: the local top surface is the highest within this many metres (a square)")
@@ -85,9 +87,9 @@ int main(int argc, char** argv) {
                  "Methods: frontier clusters are split into segments by squares of this edge, metres (0: whole)")
       ->capture_default_str();
   app.add_option("--rank-distance", adaptive.rank_distance_m,
-                 "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone)")
+                 "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone, the paper's)")
       ->capture_default_str();
-  std::string rank_rugosity = "beyond";
+  std::string rank_rugosity = "frontier";
   app.add_option("--rank-rugosity", rank_rugosity,
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
       ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str();
@@ -113,7 +115,22 @@ int main(int argc, char** argv) {
   app.add_option("--max-range", adaptive.gain.max_range, "Proposed: gain rays longer than this meet nothing, metres")
       ->capture_default_str();
   app.add_option("--explain", explain,
-                 "Methods: write the frontier cells, ranked cluster goals and the chosen path's cost terms (CSV)");
+                 "Methods: write the frontier cells, ranked cluster goals and the chosen path's cost terms (CSV); "
+                 "informed: the planned lane segments in flying order");
+  planning::InformedOptions informed;
+  std::string prior_map;
+  bool whole_plan = false;
+  app.add_option("--lane-segment", informed.segment_m, "Informed: length of a lane segment, metres")
+      ->capture_default_str();
+  app.add_option("--two-opt-span", informed.two_opt_span_m,
+                 "Informed: longest run of the plan a 2-opt move reverses, metres (0: no 2-opt)")
+      ->capture_default_str();
+  app.add_option("--correction-block", informed.correction_block_m,
+                 "Informed: blocks in which the camera's disagreement with --prior-map scales the values, metres (0: off)")
+      ->capture_default_str();
+  app.add_option("--prior-map", prior_map,
+                 "Informed: the map before the camera pass (.bt/.ot), to tell where the camera disagrees with it");
+  app.add_flag("--whole-plan", whole_plan, "Informed: write the whole plan, not only its first update period");
 
   return tool.run(argc, argv, [&] {
     const bool adaptive_mode = method_opt->count() > 0;
@@ -121,6 +138,8 @@ int main(int argc, char** argv) {
                              "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
+    for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan"})
+      if (method != "informed" && app.count(name)) throw UsageError(std::string(name) + " applies to --method informed");
     if (!start.empty()) {
       for (double v : start)
         if (!std::isfinite(v)) throw UsageError("--start must be finite numbers");
@@ -156,6 +175,10 @@ int main(int argc, char** argv) {
       if (app.count(name)) throw UsageError(std::string(name) + " applies to patterns only");
     if (!input.empty()) io::refuse_output_over_input(output, input);
     if (!explain.empty() && !input.empty()) io::refuse_output_over_input(explain, input);
+    if (!prior_map.empty()) {
+      io::refuse_output_over_input(output, prior_map);
+      if (!explain.empty()) io::refuse_output_over_input(explain, prior_map);
+    }
     if (!explain.empty() && explain == output && output != "-") throw UsageError("--explain and -o name the same file");
     if (explain == "-" && output == "-") throw UsageError("--explain and -o cannot both be stdout");
     if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
@@ -175,6 +198,39 @@ int main(int argc, char** argv) {
 
     // No map: a survey without a prior, before the camera has seen anything.
     const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
+    if (method == "informed") {
+      informed.base = adaptive;
+      std::vector<double> prior;
+      if (!prior_map.empty()) {
+        const planning::PlanningMaps maps = planning::planning_maps(map::OccupancyMap::read(prior_map), adaptive);
+        if (maps.any_surface) prior = maps.rugosity;
+      }
+      planning::InformedStep step;
+      try {
+        step = planning::plan_informed(occupancy, pose, informed, prior.empty() ? nullptr : &prior);
+      } catch (const Error& e) {
+        if (!e.file().empty()) throw;
+        throw Error(input, e.message());
+      }
+      if (!explain.empty()) {
+        io::AtomicOutput out(explain);
+        planning::write_informed_explain(out.stream(), step);
+        out.commit();
+      }
+      planning::write_path_file(output, whole_plan ? step.whole : step.path);
+      tool.note(planning::describe(informed));
+      if (step.done) {
+        tool.note("informed: done: " + step.reason);
+        return;
+      }
+      tool.note("informed: " + std::to_string(step.plan.size()) + " lane segments planned, " +
+                human_number(std::round(step.plan_length_m * 10) / 10) + " m (" +
+                human_number(std::round(step.transit_m * 10) / 10) + " m in transit), " +
+                std::to_string(step.two_opt_moves) + " 2-opt moves, " + std::to_string(step.corrected_blocks) +
+                " blocks corrected by the camera; wrote " +
+                human_number(std::round((whole_plan ? step.plan_length_m : step.path.back().s) * 10) / 10) + " m");
+      return;
+    }
     planning::ReplanStep step;
     try {
       step = planning::replan(occupancy, pose, kind, adaptive);
@@ -188,6 +244,7 @@ int main(int argc, char** argv) {
       out.commit();
     }
     planning::write_path_file(output, step.path);
+    tool.note(step.variant);
     if (step.done) {
       tool.note(method + ": done: " + step.reason);
       return;

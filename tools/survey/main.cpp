@@ -43,8 +43,8 @@ int main(int argc, char** argv) {
 
   app.add_option("terrain", terrain_path, "Terrain: STEM or any of STEM.ply, STEM.tif, STEM.png (as cam-sim takes it)")
       ->required();
-  app.add_option("--method", method, "Camera-pass planner: proposed, fb, zamboni, spiral or lawnmower")
-      ->check(CLI::IsMember({"proposed", "fb", "zamboni", "spiral", "lawnmower"}))->required();
+  app.add_option("--method", method, "Camera-pass planner: proposed, fb, informed, zamboni, spiral or lawnmower")
+      ->check(CLI::IsMember({"proposed", "fb", "informed", "zamboni", "spiral", "lawnmower"}))->required();
   cli::add_vector_option(app, "--start", start, 2, "Start position X,Y of the camera pass, world metres")->required();
   app.add_option("--budget", options.budget_m, "Camera-pass path length to fly at most, metres")
       ->check(cli::in_range(0.0, 1e6))->required();
@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
   app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
       ->check(cli::non_negative())->capture_default_str()->group(pass2);
 
-  const std::string plan = "Adaptive planners (proposed, fb; as plan-path)";
+  const std::string plan = "Adaptive planners (proposed, fb, informed; as plan-path)";
   app.add_option("--cell", options.planner.adaptive.cell, "Planning cell edge, metres")
       ->check(cli::positive())->capture_default_str()->group(plan);
   app.add_option("--alpha", options.planner.adaptive.alpha, "Proposed: weight of path length")
@@ -124,13 +124,21 @@ int main(int argc, char** argv) {
   app.add_option("--rugosity-window", options.planner.adaptive.rugosity_window_m,
                  "Fast rugosity support window for ranking frontiers, metres")
       ->check(cli::positive_at_most(1e4))->capture_default_str()->group(plan);
-  std::string top = "voxel";
-  app.add_option("--top", top, "Top surface of that fast rugosity: voxel (the paper's) or subvoxel (as oct-rugosity)")
+  std::string top = "subvoxel";
+  app.add_option("--top", top, "Top surface of that fast rugosity: subvoxel (as oct-rugosity) or voxel (the paper's)")
       ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(plan);
   app.add_option("--rank-distance", options.planner.adaptive.rank_distance_m,
-                 "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone)")
+                 "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone, the paper's)")
       ->check(cli::non_negative())->capture_default_str()->group(plan);
-  std::string rank_rugosity = "beyond";
+  app.add_option("--lane-segment", options.planner.informed.segment_m, "Informed: length of a lane segment, metres")
+      ->check(cli::positive())->capture_default_str()->group(plan);
+  app.add_option("--two-opt-span", options.planner.informed.two_opt_span_m,
+                 "Informed: longest run of the plan a 2-opt move reverses, metres (0: no 2-opt)")
+      ->check(cli::non_negative())->capture_default_str()->group(plan);
+  app.add_option("--correction-block", options.planner.informed.correction_block_m,
+                 "Informed: blocks in which the camera's disagreement with the prior scales the values, metres (0: off)")
+      ->check(cli::non_negative())->capture_default_str()->group(plan);
+  std::string rank_rugosity = "frontier";
   app.add_option("--rank-rugosity", rank_rugosity,
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
       ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str()->group(plan);

@@ -654,7 +654,7 @@ std::vector<double> footprint_fractions(const map::OccupancyMap& map, const Adap
 }
 
 ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
-                       const AdaptiveOptions& options, GainMemo* memo, ReplanCache* cache,
+                       const AdaptiveOptions& options, GainMemo* memo,
                        const std::function<const PlanningMaps&()>& get_maps,
                        const std::function<const std::vector<double>&(const PlanningMaps&)>& get_footprint) {
   options.validate();
@@ -665,29 +665,15 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
                      human_number(options.area.y_min) + "," + human_number(options.area.x_max) + "," +
                      human_number(options.area.y_max));
   ReplanStep step;
+  step.variant = describe(method, options);
   auto t0 = Clock::now();
   const PlanningMaps& maps = get_maps();
   step.timings.maps_s = seconds_since(t0);
-  (void)cache;
   const metrics::Lattice& g = maps.lattice;
   step.lattice = g;
   const std::size_t nx = g.nx, n = g.size();
 
-  // The local top surface of each cell: the highest within surface_radius.
-  const auto reach = static_cast<long long>(std::floor(options.surface_radius / g.cell + 1e-9));
-  std::vector<double> surface(n, maps.highest_top_z);
-  for (std::size_t k = 0; k < n; ++k) {
-    const long long i = static_cast<long long>(k % nx), j = static_cast<long long>(k / nx);
-    double top = kNaN;
-    for (long long dj = -reach; dj <= reach; ++dj)
-      for (long long di = -reach; di <= reach; ++di) {
-        const long long a = i + di, b = j + dj;
-        if (a < 0 || b < 0 || a >= static_cast<long long>(nx) || b >= static_cast<long long>(g.ny)) continue;
-        const double z = maps.top_z[static_cast<std::size_t>(b) * nx + static_cast<std::size_t>(a)];
-        if (finite(z) && !(z <= top)) top = z;
-      }
-    if (finite(top)) surface[k] = top;
-  }
+  const std::vector<double> surface = local_top_surface(maps, options.surface_radius);
 
   t0 = Clock::now();
   const std::size_t start = cell_of(g, maps.inside, pose.x, pose.y);
@@ -937,7 +923,7 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
   PlanningMaps maps;
   std::vector<double> footprint;
   return replan_step(
-      map, pose, method, options, memo, nullptr,
+      map, pose, method, options, memo,
       [&]() -> const PlanningMaps& { return maps = planning_maps(map, options); },
       [&](const PlanningMaps& m) -> const std::vector<double>& { return footprint = footprint_fractions(map, options, m); });
 }
@@ -945,7 +931,7 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
 ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
                   const AdaptiveOptions& options, ReplanCache& cache) {
   return replan_step(
-      map, pose, method, options, &cache.memo_, &cache,
+      map, pose, method, options, &cache.memo_,
       [&]() -> const PlanningMaps& {
         return cached_maps(map, options, cache.maps_, cache.tile_valid_, cache.map_, cache.version_, cache.key_,
                            cache.stats_);
@@ -965,23 +951,68 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
 
 void ReplanCache::clear() { *this = ReplanCache{}; }
 
+const PlanningMaps& ReplanCache::maps(const map::OccupancyMap& map, const AdaptiveOptions& options) {
+  return cached_maps(map, options, maps_, tile_valid_, map_, version_, key_, stats_);
+}
+
+std::size_t planning_cell(const PlanningMaps& maps, double x, double y) {
+  return cell_of(maps.lattice, maps.inside, x, y);
+}
+
+std::vector<double> local_top_surface(const PlanningMaps& maps, double radius) {
+  const metrics::Lattice& g = maps.lattice;
+  const std::size_t nx = g.nx, n = g.size();
+  const auto reach = static_cast<long long>(std::floor(radius / g.cell + 1e-9));
+  std::vector<double> surface(n, maps.highest_top_z);
+  for (std::size_t k = 0; k < n; ++k) {
+    const long long i = static_cast<long long>(k % nx), j = static_cast<long long>(k / nx);
+    double top = kNaN;
+    for (long long dj = -reach; dj <= reach; ++dj)
+      for (long long di = -reach; di <= reach; ++di) {
+        const long long a = i + di, b = j + dj;
+        if (a < 0 || b < 0 || a >= static_cast<long long>(nx) || b >= static_cast<long long>(g.ny)) continue;
+        const double z = maps.top_z[static_cast<std::size_t>(b) * nx + static_cast<std::size_t>(a)];
+        if (finite(z) && !(z <= top)) top = z;
+      }
+    if (finite(top)) surface[k] = top;
+  }
+  return surface;
+}
+
 // ---------------------------------------------------------------- explain
+
+std::string describe(Method method, const AdaptiveOptions& o) {
+  auto num = [](double v) { return human_number(v); };
+  std::string text = std::string(method_name(method));
+  if (method == Method::proposed)
+    text += " rank=" + std::string(o.rank_rugosity == RankRugosity::frontier ? "frontier" : "beyond") +
+            " rank_distance_m=" + num(o.rank_distance_m) + " alpha=" + num(o.alpha) + " beta=" + num(o.beta) +
+            " gain=" + (o.gain.method == metrics::GainMethod::exact ? "exact" : "footprint") +
+            " stride=" + std::to_string(o.gain.stride);
+  text += " cell_m=" + num(o.cell) + " rugosity_window_m=" + num(o.rugosity_window_m) +
+          " top=" + (o.rugosity_top == metrics::TopSurface::subvoxel ? "subvoxel" : "voxel") +
+          " segment_m=" + num(o.segment_m) + " min_cluster=" + std::to_string(o.min_cluster_cells) +
+          " lanes=" + (o.lanes ? "on" : "off") + " update_period_m=" + num(o.update_period_m) +
+          " turn_radius_m=" + num(o.turn_radius) + " altitude_m=" + num(o.altitude);
+  return text;
+}
 
 void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose& pose) {
   io::CsvWriter csv(out, {"x_m", "y_m", "kind", "cluster", "rank", "rugosity", "path_length_m", "cells",
-                          "astar_length_m", "gain_term_m", "gain_sum_nats", "cost", "paper_cost"});
+                          "astar_length_m", "gain_term_m", "gain_sum_nats", "cost", "paper_cost", "variant"});
   auto blanks = [&](int count) {
     for (int i = 0; i < count; ++i) csv << kNaN;
   };
   csv << pose.x << pose.y << "vehicle";
   blanks(10);
+  csv << step.variant;
   csv.end_row();
   const metrics::Lattice& g = step.lattice;
   for (const FrontierCluster& c : step.clusters)
     for (std::size_t k : c.cells) {
       csv << g.x_of(k % g.nx) << g.y_of(k / g.nx) << "frontier" << c.id << c.rank << c.rugosity << c.path_length_m
           << c.cells.size();
-      blanks(5);
+      blanks(6);
       csv.end_row();
     }
   for (std::size_t r = 0; r < step.clusters.size(); ++r) {
@@ -995,6 +1026,7 @@ void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose&
     } else {
       blanks(5);
     }
+    csv << "";
     csv.end_row();
   }
 }

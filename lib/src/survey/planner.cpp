@@ -11,16 +11,18 @@ namespace auvsurvey::survey {
 Method parse_method(const std::string& text) {
   if (text == "proposed") return Method::proposed;
   if (text == "fb") return Method::fb;
+  if (text == "informed") return Method::informed;
   if (text == "zamboni") return Method::zamboni;
   if (text == "spiral") return Method::spiral;
   if (text == "lawnmower") return Method::lawnmower;
-  throw UsageError("--method: '" + text + "' is not one of proposed, fb, zamboni, spiral, lawnmower");
+  throw UsageError("--method: '" + text + "' is not one of proposed, fb, informed, zamboni, spiral, lawnmower");
 }
 
 const char* method_name(Method method) {
   switch (method) {
     case Method::proposed: return "proposed";
     case Method::fb: return "fb";
+    case Method::informed: return "informed";
     case Method::zamboni: return "zamboni";
     case Method::spiral: return "spiral";
     case Method::lawnmower: return "lawnmower";
@@ -28,7 +30,9 @@ const char* method_name(Method method) {
   return "?";
 }
 
-bool is_adaptive(Method method) { return method == Method::proposed || method == Method::fb; }
+bool is_adaptive(Method method) {
+  return method == Method::proposed || method == Method::fb || method == Method::informed;
+}
 
 void PlannerOptions::validate() const {
   auto positive = [](double v, const char* name) {
@@ -135,6 +139,34 @@ class AdaptivePlanner : public Planner {
   planning::ReplanCache cache_;
 };
 
+// planning::plan_informed every step. The map at the first step is the
+// prior (a sonar pass, or nothing): its rugosity is kept, so that later steps
+// can tell where the camera disagrees with it.
+class InformedPlanner : public Planner {
+ public:
+  explicit InformedPlanner(planning::InformedOptions options) : options_(std::move(options)) {}
+  PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) override {
+    if (first_) {
+      const planning::PlanningMaps& maps = cache_.maps(map, options_.base);
+      if (maps.any_surface) prior_ = maps.rugosity;
+      first_ = false;
+    }
+    const planning::InformedStep step =
+        planning::plan_informed(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw}, options_,
+                                prior_.empty() ? nullptr : &prior_, &cache_);
+    PlanStep out;
+    out.done = step.done;
+    out.path = step.path;
+    return out;
+  }
+
+ private:
+  planning::InformedOptions options_;
+  planning::ReplanCache cache_;
+  std::vector<double> prior_;
+  bool first_ = true;
+};
+
 }  // namespace
 
 std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start) {
@@ -143,7 +175,8 @@ std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& optio
     case Method::zamboni: return make_pattern_planner(planning::Pattern::zamboni, options, start);
     case Method::spiral: return make_pattern_planner(planning::Pattern::spiral, options, start);
     case Method::proposed:
-    case Method::fb: break;
+    case Method::fb:
+    case Method::informed: break;
   }
   options.validate();
   planning::AdaptiveOptions a = options.adaptive;
@@ -152,6 +185,13 @@ std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& optio
   a.turn_radius = options.turn_radius;
   a.step = options.step;
   a.validate();
+  if (method == Method::informed) {
+    planning::InformedOptions informed = options.informed;
+    informed.base = a;
+    informed.lane_spacing = options.lane_spacing;
+    informed.validate();
+    return std::make_unique<InformedPlanner>(std::move(informed));
+  }
   return std::make_unique<AdaptivePlanner>(method == Method::proposed ? planning::Method::proposed : planning::Method::fb,
                                            std::move(a));
 }

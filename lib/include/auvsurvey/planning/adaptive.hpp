@@ -26,14 +26,15 @@
 //     update period or the area's edge; the start alone when it faces the
 //     edge): the camera views it, and the next step finds real frontiers.
 //  3. Ranking. A cluster's rugosity is read where rank_rugosity says:
-//     beyond (the default), the mean fast rugosity of the not-observed
+//     frontier (the default, the paper's), the mean over its own cells
+//     (camera-observed: the paper's "rugosity in these locations"), or, where
+//     none has one, beyond; beyond, the mean fast rugosity of the not-observed
 //     4-neighbours of its cells (what lies beyond the frontier, known from the
 //     prior where the camera has not been), or, where none of them has a
-//     rugosity (no prior), the mean over the cluster's own cells; frontier,
-//     the mean over its own cells (camera-observed: the paper's "rugosity in
-//     these locations"), or, where none has one, beyond.
-//     proposed: by (rugosity - 1) D / (path length + D), D = rank_distance_m
-//     (by rugosity alone when D = 0), highest first (NaN last), ties (equal to
+//     rugosity (no prior), the mean over the cluster's own cells.
+//     proposed: by rugosity alone when D = rank_distance_m is 0 (the default,
+//     the paper's), else by (rugosity - 1) D / (path length + D); highest
+//     first (NaN last), ties (equal to
 //     1e-6) broken by path length, then by goal cell. fb: by path length
 //     alone, nearest first. The path length is the 8-connected grid distance
 //     from the vehicle's cell to the goal (exact: the area is a rectangle
@@ -137,7 +138,10 @@ struct AdaptiveOptions {
   double beta = 1.0;                // weight of missed gain (per metre over a view of no gain)
   double update_period_m = 10.0;    // metres flown before replanning; the path is cut there
   double rugosity_window_m = 2.0;   // support window of the fast rugosity, metres
-  metrics::TopSurface rugosity_top = metrics::TopSurface::voxel;  // its top surface (metrics/rugosity.hpp)
+  // Its top surface (metrics/rugosity.hpp): the sub-voxel top, because the
+  // voxel centres' top draws rings on a camera map that rank reef windows no
+  // better than chance; TopSurface::voxel is the paper's.
+  metrics::TopSurface rugosity_top = metrics::TopSurface::subvoxel;
   double altitude = 3.0;            // camera altitude above the local top surface, metres
   double surface_radius = 0.5;      // the local top surface is the highest within this (a square), metres
   double unknown_surface_z = 0.0;   // top surface assumed where the map knows none at all, metres
@@ -148,13 +152,14 @@ struct AdaptiveOptions {
   // this edge (from the area's corner), so that a long frontier offers goals
   // along it, not only one near its centroid; 0: whole clusters.
   double segment_m = 4.0;
-  // proposed ranks segments by (rugosity - 1) / (path length + this) (the
-  // rugosity in excess of flat ground per metre to go, counted from this far
-  // ahead); 0: by rugosity alone.
-  double rank_distance_m = 10.0;
-  // The segment's rugosity: beyond the frontier (the prior's, where the camera
-  // has not been) or at the frontier cells (what the camera measured there).
-  RankRugosity rank_rugosity = RankRugosity::beyond;
+  // proposed ranks segments by rugosity alone (0, the paper's), or by
+  // (rugosity - 1) / (path length + this) (the rugosity in excess of flat
+  // ground per metre to go, counted from this far ahead).
+  double rank_distance_m = 0.0;
+  // The segment's rugosity: at the frontier cells (what the camera measured
+  // there: the paper's "rugosity in these locations"), or beyond the frontier
+  // (the prior's, where the camera has not been).
+  RankRugosity rank_rugosity = RankRugosity::frontier;
   // The leg beyond the goal may run along the frontier, one lane over
   // (lanes spaced by the camera's across-track footprint at `altitude`, less
   // this overlap), where that turns less than crossing it; false: always across.
@@ -191,6 +196,15 @@ struct PlanningMaps {
 // unknown.
 constexpr std::size_t kPlanningTileCells = 24;
 PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& options);
+
+// The planning cell that holds (x, y), clamped to the lattice; a cell
+// straddling the area's far edge has its centre outside, and its inner
+// neighbour holds the position then.
+std::size_t planning_cell(const PlanningMaps& maps, double x, double y);
+// The local top surface of each planning cell: the highest top surface among
+// the cells within `radius` (a square); where none is known, the highest in
+// the area (maps.highest_top_z). Waypoints fly at altitude above it.
+std::vector<double> local_top_surface(const PlanningMaps& maps, double radius);
 
 struct ReplanStep;
 class ReplanCache;
@@ -253,6 +267,9 @@ class GainMemo {
 class ReplanCache {
  public:
   GainMemo& memo() { return memo_; }
+  // The 2D maps of `map` under `options`, recomputed only where the map
+  // changed since the last call (as replan does).
+  const PlanningMaps& maps(const map::OccupancyMap& map, const AdaptiveOptions& options);
   void clear();
   struct Stats {
     std::size_t tiles_computed = 0;   // 2D map tiles read from the map
@@ -302,6 +319,7 @@ struct ReplanStep {
   bool done = false;                       // no frontier left to go to
   bool seeded = false;                     // nothing observed yet: the start was the frontier
   std::string reason;                      // a short sentence when done
+  std::string variant;                     // describe(method, options)
   metrics::Lattice lattice;
   std::vector<FrontierCluster> clusters;   // in rank order
   std::optional<std::size_t> chosen;       // index into clusters
@@ -328,10 +346,15 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
 ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method method,
                   const AdaptiveOptions& options, ReplanCache& cache);
 
+// The planner's variant and every option its path depends on, as one line
+// of key=value words (for logs and notes).
+std::string describe(Method method, const AdaptiveOptions& options);
+
 // The "explain" table: x_m, y_m, kind (vehicle | frontier | goal |
 // chosen_goal), cluster, rank, rugosity, path_length_m, cells, then the A*
 // terms of the chosen path (astar_length_m, gain_term_m, gain_sum_nats, cost,
-// paper_cost), filled only on the chosen_goal row. One row for the vehicle,
+// paper_cost), filled only on the chosen_goal row, and the variant
+// (describe()), filled only on the vehicle row. One row for the vehicle,
 // one a frontier cell, one a cluster goal; empty fields where a column does
 // not apply.
 void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose& pose);

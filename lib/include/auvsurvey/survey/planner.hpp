@@ -12,13 +12,14 @@
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/planning/path.hpp"
 #include "auvsurvey/planning/adaptive.hpp"
+#include "auvsurvey/planning/informed.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 
 namespace auvsurvey::survey {
 
-enum class Method { proposed, fb, zamboni, spiral, lawnmower };
+enum class Method { proposed, fb, informed, zamboni, spiral, lawnmower };
 
-// "proposed", "fb", "zamboni", "spiral", "lawnmower"; UsageError otherwise.
+// "proposed", "fb", "informed", "zamboni", "spiral", "lawnmower"; UsageError otherwise.
 Method parse_method(const std::string& text);
 const char* method_name(Method method);
 bool is_adaptive(Method method);
@@ -53,6 +54,9 @@ struct PlannerOptions {
   // window, gain camera); area, update period, turning radius and step are
   // taken from the fields above.
   planning::AdaptiveOptions adaptive;
+  // informed: its own options (segment, 2-opt span, correction block); the
+  // base options are the adaptive ones above, the lanes' spacing lane_spacing.
+  planning::InformedOptions informed;
   void validate() const;        // throws UsageError naming the bad parameter
 };
 
@@ -62,8 +66,9 @@ struct PlannerOptions {
 std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const PlannerOptions& options,
                                               const VehicleState& start);
 
-// The planner of `method`: a pattern, or planning::replan (proposed, fb)
-// every step with one ReplanCache kept across steps.
+// The planner of `method`: a pattern, planning::replan (proposed, fb) every
+// step with one ReplanCache kept across steps, or planning::plan_informed
+// every step, with the map's rugosity at its first step as the prior's.
 std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& options, const VehicleState& start);
 
 }  // namespace auvsurvey::survey
