@@ -305,9 +305,70 @@ bool same_file(const std::string& a, const std::string& b) {
   return std::filesystem::equivalent(a, b, ec) && !ec;
 }
 
+namespace {
+
+// What a path names, for the run-path check: an existing regular file by its
+// device and inode (so hard links and symbolic links agree), a file not made
+// yet by its absolute, normalised name with its existing directories
+// resolved; stdout as "-"; anything else (a device, a FIFO) as nothing.
+struct Target {
+  enum Kind { none, file, future, stdio } kind = none;
+  dev_t dev = 0;
+  ino_t ino = 0;
+  std::string name;
+};
+
+Target target_of(const std::string& path) {
+  Target t;
+  if (path.empty()) return t;
+  if (path == "-") {
+    t.kind = Target::stdio;
+    return t;
+  }
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) {
+    if (S_ISREG(st.st_mode)) t.kind = Target::file, t.dev = st.st_dev, t.ino = st.st_ino;
+    return t;
+  }
+  std::error_code ec;
+  std::filesystem::path p = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
+  if (ec) p = std::filesystem::absolute(path, ec).lexically_normal();
+  t.kind = Target::future;
+  t.name = p.string();
+  return t;
+}
+
+bool same_target(const Target& a, const Target& b) {
+  if (a.kind == Target::none || a.kind != b.kind) return false;
+  if (a.kind == Target::file) return a.dev == b.dev && a.ino == b.ino;
+  return a.name == b.name;  // stdio: both "-"
+}
+
+}  // namespace
+
 void refuse_output_over_input(const std::string& output, const std::string& input) {
-  if (same_file(output, input))
+  if (input == "-") return;
+  if (same_target(target_of(output), target_of(input)))
     throw UsageError("output " + output + " is the input " + input + "; refusing to overwrite it");
+}
+
+void check_run_paths(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs) {
+  std::vector<Target> out;
+  out.reserve(outputs.size());
+  for (const auto& o : outputs) out.push_back(target_of(o.path));
+  for (const auto& i : inputs) {
+    if (i.path == "-") continue;
+    const Target in = target_of(i.path);
+    for (std::size_t k = 0; k < outputs.size(); ++k)
+      if (outputs[k].option != i.option && same_target(out[k], in))
+        throw UsageError(outputs[k].option + " " + outputs[k].path + " is the input " + i.option + " " + i.path +
+                         "; refusing to overwrite it");
+  }
+  for (std::size_t a = 0; a < outputs.size(); ++a)
+    for (std::size_t b = a + 1; b < outputs.size(); ++b)
+      if (same_target(out[a], out[b]))
+        throw UsageError(outputs[a].option + " " + outputs[a].path + " and " + outputs[b].option + " " +
+                         outputs[b].path + " name the same file; each output needs its own");
 }
 
 std::string extension(const std::string& path) {

@@ -179,3 +179,38 @@ TEST(AtomicOutput, SigtermRemovesTheTemporary) {
   EXPECT_EQ(slurp(target), "old");
   EXPECT_EQ(entries(target.parent_path()), before);
 }
+
+TEST(RunPaths, NoOutputOverAnInputAndNoTwoOutputsShareAFile) {
+  const fs::path dir = scratch("run-paths");
+  fs::create_directories(dir);
+  const fs::path input = dir / "t.ply";
+  io::write_file_atomically(input.string(), "terrain");
+  fs::remove(dir / "link.ply");
+  fs::create_symlink(input, dir / "link.ply");
+  auto refused = [](const std::vector<io::NamedPath>& in, const std::vector<io::NamedPath>& out) {
+    try {
+      io::check_run_paths(in, out);
+    } catch (const UsageError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::vector<io::NamedPath> inputs = {{"terrain", input.string()}, {"--cache", (dir / "c.csv").string()}};
+  // An output over an input, by name, through ./ and .., and through a link.
+  EXPECT_NE(refused(inputs, {{"--mesh-out", input.string()}}).find("--mesh-out"), std::string::npos);
+  EXPECT_FALSE(refused(inputs, {{"--log", (dir / "." / "t.ply").string()}}).empty());
+  EXPECT_FALSE(refused(inputs, {{"--log", (dir / ".." / dir.filename() / "t.ply").string()}}).empty());
+  EXPECT_FALSE(refused(inputs, {{"--log", (dir / "link.ply").string()}}).empty());
+  // Two outputs on one file that does not exist yet (the cache of a first run).
+  const std::string clash = refused({}, {{"-o", (dir / "c.csv").string()}, {"--cache", (dir / "./c.csv").string()}});
+  EXPECT_NE(clash.find("name the same file"), std::string::npos) << clash;
+  // ... and an output over a cache that is read and written back.
+  EXPECT_FALSE(refused(inputs, {{"-o", (dir / "c.csv").string()}}).empty());
+  // A cache read and written back is not its own clash; distinct files pass.
+  EXPECT_TRUE(refused(inputs, {{"--cache", (dir / "c.csv").string()}, {"-o", (dir / "g.csv").string()}}).empty());
+  // Two outputs on stdout clash; stdin as an input and stdout as an output do not.
+  EXPECT_FALSE(refused({}, {{"-o", "-"}, {"--log", "-"}}).empty());
+  EXPECT_TRUE(refused({{"input", "-"}}, {{"-o", "-"}}).empty());
+  // Devices are written through, not replaced: two outputs may share one.
+  if (fs::exists("/dev/null")) EXPECT_TRUE(refused({}, {{"-o", "/dev/null"}, {"--log", "/dev/null"}}).empty());
+}

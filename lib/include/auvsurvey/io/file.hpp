@@ -93,6 +93,21 @@ bool same_file(const std::string& a, const std::string& b);
 // Throws UsageError when the output would overwrite one of the inputs.
 void refuse_output_over_input(const std::string& output, const std::string& input);
 
+// A path a run names, with the option that names it (for the message).
+struct NamedPath {
+  std::string option;  // "--log", "input", ...
+  std::string path;
+};
+// The one check of a run's paths, made before anything is written: no output
+// names an input, and no two outputs name one file, whatever the spelling
+// (./, .., symbolic and hard links) and whether or not the file exists yet.
+// An option found in both lists (a cache read and written back) is not
+// compared with itself. Empty paths are skipped; "-" is never an input's
+// file, and only one output may go to stdout; existing files that are not
+// regular (a device, a FIFO) are skipped, as nothing replaces them. Throws
+// UsageError naming both options.
+void check_run_paths(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs);
+
 // Lower-cased extension of a path, without the dot ("" when none).
 std::string extension(const std::string& path);
 
