@@ -2,7 +2,7 @@
 # fuzz_readers.cpp with its own AUVSURVEY_FUZZ_<READER> definition.
 set(AUVSURVEY_FUZZ_TARGETS
     pcd:auvsurvey_io map:auvsurvey_map mesh:auvsurvey_io raster:auvsurvey_raster csv:auvsurvey_planning
-    calibration:auvsurvey_sensors image:auvsurvey_sensors imagelist:auvsurvey_sensors)
+    calibration:auvsurvey_sensors image:auvsurvey_sensors imagelist:auvsurvey_sensors gsf:auvsurvey_io)
 foreach(entry ${AUVSURVEY_FUZZ_TARGETS})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 reader)

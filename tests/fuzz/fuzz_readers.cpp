@@ -11,6 +11,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/gsf.hpp"
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/io/pcd.hpp"
 #include "auvsurvey/io/poses.hpp"
@@ -83,6 +84,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   refused_or_read([&] { sensors::read_image(path); });
   refused_or_read([&] { sensors::parse_pfm(bytes, "fuzz.pfm"); });
   std::remove(path.c_str());
+#elif defined(AUVSURVEY_FUZZ_GSF)
+  refused_or_read([&] {
+    const io::GsfFile file = io::parse_gsf(bytes, "fuzz.gsf");
+    // What sonar2oct asks of every ping next.
+    for (const io::GsfPing& ping : file.pings)
+      for (std::size_t k = 0; k < ping.beams; ++k) (void)ping.beam_valid(k);
+  });
 #elif defined(AUVSURVEY_FUZZ_IMAGELIST)
   const std::string path = as_file(bytes, ".xml");
   refused_or_read([&] { sensors::read_image_list(path); });

@@ -4,7 +4,7 @@
 # files) and the code edges covered from the seeds and at the end.
 # usage: sh tests/fuzz/run-all.sh BUILD_DIR [RUNS [SECONDS_EACH [TARGET...]]]
 #   SECONDS_EACH: stop a target after this long even short of RUNS (0: no limit)
-#   TARGET: only these (pcd, map, mesh, raster, csv, calibration, image, imagelist)
+#   TARGET: only these (pcd, map, mesh, raster, csv, calibration, image, imagelist, gsf)
 set -u
 build=$1 runs=${2:-1000000} seconds=${3:-0}
 shift $(($# < 3 ? $# : 3))
@@ -18,7 +18,7 @@ final_stat() { grep -o "stat::$1: *[0-9]*" "$2" | grep -o '[0-9]*$'; }
 # EVENT: INITED (the seeds alone) or DONE (the end).
 edges() { grep -E "^#[0-9]+[[:space:]]+$1" "$2" | tail -n 1 | grep -o 'cov: [0-9]*' | grep -o '[0-9]*$'; }
 for entry in pcd:pcd map:ot mesh:mesh raster:dem csv:poses,path,soundings,pairs calibration:calibration \
-             image:image imagelist:imagelist; do
+             image:image imagelist:imagelist gsf:gsf; do
     target=${entry%%:*} seeds=${entry#*:}
     [ "$only" = "  " ] || case $only in *" $target "*) ;; *) continue ;; esac
     mkdir -p "$out/$target/corpus" "$out/$target/findings"
