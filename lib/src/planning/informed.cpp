@@ -140,7 +140,6 @@ std::vector<double> cell_values(const PlanningMaps& maps, const InformedOptions&
   const std::size_t bnx = (g.nx + block_cells - 1) / block_cells, bny = (g.ny + block_cells - 1) / block_cells;
   std::vector<double> camera(bnx * bny, 0.0), predicted(bnx * bny, 0.0);
   std::vector<std::size_t> observed(bnx * bny, 0), cells(bnx * bny, 0);
-  double camera_all = 0.0, predicted_all = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     if (!maps.inside[k]) continue;
     const std::size_t b = (k / g.nx / block_cells) * bnx + (k % g.nx) / block_cells;
@@ -149,15 +148,21 @@ std::vector<double> cell_values(const PlanningMaps& maps, const InformedOptions&
     const double c = std::max(0.0, maps.rugosity[k] - 1.0), p = std::max(0.0, (*prior)[k] - 1.0);
     camera[b] += c;
     predicted[b] += p;
-    camera_all += c;
-    predicted_all += p;
     ++observed[b];
   }
-  if (!(camera_all > 0.0) || !(predicted_all > 0.0)) return value;
-  step.camera_to_prior = camera_all / predicted_all;
+  // The typical ratio: the median over the blocks the camera has seen
+  // enough of (a pooled ratio would follow the block that errs most).
+  std::vector<double> ratios;
+  for (std::size_t b = 0; b < camera.size(); ++b)
+    if (4 * observed[b] >= cells[b] && observed[b] > 0 && predicted[b] > 0.0) ratios.push_back(camera[b] / predicted[b]);
+  if (ratios.empty()) return value;
+  std::sort(ratios.begin(), ratios.end());
+  const std::size_t mid = ratios.size() / 2;
+  step.camera_to_prior = ratios.size() % 2 ? ratios[mid] : 0.5 * (ratios[mid - 1] + ratios[mid]);
+  if (!(step.camera_to_prior > 0.0)) return value;
   std::vector<double> scale(bnx * bny, 1.0);
   for (std::size_t b = 0; b < scale.size(); ++b) {
-    if (4 * observed[b] < cells[b] || !(predicted[b] > 0.0)) continue;
+    if (4 * observed[b] < cells[b] || observed[b] == 0 || !(predicted[b] > 0.0)) continue;
     scale[b] = std::clamp(camera[b] / predicted[b] / step.camera_to_prior, 0.25, 4.0);
     ++step.corrected_blocks;
   }

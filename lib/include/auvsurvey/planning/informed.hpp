@@ -21,7 +21,7 @@
 //     step), blocks of correction_block_m compare what the camera measured
 //     with what the prior predicted on the cells the camera has observed:
 //     rho = sum(R_camera - 1)+ / sum(R_prior - 1)+ in the block, divided by
-//     the same ratio over every observed cell (the camera resolves finer
+//     the median of that ratio over the blocks (the camera resolves finer
 //     relief everywhere; only the relative disagreement says the prior is
 //     wrong there), clamped to [1/4, 4], scales the values of the block's cells
 //     still unobserved. A block needs a quarter of its cells observed.
@@ -31,8 +31,9 @@
 //     from the edges, each cut into segments of segment_m (the last ones
 //     shorter). A segment's value is the sum over the cells of its strip (one
 //     lane spacing wide) of v times the cell area. Lanes end the turning
-//     radius inside the area's edges, so that a turn at a lane's end stays
-//     within one turning radius of the area.
+//     radius inside the area's edges; a turn swings at most two turning radii
+//     off a lane, so it stays within one radius of the area along the lanes
+//     and within 2 R - spacing / 2 across them.
 //  5. Order (an orienteering problem: a budget, and more ground of value than
 //     it can cover). Greedy by ratio: from the vehicle's pose, the segment
 //     (either direction) of the highest value / (transit + segment length),
@@ -118,7 +119,7 @@ struct InformedStep {
   double planned_value_m2 = 0.0;          // the value of the planned segments
   std::size_t two_opt_moves = 0;
   std::size_t corrected_blocks = 0;       // blocks whose values the camera's disagreement scaled
-  double camera_to_prior = 0.0;           // the area-wide ratio of step 3 (NaN: no correction)
+  double camera_to_prior = 0.0;           // the median block ratio of step 3 (NaN: no correction)
   double maps_s = 0.0, plan_s = 0.0;      // seconds: 2D maps, value + order + path
 };
 
