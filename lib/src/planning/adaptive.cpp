@@ -10,6 +10,7 @@
 #include <optional>
 #include <queue>
 #include <tuple>
+#include <utility>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
@@ -122,6 +123,29 @@ std::optional<DubinsPath> turn_then_straight(const Pose2& from, const Eigen::Vec
   path.word = {side > 0.0 ? 'L' : 'R', 'S', 'S'};
   path.lengths = {arc * radius, std::sqrt(std::max(0.0, dist * dist - radius * radius)), 0.0};
   return path;
+}
+
+double turned_rad(const DubinsPath& p) {
+  double turned = 0.0;
+  for (int k = 0; k < 3; ++k)
+    if (p.word[k] != 'S') turned += p.lengths[k] / p.radius;
+  return turned;
+}
+
+// For a point inside the turning circle on its side: straight ahead until
+// it lies just outside the circle, then turn_then_straight to it.
+std::optional<std::pair<DubinsPath, DubinsPath>> straight_then_turn(const Pose2& from, const Eigen::Vector2d& to,
+                                                                    double radius) {
+  const Eigen::Vector2d p(from.x, from.y), h(std::cos(from.yaw), std::sin(from.yaw)), d = to - p;
+  const double side = h.x() * d.y() - h.y() * d.x() >= 0.0 ? 1.0 : -1.0;
+  const Eigen::Vector2d rel = to - (p + side * radius * Eigen::Vector2d(-h.y(), h.x()));
+  const double along = rel.dot(h), r = radius * (1.0 + 1e-6);
+  const double ahead = along + std::sqrt(std::max(0.0, along * along - rel.squaredNorm() + r * r)) + 1e-6;
+  const Eigen::Vector2d q = p + ahead * h;
+  const Pose2 at{q.x(), q.y(), from.yaw};
+  const std::optional<DubinsPath> turn = turn_then_straight(at, to, radius, false);
+  if (!turn) return std::nullopt;
+  return std::make_pair(straight_piece(p, q), *turn);
 }
 
 bool piece_inside(const DubinsPath& piece, const Area& area, double step) {
@@ -533,7 +557,19 @@ Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, c
       const bool last = k + 1 == pieces.size();
       std::optional<DubinsPath> piece = turn_then_straight(at, to, options.turn_radius, false);
       if (!piece && !last) continue;
-      if (!piece) piece = turn_then_straight(at, to, options.turn_radius, true);
+      if (!piece) {
+        // The last corner lies inside the turning circle: turning the other
+        // way first is a loop of nearly a full circle; flying straight on
+        // until the corner leaves the circle, then turning, is not.
+        piece = turn_then_straight(at, to, options.turn_radius, true);
+        if (const auto ahead = straight_then_turn(at, to, options.turn_radius);
+            ahead && (!piece || turned_rad(*piece) > 1.5 * M_PI) &&
+            piece_inside(ahead->first, options.area, options.step) &&
+            piece_inside(ahead->second, options.area, options.step)) {
+          smooth.push_back(ahead->first);
+          piece = ahead->second;
+        }
+      }
       if (!piece || !piece_inside(*piece, options.area, options.step)) {
         ++step.sharp_turns;  // flown straight: a turn tighter than the radius at its start
         piece = straight_piece(Eigen::Vector2d(at.x, at.y), to);
