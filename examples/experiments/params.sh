@@ -8,10 +8,10 @@ if [ "$GRID" = quick ]; then
     : "${STRIDE:=16}"
 else
     : "${SIZE:=50,75}" "${KINDS:=uneven even}" "${STARTS:=5}" "${START_X0:=15}" "${START_Y0:=10}"
-    : "${BUDGET:=300}" "${SCORE_EVERY:=25}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
+    : "${BUDGET:=600}" "${SCORE_EVERY:=25}" "${TILE:=8}" "${WINDOWS:=0.5,1,2,4}" "${SAMPLES:=200000}"
 fi
 : "${SCENARIOS:=prior no-prior}"
-: "${METHODS:=proposed fb zamboni spiral lawnmower}"
+: "${METHODS:=informed proposed fb zamboni spiral lawnmower}"
 : "${START_STEP:=5}"                # starts 5 m apart along x (the paper's stand-in for navigation error)
 : "${CAMERA:=fast}"
 # How a score reconstructs the map (survey --recon and --score-top, mesh-eval

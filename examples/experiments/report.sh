@@ -47,10 +47,12 @@ awk -F, -v every="$SCORE_EVERY" -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRI
 #    and mesh error, mean and sd over starts, the MSE against the sonar-only
 #    prior's (the prior scenario's row at path 0), and the ground the camera
 #    observed per metre flown;
-#  - the path length each method needs to reach half the prior's rugosity MSE;
-#  - the path length to the lowest level every method reaches on average:
-#    the largest, over methods, of the minimum of the method's mean curve
-#    (mean over starts at each score point).
+#  - the path length each method needs to reach three levels: 90 % and 80 %
+#    of the sonar-only prior's rugosity MSE, and the level zamboni reaches
+#    at the end of its budget (the mean over its starts of its last row):
+#    the levels a static survey reaches, so that every method can be
+#    measured against them (half the prior's MSE is below what full
+#    coverage reaches on these terrains).
 awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring_words)" '
     NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; rug = metric "_" w "m"; gsub(/\./, "p", rug); next }
     { t = $c["terrain"]; sc = $c["scenario"]; me = $c["method"]; st = $c["start"]; p = $c["path_m"] + 0; v = $c[rug]
@@ -90,7 +92,8 @@ awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring
       print "| terrain | scenario | method | level (MSE) | starts reaching | path to reach, mean (m) | sd (m) |"
       print "|---|---|---|---|---|---|---|"
       for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); ts = f[1] SUBSEP f[2]
-        level = levelkind == "half" ? (prior_of(f[1]) != "" ? prior_of(f[1]) / 2 : "") : common[ts]
+        if (levelkind == "zamboni") level = (ts in zend) ? zend[ts] : ""
+        else level = prior_of(f[1]) != "" ? prior_of(f[1]) * levelkind : ""
         if (level == "") continue
         cnt = 0; reached = 0; s = 0; q = 0
         for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); if (k[1] != f[1] || k[2] != f[2] || k[3] != f[3]) continue
@@ -100,10 +103,10 @@ awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring
                reached ? sprintf("%.0f", mu) : "not reached", reached ? sprintf("%.0f", sd) : "" }
       print "" }
     END {
-      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); ts = f[1] SUBSEP f[2]
-        n = split(gpaths[groups[g]], a, " "); low = ""
-        for (i = 1; i <= n; i++) { m = gs[groups[g] SUBSEP a[i]] / gn[groups[g] SUBSEP a[i]]; if (low == "" || m < low) low = m }
-        if (low != "" && (!(ts in common) || low > common[ts])) common[ts] = low }
+      # Zamboni's end level per terrain and scenario: its last rows' mean.
+      for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); if (k[3] != "zamboni" || last_v[runs[i]] == "") continue
+        ts = k[1] SUBSEP k[2]; zs[ts] += last_v[runs[i]]; zn[ts]++ }
+      for (ts in zn) zend[ts] = zs[ts] / zn[ts]
       print "## Rugosity error (" rug ") by method"; print ""
       if (metric == "rugosity_site_mse") print "Over every " w " m window of the site: a window the map does not cover counts as flat ground (rugosity 1), so maps that cover different ground compare."
       else print "Over the " w " m windows the map covers: without the prior, a score of the ground each path saw, which does not compare between methods."
@@ -112,8 +115,9 @@ awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring
       ending()
       print "Path to a level: mean and standard deviation over the starts that reach it; a start that never reaches it within the budget is counted in \"starts reaching\" only."
       print ""
-      table("Path to half the sonar-only prior'"'"'s rugosity MSE", "half")
-      table("Path to the lowest level every method reaches on average (the largest minimum of the methods'"'"' mean curves)", "common") }' "$tmp/logs.csv" > "$tmp/summary.md"
+      table("Path to 90 % of the sonar-only prior'"'"'s rugosity MSE", 0.9)
+      table("Path to 80 % of the sonar-only prior'"'"'s rugosity MSE", 0.8)
+      table("Path to the level zamboni reaches at the end of its budget (mean over its starts)", "zamboni") }' "$tmp/logs.csv" > "$tmp/summary.md"
 
 # Where the time goes: per terrain, scenario and method, each stage's
 # seconds summed over a run's rows (the log's *_s columns are per row; wall_s
