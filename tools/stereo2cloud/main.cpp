@@ -56,8 +56,23 @@ int main(int argc, char** argv) {
       ->check(cli::non_negative())->capture_default_str();
   app.add_option("--max-range", cloud_options.max_range, "Drop points farther than this, metres (0: no limit)")
       ->capture_default_str();
+  app.add_option("--expected-range", cloud_options.expected_depth,
+                 "Range gate: the seafloor's expected depth along the optical axis, metres (a downward camera's "
+                 "altitude; 0: no gate)")
+      ->check(cli::non_negative())->capture_default_str();
+  double gate_width = 0.0;
+  app.add_option("--range-gate", gate_width,
+                 "Range gate: keep points whose depth lies within this many metres of --expected-range "
+                 "(default: half of it)")
+      ->check(cli::positive());
   app.add_option("--voxel", cloud_options.voxel, "VoxelGrid leaf size in metres, on the world grid (0: keep every point)")
       ->check(cli::non_negative())->capture_default_str();
+  app.add_option("--outlier-neighbours", cloud_options.outlier_neighbours,
+                 "Statistical outlier filter (after --voxel): neighbours of each point (0: off)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--outlier-std", cloud_options.outlier_std,
+                 "Statistical outlier filter: drop points beyond the mean neighbour distance plus this many s.d.")
+      ->check(cli::positive())->capture_default_str();
   app.add_flag("--no-color", no_color, "Write x y z only, without the left image's colour");
   app.add_option("--encoding", encoding, "PCD encoding")->check(CLI::IsMember({"ascii", "binary", "binary_compressed"}))
       ->capture_default_str();
@@ -78,6 +93,13 @@ int main(int argc, char** argv) {
               std::to_string(100 * columns / width) + " %) cannot be matched (min-disparity + num-disparities); " +
               "narrow --num-disparities to the depth range or use --border pad");
   };
+  // What the range gate and the outlier filter dropped, when they ran.
+  auto filtered_text = [&](std::size_t gated, std::size_t outliers) {
+    std::string text;
+    if (cloud_options.expected_depth > 0.0) text += std::to_string(gated) + " points outside the range gate, ";
+    if (cloud_options.outlier_neighbours > 0) text += std::to_string(outliers) + " statistical outliers dropped, ";
+    return text;
+  };
   return tool.run(argc, argv, [&] {
     if (pairs.empty() ? images.size() != 2 : !images.empty()) throw UsageError("give either two images or --pairs");
     if (!pairs.empty() && (!disparity_out.empty() || !disparity_view.empty() || !depth_out.empty() || !ground_truth.empty() || !pose_values.empty()))
@@ -89,6 +111,12 @@ int main(int argc, char** argv) {
     for (const auto& o : {output, disparity_out, depth_out, disparity_view, metrics_out})
       for (const auto& i : inputs)
         if (!o.empty()) io::refuse_output_over_input(o, i);
+    if (app.count("--range-gate") && !(cloud_options.expected_depth > 0.0))
+      throw UsageError("--range-gate needs --expected-range");
+    if (app.count("--outlier-std") && cloud_options.outlier_neighbours == 0)
+      throw UsageError("--outlier-std needs --outlier-neighbours");
+    cloud_options.gate_width = app.count("--range-gate") ? gate_width : 0.5 * cloud_options.expected_depth;
+    cloud_options.validate();
     matcher.mode = sensors::parse_sgbm_mode(mode);
     cloud_options.color = !no_color;
     matcher.border = sensors::parse_stereo_border(border);
@@ -142,6 +170,7 @@ int main(int argc, char** argv) {
       io::write_pcd_file(output, result.cloud, pcd_encoding);
       note_band(result.unmatched_left_columns, result.width);
       tool.note(std::to_string(result.matched_pixels) + " of " + std::to_string(left.size()) + " pixels matched; " +
+                filtered_text(result.gated_points, result.outlier_points) +
                 std::to_string(result.cloud.points.size()) + " points written");
       return;
     }
@@ -149,7 +178,7 @@ int main(int argc, char** argv) {
     const sensors::PairsReport report = sensors::match_pair_table(pairs, calibration, matcher, cloud_options, output,
                                                                   pcd_encoding, calib_name, tool.progress());
     note_band(report.unmatched_left_columns, report.width);
-    tool.note(std::to_string(report.clouds) + " clouds, " + std::to_string(report.points) + " points written to " +
-              output);
+    tool.note(std::to_string(report.clouds) + " clouds, " + filtered_text(report.gated_points, report.outlier_points) +
+              std::to_string(report.points) + " points written to " + output);
   });
 }

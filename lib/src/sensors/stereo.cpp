@@ -1,5 +1,6 @@
 #include "auvsurvey/sensors/stereo.hpp"
 
+#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -207,9 +208,7 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   if (left.width != right.width || left.height != right.height)
     throw Error(name, "left image is " + std::to_string(left.width) + " x " + std::to_string(left.height) +
                           ", right image is " + std::to_string(right.width) + " x " + std::to_string(right.height));
-  if (!(options.min_range >= 0.0) || !std::isfinite(options.max_range) || !(options.voxel >= 0.0) ||
-      !std::isfinite(options.voxel))
-    throw UsageError("ranges and voxel size must be finite and not negative");
+  options.validate();
   StereoCalibration calib = calibration;
   complete_rectification(calib, left.width, left.height, name);
   const RectifiedGeometry g = rectified_geometry(calib, name);
@@ -240,6 +239,7 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   const Eigen::Matrix3d rect_to_camera = calib.R1.transpose();
   const Eigen::Isometry3d camera_to_world = camera_pose.isometry();
   const double max_range = options.max_range > 0.0 ? options.max_range : std::numeric_limits<double>::infinity();
+  const bool gate = options.expected_depth > 0.0;
   result.depth.width = rl.width;
   result.depth.height = rl.height;
   result.depth.values.assign(rl.size(), std::numeric_limits<float>::quiet_NaN());
@@ -254,8 +254,13 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
       if (!rect.allFinite() || rect.z() <= 0.0) continue;
       const double range = rect.norm();
       if (range < options.min_range || range > max_range) continue;
+      const Eigen::Vector3d in_camera = rect_to_camera * rect;
+      if (gate && std::abs(in_camera.z() - options.expected_depth) > options.gate_width) {
+        ++result.gated_points;
+        continue;
+      }
       result.depth.at(x, y) = static_cast<float>(rect.z());
-      points.push_back(camera_to_world * (rect_to_camera * rect));
+      points.push_back(camera_to_world * in_camera);
       if (options.color) {
         const std::uint8_t* px = &rl.pixels[(static_cast<std::size_t>(y) * rl.width + x) * rl.channels];
         const std::uint32_t r = px[0], gch = rl.channels == 3 ? px[1] : px[0], b = rl.channels == 3 ? px[2] : px[0];
@@ -272,6 +277,62 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
   cloud.has_viewpoint = true;
   cloud.stereo = io::StereoSource{g.f, g.baseline, -1.0};  // SGBM's own error is not known here
   if (options.voxel > 0.0) cloud = voxel_downsample(cloud, options.voxel, name);
+  // After the downsampling, so that the neighbours of a point are those of
+  // the seafloor's own spacing (the raw cloud is many times denser near the
+  // camera than far from it) and the search runs over a few thousand points.
+  if (options.outlier_neighbours > 0)
+    cloud = remove_statistical_outliers(cloud, options.outlier_neighbours, options.outlier_std, &result.outlier_points);
+  return result;
+}
+
+void CloudOptions::validate() const {
+  if (!(min_range >= 0.0) || !std::isfinite(max_range) || !(voxel >= 0.0) || !std::isfinite(voxel) ||
+      !std::isfinite(min_range))
+    throw UsageError("ranges and voxel size must be finite and not negative");
+  if (!(expected_depth >= 0.0) || !std::isfinite(expected_depth))
+    throw UsageError("--expected-range must be 0 (no gate) or a positive distance");
+  if (expected_depth > 0.0 && (!(gate_width > 0.0) || !std::isfinite(gate_width)))
+    throw UsageError("--range-gate must be a positive distance");
+  if (outlier_neighbours < 0 || outlier_neighbours > 1000)
+    throw UsageError("--outlier-neighbours must be 0 (off) to 1000");
+  if (!(outlier_std > 0.0) || !std::isfinite(outlier_std)) throw UsageError("--outlier-std must be positive");
+}
+
+io::PointCloud remove_statistical_outliers(const io::PointCloud& cloud, int neighbours, double std_mul,
+                                           std::size_t* removed) {
+  if (neighbours < 1 || neighbours > 1000) throw UsageError("--outlier-neighbours must be 1 to 1000");
+  if (!(std_mul > 0.0) || !std::isfinite(std_mul)) throw UsageError("--outlier-std must be positive");
+  if (removed) *removed = 0;
+  // PCL's filter keeps every point of a cloud no larger than its neighbourhood.
+  if (cloud.points.size() <= static_cast<std::size_t>(neighbours)) return cloud;
+  const bool color = cloud.rgb.size() == cloud.points.size();
+  const Eigen::Vector3d anchor = cloud.has_viewpoint ? cloud.viewpoint_position : cloud.points.front();
+  pcl::PointCloud<pcl::PointXYZ>::Ptr in(new pcl::PointCloud<pcl::PointXYZ>);
+  in->points.resize(cloud.points.size());
+  for (std::size_t i = 0; i < cloud.points.size(); ++i) {
+    const Eigen::Vector3d local = cloud.points[i] - anchor;
+    in->points[i] = pcl::PointXYZ(static_cast<float>(local.x()), static_cast<float>(local.y()),
+                                  static_cast<float>(local.z()));
+  }
+  in->width = static_cast<std::uint32_t>(in->points.size());
+  in->height = 1;
+  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
+  sor.setInputCloud(in);
+  sor.setMeanK(neighbours);
+  sor.setStddevMulThresh(std_mul);
+  pcl::Indices kept;
+  sor.filter(kept);  // in input order
+  io::PointCloud result;
+  result.viewpoint_position = cloud.viewpoint_position;
+  result.viewpoint_orientation = cloud.viewpoint_orientation;
+  result.has_viewpoint = cloud.has_viewpoint;
+  result.stereo = cloud.stereo;
+  result.points.reserve(kept.size());
+  for (const auto i : kept) {
+    result.points.push_back(cloud.points[static_cast<std::size_t>(i)]);
+    if (color) result.rgb.push_back(cloud.rgb[static_cast<std::size_t>(i)]);
+  }
+  if (removed) *removed = cloud.points.size() - result.points.size();
   return result;
 }
 
@@ -404,6 +465,8 @@ PairsReport match_pair_table(const std::string& pairs_path, const StereoCalibrat
     io::write_pcd_file(target, result.cloud, encoding);
     ++report.clouds;
     report.points += result.cloud.points.size();
+    report.gated_points += result.gated_points;
+    report.outlier_points += result.outlier_points;
     if (result.unmatched_left_columns * std::max(1, report.width) >= report.unmatched_left_columns * result.width) {
       report.unmatched_left_columns = result.unmatched_left_columns;
       report.width = result.width;

@@ -67,8 +67,23 @@ void rectify_pair(const Image8& left, const Image8& right, const StereoCalibrati
 struct CloudOptions {
   double min_range = 0.0;  // metres from the camera
   double max_range = 0.0;  // 0 or less: no limit
-  double voxel = 0.0;      // VoxelGrid leaf, metres, on the world grid; 0: no downsampling
+  // Range gate: a point is kept only where its depth (along the camera's +z,
+  // which for a downward camera over flat ground is its altitude) lies within
+  // gate_width of expected_depth. SGBM extrapolates the seafloor's disparity
+  // into blank water and mismatches in blobs larger than its speckle window;
+  // those land far from the seafloor, and one such point makes a column's top
+  // surface a spike. expected_depth 0: no gate.
+  double expected_depth = 0.0;
+  double gate_width = 0.0;  // metres either side of expected_depth
+  double voxel = 0.0;       // VoxelGrid leaf, metres, on the world grid; 0: no downsampling
+  // Statistical outlier removal (PCL StatisticalOutlierRemoval) after the
+  // downsampling: a point whose mean distance to its outlier_neighbours
+  // nearest points exceeds the cloud's mean of that distance by more than
+  // outlier_std standard deviations is dropped. 0 neighbours: off.
+  int outlier_neighbours = 0;
+  double outlier_std = 2.0;
   bool color = true;
+  void validate() const;  // throws UsageError
 };
 
 struct StereoResult {
@@ -76,15 +91,18 @@ struct StereoResult {
   FloatImage disparity;   // rectified left image, pixels, NaN = none
   FloatImage depth;       // rectified left image, metres along +z, NaN = none
   std::size_t matched_pixels = 0;
+  std::size_t gated_points = 0;        // matched, in the range limits, dropped by the range gate
   std::size_t points_before_voxel = 0;
+  std::size_t outlier_points = 0;      // dropped by the statistical outlier filter
   int unmatched_left_columns = 0;  // see unmatched_left_columns()
   int width = 0;                   // of the rectified images
 };
 
 // The whole pair: rectify when needed, match, reproject (OpenCV
-// reprojectImageTo3D with the rectification's Q), cut to the range, rotate
-// the rectified frame back to the left camera's, place it by `camera_pose`
-// (the left camera in the world, +z looking at the seafloor), downsample.
+// reprojectImageTo3D with the rectification's Q), cut to the range and the
+// range gate, rotate the rectified frame back to the left camera's, place it
+// by `camera_pose` (the left camera in the world, +z looking at the
+// seafloor), downsample, remove statistical outliers.
 StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const StereoCalibration& calibration,
                              const Pose& camera_pose, const MatcherOptions& matcher, const CloudOptions& options,
                              const std::string& name);
@@ -93,6 +111,14 @@ StereoResult stereo_to_cloud(const Image8& left, const Image8& right, const Ster
 // mean colour, per occupied voxel); VIEWPOINT kept. Coordinates are recentred
 // on a grid corner near the viewpoint first, since VoxelGrid works in float.
 io::PointCloud voxel_downsample(const io::PointCloud& cloud, double voxel, const std::string& name);
+
+// PCL StatisticalOutlierRemoval with `neighbours` nearest points and a
+// threshold of mean + std_mul x standard deviation of their mean distance;
+// VIEWPOINT, colours and the order of the points kept. Coordinates are
+// recentred on the viewpoint first (PCL works in float). `removed`, when
+// given, receives how many points were dropped.
+io::PointCloud remove_statistical_outliers(const io::PointCloud& cloud, int neighbours, double std_mul,
+                                           std::size_t* removed = nullptr);
 
 // One row of a stereo pair table (auvsurvey-formats(5)): left_image,
 // right_image and the pose columns. Relative image names are taken relative
@@ -109,6 +135,7 @@ std::vector<StereoPairRow> read_stereo_pairs(const std::string& path);
 // Error naming the table's line.
 struct PairsReport {
   std::size_t clouds = 0, points = 0;
+  std::size_t gated_points = 0, outlier_points = 0;  // summed over the pairs (StereoResult)
   int unmatched_left_columns = 0, width = 0;  // of the pair with the widest unmatched band
 };
 PairsReport match_pair_table(const std::string& pairs_path, const StereoCalibration& calibration,
