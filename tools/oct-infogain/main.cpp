@@ -51,8 +51,11 @@ int main(int argc, char** argv) {
   app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
 
   return tool.run(argc, argv, [&] {
-    io::refuse_output_over_input(output, input);
-    if (!poses.empty()) io::refuse_output_over_input(output, poses);
+    // No output over the map, its frame, the poses or the cache, and not the
+    // grid on the cache (read and written back, so both an input and an output).
+    io::check_run_paths({{"map", input}, {"map", input == "-" ? "" : map::frame_sidecar_path(input)},
+                         {"--poses", poses}, {"--cache", cache}},
+                        {{"-o", output}, {"--cache", cache}});
     if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
     if (app.count("--layer") && metrics::grid_format_for(output) != metrics::GridFormat::png)
       throw UsageError("--layer draws a PNG; it does nothing for " + output);
@@ -70,10 +73,6 @@ int main(int argc, char** argv) {
       throw UsageError(
           "--area, --grid-step, --yaw, --layer, --range and --cache make a grid; they cannot be used with --poses");
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
-    if (!cache.empty()) {
-      io::refuse_output_over_input(cache, input);
-      io::refuse_output_over_input(output, cache);
-    }
     if (poses.empty()) metrics::grid_format_for(output);
     else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
 

@@ -176,16 +176,19 @@ int main(int argc, char** argv) {
 
   const int code = tool.run(argc, argv, [&] {
     options.planner.adaptive.gain.method = metrics::gain_method_from_name(gain);
-    for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache}) {
+    for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache})
       if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
-      if (!out->empty()) {
-        io::refuse_output_over_input(*out, terrain_path);
-        if (!prior_map.empty()) io::refuse_output_over_input(*out, prior_map);
-      }
+    {
+      // No output over the terrain's files, the prior or the cache, none on another (the score cache is both).
+      std::vector<io::NamedPath> in = {{"--score-cache", options.score_cache}};
+      for (const std::string& f : terrain::terrain_files(terrain_path)) in.push_back({"terrain", f});
+      if (!prior_map.empty()) in.push_back({"--prior-map", prior_map});
+      // prior.ot and out.bt share prior.frame, which -o rewrites with the same frame.
+      if (!prior_map.empty() && map::frame_sidecar_path(prior_map) != map::frame_sidecar_path(output))
+        in.push_back({"--prior-map", map::frame_sidecar_path(prior_map)});
+      io::check_run_paths(in, {{"-o", output}, {"the frame of -o", map::frame_sidecar_path(output)}, {"--log", log_path},
+                               {"--path-out", path_out}, {"--mesh-out", mesh_out}, {"--score-cache", options.score_cache}});
     }
-    for (const std::string* a : {&output, &log_path, &path_out, &mesh_out})
-      for (const std::string* b : {&output, &log_path, &path_out, &mesh_out})
-        if (a != b && !a->empty() && *a == *b) throw UsageError("--log, --output, --path-out and --mesh-out must be different files");
     if (!mesh_out.empty() && io::extension(mesh_out) != "ply") throw UsageError("--mesh-out must name a .ply file");
     map::map_format_for(output);
     if (no_prior && !prior_map.empty()) throw UsageError("--no-prior and --prior-map contradict each other");

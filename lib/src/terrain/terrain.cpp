@@ -126,6 +126,11 @@ double Terrain::height_at(double x, double y) const {
   return sum;
 }
 
+std::vector<std::string> terrain_files(const std::string& path) {
+  const std::string stem = stem_of(path);
+  return {stem + ".ply", stem + ".tif", stem + ".png"};
+}
+
 Terrain load_terrain(const std::string& path) {
   const std::string stem = stem_of(path);
   Terrain t;

@@ -47,6 +47,9 @@ struct Terrain {
 
 // `path` may be the stem or any of the three files.
 Terrain load_terrain(const std::string& path);
+// The three files (.ply, .tif, .png) of the terrain `path` names, as
+// load_terrain reads them: for the check that no output replaces one.
+std::vector<std::string> terrain_files(const std::string& path);
 // Writes <stem>.ply, <stem>.tif and <stem>.png, each atomically.
 void save_terrain(const std::string& stem, const Terrain& terrain);
 
