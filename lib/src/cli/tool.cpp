@@ -16,6 +16,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
+#include "auvsurvey/core/provenance.hpp"
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -162,6 +163,8 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     return kUsageError;
   }
   if (threads_) set_default_threads(threads_);
+  // Outputs with room for it record what made them (core/provenance.hpp).
+  set_command_line(name_, argc, argv);
   try {
     // All of a run's files appear together or not at all, and only once
     // whatever went to stdout reached it.

@@ -1,0 +1,28 @@
+// The command line outputs record (core/provenance.hpp): quoted so that a
+// shell reads it back, without what changes no output.
+#include <gtest/gtest.h>
+
+#include "auvsurvey/core/provenance.hpp"
+#include "auvsurvey/version.hpp"
+
+using namespace auvsurvey;
+
+TEST(Provenance, WordsAreQuotedOnlyWhereAShellNeedsIt) {
+  EXPECT_EQ(shell_quote("map.ot"), "map.ot");
+  EXPECT_EQ(shell_quote("--area=0,0,20,30"), "--area=0,0,20,30");
+  EXPECT_EQ(shell_quote("EPSG:32658"), "EPSG:32658");
+  EXPECT_EQ(shell_quote("my map.ot"), "'my map.ot'");
+  EXPECT_EQ(shell_quote("it's"), "'it'\\''s'");
+  EXPECT_EQ(shell_quote(""), "''");
+  EXPECT_EQ(shell_quote("$HOME"), "'$HOME'");
+}
+
+TEST(Provenance, TheCommandLeavesOutOutputsThreadsAndQuiet) {
+  const char* argv[] = {"/usr/bin/oct-rugosity", "-q", "-j", "3", "--threads=2", "-j4", "map one.ot",
+                        "-o",                    "r.tif", "--output", "r.png", "--output=r.csv", "-oq.csv",
+                        "-w",                    "2", "--", "-o"};
+  set_command_line("oct-rugosity", static_cast<int>(std::size(argv)), argv);
+  const Provenance p = provenance();
+  EXPECT_EQ(p.command, "oct-rugosity 'map one.ot' -w 2 -- -o");
+  EXPECT_EQ(p.version, kVersion);
+}
