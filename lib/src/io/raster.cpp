@@ -5,6 +5,7 @@
 #include <cpl_string.h>
 #include <cpl_vsi.h>
 #include <gdal_priv.h>
+#include <gdal_rat.h>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -20,6 +21,7 @@
 #include <mutex>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/provenance.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::io {
@@ -42,6 +44,39 @@ constexpr std::uint64_t kMaxBlockBytes = std::uint64_t{1} << 28;
 void register_gdal() {
   static std::once_flag once;
   std::call_once(once, [] { GDALAllRegister(); });
+}
+
+// The unit a band name's suffix gives (auvsurvey's snake_case names end in
+// their unit), for bands written without one.
+std::string unit_from_name(const std::string& name) {
+  for (const char* suffix : {"_m", "_rad", "_nats"}) {
+    const std::string s = suffix;
+    if (name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0) return s.substr(1);
+  }
+  return "";
+}
+
+// Category names as GDAL keeps them, and as a thematic raster attribute
+// table (VALUE, NAME), which QGIS's paletted renderer reads.
+void set_categories(GDALRasterBand* band, const std::vector<std::string>& names) {
+  std::vector<char*> list;
+  for (const auto& n : names) list.push_back(const_cast<char*>(n.c_str()));
+  list.push_back(nullptr);
+  band->SetCategoryNames(list.data());
+  GDALDefaultRasterAttributeTable rat;
+  rat.SetTableType(GRTT_THEMATIC);
+  rat.CreateColumn("VALUE", GFT_Integer, GFU_MinMax);
+  rat.CreateColumn("NAME", GFT_String, GFU_Name);
+  rat.SetRowCount(static_cast<int>(names.size()));
+  std::string inline_list;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    rat.SetValue(static_cast<int>(k), 0, static_cast<int>(k));
+    rat.SetValue(static_cast<int>(k), 1, names[k].c_str());
+    inline_list += (k ? "," : "") + std::to_string(k) + ":" + names[k];
+  }
+  band->SetDefaultRAT(&rat);
+  // Inside the file too: the sidecar is lost when the file alone is copied.
+  band->SetMetadataItem("CATEGORIES", inline_list.c_str());
 }
 
 // The library never prints: GDAL's messages are collected here instead of
@@ -311,7 +346,10 @@ void write_geotiff(const std::string& path, const Raster& raster) {
   if (!created) throw Error(path, "cannot create GeoTIFF: " + errors.last());
   struct Unlink {
     std::string name;
-    ~Unlink() { VSIUnlink(name.c_str()); }
+    ~Unlink() {
+      VSIUnlink(name.c_str());
+      VSIUnlink((name + ".aux.xml").c_str());
+    }
   } unlink_mem{mem};
   {
     DatasetPtr ds(created);
@@ -319,10 +357,25 @@ void write_geotiff(const std::string& path, const Raster& raster) {
     ds->SetGeoTransform(gt);
     if (!raster.crs_wkt.empty() && ds->SetProjection(raster.crs_wkt.c_str()) != CE_None)
       throw Error(path, "GDAL refuses the CRS: " + errors.last());
+    // What made the file: the TIFF's own Software tag, and GDAL metadata.
+    const Provenance made_by = provenance();
+    for (const auto& [key, value] : raster.metadata) ds->SetMetadataItem(key.c_str(), value.c_str());
+    ds->SetMetadataItem("TIFFTAG_SOFTWARE", ("auvsurvey " + made_by.version).c_str());
+    ds->SetMetadataItem("AUVSURVEY_VERSION", made_by.version.c_str());
+    if (!made_by.command.empty()) ds->SetMetadataItem("AUVSURVEY_COMMAND", made_by.command.c_str());
     for (int b = 0; b < bands; ++b) {
+      const auto i = static_cast<std::size_t>(b);
       GDALRasterBand* band = ds->GetRasterBand(b + 1);
       band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
-      if (static_cast<std::size_t>(b) < raster.band_names.size()) band->SetDescription(raster.band_names[b].c_str());
+      const std::string name = i < raster.band_names.size() ? raster.band_names[i] : std::string();
+      if (!name.empty()) band->SetDescription(name.c_str());
+      const std::string unit =
+          i < raster.band_units.size() && !raster.band_units[i].empty() ? raster.band_units[i] : unit_from_name(name);
+      if (!unit.empty()) band->SetUnitType(unit.c_str());
+      if (i < raster.band_long_names.size() && !raster.band_long_names[i].empty())
+        band->SetMetadataItem("LONG_NAME", raster.band_long_names[i].c_str());
+      if (i < raster.band_categories.size() && !raster.band_categories[i].empty())
+        set_categories(band, raster.band_categories[i]);
       auto& data = const_cast<std::vector<float>&>(raster.bands[static_cast<std::size_t>(b)]);
       if (band->RasterIO(GF_Write, 0, 0, static_cast<int>(raster.cols), static_cast<int>(raster.rows), data.data(),
                          static_cast<int>(raster.cols), static_cast<int>(raster.rows), GDT_Float32, 0, 0) != CE_None)
@@ -336,6 +389,23 @@ void write_geotiff(const std::string& path, const Raster& raster) {
   AtomicOutput out(path);
   out.stream().write(reinterpret_cast<const char*>(bytes), static_cast<std::streamsize>(length));
   out.commit();
+  // GeoTIFF keeps category names and attribute tables in GDAL's sidecar,
+  // <path>.aux.xml, which GDAL (and QGIS) read with the file. It is written
+  // beside the file, in the same commit group, so both appear together.
+  if (path == "-") return;
+  const std::string sidecar = path + ".aux.xml";
+  vsi_l_offset aux_length = 0;
+  GByte* aux = VSIGetMemFileBuffer((mem + ".aux.xml").c_str(), &aux_length, FALSE);
+  struct stat st;
+  if (aux) {
+    AtomicOutput side(sidecar);
+    side.stream().write(reinterpret_cast<const char*>(aux), static_cast<std::streamsize>(aux_length));
+    side.commit();
+  } else if (::stat(sidecar.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    // The replaced file's statistics or categories would be read as this
+    // file's: an empty sidecar (what GDAL reads as none) takes its place.
+    write_file_atomically(sidecar, "<PAMDataset>\n</PAMDataset>\n");
+  }
 }
 
 }  // namespace auvsurvey::io

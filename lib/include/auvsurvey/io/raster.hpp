@@ -5,6 +5,7 @@
 //   x = x_min + (col + 0.5) * dx,   y = y_max - (row + 0.5) * dy.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace auvsurvey::io {
@@ -14,7 +15,20 @@ struct Raster {
   double x_min = 0.0, y_max = 0.0;  // outer corner of cell (0, 0)
   double dx = 1.0, dy = 1.0;        // cell size, positive
   std::string crs_wkt;              // empty when unknown
-  std::vector<std::string> band_names;
+  std::vector<std::string> band_names;  // each band's GDAL description: an identifier such as "top_z_m"
+  // Optional, one a band where given (fewer: the rest have none):
+  //   units: GDAL's unit type ("m"); where empty, from the name's suffix
+  //          (_m: m, _rad: rad, _nats: nats), else none;
+  //   long names: a sentence for the band (band metadata LONG_NAME, as CF
+  //          calls it);
+  //   categories: the names of the codes 0, 1, ... of a categorical band
+  //          (GDAL category names and a raster attribute table, which GeoTIFF
+  //          keeps in the .aux.xml sidecar, and band metadata CATEGORIES
+  //          "0:name,1:name,..." inside the file).
+  std::vector<std::string> band_units, band_long_names;
+  std::vector<std::vector<std::string>> band_categories;
+  // Dataset metadata items written with the file, in order.
+  std::vector<std::pair<std::string, std::string>> metadata;
   // bands[b][row * cols + col]; NaN marks no data.
   std::vector<std::vector<float>> bands;
 
@@ -25,6 +39,12 @@ struct Raster {
 // Reads every band of any GDAL raster; nodata values become NaN.
 Raster read_raster(const std::string& path);
 // GeoTIFF, atomic (written to a temporary beside the target, then renamed).
+// Every file records what made it: TIFFTAG_SOFTWARE "auvsurvey <version>",
+// AUVSURVEY_VERSION and, in a tool's run, AUVSURVEY_COMMAND (the command
+// line, core/provenance.hpp). A file with category names gets its
+// <path>.aux.xml sidecar beside it, in the same commit (none for "-"); a
+// sidecar left by the file it replaces is emptied, since its statistics
+// and categories were the old file's.
 void write_geotiff(const std::string& path, const Raster& raster);
 
 // True when `crs` (WKT, "EPSG:n", ...) is geographic: angles of latitude and
