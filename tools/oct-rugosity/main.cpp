@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)")
       ->check(cli::positive());
-  cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
+  cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the XY box of the map's occupied voxels)");
   auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")
                           ->check(cli::positive_at_most(1e4))->capture_default_str();
   app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")

@@ -31,6 +31,18 @@ Lattice lattice_over(const Area& area, double cell, std::size_t max_cells) {
   return lattice;
 }
 
+std::string layer_unit(const Layer& layer) {
+  if (!layer.unit.empty()) return layer.unit;
+  auto ends = [&](const std::string& suffix) {
+    return layer.name.size() > suffix.size() &&
+           layer.name.compare(layer.name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  if (ends("_m")) return "m";
+  if (ends("_nats")) return "nats";
+  if (ends("_rad")) return "rad";
+  return "";
+}
+
 Layer& Grid::add_layer(const std::string& name, std::vector<std::string> categories) {
   Layer layer;
   layer.name = name;

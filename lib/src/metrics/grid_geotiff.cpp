@@ -6,8 +6,9 @@
 
 namespace auvsurvey::metrics {
 
-// One float32 band a layer, named after it; rows north to south as GeoTIFF
-// has them; categories as their codes (auvsurvey-formats(5)).
+// One float32 band a layer, named after it, with its unit and description;
+// rows north to south as GeoTIFF has them; categories as their codes, named
+// (auvsurvey-formats(5)).
 void write_grid_geotiff(const std::string& path, const Grid& grid) {
   const Lattice& g = grid.lattice;
   io::Raster raster;
@@ -20,6 +21,9 @@ void write_grid_geotiff(const std::string& path, const Grid& grid) {
   raster.crs_wkt = grid.crs;
   for (const auto& layer : grid.layers) {
     raster.band_names.push_back(layer.name);
+    raster.band_units.push_back(layer.categories.empty() ? layer_unit(layer) : std::string());
+    raster.band_long_names.push_back(layer.description);
+    raster.band_categories.push_back(layer.categories);
     std::vector<float> band(g.size());
     for (std::size_t row = 0; row < g.ny; ++row) {
       const std::size_t j = g.ny - 1 - row;

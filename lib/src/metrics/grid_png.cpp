@@ -78,18 +78,6 @@ cv::Vec3b colour_of(const cv::Mat& lut, double t) {
 // the continuous scale does.
 double category_position(std::size_t k, std::size_t n) { return n <= 1 ? 0.5 : static_cast<double>(k) / (n - 1); }
 
-std::string unit_of(const Layer& layer) {
-  if (!layer.unit.empty()) return layer.unit;
-  auto ends = [&](const std::string& suffix) {
-    return layer.name.size() > suffix.size() &&
-           layer.name.compare(layer.name.size() - suffix.size(), suffix.size(), suffix) == 0;
-  };
-  if (ends("_m")) return "m";
-  if (ends("_nats")) return "nats";
-  if (ends("_rad")) return "rad";
-  return "";
-}
-
 // Liang-Barsky: clips the segment a-b to the box [lo, hi]; false when nothing is left.
 bool clip_segment(Eigen::Vector2d& a, Eigen::Vector2d& b, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
   double t0 = 0.0, t1 = 1.0;
@@ -189,7 +177,7 @@ std::string render_png(const Grid& grid, const PngOptions& options) {
   for (double v : y_ticks) y_label_w = std::max(y_label_w, text_width(tick_label(v, y_step)));
 
   // Legend entries: the colour scale's unit, categories, paths, mark kinds.
-  const std::string unit = categorical ? std::string() : unit_of(layer);
+  const std::string unit = categorical ? std::string() : layer_unit(layer);
   std::vector<std::string> kinds;
   for (const auto& m : options.marks)
     if (std::find(kinds.begin(), kinds.end(), m.kind) == kinds.end()) kinds.push_back(m.kind);

@@ -278,6 +278,23 @@ Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requeste
   return a;
 }
 
+Area surface_area(const map::OccupancyMap& map) {
+  if (map.empty()) throw Error("the map is empty: it knows no voxel");
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  map.for_each_leaf([&](const map::Leaf& leaf) {
+    if (!(leaf.log_odds > 0.0f)) return;
+    const Eigen::Vector2d half = Eigen::Vector2d::Constant(0.5 * leaf.size);
+    lo = lo.cwiseMin(leaf.center.head<2>() - half);
+    hi = hi.cwiseMax(leaf.center.head<2>() + half);
+  });
+  if (!(lo.array() < hi.array()).all()) {
+    Eigen::Vector3d bmin, bmax;
+    map.bounds(bmin, bmax);
+    return Area{bmin.head<2>(), bmax.head<2>()};
+  }
+  return Area{lo, hi};
+}
+
 Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress) {
   options.observed.validate();
   const double res = map.resolution();
@@ -289,7 +306,7 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
     throw UsageError("window " + human_number(options.window_m) + " m is under " +
                      human_number(kMinWindowColumns) + " columns of the map's " + human_number(res) +
                      " m: use a window of at least " + human_number(min_window_m(res)) + " m");
-  const Area area = grid_area(map, options.area);
+  const Area area = options.area ? grid_area(map, options.area) : surface_area(map);
 
   Grid grid;
   grid.lattice = lattice_over(area, cell, options.max_cells);
@@ -329,6 +346,16 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
   rugosity_mean.unit = rugosity_plane.unit = "area ratio";
   rugosity_n.unit = "columns";
   observed_fraction.unit = unknown_fraction.unit = "fraction of columns";
+  occupancy.description = "highest occupancy probability of the column's known voxels";
+  state.description = "what is known of the column: unknown, uncertain (sonar alone, or no known water above), "
+                      "observed (seen by a camera through known water)";
+  top_z.description = "height of the centre of the column's highest occupied voxel (z up)";
+  rugosity_mean.description = "fast rugosity: mean over the support window of the columns' surface over their "
+                              "horizontal area (Li and Johnson-Roberson)";
+  rugosity_n.description = "columns of the support window with a fast rugosity";
+  rugosity_plane.description = "the window's surface over its area projected on its least-squares plane";
+  observed_fraction.description = "fraction of the window's columns observed";
+  unknown_fraction.description = "fraction of the window's columns unknown";
 
   const double half_window = 0.5 * options.window_m;
   for (std::size_t j = 0; j < g.ny; ++j) {

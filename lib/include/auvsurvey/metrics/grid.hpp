@@ -42,9 +42,14 @@ struct Layer {
   // When set, values are indices into these names (written as names in CSV).
   std::vector<std::string> categories;
   // Shown on a PNG's colour bar, e.g. "probability"; empty: from the name's
-  // unit suffix (_m: m, _nats: nats, _rad: rad), else none.
+  // unit suffix (_m: m, _nats: nats, _rad: rad), else none (layer_unit).
   std::string unit;
+  // What the layer holds, in a sentence, for GIS (a GeoTIFF band's
+  // LONG_NAME); empty: none.
+  std::string description;
 };
+// The layer's unit, or the one its name's suffix gives ("" when none).
+std::string layer_unit(const Layer& layer);
 
 struct Grid {
   Lattice lattice;

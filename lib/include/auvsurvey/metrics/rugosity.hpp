@@ -75,7 +75,7 @@ double min_window_m(double res);
 
 struct RugosityOptions {
   std::optional<double> cell;  // output cell edge; default the map's resolution
-  std::optional<Area> area;    // default the map's XY bounds
+  std::optional<Area> area;    // default the XY box of the occupied voxels (surface_area)
   double window_m = 1.0;       // support window edge, metres (at least min_window_m)
   TopSurface top = TopSurface::voxel;
   ObservedRule observed;
@@ -97,6 +97,13 @@ ColumnState column_state(const map::OccupancyMap& map, const map::ColumnSummary&
 // The grid area a tool uses: `requested`, or the map's XY bounds. Throws Error
 // for an empty map and for an area that does not overlap the map's bounds.
 Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requested);
+// The XY box of the map's occupied voxels (probability above 0.5), on the
+// voxels' edges: the seafloor the map saw. The map's bounds pad it with the
+// free water that rays carved toward sensors beyond it (a pattern's turns
+// past the terrain's edge), where a window mean still reaches occupied
+// columns and so shows rugosity past the data. The map's bounds when no
+// voxel is occupied; Error for an empty map.
+Area surface_area(const map::OccupancyMap& map);
 
 // Layers: occupancy (maximum probability over the column's known voxels; NaN
 // where unknown), state, top_z_m (highest occupied voxel centre), rugosity
