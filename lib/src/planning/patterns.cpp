@@ -188,7 +188,14 @@ std::vector<std::size_t> zamboni_lane_order(std::size_t lanes, std::size_t min_j
 namespace {
 
 PlannedPath plan_spiral(const PatternOptions& options) {
-  const std::vector<Leg> legs = spiral_legs(options);
+  // A leg shorter than two turning radii cannot hold the quarter circles at
+  // its ends: flying it anyway takes a loop that swings up to two radii
+  // outside the spiral (or the area). Such legs (the innermost rings, and
+  // legs the area's edges cut short) are left out, and the legs around them
+  // joined by Dubins paths.
+  std::vector<Leg> legs;
+  for (const Leg& leg : spiral_legs(options))
+    if (leg.length() >= 2.0 * options.turn_radius - 1e-9) legs.push_back(leg);
   PlannedPath planned;
   planned.lanes = legs.size();
   planned.lane_spacing = options.spacing;

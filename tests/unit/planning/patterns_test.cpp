@@ -220,3 +220,31 @@ TEST(Zamboni, RandomAreasKeepRadiusCoverageAndEachLaneOnce) {
     }
   }
 }
+
+// Every pattern's turns stay within a bound of the area for areas from 8 to
+// 75 m, for the camera pass (radius 1.5 m, lanes 2.77 m apart) and the sonar
+// pass (5 m, 9.24 m): one turning radius where consecutive lanes are at
+// least two radii apart (a spiral flies no leg too short for its turns),
+// three where a turn must loop (loop_turns > 0: lanes closer than two radii,
+// a Zamboni block too narrow for its jumps, spiral rings joined across a
+// left-out leg).
+TEST(Patterns, TurnsStayNearTheAreaFor8To75Metres) {
+  for (double side : {8.0, 12.0, 16.0, 24.0, 37.0, 50.0, 75.0})
+    for (const auto& [radius, spacing] : {std::pair{1.5, 2.77}, std::pair{5.0, 9.24}, std::pair{5.0, 2.77}})
+      for (Pattern pattern : {Pattern::spiral, Pattern::zamboni, Pattern::lawnmower}) {
+        PatternOptions o;
+        o.area = {0.0, 0.0, side, 1.5 * side};
+        o.spacing = spacing;
+        o.turn_radius = radius;
+        o.step = 0.25;
+        o.start = Eigen::Vector2d(2.0, 3.0);
+        const PlannedPath p = plan_pattern(pattern, o);
+        const double bound = (p.loop_turns > 0 ? 3.0 : 1.0) * radius + 1e-6;
+        for (const Waypoint& w : p.path) {
+          ASSERT_GE(w.position.x(), o.area.x_min - bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_LE(w.position.x(), o.area.x_max + bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_GE(w.position.y(), o.area.y_min - bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_LE(w.position.y(), o.area.y_max + bound) << side << " " << radius << " " << static_cast<int>(pattern);
+        }
+      }
+}

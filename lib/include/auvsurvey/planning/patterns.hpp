@@ -36,8 +36,14 @@
 // meet at a corner each is cut back by the turning radius (half the leg at
 // most) and the two are joined by the shortest Dubins path, a quarter circle
 // where the legs are long enough; where legs were skipped between them, the
-// Dubins path joins one's end to the other's start. With `inward` the same
-// spiral is flown backwards, from the outside in, ending at the start.
+// Dubins path joins one's end to the other's start. Legs shorter than two
+// turning radii (the innermost rings, legs the edges cut short) are left
+// out, so that no corner needs a loop; without them a spiral stays within
+// one turning radius of the area, and where rings are joined across a
+// left-out leg by a turn that loops, within three (as every pattern's loop
+// turns: tests/unit/planning/patterns_test.cpp, areas of 8 to 75 m). With
+// `inward` the same spiral is flown backwards, from the outside in, ending
+// at the start.
 
 #include <cstddef>
 #include <optional>
