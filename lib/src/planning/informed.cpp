@@ -120,17 +120,26 @@ std::vector<double> cell_values(const PlanningMaps& maps, const InformedOptions&
                                 const std::vector<double>* prior, InformedStep& step) {
   const std::size_t n = maps.lattice.size();
   std::vector<double> value(n, 0.0);
-  double known_sum = 0.0;
-  std::size_t known = 0;
+  // Flat ground as the map's sensors report it: the rugosity of the
+  // smoothest quarter of the ground not yet observed (a sonar prior gives
+  // flat sand about 1.04, not 1, at the planner's defaults).
+  std::vector<double> known;
   for (std::size_t k = 0; k < n; ++k)
-    if (maps.inside[k] && maps.state[k] != ColumnState::observed && finite(maps.rugosity[k])) {
-      known_sum += std::max(0.0, maps.rugosity[k] - 1.0);
-      ++known;
-    }
-  const double fill = known > 0 ? known_sum / static_cast<double>(known) : 1.0;
+    if (maps.inside[k] && maps.state[k] != ColumnState::observed && finite(maps.rugosity[k]))
+      known.push_back(maps.rugosity[k]);
+  double floor = 1.0;
+  if (!known.empty()) {
+    const auto quarter = known.begin() + static_cast<std::ptrdiff_t>(known.size() / 4);
+    std::nth_element(known.begin(), quarter, known.end());
+    floor = std::max(1.0, *quarter);
+  }
+  step.flat_rugosity = floor;
+  double known_sum = 0.0;
+  for (double r : known) known_sum += std::max(0.0, r - floor);
+  const double fill = known.empty() ? 1.0 : known_sum / static_cast<double>(known.size());
   for (std::size_t k = 0; k < n; ++k) {
     if (!maps.inside[k] || maps.state[k] == ColumnState::observed) continue;
-    value[k] = finite(maps.rugosity[k]) ? std::max(0.0, maps.rugosity[k] - 1.0) : fill;
+    value[k] = finite(maps.rugosity[k]) ? std::max(0.0, maps.rugosity[k] - floor) : fill;
   }
   step.camera_to_prior = std::numeric_limits<double>::quiet_NaN();
   if (!prior || prior->size() != n || !(o.correction_block_m > 0.0)) return value;

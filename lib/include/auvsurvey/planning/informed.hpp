@@ -8,8 +8,12 @@
 // One step (stateless: same map, pose, prior and options, same plan):
 //  1. 2D maps. The planning lattice's column state and fast rugosity R, as the
 //     adaptive planners read them (planning_maps).
-//  2. Value. A cell not yet camera-observed is worth v = max(R - 1, 0) square
-//     metres of rugosity excess a square metre: the prior's rugosity error
+//  2. Value. A cell not yet camera-observed is worth v = max(R - R_flat, 0)
+//     square metres of rugosity excess a square metre, R_flat the rugosity
+//     of the smoothest quarter of the unobserved cells (flat ground as the
+//     map's sensor reports it: a sonar prior gives sand about 1.04, and
+//     without the floor that noise would be a third of a reef's value).
+//     The prior's rugosity error
 //     concentrates where the prior is roughest (the prior-fidelity benchmark:
 //     the quarter of windows the prior ranks roughest holds about 0.9 of its
 //     error), so the rugosity in excess of flat ground stands for the error a
@@ -120,6 +124,7 @@ struct InformedStep {
   std::size_t two_opt_moves = 0;
   std::size_t corrected_blocks = 0;       // blocks whose values the camera's disagreement scaled
   double camera_to_prior = 0.0;           // the median block ratio of step 3 (NaN: no correction)
+  double flat_rugosity = 1.0;             // R_flat of step 2
   double maps_s = 0.0, plan_s = 0.0;      // seconds: 2D maps, value + order + path
 };
 
