@@ -24,6 +24,8 @@ endforeach()
 # Raster I/O is its own library (lib/src/io/CMakeLists.txt); these tests read GeoTIFFs.
 target_link_libraries(unit_io PRIVATE auvsurvey_raster)
 target_link_libraries(unit_metrics PRIVATE auvsurvey_raster auvsurvey_metrics_output)
+# The rendered chain's tests match cam-sim's pairs (sim links sensors privately).
+target_link_libraries(unit_sim PRIVATE auvsurvey_sensors)
 
 # Command-line cases: tests/cli/<tool>/<NNNN-name>/cmd (see tests/cli/README.md).
 file(GLOB AUVSURVEY_CLI_CASES LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*/*)

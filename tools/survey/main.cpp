@@ -114,6 +114,26 @@ int main(int argc, char** argv) {
   app.add_option("--voxel", options.voxel, "VoxelGrid leaf of each frame's cloud, metres (0: every point)")
       ->check(cli::non_negative())->capture_default_str()->group(pass2);
 
+  const std::string stereo = "Rendered camera (SGBM and the cloud's filters, as stereo2cloud)";
+  app.add_option("--uniqueness", options.matcher.uniqueness, "SGBM uniqueness ratio, percent")
+      ->check(CLI::Range(0, 100))->capture_default_str()->group(stereo);
+  app.add_option("--speckle-window", options.matcher.speckle_window, "Speckle filter: largest blob removed, pixels (0: off)")
+      ->check(CLI::Range(0, 1 << 20))->capture_default_str()->group(stereo);
+  app.add_option("--speckle-range", options.matcher.speckle_range, "Speckle filter: disparity variation within a blob, pixels")
+      ->check(CLI::Range(0, 1 << 20))->capture_default_str()->group(stereo);
+  app.add_option("--lr-check", options.matcher.lr_check, "Left-right consistency check: tolerance in pixels (negative: off)")
+      ->capture_default_str()->group(stereo);
+  double range_gate = 0.0;
+  app.add_option("--range-gate", range_gate,
+                 "Keep points whose depth lies within this many metres of --altitude (default: half of it; 0: off)")
+      ->check(cli::non_negative())->group(stereo);
+  app.add_option("--outlier-neighbours", options.outlier_neighbours,
+                 "Statistical outlier filter: neighbours of each point (0: off)")
+      ->check(CLI::Range(0, 1000))->capture_default_str()->group(stereo);
+  app.add_option("--outlier-std", options.outlier_std,
+                 "Statistical outlier filter: drop points beyond the mean neighbour distance plus this many s.d.")
+      ->check(cli::positive())->capture_default_str()->group(stereo);
+
   const std::string plan = "Adaptive planners (proposed, fb, informed; as plan-path)";
   app.add_option("--cell", options.planner.adaptive.cell, "Planning cell edge, metres")
       ->check(cli::positive())->capture_default_str()->group(plan);
@@ -196,6 +216,10 @@ int main(int argc, char** argv) {
     if (callbacks.snapshot_every_m > 0.0 && snapshot_dir.empty()) throw UsageError("--snapshot-every needs --snapshot-dir");
     if (camera == "rendered" && (app.count("--pixel-step") || app.count("--disparity-sigma")))
       throw UsageError("--pixel-step and --disparity-sigma apply to --camera fast");
+    for (const char* o : {"--uniqueness", "--speckle-window", "--speckle-range", "--lr-check", "--range-gate",
+                          "--outlier-neighbours", "--outlier-std"})
+      if (camera != "rendered" && app.count(o)) throw UsageError(std::string(o) + " applies to --camera rendered");
+    if (app.count("--range-gate")) options.range_gate_m = range_gate;
     options.camera_evidence = map::parse_evidence_model(sensor_model);
     options.planner.adaptive.rugosity_top = metrics::parse_top_surface(top);
     options.planner.adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
@@ -258,7 +282,9 @@ int main(int argc, char** argv) {
     if (!path_out.empty()) planning::write_path_file(path_out, result.flown);
     if (!mesh_out.empty() && !last_mesh.faces.empty()) io::write_ply(mesh_out, last_mesh);
     tool.note("flew " + human_number(result.flown.empty() ? 0.0 : result.flown.back().s) + " m, " +
-              std::to_string(result.frames) + " frames, " + std::to_string(result.rows) + " log rows; ended: " +
+              std::to_string(result.frames) + " frames" +
+              (result.failed_frames ? " (" + std::to_string(result.failed_frames) + " failed, skipped)" : "") + ", " +
+              std::to_string(result.rows) + " log rows; ended: " +
               result.end);
     if (result.end == "stopped") interrupted = 2;
   });

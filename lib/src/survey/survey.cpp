@@ -75,6 +75,10 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
     throw UsageError("--disparity-sigma-px must be 0 or positive");
   camera.validate();
   if (camera_mode == CameraMode::rendered) matcher.validate();
+  if (range_gate_m && (!(*range_gate_m >= 0.0) || !std::isfinite(*range_gate_m)))
+    throw UsageError("--range-gate must be 0 (off) or a positive distance");
+  if (outlier_neighbours < 0 || outlier_neighbours > 1000) throw UsageError("--outlier-neighbours must be 0 to 1000");
+  positive(outlier_std, "--outlier-std");
   if (fast.pixel_step < 1 || fast.pixel_step > 64) throw UsageError("--pixel-step must be 1 to 64");
   if (!(voxel >= 0.0) || !std::isfinite(voxel)) throw UsageError("--voxel must be 0 or a positive length");
   if (!(supersede_m >= 0.0) || !std::isfinite(supersede_m) || supersede_m > 10.0)
@@ -89,8 +93,9 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
 
 std::vector<std::string> log_columns(const SurveyOptions&, const TiledScorer& scorer) {
   std::vector<std::string> columns = {"path_m", "method", "scenario", "start", "start_x_m", "start_y_m", "seed",
-                                      "frames", "observed_area_m2", "tiles_scored", "tiles_rebuilt"};
+                                      "frames", "failed_frames", "observed_area_m2", "tiles_scored", "tiles_rebuilt"};
   for (const auto& c : scorer.summary_header()) columns.push_back(c == "method" ? "recon_method" : c);
+  for (const char* c : {"planner", "new_ground_m2_per_m", "transit_share"}) columns.push_back(c);
   for (const char* c : {"sonar_s", "plan_s", "sense_s", "insert_s", "score_s", "wall_s"}) columns.push_back(c);
   return columns;
 }
@@ -106,10 +111,14 @@ std::vector<std::string> log_values(const SurveyOptions& options, const TiledSco
                                 num(options.start.y()),
                                 std::to_string(options.camera.seed),
                                 std::to_string(row.frames),
+                                std::to_string(row.failed_frames),
                                 num(row.observed_area_m2),
                                 std::to_string(row.score.tiles_scored),
                                 std::to_string(row.score.tiles_rebuilt)};
   for (auto& s : scorer.summary_values(row.score)) v.push_back(s);
+  v.push_back(row.planner);
+  v.push_back(row.path_m > 0.0 ? num(row.new_ground_m2 / row.path_m) : std::string());
+  v.push_back(row.path_m > 0.0 ? num(row.transit_m / row.path_m) : std::string());
   const StageTimes& t = row.times;
   for (double s : {t.sonar_s, t.plan_s, t.sense_s, t.insert_s, t.score_s, row.wall_s})
     v.push_back(times ? num(s) : std::string());
@@ -188,6 +197,16 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   times.sonar_s = seconds_since(t0);
 
   double flown = 0.0;
+  // Ground the camera's points have fallen on (cells of kSeenCell over the
+  // area), for the log's transit share.
+  constexpr double kSeenCell = 0.5;
+  const auto seen_nx = static_cast<std::size_t>(std::ceil((area.x_max - area.x_min) / kSeenCell));
+  const auto seen_ny = static_cast<std::size_t>(std::ceil((area.y_max - area.y_min) / kSeenCell));
+  std::vector<unsigned char> seen(seen_nx * seen_ny, 0);
+  const double fresh_frame_m2 = options.frame_spacing_m * options.camera_altitude *
+                                static_cast<double>(options.camera.camera.width) / options.camera.camera.fx;
+  double transit_m = 0.0, first_observed_m2 = -1.0;
+  const std::string planner_text = describe(options.method, planner_options);
   std::size_t last_score_rebuilt = 0;
   std::string progress_text;
   auto emit_row = [&] {
@@ -195,9 +214,14 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
     LogRow row;
     row.path_m = flown;
     row.frames = result.frames;
+    row.failed_frames = result.failed_frames;
     row.score = scorer.score(result.map);
     last_score_rebuilt = row.score.tiles_rebuilt;
     row.observed_area_m2 = row.score.observed_area_m2;
+    if (first_observed_m2 < 0.0) first_observed_m2 = row.observed_area_m2;
+    row.new_ground_m2 = row.observed_area_m2 - first_observed_m2;
+    row.transit_m = transit_m;
+    row.planner = planner_text;
     times.score_s += seconds_since(start_score);
     row.times = times;
     row.wall_s = seconds_since(run_start);
@@ -213,9 +237,12 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
       text << ", rugosity MSE " << rug.front().mse << " (" << eval::size_label(rug.front().size) << " m)";
     progress_text = text.str();
   };
+  // A FIFO or a device as the cache would block the run or feed it without end (/dev/zero, /dev/full).
+  if (io::is_special_file(options.score_cache))
+    throw Error(options.score_cache, "is not a regular file (a FIFO or a device); a score cache must be one");
   if (!options.score_cache.empty() && std::filesystem::exists(options.score_cache)) {
     try {
-      if (scorer.load_state(io::read_file(options.score_cache, std::uint64_t{1} << 34)) == 0 && callbacks.note)
+      if (scorer.load_state(io::read_regular_file(options.score_cache, std::uint64_t{1} << 34)) == 0 && callbacks.note)
         callbacks.note(options.score_cache + ": score cache made with other options or another terrain; not used");
     } catch (const Error& e) {
       if (callbacks.note) callbacks.note(options.score_cache + ": " + e.what() + "; not used");
@@ -230,6 +257,13 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   // Pass 2.
   const sim::CameraSimulator simulator(terrain, options.camera);
   const sensors::StereoCalibration calibration = sensors::ideal_calibration(options.camera.camera);
+  sensors::CloudOptions stereo_cloud_options;
+  stereo_cloud_options.voxel = options.voxel;
+  stereo_cloud_options.color = false;
+  stereo_cloud_options.gate_width = options.range_gate_m.value_or(0.5 * options.camera_altitude);
+  stereo_cloud_options.expected_depth = stereo_cloud_options.gate_width > 0.0 ? options.camera_altitude : 0.0;
+  stereo_cloud_options.outlier_neighbours = options.outlier_neighbours;
+  stereo_cloud_options.outlier_std = options.outlier_std;
   map::InsertOptions insert_options;
   insert_options.model = options.camera_model;
   insert_options.supersede_m = options.supersede_m;
@@ -273,32 +307,63 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
         const planning::Waypoint w = waypoint_at(step.path, next_frame - step_start);
         next_frame += options.frame_spacing_m;
         const double ground = terrain.height_at(w.position.x(), w.position.y());
-        if (!std::isfinite(ground)) continue;  // off the terrain: nothing to see
+        if (!std::isfinite(ground)) {  // off the terrain: nothing to see
+          transit_m += options.frame_spacing_m;
+          continue;
+        }
         const Pose pose = downward_camera_pose(
             Eigen::Vector3d(w.position.x(), w.position.y(), ground + options.camera_altitude), w.yaw);
         const std::size_t frame = result.frames++;
         const std::string name = "frame " + std::to_string(frame);
         t0 = Clock::now();
         io::PointCloud cloud;
-        if (options.camera_mode == CameraMode::fast) {
-          cloud = simulator.fast_cloud(pose, frame, options.fast);
-          if (options.voxel > 0.0) cloud = sensors::voxel_downsample(cloud, options.voxel, name);
-        } else {
-          const sim::RenderedPair pair = simulator.render(pose, frame);
-          sensors::CloudOptions cloud_options;
-          cloud_options.voxel = options.voxel;
-          cloud_options.color = false;
-          cloud = sensors::stereo_to_cloud(pair.left, pair.right, calibration, pose, options.matcher, cloud_options, name)
-                      .cloud;
+        // A frame whose sensing or insertion fails is reported, counted and
+        // skipped: one bad view must not end a survey of hundreds.
+        auto skip = [&](const Error& e) {
+          ++result.failed_frames;
+          if (callbacks.note) callbacks.note((e.file().empty() ? name + ": " : std::string()) + e.what() + "; frame skipped");
+        };
+        try {
+          if (options.camera_mode == CameraMode::fast) {
+            cloud = simulator.fast_cloud(pose, frame, options.fast);
+            if (options.voxel > 0.0) cloud = sensors::voxel_downsample(cloud, options.voxel, name);
+          } else {
+            const sim::RenderedPair pair = simulator.render(pose, frame);
+            cloud = sensors::stereo_to_cloud(pair.left, pair.right, calibration, pose, options.matcher,
+                                             stereo_cloud_options, name)
+                        .cloud;
+          }
+        } catch (const Error& e) {
+          times.sense_s += seconds_since(t0);
+          skip(e);
+          continue;
         }
         // The coordinates a PCD file carries (float32, micrometres at a site's
         // extent), so that survey and the chain cam-sim | oct-insert insert the
         // very same points.
         for (auto& p : cloud.points) p = p.cast<float>().cast<double>();
         times.sense_s += seconds_since(t0);
+        {
+          std::size_t fresh = 0;
+          for (const auto& p : cloud.points) {
+            const double fx = (p.x() - area.x_min) / kSeenCell, fy = (p.y() - area.y_min) / kSeenCell;
+            if (!(fx >= 0.0 && fy >= 0.0 && fx < static_cast<double>(seen_nx) && fy < static_cast<double>(seen_ny))) continue;
+            unsigned char& cell = seen[static_cast<std::size_t>(fy) * seen_nx + static_cast<std::size_t>(fx)];
+            fresh += cell == 0;
+            cell = 1;
+          }
+          if (static_cast<double>(fresh) * kSeenCell * kSeenCell < 0.25 * fresh_frame_m2 && frame > 0)
+            transit_m += options.frame_spacing_m;
+        }
         if (cloud.points.empty()) continue;
         t0 = Clock::now();
-        map::insert_cloud(result.map, cloud, name, insert_options, insert_report);
+        try {
+          map::insert_cloud(result.map, cloud, name, insert_options, insert_report);
+        } catch (const Error& e) {
+          times.insert_s += seconds_since(t0);
+          skip(e);
+          continue;
+        }
         times.insert_s += seconds_since(t0);
         // Rays run from the camera to each point: nothing outside their box changed.
         Eigen::Vector2d lo = pose.position.head<2>(), hi = lo;

@@ -40,6 +40,14 @@ namespace auvsurvey::survey {
 
 enum class CameraMode { fast, rendered };
 
+inline sensors::MatcherOptions rendered_matcher_defaults() {
+  sensors::MatcherOptions m;
+  m.uniqueness = 30;
+  m.speckle_window = 1000;
+  m.speckle_range = 1;
+  return m;
+}
+
 struct SurveyOptions {
   Method method = Method::proposed;
   bool prior = true;             // fly pass 1
@@ -67,7 +75,22 @@ struct SurveyOptions {
   sim::CameraSimOptions camera;     // image size, field of view, noise; seed
   sim::FastCloudOptions fast;       // pixel step, disparity noise
   double voxel = 0.05;              // VoxelGrid leaf of each view's cloud, metres (0: none)
-  sensors::MatcherOptions matcher;  // rendered mode
+  // Rendered mode's matcher: stereo2cloud's defaults, but a uniqueness ratio
+  // of 30 % and a speckle filter of 1000 px within 1 px. Along the lawnmower
+  // of an uneven 16 x 16 m terrain (survey(1)), SGBM matches the blank water
+  // past the terrain's edge into blobs up to 0.8 m above the seafloor that a
+  // range gate of half the altitude keeps; these settings drop them, and the
+  // heightfield's largest error after 60 m falls from 0.37 to 0.13 m.
+  sensors::MatcherOptions matcher = rendered_matcher_defaults();
+  // Rendered mode: the stereo cloud's range gate, metres either side of the
+  // camera altitude along the optical axis (sensors::CloudOptions; nullopt:
+  // half the altitude, 0: off), and its statistical outlier filter (0
+  // neighbours: off). Without them a frame near the terrain's edge brings
+  // SGBM's matches in blank water: blobs 1.5 m above the seafloor, and
+  // disparities of a sixteenth of a pixel (1.7 km away).
+  std::optional<double> range_gate_m;
+  int outlier_neighbours = 8;
+  double outlier_std = 2.0;
   map::SensorModel camera_model = map::SensorModel::camera();
   // map::InsertOptions::supersede_m for the camera pass: 0.5 m, the sonar
   // footprint at 10 m altitude. Without it the prior's voxels under the
@@ -102,15 +125,26 @@ struct StageTimes {
 struct LogRow {
   double path_m = 0.0;
   std::size_t frames = 0;
+  std::size_t failed_frames = 0;  // of those, frames whose sensing or insertion failed (skipped)
   double observed_area_m2 = 0.0;  // camera-observed columns (oct-rugosity's "observed" state)
   Score score;
   StageTimes times;
   double wall_s = 0.0;            // since the run started
+  std::string planner;            // the planner's variant and options (survey::describe)
+  // Ground the camera pass has made observed since it started, per metre
+  // flown: observed_area_m2 less the first row's, over path_m.
+  double new_ground_m2 = 0.0;
+  // Metres flown over ground already seen: each frame whose points fell on
+  // less than a quarter of the new ground a frame spacing of fresh lane
+  // shows (its across-track footprint times the spacing) counts the frame
+  // spacing before it as transit (frames off the terrain too).
+  double transit_m = 0.0;
 };
 
 // The log table: path_m, method, scenario, start, start_x_m, start_y_m,
-// seed, frames, observed_area_m2, tiles_scored, tiles_rebuilt, then
-// mesh-eval's summary columns (eval::summary_columns, its names), then the
+// seed, frames, failed_frames, observed_area_m2, tiles_scored, tiles_rebuilt, then
+// mesh-eval's summary columns (eval::summary_columns, its names), then
+// planner, new_ground_m2_per_m and transit_share (of path_m; empty at 0), then the
 // times (sonar_s, plan_s, sense_s, insert_s, score_s, wall_s; empty when
 // `times` is false, so that a run's log is reproducible byte for byte).
 std::vector<std::string> log_columns(const SurveyOptions& options, const TiledScorer& scorer);
@@ -126,7 +160,7 @@ struct SurveyCallbacks {
   std::function<void(const map::OccupancyMap&, const planning::Path&, std::size_t index)> snapshot;
   ProgressFn progress;                     // stage text carries metres, budget and rugosity MSE
   std::function<bool()> stop;              // polled between frames; true ends the run early
-  std::function<void(const std::string&)> note;  // a remark for the user (an unusable score cache)
+  std::function<void(const std::string&)> note;  // a remark for the user (an unusable score cache, a skipped frame)
 };
 
 struct SurveyResult {
@@ -134,6 +168,7 @@ struct SurveyResult {
   planning::Path flown;          // camera pass, s_m from the start
   std::string end;               // "budget", "done" (planner has nothing left) or "stopped"
   std::size_t frames = 0;
+  std::size_t failed_frames = 0;  // skipped: their sensing or insertion threw Error
   std::size_t rows = 0;
 };
 
