@@ -144,8 +144,6 @@ int main(int argc, char** argv) {
                   " pings in " + r.crs + (gsf.crs.empty() ? " (the first ping's UTM zone)" : "") + "; left out " +
                   std::to_string(r.beams_flagged) + " flagged beams and " + std::to_string(r.pings_ignored) +
                   " pings ignored or without a valid beam");
-        if (r.unknown_records)
-          tool.note("warning: skipped " + std::to_string(r.unknown_records) + " GSF records of unknown type");
       } else {
         pings = sim::read_soundings(io::CsvTable::parse(bytes, input), max_distance);
       }

@@ -5,6 +5,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/geodetic.hpp"
 #include "auvsurvey/io/raster.hpp"
 
@@ -76,6 +77,9 @@ std::vector<SonarPing> gsf_soundings(const io::GsfFile& file, const std::string&
     pings.push_back(std::move(ping));
   }
   r.pings = pings.size();
+  if (r.unknown_records)
+    warn(display_name(name) + ": skipped " + std::to_string(r.unknown_records) + " GSF record" +
+         (r.unknown_records == 1 ? "" : "s") + " of unknown type");
   if (report) *report = r;
   return pings;
 }

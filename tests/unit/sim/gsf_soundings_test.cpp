@@ -7,6 +7,7 @@
 
 #include "../gsf_writer.hpp"
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/geodetic.hpp"
 #include "auvsurvey/io/gsf.hpp"
 #include "auvsurvey/sim/gsf_soundings.hpp"
@@ -109,6 +110,20 @@ TEST(GsfSoundings, AGivenCrsIsUsedAndAbsurdBeamsAreRefused) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("t.gsf: record 2 (ping 0): beam 1 lies 116.6"), std::string::npos) << e.what();
   }
+}
+
+TEST(GsfSoundings, UnknownRecordsAreWarnedAbout) {
+  std::vector<std::string> warnings;
+  const WarningFn old = set_warning_handler([&](const std::string& m) { warnings.push_back(m); });
+  GsfTestPing p;
+  p.beams = 1;
+  p.scales = {{1, 0x40, 100, 0}, {2, 0x40, 100, 0}, {3, 0x40, 100, 0}};
+  p.arrays = {{1, 4, {1000}}, {2, 4, {0}}, {3, 4, {0}}};
+  const io::GsfFile f = io::parse_gsf(gsf_header() + gsf_record(42, "new") + gsf_ping(p) + gsf_record(43, "x"), "t.gsf");
+  sim::gsf_soundings(f, "dir/t.gsf", {}, nullptr);
+  set_warning_handler(old);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "dir/t.gsf: skipped 2 GSF records of unknown type");
 }
 
 // The geodesic step against the parallel: 4 km due east at 60 N ends 2.2 m

@@ -38,7 +38,8 @@ struct GsfSoundingReport {
 // transducer's draft is not in GSF's ping). Each beam lies at the ship's
 // position moved along the geodesic by its along-track (forward, along
 // the heading) and across-track (starboard) distances, projected, at
-// z = -depth (z up). Throws Error ("name: record N: ...") on a beam with no
+// z = -depth (z up). Records of unknown type are reported through warn()
+// (core/warning.hpp). Throws Error ("name: record N: ...") on a beam with no
 // across- or along-track distance, one farther than max_distance, or a
 // position PROJ cannot project.
 std::vector<SonarPing> gsf_soundings(const io::GsfFile& file, const std::string& name,
