@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/planning/dubins.hpp"
 #include "auvsurvey/survey/path_following.hpp"
 
@@ -45,6 +46,41 @@ void PlannerOptions::validate() const {
   positive(turn_radius, "--turn-radius");
   positive(step, "--step");
   positive(update_period_m, "--update-period");
+}
+
+namespace {
+
+// The adaptive planners' options: the adaptive ones, with the area, update
+// period, turning radius and step of the survey's.
+planning::AdaptiveOptions adaptive_options(const PlannerOptions& options) {
+  planning::AdaptiveOptions a = options.adaptive;
+  a.area = options.area;
+  a.update_period_m = options.update_period_m;
+  a.turn_radius = options.turn_radius;
+  a.step = options.step;
+  return a;
+}
+
+planning::InformedOptions informed_options(const PlannerOptions& options) {
+  planning::InformedOptions informed = options.informed;
+  informed.base = adaptive_options(options);
+  informed.lane_spacing = options.lane_spacing;
+  return informed;
+}
+
+}  // namespace
+
+std::string describe(Method method, const PlannerOptions& options) {
+  switch (method) {
+    case Method::proposed: return planning::describe(planning::Method::proposed, adaptive_options(options));
+    case Method::fb: return planning::describe(planning::Method::fb, adaptive_options(options));
+    case Method::informed: return planning::describe(informed_options(options));
+    case Method::zamboni:
+    case Method::spiral:
+    case Method::lawnmower: break;
+  }
+  return std::string(method_name(method)) + " lane_spacing_m=" + human_number(options.lane_spacing) +
+         " turn_radius_m=" + human_number(options.turn_radius) + " update_period_m=" + human_number(options.update_period_m);
 }
 
 namespace {
@@ -179,21 +215,15 @@ std::unique_ptr<Planner> make_planner(Method method, const PlannerOptions& optio
     case Method::informed: break;
   }
   options.validate();
-  planning::AdaptiveOptions a = options.adaptive;
-  a.area = options.area;
-  a.update_period_m = options.update_period_m;
-  a.turn_radius = options.turn_radius;
-  a.step = options.step;
+  const planning::AdaptiveOptions a = adaptive_options(options);
   a.validate();
   if (method == Method::informed) {
-    planning::InformedOptions informed = options.informed;
-    informed.base = a;
-    informed.lane_spacing = options.lane_spacing;
+    planning::InformedOptions informed = informed_options(options);
     informed.validate();
     return std::make_unique<InformedPlanner>(std::move(informed));
   }
   return std::make_unique<AdaptivePlanner>(method == Method::proposed ? planning::Method::proposed : planning::Method::fb,
-                                           std::move(a));
+                                           a);
 }
 
 }  // namespace auvsurvey::survey

@@ -320,6 +320,18 @@ TEST(RunSurvey, LogsFromPathZeroToTheBudget) {
   EXPECT_LT(std::stod(col(rows[1], "observed_area_m2")), std::stod(col(rows[3], "observed_area_m2")));
   EXPECT_NE(col(rows[3], "rugosity_mse_1m"), "");
   EXPECT_EQ(col(rows[3], "sense_s"), "");  // times left out
+  // New ground per metre and the transit share: empty at path 0, then the
+  // observed area gained over the path, and a share.
+  EXPECT_EQ(col(rows[0], "new_ground_m2_per_m"), "");
+  EXPECT_EQ(col(rows[0], "transit_share"), "");
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    EXPECT_NEAR(std::stod(col(rows[r], "new_ground_m2_per_m")),
+                std::stod(col(rows[r], "observed_area_m2")) / std::stod(col(rows[r], "path_m")), 1e-9);
+    const double transit = std::stod(col(rows[r], "transit_share"));
+    EXPECT_GE(transit, 0.0);
+    EXPECT_LE(transit, 1.0);
+  }
+  EXPECT_EQ(col(rows[0], "planner").rfind(col(rows[0], "method") + " ", 0), 0u) << col(rows[0], "planner");
   // Same options and seed: the same log.
   std::vector<std::vector<std::string>> again;
   cb.row = [&](const survey::LogRow&, const std::vector<std::string>&, const std::vector<std::string>& v) {

@@ -60,6 +60,10 @@ struct PlannerOptions {
   void validate() const;        // throws UsageError naming the bad parameter
 };
 
+// The planner's variant and every option its path depends on, as one line
+// of key=value words (survey's log, its planner column).
+std::string describe(Method method, const PlannerOptions& options);
+
 // A static pattern over the area (lawnmower, zamboni; spiral: outward from
 // the start), reached from the start pose by the shortest Dubins path to its
 // first waypoint; each call returns the next update period of it.
