@@ -163,6 +163,32 @@ std::string read_file(const std::string& path, std::uint64_t max_bytes) {
   }
 }
 
+std::string read_regular_file(const std::string& path, std::uint64_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO for reading would wait for a writer.
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw Error(path, "cannot open: " + errno_text());
+  try {
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) throw Error(path, "cannot read its status: " + errno_text());
+    if (!S_ISREG(st.st_mode))
+      throw Error(path, "is not a regular file (a FIFO, a device or a folder); refusing to read it");
+    const int flags = ::fcntl(fd, F_GETFL);
+    if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+    std::string out = read_fd(fd, path, max_bytes);
+    ::close(fd);
+    return out;
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+}
+
+bool is_special_file(const std::string& path) {
+  if (path.empty() || path == "-") return false;
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode);
+}
+
 // A stream buffer over a file descriptor whose every write is checked; the
 // first failure is remembered and reported by commit().
 class AtomicOutput::Buffer : public std::streambuf {

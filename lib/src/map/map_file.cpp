@@ -347,7 +347,8 @@ std::string one_line(std::string text) {
 
 // The sidecar's lines: "frame_origin x y z", "crs text", "res metres"; '#' comments.
 MapFrame read_sidecar(const std::string& path, double resolution) {
-  std::istringstream in(io::read_file(path, 1 << 20));
+  // A regular file only: a FIFO in its place would block every reader of the map.
+  std::istringstream in(io::read_regular_file(path, 1 << 20));
   MapFrame frame;
   bool has_origin = false;
   long line_no = 0;

@@ -4,6 +4,9 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -19,7 +22,19 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-const char* const kMagic = "# auvsurvey gain cache 1";
+const char* const kMagic = "# auvsurvey gain cache 2";
+// Version 1 had no checksum: such a cache is recomputed and written anew.
+const char* const kMagicV1 = "# auvsurvey gain cache 1";
+// A cache of 2^22 cells and a large site's bricks is a few hundred MB.
+constexpr std::uint64_t kMaxCacheBytes = std::uint64_t{1} << 31;
+
+// 64-bit FNV-1a of the bytes before the checksum line: catches a damaged
+// file (a flipped bit, a lost or doubled line), not a forged one.
+std::uint64_t fnv1a(const char* p, std::size_t n) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 0x100000001b3ULL;
+  return h;
+}
 
 std::string exact(double v) {
   char buf[40];
@@ -281,8 +296,7 @@ Grid GainCache::grid(const map::OccupancyMap& map, const ProgressFn& progress) {
 }
 
 void GainCache::save(const std::string& path) const {
-  io::AtomicOutput out(path);
-  std::ostream& s = out.stream();
+  std::ostringstream s;
   s << kMagic << '\n' << options_line(lattice_, options_) << '\n';
   s << "map " << exact(resolution_) << ' ' << exact(frame_origin_.x()) << ' ' << exact(frame_origin_.y()) << ' '
     << exact(frame_origin_.z()) << '\n';
@@ -305,13 +319,36 @@ void GainCache::save(const std::string& path) const {
       << '\n';
   }
   s << "end\n";
-  out.commit();
+  std::string text = s.str();
+  std::snprintf(buf, sizeof buf, "checksum %016" PRIx64 "\n", fnv1a(text.data(), text.size()));
+  text += buf;
+  io::write_file_atomically(path, text);
 }
 
 GainCache GainCache::load(const std::string& path, const Lattice& lattice, const InfoGainOptions& options) {
   GainCache cache(lattice, options);
-  std::ifstream in(path);
-  if (!in) return cache;  // no cache yet
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec) && !io::is_special_file(path)) return cache;  // no cache yet
+  // Bounded, and never a FIFO or a device (a link to /dev/zero reads forever).
+  const std::string bytes = io::read_regular_file(path, kMaxCacheBytes);
+  long lines = 0;
+  for (char c : bytes) lines += c == '\n';
+  if (bytes.compare(0, std::strlen(kMagicV1) + 1, std::string(kMagicV1) + "\n") == 0) return cache;
+  if (bytes.compare(0, std::strlen(kMagic) + 1, std::string(kMagic) + "\n") != 0)
+    throw Error(path, 1, "not an auvsurvey gain cache (first line must be '" + std::string(kMagic) + "')");
+  // The last line: "checksum HEX" over every byte before it.
+  const std::size_t tail = bytes.size() >= 2 ? bytes.rfind('\n', bytes.size() - 2) : std::string::npos;
+  const std::string last = tail == std::string::npos || bytes.back() != '\n'
+                               ? std::string()
+                               : bytes.substr(tail + 1, bytes.size() - tail - 2);
+  char hex[17] = {0};
+  std::uint64_t want = 0;
+  if (last.size() != 25 || std::sscanf(last.c_str(), "checksum %16[0-9a-f]", hex) != 1 || std::strlen(hex) != 16)
+    throw Error(path, lines, "truncated gain cache: no 'checksum' line at the end");
+  want = std::strtoull(hex, nullptr, 16);
+  if (fnv1a(bytes.data(), tail + 1) != want)
+    throw Error(path, lines, "gain cache damaged: its checksum does not match its content (delete it to recompute)");
+  std::istringstream in(bytes.substr(0, tail + 1));
   std::string line;
   long number = 0;
   auto next = [&]() -> std::istringstream {
@@ -320,7 +357,7 @@ GainCache GainCache::load(const std::string& path, const Lattice& lattice, const
     return std::istringstream(line);
   };
   auto bad = [&](const std::string& what) { return Error(path, number, what); };
-  if (next().str() != kMagic) throw bad("not an auvsurvey gain cache (first line must be '" + std::string(kMagic) + "')");
+  next();  // the magic, checked above
   std::string expected = options_line(lattice, cache.options_), got;
   for (int k = 0; k < 3; ++k) got += (k ? "\n" : "") + next().str();
   if (got != expected) return GainCache(lattice, options);  // made for other views
@@ -330,14 +367,15 @@ GainCache GainCache::load(const std::string& path, const Lattice& lattice, const
     std::string tag;
     if (!(s >> tag >> loaded.resolution_ >> loaded.frame_origin_.x() >> loaded.frame_origin_.y() >>
           loaded.frame_origin_.z()) ||
-        tag != "map")
-      throw bad("expected 'map RESOLUTION X Y Z'");
+        tag != "map" || !(loaded.resolution_ > 0.0) || !loaded.frame_origin_.allFinite())
+      throw bad("expected 'map RESOLUTION X Y Z' (a positive resolution, a finite origin)");
   }
   std::size_t bricks = 0, cells = 0;
   {
     std::istringstream s = next();
     std::string tag;
     if (!(s >> tag >> bricks) || tag != "bricks") throw bad("expected 'bricks COUNT'");
+    if (bricks > static_cast<std::size_t>(lines)) throw bad("more bricks than the file has lines");
   }
   loaded.bricks_.reserve(bricks);
   for (std::size_t b = 0; b < bricks; ++b) {
@@ -352,27 +390,44 @@ GainCache GainCache::load(const std::string& path, const Lattice& lattice, const
     std::istringstream s = next();
     std::string tag;
     if (!(s >> tag >> cells) || tag != "cells") throw bad("expected 'cells COUNT'");
+    if (cells > lattice.size()) throw bad("more cells than the lattice has");
   }
+  // What a view of these options can give: its rays, and a gain between 0 and
+  // ln 2 a ray.
+  const double rays_per_view = static_cast<double>(cache.rays_.size());
+  const double most = rays_per_view * std::log(2.0) * (1.0 + 1e-12);
   for (std::size_t k = 0; k < cells; ++k) {
     std::istringstream s = next();
-    std::size_t i, j;
+    long long i, j, rays, hit;
     std::string surface;
     Cell c;
-    if (!(s >> i >> j >> surface >> c.camera_z >> c.gain.gain_nats >> c.gain.rays >> c.gain.rays_hit))
+    if (!(s >> i >> j >> surface >> c.camera_z >> c.gain.gain_nats >> rays >> hit))
       throw bad("expected a cell 'I J SURFACE_Z CAMERA_Z GAIN RAYS RAYS_HIT'");
-    if (i >= lattice.nx || j >= lattice.ny) throw bad("cell outside the lattice");
+    if (i < 0 || j < 0 || static_cast<std::size_t>(i) >= lattice.nx || static_cast<std::size_t>(j) >= lattice.ny)
+      throw bad("cell outside the lattice");
+    if (static_cast<double>(rays) != rays_per_view)
+      throw bad("a view of " + std::to_string(rays) + " rays, where these options cast " +
+                std::to_string(cache.rays_.size()));
+    if (hit < 0 || hit > rays) throw bad("rays_hit must lie between 0 and rays");
+    if (!std::isfinite(c.camera_z)) throw bad("camera z must be finite");
+    if (!(c.gain.gain_nats >= 0.0 && c.gain.gain_nats <= most))
+      throw bad("gain must lie between 0 and rays x ln 2 nats");
+    c.gain.rays = static_cast<std::size_t>(rays);
+    c.gain.rays_hit = static_cast<std::size_t>(hit);
     c.fallback = surface == "fallback";
     if (!c.fallback) {
       try {
         std::size_t used = 0;
         c.surface = std::stod(surface, &used);
-        if (used != surface.size()) throw std::invalid_argument(surface);
+        if (used != surface.size() || !std::isfinite(c.surface)) throw std::invalid_argument(surface);
       } catch (const std::exception&) {
-        throw bad("surface must be a number or 'fallback'");
+        throw bad("surface must be a finite number or 'fallback'");
       }
     }
     c.state = State::gain;
-    loaded.cells_[j * lattice.nx + i] = c;
+    Cell& slot = loaded.cells_[static_cast<std::size_t>(j) * lattice.nx + static_cast<std::size_t>(i)];
+    if (slot.state == State::gain) throw bad("cell given twice");
+    slot = c;
   }
   if (next().str() != "end") throw bad("expected 'end'");
   return loaded;

@@ -140,7 +140,9 @@ class ByteReader {
   std::size_t at_;
 };
 
-constexpr const char* kCacheMagic = "auvsurvey-score-cache 1\n";
+constexpr const char* kCacheMagic = "auvsurvey-score-cache 2\n";
+// Version 1 had no checksum: such a cache is scored afresh and written anew.
+constexpr const char* kCacheMagicV1 = "auvsurvey-score-cache 1\n";
 
 struct Tile {
   eval::Area core, outer;
@@ -315,13 +317,26 @@ class TiledScorer::Impl {
         for (const auto& w : windows) put_window(out, w);
       }
     }
+    // The last 8 bytes: a checksum of all before them, so that a flipped bit
+    // or a torn write is caught before any of it is believed.
+    Fingerprint check;
+    check.bytes(out.text().data(), out.text().size());
+    out.put(check.value());
     return std::move(out.text());
   }
 
-  std::size_t load_state(const std::string& bytes) {
+  std::size_t load_state(const std::string& file) {
     const std::string magic = kCacheMagic;
-    if (bytes.compare(0, magic.size(), magic) != 0) throw Error("score cache: not a score cache (no '" +
-                                                                magic.substr(0, magic.size() - 1) + "' line)");
+    if (file.compare(0, magic.size(), kCacheMagicV1) == 0) return 0;  // no checksum: score afresh
+    if (file.compare(0, magic.size(), magic) != 0) throw Error("score cache: not a score cache (no '" +
+                                                               magic.substr(0, magic.size() - 1) + "' line)");
+    if (file.size() < magic.size() + 8) throw Error("score cache: truncated");
+    const std::string bytes = file.substr(0, file.size() - 8);
+    std::uint64_t stored;
+    std::memcpy(&stored, file.data() + bytes.size(), sizeof stored);
+    Fingerprint check;
+    check.bytes(bytes.data(), bytes.size());
+    if (check.value() != stored) throw Error("score cache: damaged (its checksum does not match its content)");
     ByteReader in(bytes, magic.size());
     if (in.get<std::uint64_t>() != options_key_) return 0;  // other options, truth or version
     std::unordered_map<std::size_t, Tile> loaded;
@@ -336,14 +351,24 @@ class TiledScorer::Impl {
       t.core_points = in.get<std::uint64_t>();
       t.depth = in.get<std::int32_t>();
       t.trim = in.get<double>();
+      if (!std::isfinite(t.trim) || t.depth < 0 || t.depth > 64)
+        throw Error("score cache: a tile's trim distance or Poisson depth is out of its range");
       for (Sums* sums : {&t.to, &t.from}) {
         sums->n = in.get<std::uint64_t>();
         sums->sum = in.get<double>();
         sums->sq = in.get<double>();
         sums->max = in.get<double>();
+        // Distances: never negative, never more than n times the largest.
+        if (!(sums->sum >= 0.0 && sums->sq >= 0.0 && sums->max >= 0.0) || !std::isfinite(sums->sum) ||
+            !std::isfinite(sums->sq) || !std::isfinite(sums->max) ||
+            sums->sum > static_cast<double>(sums->n) * sums->max * (1.0 + 1e-9) + 1e-300)
+          throw Error("score cache: a tile's distance sums are out of their range");
       }
       t.core_mesh.vertices.resize(in.count(sizeof(Eigen::Vector3d)));
-      for (auto& v : t.core_mesh.vertices) in.get(v);
+      for (auto& v : t.core_mesh.vertices) {
+        in.get(v);
+        if (!v.allFinite()) throw Error("score cache: a vertex is not finite");
+      }
       t.core_mesh.faces.resize(in.count(sizeof(t.core_mesh.faces[0])));
       for (auto& f : t.core_mesh.faces) {
         in.get(f);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -201,5 +202,28 @@ TEST(MapFile, BinaryIsWhatAMaximumLikelihoodCopyWrites) {
     EXPECT_GT(copy.size(), 100u);
     // And the map itself keeps its probabilities.
     EXPECT_EQ(m.octree().size(), octomap::OcTree(m.octree()).size());
+  }
+}
+
+TEST(MapFile, AFifoOrADeviceAsTheFrameSidecarIsRefusedWithoutBlocking) {
+  // A stock copy (no frame header) reads its frame from the sidecar; a FIFO
+  // there would block every reader of the map, /dev/zero would be read on.
+  const map::OccupancyMap m = sample_map();
+  octomap::OcTree stock(m.octree());
+  const fs::path ot = scratch("fifo-frame.ot"), sidecar = scratch("fifo-frame.frame");
+  ASSERT_TRUE(stock.write(ot.string()));
+  fs::remove(sidecar);
+  ASSERT_EQ(::mkfifo(sidecar.c_str(), 0600), 0);
+  try {
+    map::OccupancyMap::read(ot.string());
+    FAIL() << "a FIFO sidecar was read";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), sidecar.string());
+  }
+  fs::remove(sidecar);
+  if (fs::exists("/dev/zero")) {
+    fs::create_symlink("/dev/zero", sidecar);
+    EXPECT_THROW(map::OccupancyMap::read(ot.string()), Error);
+    fs::remove(sidecar);
   }
 }

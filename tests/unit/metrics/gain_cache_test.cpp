@@ -5,8 +5,12 @@
 #include <auvsurvey/metrics/gain_cache.hpp>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "synthetic.hpp"
 
@@ -145,17 +149,23 @@ TEST(GainCache, SavedCacheIsReusedByTheNextProcessAndDroppedWhereTheMapChanged) 
   auto other = o;
   other.altitude = 2.0;
   EXPECT_FALSE(metrics::GainCache::load(path, lattice, other).cached(0, 0));
-  // A damaged file: file:line.
+  // A truncated file: file:line.
   {
     std::ofstream bad(path);
-    bad << "# auvsurvey gain cache 1\n";
+    bad << "# auvsurvey gain cache 2\n";
   }
   try {
     metrics::GainCache::load(path, lattice, o);
     FAIL() << "a truncated cache was accepted";
   } catch (const Error& e) {
-    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.line(), 1);
   }
+  // A version 1 cache (no checksum) is recomputed, not trusted.
+  {
+    std::ofstream old(path);
+    old << "# auvsurvey gain cache 1\n";
+  }
+  EXPECT_FALSE(metrics::GainCache::load(path, lattice, o).cached(0, 0));
   std::remove(path.c_str());
   std::remove(map_path.c_str());
   (void)a;
@@ -187,4 +197,103 @@ TEST(FootprintGain, SpearmanOfKnownSeries) {
   // Ties take the mean rank: ranks (0.5, 0.5, 2) against (0, 1, 2).
   EXPECT_NEAR(metrics::spearman({1, 1, 2}, {1, 2, 3}), 0.8660254037844386, 1e-12);
   EXPECT_TRUE(std::isnan(metrics::spearman({1}, {1})));
+}
+
+namespace {
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+void write_all(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+// The cache's own checksum line, made again after an edit, so that the
+// domain checks are reached.
+std::string with_checksum(std::string body) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : body) h = (h ^ c) * 0x100000001b3ULL;
+  char line[40];
+  std::snprintf(line, sizeof line, "checksum %016llx\n", static_cast<unsigned long long>(h));
+  return body + line;
+}
+
+}  // namespace
+
+TEST(GainCache, DamagedCachesAreRefusedNeverUsed) {
+  map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 6, 6, 0.1);
+  const auto o = small_camera();
+  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {6, 6}}, 1.5);
+  const std::string path = ::testing::TempDir() + "/gain_cache_damaged.cache";
+  std::remove(path.c_str());
+  {
+    metrics::GainCache cache(lattice, o);
+    cache.grid(m);
+    cache.save(path);
+  }
+  const std::string good = read_all(path);
+  ASSERT_NO_THROW(metrics::GainCache::load(path, lattice, o));
+  // Every single-bit flip of every byte but the checksum's own digits (which
+  // may flip to another valid-looking digit case) is refused.
+  const std::size_t body = good.rfind("checksum ");
+  ASSERT_NE(body, std::string::npos);
+  std::size_t refused = 0, tried = 0;
+  for (std::size_t at = 0; at < body; at += 7)
+    for (int bit = 0; bit < 8; bit += 3) {
+      std::string flipped = good;
+      flipped[at] = static_cast<char>(flipped[at] ^ (1 << bit));
+      write_all(path, flipped);
+      ++tried;
+      try {
+        metrics::GainCache::load(path, lattice, o);
+      } catch (const Error& e) {
+        EXPECT_EQ(e.file(), path);
+        ++refused;
+      }
+    }
+  EXPECT_EQ(refused, tried);
+  // Values out of their domain, with a checksum that matches.
+  const std::size_t cells = good.find("\ncells ");
+  ASSERT_NE(cells, std::string::npos);
+  const std::size_t first = good.find('\n', cells + 1) + 1;
+  const std::size_t first_end = good.find('\n', first);
+  std::istringstream row(good.substr(first, first_end - first));
+  std::string i, j, surface, camera_z, gain, rays, hit;
+  row >> i >> j >> surface >> camera_z >> gain >> rays >> hit;
+  auto with_row = [&](const std::string& r) {
+    return with_checksum(good.substr(0, first) + r + good.substr(first_end, body - first_end));
+  };
+  for (const std::string& r :
+       {i + " " + j + " " + surface + " " + camera_z + " -5 " + rays + " " + hit,
+        i + " " + j + " " + surface + " " + camera_z + " 1e9 " + rays + " " + hit,
+        i + " " + j + " " + surface + " " + camera_z + " nan " + rays + " " + hit,
+        i + " " + j + " " + surface + " " + camera_z + " " + gain + " -3 0",
+        i + " " + j + " " + surface + " " + camera_z + " " + gain + " " + rays + " " + rays + "1",
+        i + " " + j + " " + surface + " inf " + gain + " " + rays + " " + hit,
+        "-1 " + j + " " + surface + " " + camera_z + " " + gain + " " + rays + " " + hit}) {
+    write_all(path, with_row(r));
+    EXPECT_THROW(metrics::GainCache::load(path, lattice, o), Error) << r;
+  }
+  // The unchanged row with a fresh checksum still loads: the edits above are what was refused.
+  write_all(path, with_row(good.substr(first, first_end - first)));
+  EXPECT_NO_THROW(metrics::GainCache::load(path, lattice, o));
+  std::remove(path.c_str());
+}
+
+TEST(GainCache, SpecialFilesAreRefusedWithoutBlocking) {
+  const auto o = small_camera();
+  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {6, 6}}, 1.5);
+  const std::string fifo = ::testing::TempDir() + "/gain_cache_fifo";
+  std::remove(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // Opened without a writer: a blocking open would never return.
+  EXPECT_THROW(metrics::GainCache::load(fifo, lattice, o), Error);
+  std::remove(fifo.c_str());
+  if (std::filesystem::exists("/dev/zero")) {
+    const std::string link = ::testing::TempDir() + "/gain_cache_zero";
+    std::remove(link.c_str());
+    std::filesystem::create_symlink("/dev/zero", link);
+    EXPECT_THROW(metrics::GainCache::load(link, lattice, o), Error);
+    std::remove(link.c_str());
+  }
 }

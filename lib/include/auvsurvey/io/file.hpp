@@ -21,6 +21,17 @@ inline constexpr std::uint64_t kDefaultMaxInputBytes = std::uint64_t{8} << 30;  
 // The whole content of a file ("-": the standard input). Throws Error.
 std::string read_file(const std::string& path, std::uint64_t max_bytes = kDefaultMaxInputBytes);
 
+// The whole content of a file kept beside the data (a cache, a sidecar),
+// which must be a regular file: it is opened without blocking and refused
+// when it is anything else, so that a FIFO in its place is not waited on
+// forever and a device (a link to /dev/zero) is not read without end.
+// Throws Error.
+std::string read_regular_file(const std::string& path, std::uint64_t max_bytes);
+
+// True when `path` exists and is neither a regular file nor a folder (a FIFO,
+// a device, a socket).
+bool is_special_file(const std::string& path);
+
 class AtomicOutput {
  public:
   // Creates the temporary file beside `target` ("-": writes to stdout instead).
