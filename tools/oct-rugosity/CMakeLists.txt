@@ -1,1 +1,1 @@
-auvsurvey_add_tool(oct-rugosity auvsurvey_metrics_output auvsurvey_planning)
+auvsurvey_add_tool(oct-rugosity auvsurvey_metrics_output auvsurvey_planning auvsurvey_raster)

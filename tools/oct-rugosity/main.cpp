@@ -4,8 +4,11 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
 #include <auvsurvey/planning/path.hpp>
+
+#include <optional>
 
 using namespace auvsurvey;
 
@@ -16,7 +19,7 @@ int main(int argc, char** argv) {
 
   std::string input, layer = "rugosity", top = "voxel";
   std::vector<std::string> outputs;
-  std::string marks_file;
+  std::string marks_file, area_file;
   std::vector<std::string> path_files;
   std::vector<double> area, range;
   double resolution = 0.0, window = 1.0;
@@ -32,6 +35,9 @@ int main(int argc, char** argv) {
   app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)")
       ->check(cli::positive());
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the XY box of the map's occupied voxels)");
+  app.add_option("--area-file", area_file,
+                 "Survey area as polygons (GeoJSON, shapefile or any OGR vector file, first layer), put into the map's "
+                 "CRS: the grid covers their bounding box and cells outside them have no value");
   auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")
                           ->check(cli::positive_at_most(1e4))->capture_default_str();
   app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")
@@ -70,7 +76,15 @@ int main(int argc, char** argv) {
     if (!any_png && (app.count("--layer") || !path_files.empty()))
       throw UsageError("--layer and --path draw a PNG; they do nothing for " + outputs.front());
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
+    if (!area_file.empty() && !area.empty()) throw UsageError("--area and --area-file both give the grid's area");
+    if (!area_file.empty())
+      for (const auto& output : outputs) io::refuse_output_over_input(output, area_file);
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
+    std::optional<io::PolygonArea> polygons;
+    if (!area_file.empty()) {
+      polygons = io::read_polygon_area(area_file, occupancy.frame().crs);
+      options.area = metrics::snap_to_columns(metrics::Area{polygons->min, polygons->max}, occupancy);
+    }
     if (!occupancy.camera_coverage().has_record())
       tool.note(display_name(input) + ": no camera-coverage record (a stock OctoMap tool rewrote the map?): no column "
                 "counts as observed");
@@ -90,6 +104,12 @@ int main(int argc, char** argv) {
     } catch (const Error& e) {
       if (!e.file().empty()) throw;
       throw Error(input, e.message());
+    }
+    if (polygons) {
+      const std::size_t inside = metrics::mask_outside(grid, *polygons);
+      tool.note(std::to_string(polygons->polygons.size()) + " polygon" + (polygons->polygons.size() == 1 ? "" : "s") +
+                " of " + human_number(polygons->area()) + " m2 from " + io::display_name(area_file) + ": " +
+                std::to_string(inside) + " cells inside");
     }
     metrics::PngOptions png;
     png.layer = layer;

@@ -1,6 +1,7 @@
 #include "auvsurvey/metrics/grid.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
@@ -41,6 +42,20 @@ std::string layer_unit(const Layer& layer) {
   if (ends("_nats")) return "nats";
   if (ends("_rad")) return "rad";
   return "";
+}
+
+std::size_t mask_outside(Grid& grid, const io::PolygonArea& area) {
+  const Lattice& g = grid.lattice;
+  std::size_t inside = 0;
+  for (std::size_t j = 0; j < g.ny; ++j)
+    for (std::size_t i = 0; i < g.nx; ++i) {
+      if (area.contains(Eigen::Vector2d(g.x_of(i), g.y_of(j)))) {
+        ++inside;
+        continue;
+      }
+      for (Layer& layer : grid.layers) layer.values[j * g.nx + i] = std::numeric_limits<double>::quiet_NaN();
+    }
+  return inside;
 }
 
 Layer& Grid::add_layer(const std::string& name, std::vector<std::string> categories) {

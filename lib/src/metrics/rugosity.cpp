@@ -295,6 +295,17 @@ Area surface_area(const map::OccupancyMap& map) {
   return Area{lo, hi};
 }
 
+Area snap_to_columns(const Area& area, const map::OccupancyMap& map) {
+  const double res = map.resolution();
+  const Eigen::Vector2d origin = map.frame().origin.head<2>();
+  Area out;
+  for (int a = 0; a < 2; ++a) {
+    out.min[a] = origin[a] + std::floor((area.min[a] - origin[a]) / res + 1e-9) * res;
+    out.max[a] = origin[a] + std::ceil((area.max[a] - origin[a]) / res - 1e-9) * res;
+  }
+  return out;
+}
+
 Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress) {
   options.observed.validate();
   const double res = map.resolution();

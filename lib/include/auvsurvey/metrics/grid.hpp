@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/polygon.hpp"
 
 namespace auvsurvey::metrics {
 
@@ -61,6 +62,11 @@ struct Grid {
   // Throws UsageError listing the layers when `name` is not one of them.
   const Layer& layer(const std::string& name) const;
 };
+
+// Cells whose centre lies outside `area` lose every value (NaN: an empty
+// field in CSV, nodata in GeoTIFF), so that a grid over a polygon's bounding
+// box holds only the polygon. Returns the cells inside.
+std::size_t mask_outside(Grid& grid, const io::PolygonArea& area);
 
 enum class GridFormat { csv, geotiff, png };
 // By extension: .csv, .tif/.tiff, .png; "-" is CSV. Throws UsageError otherwise.

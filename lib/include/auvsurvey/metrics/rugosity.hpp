@@ -104,6 +104,9 @@ Area grid_area(const map::OccupancyMap& map, const std::optional<Area>& requeste
 // columns and so shows rugosity past the data. The map's bounds when no
 // voxel is occupied; Error for an empty map.
 Area surface_area(const map::OccupancyMap& map);
+// `area` widened to the edges of the map's columns around it, so that a
+// grid at the map's resolution over it is the map's own columns.
+Area snap_to_columns(const Area& area, const map::OccupancyMap& map);
 
 // Layers: occupancy (maximum probability over the column's known voxels; NaN
 // where unknown), state, top_z_m (highest occupied voxel centre), rugosity
