@@ -8,10 +8,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <new>
 #include <sstream>
+#include <stdexcept>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
@@ -94,7 +96,8 @@ Tool::Tool(std::string name, std::string description) : name_(std::move(name)), 
   app_.get_formatter()->column_width(32);
   // Warnings are printed even with -q: they say an output may not be what the
   // user expects (e.g. a map that lost its georeferencing).
-  set_warning_handler([tool = name_](const std::string& message) { std::cerr << tool << ": warning: " << message << '\n'; });
+  set_warning_handler(
+      [tool = name_](const std::string& message) { std::cerr << tool << ": warning: " << printable(message) << '\n'; });
 }
 
 ProgressFn Tool::progress() const {
@@ -104,7 +107,7 @@ ProgressFn Tool::progress() const {
 }
 
 void Tool::note(const std::string& message) const {
-  if (!quiet_) std::cerr << name_ << ": " << message << '\n';
+  if (!quiet_) std::cerr << name_ << ": " << printable(message) << '\n';
 }
 
 void Tool::add_threads_option() {
@@ -148,7 +151,7 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     app_.parse(argc, argv);
     const std::string non_finite = non_finite_option(app_);
     if (!non_finite.empty()) {
-      std::cerr << name_ << ": " << non_finite << " (see " << name_ << " --help)\n";
+      std::cerr << name_ << ": " << printable(non_finite) << " (see " << name_ << " --help)\n";
       return kUsageError;
     }
   } catch (const CLI::CallForHelp& e) {
@@ -159,7 +162,7 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     return app_.exit(e);
   } catch (const CLI::ParseError& e) {
     const std::string hint = dynamic_cast<const CLI::ExtrasError*>(&e) ? nearest_option(app_, app_.remaining()) : "";
-    std::cerr << name_ << ": " << e.what() << hint << " (see " << name_ << " --help)\n";
+    std::cerr << name_ << ": " << printable(e.what() + hint) << " (see " << name_ << " --help)\n";
     return kUsageError;
   }
   if (threads_) set_default_threads(threads_);
@@ -177,14 +180,23 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     outputs.commit();
     return kSuccess;
   } catch (const UsageError& e) {
-    std::cerr << name_ << ": " << e.what() << '\n';
+    std::cerr << name_ << ": " << printable(e.what()) << '\n';
     return kUsageError;
   } catch (const Error& e) {
-    std::cerr << name_ << ": " << e.what() << '\n';
+    std::cerr << name_ << ": " << printable(e.what()) << '\n';
   } catch (const std::bad_alloc&) {
     std::cerr << name_ << ": out of memory\n";
+  } catch (const std::length_error&) {
+    // "vector::reserve", "cannot create std::vector larger than max_size()":
+    // a count or extent read from an input that no memory could hold.
+    std::cerr << name_ << ": out of memory: the input asks for more than can be held (a count or extent too large)\n";
+  } catch (const std::filesystem::filesystem_error& e) {
+    // "filesystem error: cannot create directories: Not a directory [a/b]"
+    // in the tool's words: the path, then what is wrong.
+    const std::string path = e.path1().empty() ? std::string() : e.path1().string() + ": ";
+    std::cerr << name_ << ": " << printable(path + e.code().message()) << '\n';
   } catch (const std::exception& e) {
-    std::cerr << name_ << ": " << e.what() << '\n';
+    std::cerr << name_ << ": internal error: " << printable(e.what()) << '\n';
   }
   return kDataError;
 }

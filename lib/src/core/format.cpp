@@ -22,4 +22,28 @@ std::string human_number(double value, int significant) {
   return text;
 }
 
+std::string printable(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  auto hex = [&](unsigned char c) {
+    static const char* digits = "0123456789abcdef";
+    out += "\\x";
+    out += digits[c >> 4];
+    out += digits[c & 15];
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c == '\t') out += "\\t";
+    else if (c < 0x20 || c == 0x7f) hex(c);
+    else if (c == 0xc2 && i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) >= 0x80 &&
+             static_cast<unsigned char>(text[i + 1]) <= 0x9f) {
+      hex(c);  // U+0080..U+009F: the C1 controls (CSI is U+009B)
+      hex(static_cast<unsigned char>(text[++i]));
+    } else out += static_cast<char>(c);
+  }
+  return out;
+}
+
 }  // namespace auvsurvey

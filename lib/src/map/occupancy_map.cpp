@@ -503,7 +503,7 @@ TopSurface OccupancyMap::top_surface(const Eigen::Vector2d& min, const Eigen::Ve
   const Eigen::Vector2d o = frame_.origin.head<2>();
   const double kx0 = std::floor((min.x() - o.x()) / res), kx1 = std::floor((max.x() - o.x()) / res);
   const double ky0 = std::floor((min.y() - o.y()) / res), ky1 = std::floor((max.y() - o.y()) / res);
-  if ((kx1 - kx0 + 1) * (ky1 - ky0 + 1) > static_cast<double>(max_cells))
+  if (!((kx1 - kx0 + 1) * (ky1 - ky0 + 1) <= static_cast<double>(max_cells)))  // NaN: a box at 1e308 m
     throw Error("top surface of more columns than the limit");
   TopSurface top;
   top.resolution = res;
@@ -588,7 +588,8 @@ ColumnGrid OccupancyMap::columns(const Eigen::Vector2d& min, const Eigen::Vector
   const double kx0 = std::floor((min.x() - o.x()) / res), kx1 = std::floor((max.x() - o.x()) / res);
   const double ky0 = std::floor((min.y() - o.y()) / res), ky1 = std::floor((max.y() - o.y()) / res);
   const double nx = kx1 - kx0 + 1, ny = ky1 - ky0 + 1;
-  if (nx * ny > static_cast<double>(max_cells))
+  // Negated: a box at 1e308 m gives inf - inf = NaN cells, which no limit stops.
+  if (!(nx * ny <= static_cast<double>(max_cells)))
     throw Error("column grid of " + std::to_string(static_cast<long long>(nx)) + " x " +
                 std::to_string(static_cast<long long>(ny)) + " cells is larger than the limit");
   grid.nx = static_cast<std::size_t>(nx);

@@ -148,6 +148,9 @@ std::vector<ViewPoint> views_from_table(const map::OccupancyMap& map, const io::
     ViewPoint v;
     v.position.x() = table.number(r, cx);
     v.position.y() = table.number(r, cy);
+    // Past 1e9 m no map frame holds a camera (and the surface window's cells overflow).
+    if (!(std::abs(v.position.x()) <= 1e9 && std::abs(v.position.y()) <= 1e9))
+      throw Error(table.name(), table.line_of(r), "position is more than 1e9 m from the origin");
     if (cyaw) v.yaw = table.number(r, *cyaw);
     else if (quaternion) v.yaw = io::roll_pitch_yaw(io::pose_of_row(table, r).orientation).z();
     else v.yaw = along[r];
