@@ -83,7 +83,12 @@ int main(int argc, char** argv) {
     std::optional<io::PolygonArea> polygons;
     if (!area_file.empty()) {
       polygons = io::read_polygon_area(area_file, occupancy.frame().crs);
-      options.area = metrics::snap_to_columns(metrics::Area{polygons->min, polygons->max}, occupancy);
+      try {
+        options.area = metrics::polygon_grid_area(*polygons, occupancy);
+      } catch (const Error& e) {
+        if (!e.file().empty()) throw;
+        throw Error(area_file, e.message());
+      }
     }
     if (!occupancy.camera_coverage().has_record())
       tool.note(display_name(input) + ": no camera-coverage record (a stock OctoMap tool rewrote the map?): no column "

@@ -42,7 +42,8 @@ class Reader {
       throw Error(path_, "PROJ cannot transform the polygon into the map's CRS: " + last_gdal_message());
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector2d p(x[static_cast<std::size_t>(i)], y[static_cast<std::size_t>(i)]);
-      if (!p.allFinite()) throw Error(path_, "a polygon vertex is not a finite number");
+      // Past 1e9 m (any planet) no map frame keeps a map's resolution.
+      if (!(p.cwiseAbs().maxCoeff() <= 1e9)) throw Error(path_, "a polygon vertex is not a finite number within 1e9");
       out.push_back(p);
     }
     if (out.size() > 1 && out.front() == out.back()) out.pop_back();  // OGR closes its rings
@@ -126,6 +127,7 @@ PolygonArea read_polygon_area(const std::string& path, const std::string& target
     throw Error(path, "its first layer holds no polygon" +
                           (other ? " (" + std::to_string(other) + (other == 1 ? " other geometry)" : " other geometries)")
                                  : std::string()));
+  if (!(area.area() > 0.0)) throw Error(path, "its polygons enclose no area");
   area.min = area.polygons.front().outer.front();
   area.max = area.min;
   for (const Polygon& p : area.polygons)

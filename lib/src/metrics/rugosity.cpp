@@ -306,6 +306,19 @@ Area snap_to_columns(const Area& area, const map::OccupancyMap& map) {
   return out;
 }
 
+Area polygon_grid_area(const io::PolygonArea& polygons, const map::OccupancyMap& map) {
+  if (map.empty()) throw Error("the map is empty: it knows no voxel");
+  Eigen::Vector3d bmin, bmax;
+  map.bounds(bmin, bmax);
+  const Eigen::Vector2d lo = polygons.min.cwiseMax(bmin.head<2>()), hi = polygons.max.cwiseMin(bmax.head<2>());
+  if (!(lo.array() < hi.array()).all())
+    throw Error("the polygons (" + human_number(polygons.min.x()) + "," + human_number(polygons.min.y()) + " to " +
+                human_number(polygons.max.x()) + "," + human_number(polygons.max.y()) +
+                ") lie outside the map, whose XY bounds are " + human_number(bmin.x()) + "," +
+                human_number(bmin.y()) + " to " + human_number(bmax.x()) + "," + human_number(bmax.y()));
+  return snap_to_columns(Area{lo, hi}, map);
+}
+
 Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress) {
   options.observed.validate();
   const double res = map.resolution();

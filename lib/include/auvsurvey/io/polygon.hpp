@@ -32,9 +32,9 @@ struct PolygonArea {
 // transformed into target_crs (PROJ); a layer without a CRS is taken to be
 // in target_crs already. A layer in degrees with no target is refused: a
 // map's metres cannot be matched to it. Throws Error (naming the file) when
-// nothing can be read, no polygon is found, a ring has fewer than 3
-// vertices or a non-finite one, or the layer holds more than 10 million
-// vertices.
+// nothing can be read, no polygon (or no area) is found, a ring has fewer than 3
+// vertices or one not finite or beyond 1e9, or the layer holds more than 10
+// million vertices.
 PolygonArea read_polygon_area(const std::string& path, const std::string& target_crs);
 
 }  // namespace auvsurvey::io

@@ -107,6 +107,11 @@ Area surface_area(const map::OccupancyMap& map);
 // `area` widened to the edges of the map's columns around it, so that a
 // grid at the map's resolution over it is the map's own columns.
 Area snap_to_columns(const Area& area, const map::OccupancyMap& map);
+// The grid area for polygons: their bounding box where it overlaps the
+// map's bounds (beyond them the map knows nothing, and an absurd vertex
+// would ask for an unbounded grid), on the map's column edges. Throws Error
+// when the polygons lie outside the map.
+Area polygon_grid_area(const io::PolygonArea& polygons, const map::OccupancyMap& map);
 
 // Layers: occupancy (maximum probability over the column's known voxels; NaN
 // where unknown), state, top_z_m (highest occupied voxel centre), rugosity
