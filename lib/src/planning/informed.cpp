@@ -341,10 +341,14 @@ InformedStep plan_informed(const map::OccupancyMap& map, const VehiclePose& pose
   options.validate();
   const Area& area = options.base.area;
   if (!finite(pose.x) || !finite(pose.y) || !finite(pose.yaw)) throw UsageError("start pose must be finite");
-  if (pose.x < area.x_min || pose.x > area.x_max || pose.y < area.y_min || pose.y > area.y_max)
+  // A turn swings out of the area by up to two turning radii (a replanning
+  // step may start there); farther out is not a pose of this survey.
+  const double slack = 2.0 * options.base.turn_radius + 1e-9;
+  if (pose.x < area.x_min - slack || pose.x > area.x_max + slack || pose.y < area.y_min - slack ||
+      pose.y > area.y_max + slack)
     throw UsageError("start " + human_number(pose.x) + "," + human_number(pose.y) + " lies outside the area " +
                      human_number(area.x_min) + "," + human_number(area.y_min) + "," + human_number(area.x_max) +
-                     "," + human_number(area.y_max));
+                     "," + human_number(area.y_max) + " (by more than two turning radii)");
   InformedStep step;
   auto t0 = Clock::now();
   PlanningMaps own;

@@ -196,6 +196,8 @@ TEST(Informed, ClearErrors) {
   const map::OccupancyMap m = prior_site();
   InformedOptions o = site_options();
   EXPECT_THROW(plan_informed(m, {40.0, 5.0, 0.0}, o), UsageError);
+  // Where a turn swings out, a step plans from there.
+  EXPECT_FALSE(plan_informed(m, {31.0, 5.0, 0.0}, o).done);
   o.segment_m = 0.0;
   EXPECT_THROW(plan_informed(m, {2.0, 5.0, 0.0}, o), UsageError);
   o = site_options();

@@ -131,9 +131,10 @@ struct InformedStep {
 // One step. `prior_rugosity` (optional) is the rugosity of the planning
 // lattice before the camera pass (planning_maps of the prior map, same
 // options); without it there is no disagreement correction. `cache` keeps
-// the 2D maps across the steps of one survey (optional). Throws UsageError
-// for bad options or a pose outside the area, Error for an area that does
-// not overlap a non-empty map.
+// the 2D maps across the steps of one survey (optional). A pose may lie up
+// to two turning radii outside the area (where a turn swings out). Throws
+// UsageError for bad options or a pose farther out, Error for an area that
+// does not overlap a non-empty map.
 InformedStep plan_informed(const map::OccupancyMap& map, const VehiclePose& pose, const InformedOptions& options,
                            const std::vector<double>* prior_rugosity = nullptr, ReplanCache* cache = nullptr);
 
