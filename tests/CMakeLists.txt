@@ -84,6 +84,11 @@ add_test(NAME terrain/realism
                  --real ${CMAKE_CURRENT_SOURCE_DIR}/data/terrain-realism/real-sites.csv --seeds 1 --check)
 set_tests_properties(terrain/realism PROPERTIES TIMEOUT 300)
 
+# The rendered stereo chain's depth error against the fast camera's error
+# model (Makefile.data camera-noise; the figures are in cam-sim(1)).
+add_executable(camera_noise tools/camera_noise.cpp)
+target_link_libraries(camera_noise PRIVATE auvsurvey)
+
 # Regenerates the PCD fixtures in tests/data (see tests/data/README.md).
 add_executable(make_fixtures tools/make_fixtures.cpp)
 target_link_libraries(make_fixtures PRIVATE auvsurvey_pcl)
