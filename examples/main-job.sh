@@ -9,9 +9,11 @@
 # radius, lanes from the multibeam swath at 10 m, simulated multibeam into a
 # prior map (0.1 m voxels). Pass 2, low altitude: survey(1) flies the camera
 # pass from the south edge of the site, replanning every 10 m from the map as
-# it stands (METHOD, default proposed: the paper's planner, toward the rough,
-# not yet observed frontier, by an A* path that trades length for
-# information gain), a downward stereo frame every metre at 3 m,
+# it stands (METHOD, default informed: it plans the whole camera pass over
+# the prior's rugosity, lanes over the roughest ground first, which the grid
+# of examples/experiments finds best with a prior; proposed is the paper's
+# planner, toward the rough, camera-observed frontier by an A* path that
+# trades length for information gain), a downward stereo frame every metre at 3 m,
 # simulated with cam-sim's fast mode (ray-cast depth and the stereo error
 # model) and inserted into the same map with the camera's sensor model; every
 # 50 m it scores the map against the terrain's true mesh as mesh-eval does
@@ -21,12 +23,14 @@
 #   terrain.{ply,tif,png}         ground truth: mesh, DEM, texture
 #   zamboni.csv, camera-path.csv  the two passes' paths (camera: as flown)
 #   prior.ot                      the map after the sonar pass
-#   prior-rugosity.png            its fast rugosity (2 m windows, 0.5 m grid)
+#   prior-rugosity.png            its fast rugosity (2 m windows, 0.5 m grid, sub-voxel top)
 #   survey.ot                     the map after both passes
 #   survey-log.csv                survey's log: mesh error, rugosity error and
 #                                 camera-observed area against path length
 #   survey-rugosity.tif, .png     fast rugosity of the final map (all layers; picture)
-#   paths.png                     both paths over the final map's column states:
+#   paths.png                     both paths over the prior's fast rugosity: where
+#                                 the camera pass went, and what the prior showed there
+#   states.png                    both paths over the final map's column states:
 #                                 observed, uncertain, unknown; the frontiers are
 #                                 the edges of the observed region
 #   reconstruction.ply            the surface the last score rebuilt from the map
@@ -36,7 +40,7 @@
 # an ALOS sidecar.)
 set -eu
 out=${1:-out/main-job}
-method=${METHOD:-proposed}
+method=${METHOD:-informed}
 budget=${BUDGET:-150}
 mkdir -p "$out"
 cd "$out"
@@ -49,19 +53,21 @@ say "pass 1: Zamboni at 10 m, simulated multibeam into prior.ot"
 plan-path -q --pattern zamboni --area 0,0,50,75 --altitude 10 -R 5 -o zamboni.csv
 sonar2oct -t terrain -r 0.1 --ping-rate 10 --compare -o prior.ot zamboni.csv 2> sonar.log
 cat sonar.log >&2
-oct-rugosity -q prior.ot -r 0.5 -w 2 --area 0,0,50,75 -o prior-rugosity.png
+oct-rugosity -q prior.ot -r 0.5 -w 2 --top subvoxel --area 0,0,50,75 -o prior-rugosity.png
 
 say "pass 2: survey --method $method, $budget m of camera pass from (25, 2)"
 survey -q terrain --method "$method" --prior-map prior.ot --start 25,2 --budget "$budget" --score-every 50 --stride 16 \
     --log survey-log.csv -o survey.ot --path-out camera-path.csv --mesh-out reconstruction.ply
 
 say "products"
-oct-rugosity -q survey.ot -r 0.5 -w 2 --area 0,0,50,75 -o survey-rugosity.tif -o survey-rugosity.png
-oct-rugosity -q survey.ot -r 0.25 --area 0,0,50,75 --layer state --path zamboni.csv --path camera-path.csv \
+oct-rugosity -q survey.ot -r 0.5 -w 2 --top subvoxel --area 0,0,50,75 -o survey-rugosity.tif -o survey-rugosity.png
+oct-rugosity -q prior.ot -r 0.5 -w 2 --top subvoxel --area 0,0,50,75 --layer rugosity --path zamboni.csv --path camera-path.csv \
     -o paths.png
+oct-rugosity -q survey.ot -r 0.25 --area 0,0,50,75 --layer state --path zamboni.csv --path camera-path.csv \
+    -o states.png
 # The last log row is the final score: mesh-eval's columns, as mesh-eval writes them.
 awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "recon_method") first = i
-                   for (i = first; i <= NF && $i != "sonar_s"; i++) last = i }
+                   for (i = first; i <= NF && $i != "planner"; i++) last = i }
          { row = $first; for (i = first + 1; i <= last; i++) row = row "," $i
            if (NR == 1) { sub(/^recon_method/, "method", row); print row } else final = row }
          END { print final }' survey-log.csv > metrics.csv
