@@ -274,6 +274,8 @@ SurfaceAgreement compare_top_surface(const map::OccupancyMap& map, const terrain
   grid.x_min = columns.x0 - 0.5 * res;
   grid.y_max = columns.y0 + (static_cast<double>(columns.ny) - 0.5) * res;
   grid.band_names = {"map_top_z_m", "terrain_z_m", "error_m"};
+  grid.band_long_names = {"centre of the column's highest occupied voxel (z up)", "terrain height at the column's centre",
+                          "map top minus terrain height"};
   const float nan = std::numeric_limits<float>::quiet_NaN();
   grid.bands.assign(3, std::vector<float>(grid.cols * grid.rows, nan));
   std::vector<double> errors, hit_errors;
