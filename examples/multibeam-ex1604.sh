@@ -5,6 +5,17 @@
 #
 #   sh examples/multibeam-ex1604.sh [decoded-beams.txt] [output-directory]
 #
+# sonar2oct reads the GSF file itself, and more exactly (each beam along
+# the geodesic from the ship, then projected, so the grid's 0.37 degree
+# convergence here is kept):
+#
+#   sonar2oct -r 10 --max-range 0 -o ex1604.ot \
+#       ../shared/data/multibeam-ex1604/0029_20160323_185603_EX1604_MB.gsf.mb121
+#
+# This script shows the road for beams decoded to a text table instead,
+# which turns the offsets by the heading in the UTM grid: up to 25 m off at
+# the swath's edges, 4 km from the ship.
+#
 # The decoded table gives, per beam, the ship's latitude and longitude,
 # heading (degrees clockwise from north), depth (positive down), and the
 # beam's across-track (positive starboard) and along-track (positive forward)
