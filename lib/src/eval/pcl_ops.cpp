@@ -160,8 +160,16 @@ int start_worker(const std::string& worker, pid_t& pid, int& connection) {
   return 0;
 }
 
+// A worker that died (a signal: killed, crashed) or whose reply was cut
+// short said nothing about the points: its solve is done again, never taken
+// for a tile without a surface (issue 30: a killed worker dropped a tile).
+struct WorkerLost {
+  std::string what;
+};
+
 // One solve in the started worker: the request, then its reply up to the
-// end of the socket.
+// end of the socket. Throws Error when the worker reports a failure of the
+// solve itself, WorkerLost when it gave no answer.
 detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int connection,
                                     const pcl::PointCloud<pcl::PointNormal>& cloud, int depth) {
   std::vector<float> values;
@@ -187,7 +195,7 @@ detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int co
   }
   if (!reply.empty() && static_cast<std::uint8_t>(reply[0]) == detail::kReplyError) throw Error(reply.substr(1));
   if (WIFSIGNALED(status))
-    throw Error("poisson: the worker " + worker + " died (signal " + std::to_string(WTERMSIG(status)) + ")");
+    throw WorkerLost{"poisson: the worker " + worker + " died (signal " + std::to_string(WTERMSIG(status)) + ")"};
   detail::PoissonMesh mesh;
   std::uint64_t counts[2] = {0, 0};
   const bool framed = reply.size() >= 1 + sizeof counts && static_cast<std::uint8_t>(reply[0]) == detail::kReplyMesh;
@@ -196,8 +204,9 @@ detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int co
   const std::size_t triangle_bytes = counts[1] * sizeof mesh.triangles[0];
   if (!framed || !WIFEXITED(status) || WEXITSTATUS(status) != 0 ||
       reply.size() != 1 + sizeof counts + vertex_bytes + triangle_bytes)
-    throw Error("poisson: the worker " + worker + " gave no mesh (exit " + std::to_string(WEXITSTATUS(status)) + ", " +
-                std::to_string(reply.size()) + " bytes back" + (sent ? "" : ", the request not all sent") + ")");
+    throw WorkerLost{"poisson: the worker " + worker + " gave no mesh (exit " + std::to_string(WEXITSTATUS(status)) +
+                     ", " + std::to_string(reply.size()) + " bytes back" + (sent ? "" : ", the request not all sent") +
+                     ")"};
   mesh.vertices.resize(counts[0]);
   mesh.triangles.resize(counts[1]);
   const char* p = reply.data() + 1 + sizeof counts;
@@ -239,7 +248,27 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
     not_started = start_worker(*worker, pid, connection);
   detail::PoissonMesh solved;
   if (connection >= 0) {
-    solved = solve_in_worker(*worker, pid, connection, *cloud, depth);
+    try {
+      solved = solve_in_worker(*worker, pid, connection, *cloud, depth);
+    } catch (const WorkerLost& lost) {
+      // Once more: a shared solve in this process when its turn comes (the
+      // same bytes), a worker-only one in a new worker; a second loss fails
+      // the solve with both reasons.
+      if (where == PoissonProcess::worker) {
+        connection = -1;
+        const int again = start_worker(*worker, pid, connection);
+        if (again != 0) throw Error(lost.what + "; a new worker cannot start: " + std::strerror(again));
+        try {
+          solved = solve_in_worker(*worker, pid, connection, *cloud, depth);
+        } catch (const WorkerLost& twice) {
+          throw Error(lost.what + "; retried: " + twice.what);
+        }
+      } else {
+        if (!lock.owns_lock()) lock.lock();
+        const SilencedFd silence(STDOUT_FILENO);
+        solved = detail::solve_pcl_poisson(cloud, depth);
+      }
+    }
   } else if (where == PoissonProcess::worker) {
     throw Error(worker ? "poisson: cannot start " + *worker + ": " + std::strerror(not_started)
                        : "poisson: the worker auvsurvey-poisson is not installed beside the library");

@@ -3,7 +3,15 @@
 // of pruned leaves are expanded.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -208,5 +216,72 @@ TEST(Reconstruction, PclPoissonInAWorkerProcessIsTheSameMesh) {
   for (const auto& mesh : meshes) {
     EXPECT_TRUE(mesh.vertices == here.vertices);
     EXPECT_TRUE(mesh.faces == here.faces);
+  }
+}
+
+namespace {
+
+// The pids of this process's children whose name starts with `name`.
+std::vector<pid_t> children_named(const std::string& name) {
+  std::vector<pid_t> found;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string pid = entry.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    // pid (comm) state ppid ...
+    const std::size_t open = line.find('('), close = line.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 2));
+    char state;
+    long ppid = 0;
+    rest >> state >> ppid;
+    if (ppid == ::getpid() && line.compare(open + 1, name.size(), name) == 0) found.push_back(std::stoi(pid));
+  }
+  return found;
+}
+
+}  // namespace
+
+// A worker killed in the middle of its solve (SIGKILL, as an OOM killer or a
+// user's kill -9 does) is no answer about the points: the solve is done
+// again and gives the same mesh; it never comes back as an error, which the
+// scorer would take for a tile with no surface and drop.
+TEST(Reconstruction, AKilledPoissonWorkerIsRetriedNotDropped) {
+  if (!std::filesystem::exists("/proc/self/stat")) GTEST_SKIP() << "no /proc";
+  const auto points =
+      grid_points(80, 0.05, [](double x, double y) { return 0.3 * std::sin(2 * x) * std::cos(3 * y); });
+  const auto normals = estimate_normals(points, 16);
+  const io::TriangleMesh here = poisson_pcl(points, normals, 8);
+  // Worker-only solves are retried in a new worker; shared ones (three at
+  // once: one in this process, the others in workers) in this process.
+  for (PoissonProcess where : {PoissonProcess::worker, PoissonProcess::shared}) {
+    const int n = where == PoissonProcess::worker ? 1 : 3;
+    std::atomic<int> done{0};
+    std::vector<io::TriangleMesh> meshes(n);
+    std::vector<std::string> errors(n);
+    std::vector<std::thread> solves;
+    for (int k = 0; k < n; ++k)
+      solves.emplace_back([&, k] {
+        try {
+          meshes[k] = poisson_pcl(points, normals, 8, where);
+        } catch (const std::exception& e) {
+          errors[k] = e.what();
+        }
+        ++done;
+      });
+    int killed = 0;
+    for (int i = 0; i < 20000 && done < n && killed == 0; ++i) {
+      for (pid_t pid : children_named("auvsurvey-poiss")) killed += ::kill(pid, SIGKILL) == 0;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    for (auto& t : solves) t.join();
+    EXPECT_GT(killed, 0) << "no worker was seen to kill";
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(errors[k], "");
+      EXPECT_TRUE(meshes[k].vertices == here.vertices);
+      EXPECT_TRUE(meshes[k].faces == here.faces);
+    }
   }
 }
