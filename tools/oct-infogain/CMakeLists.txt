@@ -1,1 +1,1 @@
-auvsurvey_add_tool(oct-infogain auvsurvey_metrics_output)
+auvsurvey_add_tool(oct-infogain auvsurvey_metrics_output auvsurvey_raster)

@@ -3,11 +3,13 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/core/format.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
 
 #include <cmath>
+#include <optional>
 
 using namespace auvsurvey;
 
@@ -15,7 +17,7 @@ int main(int argc, char** argv) {
   cli::Tool tool("oct-infogain", "Information gain (nats) of downward camera views over an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, output, poses, layer = "gain_nats", method = "exact", cache;
+  std::string input, output, poses, layer = "gain_nats", method = "exact", cache, area_file;
   std::vector<double> area, range;
   double step = 1.0, hfov_deg = 60.0, yaw_deg = 0.0;
   metrics::InfoGainOptions options;
@@ -25,6 +27,9 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--poses", poses, "Pose or path table (CSV, '-': stdin): the gain of each row instead of a grid");
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
+  app.add_option("--area-file", area_file,
+                 "Survey area as polygons (GeoJSON, shapefile or any OGR vector file, first layer), put into the map's "
+                 "CRS: the grid covers their bounding box and views outside them have no value");
   app.add_option("-s,--grid-step", step, "Grid cell edge (distance between views), metres")
       ->check(cli::positive())->capture_default_str();
   app.add_option("-a,--altitude", options.altitude, "Camera altitude above the local top surface, metres")
@@ -54,7 +59,7 @@ int main(int argc, char** argv) {
     // No output over the map, its frame, the poses or the cache, and not the
     // grid on the cache (read and written back, so both an input and an output).
     io::check_run_paths({{"map", input}, {"map", input == "-" ? "" : map::frame_sidecar_path(input)},
-                         {"--poses", poses}, {"--cache", cache}},
+                         {"--poses", poses}, {"--cache", cache}, {"--area-file", area_file}},
                         {{"-o", output}, {"--cache", cache}});
     if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
     if (app.count("--layer") && metrics::grid_format_for(output) != metrics::GridFormat::png)
@@ -68,10 +73,12 @@ int main(int argc, char** argv) {
     options.validate();
     if (!poses.empty() && options.method != metrics::GainMethod::exact)
       throw UsageError("--method footprint makes gain maps; the gain of --poses is always exact");
-    if (!poses.empty() && (!area.empty() || app.count("--grid-step") || app.count("--layer") || !range.empty() ||
+    if (!area.empty() && !area_file.empty()) throw UsageError("--area and --area-file both give the grid's area");
+    if (!poses.empty() && (!area.empty() || !area_file.empty() || app.count("--grid-step") || app.count("--layer") || !range.empty() ||
                            app.count("--yaw") || !cache.empty()))
       throw UsageError(
-          "--area, --grid-step, --yaw, --layer, --range and --cache make a grid; they cannot be used with --poses");
+          "--area, --area-file, --grid-step, --yaw, --layer, --range and --cache make a grid; they cannot be used with "
+          "--poses");
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     if (poses.empty()) metrics::grid_format_for(output);
     else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
@@ -99,14 +106,24 @@ int main(int argc, char** argv) {
       tool.note("gain of " + std::to_string(views.size()) + " views");
       return;
     }
+    std::optional<io::PolygonArea> polygons;
+    if (!area_file.empty()) polygons = io::read_polygon_area(area_file, occupancy.frame().crs);
     metrics::Grid grid;
     in_map([&] {
-      const metrics::Area a = metrics::grid_area(
-          occupancy, area.empty() ? std::nullopt
-                                  : std::optional<metrics::Area>(metrics::Area{{area[0], area[1]}, {area[2], area[3]}}));
+      const metrics::Area a =
+          polygons ? metrics::polygon_grid_area(*polygons, occupancy)
+                   : metrics::grid_area(occupancy, area.empty() ? std::nullopt
+                                                                : std::optional<metrics::Area>(metrics::Area{
+                                                                      {area[0], area[1]}, {area[2], area[3]}}));
       grid = cache.empty() ? metrics::infogain_grid(occupancy, a, step, options, tool.progress())
                            : metrics::cached_infogain_grid(occupancy, a, step, options, cache, tool.progress());
     });
+    if (polygons) {
+      const std::size_t inside = metrics::mask_outside(grid, *polygons);
+      tool.note(std::to_string(polygons->polygons.size()) + " polygon" + (polygons->polygons.size() == 1 ? "" : "s") +
+                " of " + human_number(polygons->area()) + " m2 from " + io::display_name(area_file) + ": " +
+                std::to_string(inside) + " views inside");
+    }
     metrics::PngOptions png;
     png.layer = layer;
     png.map_name = io::display_name(input);
