@@ -165,7 +165,11 @@ InsertReport insert_cloud_files(std::optional<OccupancyMap>& map, const std::vec
                          ? *new_map.frame_origin
                          : choose_frame_origin(cloud.points, sensor_origin_of(cloud, paths[i], options),
                                                new_map.resolution);
-      map.emplace(new_map.resolution, frame);
+      try {
+        map.emplace(new_map.resolution, frame);
+      } catch (const Error& e) {
+        throw Error(paths[i], e.message());  // a frame origin chosen from this cloud, past 1e9 m
+      }
     }
     insert_cloud(*map, cloud, paths[i], options, report);
   }

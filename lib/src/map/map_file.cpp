@@ -96,7 +96,7 @@ MapHeader parse_header(const std::string& bytes, const std::string& name) {
         for (int i = 0; i < 3; ++i) {
           auto d = io::parse_double(v[i]);
           // Beyond 1e9 m (past any planet) no double keeps the map's resolution.
-          if (!d || !std::isfinite(*d) || std::abs(*d) > 1e9)
+          if (!d || !std::isfinite(*d) || std::abs(*d) > kMaxFrameOrigin)
             throw Error(name, line_no, "frame_origin needs three finite numbers of at most 1e9 m");
           h.frame.origin[i] = *d;
         }
@@ -365,8 +365,9 @@ MapFrame read_sidecar(const std::string& path, double resolution) {
       fields >> v[0] >> v[1] >> v[2] >> extra;
       for (int i = 0; i < 3; ++i) {
         auto d = io::parse_double(v[i]);
-        if (!d || !std::isfinite(*d) || !extra.empty())
-          throw Error(path, line_no, "frame_origin needs three finite numbers");
+        // As in the header: beyond 1e9 m no double keeps the map's resolution.
+        if (!d || !std::isfinite(*d) || std::abs(*d) > kMaxFrameOrigin || !extra.empty())
+          throw Error(path, line_no, "frame_origin needs three finite numbers of at most 1e9 m");
         frame.origin[i] = *d;
       }
       has_origin = true;

@@ -134,6 +134,10 @@ OccupancyMap::OccupancyMap(double resolution, MapFrame frame) : frame_(std::move
   if (!std::isfinite(resolution) || resolution < kMinResolution || resolution > kMaxResolution)
     throw UsageError("resolution must be between 0.0001 and 1000 m");
   if (!frame_.origin.allFinite()) throw UsageError("map frame origin must be finite");
+  if (frame_.origin.cwiseAbs().maxCoeff() > kMaxFrameOrigin)
+    throw Error("map frame origin (" + human_number(frame_.origin.x()) + ", " + human_number(frame_.origin.y()) + ", " +
+                human_number(frame_.origin.z()) +
+                ") lies more than 1e9 m from zero (past any planet): no map file could hold it");
   tree_ = std::make_unique<octomap::OcTree>(resolution);
   engine_ = std::make_unique<detail::Engine>();
 }

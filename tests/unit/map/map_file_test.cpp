@@ -227,3 +227,41 @@ TEST(MapFile, AFifoOrADeviceAsTheFrameSidecarIsRefusedWithoutBlocking) {
     fs::remove(sidecar);
   }
 }
+
+TEST(MapFile, NoMapIsMadeThatCannotBeReadBack) {
+  // The readers take frame origins of at most 1e9 m; the constructor refuses
+  // more, so a tool cannot write a map (oct-insert of a point at x = 5e9) that
+  // every tool then refuses.
+  map::MapFrame far;
+  far.origin = Eigen::Vector3d(5e9, 0.0, 0.0);
+  EXPECT_THROW(map::OccupancyMap(0.05, far), Error);
+  far.origin = Eigen::Vector3d(0.0, -1e20, 0.0);
+  EXPECT_THROW(map::OccupancyMap(0.05, far), Error);
+  // At the limit: written, and read back to the same origin.
+  map::MapFrame edge;
+  edge.origin = Eigen::Vector3d(1e9, -1e9, 100.0);
+  map::OccupancyMap m(0.1, edge);
+  auto scan = synthetic::multibeam_ping(0.0, 0.0, 10.0, 50);
+  for (auto& p : scan.points) p += edge.origin;
+  m.insert_scan(scan.points, scan.origin + edge.origin, map::SensorModel::sonar());
+  const fs::path ot = scratch("edge-origin.ot");
+  m.write(ot.string());
+  EXPECT_EQ(map::OccupancyMap::read(ot.string()).frame().origin, edge.origin);
+  // A sidecar past the limit is refused as the header is, not read with its
+  // precision lost.
+  octomap::OcTree stock(m.octree());
+  const fs::path plain = scratch("far-sidecar.ot"), sidecar = scratch("far-sidecar.frame");
+  ASSERT_TRUE(stock.write(plain.string()));
+  for (const char* origin : {"1e15 0 0", "0 -1e20 0"}) {
+    io::write_file_atomically(sidecar.string(), std::string("frame_origin ") + origin + "\nres 0.1\n");
+    try {
+      map::OccupancyMap::read(plain.string());
+      FAIL() << "a sidecar origin of " << origin << " was read";
+    } catch (const UsageError&) {
+      FAIL() << "a bad sidecar is bad data (exit 1), not a usage error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.line(), 1);
+    }
+  }
+  fs::remove(sidecar);
+}
