@@ -5,7 +5,10 @@
 //     (metrics::view_gain on the engine's brick index), same tree, poses and
 //     rays, after one untimed view each; min / median / max seconds a view
 //     over repeated runs, the ratio of medians, and how many rays and sums
-//     differ;
+//     differ; then, untimed, the rays and sums that differ over views along
+//     and beyond every edge and corner of the site (footprints half off it
+//     and wholly off it), high above it (past the range), under its floor and
+//     tilted (rays going up and out of the data), and all views together;
 //  2. threads: view_gains over the same views on 1 and 2 threads;
 //  3. the gain cache: one replanning step's update after 10 m of camera views
 //     (0.5 m cells, stride 2), against recomputing the same window afresh,
@@ -34,6 +37,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <random>
+#include <sstream>
 #include <vector>
 
 using namespace auvsurvey;
@@ -169,6 +174,111 @@ int main(int argc, char** argv) {
   std::printf("  rays whose first occupied voxel differs: %zu of %zu; sums that differ: %zu of %zu (largest relative "
               "difference %.3g)\n",
               rays_differ, rays_total, sums_differ, t_ours.size(), worst_rel);
+  {
+    // The edges: x, y on, inside and outside each edge (0 and 50 m, 0 and 75
+    // m), so every edge and corner; z at the camera altitude over the nearest
+    // ground, at 12 m over it (the 10 m range ends the rays first), and
+    // 0.5 m under it; every fourth view tilted 40 degrees about a diagonal.
+    std::size_t edge_rays = 0, edge_differ = 0, edge_views = 0, edge_sums = 0;
+    const double xs[] = {-3.0, -1.0, 0.0, 1.0, 2.5, 25.0, 47.5, 49.0, 50.0, 51.0, 53.0};
+    const double ys[] = {-3.0, -1.0, 0.0, 1.5, 37.5, 73.5, 75.0, 76.0, 78.0};
+    for (double y : ys)
+      for (double x : xs) {
+        const bool interior_x = x > 2.0 && x < 48.0, interior_y = y > 2.0 && y < 73.0;
+        if (interior_x && interior_y) continue;  // section 1's poses cover the inside
+        const double gx = std::clamp(x, 0.5, 49.5), gy = std::clamp(y, 0.5, 74.5);
+        const double ground = *metrics::local_surface_z(m, gx, gy, o.surface_radius);
+        for (double dz : {o.altitude, 12.0, -0.5}) {
+          const Eigen::Vector3d p(x, y, ground + dz);
+          Pose pose = downward_camera_pose(p, 0.7 * edge_views);
+          if (edge_views % 4 == 3)
+            pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 1, 0).normalized())) *
+                               pose.orientation;
+          std::vector<double> p_stock, p_ours;
+          const double stock = stock_view(tree, pose, rays, o.max_range, p_stock);
+          const double ours = metrics::view_gain(m, pose, rays, o.max_range).gain_nats;
+          edge_sums += ours != stock;
+          const Eigen::Matrix3d rot = pose.orientation.toRotationMatrix();
+          std::vector<Eigen::Vector3d> dirs;
+          for (const auto& ray : rays) dirs.push_back(rot * ray);
+          m.first_occupied_probabilities(pose.position, dirs, o.max_range, p_ours);
+          for (std::size_t i = 0; i < rays.size(); ++i)
+            edge_differ += !(p_ours[i] == p_stock[i] || (std::isnan(p_ours[i]) && std::isnan(p_stock[i])));
+          edge_rays += rays.size();
+          ++edge_views;
+        }
+      }
+    std::printf("  edges and corners, above, under and tilted: rays that differ: %zu of %zu; sums that differ: %zu of "
+                "%zu views\n",
+                edge_differ, edge_rays, edge_sums, edge_views);
+    std::printf("  all views: rays that differ: %zu of %zu\n", rays_differ + edge_differ, rays_total + edge_rays);
+  }
+  {
+    // The map's cube: occupied voxels on and near its faces at its high
+    // corner (a stock tree read back), rays from 2 cm to 2 m
+    // inside each corner and face, its outermost voxel layer included, along
+    // the axes, the diagonals and a scatter, cut at 0.3, 2.5 and 8 m (past the
+    // faces: out of the key range, where stock castRay gives up); then with
+    // voxels at its centre and its low corner too, data spanning the cube.
+    for (int corners = 1; corners <= 2; ++corners) {
+      const double res = 0.1;
+      octomap::OcTree corner_tree(res);
+      std::mt19937_64 rng(3);
+      for (int c = corners == 1 ? 1 : 0; c <= corners; ++c)
+        for (int i = 0; i < 4000; ++i) {
+          const int base = c == 0 ? 32768 - 20 : c == 1 ? 65535 - 40 : 0;
+          auto key = [&] { return static_cast<octomap::key_type>(base + static_cast<int>(rng() % 41)); };
+          octomap::OcTreeKey k(key(), key(), key());
+          if (i % 4 == 0 && c > 0) k[i % 3] = c == 1 ? 65535 : 0;
+          corner_tree.updateNode(k, i % 5 == 0 ? -1.0f : 2.0f, true);
+        }
+      corner_tree.updateInnerOccupancy();
+      std::stringstream bytes;
+      corner_tree.write(bytes);
+      std::size_t n = 0, differ = 0;
+      try {
+        const map::OccupancyMap cm = map::read_map_bytes(bytes.str(), "corners.ot");
+        const octomap::OcTree& ct = cm.octree();
+        const double edge = res * 32768.0;
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        std::vector<Eigen::Vector3d> dirs;
+        for (int x = -1; x <= 1; ++x)
+          for (int y = -1; y <= 1; ++y)
+            for (int z = -1; z <= 1; ++z)
+              if (x || y || z) dirs.emplace_back(x, y, z);
+        for (int k = 0; k < 40; ++k) dirs.emplace_back(u(rng), u(rng), u(rng));
+        for (double out : {0.02, 0.05, 0.07, 0.55, 2.0})
+          for (int sx = -1; sx <= 1; sx += 2)
+            for (int sy = -1; sy <= 1; sy += 2)
+              for (int sz = -1; sz <= 1; sz += 2)
+                for (const Eigen::Vector3d& origin :
+                     {Eigen::Vector3d(sx * (edge - out), sy * (edge - out), sz * (edge - out)),
+                      Eigen::Vector3d(sx * (edge - out), sy * (edge - 1.3), sz * (edge - 2.1))})
+                  for (double range : {0.3, 2.5, 8.0}) {
+                    std::vector<double> batch;
+                    cm.first_occupied_probabilities(origin, dirs, range, batch);
+                    for (std::size_t i = 0; i < dirs.size(); ++i) {
+                      const Eigen::Vector3d d = dirs[i].normalized();
+                      octomap::point3d end;
+                      double p = std::nan("");
+                      if (ct.castRay(octomap::point3d(origin.x(), origin.y(), origin.z()),
+                                     octomap::point3d(d.x(), d.y(), d.z()), end, true, range))
+                        p = ct.search(end)->getOccupancy();
+                      const auto one = cm.first_occupied(origin, dirs[i], range);
+                      const double q = one ? one->probability : std::nan("");
+                      auto same = [&](double a) { return a == p || (std::isnan(a) && std::isnan(p)); };
+                      differ += !same(q) || !same(batch[i]);
+                      ++n;
+                    }
+                  }
+        std::printf("  the cube's faces, data at %s: rays that differ: %zu of %zu\n",
+                    corners == 1 ? "one corner" : "its centre and opposite corners", differ, n);
+      } catch (const std::exception& e) {
+        std::printf("  the cube's faces, data at %s: failed: %s\n",
+                    corners == 1 ? "one corner" : "its centre and opposite corners", e.what());
+      }
+    }
+  }
 
   // 2. Threads.
   std::printf("\n2. view_gains over the %d views, 1 and 2 threads, %d runs\n", n_views, reps);
