@@ -66,6 +66,19 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   positive(camera_altitude, "--altitude");
   positive(frame_spacing_m, "--frame-spacing");
   positive(score_every_m, "--score-every");
+  positive(planner.update_period_m, "--update-period");
+  // A replanning step, a frame and a log row (the log rewritten whole) each
+  // cost work and memory: ceilings on their counts over the budget, so that
+  // a slip (1e-9 for 10) is a usage error, not a run that fills memory or
+  // disk and outlasts a SIGTERM (survey(1) states them).
+  auto ceiling = [&](double spacing, const char* name, double most, const char* what) {
+    if (budget_m / spacing > most)
+      throw UsageError(std::string(name) + " " + human_number(spacing) + " m makes more than " + human_number(most) +
+                       " " + what + " over --budget " + human_number(budget_m) + " m");
+  };
+  ceiling(planner.update_period_m, "--update-period", 1e5, "replanning steps");
+  ceiling(frame_spacing_m, "--frame-spacing", 1e6, "camera frames");
+  ceiling(score_every_m, "--score-every", 1e4, "log rows");
   if (prior) multibeam.validate();
   sonar_model.validate();
   camera_model.validate();
