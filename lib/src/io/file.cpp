@@ -51,14 +51,19 @@ std::string read_fd(int fd, const std::string& name, std::uint64_t max_bytes) {
 
 // The names of the temporaries not yet renamed or removed, where a signal
 // handler can reach them: a fixed table of atomic pointers (no allocation, no
-// lock in the handler). A run with more temporaries alive than slots loses
-// the clean-up of the excess only.
-constexpr std::size_t kTrackedSlots = 4096;
+// lock in the handler), used up to a high-water mark so that neither the
+// handler nor a search reads the untouched rest (never resident). A run's
+// finished outputs wait in their group until it ends (cam-sim: one a view),
+// so the table holds a million; a run with more alive loses the clean-up of
+// the excess only.
+constexpr std::size_t kTrackedSlots = std::size_t{1} << 20;
 std::atomic<char*> g_tracked[kTrackedSlots];
+std::atomic<std::size_t> g_tracked_used{0};  // slots at and past it were never used
 
 extern "C" void remove_temporaries_and_die(int sig) {
-  for (auto& slot : g_tracked)
-    if (char* name = slot.load()) ::unlink(name);
+  const std::size_t used = std::min(g_tracked_used.load(), kTrackedSlots);
+  for (std::size_t i = 0; i < used; ++i)
+    if (char* name = g_tracked[i].load()) ::unlink(name);
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -78,21 +83,35 @@ void install_cleanup_handlers() {
   });
 }
 
+// Guards the searches (not the handler): a slot freed below the mark is
+// found again by the next track(), so the mark grows only with the most
+// temporaries alive at once.
+std::mutex g_track_mutex;
+
 void track(const std::string& name) {
   install_cleanup_handlers();
   char* copy = ::strdup(name.c_str());
   if (!copy) return;
-  for (auto& slot : g_tracked) {
+  std::lock_guard<std::mutex> lock(g_track_mutex);
+  const std::size_t used = g_tracked_used.load();
+  for (std::size_t i = 0; i < used; ++i) {
     char* empty = nullptr;
-    if (slot.compare_exchange_strong(empty, copy)) return;
+    if (g_tracked[i].compare_exchange_strong(empty, copy)) return;
   }
-  std::free(copy);
+  if (used == kTrackedSlots) {
+    std::free(copy);
+    return;
+  }
+  g_tracked[used].store(copy);
+  g_tracked_used.store(used + 1);
 }
 
 void untrack(const std::string& name) {
-  for (auto& slot : g_tracked) {
-    char* held = slot.load();
-    if (held && name == held && slot.compare_exchange_strong(held, nullptr)) {
+  std::lock_guard<std::mutex> lock(g_track_mutex);
+  const std::size_t used = g_tracked_used.load();
+  for (std::size_t i = used; i-- > 0;) {
+    char* held = g_tracked[i].load();
+    if (held && name == held && g_tracked[i].compare_exchange_strong(held, nullptr)) {
       std::free(held);
       return;
     }

@@ -214,3 +214,34 @@ TEST(RunPaths, NoOutputOverAnInputAndNoTwoOutputsShareAFile) {
   // Devices are written through, not replaced: two outputs may share one.
   if (fs::exists("/dev/null")) EXPECT_TRUE(refused({}, {{"-o", "/dev/null"}, {"--log", "/dev/null"}}).empty());
 }
+
+TEST(CommitGroup, SigtermAndSighupRemoveEveryTemporaryOfALargeRun) {
+  // cam-sim's views wait in one group until the run ends: thousands of
+  // finished temporaries, more than a fixed table of 4096 held (9,702 files
+  // were left after a SIGTERM). Every one goes, whatever the signal.
+  // On a tmpfs where there is one: each commit syncs its file.
+  const fs::path base = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : scratch("").parent_path();
+  for (int sig : {SIGTERM, SIGHUP}) {
+    const fs::path dir = base / ("auvsurvey-many-" + std::to_string(::getpid()) + "-" + std::to_string(sig));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      io::CommitGroup group;
+      for (int k = 0; k < 5000; ++k) {
+        io::AtomicOutput out((dir / ("view-" + std::to_string(k) + ".pcd")).string());
+        out.stream() << k;
+        out.commit();  // finished, waiting for the group's rename
+      }
+      ::kill(::getpid(), sig);
+      ::_exit(0);  // not reached
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFSIGNALED(status));
+    EXPECT_EQ(WTERMSIG(status), sig);
+    EXPECT_EQ(entries(dir), 0u) << "signal " << sig;
+    fs::remove_all(dir);
+  }
+}
