@@ -23,6 +23,7 @@ run_tool() {
         path/oct-rugosity) oct-rugosity map.ot --path "$in" -o old.png ;;
         soundings/sonar2oct) sonar2oct "$in" -r 0.5 -o old.ot ;;
         gsf/sonar2oct) sonar2oct "$in" -r 10 --max-range 0 -o old.ot ;;
+        mblist/sonar2oct) sonar2oct "$in" -r 10 --max-range 0 -o old.ot ;;
         polygon/oct-rugosity) oct-rugosity map.ot --area-file "$in" -o old.csv ;;
         calibration/stereo2cloud) stereo2cloud left.png right.png -c "$in" --rectified -o old.pcd ;;
         image/stereo2cloud) stereo2cloud "$in" right.png -c calibration.yml --rectified -o old.pcd ;;

@@ -4,7 +4,7 @@
 # fixtures. usage: sh companions.sh FORMAT TOOL (PATH holds the tools, DATA the fixtures)
 set -e
 case "$1" in
-    soundings|gsf|imagelist) exit 0 ;;
+    soundings|gsf|mblist|imagelist) exit 0 ;;
     calibration|image|pairs)
         cp "$DATA/stereo-small/left.png" "$DATA/stereo-small/right.png" "$DATA/stereo-small/calibration.yml" .
         exit 0 ;;

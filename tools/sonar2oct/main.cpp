@@ -9,6 +9,7 @@
 #include <auvsurvey/map/resolution.hpp>
 #include <auvsurvey/planning/path.hpp>
 #include <auvsurvey/sim/gsf_soundings.hpp>
+#include <auvsurvey/sim/mblist_soundings.hpp>
 #include <auvsurvey/sim/multibeam.hpp>
 #include <auvsurvey/sim/multibeam_soundings.hpp>
 #include <auvsurvey/sim/raycaster.hpp>
@@ -37,8 +38,8 @@ int main(int argc, char** argv) {
   double max_distance = 20000.0;
 
   app.add_option("input", input,
-                 "Soundings: a GSF file (known by its content) or a soundings table; with --terrain the path table "
-                 "to fly ('-': stdin)")->required();
+                 "Soundings: a GSF file, an mblist listing or a soundings table (known by their content); with "
+                 "--terrain the path table to fly ('-': stdin)")->required();
   app.add_option("-o,--output", output, "Map to write: .bt or .ot, '-' for stdout")->required();
   app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
@@ -46,8 +47,8 @@ int main(int argc, char** argv) {
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
                          "Local frame origin X,Y,Z of a new map (default: chosen from the first ping)");
-  app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658); GSF positions are projected into "
-                 "it (default for GSF: the UTM zone of the first ping)");
+  app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658); GSF and mblist positions are "
+                 "projected into it (default for them: the data's UTM zone)");
   app.add_option("--soundings-out", soundings_out, "Also write the soundings inserted, as a soundings table ('-': stdout)");
   app.add_option("--max-distance", max_distance,
                  "Soundings farther than this from their sensor (metres) are refused as absurd")
@@ -122,28 +123,45 @@ int main(int argc, char** argv) {
     std::optional<terrain::Terrain> terrain;
     if (terrain_path.empty()) {
       const std::string bytes = io::read_file(input);
-      if (io::looks_like_gsf(bytes)) {
-        // GSF gives degrees: they are projected into the map's CRS, --crs,
-        // or the first ping's UTM zone, which a new map then records.
-        sim::GsfSoundingOptions gsf;
-        gsf.max_distance = max_distance;
+      const bool gsf = io::looks_like_gsf(bytes), mblist = !gsf && sim::looks_like_mblist(bytes);
+      // GSF and mblist give degrees: they are projected into the map's CRS,
+      // --crs, or the data's UTM zone, which a new map then records.
+      std::string target_crs;
+      if (gsf || mblist) {
         if (occupancy) {
-          gsf.crs = occupancy->frame().crs;
-          if (!io::crs_is_projected(gsf.crs))
-            throw Error(input_map, gsf.crs.empty() ? "the map records no CRS, so GSF positions cannot be placed in it"
-                                                   : "the map's CRS '" + gsf.crs + "' is not projected");
+          target_crs = occupancy->frame().crs;
+          if (!io::crs_is_projected(target_crs))
+            throw Error(input_map, target_crs.empty()
+                                       ? std::string("the map records no CRS, so positions in degrees (") +
+                                             (gsf ? "GSF" : "mblist") + ") cannot be placed in it"
+                                       : "the map's CRS '" + target_crs + "' is not projected");
         } else if (!crs.empty()) {
           if (!io::crs_is_projected(crs))
-            throw UsageError("--crs '" + crs + "' is not a projected CRS (GSF positions are placed in metres)");
-          gsf.crs = crs;
+            throw UsageError("--crs '" + crs + "' is not a projected CRS (" + (gsf ? "GSF" : "mblist") +
+                             " positions are placed in metres)");
+          target_crs = crs;
         }
+      }
+      if (gsf) {
+        sim::GsfSoundingOptions options;
+        options.max_distance = max_distance;
+        options.crs = target_crs;
         sim::GsfSoundingReport r;
-        pings = sim::gsf_soundings(io::parse_gsf(bytes, input), input, gsf, &r);
+        pings = sim::gsf_soundings(io::parse_gsf(bytes, input), input, options, &r);
         new_map.crs = r.crs;
         tool.note("read " + r.version + ": " + std::to_string(r.beams) + " beams of " + std::to_string(r.pings) +
-                  " pings in " + r.crs + (gsf.crs.empty() ? " (the first ping's UTM zone)" : "") + "; left out " +
+                  " pings in " + r.crs + (target_crs.empty() ? " (the first ping's UTM zone)" : "") + "; left out " +
                   std::to_string(r.beams_flagged) + " flagged beams and " + std::to_string(r.pings_ignored) +
                   " pings ignored or without a valid beam");
+      } else if (mblist) {
+        sim::MblistOptions options;
+        options.max_distance = max_distance;
+        options.crs = target_crs;
+        sim::MblistReport r;
+        pings = sim::mblist_soundings(bytes, input, options, &r);
+        new_map.crs = r.crs;
+        tool.note("read an mblist listing: " + std::to_string(r.beams) + " beams of " + std::to_string(r.pings) +
+                  " pings in " + r.crs + (target_crs.empty() ? " (the first sensor's UTM zone)" : ""));
       } else {
         pings = sim::read_soundings(io::CsvTable::parse(bytes, input), max_distance);
       }
