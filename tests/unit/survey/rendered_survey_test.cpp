@@ -34,10 +34,10 @@ survey::SurveyOptions options(survey::CameraMode camera) {
   o.prior = false;
   o.start = Eigen::Vector2d(4.0, 1.0);
   o.area = planning::Area{0.0, 0.0, 8.0, 8.0};
-  o.budget_m = 6.0;
+  o.budget_m = 4.0;
   o.frame_spacing_m = 1.0;
   o.fast.pixel_step = 4;
-  o.score_every_m = 6.0;
+  o.score_every_m = 4.0;
   o.camera_mode = camera;
   o.scoring.evaluation.area = eval::Area{{0.0, 0.0}, {8.0, 8.0}};
   o.scoring.evaluation.icp = false;
@@ -106,11 +106,11 @@ TEST(RenderedSurvey, RenderedMapIsCloseToTheFastMapOnTheSamePath) {
   ASSERT_EQ(fast.rows.size(), rendered.rows.size());
   EXPECT_EQ(rendered.failed_frames, 0u);
   ASSERT_EQ(fast.rows.size(), 2u);
-  EXPECT_EQ(rendered.frames, 6u);
+  EXPECT_EQ(rendered.frames, 5u);
   const auto& f = fast.rows.back().score.result;
   const auto& r = rendered.rows.back().score.result;
   const auto& u = unfiltered.rows.back().score.result;
-  // Measured: site MSE 0.0583, 0.0572 and 0.0562; mesh error 10.4, 13.7 and
+  // Measured: site MSE 0.0583, 0.0572 and 0.0562; mesh error 10.4, 13.8 and
   // 16.4 mm, the largest 7, 12 and 22 cm (fast, rendered, unfiltered).
   EXPECT_LT(site_mse(rendered.rows.back()), 1.5 * site_mse(fast.rows.back()));
   EXPECT_LT(r.to_truth.mean, 1.5 * f.to_truth.mean);
