@@ -214,6 +214,10 @@ int main(int argc, char** argv) {
     if (no_prior && !prior_map.empty()) throw UsageError("--no-prior and --prior-map contradict each other");
     if (callbacks.snapshot_every_m < 0.0) throw UsageError("--snapshot-every must be 0 or positive");
     if (callbacks.snapshot_every_m > 0.0 && snapshot_dir.empty()) throw UsageError("--snapshot-every needs --snapshot-dir");
+    // Two files a snapshot: a ceiling on their count, as survey(1) states.
+    if (callbacks.snapshot_every_m > 0.0 && options.budget_m / callbacks.snapshot_every_m > 1000.0)
+      throw UsageError("--snapshot-every " + human_number(callbacks.snapshot_every_m) +
+                       " m makes more than 1000 snapshots over --budget " + human_number(options.budget_m) + " m");
     if (camera == "rendered" && (app.count("--pixel-step") || app.count("--disparity-sigma")))
       throw UsageError("--pixel-step and --disparity-sigma apply to --camera fast");
     for (const char* o : {"--uniqueness", "--speckle-window", "--speckle-range", "--lr-check", "--range-gate",
