@@ -200,11 +200,9 @@ int main(int argc, char** argv) {
     const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
     if (method == "informed") {
       informed.base = adaptive;
-      std::vector<double> prior;
-      if (!prior_map.empty()) {
-        const planning::PlanningMaps maps = planning::planning_maps(map::OccupancyMap::read(prior_map), adaptive);
-        if (maps.any_surface) prior = maps.rugosity;
-      }
+      const std::vector<double> prior =
+          prior_map.empty() ? std::vector<double>{}
+                            : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
       planning::InformedStep step;
       try {
         step = planning::plan_informed(occupancy, pose, informed, prior.empty() ? nullptr : &prior);

@@ -168,38 +168,37 @@ void CommitGroup::commit() {
   }
 }
 
+namespace {
+
+// A descriptor opened for reading, closed however the read ends.
+struct ReadFd {
+  int fd;
+  ReadFd(const std::string& path, int flags) : fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | flags)) {
+    if (fd < 0) throw Error(path, "cannot open: " + errno_text());
+  }
+  ~ReadFd() { ::close(fd); }
+  ReadFd(const ReadFd&) = delete;
+  ReadFd& operator=(const ReadFd&) = delete;
+};
+
+}  // namespace
+
 std::string read_file(const std::string& path, std::uint64_t max_bytes) {
   if (path == "-") return read_fd(STDIN_FILENO, path, max_bytes);
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw Error(path, "cannot open: " + errno_text());
-  try {
-    std::string out = read_fd(fd, path, max_bytes);
-    ::close(fd);
-    return out;
-  } catch (...) {
-    ::close(fd);
-    throw;
-  }
+  const ReadFd in(path, 0);
+  return read_fd(in.fd, path, max_bytes);
 }
 
 std::string read_regular_file(const std::string& path, std::uint64_t max_bytes) {
   // O_NONBLOCK: opening a FIFO for reading would wait for a writer.
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0) throw Error(path, "cannot open: " + errno_text());
-  try {
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) throw Error(path, "cannot read its status: " + errno_text());
-    if (!S_ISREG(st.st_mode))
-      throw Error(path, "is not a regular file (a FIFO, a device or a folder); refusing to read it");
-    const int flags = ::fcntl(fd, F_GETFL);
-    if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
-    std::string out = read_fd(fd, path, max_bytes);
-    ::close(fd);
-    return out;
-  } catch (...) {
-    ::close(fd);
-    throw;
-  }
+  const ReadFd in(path, O_NONBLOCK);
+  struct stat st {};
+  if (::fstat(in.fd, &st) != 0) throw Error(path, "cannot read its status: " + errno_text());
+  if (!S_ISREG(st.st_mode))
+    throw Error(path, "is not a regular file (a FIFO, a device or a folder); refusing to read it");
+  const int flags = ::fcntl(in.fd, F_GETFL);
+  if (flags >= 0) ::fcntl(in.fd, F_SETFL, flags & ~O_NONBLOCK);
+  return read_fd(in.fd, path, max_bytes);
 }
 
 bool is_special_file(const std::string& path) {

@@ -125,13 +125,6 @@ std::optional<DubinsPath> turn_then_straight(const Pose2& from, const Eigen::Vec
   return path;
 }
 
-double turned_rad(const DubinsPath& p) {
-  double turned = 0.0;
-  for (int k = 0; k < 3; ++k)
-    if (p.word[k] != 'S') turned += p.lengths[k] / p.radius;
-  return turned;
-}
-
 // For a point inside the turning circle on its side: straight ahead until
 // it lies just outside the circle, then turn_then_straight to it.
 std::optional<std::pair<DubinsPath, DubinsPath>> straight_then_turn(const Pose2& from, const Eigen::Vector2d& to,
@@ -563,7 +556,7 @@ Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, c
         // until the corner leaves the circle, then turning, is not.
         piece = turn_then_straight(at, to, options.turn_radius, true);
         if (const auto ahead = straight_then_turn(at, to, options.turn_radius);
-            ahead && (!piece || turned_rad(*piece) > 1.5 * M_PI) &&
+            ahead && (!piece || piece->turned_rad() > 1.5 * M_PI) &&
             piece_inside(ahead->first, options.area, options.step) &&
             piece_inside(ahead->second, options.area, options.step)) {
           smooth.push_back(ahead->first);

@@ -73,13 +73,6 @@ DubinsPath transit_path(const Pose2& from, const Pose2& to, double radius) {
   return shortest_dubins(from, to, radius);
 }
 
-double turned_rad(const DubinsPath& p) {
-  double turned = 0.0;
-  for (int k = 0; k < 3; ++k)
-    if (p.word[k] != 'S') turned += p.lengths[k] / p.radius;
-  return turned;
-}
-
 struct Ends {
   Pose2 entry, exit;
 };
@@ -103,13 +96,13 @@ struct Join {
 Join join(const Pose2& from, const LaneSegment& s, const LaneFrame& f, bool forward, double radius) {
   const Pose2 entry = ends_of(s, f, forward).entry;
   Join best{transit_path(from, entry, radius), 0.0};
-  if (radius <= 0.0 || turned_rad(best.transit) <= kLoopRad) return best;
+  if (radius <= 0.0 || best.transit.turned_rad() <= kLoopRad) return best;
   const double c = std::cos(entry.yaw), sn = std::sin(entry.yaw);
   for (double k : {0.25, 0.5, 0.75, 1.0, 1.5, 2.0}) {
     const double t = k * radius;
     if (t >= s.length() - 1e-6) break;
     const Join j{transit_path(from, {entry.x + t * c, entry.y + t * sn, entry.yaw}, radius), t};
-    if (turned_rad(j.transit) <= kLoopRad) return j;
+    if (j.transit.turned_rad() <= kLoopRad) return j;
   }
   return best;
 }
@@ -334,6 +327,13 @@ double InformedOptions::spacing() const {
   const sensors::CameraModel& cam = base.gain.camera;
   const double footprint = base.altitude * static_cast<double>(cam.width) / cam.fx;
   return footprint * (1.0 - base.overlap);
+}
+
+std::vector<double> prior_rugosity(const map::OccupancyMap& prior, const InformedOptions& options,
+                                   ReplanCache* cache) {
+  PlanningMaps own;
+  const PlanningMaps& maps = cache ? cache->maps(prior, options.base) : (own = planning_maps(prior, options.base));
+  return maps.any_surface ? maps.rugosity : std::vector<double>{};
 }
 
 InformedStep plan_informed(const map::OccupancyMap& map, const VehiclePose& pose, const InformedOptions& options,

@@ -216,10 +216,7 @@ PlannedPath plan_spiral(const PatternOptions& options) {
     if (i > 0) {
       const Pose2 from{flown[i - 1].b.x(), flown[i - 1].b.y(), legs[i - 1].yaw()};
       const DubinsPath turn = shortest_dubins(from, start, r);
-      double turned = 0.0;
-      for (int k = 0; k < 3; ++k)
-        if (turn.word[k] != 'S') turned += turn.lengths[k] / r;
-      if (turned > M_PI + 1e-6) ++planned.loop_turns;
+      if (turn.turned_rad() > M_PI + 1e-6) ++planned.loop_turns;
       builder.append(turn);
     }
     builder.append(straight(start, flown[i].length()));
@@ -290,10 +287,7 @@ PlannedPath plan_pattern(Pattern pattern, const PatternOptions& options) {
       const Pose2 from = lane_pose(previous, !forward, false);
       const Pose2 to = lane_pose(lane, forward, true);
       const DubinsPath turn = shortest_dubins(from, to, options.turn_radius);
-      double turned = 0.0;
-      for (int k = 0; k < 3; ++k)
-        if (turn.word[k] != 'S') turned += turn.lengths[k] / options.turn_radius;
-      if (turned > M_PI + 1e-6) ++planned.loop_turns;
+      if (turn.turned_rad() > M_PI + 1e-6) ++planned.loop_turns;
       builder.append(turn);
     }
     builder.append(straight(lane_pose(lane, forward, true), u_max - u_min));

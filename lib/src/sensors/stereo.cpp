@@ -88,6 +88,17 @@ double median_of(std::vector<double>& v) {
   return m;
 }
 
+// A cloud with `cloud`'s viewpoint and stereo record and no points, for a
+// filter to fill.
+io::PointCloud without_points(const io::PointCloud& cloud) {
+  io::PointCloud result;
+  result.viewpoint_position = cloud.viewpoint_position;
+  result.viewpoint_orientation = cloud.viewpoint_orientation;
+  result.has_viewpoint = cloud.has_viewpoint;
+  result.stereo = cloud.stereo;
+  return result;
+}
+
 }  // namespace
 
 SgbmMode parse_sgbm_mode(const std::string& text) {
@@ -322,11 +333,7 @@ io::PointCloud remove_statistical_outliers(const io::PointCloud& cloud, int neig
   sor.setStddevMulThresh(std_mul);
   pcl::Indices kept;
   sor.filter(kept);  // in input order
-  io::PointCloud result;
-  result.viewpoint_position = cloud.viewpoint_position;
-  result.viewpoint_orientation = cloud.viewpoint_orientation;
-  result.has_viewpoint = cloud.has_viewpoint;
-  result.stereo = cloud.stereo;
+  io::PointCloud result = without_points(cloud);
   result.points.reserve(kept.size());
   for (const auto i : kept) {
     result.points.push_back(cloud.points[static_cast<std::size_t>(i)]);
@@ -371,11 +378,7 @@ io::PointCloud voxel_downsample(const io::PointCloud& cloud, double voxel, const
   grid.setLeafSize(leaf, leaf, leaf);
   grid.setDownsampleAllData(color);
   grid.filter(out);
-  io::PointCloud result;
-  result.viewpoint_position = cloud.viewpoint_position;
-  result.viewpoint_orientation = cloud.viewpoint_orientation;
-  result.has_viewpoint = cloud.has_viewpoint;
-  result.stereo = cloud.stereo;
+  io::PointCloud result = without_points(cloud);
   result.points.reserve(out.size());
   for (const auto& q : out.points) {
     result.points.push_back(anchor + Eigen::Vector3d(q.x, q.y, q.z));

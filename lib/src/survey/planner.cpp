@@ -183,8 +183,7 @@ class InformedPlanner : public Planner {
   explicit InformedPlanner(planning::InformedOptions options) : options_(std::move(options)) {}
   PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) override {
     if (first_) {
-      const planning::PlanningMaps& maps = cache_.maps(map, options_.base);
-      if (maps.any_surface) prior_ = maps.rugosity;
+      prior_ = planning::prior_rugosity(map, options_, &cache_);
       first_ = false;
     }
     const planning::InformedStep step =

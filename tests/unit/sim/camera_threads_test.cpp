@@ -7,20 +7,13 @@
 #include <cmath>
 #include <cstring>
 
+#include "../synthetic_terrain.hpp"
+
 using namespace auvsurvey;
 
 namespace {
 
-terrain::Terrain small_reef() {
-  terrain::SyntheticOptions o;
-  o.width_m = 6.0;
-  o.length_m = 6.0;
-  o.resolution_m = 0.05;
-  o.mesh_resolution_m = 0.1;
-  o.texture_resolution_m = 0.05;
-  o.seed = 3;
-  return terrain::make_synthetic_terrain(o);
-}
+terrain::Terrain small_reef() { return unit::small_terrain({terrain::SeafloorKind::uneven, 6.0, 0.05, 0.1, 0.05, 3}); }
 
 struct Outputs {
   sim::RenderedPair pair;

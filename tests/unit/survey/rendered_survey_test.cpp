@@ -9,22 +9,14 @@
 #include "auvsurvey/survey/survey.hpp"
 #include "auvsurvey/terrain/synthetic.hpp"
 
+#include "../synthetic_terrain.hpp"
+
 using namespace auvsurvey;
 
 namespace {
 
 const terrain::Terrain& reef() {
-  static const terrain::Terrain t = [] {
-    terrain::SyntheticOptions o;
-    o.kind = terrain::SeafloorKind::uneven;
-    o.width_m = 8.0;
-    o.length_m = 8.0;
-    o.resolution_m = 0.02;
-    o.mesh_resolution_m = 0.05;
-    o.texture_resolution_m = 0.01;
-    o.seed = 4;
-    return terrain::make_synthetic_terrain(o);
-  }();
+  static const terrain::Terrain t = unit::small_terrain({terrain::SeafloorKind::uneven, 8.0, 0.02, 0.05, 0.01, 4});
   return t;
 }
 

@@ -14,6 +14,8 @@
 #include "auvsurvey/survey/survey.hpp"
 #include "auvsurvey/terrain/synthetic.hpp"
 
+#include "../synthetic_terrain.hpp"
+
 using namespace auvsurvey;
 
 namespace {
@@ -30,17 +32,7 @@ planning::Path straight(double length, double step) {
 }
 
 const terrain::Terrain& reef() {
-  static const terrain::Terrain t = [] {
-    terrain::SyntheticOptions o;
-    o.kind = terrain::SeafloorKind::even;
-    o.width_m = 8.0;
-    o.length_m = 8.0;
-    o.resolution_m = 0.05;
-    o.mesh_resolution_m = 0.05;
-    o.texture_resolution_m = 0.05;
-    o.seed = 3;
-    return terrain::make_synthetic_terrain(o);
-  }();
+  static const terrain::Terrain t = unit::small_terrain({terrain::SeafloorKind::even, 8.0, 0.05, 0.05, 0.05, 3});
   return t;
 }
 

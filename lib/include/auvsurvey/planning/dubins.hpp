@@ -23,6 +23,13 @@ struct DubinsPath {
   std::array<char, 3> word{'S', 'S', 'S'};  // 'L' left arc, 'R' right arc, 'S' straight
   std::array<double, 3> lengths{0, 0, 0};   // metres along each piece
   double length() const { return lengths[0] + lengths[1] + lengths[2]; }
+  // Radians turned over its arcs, either way (above pi: a loop).
+  double turned_rad() const {
+    double turned = 0.0;
+    for (int k = 0; k < 3; ++k)
+      if (word[k] != 'S') turned += lengths[k] / radius;
+    return turned;
+  }
   // The pose after travelling s metres (clamped to [0, length()]).
   Pose2 at(double s) const;
   std::string name() const { return std::string(word.begin(), word.end()); }

@@ -128,6 +128,12 @@ struct InformedStep {
   double maps_s = 0.0, plan_s = 0.0;      // seconds: 2D maps, value + order + path
 };
 
+// The rugosity of the planning lattice that a step compares the camera's
+// with: the map's as it is before the camera pass; empty where it knows no
+// surface (no prior, nothing to compare).
+std::vector<double> prior_rugosity(const map::OccupancyMap& prior, const InformedOptions& options,
+                                   ReplanCache* cache = nullptr);
+
 // One step. `prior_rugosity` (optional) is the rugosity of the planning
 // lattice before the camera pass (planning_maps of the prior map, same
 // options); without it there is no disagreement correction. `cache` keeps
