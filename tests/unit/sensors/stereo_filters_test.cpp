@@ -11,32 +11,18 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/sensors/stereo.hpp"
 
+#include "stereo_pairs.hpp"
+
 using namespace auvsurvey;
 using namespace auvsurvey::sensors;
 
 namespace {
 
-Image8 rgb_of(const cv::Mat& grey) {
-  Image8 img;
-  img.width = grey.cols;
-  img.height = grey.rows;
-  img.channels = 3;
-  cv::Mat rgb;
-  cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
-  img.pixels.assign(rgb.data, rgb.data + rgb.total() * 3);
-  return img;
-}
-
 // A seeded texture seen by a rectified pair: rows above `split` at disparity
 // d_top (a near plane), the rest at d_bottom.
 void two_plane_pair(double d_top, double d_bottom, int split, Image8& left, Image8& right) {
   const int width = 256, height = 192;
-  std::mt19937_64 rng(11);
-  std::uniform_int_distribution<int> grey(0, 255);
-  cv::Mat texture(height, width + 64, CV_8UC1);
-  for (int y = 0; y < texture.rows; ++y)
-    for (int x = 0; x < texture.cols; ++x) texture.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(grey(rng));
-  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 0.8);
+  const cv::Mat texture = unit::random_texture(width, height, 11);
   cv::Mat lx(height, width, CV_32F), rx(height, width, CV_32F), my(height, width, CV_32F), l, r;
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
@@ -46,15 +32,11 @@ void two_plane_pair(double d_top, double d_bottom, int split, Image8& left, Imag
     }
   cv::remap(texture, l, lx, my, cv::INTER_LINEAR);
   cv::remap(texture, r, rx, my, cv::INTER_LINEAR);
-  left = rgb_of(l);
-  right = rgb_of(r);
+  left = unit::rgb_of(l);
+  right = unit::rgb_of(r);
 }
 
-MatcherOptions small_matcher() {
-  MatcherOptions m;
-  m.num_disparities = 32;
-  return m;
-}
+using unit::small_matcher;
 
 // A 40 x 40 grid of 5 cm on the plane z = 0 around `origin`, and `spikes`
 // points 1 m above it.

@@ -14,32 +14,19 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/sensors/stereo.hpp"
 #include "../scratch_dir.hpp"
+#include "stereo_pairs.hpp"
 
 using namespace auvsurvey;
 using namespace auvsurvey::sensors;
 
 namespace {
 
-Image8 from_mat(const cv::Mat& grey) {
-  Image8 img;
-  img.width = grey.cols;
-  img.height = grey.rows;
-  img.channels = 3;
-  cv::Mat rgb;
-  cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
-  img.pixels.assign(rgb.data, rgb.data + rgb.total() * 3);
-  return img;
-}
+using unit::small_matcher;
 
 // A seeded random texture and the view of it from a camera `disparity`
 // pixels to the right: a fronto-parallel plane at Z = f b / disparity.
 void shifted_pair(double disparity, Image8& left, Image8& right, int width = 256, int height = 192) {
-  std::mt19937_64 rng(7);
-  std::uniform_int_distribution<int> grey(0, 255);
-  cv::Mat texture(height, width + 64, CV_8UC1);
-  for (int y = 0; y < texture.rows; ++y)
-    for (int x = 0; x < texture.cols; ++x) texture.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(grey(rng));
-  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 0.8);
+  const cv::Mat texture = unit::random_texture(width, height, 7);
   cv::Mat map_x(height, width, CV_32F), map_y(height, width, CV_32F), l, r;
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
@@ -49,19 +36,13 @@ void shifted_pair(double disparity, Image8& left, Image8& right, int width = 256
   cv::remap(texture, l, map_x, map_y, cv::INTER_LINEAR);
   map_x += static_cast<float>(disparity);  // right(x) = left(x + d)
   cv::remap(texture, r, map_x, map_y, cv::INTER_LINEAR);
-  left = from_mat(l);
-  right = from_mat(r);
+  left = unit::rgb_of(l);
+  right = unit::rgb_of(r);
 }
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
-}
-
-MatcherOptions small_matcher() {
-  MatcherOptions m;
-  m.num_disparities = 32;
-  return m;
 }
 
 }  // namespace
