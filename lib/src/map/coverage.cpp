@@ -36,6 +36,23 @@ void CameraCoverage::add_scan(std::vector<std::uint32_t> columns) {
   }
 }
 
+void CameraCoverage::absorb(const CameraCoverage& other, const std::function<bool(std::uint32_t)>& keep) {
+  for (const auto& [column, n] : other.hits_) {
+    if (!keep(column)) continue;
+    std::uint32_t& mine = hits_[column];
+    mine = static_cast<std::uint32_t>(std::min<std::uint64_t>(std::uint64_t{mine} + n, std::numeric_limits<std::uint32_t>::max()));
+  }
+}
+
+void SurfaceHeights::absorb(const SurfaceHeights& other, const std::function<bool(std::uint64_t)>& keep) {
+  for (const auto& [voxel, sum] : other.hits_) {
+    if (!keep(voxel)) continue;
+    Sum& mine = hits_[voxel];
+    mine.n += sum.n;
+    mine.offset += sum.offset;
+  }
+}
+
 std::uint32_t CameraCoverage::hits(std::uint32_t column) const {
   const auto it = hits_.find(column);
   return it == hits_.end() ? 0 : it->second;

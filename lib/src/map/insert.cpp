@@ -95,7 +95,7 @@ namespace {
 // camera has hit yet (InsertOptions::supersede_m): per column, the union of
 // each hit's band, so a cloud's cost is bounded by its points even when
 // outliers spread a column over hundreds of metres.
-std::vector<Eigen::Vector3d> superseded_voxels(const OccupancyMap& map, const io::PointCloud& cloud,
+std::vector<Eigen::Vector3d> superseded_voxels(const OccupancyMap& map, const std::vector<Eigen::Vector3d>& points,
                                                const Eigen::Vector3d& origin, const SensorModel& model, double band) {
   const double r = map.resolution();
   const Eigen::Vector3d o = map.frame().origin;  // voxel faces lie on multiples of r from it
@@ -103,7 +103,7 @@ std::vector<Eigen::Vector3d> superseded_voxels(const OccupancyMap& map, const io
   // Ordered: the same voxels in the same order every run.
   std::map<std::pair<long, long>, std::vector<long>> columns;
   std::map<std::pair<long, long>, bool> seen_by_camera;
-  for (const auto& p : cloud.points) {
+  for (const auto& p : points) {
     // Points insert_scan refuses or ignores: beyond the cube, no hit past the range.
     if (!map.addressable(p) || (model.max_range > 0.0 && (p - origin).norm() > model.max_range)) continue;
     const Eigen::Vector3d local = (p - o) / r;
@@ -127,21 +127,40 @@ std::vector<Eigen::Vector3d> superseded_voxels(const OccupancyMap& map, const io
 
 }  // namespace
 
+Scan scan_of_cloud(const io::PointCloud& cloud, const std::string& name, const InsertOptions& options,
+                   double resolution) {
+  Scan scan;
+  scan.origin = sensor_origin_of(cloud, name, options);
+  scan.points = cloud.points;
+  scan.model = options.model;
+  scan.supersede_m = options.supersede_m;
+  if (options.evidence == EvidenceModel::stereo) {
+    std::optional<Eigen::Vector3d> axis;
+    if (cloud.has_viewpoint) axis = cloud.viewpoint_orientation.normalized() * Eigen::Vector3d::UnitZ();
+    try {
+      scan.evidence = stereo_evidence(cloud.points, scan.origin, axis, options.model, stereo_model_for(cloud, options),
+                                      resolution);
+    } catch (const Error& e) {
+      throw Error(name, e.message());
+    }
+  }
+  return scan;
+}
+
+void apply_scan(OccupancyMap& map, const Scan& scan) {
+  if (scan.supersede_m > 0.0 && scan.model.camera_evidence)
+    map.forget(superseded_voxels(map, scan.points, scan.origin, scan.model, scan.supersede_m));
+  if (!scan.evidence.empty())
+    map.insert_scan(scan.points, scan.origin, scan.model, scan.evidence);
+  else
+    map.insert_scan(scan.points, scan.origin, scan.model);
+}
+
 void insert_cloud(OccupancyMap& map, const io::PointCloud& cloud, const std::string& name,
                   const InsertOptions& options, InsertReport& report) {
-  const Eigen::Vector3d origin = sensor_origin_of(cloud, name, options);
+  const Scan scan = scan_of_cloud(cloud, name, options, map.resolution());
   try {
-    if (options.supersede_m > 0.0 && options.model.camera_evidence)
-      map.forget(superseded_voxels(map, cloud, origin, options.model, options.supersede_m));
-    if (options.evidence == EvidenceModel::stereo) {
-      std::optional<Eigen::Vector3d> axis;
-      if (cloud.has_viewpoint) axis = cloud.viewpoint_orientation.normalized() * Eigen::Vector3d::UnitZ();
-      map.insert_scan(cloud.points, origin, options.model,
-                      stereo_evidence(cloud.points, origin, axis, options.model, stereo_model_for(cloud, options),
-                                      map.resolution()));
-    } else {
-      map.insert_scan(cloud.points, origin, options.model);
-    }
+    apply_scan(map, scan);
   } catch (const Error& e) {
     throw Error(name, e.message());
   }

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <unordered_map>
@@ -37,6 +38,9 @@ class CameraCoverage {
   std::uint32_t hits(std::uint32_t column) const;
   std::size_t size() const { return hits_.size(); }
   bool empty() const { return hits_.empty(); }
+  // Map sets (map/map_set.hpp): adds the counts of other's columns that
+  // `keep` accepts (a tile's, or the margin a neighbour lends).
+  void absorb(const CameraCoverage& other, const std::function<bool(std::uint32_t column)>& keep);
 
   // False for a map read from a file that carries no record (a stock tool
   // rewrote it): then nothing is known about camera coverage.
@@ -101,6 +105,8 @@ class SurfaceHeights {
   void erase(std::uint64_t voxel) { hits_.erase(voxel); }
   std::size_t size() const { return hits_.size(); }
   bool empty() const { return hits_.empty(); }
+  // Map sets: adds other's sums of the voxels that `keep` accepts.
+  void absorb(const SurfaceHeights& other, const std::function<bool(std::uint64_t voxel)>& keep);
 
   // After the camera-coverage record: a line
   //   "auvsurvey surface_heights 1 <voxels>\n"

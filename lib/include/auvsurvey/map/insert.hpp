@@ -93,6 +93,26 @@ Eigen::Vector3d sensor_origin_of(const io::PointCloud& cloud, const std::string&
 void insert_cloud(OccupancyMap& map, const io::PointCloud& cloud, const std::string& name,
                   const InsertOptions& options, InsertReport& report);
 
+// One scan as insert_cloud inserts it, apart from any map: its rays, the
+// evidence of each (empty: the model's constant p_hit and p_miss), and how
+// far camera hits supersede what a map knew (InsertOptions::supersede_m). A
+// map set (map/map_set.hpp) keeps scans in spill files and replays them tile
+// by tile.
+struct Scan {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> points;
+  std::vector<PointEvidence> evidence;
+  SensorModel model;
+  double supersede_m = 0.0;
+};
+// The scan of a cloud under `options`, for a map of voxel edge `resolution`
+// (the stereo model's evidence depends on it). Throws Error naming the cloud.
+Scan scan_of_cloud(const io::PointCloud& cloud, const std::string& name, const InsertOptions& options,
+                   double resolution);
+// What insert_cloud does with the scan: forgets what the camera supersedes,
+// then OccupancyMap::insert_scan.
+void apply_scan(OccupancyMap& map, const Scan& scan);
+
 // How a map is made when there is none to update.
 struct NewMapOptions {
   double resolution = 0.05;

@@ -132,6 +132,15 @@ struct RayHit {
   double probability = 0.5;
 };
 
+// A box of the octree's XY key columns, half-open: kx in [x0, x1), ky in
+// [y0, y1) (keys run 0..65535; 65536 closes the last column). Map sets
+// (map/map_set.hpp) cut maps into tiles with it.
+struct ColumnBox {
+  std::uint32_t x0 = 0, y0 = 0, x1 = 65536, y1 = 65536;
+  bool contains(std::uint32_t kx, std::uint32_t ky) const { return kx >= x0 && kx < x1 && ky >= y0 && ky < y1; }
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+};
+
 namespace detail {
 struct Engine;
 }
@@ -239,6 +248,15 @@ class OccupancyMap {
     sync();
     return *tree_;
   }
+
+  // A new map holding what `parts` know in the columns of `box`: their
+  // voxels with their log-odds and tree structure (a pruned leaf that
+  // crosses the box's edge is split there), their camera coverage and
+  // surface heights. The parts share one resolution and frame (Error
+  // otherwise) and know disjoint voxels inside the box (Error where two
+  // know one). One part cuts a tile out of a map; several put tiles, or a
+  // tile and the margins of its neighbours, into one map (map/map_set.hpp).
+  static OccupancyMap assemble(const std::vector<const OccupancyMap*>& parts, const ColumnBox& box);
 
  private:
   // Writes pending insertions into the tree; every reader calls it first.
