@@ -25,8 +25,13 @@ struct IndexRange {
 };
 IndexRange centres_in(double a, double b, double c0, double step, std::size_t n) {
   IndexRange r;
-  r.first = static_cast<long long>(std::ceil((a - c0) / step - kEdgeSlack));
-  r.last = static_cast<long long>(std::ceil((b - c0) / step - kEdgeSlack)) - 1;
+  // Plus the rounding of the coordinates themselves: a UTM northing of 8e6 m
+  // carries 1e-9 m, which is 1e-8 of a 0.1 m column, and would move a window
+  // edge that lies on a column centre to the other side of it.
+  const double slack = kEdgeSlack + 8.0 * std::numeric_limits<double>::epsilon() *
+                                        (std::abs(a) + std::abs(b) + std::abs(c0)) / step;
+  r.first = static_cast<long long>(std::ceil((a - c0) / step - slack));
+  r.last = static_cast<long long>(std::ceil((b - c0) / step - slack)) - 1;
   r.first = std::max(r.first, 0LL);
   r.last = std::min(r.last, static_cast<long long>(n) - 1);
   return r;
@@ -37,36 +42,14 @@ long long nearest_index(double x, double c0, double step, std::size_t n) {
   return std::clamp(k, 0LL, static_cast<long long>(n) - 1);
 }
 
-// Summed-area table of a layer, (nx + 1) x (ny + 1), for O(1) window sums.
-struct SummedArea {
-  std::size_t nx = 0, ny = 0;
-  std::vector<double> sum;
-  std::vector<double> count;
-  SummedArea(const std::vector<double>& values, std::size_t nx_, std::size_t ny_)
-      : nx(nx_), ny(ny_), sum((nx_ + 1) * (ny_ + 1), 0.0), count((nx_ + 1) * (ny_ + 1), 0.0) {
-    for (std::size_t j = 0; j < ny; ++j)
-      for (std::size_t i = 0; i < nx; ++i) {
-        const double v = values[j * nx + i];
-        const bool has = std::isfinite(v);
-        const std::size_t k = (j + 1) * (nx + 1) + (i + 1);
-        sum[k] = (has ? v : 0.0) + sum[k - 1] + sum[k - (nx + 1)] - sum[k - (nx + 1) - 1];
-        count[k] = (has ? 1.0 : 0.0) + count[k - 1] + count[k - (nx + 1)] - count[k - (nx + 1) - 1];
-      }
-  }
-  // Over columns [i0, i1] x [j0, j1] inclusive.
-  void window(const IndexRange& ri, const IndexRange& rj, double& s, double& c) const {
-    if (ri.empty() || rj.empty()) {
-      s = c = 0.0;
-      return;
-    }
-    const auto at = [&](const std::vector<double>& t, long long i, long long j) {
-      return t[static_cast<std::size_t>(j) * (nx + 1) + static_cast<std::size_t>(i)];
-    };
-    const long long i0 = ri.first, i1 = ri.last + 1, j0 = rj.first, j1 = rj.last + 1;
-    s = at(sum, i1, j1) - at(sum, i0, j1) - at(sum, i1, j0) + at(sum, i0, j0);
-    c = at(count, i1, j1) - at(count, i0, j1) - at(count, i1, j0) + at(count, i0, j0);
-  }
-};
+// Clips a range of the whole grid's columns to a part's own, whose first
+// column is `shift` columns further on.
+IndexRange shifted(IndexRange r, long long shift, std::size_t n) {
+  if (r.empty()) return r;
+  r.first = std::max(r.first - shift, 0LL);
+  r.last = std::min(r.last - shift, static_cast<long long>(n) - 1);
+  return r;
+}
 
 // A ratio of areas that is at least 1 by construction, computed with
 // rounding (window sums from summed-area tables cancel): values within 1e-12
@@ -107,40 +90,48 @@ ColumnSlopes column_slopes(const std::vector<double>& heights, std::size_t nx, s
   return s;
 }
 
-// Least-squares plane z = a x + b y + c of the top heights in a window, from
-// summed-area tables of the moments (x, y relative to the lattice origin to
-// keep the sums small).
-struct PlaneMoments {
-  std::vector<SummedArea> tables;  // x, y, z, xx, xy, yy, xz, yz (count from any)
-  PlaneMoments(const std::vector<double>& heights, std::size_t nx, std::size_t ny, double res) {
-    const std::size_t n = nx * ny;
-    std::vector<std::vector<double>> m(8, std::vector<double>(n, kNaN));
-    for (std::size_t j = 0; j < ny; ++j)
-      for (std::size_t i = 0; i < nx; ++i) {
-        const std::size_t k = j * nx + i;
-        const double z = heights[k];
-        if (std::isnan(z)) continue;
-        const double x = static_cast<double>(i) * res, y = static_cast<double>(j) * res;
-        const double values[8] = {x, y, z, x * x, x * y, y * y, x * z, y * z};
-        for (int c = 0; c < 8; ++c) m[c][k] = values[c];
-      }
-    for (auto& channel : m) tables.emplace_back(channel, nx, ny);
-  }
-  // The plane's gradient (a, b); false when fewer than three columns or collinear.
-  bool gradient(const IndexRange& ri, const IndexRange& rj, double& a, double& b) const {
-    double sum[8], count = 0.0;
-    for (int c = 0; c < 8; ++c) tables[c].window(ri, rj, sum[c], count);
-    if (count < 3.0) return false;
-    const double mx = sum[0] / count, my = sum[1] / count, mz = sum[2] / count;
-    const double cxx = sum[3] - count * mx * mx, cxy = sum[4] - count * mx * my, cyy = sum[5] - count * my * my;
-    const double cxz = sum[6] - count * mx * mz, cyz = sum[7] - count * my * mz;
-    const double det = cxx * cyy - cxy * cxy;
-    if (!(det > 1e-12 * (cxx * cyy + 1e-30))) return false;
-    a = (cxz * cyy - cyz * cxy) / det;
-    b = (cyz * cxx - cxz * cxy) / det;
-    return true;
-  }
+// The plane z = a x + b y + c fitted by least squares to `count` heights,
+// from their sums x, y, z, xx, xy, yy, xz, yz (x, y from the window's first
+// column); false when fewer than three or collinear.
+bool plane_gradient(const double* sum, double count, double& a, double& b) {
+  if (count < 3.0) return false;
+  const double mx = sum[0] / count, my = sum[1] / count, mz = sum[2] / count;
+  const double cxx = sum[3] - count * mx * mx, cxy = sum[4] - count * mx * my, cyy = sum[5] - count * my * my;
+  const double cxz = sum[6] - count * mx * mz, cyz = sum[7] - count * my * mz;
+  const double det = cxx * cyy - cxy * cxy;
+  if (!(det > 1e-12 * (cxx * cyy + 1e-30))) return false;
+  a = (cxz * cyy - cyz * cxy) / det;
+  b = (cyz * cxx - cxz * cxy) / det;
+  return true;
+}
+
+// The whole grid's columns (those rugosity_grid reads from one map for a
+// lattice: under it and half a window and a column around it), as
+// OccupancyMap::columns would place them: a part of the grid computes its
+// windows on these, so that they hold the same columns as the whole's.
+struct ColumnFrame {
+  double x0 = 0.0, y0 = 0.0;
+  std::size_t nx = 0, ny = 0;
 };
+void column_box(const Lattice& g, std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1, double window_m,
+                double res, Eigen::Vector2d& cmin, Eigen::Vector2d& cmax) {
+  const double margin = 0.5 * window_m + res;
+  cmin = Eigen::Vector2d(g.x_min + static_cast<double>(i0) * g.cell, g.y_min + static_cast<double>(j0) * g.cell).array() - margin;
+  cmax = Eigen::Vector2d(g.x_min + static_cast<double>(i1) * g.cell, g.y_min + static_cast<double>(j1) * g.cell).array() + margin;
+}
+ColumnFrame column_frame(const Lattice& g, double window_m, double res, const Eigen::Vector3d& origin) {
+  Eigen::Vector2d cmin, cmax;
+  column_box(g, 0, g.nx, 0, g.ny, window_m, res, cmin, cmax);
+  // As OccupancyMap::columns snaps its box.
+  const double kx0 = std::floor((cmin.x() - origin.x()) / res), kx1 = std::floor((cmax.x() - origin.x()) / res);
+  const double ky0 = std::floor((cmin.y() - origin.y()) / res), ky1 = std::floor((cmax.y() - origin.y()) / res);
+  ColumnFrame f;
+  f.x0 = origin.x() + (kx0 + 0.5) * res;
+  f.y0 = origin.y() + (ky0 + 0.5) * res;
+  f.nx = static_cast<std::size_t>(kx1 - kx0 + 1);
+  f.ny = static_cast<std::size_t>(ky1 - ky0 + 1);
+  return f;
+}
 
 // The smoothest heights h with lo <= h <= hi column by column: projected SOR
 // on the discrete Laplace equation (Cryer's method for the obstacle problem),
@@ -319,10 +310,10 @@ Area polygon_grid_area(const io::PolygonArea& polygons, const map::OccupancyMap&
   return snap_to_columns(Area{lo, hi}, map);
 }
 
-Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress) {
+namespace {
+
+void check_window(const RugosityOptions& options, double res) {
   options.observed.validate();
-  const double res = map.resolution();
-  const double cell = options.cell.value_or(res);
   if (!std::isfinite(options.window_m) || options.window_m <= 0.0)
     throw UsageError("window must be a positive number of metres");
   if (options.window_m > 1e4) throw UsageError("window must be at most 10 km");
@@ -330,21 +321,35 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
     throw UsageError("window " + human_number(options.window_m) + " m is under " +
                      human_number(kMinWindowColumns) + " columns of the map's " + human_number(res) +
                      " m: use a window of at least " + human_number(min_window_m(res)) + " m");
-  const Area area = options.area ? grid_area(map, options.area) : surface_area(map);
+}
+
+// Cells [i0, i1) x [j0, j1) of the lattice g, from the map's columns around
+// them. Every window sum runs over the window's own columns in one order
+// (rows of columns west to east, then the rows south to north), with x and y
+// counted from the window's first column, so a cell's values depend on the
+// columns of its window alone, not on how far the part reaches: a map-set
+// tile with its margin gives the one map's values bit for bit.
+Grid rugosity_cells(const map::OccupancyMap& map, const RugosityOptions& options, const Lattice& g, std::size_t i0,
+                    std::size_t i1, std::size_t j0, std::size_t j1, const ProgressFn& progress) {
+  const double res = map.resolution();
+  const double cell = g.cell;
+  const ColumnFrame whole = column_frame(g, options.window_m, res, map.frame().origin);
 
   Grid grid;
-  grid.lattice = lattice_over(area, cell, options.max_cells);
+  grid.lattice = Lattice{g.x_min + static_cast<double>(i0) * cell, g.y_min + static_cast<double>(j0) * cell, cell,
+                         i1 - i0, j1 - j0};
   grid.crs = map.frame().crs;
-  const Lattice& g = grid.lattice;
+  const std::size_t nxp = i1 - i0, nyp = j1 - j0;
 
-  // Columns under the grid and half a window around it, so that windows near
-  // the grid's edge still see what the map knows beyond it.
-  const double margin = 0.5 * options.window_m + res;
-  const Eigen::Vector2d cmin = Eigen::Vector2d(g.x_min, g.y_min).array() - margin;
-  const Eigen::Vector2d cmax =
-      Eigen::Vector2d(g.x_min + g.nx * g.cell, g.y_min + g.ny * g.cell).array() + margin;
-  report_progress(progress, "reading columns", 0, g.ny);
+  // Columns under the part and half a window around it, so that windows near
+  // its edge still see what the map knows beyond it.
+  Eigen::Vector2d cmin, cmax;
+  column_box(g, i0, i1, j0, j1, options.window_m, res, cmin, cmax);
+  report_progress(progress, "reading columns", 0, nyp);
   map::ColumnGrid columns = map.columns(cmin, cmax, options.max_cells);
+  // Where the part's columns start among the whole grid's (0 for the whole).
+  const long long shift_x = std::llround((columns.x0 - whole.x0) / res);
+  const long long shift_y = std::llround((columns.y0 - whole.y0) / res);
   // OctoMap hands out voxel centres in float; put them back on the lattice
   // (local z = (k + 0.5) res) so heights, and the rugosity of flat ground, are exact.
   const double z0 = map.frame().origin.z();
@@ -353,9 +358,6 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
       c.top_occupied_z = z0 + (std::round((c.top_occupied_z - z0) / res - 0.5) + 0.5) * res;
   const std::vector<double> heights = top_heights(columns, options.top);
   const ColumnSlopes slopes = column_slopes(heights, columns.nx, columns.ny, res);
-  const SummedArea rugosity(slopes.r, columns.nx, columns.ny);
-  const SummedArea slope_u(slopes.dzu, columns.nx, columns.ny), slope_v(slopes.dzv, columns.nx, columns.ny);
-  const PlaneMoments plane(heights, columns.nx, columns.ny, res);
 
   grid.layers.reserve(8);  // the references below must survive the later add_layer calls
   Layer& occupancy = grid.add_layer("occupancy");
@@ -381,36 +383,82 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
   observed_fraction.description = "fraction of the window's columns observed";
   unknown_fraction.description = "fraction of the window's columns unknown";
 
+  // Each cell's own columns (ci, cj) and window (wi, wj), found among the
+  // whole grid's columns, then in the part's.
   const double half_window = 0.5 * options.window_m;
-  for (std::size_t j = 0; j < g.ny; ++j) {
-    report_progress(progress, "rugosity", j, g.ny);
-    const double y = g.y_of(j);
-    IndexRange cj = centres_in(y - 0.5 * cell, y + 0.5 * cell, columns.y0, res, columns.ny);
-    if (cj.empty()) cj.first = cj.last = nearest_index(y, columns.y0, res, columns.ny);
-    const IndexRange wj = centres_in(y - half_window, y + half_window, columns.y0, res, columns.ny);
-    for (std::size_t i = 0; i < g.nx; ++i) {
-      const double x = g.x_of(i);
-      IndexRange ci = centres_in(x - 0.5 * cell, x + 0.5 * cell, columns.x0, res, columns.nx);
-      if (ci.empty()) ci.first = ci.last = nearest_index(x, columns.x0, res, columns.nx);
+  std::vector<IndexRange> ci(nxp), wi(nxp), cj(nyp), wj(nyp);
+  for (std::size_t i = 0; i < nxp; ++i) {
+    const double x = g.x_of(i0 + i);
+    IndexRange c = centres_in(x - 0.5 * cell, x + 0.5 * cell, whole.x0, res, whole.nx);
+    if (c.empty()) c.first = c.last = nearest_index(x, whole.x0, res, whole.nx);
+    ci[i] = shifted(c, shift_x, columns.nx);
+    wi[i] = shifted(centres_in(x - half_window, x + half_window, whole.x0, res, whole.nx), shift_x, columns.nx);
+  }
+  long long v_lo = std::numeric_limits<long long>::max(), v_hi = -1;
+  for (std::size_t j = 0; j < nyp; ++j) {
+    const double y = g.y_of(j0 + j);
+    IndexRange c = centres_in(y - 0.5 * cell, y + 0.5 * cell, whole.y0, res, whole.ny);
+    if (c.empty()) c.first = c.last = nearest_index(y, whole.y0, res, whole.ny);
+    cj[j] = shifted(c, shift_y, columns.ny);
+    wj[j] = shifted(centres_in(y - half_window, y + half_window, whole.y0, res, whole.ny), shift_y, columns.ny);
+    if (!wj[j].empty()) v_lo = std::min(v_lo, wj[j].first), v_hi = std::max(v_hi, wj[j].last);
+  }
+
+  // Per output column, the sums along each row of columns over its window's
+  // width: fast rugosity (sum, count), the slopes, and the plane's moments
+  // (count, x, xx, z, xz).
+  enum { kR, kN, kU, kV, kPn, kPx, kPxx, kPz, kPxz, kChannels };
+  const std::size_t rows = v_hi >= v_lo ? static_cast<std::size_t>(v_hi - v_lo + 1) : 0;
+  std::vector<double> row_sums(rows * kChannels);
+  for (std::size_t i = 0; i < nxp; ++i) {
+    report_progress(progress, "rugosity", i, nxp);
+    std::fill(row_sums.begin(), row_sums.end(), 0.0);
+    if (!wi[i].empty())
+      for (std::size_t r = 0; r < rows; ++r) {
+        const std::size_t v = static_cast<std::size_t>(v_lo) + r;
+        double* h = &row_sums[r * kChannels];
+        for (long long u = wi[i].first; u <= wi[i].last; ++u) {
+          const std::size_t k = v * columns.nx + static_cast<std::size_t>(u);
+          if (!std::isnan(slopes.r[k])) {
+            h[kR] += slopes.r[k];
+            h[kN] += 1.0;
+            h[kU] += slopes.dzu[k];
+            h[kV] += slopes.dzv[k];
+          }
+          const double z = heights[k];
+          if (!std::isnan(z)) {
+            const double x = static_cast<double>(u - wi[i].first) * res;
+            h[kPn] += 1.0;
+            h[kPx] += x;
+            h[kPxx] += x * x;
+            h[kPz] += z;
+            h[kPxz] += x * z;
+          }
+        }
+      }
+    const double x = g.x_of(i0 + i);
+    for (std::size_t j = 0; j < nyp; ++j) {
+      const double y = g.y_of(j0 + j);
       double p_max = kNaN, z_max = kNaN;
       double n_columns = 0.0, n_observed = 0.0, n_unknown = 0.0;
-      for (long long v = cj.first; v <= cj.last; ++v) {
-        for (long long u = ci.first; u <= ci.last; ++u) {
+      for (long long v = cj[j].first; v <= cj[j].last; ++v) {
+        for (long long u = ci[i].first; u <= ci[i].last; ++u) {
           const map::ColumnSummary& c = columns.at(static_cast<std::size_t>(u), static_cast<std::size_t>(v));
           if (c.known_voxels > 0 && !(c.max_probability <= p_max)) p_max = c.max_probability;
           if (!std::isnan(c.top_occupied_z) && !(c.top_occupied_z <= z_max)) z_max = c.top_occupied_z;
-          const ColumnState s = column_state(map, c, columns.x0 + static_cast<double>(u) * res,
-                                             columns.y0 + static_cast<double>(v) * res, options.observed);
+          const ColumnState st = column_state(map, c, columns.x0 + static_cast<double>(u) * res,
+                                              columns.y0 + static_cast<double>(v) * res, options.observed);
           n_columns += 1.0;
-          if (s == ColumnState::observed) n_observed += 1.0;
-          if (s == ColumnState::unknown) n_unknown += 1.0;
+          if (st == ColumnState::observed) n_observed += 1.0;
+          if (st == ColumnState::unknown) n_unknown += 1.0;
         }
       }
-      const std::size_t k = j * g.nx + i;
+      const std::size_t k = j * nxp + i;
       occupancy.values[k] = p_max;
       // Halves decide, so that one unknown column no longer hides a cell the
       // camera saw almost whole (and one observed column does not claim it).
-      const double f_observed = n_observed / n_columns, f_unknown = n_unknown / n_columns;
+      const double f_observed = n_columns > 0.0 ? n_observed / n_columns : kNaN;
+      const double f_unknown = n_columns > 0.0 ? n_unknown / n_columns : kNaN;
       observed_fraction.values[k] = f_observed;
       unknown_fraction.values[k] = f_unknown;
       const ColumnState cell_state = f_observed >= 0.5  ? ColumnState::observed
@@ -418,25 +466,67 @@ Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options,
                                                        : ColumnState::uncertain;
       state.values[k] = static_cast<double>(cell_state);
       top_z.values[k] = z_max;
-      const IndexRange wi = centres_in(x - half_window, x + half_window, columns.x0, res, columns.nx);
-      double s = 0.0, n = 0.0;
-      rugosity.window(wi, wj, s, n);
+      double s = 0.0, n = 0.0, su = 0.0, sv = 0.0, count = 0.0;
+      double sums[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // x, y, z, xx, xy, yy, xz, yz
+      if (!wi[i].empty() && !wj[j].empty())
+        for (long long v = wj[j].first; v <= wj[j].last; ++v) {
+          const double* h = &row_sums[static_cast<std::size_t>(v - v_lo) * kChannels];
+          const double yy = static_cast<double>(v - wj[j].first) * res;
+          s += h[kR];
+          n += h[kN];
+          su += h[kU];
+          sv += h[kV];
+          count += h[kPn];
+          sums[0] += h[kPx];
+          sums[1] += yy * h[kPn];
+          sums[2] += h[kPz];
+          sums[3] += h[kPxx];
+          sums[4] += yy * h[kPx];
+          sums[5] += yy * yy * h[kPn];
+          sums[6] += h[kPxz];
+          sums[7] += yy * h[kPz];
+        }
+      (void)x;
+      (void)y;
       rugosity_n.values[k] = n;
       rugosity_mean.values[k] = n > 0.0 ? at_least_one(s / n) : kNaN;
       // The window's surface over its projection on the least-squares plane
       // (see the header): sum |s| over |n . sum s|, s = (-res dzu, -res dzv, res^2).
-      double a = 0.0, b = 0.0, su = 0.0, sv = 0.0, unused = 0.0;
+      double a = 0.0, b = 0.0;
       rugosity_plane.values[k] = kNaN;
-      if (n > 0.0 && plane.gradient(wi, wj, a, b)) {
-        slope_u.window(wi, wj, su, unused);
-        slope_v.window(wi, wj, sv, unused);
+      if (n > 0.0 && plane_gradient(sums, count, a, b)) {
         const double projected = std::abs(res * n + a * su + b * sv) / std::sqrt(1.0 + a * a + b * b);
         if (projected > 0.0) rugosity_plane.values[k] = at_least_one(res * s / projected);
       }
     }
   }
-  report_progress(progress, "rugosity", g.ny, g.ny);
+  report_progress(progress, "rugosity", nxp, nxp);
   return grid;
+}
+
+}  // namespace
+
+Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress) {
+  const double res = map.resolution();
+  check_window(options, res);
+  const double cell = options.cell.value_or(res);
+  const Area area = options.area ? grid_area(map, options.area) : surface_area(map);
+  const Lattice g = lattice_over(area, cell, options.max_cells);
+  return rugosity_cells(map, options, g, 0, g.nx, 0, g.ny, progress);
+}
+
+double rugosity_margin_m(const RugosityOptions& options, double res) {
+  const double cell = options.cell.value_or(res);
+  return 0.5 * options.window_m + res + 0.5 * cell;
+}
+
+Grid rugosity_grid_part(const map::OccupancyMap& map, const RugosityOptions& options, const Lattice& lattice,
+                        std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1, const ProgressFn& progress) {
+  check_window(options, map.resolution());
+  if (!(i0 < i1 && i1 <= lattice.nx && j0 < j1 && j1 <= lattice.ny))
+    throw UsageError("grid part outside its lattice");
+  if ((i1 - i0) * (j1 - j0) > options.max_cells) throw Error("grid part of more cells than the limit");
+  return rugosity_cells(map, options, lattice, i0, i1, j0, j1, progress);
 }
 
 }  // namespace auvsurvey::metrics

@@ -46,6 +46,9 @@ Raster read_raster(const std::string& path);
 // sidecar left by the file it replaces is emptied, since its statistics
 // and categories were the old file's.
 void write_geotiff(const std::string& path, const Raster& raster);
+// A GDAL VRT mosaic of GeoTIFF tiles of one grid (GDALBuildVRT), sources
+// named relative to it, bands named as the first tile's; atomic.
+void write_vrt_mosaic(const std::string& vrt_path, const std::vector<std::string>& tiles);
 
 // True when `crs` (WKT, "EPSG:n", ...) is geographic: angles of latitude and
 // longitude, not metres. False for an empty or unreadable CRS.

@@ -134,4 +134,19 @@ Area polygon_grid_area(const io::PolygonArea& polygons, const map::OccupancyMap&
 // one column keeps that column's state.
 Grid rugosity_grid(const map::OccupancyMap& map, const RugosityOptions& options, const ProgressFn& progress = {});
 
+// Map sets (issue 28). The cells [i0, i1) x [j0, j1) of the grid that
+// rugosity_grid computes over `lattice` (options.area and options.cell are
+// not read: the lattice is given), from a map that holds at least the
+// columns within rugosity_margin_m of those cells (a tile and its margin of
+// the neighbours): every layer the same, bit for bit, as the one map's,
+// where the map records the heights of its hits (every map auvsurvey
+// writes). Where a column has none, the sub-voxel top's smoothest surface
+// is solved over the part alone and may differ near its edge. The grid
+// returned holds the part's cells; its lattice starts at cell (i0, j0).
+Grid rugosity_grid_part(const map::OccupancyMap& map, const RugosityOptions& options, const Lattice& lattice,
+                        std::size_t i0, std::size_t i1, std::size_t j0, std::size_t j1, const ProgressFn& progress = {});
+// How far past its cells a part reads, metres: half the window, a column
+// (the forward difference) and half a cell.
+double rugosity_margin_m(const RugosityOptions& options, double res);
+
 }  // namespace auvsurvey::metrics

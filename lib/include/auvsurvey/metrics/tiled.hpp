@@ -1,0 +1,67 @@
+#pragma once
+// Tile-local products of a map set (map/map_set.hpp, issue 28): a grid
+// computed tile by tile, each tile read with a margin of its neighbours, so
+// that memory holds a row of tiles' grids and one tile's map however large
+// the site. The cells are the one map's (the same lattice, the same values
+// bit for bit: rugosity_grid_part), handed out a row of tiles at a time,
+// south to north, so that a CSV written from them has the one map's rows in
+// its order.
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "auvsurvey/core/progress.hpp"
+#include "auvsurvey/map/map_set.hpp"
+#include "auvsurvey/metrics/grid.hpp"
+#include "auvsurvey/metrics/rugosity.hpp"
+
+namespace auvsurvey::metrics {
+
+// One tile's cells [i0, i0 + nx) x [j0, j0 + ny) of the whole lattice.
+struct GridPart {
+  map::TileKey key;
+  std::size_t i0 = 0, j0 = 0;
+  Grid grid;
+  bool no_data = false;  // neither the tile nor a neighbour exists: nothing to write as a tile
+};
+using GridRowFn = std::function<void(const Lattice& whole, const std::vector<GridPart>& row)>;
+
+struct TiledGridReport {
+  Lattice lattice;
+  std::size_t tiles = 0;  // parts computed
+  double margin_m = 0.0;  // read from the neighbours
+};
+
+// What rugosity_grid's area would be for the one map: the XY box of the
+// tiles' occupied voxels (their bounds where none is occupied), or
+// `requested` checked against their bounds. Error for a set with no tile.
+Area map_set_area(const map::MapSet& set, const std::optional<Area>& requested);
+
+// rugosity_grid over a map set. The margin read is rugosity_margin_m
+// (UsageError when the set's index allows less); `margin_m` replaces it
+// (tests show that a smaller one breaks the seams).
+TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& options, const GridRowFn& each_row,
+                               std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {});
+
+// Writes tiled grids (auvsurvey_metrics_output): a CSV of every cell in the
+// one map's order, and a folder of GeoTIFF tiles tile_<i>_<j>.tif with their
+// GDAL VRT mosaic, mosaic.vrt. Either may be empty. Each tile is in place as
+// soon as it is written; the CSV and the mosaic at finish().
+class TiledGridWriter {
+ public:
+  TiledGridWriter(std::string csv, std::string dir);
+  ~TiledGridWriter();
+  void row(const Lattice& whole, const std::vector<GridPart>& parts);
+  void finish();
+  std::size_t tiles_written() const { return tiles_.size(); }
+
+ private:
+  struct Csv;
+  std::unique_ptr<Csv> csv_;
+  std::string dir_;
+  std::vector<std::string> tiles_;
+};
+
+}  // namespace auvsurvey::metrics

@@ -1,0 +1,84 @@
+// Writing a tiled grid (metrics/tiled.hpp): the CSV in the one map's order,
+// GeoTIFF tiles and their VRT mosaic.
+#include <cmath>
+#include <filesystem>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/raster.hpp"
+#include "auvsurvey/metrics/tiled.hpp"
+
+namespace auvsurvey::metrics {
+
+struct TiledGridWriter::Csv {
+  io::AtomicOutput out;
+  std::unique_ptr<io::CsvWriter> csv;
+  explicit Csv(const std::string& path) : out(path) {}
+};
+
+TiledGridWriter::TiledGridWriter(std::string csv, std::string dir) : dir_(std::move(dir)) {
+  if (!csv.empty()) csv_ = std::make_unique<Csv>(csv);
+  if (!dir_.empty()) {
+    if (dir_.back() != '/') dir_ += '/';
+    std::error_code ec;
+    std::filesystem::create_directories(dir_, ec);
+    if (ec) throw Error(dir_, "cannot make the folder for the tiles: " + ec.message());
+  }
+}
+
+TiledGridWriter::~TiledGridWriter() = default;
+
+void TiledGridWriter::row(const Lattice& whole, const std::vector<GridPart>& parts) {
+  if (parts.empty()) return;
+  if (csv_) {
+    const Grid& first = parts.front().grid;
+    if (!csv_->csv) {
+      // As write_grid_csv writes the one map's grid.
+      std::vector<std::string> header = {"x_m", "y_m"};
+      for (const auto& l : first.layers) header.push_back(l.name);
+      csv_->csv = std::make_unique<io::CsvWriter>(csv_->out.stream(), header);
+    }
+    io::CsvWriter& csv = *csv_->csv;
+    for (std::size_t jj = 0; jj < first.lattice.ny; ++jj) {
+      const std::size_t j = parts.front().j0 + jj;
+      for (const GridPart& part : parts) {
+        const Lattice& p = part.grid.lattice;
+        for (std::size_t ii = 0; ii < p.nx; ++ii) {
+          const std::size_t k = jj * p.nx + ii;
+          csv << whole.x_of(part.i0 + ii) << whole.y_of(j);
+          for (const auto& l : part.grid.layers) {
+            const double v = l.values[k];
+            if (!l.categories.empty() && std::isfinite(v) && v >= 0 && v < static_cast<double>(l.categories.size()))
+              csv << l.categories[static_cast<std::size_t>(v)];
+            else
+              csv << v;
+          }
+          csv.end_row();
+        }
+      }
+    }
+  }
+  if (!dir_.empty())
+    for (const GridPart& part : parts) {
+      if (part.no_data) continue;
+      const std::string name = "tile_" + std::to_string(part.key.x) + "_" + std::to_string(part.key.y) + ".tif";
+      // In place at once, not at the run's end: the mosaic reads them.
+      io::CommitNow now;
+      write_grid(dir_ + name, part.grid);
+      tiles_.push_back(dir_ + name);
+    }
+}
+
+void TiledGridWriter::finish() {
+  if (csv_) {
+    if (!csv_->csv) throw Error(csv_->out.target(), "the grid has no cell");
+    csv_->out.commit();
+  }
+  if (!dir_.empty()) {
+    if (tiles_.empty()) throw Error(dir_, "no tile holds data: no mosaic to write");
+    io::write_vrt_mosaic(dir_ + "mosaic.vrt", tiles_);
+  }
+}
+
+}  // namespace auvsurvey::metrics

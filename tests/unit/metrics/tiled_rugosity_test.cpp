@@ -1,0 +1,168 @@
+// Issue 28: rugosity of a map set, tile by tile with a margin of the
+// neighbours, equals the one map's, cell for cell and bit for bit, on both
+// top surfaces and several windows; without the margin the seams show.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "../map/scans.hpp"
+#include "../scratch_dir.hpp"
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/raster.hpp"
+#include "auvsurvey/map/insert.hpp"
+#include "auvsurvey/map/map_set.hpp"
+#include "auvsurvey/metrics/rugosity.hpp"
+#include "auvsurvey/metrics/tiled.hpp"
+
+using namespace auvsurvey;
+using auvsurvey::test_support::ScratchDirTest;
+
+namespace {
+
+// Sonar lines both ways, then camera views (coverage, sub-voxel heights),
+// over a 6 x 5 m site.
+std::vector<map::Scan> site_scans() {
+  std::vector<map::Scan> scans;
+  for (double x = 0.3; x < 6.0; x += 0.2) {
+    const auto ping = synthetic::multibeam_ping(x, 2.5, 4.0, 160);
+    scans.push_back({ping.origin, ping.points, {}, map::SensorModel::sonar(), 0.0});
+  }
+  unsigned seed = 1;
+  for (double x = 0.8; x < 5.8; x += 0.9)
+    for (double y = 0.8; y < 4.6; y += 0.9) {
+      const auto view = synthetic::stereo_view(x, y, 2.0, 64, 48, seed++);
+      scans.push_back({view.origin, view.points, {}, map::SensorModel::camera(), 0.0});
+    }
+  return scans;
+}
+
+// The parts put back on the whole lattice.
+metrics::Grid whole_of(const map::MapSet& set, const metrics::RugosityOptions& o, std::optional<double> margin,
+                       std::size_t* tiles = nullptr) {
+  metrics::Grid whole;
+  const auto report = metrics::rugosity_tiles(
+      set, o,
+      [&](const metrics::Lattice& g, const std::vector<metrics::GridPart>& row) {
+        if (whole.layers.empty()) {
+          whole.lattice = g;
+          for (const auto& l : row.front().grid.layers) whole.add_layer(l.name, l.categories);
+        }
+        for (const auto& part : row)
+          for (std::size_t L = 0; L < whole.layers.size(); ++L)
+            for (std::size_t jj = 0; jj < part.grid.lattice.ny; ++jj)
+              for (std::size_t ii = 0; ii < part.grid.lattice.nx; ++ii)
+                whole.layers[L].values[(part.j0 + jj) * g.nx + part.i0 + ii] =
+                    part.grid.layers[L].values[jj * part.grid.lattice.nx + ii];
+      },
+      margin);
+  if (tiles) *tiles = report.tiles;
+  return whole;
+}
+
+// Cells where any layer differs (NaN equals NaN).
+std::size_t cells_differing(const metrics::Grid& a, const metrics::Grid& b) {
+  EXPECT_EQ(a.lattice.nx, b.lattice.nx);
+  EXPECT_EQ(a.lattice.ny, b.lattice.ny);
+  EXPECT_EQ(a.lattice.x_min, b.lattice.x_min);
+  EXPECT_EQ(a.lattice.y_min, b.lattice.y_min);
+  EXPECT_EQ(a.layers.size(), b.layers.size());
+  if (a.lattice.size() != b.lattice.size() || a.layers.size() != b.layers.size()) return a.lattice.size() + 1;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < a.lattice.size(); ++k) {
+    bool differs = false;
+    for (std::size_t L = 0; L < a.layers.size(); ++L) {
+      const double x = a.layers[L].values[k], y = b.layers[L].values[k];
+      differs |= !((std::isnan(x) && std::isnan(y)) || x == y);
+    }
+    n += differs;
+  }
+  return n;
+}
+
+class TiledRugosity : public ScratchDirTest {
+ protected:
+  void SetUp() override {
+    ScratchDirTest::SetUp();
+    const auto scans = site_scans();
+    one_.emplace(0.1);
+    for (const auto& s : scans) map::apply_scan(*one_, s);
+    map::MapSetIndex index;
+    index.resolution = 0.1;
+    index.tile_edge = 1.6;  // 16 columns: the site in 4 x 4 tiles, windows up to 1.5 m cross them
+    index.margin = 1.6;
+    set_.emplace(map::MapSet::create(path("set"), index));
+    map::TiledInserter inserter(*set_, false);
+    for (const auto& s : scans) inserter.add(s, "scan");
+    inserter.finish();
+  }
+  std::optional<map::OccupancyMap> one_;
+  std::optional<map::MapSet> set_;
+};
+
+}  // namespace
+
+TEST_F(TiledRugosity, EqualsTheOneMapOnBothTopsAndSeveralWindows) {
+  for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel})
+    for (const double window : {0.3, 0.5, 1.0, 1.5})
+      for (const double cell : {0.1, 0.3}) {
+        metrics::RugosityOptions o;
+        o.top = top;
+        o.window_m = window;
+        o.cell = cell;
+        const metrics::Grid single = metrics::rugosity_grid(*one_, o);
+        std::size_t tiles = 0;
+        const metrics::Grid tiled = whole_of(*set_, o, std::nullopt, &tiles);
+        EXPECT_GT(tiles, 9u);
+        EXPECT_EQ(cells_differing(single, tiled), 0u)
+            << "top " << (top == metrics::TopSurface::voxel ? "voxel" : "subvoxel") << ", window " << window << ", cell "
+            << cell;
+        // Something to compare: most cells hold a rugosity.
+        std::size_t with_value = 0;
+        for (double v : single.layer("rugosity").values) with_value += std::isfinite(v);
+        EXPECT_GT(with_value, single.lattice.size() / 2);
+      }
+}
+
+TEST_F(TiledRugosity, WithoutTheMarginTheSeamsDiffer) {
+  for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel}) {
+    metrics::RugosityOptions o;
+    o.top = top;
+    o.window_m = 1.0;
+    const metrics::Grid single = metrics::rugosity_grid(*one_, o);
+    // No margin: each tile alone. Half a window short: windows near the seams lose columns.
+    EXPECT_GT(cells_differing(single, whole_of(*set_, o, 0.0)), single.lattice.size() / 10);
+    EXPECT_GT(cells_differing(single, whole_of(*set_, o, 0.3)), 0u);
+  }
+}
+
+TEST_F(TiledRugosity, CsvIsTheOneMapsAndTilesMakeAMosaic) {
+  metrics::RugosityOptions o;
+  o.window_m = 0.5;
+  o.top = metrics::TopSurface::subvoxel;
+  std::ostringstream single;
+  metrics::write_grid_csv(single, metrics::rugosity_grid(*one_, o));
+  {
+    io::CommitGroup group;
+    metrics::TiledGridWriter writer(path("tiled.csv"), path("out"));
+    metrics::rugosity_tiles(set_.value(), o,
+                            [&](const metrics::Lattice& g, const std::vector<metrics::GridPart>& row) { writer.row(g, row); });
+    writer.finish();
+    EXPECT_GT(writer.tiles_written(), 9u);
+    group.commit();
+  }
+  EXPECT_EQ(io::read_file(path("tiled.csv")), single.str());
+  const io::Raster mosaic = io::read_raster(path("out/mosaic.vrt"));
+  const io::Raster tile = io::read_raster(path("out/tile_1_1.tif"));
+  EXPECT_EQ(mosaic.bands.size(), tile.bands.size());
+  EXPECT_NEAR(mosaic.dx, 0.1, 1e-12);
+  EXPECT_GT(mosaic.cols, 50u);
+}
+
+TEST_F(TiledRugosity, AWindowPastTheSetsMarginIsAUsageError) {
+  metrics::RugosityOptions o;
+  o.window_m = 4.0;
+  EXPECT_THROW(whole_of(*set_, o, std::nullopt), UsageError);
+}
