@@ -3,11 +3,18 @@
 #include <auvsurvey/core/format.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/mesh.hpp>
+#include <auvsurvey/survey/checkpoint.hpp>
 #include <auvsurvey/survey/survey.hpp>
+#include <auvsurvey/version.hpp>
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <optional>
 #include <sstream>
 
@@ -17,6 +24,30 @@ namespace {
 
 volatile std::sig_atomic_t interrupted = 0;
 void on_signal(int) { interrupted = 1; }
+
+// --resume DIR: the run's options are the checkpoint's, so they are read
+// before the arguments are parsed, and its paths are taken from the folder
+// the run started in. Returns the exit code of a failure, or 0.
+int resumed_arguments(std::vector<std::string>& args) {
+  const auto folder = survey::resume_folder(args);
+  if (!folder) return 0;
+  try {
+    const std::string dir = std::filesystem::absolute(*folder).string();
+    const survey::Checkpoint checkpoint = survey::read_checkpoint_options(dir);
+    args = survey::resume_arguments(args, checkpoint.arguments);
+    args.back() = dir;
+    if (::chdir(checkpoint.directory.c_str()) != 0)
+      throw Error(checkpoint.directory, std::string("cannot go back to the folder the run started in: ") +
+                                            std::strerror(errno));
+    return 0;
+  } catch (const UsageError& e) {
+    std::cerr << "survey: " << printable(e.what()) << '\n';
+    return cli::kUsageError;
+  } catch (const std::exception& e) {
+    std::cerr << "survey: " << printable(e.what()) << '\n';
+    return cli::kDataError;
+  }
+}
 
 }  // namespace
 
@@ -66,6 +97,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--snapshot-dir", snapshot_dir, "Folder for snapshots: map-NNNN.ot and path-NNNN.csv");
   app.add_flag("--no-times", no_times, "Leave the time columns of the log empty (a reproducible log)");
+  double checkpoint_every = 0.0;
+  std::string checkpoint_dir, resume_dir;
+  app.add_option("--checkpoint-every", checkpoint_every,
+                 "Write a checkpoint (map, path, the loop's state) every so many metres flown (0: never)")
+      ->check(cli::non_negative())->capture_default_str();
+  app.add_option("--checkpoint-dir", checkpoint_dir, "Folder of the run's checkpoint (the run's own)");
+  app.add_option("--resume", resume_dir,
+                 "Go on from the checkpoint in this folder, with the run's own options (give none but -q and -j)");
 
   const std::string pass1 = "Sonar pass";
   app.add_option("--sonar-altitude", options.sonar_altitude, "Altitude of the sonar pass, metres")
@@ -194,7 +233,13 @@ int main(int argc, char** argv) {
 
   tool.add_threads_option();
 
-  const int code = tool.run(argc, argv, [&] {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (const int failed = resumed_arguments(args)) return failed;
+  std::vector<char*> arg_pointers = {argv[0]};
+  for (std::string& a : args) arg_pointers.push_back(a.data());
+  arg_pointers.push_back(nullptr);
+
+  const int code = tool.run(static_cast<int>(args.size() + 1), arg_pointers.data(), [&] {
     options.planner.adaptive.gain.method = metrics::gain_method_from_name(gain);
     for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache})
       if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
@@ -218,6 +263,23 @@ int main(int argc, char** argv) {
     if (callbacks.snapshot_every_m > 0.0 && options.budget_m / callbacks.snapshot_every_m > 1000.0)
       throw UsageError("--snapshot-every " + human_number(callbacks.snapshot_every_m) +
                        " m makes more than 1000 snapshots over --budget " + human_number(options.budget_m) + " m");
+    if ((checkpoint_every > 0.0) != !checkpoint_dir.empty())
+      throw UsageError("--checkpoint-every and --checkpoint-dir go together");
+    if (checkpoint_every > 0.0 && options.budget_m / checkpoint_every > 1000.0)
+      throw UsageError("--checkpoint-every " + human_number(checkpoint_every) +
+                       " m makes more than 1000 checkpoints over --budget " + human_number(options.budget_m) + " m");
+    if (!checkpoint_dir.empty()) {
+      for (const std::string* out : {&output, &log_path, &path_out, &mesh_out})
+        if (!out->empty() && std::filesystem::weakly_canonical(std::filesystem::absolute(*out)).parent_path() ==
+                                 std::filesystem::weakly_canonical(std::filesystem::absolute(checkpoint_dir)))
+          throw UsageError(*out + " lies in --checkpoint-dir, which is the checkpoint's own");
+      // A fresh run must not overwrite a checkpoint a stopped run may need.
+      if (resume_dir.empty() && survey::has_checkpoint(checkpoint_dir))
+        throw UsageError("--checkpoint-dir " + checkpoint_dir + " holds a checkpoint: go on with survey --resume " +
+                         checkpoint_dir + ", or remove it");
+    }
+    std::optional<survey::StoredCheckpoint> resumed;
+    if (!resume_dir.empty()) resumed = survey::read_checkpoint(resume_dir);
     if (camera == "rendered" && (app.count("--pixel-step") || app.count("--disparity-sigma")))
       throw UsageError("--pixel-step and --disparity-sigma apply to --camera fast");
     for (const char* o : {"--uniqueness", "--speckle-window", "--speckle-range", "--lr-check", "--range-gate",
@@ -256,8 +318,13 @@ int main(int argc, char** argv) {
       p.area = options.survey_area(terrain);
       return p;
     }(), {options.start, options.start_yaw});
+    const std::uint64_t terrain_key = checkpoint_dir.empty() ? 0 : survey::terrain_fingerprint(terrain);
+    if (resumed && resumed->checkpoint.version != kVersion)
+      throw Error(resume_dir, "checkpoint made by auvsurvey " + resumed->checkpoint.version + ", not " + kVersion);
+    if (resumed && resumed->checkpoint.terrain != terrain_key)
+      throw Error(terrain_path, "is not the terrain the checkpoint in " + resume_dir + " was made over");
     std::optional<map::OccupancyMap> prior;
-    if (!prior_map.empty()) prior = map::OccupancyMap::read(prior_map);
+    if (!prior_map.empty() && !resumed) prior = map::OccupancyMap::read(prior_map);
 
     std::optional<survey::LogFile> log;
     io::TriangleMesh last_mesh;
@@ -267,6 +334,28 @@ int main(int argc, char** argv) {
       log->append(values);
       if (!mesh_out.empty()) last_mesh = row.score.result.reconstruction.mesh;
     };
+    if (resumed) {
+      log.emplace(log_path, resumed->checkpoint.log);
+      last_mesh = resumed->checkpoint.mesh;
+    }
+    std::size_t next_checkpoint = resumed ? resumed->checkpoint.index + 1 : 0;
+    callbacks.checkpoint_every_m = checkpoint_every;
+    if (!checkpoint_dir.empty()) {
+      callbacks.checkpoint = [&, run_arguments = survey::stored_arguments(args),
+                              started_in = std::filesystem::current_path().string()](
+                                 const map::OccupancyMap& map, const planning::Path& path, const survey::SurveyState& state) {
+        survey::Checkpoint c;
+        c.index = next_checkpoint++;
+        c.arguments = run_arguments;
+        c.directory = started_in;
+        c.version = kVersion;
+        c.terrain = terrain_key;
+        c.log = log ? log->text() : std::string();
+        if (!mesh_out.empty()) c.mesh = last_mesh;
+        c.state = state;
+        survey::write_checkpoint(checkpoint_dir, std::move(c), map, path);
+      };
+    }
     callbacks.progress = tool.progress();
     callbacks.note = [&](const std::string& text) { tool.note(text); };
     callbacks.stop = [] { return interrupted != 0; };
@@ -279,9 +368,17 @@ int main(int argc, char** argv) {
         planning::write_path_file((std::filesystem::path(snapshot_dir) / ("path-" + std::string(name) + ".csv")).string(), path);
       };
     }
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    const survey::SurveyResult result = survey::run_survey(terrain, options, callbacks, std::move(prior));
+    // Not SA_RESTART: an open or a write that waits (a FIFO as --log with no
+    // reader) returns and fails the run, rather than going on waiting deaf.
+    struct sigaction stop_action {};
+    stop_action.sa_handler = on_signal;
+    sigemptyset(&stop_action.sa_mask);
+    sigaction(SIGINT, &stop_action, nullptr);
+    sigaction(SIGTERM, &stop_action, nullptr);
+    const survey::SurveyResult result =
+        resumed ? survey::resume_survey(terrain, options, callbacks, std::move(*resumed->map), std::move(resumed->path),
+                                        resumed->checkpoint.state)
+                : survey::run_survey(terrain, options, callbacks, std::move(prior));
     result.map.write(output);
     if (!path_out.empty()) planning::write_path_file(path_out, result.flown);
     if (!mesh_out.empty() && !last_mesh.faces.empty()) io::write_ply(mesh_out, last_mesh);
@@ -292,5 +389,6 @@ int main(int argc, char** argv) {
               result.end);
     if (result.end == "stopped") interrupted = 2;
   });
-  return code == 0 && interrupted ? 130 : code;
+  // A signal that ended the run, cleanly or by failing what it interrupted.
+  return code != cli::kUsageError && interrupted ? 130 : code;
 }

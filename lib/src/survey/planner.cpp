@@ -6,6 +6,7 @@
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/planning/dubins.hpp"
 #include "auvsurvey/survey/path_following.hpp"
+#include "binary.hpp"
 
 namespace auvsurvey::survey {
 
@@ -83,6 +84,10 @@ std::string describe(Method method, const PlannerOptions& options) {
          " turn_radius_m=" + human_number(options.turn_radius) + " update_period_m=" + human_number(options.update_period_m);
 }
 
+void Planner::load_state(const std::string& bytes) {
+  if (!bytes.empty()) throw Error("checkpoint: planner state given to a planner that keeps none");
+}
+
 namespace {
 
 // A precomputed path flown in update-period chunks.
@@ -100,6 +105,18 @@ class PatternPlanner : public Planner {
     step.path = sub_path(path_, s_, end);
     s_ = end;
     return step;
+  }
+  std::string save_state() const override {
+    detail::Bytes out;
+    out.put(s_);
+    return std::move(out.text());
+  }
+  void load_state(const std::string& bytes) override {
+    detail::ByteReader in(bytes, 0, "checkpoint: pattern planner state");
+    const double s = in.get<double>();
+    if (!in.done() || !(s >= 0.0) || !std::isfinite(s))
+      throw Error("checkpoint: pattern planner state: not a position along the pattern");
+    s_ = s;
   }
 
  private:
@@ -193,6 +210,24 @@ class InformedPlanner : public Planner {
     out.done = step.done;
     out.path = step.path;
     return out;
+  }
+  // The prior's rugosity is the map's at the first step, which a resumed
+  // run no longer has: it travels in the state, bit for bit.
+  std::string save_state() const override {
+    detail::Bytes out;
+    out.put(static_cast<std::uint8_t>(first_));
+    out.put(static_cast<std::uint64_t>(prior_.size()));
+    for (double v : prior_) out.put(v);
+    return std::move(out.text());
+  }
+  void load_state(const std::string& bytes) override {
+    detail::ByteReader in(bytes, 0, "checkpoint: informed planner state");
+    const auto first = in.get<std::uint8_t>();
+    std::vector<double> prior(in.count(sizeof(double)));
+    for (double& v : prior) v = in.get<double>();
+    if (!in.done() || first > 1) throw Error("checkpoint: informed planner state: bytes after its end");
+    first_ = first != 0;
+    prior_ = std::move(prior);
   }
 
  private:

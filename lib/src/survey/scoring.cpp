@@ -17,6 +17,7 @@
 #include "auvsurvey/eval/reconstruct.hpp"
 #include "auvsurvey/eval/rugosity.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "binary.hpp"
 
 namespace auvsurvey::survey {
 
@@ -68,77 +69,9 @@ struct Sums {
   }
 };
 
-// 64-bit FNV-1a: a fingerprint that is the same on every run and machine
-// of one byte order (the cache is a local file, not an exchange format).
-class Fingerprint {
- public:
-  void bytes(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) hash_ = (hash_ ^ p[i]) * 0x100000001b3ULL;
-  }
-  template <class T>
-  void add(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    bytes(&v, sizeof v);
-  }
-  void add_points(const std::vector<Eigen::Vector3d>& points) {
-    add(points.size());
-    if (!points.empty()) bytes(points.data(), points.size() * sizeof(Eigen::Vector3d));
-  }
-  std::uint64_t value() const { return hash_; }
-
- private:
-  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
-};
-
-// The state's binary body: host-order scalars, appended and read back with
-// every count checked against the bytes left (a truncated or corrupt cache
-// is an error, never a huge allocation).
-class Bytes {
- public:
-  template <class T>
-  void put(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    out_.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
-  template <class S, int R>
-  void put(const Eigen::Matrix<S, R, 1>& v) {
-    for (int i = 0; i < R; ++i) put(v[i]);
-  }
-  std::string& text() { return out_; }
-
- private:
-  std::string out_;
-};
-
-class ByteReader {
- public:
-  ByteReader(const std::string& bytes, std::size_t offset) : bytes_(bytes), at_(offset) {}
-  template <class T>
-  T get() {
-    static_assert(std::is_trivially_copyable_v<T>);
-    if (bytes_.size() - at_ < sizeof(T)) throw Error("score cache: truncated");
-    T v;
-    std::memcpy(&v, bytes_.data() + at_, sizeof v);
-    at_ += sizeof v;
-    return v;
-  }
-  template <class S, int R>
-  void get(Eigen::Matrix<S, R, 1>& v) {
-    for (int i = 0; i < R; ++i) v[i] = get<S>();
-  }
-  // A count of items of `item_bytes` each that the rest of the state can hold.
-  std::size_t count(std::size_t item_bytes) {
-    const auto n = get<std::uint64_t>();
-    if (n > (bytes_.size() - at_) / std::max<std::size_t>(item_bytes, 1)) throw Error("score cache: truncated");
-    return static_cast<std::size_t>(n);
-  }
-  bool done() const { return at_ == bytes_.size(); }
-
- private:
-  const std::string& bytes_;
-  std::size_t at_;
-};
+using detail::ByteReader;
+using detail::Bytes;
+using detail::Fingerprint;
 
 constexpr const char* kCacheMagic = "auvsurvey-score-cache 2\n";
 // Version 1 had no checksum: such a cache is scored afresh and written anew.
@@ -379,7 +312,9 @@ class TiledScorer::Impl {
       if (in.count(8) != t.estimate.size()) throw Error("score cache: window sizes differ");
       for (std::size_t k = 0; k < t.estimate.size(); ++k) {
         t.estimate[k].resize(in.count(kWindowBytes));
-        if (t.estimate[k].size() != t.truth[k].size()) throw Error("score cache: windows differ from the truth's");
+        // A tile without a surface has no windows of its own.
+        if (!t.estimate[k].empty() && t.estimate[k].size() != t.truth[k].size())
+          throw Error("score cache: windows differ from the truth's");
         for (auto& w : t.estimate[k]) w = get_window(in);
       }
       loaded[index] = std::move(t);

@@ -157,10 +157,29 @@ void LogFile::append(const std::vector<std::string>& values) {
   io::write_file_atomically(path_, text_);
 }
 
-SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& options, const SurveyCallbacks& callbacks,
-                        std::optional<map::OccupancyMap> prior) {
+LogFile::LogFile(std::string path, std::string text) : path_(std::move(path)), text_(std::move(text)) {
+  const io::CommitNow now;
+  io::write_file_atomically(path_, text_);
+}
+
+namespace {
+
+// Where a resumed run starts from.
+struct Resume {
+  map::OccupancyMap map;
+  planning::Path flown;
+  const SurveyState& state;
+};
+
+SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, const SurveyCallbacks& callbacks,
+                 std::optional<map::OccupancyMap> prior, std::optional<Resume> resume) {
   options.validate(terrain);
-  const auto run_start = Clock::now();
+  if (callbacks.checkpoint && !(callbacks.checkpoint_every_m > 0.0 && std::isfinite(callbacks.checkpoint_every_m)))
+    throw UsageError("--checkpoint-every must be a positive length");
+  // The wall clock goes on from the checkpoint's.
+  const auto run_start =
+      Clock::now() - std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(resume ? resume->state.wall_s : 0.0));
   const planning::Area area = options.survey_area(terrain);
   const eval::Area eval_area{{area.x_min, area.y_min}, {area.x_max, area.y_max}};
 
@@ -184,7 +203,10 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
 
   // Pass 1.
   auto t0 = Clock::now();
-  if (prior) {
+  if (resume) {
+    result.map = std::move(resume->map);
+    result.flown = std::move(resume->flown);
+  } else if (prior) {
     result.map = std::move(*prior);
   } else if (options.prior) {
     report_progress(callbacks.progress, "sonar pass", 0, 1);
@@ -207,7 +229,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
     sim::insert_pings(made, pings, options.sonar_model, new_map, callbacks.progress);
     result.map = std::move(*made);
   }
-  times.sonar_s = seconds_since(t0);
+  if (!resume) times.sonar_s = seconds_since(t0);
 
   double flown = 0.0;
   // Ground the camera's points have fallen on (cells of kSeenCell over the
@@ -250,8 +272,42 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
       text << ", rugosity MSE " << rug.front().mse << " (" << eval::size_label(rug.front().size) << " m)";
     progress_text = text.str();
   };
+  // The loop's variables a checkpoint carries (SurveyState), set from it on a resume.
+  VehicleState vehicle = start;
+  double next_frame = 0.0, next_score = options.score_every_m, next_snapshot = callbacks.snapshot_every_m;
+  double next_checkpoint = 0.0;
+  std::size_t snapshots = 0;
+  bool scored_now = true;
+  if (resume) {
+    const SurveyState& st = resume->state;
+    if (st.seen.size() != seen.size())
+      throw Error("checkpoint: its transit grid has " + std::to_string(st.seen.size()) + " cells, this run's " +
+                  std::to_string(seen.size()) + " (another area)");
+    if (!(st.path_m >= 0.0 && st.path_m <= options.budget_m + 1e-9))
+      throw Error("checkpoint: its path (" + human_number(st.path_m) + " m) lies beyond --budget");
+    flown = st.path_m;
+    next_frame = st.next_frame_m;
+    next_score = st.next_score_m;
+    next_snapshot = st.next_snapshot_m;
+    next_checkpoint = st.next_checkpoint_m;
+    result.frames = st.frames;
+    result.failed_frames = st.failed_frames;
+    result.rows = st.rows;
+    snapshots = st.snapshots;
+    scored_now = st.scored_now;
+    vehicle = st.vehicle;
+    transit_m = st.transit_m;
+    first_observed_m2 = st.first_observed_m2;
+    seen = st.seen;
+    times = st.times;
+    progress_text = st.progress_text;
+    planner->load_state(st.planner);
+    scorer.load_state(st.scorer);
+  }
   // A FIFO or a device as the cache would block the run or feed it without end (/dev/zero, /dev/full).
-  if (io::is_special_file(options.score_cache))
+  if (resume) {
+    // The checkpoint's scorer holds the tiles; the cache served the first row only.
+  } else if (io::is_special_file(options.score_cache))
     throw Error(options.score_cache, "is not a regular file (a FIFO or a device); a score cache must be one");
   if (!options.score_cache.empty() && std::filesystem::exists(options.score_cache)) {
     try {
@@ -261,8 +317,8 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
       if (callbacks.note) callbacks.note(options.score_cache + ": " + e.what() + "; not used");
     }
   }
-  emit_row();
-  if (!options.score_cache.empty() && last_score_rebuilt > 0) {
+  if (!resume) emit_row();
+  if (!resume && !options.score_cache.empty() && last_score_rebuilt > 0) {
     const io::CommitNow now;  // for the runs that start meanwhile, not at the end of this one
     io::write_file_atomically(options.score_cache, scorer.save_state());
   }
@@ -285,13 +341,36 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   insert_options.baseline_m = options.camera.camera.baseline;
   insert_options.disparity_sigma_px = options.evidence_disparity_sigma_px.value_or(options.fast.disparity_sigma);
   map::InsertReport insert_report;
-  VehicleState vehicle = start;
-  double next_frame = 0.0, next_score = options.score_every_m, next_snapshot = callbacks.snapshot_every_m;
-  std::size_t snapshots = 0;
-  bool scored_now = true;
   auto stop = [&] { return callbacks.stop && callbacks.stop(); };
+  auto checkpoint = [&] {
+    while (next_checkpoint <= flown + 1e-9) next_checkpoint += callbacks.checkpoint_every_m;
+    SurveyState st;
+    st.path_m = flown;
+    st.next_frame_m = next_frame;
+    st.next_score_m = next_score;
+    st.next_snapshot_m = next_snapshot;
+    st.next_checkpoint_m = next_checkpoint;
+    st.frames = result.frames;
+    st.failed_frames = result.failed_frames;
+    st.rows = result.rows;
+    st.snapshots = snapshots;
+    st.scored_now = scored_now;
+    st.vehicle = vehicle;
+    st.transit_m = transit_m;
+    st.first_observed_m2 = first_observed_m2;
+    st.seen = seen;
+    st.times = times;
+    st.wall_s = seconds_since(run_start);
+    st.progress_text = progress_text;
+    st.planner = planner->save_state();
+    st.scorer = scorer.save_state();
+    callbacks.checkpoint(result.map, result.flown, st);
+  };
 
   while (flown < options.budget_m - 1e-9) {
+    // Between steps the loop's state is whole (SurveyState): a checkpoint
+    // here resumes into the very next step.
+    if (callbacks.checkpoint && flown >= next_checkpoint - 1e-9) checkpoint();
     if (stop()) {
       result.end = "stopped";
       break;
@@ -418,6 +497,19 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
   }
   if (!scored_now && result.end != "stopped") emit_row();
   return result;
+}
+
+}  // namespace
+
+SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& options, const SurveyCallbacks& callbacks,
+                        std::optional<map::OccupancyMap> prior) {
+  return fly(terrain, options, callbacks, std::move(prior), std::nullopt);
+}
+
+SurveyResult resume_survey(const terrain::Terrain& terrain, const SurveyOptions& options,
+                           const SurveyCallbacks& callbacks, map::OccupancyMap map, planning::Path flown,
+                           const SurveyState& state) {
+  return fly(terrain, options, callbacks, std::nullopt, Resume{std::move(map), std::move(flown), state});
 }
 
 }  // namespace auvsurvey::survey

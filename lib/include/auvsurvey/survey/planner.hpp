@@ -42,6 +42,14 @@ class Planner {
   // Voxels inside this XY box changed (an adaptive planner drops the gains
   // it kept there).
   virtual void map_changed(const Eigen::Vector2d& /*min*/, const Eigen::Vector2d& /*max*/) {}
+  // What next() depends on besides the map and the vehicle's pose, as bytes
+  // for a survey checkpoint (survey/checkpoint.hpp), and back into a planner
+  // made with the same options: a pattern's position along its path, the
+  // informed planner's prior. Caches are left out: the adaptive planners'
+  // ReplanCache gives the same path fresh as warm (planning/adaptive.hpp).
+  // load_state throws Error on bytes that are not such a state.
+  virtual std::string save_state() const { return {}; }
+  virtual void load_state(const std::string& bytes);
 };
 
 struct PlannerOptions {

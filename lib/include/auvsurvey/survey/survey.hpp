@@ -151,6 +151,27 @@ std::vector<std::string> log_columns(const SurveyOptions& options, const TiledSc
 std::vector<std::string> log_values(const SurveyOptions& options, const TiledScorer& scorer, const LogRow& row,
                                     bool times);
 
+// The loop's state at a replanning step, beside the map and the path flown:
+// with them a run goes on exactly as it would have (resume_survey), its log,
+// map and path the same bytes. Frame f draws its noise from stream (seed, f)
+// and each score tile its samples from its own seed, so the generators'
+// state is the frame count; the sonar pass's noise is all in the map.
+struct SurveyState {
+  double path_m = 0.0;            // flown so far
+  double next_frame_m = 0.0, next_score_m = 0.0, next_snapshot_m = 0.0, next_checkpoint_m = 0.0;
+  std::size_t frames = 0, failed_frames = 0, rows = 0, snapshots = 0;
+  bool scored_now = true;         // a row was logged at path_m
+  VehicleState vehicle;
+  double transit_m = 0.0;         // the log's transit, so far
+  double first_observed_m2 = -1.0;
+  std::vector<unsigned char> seen;  // the transit share's grid of ground seen
+  StageTimes times;               // since the last row
+  double wall_s = 0.0;            // since the run started
+  std::string progress_text;
+  std::string planner;            // Planner::save_state
+  std::string scorer;             // TiledScorer::save_state
+};
+
 struct SurveyCallbacks {
   // After every score: the row, and the log table's header and this row's
   // fields (log_columns, log_values).
@@ -161,6 +182,11 @@ struct SurveyCallbacks {
   ProgressFn progress;                     // stage text carries metres, budget and rugosity MSE
   std::function<bool()> stop;              // polled between frames; true ends the run early
   std::function<void(const std::string&)> note;  // a remark for the user (an unusable score cache, a skipped frame)
+  // At the first replanning step at or past every checkpoint_every_m flown
+  // (0: never), from path 0 (after the first row) on: the map, the path
+  // and the loop's state, for survey/checkpoint.hpp.
+  double checkpoint_every_m = 0.0;
+  std::function<void(const map::OccupancyMap&, const planning::Path&, const SurveyState&)> checkpoint;
 };
 
 struct SurveyResult {
@@ -178,14 +204,26 @@ struct SurveyResult {
 SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& options, const SurveyCallbacks& callbacks,
                         std::optional<map::OccupancyMap> prior = std::nullopt);
 
+// Goes on with a run from its state at a checkpoint: `map`, `flown` and
+// `state` as the checkpoint callback was handed them, `options` those of the
+// run (the caller checks that; a scorer state made with other options or
+// another terrain is an Error). The rows, snapshots and checkpoints that
+// follow are those of the run had it not stopped.
+SurveyResult resume_survey(const terrain::Terrain& terrain, const SurveyOptions& options,
+                           const SurveyCallbacks& callbacks, map::OccupancyMap map, planning::Path flown,
+                           const SurveyState& state);
+
 // The CSV log, rewritten whole and renamed into place after each row, so
 // that at any moment the file is a complete table (an interrupted run keeps
 // every row written so far, and never half a row).
 class LogFile {
  public:
   LogFile(std::string path, std::vector<std::string> header);
+  // A log that already holds `text` (a resumed run's rows so far), written at once.
+  LogFile(std::string path, std::string text);
   void append(const std::vector<std::string>& values);
   const std::string& path() const { return path_; }
+  const std::string& text() const { return text_; }
 
  private:
   std::string path_;
