@@ -178,12 +178,20 @@ std::vector<Eigen::Vector3d> surface_points(const map::OccupancyMap& map, const 
   }
   const map::ColumnGrid columns = map.columns(min, max);
   const std::vector<double> heights = metrics::top_heights(columns, top);
+  // Column centres from their keys, origin + (k + 1/2) resolution: x0 + i
+  // resolution differs in the last bit with where the box starts, and the
+  // points of one place must not depend on the box they were asked in (a
+  // survey's tiled score asks for the tiles that changed; a resumed run, for
+  // all of them).
+  const Eigen::Vector3d& o = map.frame().origin;
+  const double res = columns.resolution;
+  const double kx0 = std::round((columns.x0 - o.x()) / res - 0.5), ky0 = std::round((columns.y0 - o.y()) / res - 0.5);
   std::vector<Eigen::Vector3d> points;
   for (std::size_t j = 0; j < columns.ny; ++j)
     for (std::size_t i = 0; i < columns.nx; ++i) {
       const double z = heights[j * columns.nx + i];
-      const double x = columns.x0 + static_cast<double>(i) * columns.resolution;
-      const double y = columns.y0 + static_cast<double>(j) * columns.resolution;
+      const double x = o.x() + (kx0 + static_cast<double>(i) + 0.5) * res;
+      const double y = o.y() + (ky0 + static_cast<double>(j) + 0.5) * res;
       if (std::isfinite(z) && x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y()) points.emplace_back(x, y, z);
     }
   return points;
