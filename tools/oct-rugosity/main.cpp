@@ -6,6 +6,7 @@
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
+#include <auvsurvey/metrics/tiled.hpp>
 #include <auvsurvey/planning/path.hpp>
 
 #include <optional>
@@ -25,10 +26,11 @@ int main(int argc, char** argv) {
   double resolution = 0.0, window = 1.0;
   int window_cells = 0;
   metrics::RugosityOptions options;
-  app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
+  app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin), or a map set (a folder)")->required();
   app.add_option("-o,--output", outputs,
-                 "Grid to write: .csv, .tif or .png by extension, '-' for CSV on stdout (repeatable: one map read, "
-                 "one grid computed, every file written)")
+                 "Grid to write: .csv, .tif or .png by extension, '-' for CSV on stdout, or for a map set a folder "
+                 "ending in '/' of GeoTIFF tiles and their mosaic (repeatable: one map read, one grid computed, every "
+                 "file written)")
       ->required()
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -63,6 +65,24 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   return tool.run(argc, argv, [&] {
+    if (map::MapSet::names_map_set(input)) {
+      // A map set (auvsurvey-formats(5)): tile by tile, the one map's cells.
+      if (!area_file.empty() || !path_files.empty() || !marks_file.empty() || app.count("--layer") || !range.empty())
+        throw UsageError("--area-file, --path, --marks, --layer and --range need one map, not a map set");
+      const map::MapSet set = map::MapSet::open(input);
+      const double res = set.index().resolution;
+      if (app.count("--resolution")) options.cell = resolution;
+      if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
+      options.top = metrics::parse_top_surface(top);
+      options.window_m = window_cells > 0 ? window_cells * res : window;
+      if (!window_opt->count() && window_cells == 0 && options.window_m < metrics::min_window_m(res))
+        options.window_m = metrics::min_window_m(res);
+      const metrics::TiledGridReport r = metrics::write_rugosity_tiles(set, options, outputs, tool.progress());
+      tool.note("wrote " + std::to_string(r.lattice.nx) + " x " + std::to_string(r.lattice.ny) + " cells of " +
+                human_number(r.lattice.cell) + " m in " + std::to_string(r.tiles) + " tiles (margin " +
+                human_number(r.margin_m) + " m)");
+      return;
+    }
     bool any_png = false;
     for (std::size_t i = 0; i < outputs.size(); ++i) {
       const std::string& output = outputs[i];

@@ -6,6 +6,7 @@
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/raster.hpp>
+#include <auvsurvey/map/map_set.hpp>
 #include <auvsurvey/map/resolution.hpp>
 #include <auvsurvey/planning/path.hpp>
 #include <auvsurvey/sim/gsf_soundings.hpp>
@@ -40,8 +41,18 @@ int main(int argc, char** argv) {
   app.add_option("input", input,
                  "Soundings: a GSF file, an mblist listing or a soundings table (known by their content); with "
                  "--terrain the path table to fly ('-': stdin)")->required();
-  app.add_option("-o,--output", output, "Map to write: .bt or .ot, '-' for stdout")->required();
-  app.add_option("-m,--map", input_map, "Existing map to update (.bt or .ot by content, '-': stdin); may equal --output");
+  app.add_option("-o,--output", output, "Map to write: .bt or .ot, '-' for stdout, or a map set: a folder ending in '/'")
+      ->required();
+  app.add_option("-m,--map", input_map,
+                 "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
+  double tile_edge = 0.0, margin = 5.0;
+  app.add_option("--tile-edge", tile_edge,
+                 "Tile edge of a new map set, metres: the resolution times a power of two (default 256 voxels)")
+      ->check(cli::positive());
+  app.add_option("--margin", margin,
+                 "Margin of a new map set, metres: how far tile-local products may read into the neighbours (at most "
+                 "the tile edge)")
+      ->check(cli::in_range(0.0, 1e5))->capture_default_str();
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
@@ -117,8 +128,25 @@ int main(int argc, char** argv) {
     beams.detection = sim::parse_beam_detection(detection);
     beams.max_range = model.max_range > 0.0 ? model.max_range : 1e6;
 
+    const bool tiled = map::MapSet::names_map_set(output) || map::MapSet::names_map_set(input_map);
+    if (tiled) {
+      if (!input_map.empty() && !(map::MapSet::names_map_set(output) && map::MapSet::names_map_set(input_map) &&
+                                  io::same_file(input_map, output)))
+        throw UsageError("a map set is updated in place: give it as both --map and --output");
+      if (!input_map.empty() && app.count("--tile-edge") + app.count("--margin"))
+        throw UsageError("--tile-edge and --margin describe a new map set; they cannot change --map");
+      if (compare || !compare_grid.empty()) throw UsageError("--compare and --compare-grid need one map, not a map set");
+    } else if (app.count("--tile-edge") || app.count("--margin")) {
+      throw UsageError("--tile-edge and --margin describe a map set; " + output + " is one map (a map set's name ends in '/')");
+    }
     std::optional<map::OccupancyMap> occupancy;
-    if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);
+    std::optional<map::MapSet> set;
+    if (tiled && !input_map.empty()) {
+      set = map::MapSet::open(input_map);
+      occupancy = set->empty_map();  // the set's frame and CRS, for the readers below
+    } else if (!input_map.empty()) {
+      occupancy = map::OccupancyMap::read(input_map);
+    }
     std::vector<sim::SonarPing> pings;
     std::optional<terrain::Terrain> terrain;
     if (terrain_path.empty()) {
@@ -180,6 +208,16 @@ int main(int argc, char** argv) {
     }
     if (!soundings_out.empty()) sim::write_soundings_file(soundings_out, pings);
 
+    if (tiled) {
+      const double edge = app.count("--tile-edge") ? tile_edge : map::MapSetIndex::default_tile_edge(new_map.resolution);
+      const sim::SoundingInsertReport report = sim::insert_pings_tiled(
+          set, output, pings, model, new_map, edge, app.count("--margin") ? margin : std::min(margin, edge), footprint,
+          tool.progress());
+      if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
+      tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
+                " pings; wrote " + std::to_string(report.tiles_written) + " tiles");
+      return;
+    }
     const sim::SoundingInsertReport report =
         sim::insert_pings(occupancy, pings, model, new_map, footprint, tool.progress());
     if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");

@@ -37,7 +37,7 @@ bool parse_tile_name(const std::string& name, TileKey& key) {
   if (sep == std::string::npos) return false;
   const auto x = io::parse_integer(body.substr(0, sep)), y = io::parse_integer(body.substr(sep + 1));
   if (!x || !y || std::to_string(*x) != body.substr(0, sep) || std::to_string(*y) != body.substr(sep + 1)) return false;
-  if (std::llabs(*x) > kKeys || std::llabs(*y) > kKeys) return false;
+  if (std::llabs(*x) > 1000000000LL || std::llabs(*y) > 1000000000LL) return false;  // then on_grid refuses it
   key = TileKey{static_cast<int>(*x), static_cast<int>(*y)};
   return true;
 }

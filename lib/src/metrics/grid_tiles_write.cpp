@@ -82,3 +82,27 @@ void TiledGridWriter::finish() {
 }
 
 }  // namespace auvsurvey::metrics
+
+namespace auvsurvey::metrics {
+
+TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
+                                     const std::vector<std::string>& outputs, const ProgressFn& progress) {
+  std::string csv, dir;
+  for (const auto& output : outputs) {
+    const bool folder = !output.empty() && output.back() == '/';
+    if (!folder && grid_format_for(output) != GridFormat::csv)
+      throw UsageError("-o " + output + ": a map set's grid is written as a CSV, or as GeoTIFF tiles and their mosaic "
+                       "in a folder (a name ending in '/')");
+    std::string& slot = folder ? dir : csv;
+    if (!slot.empty()) throw UsageError("-o " + output + ": one CSV and one folder at most for a map set");
+    slot = output;
+  }
+  TiledGridWriter writer(csv, dir);
+  const TiledGridReport report = rugosity_tiles(
+      set, options, [&](const Lattice& g, const std::vector<GridPart>& row) { writer.row(g, row); }, std::nullopt,
+      progress);
+  writer.finish();
+  return report;
+}
+
+}  // namespace auvsurvey::metrics

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <functional>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
@@ -200,28 +201,19 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
   return insert_pings(map, pings, model, new_map, FootprintOptions{}, progress);
 }
 
-SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
-                                  const map::SensorModel& model, const map::NewMapOptions& new_map,
-                                  const FootprintOptions& footprint, const ProgressFn& progress) {
-  model.validate();
-  footprint.validate();
-  // OctoMap reads only a negative max range as "no limit" (0 would cut every
-  // ray at the sensor); SensorModel documents <= 0 as no limit.
-  map::SensorModel scan_model = model;
-  if (scan_model.max_range <= 0.0) scan_model.max_range = -1.0;
+namespace {
+
+// The ping loop of insert_pings, for one map or a map set: `frame_map` gives
+// the frame the footprints are computed in (null: no ping has soundings),
+// `insert` takes each ping's scan.
+using InsertFn = std::function<void(const std::vector<Eigen::Vector3d>&, const Eigen::Vector3d&)>;
+SoundingInsertReport insert_ping_scans(const map::OccupancyMap* frame_map, const std::vector<SonarPing>& pings,
+                                       const FootprintOptions& footprint, const InsertFn& insert,
+                                       const ProgressFn& progress) {
   SoundingInsertReport report;
   std::vector<double> spacings, footprints;
   const SonarPing* previous = nullptr;
   const double t = std::tan(0.5 * footprint.beam_width_deg * kDeg);
-  // A new map takes its frame from the first ping with soundings.
-  const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
-  if (!map && first != pings.end()) {
-    map::MapFrame frame;
-    frame.crs = new_map.crs;
-    frame.origin = new_map.frame_origin ? *new_map.frame_origin
-                                        : map::choose_frame_origin(first->soundings, first->origin, new_map.resolution);
-    map.emplace(new_map.resolution, frame);
-  }
   // A ping's footprint depends on the map's frame only, not on what earlier
   // pings inserted, so a chunk of pings gets its footprints in parallel; the
   // insertion stays in ping order, and a ping whose footprint failed throws
@@ -232,12 +224,12 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
   for (std::size_t i = 0; i < pings.size(); ++i) {
     const SonarPing& ping = pings[i];
     if (i % 16 == 0) report_progress(progress, "inserting pings", i, pings.size());
-    if (footprint.model == Footprint::cone && map && i % kChunk == 0)
+    if (footprint.model == Footprint::cone && frame_map && i % kChunk == 0)
       parallel_for(std::min(kChunk, pings.size() - i), [&](std::size_t k) {
         chunk_voxels[k].clear();
         chunk_failed[k] = nullptr;
         try {
-          if (!pings[i + k].soundings.empty()) chunk_voxels[k] = footprint_voxels(*map, pings[i + k], footprint);
+          if (!pings[i + k].soundings.empty()) chunk_voxels[k] = footprint_voxels(*frame_map, pings[i + k], footprint);
         } catch (...) {
           chunk_failed[k] = std::current_exception();
         }
@@ -246,10 +238,10 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
     if (footprint.model == Footprint::cone) {
       if (chunk_failed[i % kChunk]) std::rethrow_exception(chunk_failed[i % kChunk]);
       const std::vector<Eigen::Vector3d>& voxels = chunk_voxels[i % kChunk];
-      map->insert_scan(voxels, ping.origin, scan_model);
+      insert(voxels, ping.origin);
       report.footprint_voxels += voxels.size();
     } else {
-      map->insert_scan(ping.soundings, ping.origin, scan_model);
+      insert(ping.soundings, ping.origin);
       report.footprint_voxels += ping.soundings.size();
     }
     double nadir_range = 0.0, steepest = -1.0;
@@ -274,12 +266,70 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
   report_progress(progress, "inserting pings", pings.size(), pings.size());
   report.ping_spacing_m = median(spacings);
   report.footprint_m = median(footprints);
-  if (!map) {
-    map::MapFrame frame;
-    frame.crs = new_map.crs;
-    if (new_map.frame_origin) frame.origin = *new_map.frame_origin;
-    map.emplace(new_map.resolution, frame);
+  return report;
+}
+
+// OctoMap reads only a negative max range as "no limit" (0 would cut every
+// ray at the sensor); SensorModel documents <= 0 as no limit.
+map::SensorModel scan_model_of(const map::SensorModel& model) {
+  map::SensorModel scan_model = model;
+  if (scan_model.max_range <= 0.0) scan_model.max_range = -1.0;
+  return scan_model;
+}
+
+// The frame of a new map: from the first ping with soundings unless given.
+map::MapFrame new_frame(const std::vector<SonarPing>& pings, const map::NewMapOptions& new_map) {
+  map::MapFrame frame;
+  frame.crs = new_map.crs;
+  const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
+  if (new_map.frame_origin)
+    frame.origin = *new_map.frame_origin;
+  else if (first != pings.end())
+    frame.origin = map::choose_frame_origin(first->soundings, first->origin, new_map.resolution);
+  return frame;
+}
+
+}  // namespace
+
+SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
+                                  const map::SensorModel& model, const map::NewMapOptions& new_map,
+                                  const FootprintOptions& footprint, const ProgressFn& progress) {
+  model.validate();
+  footprint.validate();
+  const map::SensorModel scan_model = scan_model_of(model);
+  if (!map) map.emplace(new_map.resolution, new_frame(pings, new_map));
+  return insert_ping_scans(&*map, pings, footprint,
+                           [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
+                             map->insert_scan(points, origin, scan_model);
+                           },
+                           progress);
+}
+
+SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const std::string& dir,
+                                        const std::vector<SonarPing>& pings, const map::SensorModel& model,
+                                        const map::NewMapOptions& new_map, double tile_edge, double margin,
+                                        const FootprintOptions& footprint, const ProgressFn& progress) {
+  model.validate();
+  footprint.validate();
+  const map::SensorModel scan_model = scan_model_of(model);
+  const bool update = set.has_value();
+  if (!set) {
+    map::MapSetIndex index;
+    index.resolution = new_map.resolution;
+    index.tile_edge = tile_edge;
+    index.margin = margin;
+    index.frame = new_frame(pings, new_map);
+    set = map::MapSet::create(dir, index);
   }
+  const map::OccupancyMap frame_map = set->empty_map();
+  map::TiledInserter inserter(*set, update);
+  SoundingInsertReport report = insert_ping_scans(
+      &frame_map, pings, footprint,
+      [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
+        inserter.add(map::Scan{origin, points, {}, scan_model, 0.0}, "ping");
+      },
+      progress);
+  report.tiles_written = inserter.finish(progress).tiles_written;
   return report;
 }
 

@@ -64,4 +64,10 @@ class TiledGridWriter {
   std::vector<std::string> tiles_;
 };
 
+// oct-rugosity on a map set (auvsurvey_metrics_output): each output a CSV
+// ("-": stdout) or a folder (a name ending in '/') of GeoTIFF tiles and
+// their mosaic; UsageError for any other.
+TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
+                                     const std::vector<std::string>& outputs, const ProgressFn& progress = {});
+
 }  // namespace auvsurvey::metrics

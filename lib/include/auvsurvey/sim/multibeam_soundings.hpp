@@ -13,6 +13,7 @@
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/map/insert.hpp"
+#include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/sim/multibeam.hpp"
 
@@ -94,6 +95,7 @@ struct SoundingInsertReport {
   // unseen rows between pings, whatever the footprint model.
   double ping_spacing_m = 0.0;
   double footprint_m = 0.0;
+  std::size_t tiles_written = 0;  // insert_pings_tiled
 };
 
 // Inserts each ping as one scan from its sensor position (OctoMap's update:
@@ -105,6 +107,14 @@ struct SoundingInsertReport {
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
                                   const FootprintOptions& footprint, const ProgressFn& progress = {});
+// insert_pings into a map set (map/map_set.hpp): each ping's scan goes to the
+// tiles its rays cross, and each tile is made alone, as the one map would
+// hold it. A new set (`set` empty) is made in `dir` with the frame a new map
+// would get, `tile_edge` and `margin`; otherwise its tiles are updated.
+SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const std::string& dir,
+                                        const std::vector<SonarPing>& pings, const map::SensorModel& model,
+                                        const map::NewMapOptions& new_map, double tile_edge, double margin,
+                                        const FootprintOptions& footprint, const ProgressFn& progress = {});
 // The same with the default footprint (axis, 3 degrees).
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
