@@ -1,1 +1,1 @@
-auvsurvey_add_tool(mesh-eval auvsurvey_eval)
+auvsurvey_add_tool(mesh-eval auvsurvey_eval auvsurvey_raster)

@@ -4,6 +4,7 @@
 #include <auvsurvey/eval/evaluate.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/io/pcd.hpp>
 
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
     eval::validate_mesh(truth, display_name(truth_path));
     const std::string kind = io::extension(input);
     eval::EvaluationResult result;
+    std::string crs;  // the map's, for the mesh written
     if (kind == "ply" || kind == "obj" || kind == "off") {
       const io::TriangleMesh estimate = io::read_mesh(input);
       eval::validate_mesh(estimate, display_name(input));
@@ -101,6 +103,7 @@ int main(int argc, char** argv) {
         const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
         points = eval::surface_points(occupancy, options.area, top_surface, occupied);
         spacing = occupancy.resolution();
+        crs = occupancy.frame().crs;
       }
       try {
         result = eval::evaluate(points, spacing, truth, options, tool.progress());
@@ -110,7 +113,10 @@ int main(int argc, char** argv) {
       }
     }
 
-    if (!output.empty()) io::write_ply(output, result.reconstruction.mesh);
+    if (!output.empty()) {
+      io::write_ply(output, result.reconstruction.mesh);
+      if (!crs.empty()) io::write_crs_sidecar(output, crs);
+    }
     if (!distances_out.empty()) {
       io::AtomicOutput out(distances_out);
       eval::write_distances_csv(out.stream(), result);

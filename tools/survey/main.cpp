@@ -1,7 +1,9 @@
 // survey: the closed survey loop (plan, fly, sense, insert, score) in one process.
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/core/format.hpp>
+#include <auvsurvey/core/warning.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/survey/checkpoint.hpp>
 #include <auvsurvey/survey/survey.hpp>
@@ -89,6 +91,10 @@ int main(int argc, char** argv) {
   cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the terrain's extent)");
   app.add_option("-r,--resolution", options.resolution, "Voxel edge of the map, metres")
       ->check(cli::in_range(0.005, 10.0))->capture_default_str();
+  std::vector<double> frame_origin;
+  cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
+                         "Local frame origin X,Y,Z of the new map, world metres (default: 0 near the origin, else the "
+                         "survey area's centre rounded to 100 m)");
   app.add_option("--seed", seed, "Seed of the sonar range noise, the camera noise and the score's samples")
       ->capture_default_str();
   app.add_option("--path-out", path_out, "Also write the camera pass as flown (path table)");
@@ -252,11 +258,15 @@ int main(int argc, char** argv) {
       if (!prior_map.empty() && map::frame_sidecar_path(prior_map) != map::frame_sidecar_path(output))
         in.push_back({"--prior-map", map::frame_sidecar_path(prior_map)});
       io::check_run_paths(in, {{"-o", output}, {"the frame of -o", map::frame_sidecar_path(output)}, {"--log", log_path},
-                               {"--path-out", path_out}, {"--mesh-out", mesh_out}, {"--score-cache", options.score_cache}});
+                               {"--path-out", path_out}, {"--mesh-out", mesh_out}, {"the CRS of --mesh-out", io::crs_sidecar_path(mesh_out)},
+                               {"--score-cache", options.score_cache}});
     }
     if (!mesh_out.empty() && io::extension(mesh_out) != "ply") throw UsageError("--mesh-out must name a .ply file");
     map::map_format_for(output);
     if (no_prior && !prior_map.empty()) throw UsageError("--no-prior and --prior-map contradict each other");
+    if (!frame_origin.empty() && !prior_map.empty())
+      throw UsageError("--frame-origin describes a new map; --prior-map keeps its own frame");
+    if (!frame_origin.empty()) options.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     if (callbacks.snapshot_every_m < 0.0) throw UsageError("--snapshot-every must be 0 or positive");
     if (callbacks.snapshot_every_m > 0.0 && snapshot_dir.empty()) throw UsageError("--snapshot-every needs --snapshot-dir");
     // Two files a snapshot: a ceiling on their count, as survey(1) states.
@@ -381,7 +391,10 @@ int main(int argc, char** argv) {
                 : survey::run_survey(terrain, options, callbacks, std::move(prior));
     result.map.write(output);
     if (!path_out.empty()) planning::write_path_file(path_out, result.flown);
-    if (!mesh_out.empty() && !last_mesh.faces.empty()) io::write_ply(mesh_out, last_mesh);
+    if (!mesh_out.empty() && !last_mesh.faces.empty()) {
+      io::write_ply(mesh_out, last_mesh);
+      if (!result.map.frame().crs.empty()) io::write_crs_sidecar(mesh_out, result.map.frame().crs);
+    }
     tool.note("flew " + human_number(result.flown.empty() ? 0.0 : result.flown.back().s) + " m, " +
               std::to_string(result.frames) + " frames" +
               (result.failed_frames ? " (" + std::to_string(result.failed_frames) + " failed, skipped)" : "") + ", " +

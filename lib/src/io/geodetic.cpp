@@ -5,8 +5,10 @@
 #include <ogr_spatialref.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::io {
 
@@ -17,6 +19,48 @@ bool crs_is_projected(const std::string& crs) {
   const bool ok = srs.SetFromUserInput(crs.c_str()) == OGRERR_NONE;
   CPLPopErrorHandler();
   return ok && srs.IsProjected() != 0;
+}
+
+std::string compact_crs(const std::string& crs) {
+  if (crs.empty()) return crs;
+  OGRSpatialReference srs;
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const bool ok = srs.SetFromUserInput(crs.c_str()) == OGRERR_NONE;
+  // A WKT from a GeoTIFF often names its CRS without the code of the whole:
+  // GDAL then finds it from the parts.
+  if (ok && !srs.GetAuthorityCode(nullptr)) srs.AutoIdentifyEPSG();
+  CPLPopErrorHandler();
+  if (!ok) return crs;
+  const char* name = srs.GetAuthorityName(nullptr);
+  const char* code = srs.GetAuthorityCode(nullptr);
+  if (!name || !code) return crs;
+  const std::string compact = std::string(name) + ":" + code;
+  // Only when the code means the same CRS (no axis or datum change lost).
+  OGRSpatialReference back;
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const bool same = back.SetFromUserInput(compact.c_str()) == OGRERR_NONE && back.IsSame(&srs) != 0;
+  CPLPopErrorHandler();
+  return same ? compact : crs;
+}
+
+std::string crs_sidecar_path(const std::string& path) {
+  if (path.empty() || path == "-") return {};
+  const std::filesystem::path p(path);
+  return (p.parent_path() / p.stem()).string() + ".prj";
+}
+
+void write_crs_sidecar(const std::string& path, const std::string& crs) {
+  OGRSpatialReference srs;
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const bool ok = srs.SetFromUserInput(crs.c_str()) == OGRERR_NONE;
+  char* wkt = nullptr;
+  const char* const format[] = {"FORMAT=WKT1_ESRI", nullptr};
+  const bool exported = ok && srs.exportToWkt(&wkt, format) == OGRERR_NONE && wkt;
+  CPLPopErrorHandler();
+  const std::string text = exported ? std::string(wkt) + "\n" : std::string();
+  CPLFree(wkt);
+  if (!exported) throw Error(crs_sidecar_path(path), "GDAL cannot write the CRS '" + crs.substr(0, 80) + "' as WKT");
+  write_file_atomically(crs_sidecar_path(path), text);
 }
 
 struct LonLatProjector::Impl {

@@ -1,5 +1,6 @@
 #include "auvsurvey/survey/survey.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include "auvsurvey/core/pose.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/geodetic.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 #include "auvsurvey/sensors/stereo_calibration.hpp"
@@ -31,11 +33,38 @@ void positive(double v, const char* name) {
   if (!(v > 0.0) || !std::isfinite(v)) throw UsageError(std::string(name) + " must be a positive number");
 }
 
+// The lowest and highest heights of the terrain's mesh (0, 0 for none).
+std::pair<double, double> height_range(const terrain::Terrain& terrain) {
+  const auto& v = terrain.mesh.vertices;
+  if (v.empty()) return {0.0, 0.0};
+  std::pair<double, double> range{v.front().z(), v.front().z()};
+  for (const auto& p : v) range = {std::min(range.first, p.z()), std::max(range.second, p.z())};
+  return range;
+}
+
 }  // namespace
 
 planning::Area SurveyOptions::survey_area(const terrain::Terrain& terrain) const {
   if (area) return *area;
   return {terrain.x_min(), terrain.y_min(), terrain.x_max(), terrain.y_max()};
+}
+
+map::MapFrame SurveyOptions::map_frame(const terrain::Terrain& terrain) const {
+  map::MapFrame frame;
+  frame.crs = io::compact_crs(terrain.dem.crs_wkt);
+  if (frame_origin) {
+    frame.origin = *frame_origin;
+    return frame;
+  }
+  const planning::Area a = survey_area(terrain);
+  const auto [z_min, z_max] = height_range(terrain);
+  std::vector<Eigen::Vector3d> corners;
+  for (double z : {z_min, z_max})
+    for (double x : {a.x_min, a.x_max})
+      for (double y : {a.y_min, a.y_max}) corners.emplace_back(x, y, z);
+  const Eigen::Vector3d above(0.5 * (a.x_min + a.x_max), 0.5 * (a.y_min + a.y_max), z_max + sonar_altitude);
+  frame.origin = map::choose_frame_origin(corners, above, resolution);
+  return frame;
 }
 
 void SurveyOptions::validate(const terrain::Terrain& terrain) const {
@@ -59,6 +88,23 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
     throw UsageError("--budget must be a path length from 0 to 1e6 m");
   positive(resolution, "--resolution");
   if (resolution < 0.005 || resolution > 10.0) throw UsageError("--resolution must lie in 0.005 to 10 m");
+  if (frame_origin && (!frame_origin->allFinite() || frame_origin->cwiseAbs().maxCoeff() > 1e9))
+    throw UsageError("the frame origin needs three finite numbers of at most 1e9 m");
+  {
+    // The sonar flies above the terrain's top, the camera and its rays
+    // between: the area's corners there must be addressable in the new map.
+    const map::MapFrame frame = map_frame(terrain);
+    const map::OccupancyMap probe(resolution, frame);
+    const auto [z_min, z_max] = height_range(terrain);
+    for (double z : {z_min, z_max + std::max(sonar_altitude, camera_altitude)})
+      for (double x : {a.x_min, a.x_max})
+        for (double y : {a.y_min, a.y_max})
+          if (!probe.addressable({x, y, z}))
+            throw UsageError("the survey area reaches " + human_number(x) + "," + human_number(y) + "," +
+                             human_number(z) + ", outside the map's addressable cube around the frame origin " +
+                             human_number(frame.origin.x()) + "," + human_number(frame.origin.y()) + "," +
+                             human_number(frame.origin.z()) + "; choose another frame origin or a coarser resolution");
+  }
   positive(sonar_altitude, "--sonar-altitude");
   positive(sonar_turn_radius, "--sonar-turn-radius");
   if (!(sonar_overlap >= 0.0 && sonar_overlap < 1.0)) throw UsageError("--sonar-overlap must lie in [0, 1)");
@@ -199,7 +245,15 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
   std::unique_ptr<Planner> planner = make_planner(options.method, planner_options, start);
 
   StageTimes times;
-  SurveyResult result{map::OccupancyMap(options.resolution), {}, "budget", 0, 0};
+  const map::MapFrame frame = options.map_frame(terrain);
+  if (prior && options.frame_origin && prior->frame().origin != *options.frame_origin)
+    throw UsageError("a frame origin describes a new map; the prior map keeps its own (" +
+                     human_number(prior->frame().origin.x()) + "," + human_number(prior->frame().origin.y()) + "," +
+                     human_number(prior->frame().origin.z()) + ")");
+  if (prior && !prior->frame().crs.empty() && !frame.crs.empty() && io::compact_crs(prior->frame().crs) != frame.crs)
+    throw Error("the prior map's CRS (" + prior->frame().crs.substr(0, 80) + ") is not the terrain's (" +
+                frame.crs.substr(0, 80) + ")");
+  SurveyResult result{map::OccupancyMap(options.resolution, frame), {}, "budget", 0, 0};
 
   // Pass 1.
   auto t0 = Clock::now();
@@ -225,7 +279,8 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     std::optional<map::OccupancyMap> made;
     map::NewMapOptions new_map;
     new_map.resolution = options.resolution;
-    new_map.frame_origin = Eigen::Vector3d::Zero();
+    new_map.frame_origin = frame.origin;
+    new_map.crs = frame.crs;
     sim::insert_pings(made, pings, options.sonar_model, new_map, callbacks.progress);
     result.map = std::move(*made);
   }

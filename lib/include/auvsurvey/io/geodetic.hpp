@@ -13,6 +13,18 @@ namespace auvsurvey::io {
 // projected CRS (metres on a map, not angles).
 bool crs_is_projected(const std::string& crs);
 
+// The CRS as its authority code ("EPSG:32755") when GDAL identifies the
+// whole CRS with one, else `crs` unchanged: the short form that map frames,
+// captions and sidecars record. "" stays "".
+std::string compact_crs(const std::string& crs);
+
+// The sidecar that records the CRS of a file whose format has no place for
+// one (a PLY mesh): <stem>.prj beside it, the CRS as ESRI WKT, which GIS
+// tools read beside shapefiles. "-" has none ("").
+std::string crs_sidecar_path(const std::string& path);
+// Writes it atomically; throws Error when GDAL cannot read `crs`.
+void write_crs_sidecar(const std::string& path, const std::string& crs);
+
 class LonLatProjector {
  public:
   // Throws Error when `crs` is unreadable or not projected.

@@ -58,6 +58,11 @@ struct SurveyOptions {
   double budget_m = 300.0;       // camera-pass path length
   std::optional<planning::Area> area;  // default: the terrain's extent
   double resolution = 0.1;       // voxel edge of a new map, metres
+  // A new map's frame origin (world = local + origin: map/occupancy_map.hpp).
+  // nullopt: map::choose_frame_origin of the survey area's corners, which is
+  // zero for a terrain around 0 and the centre rounded to 100 m for a
+  // georeferenced one (UTM eastings lie far outside the addressable cube).
+  std::optional<Eigen::Vector3d> frame_origin;
 
   // Pass 1.
   double sonar_altitude = 10.0;
@@ -115,6 +120,10 @@ struct SurveyOptions {
   // Throws UsageError naming the bad option; `terrain` for the area and start.
   void validate(const terrain::Terrain& terrain) const;
   planning::Area survey_area(const terrain::Terrain& terrain) const;
+  // The frame of the maps the run makes: the origin above and the terrain's
+  // CRS (io::compact_crs of its DEM's), so the map, its sidecar and every
+  // product made from it stay in the data's own coordinates.
+  map::MapFrame map_frame(const terrain::Terrain& terrain) const;
 };
 
 // Time spent per stage since the previous log row, seconds (wall clock).
