@@ -26,7 +26,7 @@ S="t --method proposed --no-prior --start 3,3 --budget 60 --score-every 5 --tile
 # shellcheck disable=SC2086
 [ -f ref.csv ] || survey -q $S --log ref.csv -o ref.ot --path-out ref.path
 
-delay() { awk -v s="$seed" -v k="$1" 'BEGIN { srand(s * 1000 + k); printf "%.2f", 0.5 + 2.0 * rand() }'; }
+delay() { awk -v s="$seed" -v k="$1" 'BEGIN { srand((s % 1000003) * 31 + k); printf "%.2f", 0.5 + 2.0 * rand() }'; }
 
 k=0 resumes=0 fresh=0
 while :; do

@@ -31,9 +31,10 @@ fi
 # that maps covering different ground compare) or rugosity_mse (the windows
 # the map covers only: without the prior, a score of the ground each path saw).
 : "${SUMMARY_METRIC:=rugosity_site_mse}"
+: "${CHECKPOINT_EVERY:=100}"         # metres between a run's checkpoints (survey --checkpoint-every), for resuming a killed run
 : "${SCORE_SEED:=1}"                # one sample draw scores every run alike (and shares the prior's score cache)
 export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
-    START_STEP CAMERA RECON SCORE_TOP RESOLUTION STRIDE SUMMARY_WINDOW SUMMARY_METRIC SCORE_SEED
+    START_STEP CAMERA RECON SCORE_TOP RESOLUTION STRIDE SUMMARY_WINDOW SUMMARY_METRIC SCORE_SEED CHECKPOINT_EVERY
 
 # How the scores reconstruct the map, in words, for titles and the summary.
 scoring_words() {

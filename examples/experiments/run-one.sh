@@ -2,7 +2,8 @@
 # One run of the grid: survey over DIR/terrain-KIND, with or without the
 # shared prior, into DIR/runs/KIND-SCENARIO-METHOD-START/ (log.csv, path.csv,
 # map.ot). The log appears under its final name only when the run finished,
-# so make, GNU parallel and Slurm all see a finished run the same way.
+# so make, GNU parallel and Slurm all see a finished run the same way, and
+# all three resume a killed one from DIR/runs/.../checkpoint.
 #   sh examples/experiments/run-one.sh DIR KIND SCENARIO METHOD START
 #   sh examples/experiments/run-one.sh DIR KIND-SCENARIO-METHOD-START
 set -eu
@@ -21,9 +22,19 @@ case $scenario in
     no-prior) prior=--no-prior ;;
     *) echo "run-one: unknown scenario '$scenario'" >&2; exit 2 ;;
 esac
-# shellcheck disable=SC2086
-survey -q "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
-    --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" $(score_options) \
-    --stride "$STRIDE" --seed $((start + 1)) \
-    --log "$run/log.part.csv" --path-out "$run/path.csv" -o "$run/map.ot"
+# A run killed before (preempted, a reboot) goes on from its last checkpoint
+# with its own options (survey(1), CHECKPOINTS), giving the log, path and map
+# it would have given unkilled; one killed before its first starts again.
+ck=$run/checkpoint
+if [ -f "$ck/checkpoint" ]; then
+    survey -q --resume "$ck"
+else
+    rm -rf "$ck"
+    # shellcheck disable=SC2086
+    survey -q "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
+        --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" $(score_options) \
+        --stride "$STRIDE" --seed $((start + 1)) --checkpoint-every "$CHECKPOINT_EVERY" --checkpoint-dir "$ck" \
+        --log "$run/log.part.csv" --path-out "$run/path.csv" -o "$run/map.ot"
+fi
+rm -rf "$ck"
 mv "$run/log.part.csv" "$run/log.csv"
