@@ -275,13 +275,7 @@ OccupancyMap MapSet::read_with_margin(TileKey key, double margin) const {
   if (!(margin >= 0.0) || margin > index_.margin + 1e-9)
     throw UsageError("a margin of " + human_number(margin) + " m is past the map set's " + human_number(index_.margin) +
                      " m (" + dir_ + kIndexName + ")");
-  const auto m = static_cast<std::int64_t>(std::ceil(margin / index_.resolution - 1e-9));
-  const ColumnBox own = columns_of(key);
-  ColumnBox box;
-  box.x0 = static_cast<std::uint32_t>(std::max<std::int64_t>(0, std::int64_t{own.x0} - m));
-  box.y0 = static_cast<std::uint32_t>(std::max<std::int64_t>(0, std::int64_t{own.y0} - m));
-  box.x1 = static_cast<std::uint32_t>(std::min<std::int64_t>(kKeys, std::int64_t{own.x1} + m));
-  box.y1 = static_cast<std::uint32_t>(std::min<std::int64_t>(kKeys, std::int64_t{own.y1} + m));
+  const ColumnBox box = margin_box(key, margin);
   // One neighbour in memory at a time: each is cut to the margin at once.
   std::vector<OccupancyMap> pieces;
   pieces.reserve(9);
@@ -296,6 +290,17 @@ OccupancyMap MapSet::read_with_margin(TileKey key, double margin) const {
   for (const auto& p : pieces) parts.push_back(&p);
   if (parts.empty()) return empty_map();
   return OccupancyMap::assemble(parts, box);
+}
+
+ColumnBox MapSet::margin_box(TileKey key, double margin) const {
+  const auto m = static_cast<std::int64_t>(std::ceil(margin / index_.resolution - 1e-9));
+  const ColumnBox own = columns_of(key);
+  ColumnBox box;
+  box.x0 = static_cast<std::uint32_t>(std::max<std::int64_t>(0, std::int64_t{own.x0} - m));
+  box.y0 = static_cast<std::uint32_t>(std::max<std::int64_t>(0, std::int64_t{own.y0} - m));
+  box.x1 = static_cast<std::uint32_t>(std::min<std::int64_t>(kKeys, std::int64_t{own.x1} + m));
+  box.y1 = static_cast<std::uint32_t>(std::min<std::int64_t>(kKeys, std::int64_t{own.y1} + m));
+  return box;
 }
 
 OccupancyMap MapSet::merged() const {

@@ -101,6 +101,9 @@ class MapSet {
   // The tile and `margin` metres of its neighbours' columns around it (at
   // most index().margin: UsageError past it), in one map.
   OccupancyMap read_with_margin(TileKey key, double margin) const;
+  // The columns read_with_margin reads for a tile: its own and `margin`
+  // metres (rounded up to whole columns) around them.
+  ColumnBox margin_box(TileKey key, double margin) const;
   // Every tile in one map (for sites that fit one).
   OccupancyMap merged() const;
 
