@@ -1,1 +1,1 @@
-auvsurvey_add_tool(mesh-eval auvsurvey_eval auvsurvey_raster)
+auvsurvey_add_tool(mesh-eval auvsurvey_eval auvsurvey_terrain auvsurvey_raster)

@@ -7,7 +7,9 @@
 #include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/io/pcd.hpp>
+#include <auvsurvey/terrain/import.hpp>
 
+#include <optional>
 #include <sstream>
 
 using namespace auvsurvey;
@@ -25,7 +27,7 @@ int main(int argc, char** argv) {
   double occupied = 0.5;
   eval::EvaluationOptions options;
   app.add_option("input", input, "Survey: map (.bt/.ot, '-': stdin), cloud (.pcd) or mesh (.ply/.obj/.off)")->required();
-  app.add_option("truth", truth_path, "Ground-truth mesh (.ply/.obj/.off)")->required();
+  app.add_option("truth", truth_path, "Ground truth: mesh (.ply/.obj/.off) or DEM (any GDAL raster), by content")->required();
   app.add_option("-o,--output", output, "Reconstructed (and aligned) mesh to write, .ply");
   app.add_option("--metrics-out", metrics_out, "Summary row to write ('-': stdout)")->capture_default_str();
   app.add_flag("--json", json, "Summary as one JSON object instead of CSV");
@@ -84,11 +86,17 @@ int main(int argc, char** argv) {
       eval::validate_area(*options.area);
     }
 
-    const io::TriangleMesh truth = io::read_mesh(truth_path);
-    eval::validate_mesh(truth, display_name(truth_path));
     const std::string kind = io::extension(input);
+    // A map is read first: its CRS is the frame a DEM truth must be in.
+    std::optional<map::OccupancyMap> occupancy;
+    if (kind != "ply" && kind != "obj" && kind != "off" && kind != "pcd") occupancy.emplace(map::OccupancyMap::read(input));
+    const std::string crs = occupancy ? occupancy->frame().crs : "";  // the map's, for the mesh written
+    const terrain::TruthSurface truth_surface = terrain::import_truth_surface(truth_path, crs);
+    const io::TriangleMesh& truth = truth_surface.mesh;
+    eval::validate_mesh(truth, display_name(truth_path));
+    if (!truth_surface.reprojected_to.empty())
+      tool.note(display_name(truth_path) + ": the DEM is in degrees: reprojected to " + truth_surface.reprojected_to);
     eval::EvaluationResult result;
-    std::string crs;  // the map's, for the mesh written
     if (kind == "ply" || kind == "obj" || kind == "off") {
       const io::TriangleMesh estimate = io::read_mesh(input);
       eval::validate_mesh(estimate, display_name(input));
@@ -100,10 +108,8 @@ int main(int argc, char** argv) {
         points = io::read_pcd(input).points;
         if (options.area) points = eval::points_in_area(points, *options.area);
       } else {
-        const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
-        points = eval::surface_points(occupancy, options.area, top_surface, occupied);
-        spacing = occupancy.resolution();
-        crs = occupancy.frame().crs;
+        points = eval::surface_points(*occupancy, options.area, top_surface, occupied);
+        spacing = occupancy->resolution();
       }
       try {
         result = eval::evaluate(points, spacing, truth, options, tool.progress());

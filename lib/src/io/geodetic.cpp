@@ -43,6 +43,19 @@ std::string compact_crs(const std::string& crs) {
   return same ? compact : crs;
 }
 
+bool same_crs(const std::string& a, const std::string& b) {
+  if (a.empty() || b.empty()) return false;
+  if (a == b) return true;
+  OGRSpatialReference sa, sb;
+  CPLPushErrorHandler(CPLQuietErrorHandler);
+  const bool ok = sa.SetFromUserInput(a.c_str()) == OGRERR_NONE && sb.SetFromUserInput(b.c_str()) == OGRERR_NONE;
+  // The axis order of the definition is not the data's (x east everywhere here).
+  const char* const options[] = {"IGNORE_DATA_AXIS_TO_SRS_AXIS_MAPPING=YES", "CRITERION=EQUIVALENT_EXCEPT_AXIS_ORDER_GEOGCRS", nullptr};
+  const bool same = ok && sa.IsSame(&sb, options) != 0;
+  CPLPopErrorHandler();
+  return same;
+}
+
 std::string crs_sidecar_path(const std::string& path) {
   if (path.empty() || path == "-") return {};
   const std::filesystem::path p(path);

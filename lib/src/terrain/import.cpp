@@ -8,6 +8,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/geodetic.hpp"
 #include "auvsurvey/terrain/grid.hpp"
 #include "auvsurvey/terrain/synthetic.hpp"
 #include "noise.hpp"
@@ -121,6 +122,72 @@ void check_reach(double x, double y, double z, const std::string& name) {
   if (!(std::abs(z) <= 1e7)) throw Error(name, "a height of " + human_number(z) + " m is beyond 10,000 km");
 }
 
+// The DEM branch of import_terrain, from the raster read (and cropped) on:
+// reprojection, heights, the mesh. import_truth_surface shares it, so a DEM
+// scored as ground truth is the surface terrain-make would have made of it.
+void import_dem(io::Raster raster, const ImportOptions& o, ImportReport& rep, const std::string& name, Terrain& t) {
+  const bool geographic = io::crs_is_geographic(raster.crs_wkt);
+  if (geographic && o.refuse_geographic && o.target_crs.empty())
+    throw Error(name, "the DEM is in a geographic CRS (degrees, not metres); reproject it to metres, e.g. "
+                      "leave out --no-reproject, or run gdalwarp -t_srs " + io::utm_crs_for(raster) + " first");
+  if (geographic || !o.target_crs.empty()) {
+    if (raster.crs_wkt.empty())
+      throw UsageError(name + ": the DEM has no CRS to reproject from; leave out --to-crs");
+    rep.reprojected_to = o.target_crs.empty() ? io::utm_crs_for(raster) : o.target_crs;
+    rep.reprojected_from_geographic = geographic;
+    try {
+      raster = io::reproject_raster(raster, rep.reprojected_to);
+    } catch (const UsageError&) {
+      throw;
+    } catch (const Error& e) {
+      throw Error(name, e.message());
+    }
+  }
+  t.dem.cols = raster.cols;
+  t.dem.rows = raster.rows;
+  t.dem.x_min = raster.x_min;
+  t.dem.y_max = raster.y_max;
+  t.dem.dx = raster.dx;
+  t.dem.dy = raster.dy;
+  t.dem.crs_wkt = raster.crs_wkt;
+  t.dem.band_names = {"height_m"};
+  t.dem.bands = {std::move(raster.bands[0])};  // a DEM is the first band
+  if (o.resolution_m != 0.0) throw UsageError("--resolution applies to synthetic terrain and meshes; a DEM keeps its cells");
+  check_reach(t.dem.x_min, t.dem.y_max, 0.0, name);
+  for (float z : t.dem.bands[0])
+    if (std::isfinite(z)) check_reach(0.0, 0.0, z, name);
+  if (o.depth_positive_down)
+    for (float& z : t.dem.bands[0]) z = -z;
+  if (count_valid(t.dem) == 0) throw Error(name, "the DEM has no valid cell (all no data)");
+  if (o.mesh_resolution_m == 0.0 || std::abs(o.mesh_resolution_m - t.dem.dx) < 1e-9 * t.dem.dx) {
+    t.mesh = mesh_from_dem(t.dem);
+  } else {
+    // A mesh grid of its own spacing, heights interpolated from the DEM.
+    io::Raster grid;
+    const double width = t.x_max() - t.x_min(), length = t.y_max() - t.y_min();
+    grid.cols = static_cast<std::size_t>(std::max(2.0, std::round(width / o.mesh_resolution_m)));
+    grid.rows = static_cast<std::size_t>(std::max(2.0, std::round(length / o.mesh_resolution_m)));
+    check_cells(static_cast<std::uint64_t>(grid.cols) * grid.rows, kMaxMeshVertices, "mesh");
+    grid.dx = width / static_cast<double>(grid.cols);
+    grid.dy = length / static_cast<double>(grid.rows);
+    grid.x_min = t.x_min();
+    grid.y_max = t.y_max();
+    grid.bands.assign(1, std::vector<float>(grid.cols * grid.rows));
+    std::vector<double> z(grid.cols * grid.rows);
+    for (std::size_t r = 0; r < grid.rows; ++r)
+      for (std::size_t c = 0; c < grid.cols; ++c) {
+        z[r * grid.cols + c] = t.height_at(grid.x_of(c), grid.y_of(r));
+        grid.bands[0][r * grid.cols + c] = static_cast<float>(z[r * grid.cols + c]);
+      }
+    t.mesh = mesh_from_dem(grid);
+    // Vertices in grid order, skipping no data: restore the double heights.
+    std::size_t v = 0;
+    for (double zz : z)
+      if (!std::isnan(zz)) t.mesh.vertices[v++].z() = zz;
+  }
+  if (t.mesh.faces.empty()) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+}
+
 }  // namespace
 
 Texture make_texture(const io::Raster& dem, double resolution_m, std::uint64_t seed, const ProgressFn& progress) {
@@ -226,66 +293,7 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
   } else {
     io::Raster raster = io::read_raster(path);
     if (o.crop) raster = crop_dem(raster, *o.crop);  // in the input's coordinates, before any reprojection
-    const bool geographic = io::crs_is_geographic(raster.crs_wkt);
-    if (geographic && o.refuse_geographic && o.target_crs.empty())
-      throw Error(name, "the DEM is in a geographic CRS (degrees, not metres); reproject it to metres, e.g. "
-                        "leave out --no-reproject, or run gdalwarp -t_srs " + io::utm_crs_for(raster) + " first");
-    if (geographic || !o.target_crs.empty()) {
-      if (raster.crs_wkt.empty())
-        throw UsageError(name + ": the DEM has no CRS to reproject from; leave out --to-crs");
-      rep.reprojected_to = o.target_crs.empty() ? io::utm_crs_for(raster) : o.target_crs;
-      rep.reprojected_from_geographic = geographic;
-      try {
-        raster = io::reproject_raster(raster, rep.reprojected_to);
-      } catch (const UsageError&) {
-        throw;
-      } catch (const Error& e) {
-        throw Error(name, e.message());
-      }
-    }
-    t.dem.cols = raster.cols;
-    t.dem.rows = raster.rows;
-    t.dem.x_min = raster.x_min;
-    t.dem.y_max = raster.y_max;
-    t.dem.dx = raster.dx;
-    t.dem.dy = raster.dy;
-    t.dem.crs_wkt = raster.crs_wkt;
-    t.dem.band_names = {"height_m"};
-    t.dem.bands = {std::move(raster.bands[0])};  // a DEM is the first band
-    if (o.resolution_m != 0.0) throw UsageError("--resolution applies to synthetic terrain and meshes; a DEM keeps its cells");
-    check_reach(t.dem.x_min, t.dem.y_max, 0.0, name);
-    for (float z : t.dem.bands[0])
-      if (std::isfinite(z)) check_reach(0.0, 0.0, z, name);
-    if (o.depth_positive_down)
-      for (float& z : t.dem.bands[0]) z = -z;
-    if (count_valid(t.dem) == 0) throw Error(name, "the DEM has no valid cell (all no data)");
-    if (o.mesh_resolution_m == 0.0 || std::abs(o.mesh_resolution_m - t.dem.dx) < 1e-9 * t.dem.dx) {
-      t.mesh = mesh_from_dem(t.dem);
-    } else {
-      // A mesh grid of its own spacing, heights interpolated from the DEM.
-      io::Raster grid;
-      const double width = t.x_max() - t.x_min(), length = t.y_max() - t.y_min();
-      grid.cols = static_cast<std::size_t>(std::max(2.0, std::round(width / o.mesh_resolution_m)));
-      grid.rows = static_cast<std::size_t>(std::max(2.0, std::round(length / o.mesh_resolution_m)));
-      check_cells(static_cast<std::uint64_t>(grid.cols) * grid.rows, kMaxMeshVertices, "mesh");
-      grid.dx = width / static_cast<double>(grid.cols);
-      grid.dy = length / static_cast<double>(grid.rows);
-      grid.x_min = t.x_min();
-      grid.y_max = t.y_max();
-      grid.bands.assign(1, std::vector<float>(grid.cols * grid.rows));
-      std::vector<double> z(grid.cols * grid.rows);
-      for (std::size_t r = 0; r < grid.rows; ++r)
-        for (std::size_t c = 0; c < grid.cols; ++c) {
-          z[r * grid.cols + c] = t.height_at(grid.x_of(c), grid.y_of(r));
-          grid.bands[0][r * grid.cols + c] = static_cast<float>(z[r * grid.cols + c]);
-        }
-      t.mesh = mesh_from_dem(grid);
-      // Vertices in grid order, skipping no data: restore the double heights.
-      std::size_t v = 0;
-      for (double zz : z)
-        if (!std::isnan(zz)) t.mesh.vertices[v++].z() = zz;
-    }
-    if (t.mesh.faces.empty()) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+    import_dem(std::move(raster), o, rep, name, t);
   }
   rep.valid_cells = count_valid(t.dem);
   if (rep.valid_cells == 0) throw Error(name, "no cell of the DEM has a surface");
@@ -303,6 +311,38 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
   t.texture = make_texture(t.dem, tex_res, o.seed, progress);
   if (report) *report = rep;
   return t;
+}
+
+TruthSurface import_truth_surface(const std::string& path, const std::string& frame_crs) {
+  const std::string name = display_name(path);
+  TruthSurface truth;
+  // Standard input is read as a mesh, as before DEMs were taken: its content
+  // cannot be looked at twice.
+  if (path == "-" || looks_like_mesh(path)) {
+    truth.mesh = io::read_mesh(path);
+    return truth;  // a mesh has no CRS of its own
+  }
+  io::Raster raster = io::read_raster(path);
+  ImportOptions o;
+  const bool geographic = io::crs_is_geographic(raster.crs_wkt);
+  const std::string dem_crs = io::compact_crs(raster.crs_wkt);
+  if (geographic) {
+    // As terrain-make does, into metres: the map's CRS where it has one.
+    if (io::crs_is_projected(frame_crs)) o.target_crs = frame_crs;
+  } else if (!dem_crs.empty() && !frame_crs.empty() && !io::same_crs(raster.crs_wkt, frame_crs)) {
+    // A projected DEM is not resampled behind the user's back: the truth
+    // would no longer be the file they named.
+    throw Error(name, "the DEM is in " + dem_crs.substr(0, 80) + ", the map in " + io::compact_crs(frame_crs).substr(0, 80) +
+                          "; reproject the DEM first (gdalwarp -t_srs " + io::compact_crs(frame_crs).substr(0, 80) + ")");
+  }
+  ImportReport rep;
+  Terrain t;
+  import_dem(std::move(raster), o, rep, name, t);
+  truth.from_dem = true;
+  truth.crs = io::compact_crs(t.dem.crs_wkt);
+  truth.reprojected_to = rep.reprojected_to;
+  truth.mesh = std::move(t.mesh);
+  return truth;
 }
 
 }  // namespace auvsurvey::terrain

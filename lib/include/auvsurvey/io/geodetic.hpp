@@ -18,6 +18,10 @@ bool crs_is_projected(const std::string& crs);
 // captions and sidecars record. "" stays "".
 std::string compact_crs(const std::string& crs);
 
+// True when GDAL reads `a` and `b` (WKT, "EPSG:n", ...) as the same CRS
+// (OGRSpatialReference::IsSame); false when either is empty or unreadable.
+bool same_crs(const std::string& a, const std::string& b);
+
 // The sidecar that records the CRS of a file whose format has no place for
 // one (a PLY mesh): <stem>.prj beside it, the CRS as ESRI WKT, which GIS
 // tools read beside shapefiles. "-" has none ("").

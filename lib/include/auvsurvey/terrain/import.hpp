@@ -47,4 +47,20 @@ Terrain import_terrain(const std::string& path, const ImportOptions& options, Im
 // sand where it is smooth, dark grey where it has no data.
 Texture make_texture(const io::Raster& dem, double resolution_m, std::uint64_t seed, const ProgressFn& progress = {});
 
+// A ground-truth surface (mesh-eval's): a mesh (by content or extension) as
+// it is, or a DEM (any GDAL raster, by content) triangulated as
+// import_terrain makes a terrain's mesh of it: two triangles a square of
+// valid cell centres, holes where there is no data. A DEM in degrees is
+// reprojected into `frame_crs` (the map's) when that is projected, else into
+// the UTM zone of its centre; a projected DEM whose CRS is not `frame_crs`
+// (both known) is an Error, as is a raster GDAL cannot read or one with no
+// two adjacent valid cells.
+struct TruthSurface {
+  io::TriangleMesh mesh;
+  std::string crs;             // the DEM's, compact (io::compact_crs); "" for a mesh or a DEM without one
+  bool from_dem = false;
+  std::string reprojected_to;  // "" unless a DEM in degrees was reprojected
+};
+TruthSurface import_truth_surface(const std::string& path, const std::string& frame_crs = "");
+
 }  // namespace auvsurvey::terrain
