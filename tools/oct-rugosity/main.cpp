@@ -64,7 +64,13 @@ int main(int argc, char** argv) {
   app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane, observed_fraction, unknown_fraction")
       ->capture_default_str();
 
+  int tile_row = 0;
+  app.add_option("--tile-row", tile_row,
+                 "Map set: compute only row J of its tiles, one job of many (GNU parallel, a Slurm array); needs --area")
+      ->check(CLI::Range(-1000000, 1000000));
   return tool.run(argc, argv, [&] {
+    if (app.count("--tile-row") && !map::MapSet::names_map_set(input))
+      throw UsageError("--tile-row needs a map set");
     if (map::MapSet::names_map_set(input)) {
       // A map set (auvsurvey-formats(5)): tile by tile, the one map's cells.
       if (!area_file.empty() || !path_files.empty() || !marks_file.empty() || app.count("--layer") || !range.empty())
@@ -77,7 +83,8 @@ int main(int argc, char** argv) {
       options.window_m = window_cells > 0 ? window_cells * res : window;
       if (!window_opt->count() && window_cells == 0 && options.window_m < metrics::min_window_m(res))
         options.window_m = metrics::min_window_m(res);
-      const metrics::TiledGridReport r = metrics::write_rugosity_tiles(set, options, outputs, tool.progress());
+      const metrics::TiledGridReport r = metrics::write_rugosity_tiles(
+          set, options, outputs, tool.progress(), app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt);
       tool.note("wrote " + std::to_string(r.lattice.nx) + " x " + std::to_string(r.lattice.ny) + " cells of " +
                 human_number(r.lattice.cell) + " m in " + std::to_string(r.tiles) + " tiles (margin " +
                 human_number(r.margin_m) + " m)");

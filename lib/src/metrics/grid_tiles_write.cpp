@@ -2,6 +2,7 @@
 // GeoTIFF tiles and their VRT mosaic.
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
@@ -14,6 +15,8 @@ namespace auvsurvey::metrics {
 struct TiledGridWriter::Csv {
   io::AtomicOutput out;
   std::unique_ptr<io::CsvWriter> csv;
+  bool rows_only = false;
+  std::ostringstream buffer;
   explicit Csv(const std::string& path) : out(path) {}
 };
 
@@ -37,7 +40,14 @@ void TiledGridWriter::row(const Lattice& whole, const std::vector<GridPart>& par
       // As write_grid_csv writes the one map's grid.
       std::vector<std::string> header = {"x_m", "y_m"};
       for (const auto& l : first.layers) header.push_back(l.name);
-      csv_->csv = std::make_unique<io::CsvWriter>(csv_->out.stream(), header);
+      if (header_) {
+        csv_->csv = std::make_unique<io::CsvWriter>(csv_->out.stream(), header);
+      } else {
+        // A later job's rows: the writer's header is dropped, its rows go on to the file.
+        csv_->csv = std::make_unique<io::CsvWriter>(csv_->buffer, header);
+        csv_->buffer.str("");
+        csv_->rows_only = true;
+      }
     }
     io::CsvWriter& csv = *csv_->csv;
     for (std::size_t jj = 0; jj < first.lattice.ny; ++jj) {
@@ -55,6 +65,10 @@ void TiledGridWriter::row(const Lattice& whole, const std::vector<GridPart>& par
               csv << v;
           }
           csv.end_row();
+          if (csv_->rows_only) {
+            csv_->out.stream() << csv_->buffer.str();
+            csv_->buffer.str("");
+          }
         }
       }
     }
@@ -72,10 +86,10 @@ void TiledGridWriter::row(const Lattice& whole, const std::vector<GridPart>& par
 
 void TiledGridWriter::finish() {
   if (csv_) {
-    if (!csv_->csv) throw Error(csv_->out.target(), "the grid has no cell");
+    if (!csv_->csv && !job_) throw Error(csv_->out.target(), "the grid has no cell");
     csv_->out.commit();
   }
-  if (!dir_.empty()) {
+  if (!dir_.empty() && !job_) {
     if (tiles_.empty()) throw Error(dir_, "no tile holds data: no mosaic to write");
     io::write_vrt_mosaic(dir_ + "mosaic.vrt", tiles_);
   }
@@ -86,7 +100,8 @@ void TiledGridWriter::finish() {
 namespace auvsurvey::metrics {
 
 TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
-                                     const std::vector<std::string>& outputs, const ProgressFn& progress) {
+                                     const std::vector<std::string>& outputs, const ProgressFn& progress,
+                                     std::optional<int> tile_row) {
   std::string csv, dir;
   for (const auto& output : outputs) {
     const bool folder = !output.empty() && output.back() == '/';
@@ -98,9 +113,18 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
     slot = output;
   }
   TiledGridWriter writer(csv, dir);
+  if (tile_row) {
+    if (!options.area)
+      throw UsageError("a job of one tile row needs --area, so that every job computes the same grid");
+    // The header goes with the grid's first row of tiles.
+    const Lattice g = lattice_over(map_set_area(set, options.area), options.cell.value_or(set.index().resolution),
+                                   std::size_t{1} << 42);
+    writer.set_job(static_cast<int>(std::floor((g.y_of(0) - set.index().frame.origin.y()) / set.index().tile_edge)) ==
+                   *tile_row);
+  }
   const TiledGridReport report = rugosity_tiles(
       set, options, [&](const Lattice& g, const std::vector<GridPart>& row) { writer.row(g, row); }, std::nullopt,
-      progress);
+      progress, tile_row);
   writer.finish();
   return report;
 }

@@ -17,8 +17,19 @@ Area map_set_area(const map::MapSet& set, const std::optional<Area>& requested) 
   Eigen::Vector2d occ_lo = Eigen::Vector2d::Constant(inf), occ_hi = -occ_lo;
   Eigen::Vector2d b_lo = occ_lo, b_hi = occ_hi;
   bool any = false;
+  if (requested) {
+    // A given area is checked against the tiles' boxes, from their names
+    // alone: every job of a parallel run reads only its own tiles.
+    for (const map::TileKey key : tiles) {
+      Eigen::Vector2d lo, hi;
+      set.box_of(key, lo, hi);
+      b_lo = b_lo.cwiseMin(lo);
+      b_hi = b_hi.cwiseMax(hi);
+    }
+    any = true;
+  }
   // One tile in memory at a time; what surface_area and grid_area read of the one map.
-  for (const map::TileKey key : tiles) {
+  for (const map::TileKey key : requested ? std::vector<map::TileKey>{} : tiles) {
     const map::OccupancyMap tile = set.read_tile(key);
     if (tile.empty()) continue;
     any = true;
@@ -124,7 +135,8 @@ std::vector<Run> runs(std::size_t n, const std::function<double(std::size_t)>& c
 }  // namespace
 
 TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& options, const GridRowFn& each_row,
-                               std::optional<double> margin_m, const ProgressFn& progress) {
+                               std::optional<double> margin_m, const ProgressFn& progress,
+                               std::optional<int> tile_row) {
   const map::MapSetIndex& index = set.index();
   const double res = index.resolution;
   RugosityOptions o = options;
@@ -149,6 +161,7 @@ TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& op
   std::size_t done = 0;
   MarginReader reader(set, std::min(margin, index.margin));
   for (const Run& r : rows) {
+    if (tile_row && r.tile != *tile_row) continue;
     std::vector<GridPart> row;
     row.reserve(columns.size());
     for (const Run& c : columns) {

@@ -36,14 +36,19 @@ struct TiledGridReport {
 
 // What rugosity_grid's area would be for the one map: the XY box of the
 // tiles' occupied voxels (their bounds where none is occupied), or
-// `requested` checked against their bounds. Error for a set with no tile.
+// `requested`, checked against the tiles' boxes (no tile is read). Error for
+// a set with no tile.
 Area map_set_area(const map::MapSet& set, const std::optional<Area>& requested);
 
 // rugosity_grid over a map set. The margin read is rugosity_margin_m
 // (UsageError when the set's index allows less); `margin_m` replaces it
-// (tests show that a smaller one breaks the seams).
+// (tests show that a smaller one breaks the seams). With `tile_row`, only
+// that row of tiles (the tiles j of the set's grid) is computed: one job of
+// many (GNU parallel, a Slurm array); a row with no cell of the grid gives
+// none.
 TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& options, const GridRowFn& each_row,
-                               std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {});
+                               std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {},
+                               std::optional<int> tile_row = std::nullopt);
 
 // Writes tiled grids (auvsurvey_metrics_output): a CSV of every cell in the
 // one map's order, and a folder of GeoTIFF tiles tile_<i>_<j>.tif with their
@@ -52,6 +57,13 @@ TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& op
 class TiledGridWriter {
  public:
   TiledGridWriter(std::string csv, std::string dir);
+  // One job's share of a run (a row of tiles): the CSV has the header only
+  // when `header`, may hold no cell (an empty file), and no mosaic is
+  // written (one over every job's tiles: gdalbuildvrt).
+  void set_job(bool header) {
+    job_ = true;
+    header_ = header;
+  }
   ~TiledGridWriter();
   void row(const Lattice& whole, const std::vector<GridPart>& parts);
   void finish();
@@ -62,12 +74,15 @@ class TiledGridWriter {
   std::unique_ptr<Csv> csv_;
   std::string dir_;
   std::vector<std::string> tiles_;
+  bool job_ = false, header_ = true;
 };
 
 // oct-rugosity on a map set (auvsurvey_metrics_output): each output a CSV
 // ("-": stdout) or a folder (a name ending in '/') of GeoTIFF tiles and
 // their mosaic; UsageError for any other.
+// `tile_row`: one job's row of tiles (rugosity_tiles, TiledGridWriter::set_job).
 TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
-                                     const std::vector<std::string>& outputs, const ProgressFn& progress = {});
+                                     const std::vector<std::string>& outputs, const ProgressFn& progress = {},
+                                     std::optional<int> tile_row = std::nullopt);
 
 }  // namespace auvsurvey::metrics

@@ -1,0 +1,43 @@
+#!/bin/sh
+# Issue 28's benchmark: a synthetic square site SIDE metres across, at 0.1 m,
+# end to end on map sets, one table row a stage: wall time and peak memory
+# (GNU time's maximum resident set size) of the stage's one command.
+#
+#   sh examples/scale-benchmark.sh OUT SIDE [TILE_EDGE]
+#
+# Stages: the truth terrain (terrain-make, held whole), a 10 m Zamboni
+# multibeam prior into a map set (sonar2oct), the rugosity mosaic of the set
+# (oct-rugosity: GeoTIFF tiles, VRT and CSV); where SIDE is at most 100, the
+# same prior and rugosity on one map for comparison. The gain mosaic and the
+# replanning step on a map set are not built yet (issue 28 items 3 and 4).
+set -e
+out=$1
+side=$2
+edge=${3:-25.6}
+[ -n "$out" ] && [ -n "$side" ] || { echo "usage: $0 OUT SIDE [TILE_EDGE]" >&2; exit 2; }
+mkdir -p "$out"
+cd "$out"
+: > log.txt
+printf '| stage | side (m) | time (s) | peak memory (MB) |\n|---|---:|---:|---:|\n' > table.md
+stage() {
+    name=$1
+    shift
+    /usr/bin/time -f '%e %M' -o time.txt "$@" 2>> log.txt
+    read -r seconds kb < time.txt
+    printf '| %s | %s | %s | %d |\n' "$name" "$side" "$seconds" $((kb / 1024)) | tee -a table.md
+}
+cat table.md
+rm -rf prior rugosity
+stage "truth terrain (terrain-make, 0.1 m)" terrain-make -q --size "$side,$side" -r 0.1 --mesh-resolution 0.1 \
+    --texture-resolution 0.1 -o truth
+plan-path --pattern zamboni --area "0,0,$side,$side" > path.csv 2>> log.txt
+stage "10 m Zamboni prior, map set of $edge m tiles (sonar2oct)" sonar2oct -q -t truth -r 0.1 --tile-edge "$edge" \
+    --margin 5 -o prior/ path.csv
+stage "rugosity mosaic, 1 m windows (oct-rugosity)" oct-rugosity -q prior/ -w 1 -o rugosity/ -o rugosity.csv
+if [ "$side" -le 100 ] 2> /dev/null; then
+    stage "10 m Zamboni prior, one map (sonar2oct)" sonar2oct -q -t truth -r 0.1 -o prior.ot path.csv
+    stage "rugosity, one map (oct-rugosity)" oct-rugosity -q prior.ot -w 1 -o one.csv
+    cmp one.csv rugosity.csv && echo "the map set's rugosity CSV is the one map's, byte for byte" | tee -a table.md
+fi
+printf '| gain mosaic | %s | not built yet | |\n| one replanning step | %s | not built yet | |\n' "$side" "$side" | tee -a table.md
+du -sk prior | awk '{ printf "map set: %d MB on disk\n", $1 / 1024 }' | tee -a table.md
