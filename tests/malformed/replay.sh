@@ -3,6 +3,9 @@
 # what every tool owes bad input (tests/malformed/README.md):
 #   - an exit status of 1 (bad data) for a file of the kept corpus, 0 or 1 for
 #     a generated variant (some variants are still valid), never a signal;
+#   - for a kept file named warn-* (damaged, but readable with a loss, such
+#     as a GeoTIFF whose GeoKeys GDAL ignores): exit 1, or exit 0 with a
+#     "tool: warning: ..." line on stderr, never a silent exit 0;
 #   - a failing run says why in one line "tool: ..." on stderr;
 #   - the old output is intact after a failure, and no temporary is left;
 #   - no run takes over 10 s or more than AUVSURVEY_MAX_VM_KB of memory.
@@ -39,7 +42,7 @@ outputs_intact() {
 }
 
 export format tool
-runs=0 failures=0
+runs=0 failures=0 warned=0
 check() {
     in=$1 kept=$2
     runs=$((runs + 1))
@@ -52,11 +55,14 @@ check() {
     timeout -s KILL "$limit_s" sh -c 'ulimit -v "$1" 2>/dev/null; . "$2"; run_tool "$3"' sh \
         "$vm_kb" "$here/commands.sh" "$local_in" >/dev/null 2>.stderr </dev/null || status=$?
     rm -f "$local_in"
+    grep -q "^$tool: warning: " .stderr && warned=$((warned + 1))
     why=
     if [ "$status" = 137 ] || [ "$status" = 124 ]; then why="ran over $limit_s s (or was killed)"
     elif [ "$status" -gt 128 ]; then why="killed by signal $((status - 128))"
     elif grep -q 'out of memory' .stderr; then why="ran out of the $vm_kb kB memory limit"
     elif [ "$kept" = 1 ] && [ "$status" != 1 ]; then why="exit status $status, expected 1 (bad data)"
+    elif [ "$kept" = warn ] && [ "$status" = 0 ] && ! grep -q "^$tool: warning: " .stderr; then
+        why="exit status 0 on a damaged file with no '$tool: warning: ...' line"
     elif [ "$status" != 0 ] && [ "$status" != 1 ]; then why="exit status $status, expected 0 or 1"
     elif [ "$status" != 0 ] && ! head -n 1 .stderr | grep -q "^$tool: "; then why="no one-line '$tool: ...' error on stderr"
     elif [ "$status" != 0 ] && ! bad=$(outputs_intact); then why="old output $bad was replaced by a failed run"
@@ -75,6 +81,7 @@ for f in "$corpus"/*; do
     [ -f "$f" ] || continue
     case $(basename "$f") in
         valid-*) check "$f" 0 ;;
+        warn-*) check "$f" warn ;;
         *) check "$f" 1 ;;
     esac
 done
@@ -89,5 +96,5 @@ if [ "$variants" -gt 0 ]; then
         check "$f" 0
     done
 fi
-echo "$format/$tool: $runs runs, $failures failures"
+echo "$format/$tool: $runs runs, $failures failures, $warned warned"
 [ "$failures" = 0 ]

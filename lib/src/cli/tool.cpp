@@ -93,6 +93,9 @@ Tool::Tool(std::string name, std::string description) : name_(std::move(name)), 
   std::locale::global(std::locale::classic());
   app_.set_version_flag("--version", std::string(name_) + " (auvsurvey) " + kVersion, "Print the version and exit");
   app_.add_flag("-q,--quiet", quiet_, "No progress bar and no notes on stderr (errors are still printed)");
+  app_.add_flag("--strict", strict_,
+                "Any warning (an input changed on the way: a tag ignored, a record skipped) fails the run: exit 1, "
+                "no output written");
   app_.get_formatter()->column_width(32);
   // Warnings are printed even with -q: they say an output may not be what the
   // user expects (e.g. a map that lost its georeferencing).
@@ -177,7 +180,16 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     std::cout.flush();
     if (std::fflush(stdout) != 0 || std::ferror(stdout) || !std::cout)
       throw Error("<stdout>", std::string("write failed: ") + std::strerror(errno ? errno : EIO));
+    // The summary of the warnings printed above (each once), or with
+    // --strict the run's failure: its outputs are left unwritten.
+    const std::size_t warnings = warning_count();
+    const std::string counted = std::to_string(warnings) + (warnings == 1 ? " warning" : " warnings");
+    if (warnings > 0 && strict_) {
+      std::cerr << name_ << ": --strict: " << counted << "; no output written\n";
+      return kDataError;
+    }
     outputs.commit();
+    if (warnings > 0) note(counted + " (above)");
     return kSuccess;
   } catch (const UsageError& e) {
     std::cerr << name_ << ": " << printable(e.what()) << '\n';

@@ -15,6 +15,7 @@
 #include <cerrno>
 #include <cstring>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -22,6 +23,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/provenance.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::io {
@@ -80,10 +82,16 @@ void set_categories(GDALRasterBand* band, const std::vector<std::string>& names)
 }
 
 // The library never prints: GDAL's messages are collected here instead of
-// going to stderr, and the last error becomes the Error's text.
+// going to stderr, and the last error becomes the Error's text. Its warnings
+// say the data changed on the way (libtiff ignoring a damaged GeoKey
+// directory or tie point drops the georeferencing; GDAL calls GeoTIFF tags
+// corrupt and ignores them): each becomes one of ours (core/warning.hpp),
+// named after the file. GDAL names the file in some of them and not in
+// others of the same cause, so its own name is taken off first.
 class GdalErrors {
  public:
-  GdalErrors() {
+  explicit GdalErrors(std::string name = {}, std::string gdal_path = {})
+      : name_(std::move(name)), gdal_path_(std::move(gdal_path)) {
     CPLPushErrorHandlerEx(&GdalErrors::handler, this);
     CPLErrorReset();
   }
@@ -96,10 +104,24 @@ class GdalErrors {
  private:
   static void CPL_STDCALL handler(CPLErr level, CPLErrorNum, const char* message) {
     auto* self = static_cast<GdalErrors*>(CPLGetErrorHandlerUserData());
-    if (!self || level < CE_Failure) return;
+    if (!self) return;
+    if (level == CE_Warning && message) {
+      self->warning(message);
+      return;
+    }
+    if (level < CE_Failure) return;
     self->failed_ = true;
     self->message_ = message ? message : "";
   }
+  void warning(std::string text) const {
+    for (const std::string& own : {gdal_path_, name_, std::filesystem::path(gdal_path_).filename().string()})
+      if (!own.empty() && text.rfind(own + ": ", 0) == 0) {
+        text = text.substr(own.size() + 2);
+        break;
+      }
+    warn((name_.empty() ? std::string() : name_ + ": ") + text);
+  }
+  std::string name_, gdal_path_;
   bool failed_ = false;
   std::string message_;
 };
@@ -224,7 +246,7 @@ Raster read_raster(const std::string& path) {
     const std::string head = read_head(path, 1 << 20);
     check_tiff_structure(head, head.size() < (1 << 20), name);
   }
-  GdalErrors errors;
+  GdalErrors errors(name, open_path);
   DatasetPtr ds(GDALDataset::Open(open_path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
   if (!ds) throw Error(name, "not a raster GDAL can read" + (errors.failed() ? ": " + errors.last() : std::string()));
   const int cols = ds->GetRasterXSize(), rows = ds->GetRasterYSize(), bands = ds->GetRasterCount();
@@ -328,7 +350,7 @@ void write_geotiff(const std::string& path, const Raster& raster) {
   if (!(raster.dx > 0.0) || !(raster.dy > 0.0) || !std::isfinite(raster.x_min) || !std::isfinite(raster.y_max))
     throw Error(path, "raster georeferencing is not finite and positive");
 
-  GdalErrors errors;
+  GdalErrors errors(path);
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
   if (!driver) throw Error(path, "GDAL has no GTiff driver");
   // Written in GDAL's memory filesystem, then committed through AtomicOutput:

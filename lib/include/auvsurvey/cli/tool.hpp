@@ -3,7 +3,10 @@
 //   - CLI11 parsing; --help and --version print to stdout and exit 0;
 //   - exit codes: 0 success, 1 bad data or runtime failure, 2 usage error;
 //   - one-line errors "tool: file[:line]: message" on stderr;
-//   - -q/--quiet, and a progress bar on stderr only when it is a terminal.
+//   - -q/--quiet, and a progress bar on stderr only when it is a terminal;
+//   - warnings (core/warning.hpp) as "tool: warning: ..." on stderr, each
+//     once, counted in a closing note; --strict makes any of them exit 1
+//     with no output written.
 
 #include <CLI/CLI.hpp>
 
@@ -47,6 +50,7 @@ class Tool {
   std::string name_;
   CLI::App app_;
   bool quiet_ = false;
+  bool strict_ = false;   // --strict: a warning fails the run (core/warning.hpp)
   unsigned threads_ = 0;  // 0: -j not given
 };
 
