@@ -4,6 +4,7 @@
 #include <auvsurvey/core/format.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/polygon.hpp>
+#include <auvsurvey/io/raster.hpp>
 #include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
@@ -17,7 +18,7 @@ int main(int argc, char** argv) {
   cli::Tool tool("oct-infogain", "Information gain (nats) of downward camera views over an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, output, poses, layer = "gain_nats", method = "exact", cache, area_file;
+  std::string input, output, poses, layer = "gain_nats", method = "exact", cache, area_file, raster_driver;
   std::vector<double> area, range;
   double step = 1.0, hfov_deg = 60.0, yaw_deg = 0.0;
   metrics::InfoGainOptions options;
@@ -25,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output,
                  "Output: a grid (.csv, .tif or .png by extension) or, with --poses, a CSV table; '-' for CSV on stdout")
       ->required();
+  app.add_option("--of,--output-format", raster_driver,
+                 "GDAL raster driver of the raster outputs (any name but .csv and .png; default GTiff for .tif): "
+                 "any that can write, e.g. COG, netCDF, HFA");
   app.add_option("--poses", poses, "Pose or path table (CSV, '-': stdin): the gain of each row instead of a grid");
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the map's bounds)");
   app.add_option("--area-file", area_file,
@@ -62,7 +66,7 @@ int main(int argc, char** argv) {
                          {"--poses", poses}, {"--cache", cache}, {"--area-file", area_file}},
                         {{"-o", output}, {"--cache", cache}});
     if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
-    if (app.count("--layer") && metrics::grid_format_for(output) != metrics::GridFormat::png)
+    if (app.count("--layer") && metrics::grid_format_for(output, raster_driver) != metrics::GridFormat::png)
       throw UsageError("--layer draws a PNG; it does nothing for " + output);
     if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
     options.camera = sensors::CameraModel::from_fov(options.camera.width, options.camera.height,
@@ -80,7 +84,9 @@ int main(int argc, char** argv) {
           "--area, --area-file, --grid-step, --yaw, --layer, --range and --cache make a grid; they cannot be used with "
           "--poses");
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
-    if (poses.empty()) metrics::grid_format_for(output);
+    if (!raster_driver.empty()) io::check_raster_driver(raster_driver);
+    if (!raster_driver.empty() && !poses.empty()) throw UsageError("--output-format is for a grid; --poses writes a CSV table");
+    if (poses.empty()) metrics::grid_format_for(output, raster_driver);
     else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
 
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
@@ -130,8 +136,8 @@ int main(int argc, char** argv) {
     png.settings = "views every " + human_number(step) + " m at " + human_number(options.altitude) +
                    " m altitude, stride " + std::to_string(options.stride);
     if (!range.empty()) png.min = range[0], png.max = range[1];
-    if (metrics::grid_format_for(output) == metrics::GridFormat::png) grid.layer(layer);
-    metrics::write_grid(output, grid, png);
+    if (metrics::grid_format_for(output, raster_driver) == metrics::GridFormat::png) grid.layer(layer);
+    metrics::write_grid(output, grid, png, raster_driver);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " views, " +
               std::to_string(metrics::view_rays(options.camera, options.stride).size()) + " rays each");
   });

@@ -5,6 +5,7 @@
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/polygon.hpp>
+#include <auvsurvey/io/raster.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
 #include <auvsurvey/metrics/tiled.hpp>
 #include <auvsurvey/planning/path.hpp>
@@ -20,7 +21,7 @@ int main(int argc, char** argv) {
 
   std::string input, layer = "rugosity", top = "voxel";
   std::vector<std::string> outputs;
-  std::string marks_file, area_file;
+  std::string marks_file, area_file, raster_driver;
   std::vector<std::string> path_files;
   std::vector<double> area, range;
   double resolution = 0.0, window = 1.0;
@@ -34,6 +35,9 @@ int main(int argc, char** argv) {
       ->required()
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  app.add_option("--of,--output-format", raster_driver,
+                 "GDAL raster driver of the raster outputs (any name but .csv and .png; default GTiff for .tif): "
+                 "any that can write, e.g. COG, netCDF, HFA");
   app.add_option("-r,--resolution", resolution, "Grid cell edge in metres (default: the map's resolution)")
       ->check(cli::positive());
   cli::add_vector_option(app, "--area", area, 4, "Grid area XMIN,YMIN,XMAX,YMAX in world metres (default: the XY box of the map's occupied voxels)");
@@ -71,7 +75,9 @@ int main(int argc, char** argv) {
   return tool.run(argc, argv, [&] {
     if (app.count("--tile-row") && !map::MapSet::names_map_set(input))
       throw UsageError("--tile-row needs a map set");
+    if (!raster_driver.empty()) io::check_raster_driver(raster_driver);
     if (map::MapSet::names_map_set(input)) {
+      if (!raster_driver.empty()) throw UsageError("--output-format: a map set's rasters are GeoTIFF tiles and a VRT");
       // A map set (auvsurvey-formats(5)): tile by tile, the one map's cells.
       if (!area_file.empty() || !path_files.empty() || !marks_file.empty() || app.count("--layer") || !range.empty())
         throw UsageError("--area-file, --path, --marks, --layer and --range need one map, not a map set");
@@ -98,7 +104,7 @@ int main(int argc, char** argv) {
       for (std::size_t j = 0; j < i; ++j)
         if (outputs[j] == output) throw UsageError("-o " + output + " is given twice");
       // A bad output name fails before any work.
-      any_png |= metrics::grid_format_for(output) == metrics::GridFormat::png;
+      any_png |= metrics::grid_format_for(output, raster_driver) == metrics::GridFormat::png;
     }
     if (!any_png && (app.count("--layer") || !path_files.empty()))
       throw UsageError("--layer and --path draw a PNG; they do nothing for " + outputs.front());
@@ -157,7 +163,7 @@ int main(int argc, char** argv) {
     }
     if (!marks_file.empty()) png.marks = metrics::read_marks_file(marks_file);
     if (any_png) grid.layer(layer);  // names a layer
-    for (const auto& output : outputs) metrics::write_grid(output, grid, png);
+    for (const auto& output : outputs) metrics::write_grid(output, grid, png, raster_driver);
     tool.note("wrote " + std::to_string(grid.lattice.nx) + " x " + std::to_string(grid.lattice.ny) + " cells of " +
               human_number(grid.lattice.cell) + " m");
   });

@@ -4,6 +4,7 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/raster.hpp>
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/import.hpp>
 #include <auvsurvey/terrain/mosaic.hpp>
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
                  "texture.");
   CLI::App& app = tool.app();
 
-  std::string input, output, kind = "uneven", rugosity_out, reef_mask_out, placements_out;
+  std::string input, output, kind = "uneven", rugosity_out, reef_mask_out, placements_out, raster_driver;
   std::vector<double> size, origin, crop, piece;
   std::vector<std::string> places;
   terrain::MosaicOptions mosaic;
@@ -69,6 +70,9 @@ int main(int argc, char** argv) {
   app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")
       ->check(cli::positive())->capture_default_str();
   app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
+  app.add_option("--of,--output-format", raster_driver,
+                 "GDAL raster driver of --rugosity and --reef-mask (default GTiff; the terrain's STEM.tif stays "
+                 "GeoTIFF): any that can write, e.g. COG, netCDF, HFA");
   app.add_option("--reef-mask", reef_mask_out,
                  "Also write where the ground is reef (weight 0 sand to 1 reef, on the DEM's grid) as a GeoTIFF; "
                  "not for an imported DEM or mesh, whose model says nothing of it");
@@ -97,6 +101,7 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     if (output == "-") throw UsageError("a terrain is three files: give --output a stem, not '-'");
+    if (!raster_driver.empty()) io::check_raster_driver(raster_driver);
     const std::string stem = output;
     for (const char* ext : {".ply", ".tif", ".png"})
       if (!input.empty()) io::refuse_output_over_input(stem + ext, input);
@@ -173,8 +178,8 @@ int main(int argc, char** argv) {
     std::optional<io::Raster> rugosity;
     if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
     terrain::save_terrain(stem, t);
-    if (!rugosity_out.empty()) io::write_geotiff(rugosity_out, *rugosity);
-    if (!reef_mask_out.empty()) io::write_geotiff(reef_mask_out, t.reef);
+    if (!rugosity_out.empty()) io::write_raster(rugosity_out, *rugosity, raster_driver);
+    if (!reef_mask_out.empty()) io::write_raster(reef_mask_out, t.reef, raster_driver);
     if (!placements_out.empty()) terrain::write_placements_csv(placements_out, mosaic, mosaic_report);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +

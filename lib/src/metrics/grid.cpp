@@ -80,12 +80,12 @@ const Layer& Grid::layer(const std::string& name) const {
   throw UsageError("no layer '" + name + "' (layers: " + names + ")");
 }
 
-GridFormat grid_format_for(const std::string& path) {
+GridFormat grid_format_for(const std::string& path, const std::string& raster_driver) {
   if (path == "-") return GridFormat::csv;
   const std::string ext = io::extension(path);
   if (ext == "csv") return GridFormat::csv;
-  if (ext == "tif" || ext == "tiff") return GridFormat::geotiff;
   if (ext == "png") return GridFormat::png;
+  if (ext == "tif" || ext == "tiff" || !raster_driver.empty()) return GridFormat::geotiff;
   throw UsageError("output '" + path + "' must end in .csv, .tif, .tiff or .png (or be '-' for CSV)");
 }
 

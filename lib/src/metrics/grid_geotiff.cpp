@@ -9,7 +9,7 @@ namespace auvsurvey::metrics {
 // One float32 band a layer, named after it, with its unit and description;
 // rows north to south as GeoTIFF has them; categories as their codes, named
 // (auvsurvey-formats(5)).
-void write_grid_geotiff(const std::string& path, const Grid& grid) {
+void write_grid_geotiff(const std::string& path, const Grid& grid, const std::string& driver) {
   const Lattice& g = grid.lattice;
   io::Raster raster;
   raster.cols = g.nx;
@@ -31,7 +31,7 @@ void write_grid_geotiff(const std::string& path, const Grid& grid) {
     }
     raster.bands.push_back(std::move(band));
   }
-  io::write_geotiff(path, raster);
+  io::write_raster(path, raster, driver);
 }
 
 }  // namespace auvsurvey::metrics

@@ -9,10 +9,10 @@
 namespace auvsurvey::metrics {
 
 // Defined in grid_geotiff.cpp.
-void write_grid_geotiff(const std::string& path, const Grid& grid);
+void write_grid_geotiff(const std::string& path, const Grid& grid, const std::string& driver);
 
-void write_grid(const std::string& path, const Grid& grid, const PngOptions& png) {
-  switch (grid_format_for(path)) {
+void write_grid(const std::string& path, const Grid& grid, const PngOptions& png, const std::string& raster_driver) {
+  switch (grid_format_for(path, raster_driver)) {
     case GridFormat::csv: {
       io::AtomicOutput out(path);
       write_grid_csv(out.stream(), grid);
@@ -24,7 +24,7 @@ void write_grid(const std::string& path, const Grid& grid, const PngOptions& png
       io::write_file_atomically(path, bytes);
       return;
     }
-    case GridFormat::geotiff: write_grid_geotiff(path, grid); return;
+    case GridFormat::geotiff: write_grid_geotiff(path, grid, raster_driver); return;
   }
 }
 

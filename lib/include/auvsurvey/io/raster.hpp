@@ -46,6 +46,15 @@ Raster read_raster(const std::string& path);
 // sidecar left by the file it replaces is emptied, since its statistics
 // and categories were the old file's.
 void write_geotiff(const std::string& path, const Raster& raster);
+// The raster in GDAL's `driver` format ("COG", "netCDF", ...; "" or "GTiff":
+// write_geotiff): the GeoTIFF write_geotiff makes, copied by GDALCreateCopy,
+// which any driver that can write (Create or CreateCopy) takes; every file
+// the driver makes (a header, an .aux.xml) is committed beside `path`, as
+// AtomicOutput commits. UsageError for a driver GDAL lacks or cannot write
+// with, and for "-"; Error when the driver refuses the raster.
+void write_raster(const std::string& path, const Raster& raster, const std::string& driver);
+// The check write_raster makes of `driver`, for a tool to make before any work.
+void check_raster_driver(const std::string& driver);
 // A GDAL VRT mosaic of GeoTIFF tiles of one grid (GDALBuildVRT), sources
 // named relative to it, bands named as the first tile's; atomic.
 void write_vrt_mosaic(const std::string& vrt_path, const std::vector<std::string>& tiles);

@@ -69,8 +69,11 @@ struct Grid {
 std::size_t mask_outside(Grid& grid, const io::PolygonArea& area);
 
 enum class GridFormat { csv, geotiff, png };
-// By extension: .csv, .tif/.tiff, .png; "-" is CSV. Throws UsageError otherwise.
-GridFormat grid_format_for(const std::string& path);
+// By extension: .csv, .tif/.tiff, .png; "-" is CSV. Throws UsageError
+// otherwise. With a `raster_driver` (a GDAL driver name, --output-format),
+// every name but .csv, .png and "-" is a raster (GridFormat::geotiff) in
+// that format.
+GridFormat grid_format_for(const std::string& path, const std::string& raster_driver = "");
 
 // Long format: x_m, y_m, then one column a layer, one row a cell.
 void write_grid_csv(std::ostream& out, const Grid& grid);
@@ -110,7 +113,9 @@ std::vector<Mark> read_marks(const io::CsvTable& table);
 std::vector<Mark> read_marks_file(const std::string& path);
 
 // render_png and write_grid are in the auvsurvey_metrics_output library.
-// Writes the format the name asks for, atomically ("-": CSV on stdout).
-void write_grid(const std::string& path, const Grid& grid, const PngOptions& png = {});
+// Writes the format the name asks for, atomically ("-": CSV on stdout); a
+// raster in GDAL's `raster_driver` format where one is given (io::write_raster).
+void write_grid(const std::string& path, const Grid& grid, const PngOptions& png = {},
+                const std::string& raster_driver = "");
 
 }  // namespace auvsurvey::metrics
