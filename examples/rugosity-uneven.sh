@@ -25,7 +25,7 @@ PATH=$bin:$PATH
 mkdir -p "$out"
 cd "$out"
 
-terrain-make -q -k uneven --size 24,24 --seed 4 -r 0.05 --rugosity-window 1 --rugosity true-rugosity.tif -o reef
+terrain-make -q -k uneven --size 24,24 --seed 4 -r 0.05 --truth-window 1 --rugosity true-rugosity.tif -o reef
 # Lanes along x, 2 m apart, a view every 2 m (the footprint at 3 m is 3.5 x 2.6 m).
 awk 'BEGIN { print "x_m,y_m,z_m,yaw_rad,s_m"; s = 0
     for (y = 2; y <= 22; y += 2) for (x = 2; x <= 22; x += 2) { print x "," y ",0,0," s; s += 2 } }' > path.csv

@@ -7,8 +7,8 @@
 #   sh examples/survey-pipeline.sh TERRAIN METHOD AREA BUDGET OUT [PRIOR.ot]
 #
 # METHOD is a static pattern (lawnmower or zamboni), flown from its first
-# waypoint (survey --start and --start-yaw from path.csv's first row give the
-# same run). AREA is XMIN,YMIN,XMAX,YMAX inside the terrain, with room for the
+# waypoint (survey --start X,Y,HEADING from path.csv's first row, its yaw_rad
+# in degrees, gives the same run). AREA is XMIN,YMIN,XMAX,YMAX inside the terrain, with room for the
 # turns (frames over the turns must lie over the terrain). Writes OUT/path.csv
 # (the camera pass as flown), OUT/map.ot and OUT/log.csv: path_m, then
 # mesh-eval's summary columns. The same settings as survey's defaults:

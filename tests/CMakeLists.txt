@@ -67,6 +67,9 @@ if(MANDOC)
 endif()
 add_test(NAME man/options COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/man-options.sh
          ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/man/man1 ${AUVSURVEY_TOOLS})
+# One name, one unit and one default a quantity across every tool's --help.
+add_test(NAME vocabulary COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/vocabulary.sh
+         ${PROJECT_BINARY_DIR}/bin ${AUVSURVEY_TOOLS})
 
 if(AUVSURVEY_BUILD_BENCHMARKS)
   add_subdirectory(bench)

@@ -19,7 +19,7 @@ trap 'rm -rf "$tmp"' EXIT
 for m in prior:$dir/prior-$kind.ot camera:$dir/runs/$kind-no-prior-$method-$start/map.ot \
          fused:$dir/runs/$kind-prior-$method-$start/map.ot; do
     [ -f "${m#*:}" ] || { echo "fusion-fidelity: no ${m#*:} (run the grid first)" >&2; exit 1; }
-    mesh-eval -q --no-icp --method "$RECON" --top "$SCORE_TOP" --area "0,0,$width,$length" --windows 1 --samples "$SAMPLES" --seed "$SCORE_SEED" \
+    mesh-eval -q --no-icp --recon "$RECON" --score-top "$SCORE_TOP" --area "0,0,$width,$length" --windows 1 --samples "$SAMPLES" --seed "$SCORE_SEED" \
         --windows-out "$tmp/${m%%:*}.csv" "${m#*:}" "$dir/terrain-$kind.ply" > /dev/null
 done
 echo "windows,class,count,truth_mean,prior_bias,prior_mse,camera_bias,camera_mse,fused_bias,fused_mse,fused_vs_prior"

@@ -36,7 +36,7 @@ mask=
 [ -f "$dir/reef-$kind.tif" ] && mask="--mask $dir/reef-$kind.tif"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-mesh-eval -q --no-icp --method "$RECON" --top "$SCORE_TOP" --area "$area" --windows 1,2,4 \
+mesh-eval -q --no-icp --recon "$RECON" --score-top "$SCORE_TOP" --area "$area" --windows 1,2,4 \
     --windows-out "$tmp/windows.csv" --metrics-out "$tmp/metrics.csv" "$map" "$dir/terrain-$kind.ply"
 "$helper" --header
 for top in voxel subvoxel; do

@@ -51,8 +51,8 @@ for kind in uneven even; do
     for scenario in no-prior prior; do
         for camera in fast rendered; do
             for top in subvoxel voxel; do
-                mesh-eval -q "$dir/runs/$kind-$scenario-subvoxel-$camera.ot" "$dir/$kind.ply" --method heightfield \
-                    --top "$top" --no-icp --windows 1 --windows-out "$dir/windows.csv" --metrics-out /dev/null
+                mesh-eval -q "$dir/runs/$kind-$scenario-subvoxel-$camera.ot" "$dir/$kind.ply" --recon heightfield \
+                    --score-top "$top" --no-icp --windows 1 --windows-out "$dir/windows.csv" --metrics-out /dev/null
                 awk -F, -v id="$kind,$scenario,$camera,$top" '
                     NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
                     $c["recon_coverage"] >= 0.5 && $c["truth_coverage"] >= 0.5 {

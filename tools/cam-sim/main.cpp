@@ -17,8 +17,8 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string terrain_path, poses_path, path_path, output;
-  double altitude = 3.0, hfov_deg = 60.0, voxel = 0.0, exposure_range = 0.0;
-  int width = 1024, height = 768;
+  double altitude = defaults::kCameraAltitudeM, voxel = 0.0, exposure_range = 0.0;
+  cli::CameraArgs camera;
   bool fast = false;
   sim::CameraSimOptions options;
   sim::FastCloudOptions fast_options;
@@ -31,11 +31,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "Folder to write; with --fast, a .pcd file (one view, '-' stdout) or a folder");
   app.add_option("--altitude", altitude, "Height above the seafloor under each waypoint, metres")
       ->check(cli::positive_at_most(1000.0))->capture_default_str();
-  app.add_option("--width", width, "Image width, pixels")->capture_default_str();
-  app.add_option("--height", height, "Image height, pixels")->capture_default_str();
-  app.add_option("--hfov", hfov_deg, "Horizontal field of view, degrees")->capture_default_str();
-  app.add_option("--baseline", options.camera.baseline, "Stereo baseline, metres")
-      ->check(cli::positive_at_most(10.0))->capture_default_str();
+  cli::add_camera_options(app, camera, true);
   app.add_option("--attenuation", options.attenuation, "Water-column attenuation coefficient, 1/m")
       ->check(cli::in_range(0.0, 100.0))->capture_default_str();
   app.add_option("--backscatter", options.backscatter, "Backscatter at infinite range, fraction of full scale")
@@ -83,13 +79,9 @@ int main(int argc, char** argv) {
     for (const auto& in : {poses_path, path_path, terrain_path})
       for (const char* name : {"", "poses.csv", "calibration.yml"})
         if (!in.empty()) io::refuse_output_over_input((std::filesystem::path(output) / name).string(), in);
-    if (!(hfov_deg > 1.0 && hfov_deg < 179.0)) throw UsageError("--hfov must be between 1 and 179 degrees");
-    if (width < 16 || height < 16 || width > 16384 || height > 16384)
-      throw UsageError("--width and --height must be 16 to 16384");
     if (!fast && (app.count("--pixel-step") || app.count("--disparity-sigma") || app.count("--voxel")))
       throw UsageError("--pixel-step, --disparity-sigma and --voxel apply to --fast");
-    const double baseline = options.camera.baseline;
-    options.camera = sensors::CameraModel::from_fov(width, height, hfov_deg * M_PI / 180.0, baseline);
+    options.camera = camera.model();
     options.exposure_range = exposure_range > 0.0 ? exposure_range : altitude;
 
     const terrain::Terrain terrain = terrain::load_terrain(terrain_path);

@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string input, truth_path, output, metrics_out = "-", distances_out, windows_out;
-  std::string method = "poisson", engine = "pcl", windows = "0.5,1,2,4";
+  std::string method, engine = "pcl", windows = "0.5,1,2,4";
   std::vector<double> area;
   bool json = false, no_header = false, no_icp = false;
   double occupied = 0.5;
@@ -35,8 +35,7 @@ int main(int argc, char** argv) {
   app.add_option("--distances-out", distances_out, "Per-sample distances CSV to write");
   app.add_option("--windows-out", windows_out, "Per-window rugosity CSV to write");
   cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the truth's XY bounds)");
-  app.add_option("--method", method, "Reconstruction: poisson or heightfield")
-      ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str();
+  cli::add_deprecated_alias(app, cli::add_recon_option(app, method), "--method");
   app.add_option("--poisson", engine, "Poisson engine: pcl or cgal")->check(CLI::IsMember({"pcl", "cgal"}))->capture_default_str();
   app.add_option("--depth", options.reconstruction.depth, "Octree depth of PCL's Poisson (0: from extent and spacing)")
       ->check(CLI::Range(0, 14))->capture_default_str();
@@ -45,11 +44,8 @@ int main(int argc, char** argv) {
   app.add_option("--trim-distance", options.reconstruction.trim_distance,
                  "Remove faces farther than this from the points, metres (default 2.5 x spacing)");
   app.add_option("--cell", options.reconstruction.cell, "Height-field cell, metres (default: the point spacing)");
-  std::string top = "voxel";
-  app.add_option("--top", top,
-                 "Surface points of a map: voxel (every occupied voxel's centre, the paper's) or subvoxel (one per "
-                 "column, at its sub-voxel top height)")
-      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str();
+  std::string top;
+  cli::add_deprecated_alias(app, cli::add_score_top_option(app, top), "--top");
   app.add_option("--occupied", occupied, "Occupancy probability above which a voxel is surface")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_flag("--no-icp", no_icp, "Do not align the reconstruction onto the truth");

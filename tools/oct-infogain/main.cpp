@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
 
   std::string input, output, poses, layer = "gain_nats", method = "exact", cache, area_file, raster_driver;
   std::vector<double> area, range;
-  double step = 1.0, hfov_deg = 60.0, yaw_deg = 0.0;
+  double step = 1.0, yaw_deg = 0.0;
+  cli::CameraArgs camera;
   metrics::InfoGainOptions options;
   app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
   app.add_option("-o,--output", output,
@@ -41,10 +42,8 @@ int main(int argc, char** argv) {
   app.add_option("--surface-radius", options.surface_radius,
                  "The local top surface is the highest within this many metres (a square)")
       ->capture_default_str();
-  app.add_option("--yaw", yaw_deg, "Heading of grid views, degrees counter-clockwise from east")->capture_default_str();
-  app.add_option("--width", options.camera.width, "Camera image width, pixels")->capture_default_str();
-  app.add_option("--height", options.camera.height, "Camera image height, pixels")->capture_default_str();
-  app.add_option("--hfov", hfov_deg, "Camera horizontal field of view, degrees")->capture_default_str();
+  app.add_option("--yaw", yaw_deg, "Heading of the grid's views, degrees counter-clockwise from +x (0: east, as the planners' gain views look)")->capture_default_str();
+  cli::add_camera_options(app, camera, false);
   app.add_option("--stride", options.stride, "Cast a ray every STRIDE pixels in each direction (2: half resolution)")
       ->capture_default_str();
   app.add_option("--max-range", options.max_range, "Rays longer than this meet nothing, metres")->capture_default_str();
@@ -68,9 +67,8 @@ int main(int argc, char** argv) {
     if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
     if (app.count("--layer") && metrics::grid_format_for(output, raster_driver) != metrics::GridFormat::png)
       throw UsageError("--layer draws a PNG; it does nothing for " + output);
-    if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
-    options.camera = sensors::CameraModel::from_fov(options.camera.width, options.camera.height,
-                                                    hfov_deg * M_PI / 180.0, options.camera.baseline);
+    camera.baseline = options.camera.baseline;  // the gain casts rays from the left camera only
+    options.camera = camera.model();
     options.yaw = yaw_deg * M_PI / 180.0;
     options.method = metrics::gain_method_from_name(method);
     options.threads = tool.threads();

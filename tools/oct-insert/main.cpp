@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
-                         "Local frame origin X,Y,Z of a new map (default: chosen from the first cloud)");
+                         "Local frame origin X,Y,Z of a new map, world metres (default: chosen from the first cloud)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32758)");
   cli::add_sensor_model_options(app, options.model);
   std::string sensor_model = "constant";

@@ -19,12 +19,12 @@ int main(int argc, char** argv) {
                  "2D occupancy, observed state, top-surface height and fast rugosity of an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, layer = "rugosity", top = "voxel";
+  std::string input, layer = "rugosity", top;
   std::vector<std::string> outputs;
   std::string marks_file, area_file, raster_driver;
   std::vector<std::string> path_files;
   std::vector<double> area, range;
-  double resolution = 0.0, window = 1.0;
+  double resolution = 0.0, window = 0.0;
   int window_cells = 0;
   metrics::RugosityOptions options;
   app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin), or a map set (a folder)")->required();
@@ -44,15 +44,11 @@ int main(int argc, char** argv) {
   app.add_option("--area-file", area_file,
                  "Survey area as polygons (GeoJSON, shapefile or any OGR vector file, first layer), put into the map's "
                  "CRS: the grid covers their bounding box and cells outside them have no value");
-  auto* window_opt = app.add_option("-w,--window", window, "Rugosity support window edge, metres")
-                          ->check(cli::positive_at_most(1e4))->capture_default_str();
-  app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of --window")
+  auto* window_opt = cli::add_rugosity_window_option(app, window);
+  cli::add_deprecated_alias(app, window_opt, "--window");
+  app.add_option("--window-cells", window_cells, "Rugosity support window edge in map columns, instead of -w")
       ->check(cli::positive_at_most(1e6))->excludes(window_opt);
-  app.add_option("--top", top,
-                 "Top surface of a column for rugosity: voxel (the paper's voxel centre) or subvoxel (the mean "
-                 "height of the points recorded in the top voxel and the voxels above and below it; the smoothest surface "
-                 "inside the top voxel where none were)")
-      ->capture_default_str();
+  cli::add_top_option(app, top);
   app.add_option("--observed-p", options.observed.observed_p,
                  "Probability a voxel of the column must reach for the column to be observed")
       ->check(cli::in_open_range(0.5, 1.0))->capture_default_str();
@@ -131,9 +127,10 @@ int main(int argc, char** argv) {
     options.top = metrics::parse_top_surface(top);
     options.window_m = window_cells > 0 ? window_cells * occupancy.resolution() : window;
     // The default window widens on a coarse map; a window the user asked for is refused instead.
-    if (!app.count("--window") && window_cells == 0 && options.window_m < metrics::min_window_m(occupancy.resolution())) {
+    if (!window_opt->count() && window_cells == 0 && options.window_m < metrics::min_window_m(occupancy.resolution())) {
       options.window_m = metrics::min_window_m(occupancy.resolution());
-      tool.note("the default 1 m window is under " + std::to_string(static_cast<int>(metrics::kMinWindowColumns)) +
+      tool.note("the default " + human_number(defaults::kRugosityWindowM) + " m window is under " +
+                std::to_string(static_cast<int>(metrics::kMinWindowColumns)) +
                 " map columns: widened to " + human_number(options.window_m) + " m");
     }
     metrics::Grid grid;

@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
   std::vector<double> area, start;
   planning::PatternOptions options;
   planning::AdaptiveOptions adaptive;
-  double altitude = 10.0, swath_deg = 60.0, overlap = 0.2, hfov_deg = 60.0;
+  double altitude = defaults::kSonarAltitudeM, swath_deg = defaults::kSwathDeg, overlap = defaults::kLaneOverlap;
+  cli::CameraArgs camera;
   bool inward = false;
   auto* pattern_opt = app.add_option("-p,--pattern", pattern, "Coverage pattern: zamboni (the default), lawnmower, spiral")
                           ->check(CLI::IsMember({"zamboni", "lawnmower", "spiral"}));
@@ -33,21 +34,23 @@ int main(int argc, char** argv) {
   app.add_option("map", input,
                  "With --method: the map (.bt or .ot by content, '-': stdin); none: an empty map (no prior, first step)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres")->required();
-  app.add_option("--start", start, "Vehicle position X,Y[,YAW_DEG] (--method: required; spiral: its centre)")
-      ->delimiter(',')->expected(2, 3);
+  cli::add_start_option(app, start, "Vehicle (--method: required; spiral: its centre, no heading)");
   app.add_option("-o,--output", output, "Path table to write ('-': stdout)")->capture_default_str();
   app.add_option("-s,--spacing", options.spacing,
                  "Patterns: largest distance between lines in metres (default: the swath at --altitude, less --overlap)");
   app.add_option("--altitude", altitude,
-                 "Patterns: sensor altitude for the default spacing and --z (default 10); methods: camera altitude "
-                 "above the local top surface (default 3), metres");
+                 "Patterns: sensor altitude for the default spacing and --z (default " +
+                     io::format_double(defaults::kSonarAltitudeM) + ", the sonar pass's); methods: camera altitude above "
+                     "the local top surface (default " + io::format_double(defaults::kCameraAltitudeM) +
+                     ", the camera pass's), metres");
   app.add_option("--swath", swath_deg,
                  "Patterns: full across-track angle of the sensor, degrees (the sonar swath, or a camera's field of view)")
       ->capture_default_str();
   app.add_option("--overlap", overlap, "Patterns: fraction of a swath shared by neighbouring lines")->capture_default_str();
   app.add_option("-R,--turn-radius", options.turn_radius,
-                 "Vehicle turning radius in metres (default 5 for patterns, 1 for methods; methods: 0 flies the "
-                 "grid path's corners)");
+                 "Vehicle turning radius in metres (default " + io::format_double(defaults::kSonarTurnRadiusM) +
+                     " for patterns, the sonar pass's; " + io::format_double(defaults::kCameraTurnRadiusM) +
+                     " for methods, the camera pass's; methods: 0 flies the grid path's corners)");
   app.add_option("--z", options.z, "Patterns: z of every waypoint in world metres (default: --altitude)");
   app.add_option("--step", options.step, "Largest distance between waypoints in metres")->capture_default_str();
   app.add_option("--lanes-along", lanes_along, "Zamboni, lawnmower: lane direction: x, y, or auto (the longer side)")
@@ -69,12 +72,9 @@ int main(int argc, char** argv) {
   app.add_option("--update-period", adaptive.update_period_m,
                  "Methods: metres flown before the next replanning; the path is cut there")
       ->capture_default_str();
-  app.add_option("-w,--rugosity-window", adaptive.rugosity_window_m, "Methods: fast rugosity support window, metres")
-      ->capture_default_str();
-  std::string top = "subvoxel";
-  app.add_option("--top", top,
-                 "Methods: top surface of the fast rugosity, subvoxel (as oct-rugosity) or voxel (the paper's)")
-      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str();
+  cli::add_rugosity_window_option(app, adaptive.rugosity_window_m, "Methods: ");
+  std::string top;
+  cli::add_top_option(app, top, "Methods: ");
   app.add_option("--surface-radius", adaptive.surface_radius,
                  "Methods: the local top surface is the highest within this many metres (a square)")
       ->capture_default_str();
@@ -105,11 +105,7 @@ int main(int argc, char** argv) {
   app.add_option("--clearance", adaptive.observed.clearance_m,
                  "Methods: known-free water needed above an observed surface, metres")
       ->capture_default_str();
-  app.add_option("--width", adaptive.gain.camera.width, "Proposed: camera image width for the gain, pixels")
-      ->capture_default_str();
-  app.add_option("--height", adaptive.gain.camera.height, "Proposed: camera image height for the gain, pixels")
-      ->capture_default_str();
-  app.add_option("--hfov", hfov_deg, "Proposed: camera horizontal field of view, degrees")->capture_default_str();
+  cli::add_camera_options(app, camera, false, "Proposed, the gain's ");
   app.add_option("--stride", adaptive.gain.stride, "Proposed: cast a gain ray every STRIDE pixels in each direction")
       ->capture_default_str();
   app.add_option("--max-range", adaptive.gain.max_range, "Proposed: gain rays longer than this meet nothing, metres")
@@ -140,10 +136,7 @@ int main(int argc, char** argv) {
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
     for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan"})
       if (method != "informed" && app.count(name)) throw UsageError(std::string(name) + " applies to --method informed");
-    if (!start.empty()) {
-      for (double v : start)
-        if (!std::isfinite(v)) throw UsageError("--start must be finite numbers");
-    }
+    const double heading = cli::start_heading_rad(start);
     if (!adaptive_mode) {
       if (!input.empty()) throw UsageError("a map is read only with --method (patterns need none)");
       if (pattern.empty()) pattern = "zamboni";
@@ -155,6 +148,7 @@ int main(int argc, char** argv) {
       options.axis = lanes_along == "x" ? planning::LaneAxis::x
                      : lanes_along == "y" ? planning::LaneAxis::y
                                           : planning::LaneAxis::automatic;
+      if (start.size() > 2) throw UsageError("--start: the spiral takes its centre X,Y, no heading");
       if (!start.empty()) options.start = Eigen::Vector2d(start[0], start[1]);
       options.inward = inward;
       const auto kind = pattern == "lawnmower" ? planning::Pattern::lawnmower
@@ -170,7 +164,7 @@ int main(int argc, char** argv) {
       return;
     }
 
-    if (start.empty()) throw UsageError("--method needs --start X,Y[,YAW_DEG]");
+    if (start.empty()) throw UsageError("--method needs --start X,Y[,HEADING]");
     for (const char* name : {"--spacing", "--swath", "--overlap", "--z", "--lanes-along", "--inward"})
       if (app.count(name)) throw UsageError(std::string(name) + " applies to patterns only");
     if (!input.empty()) io::refuse_output_over_input(output, input);
@@ -181,18 +175,20 @@ int main(int argc, char** argv) {
     }
     if (!explain.empty() && explain == output && output != "-") throw UsageError("--explain and -o name the same file");
     if (explain == "-" && output == "-") throw UsageError("--explain and -o cannot both be stdout");
-    if (!(hfov_deg > 0.0 && hfov_deg < 180.0)) throw UsageError("--hfov must lie between 0 and 180 degrees");
     adaptive.rugosity_top = metrics::parse_top_surface(top);
-    adaptive.gain.camera = sensors::CameraModel::from_fov(adaptive.gain.camera.width, adaptive.gain.camera.height,
-                                                          hfov_deg * M_PI / 180.0, adaptive.gain.camera.baseline);
+    {
+      const double baseline = adaptive.gain.camera.baseline;  // the gain casts rays from the left camera only
+      camera.baseline = baseline;
+      adaptive.gain.camera = camera.model();
+    }
     adaptive.gain.method = metrics::gain_method_from_name(gain);
     adaptive.lanes = lanes == "on";
     adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
     adaptive.area = {area[0], area[1], area[2], area[3]};
-    adaptive.altitude = app.count("--altitude") ? altitude : 3.0;
-    adaptive.turn_radius = app.count("--turn-radius") ? options.turn_radius : 1.0;
+    if (app.count("--altitude")) adaptive.altitude = altitude;
+    if (app.count("--turn-radius")) adaptive.turn_radius = options.turn_radius;
     adaptive.step = options.step;
-    const planning::VehiclePose pose{start[0], start[1], start.size() > 2 ? start[2] * M_PI / 180.0 : 0.0};
+    const planning::VehiclePose pose{start[0], start[1], heading};
     const planning::Method kind = method == "fb" ? planning::Method::fb : planning::Method::proposed;
     adaptive.validate();
 

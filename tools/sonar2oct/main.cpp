@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
   cli::add_vector_option(app, "--frame-origin", frame_origin, 3,
-                         "Local frame origin X,Y,Z of a new map (default: chosen from the first ping)");
+                         "Local frame origin X,Y,Z of a new map, world metres (default: chosen from the first ping)");
   app.add_option("--crs", crs, "Coordinate reference system recorded in a new map (e.g. EPSG:32658); GSF and mblist positions are "
                  "projected into it (default for them: the data's UTM zone)");
   app.add_option("--soundings-out", soundings_out, "Also write the soundings inserted, as a soundings table ('-': stdout)");
@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
   app.add_option("--altitude", beams.altitude, "Altitude held above the terrain, metres")->capture_default_str()->group(sim);
   app.add_flag("--use-path-z", use_path_z, "Fly the path's own z instead of holding --altitude")->group(sim);
   app.add_option("--range-noise", beams.range_noise, "Standard deviation of the range noise, metres")->capture_default_str()->group(sim);
-  app.add_option("--ping-rate", beams.ping_rate_hz, "Pings per second")->capture_default_str()->group(sim);
+  cli::add_ping_rate_option(app, beams.ping_rate_hz, sim);
   app.add_option("--speed", beams.speed, "Vehicle speed along the path, metres per second")->capture_default_str()->group(sim);
   app.add_option("--seed", beams.seed, "Seed of the range noise")->capture_default_str()->group(sim);
   app.add_flag("--compare", compare,

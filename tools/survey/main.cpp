@@ -61,16 +61,14 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
 
   std::string terrain_path, method = "proposed", log_path, output, prior_map, path_out, snapshot_dir, mesh_out;
-  std::string camera = "fast", recon = "poisson", windows = "0.5,1,2,4";
+  std::string camera = "fast", recon, windows = "0.5,1,2,4";
   std::vector<double> start, area;
   bool no_prior = false, no_times = false;
-  int width = 1024, height = 768;
-  double hfov_deg = 60.0, baseline = 0.12;
+  cli::CameraArgs camera_args;
   std::uint64_t seed = 1;
   std::optional<std::uint64_t> score_seed;
   survey::SurveyOptions options;
   survey::SurveyCallbacks callbacks;
-  options.multibeam.ping_rate_hz = 10.0;
   options.fast.pixel_step = 4;
   options.scoring.evaluation.icp = false;
 
@@ -78,14 +76,15 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--method", method, "Camera-pass planner: proposed, fb, informed, zamboni, spiral or lawnmower")
       ->check(CLI::IsMember({"proposed", "fb", "informed", "zamboni", "spiral", "lawnmower"}))->required();
-  cli::add_vector_option(app, "--start", start, 2, "Start position X,Y of the camera pass, world metres")->required();
+  cli::add_start_option(app, start, "Start of the camera pass")->required();
   app.add_option("--budget", options.budget_m, "Camera-pass path length to fly at most, metres")
       ->check(cli::in_range(0.0, 1e6))->required();
   app.add_option("--log", log_path, "Log table to write, one row a score (CSV)")->required();
   app.add_option("-o,--output", output, "Final map to write (.ot or .bt)")->required();
   app.add_flag("--no-prior", no_prior, "No sonar pass: the camera pass starts from an empty map");
   app.add_option("--prior-map", prior_map, "Start from this map instead of flying the sonar pass (.bt/.ot)");
-  app.add_option("--start-yaw", options.start_yaw, "Heading at the start, radians from +x")->capture_default_str();
+  double start_yaw_deg = 0.0;
+  app.add_option("--start-yaw", start_yaw_deg, "")->group("");  // the old name of --start's heading (radians then)
   app.add_option("--start-label", options.start_label, "Name of the start in the log's start column")->capture_default_str();
   app.add_option("--scenario", options.scenario, "Name of the scenario in the log (default: prior or no-prior)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the terrain's extent)");
@@ -117,8 +116,7 @@ int main(int argc, char** argv) {
       ->check(cli::positive())->capture_default_str()->group(pass1);
   app.add_option("--sonar-turn-radius", options.sonar_turn_radius, "Turning radius of the sonar pass, metres")
       ->check(cli::positive())->capture_default_str()->group(pass1);
-  app.add_option("--ping-rate", options.multibeam.ping_rate_hz, "Pings per second (at 1 m/s)")
-      ->check(cli::positive())->capture_default_str()->group(pass1);
+  cli::add_ping_rate_option(app, options.multibeam.ping_rate_hz, pass1);
 
   const std::string pass2 = "Camera pass";
   app.add_option("--altitude", options.camera_altitude, "Camera altitude above the seafloor, metres")
@@ -131,13 +129,7 @@ int main(int argc, char** argv) {
       ->check(cli::positive())->capture_default_str()->group(pass2);
   app.add_option("--overlap", options.lane_overlap, "Static patterns: fraction of the camera footprint shared by lanes")
       ->check(cli::in_range_below(0.0, 1.0))->capture_default_str()->group(pass2);
-  app.add_option("--width", width, "Image width, pixels (as cam-sim)")
-      ->check(CLI::Range(16, 16384))->capture_default_str()->group(pass2);
-  app.add_option("--height", height, "Image height, pixels")
-      ->check(CLI::Range(16, 16384))->capture_default_str()->group(pass2);
-  app.add_option("--hfov", hfov_deg, "Horizontal field of view, degrees")->capture_default_str()->group(pass2);
-  app.add_option("--baseline", baseline, "Stereo baseline, metres")
-      ->check(cli::positive_at_most(10.0))->capture_default_str()->group(pass2);
+  cli::add_camera_options(app, camera_args, true, "", pass2);
   app.add_option("--camera", camera, "Camera simulation: fast (ray-cast depth + stereo error model) or rendered (images + SGBM)")
       ->check(CLI::IsMember({"fast", "rendered"}))->capture_default_str()->group(pass2);
   app.add_option("--pixel-step", options.fast.pixel_step, "Fast camera: every n-th pixel in each direction")
@@ -186,12 +178,9 @@ int main(int argc, char** argv) {
       ->check(cli::positive())->capture_default_str()->group(plan);
   app.add_option("--beta", options.planner.adaptive.beta, "Proposed: weight of missed information gain (0: shortest path)")
       ->check(cli::non_negative())->capture_default_str()->group(plan);
-  app.add_option("--rugosity-window", options.planner.adaptive.rugosity_window_m,
-                 "Fast rugosity support window for ranking frontiers, metres")
-      ->check(cli::positive_at_most(1e4))->capture_default_str()->group(plan);
-  std::string top = "subvoxel";
-  app.add_option("--top", top, "Top surface of that fast rugosity: subvoxel (as oct-rugosity) or voxel (the paper's)")
-      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(plan);
+  cli::add_rugosity_window_option(app, options.planner.adaptive.rugosity_window_m, "Ranking frontiers and the prior: ", plan);
+  std::string top;
+  cli::add_top_option(app, top, "", plan);
   app.add_option("--rank-distance", options.planner.adaptive.rank_distance_m,
                  "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone, the paper's)")
       ->check(cli::non_negative())->capture_default_str()->group(plan);
@@ -220,13 +209,9 @@ int main(int argc, char** argv) {
       ->check(cli::non_negative())->capture_default_str()->group(score);
   app.add_option("--tile-margin", options.scoring.margin_m, "Overlap margin around each tile, metres")
       ->check(cli::non_negative())->capture_default_str()->group(score);
-  app.add_option("--recon", recon, "Reconstruction: poisson or heightfield")
-      ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str()->group(score);
-  std::string score_top = "voxel";
-  app.add_option("--score-top", score_top,
-                 "Surface points the reconstruction takes: voxel (every occupied voxel's centre) or subvoxel (one per "
-                 "column, at its sub-voxel top height; as mesh-eval --top)")
-      ->check(CLI::IsMember({"voxel", "subvoxel"}))->capture_default_str()->group(score);
+  cli::add_recon_option(app, recon, score);
+  std::string score_top;
+  cli::add_score_top_option(app, score_top, score);
   app.add_option("--score-seed", score_seed,
                  "Seed of the score's surface samples (default: --seed); one value across runs scores them alike")
       ->group(score);
@@ -308,11 +293,16 @@ int main(int argc, char** argv) {
     options.log_times = !no_times;
     options.prior = !no_prior;
     options.start = Eigen::Vector2d(start[0], start[1]);
+    options.start_yaw = cli::start_heading_rad(start);
+    if (app.count("--start-yaw")) {
+      if (start.size() > 2) throw UsageError("--start-yaw and a heading in --start: give --start X,Y,HEADING alone");
+      warn("--start-yaw is the old name of --start's heading, and was radians: give --start X,Y,HEADING in degrees");
+      options.start_yaw = start_yaw_deg * M_PI / 180.0;
+    }
     if (!area.empty()) options.area = planning::Area{area[0], area[1], area[2], area[3]};
     options.camera_mode = camera == "fast" ? survey::CameraMode::fast : survey::CameraMode::rendered;
     // The camera as cam-sim makes it from the same options, so both draw the same rays.
-    if (!(hfov_deg > 1.0 && hfov_deg < 179.0)) throw UsageError("--hfov must be between 1 and 179 degrees");
-    options.camera.camera = sensors::CameraModel::from_fov(width, height, hfov_deg * M_PI / 180.0, baseline);
+    options.camera.camera = camera_args.model();
     options.camera.exposure_range = options.camera_altitude;
     options.camera.seed = options.multibeam.seed = options.scoring.evaluation.seed = seed;
     if (score_seed) options.scoring.evaluation.seed = *score_seed;

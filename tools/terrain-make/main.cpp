@@ -67,8 +67,14 @@ int main(int argc, char** argv) {
                  "the UTM zone of its centre)");
   app.add_flag("--no-reproject", import.refuse_geographic,
                "Refuse a DEM in a geographic CRS (degrees) instead of reprojecting it to its UTM zone");
-  app.add_option("--rugosity-window", window, "Window in metres of the rugosity summary on stderr")
-      ->check(cli::positive())->capture_default_str();
+  // The truth's surface-area rugosity (as mesh-eval --windows scores it), not
+  // the fast rugosity of a map that -w/--rugosity-window sets in the other tools.
+  cli::add_deprecated_alias(app,
+                            app.add_option("--truth-window", window,
+                                           "Window edge of the true (surface-area) rugosity summary on stderr and "
+                                           "--rugosity, metres")
+                                ->check(cli::positive())->capture_default_str(),
+                            "--rugosity-window");
   app.add_option("--rugosity", rugosity_out, "Also write the rugosity of each window as a GeoTIFF");
   app.add_option("--of,--output-format", raster_driver,
                  "GDAL raster driver of --rugosity and --reef-mask (default GTiff; the terrain's STEM.tif stays "
@@ -174,7 +180,7 @@ int main(int argc, char** argv) {
     // A terrain smaller than one window (a single coral head) gets no summary, unless a grid was asked for.
     const bool fits = t.x_max() - t.x_min() >= window && t.y_max() - t.y_min() >= window;
     if (!fits && !rugosity_out.empty())
-      throw UsageError("the terrain is smaller than one --rugosity-window of " + human_number(window) + " m");
+      throw UsageError("the terrain is smaller than one --truth-window of " + human_number(window) + " m");
     std::optional<io::Raster> rugosity;
     if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
     terrain::save_terrain(stem, t);

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <clocale>
 #include <cmath>
@@ -288,6 +289,100 @@ CLI::Option* add_vector_option(CLI::App& app, const std::string& name, std::vect
             return std::isfinite(v) ? std::string() : std::string("'" + s + "' is not finite");
           },
           "NUMBER"));
+}
+
+sensors::CameraModel CameraArgs::model() const {
+  return sensors::CameraModel::from_fov(width, height, hfov_deg * M_PI / 180.0, baseline);
+}
+
+namespace {
+CLI::Option* in_group(CLI::Option* option, const std::string& group) {
+  return group.empty() ? option : option->group(group);
+}
+// "Proposed, the gain's " + "camera ..." or, with no prefix, "Camera ...".
+std::string sentence(const std::string& what, const std::string& rest) {
+  std::string text = what + rest;
+  if (what.empty() && !text.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
+  return text;
+}
+std::string number_text(double value) { return io::format_double(value); }
+}  // namespace
+
+void add_camera_options(CLI::App& app, CameraArgs& camera, bool baseline, const std::string& what,
+                        const std::string& group) {
+  in_group(app.add_option("--width", camera.width, sentence(what, "camera image width, pixels"))
+               ->check(CLI::Range(16, 16384))->capture_default_str(), group);
+  in_group(app.add_option("--height", camera.height, sentence(what, "camera image height, pixels"))
+               ->check(CLI::Range(16, 16384))->capture_default_str(), group);
+  in_group(app.add_option("--hfov", camera.hfov_deg, sentence(what, "camera horizontal field of view, degrees"))
+               ->check(in_range(defaults::kHfovMinDeg, defaults::kHfovMaxDeg))->capture_default_str(), group);
+  if (baseline)
+    in_group(app.add_option("--baseline", camera.baseline, sentence(what, "stereo baseline, metres"))
+                 ->check(positive_at_most(10.0))->capture_default_str(), group);
+}
+
+CLI::Option* add_start_option(CLI::App& app, std::vector<double>& start, const std::string& what) {
+  return app.add_option("--start", start,
+                        what + " X,Y[,HEADING]: world metres, heading in degrees counter-clockwise from +x (default " +
+                            number_text(defaults::kStartHeadingDeg) + ": north)")
+      ->delimiter(',')
+      ->expected(2, 3)
+      ->allow_extra_args(false);
+}
+
+double start_heading_rad(const std::vector<double>& start) {
+  for (double v : start)
+    if (!std::isfinite(v)) throw UsageError("--start must be finite numbers");
+  const double degrees = start.size() > 2 ? start[2] : defaults::kStartHeadingDeg;
+  return degrees * M_PI / 180.0;
+}
+
+CLI::Option* add_rugosity_window_option(CLI::App& app, double& window_m, const std::string& what,
+                                        const std::string& group) {
+  window_m = defaults::kRugosityWindowM;
+  return in_group(app.add_option("-w,--rugosity-window", window_m, sentence(what, "fast rugosity support window edge, metres"))
+                      ->check(positive_at_most(1e4))->capture_default_str(), group);
+}
+
+CLI::Option* add_top_option(CLI::App& app, std::string& top, const std::string& what, const std::string& group) {
+  top = defaults::kTopSurfaceName;
+  return in_group(app.add_option("--top", top,
+                                 sentence(what, "top surface of the fast rugosity: subvoxel (the mean height of the hits "
+                                                "in the top voxel) or voxel (the voxel centre, the paper's)"))
+                      ->check(CLI::IsMember({"subvoxel", "voxel"}))->capture_default_str(), group);
+}
+
+CLI::Option* add_recon_option(CLI::App& app, std::string& recon, const std::string& group) {
+  recon = "poisson";
+  return in_group(app.add_option("--recon", recon, "Score's reconstruction: poisson or heightfield")
+                      ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str(), group);
+}
+
+CLI::Option* add_score_top_option(CLI::App& app, std::string& top, const std::string& group) {
+  top = defaults::kTopSurfaceName;
+  return in_group(app.add_option("--score-top", top,
+                                 "Map points the reconstruction takes: subvoxel (one per column, at its sub-voxel top "
+                                 "height) or voxel (every occupied voxel's centre, the paper's)")
+                      ->check(CLI::IsMember({"subvoxel", "voxel"}))->capture_default_str(), group);
+}
+
+CLI::Option* add_ping_rate_option(CLI::App& app, double& hz, const std::string& group) {
+  return in_group(app.add_option("--ping-rate", hz, "Multibeam pings per second (a ping every speed / rate metres)")
+                      ->check(positive())->capture_default_str(), group);
+}
+
+void add_deprecated_alias(CLI::App& app, CLI::Option* option, const std::string& old_name) {
+  const std::string name = "--" + option->get_lnames().front();
+  CLI::Option* alias = app.add_option_function<std::string>(
+      old_name,
+      [option, old_name, name](const std::string& value) {
+        if (option->count() > 0) throw CLI::ValidationError(old_name, "give " + name + " alone (" + old_name + " is its old name)");
+        warn(old_name + " is an old name of " + name + " and will go: use " + name);
+        option->add_result(value);
+        option->run_callback();
+      },
+      "");
+  alias->group("");  // not in --help: one name a quantity
 }
 
 }  // namespace auvsurvey::cli

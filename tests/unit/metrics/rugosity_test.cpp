@@ -92,6 +92,7 @@ TEST(FastRugosity, TiltedPlaneIsSecantWithinQuantisation) {
     metrics::RugosityOptions o;
     o.cell = 1.0;
     o.window_m = 2.0;  // 40 columns along the slope
+    o.top = metrics::TopSurface::voxel;  // the paper's voxel centres, whose steps this bounds
     o.area = metrics::Area{{2.0, 1.0}, {4.0, 3.0}};
     const metrics::Grid g = metrics::rugosity_grid(m, o);
     const double k = 2.0 / res;
@@ -128,6 +129,7 @@ TEST(FastRugosity, SinusoidMatchesItsSurfaceAreaRatio) {
   metrics::RugosityOptions o;
   o.cell = 1.0;
   o.window_m = wavelength;  // whole periods
+  o.top = metrics::TopSurface::voxel;  // the paper's voxel centres, whose steps this bounds
   o.area = metrics::Area{{2.0, 1.0}, {6.0, 3.0}};
   const metrics::Grid g = metrics::rugosity_grid(m, o);
   double worst_vs_quantised = 0.0, worst_vs_analytic = 0.0;

@@ -14,9 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/defaults.hpp"
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
+#include "auvsurvey/sensors/camera.hpp"
 
 namespace auvsurvey::cli {
 
@@ -78,5 +80,47 @@ CLI::Validator non_negative();                          // value >= 0
 // The rugosity window sizes of a --windows option ("0.5,1,2"): 1 to 32
 // positive lengths up to 1e6 m. Throws UsageError naming the bad item.
 std::vector<double> parse_window_sizes(const std::string& text);
+
+// Options several tools share, declared once here so that each has one name,
+// one unit and one default (core/defaults.hpp) in every tool; auvsurvey(7)
+// lists them. `what` begins the description ("Proposed: ", "Camera pass: ").
+
+// --width, --height, --hfov (degrees, [kHfovMinDeg, kHfovMaxDeg]) and, with
+// `baseline`, --baseline of a stereo camera.
+struct CameraArgs {
+  int width = defaults::kImageWidthPx;
+  int height = defaults::kImageHeightPx;
+  double hfov_deg = defaults::kHfovDeg;
+  double baseline = defaults::kBaselineM;
+  sensors::CameraModel model() const;
+};
+void add_camera_options(CLI::App& app, CameraArgs& camera, bool baseline, const std::string& what = "",
+                        const std::string& group = "");
+
+// --start X,Y[,HEADING_DEG]: a position and an optional heading in degrees
+// counter-clockwise from +x (default kStartHeadingDeg).
+CLI::Option* add_start_option(CLI::App& app, std::vector<double>& start, const std::string& what);
+// The heading --start gave, or the default, in radians. Throws UsageError
+// for a non-finite value.
+double start_heading_rad(const std::vector<double>& start);
+
+// -w,--rugosity-window: the fast rugosity's support window, metres.
+CLI::Option* add_rugosity_window_option(CLI::App& app, double& window_m, const std::string& what = "",
+                                        const std::string& group = "");
+// --top: the top surface of a fast rugosity, subvoxel (default) or voxel.
+CLI::Option* add_top_option(CLI::App& app, std::string& top, const std::string& what = "",
+                            const std::string& group = "");
+// --recon: the score's reconstruction, poisson (default) or heightfield.
+CLI::Option* add_recon_option(CLI::App& app, std::string& recon, const std::string& group = "");
+// --score-top: the map's points the score's reconstruction takes, subvoxel
+// (default) or voxel.
+CLI::Option* add_score_top_option(CLI::App& app, std::string& top, const std::string& group = "");
+// --ping-rate: multibeam pings per second.
+CLI::Option* add_ping_rate_option(CLI::App& app, double& hz, const std::string& group = "");
+
+// An old name of `option`, kept so that scripts still run: it takes the same
+// value, is left out of --help, and warns that `option`'s name replaces it.
+// Giving both is a usage error.
+void add_deprecated_alias(CLI::App& app, CLI::Option* option, const std::string& old_name);
 
 }  // namespace auvsurvey::cli

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/defaults.hpp"
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/metrics/grid.hpp"
@@ -64,6 +65,8 @@ struct ObservedRule {
 };
 
 enum class TopSurface { voxel, subvoxel };
+// Wherever a top surface is read (core/defaults.hpp says why).
+inline constexpr TopSurface kDefaultTop = TopSurface::subvoxel;
 TopSurface parse_top_surface(const std::string& name);  // "voxel" or "subvoxel"; throws UsageError
 
 // Windows narrower than this many map columns are refused: with one or two
@@ -76,8 +79,8 @@ double min_window_m(double res);
 struct RugosityOptions {
   std::optional<double> cell;  // output cell edge; default the map's resolution
   std::optional<Area> area;    // default the XY box of the occupied voxels (surface_area)
-  double window_m = 1.0;       // support window edge, metres (at least min_window_m)
-  TopSurface top = TopSurface::voxel;
+  double window_m = defaults::kRugosityWindowM;  // support window edge, metres (at least min_window_m)
+  TopSurface top = kDefaultTop;
   ObservedRule observed;
   std::size_t max_cells = std::size_t{1} << 26;  // six layers of doubles: 3 GiB at most
 };

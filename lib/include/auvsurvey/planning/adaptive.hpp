@@ -137,15 +137,15 @@ struct AdaptiveOptions {
   double alpha = 1.0;               // weight of path length (per metre)
   double beta = 1.0;                // weight of missed gain (per metre over a view of no gain)
   double update_period_m = 10.0;    // metres flown before replanning; the path is cut there
-  double rugosity_window_m = 2.0;   // support window of the fast rugosity, metres
+  double rugosity_window_m = defaults::kRugosityWindowM;  // support window of the fast rugosity, metres
   // Its top surface (metrics/rugosity.hpp): the sub-voxel top, because the
   // voxel centres' top draws rings on a camera map that rank reef windows no
   // better than chance; TopSurface::voxel is the paper's.
-  metrics::TopSurface rugosity_top = metrics::TopSurface::subvoxel;
-  double altitude = 3.0;            // camera altitude above the local top surface, metres
+  metrics::TopSurface rugosity_top = metrics::kDefaultTop;
+  double altitude = defaults::kCameraAltitudeM;  // camera altitude above the local top surface, metres
   double surface_radius = 0.5;      // the local top surface is the highest within this (a square), metres
   double unknown_surface_z = 0.0;   // top surface assumed where the map knows none at all, metres
-  double turn_radius = 1.0;         // vehicle turning radius for Dubins smoothing; 0: no smoothing
+  double turn_radius = defaults::kCameraTurnRadiusM;  // vehicle turning radius for Dubins smoothing; 0: no smoothing
   double step = 0.5;                // largest distance between waypoints, metres
   std::size_t min_cluster_cells = 4;
   // Frontier clusters are split into segments, their cells in each square of

@@ -50,6 +50,7 @@
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/defaults.hpp"
 #include "auvsurvey/planning/path.hpp"
 
 namespace auvsurvey::planning {
@@ -64,7 +65,7 @@ enum class Pattern { lawnmower, zamboni, spiral };
 struct PatternOptions {
   Area area;
   double spacing = 0.0;      // largest distance between neighbouring lanes, metres
-  double turn_radius = 5.0;  // metres
+  double turn_radius = defaults::kSonarTurnRadiusM;  // metres
   double z = 10.0;           // z of every waypoint, metres
   double step = 0.5;         // largest distance between waypoints, metres
   LaneAxis axis = LaneAxis::automatic;

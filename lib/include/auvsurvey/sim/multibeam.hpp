@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/defaults.hpp"
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/io/raster.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
@@ -83,8 +84,8 @@ struct MultibeamOptions {
   double altitude = 10.0;      // metres above the terrain, with hold_altitude
   bool hold_altitude = true;   // false: fly the track's own z
   double range_noise = 0.02;   // standard deviation, metres
-  double ping_rate_hz = 2.0;
-  double speed = 1.0;          // metres per second along the track
+  double ping_rate_hz = defaults::kPingRateHz;  // a ping every 0.1 m at 1 m/s: every voxel row of a 0.1 m map
+  double speed = defaults::kSpeedMps;           // metres per second along the track
   double max_range = 200.0;    // metres
   std::uint64_t seed = 1;
 

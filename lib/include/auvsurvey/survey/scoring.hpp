@@ -56,9 +56,9 @@ struct ScoreOptions {
   // when tile_m = 0); area: the survey area.
   eval::EvaluationOptions evaluation;
   double occupied = 0.5;  // probability above which a voxel is surface (mesh-eval --occupied)
-  // The map's points the reconstruction takes (mesh-eval --top,
-  // eval::surface_points).
-  metrics::TopSurface top = metrics::TopSurface::voxel;
+  // The map's points the reconstruction takes (mesh-eval and survey
+  // --score-top, eval::surface_points): the sub-voxel top by default.
+  metrics::TopSurface top = metrics::kDefaultTop;
   double tile_m = 8.0;    // 0: the whole area at once, through eval::evaluate
   // An 8 m tile with 1.5 m margins spans 11 m, which PCL Poisson's automatic
   // depth covers at depth 7: cells of 0.094 m at 0.1 m voxels, the point

@@ -19,12 +19,14 @@
 // chain of the tools can reproduce a run.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/defaults.hpp"
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
@@ -54,7 +56,7 @@ struct SurveyOptions {
   std::string scenario;          // log label; default "prior" or "no-prior"
   std::string start_label = "0"; // log label of the start position
   Eigen::Vector2d start = Eigen::Vector2d::Zero();
-  double start_yaw = 1.5707963267948966;  // radians from +x (north)
+  double start_yaw = defaults::kStartHeadingDeg * M_PI / 180.0;  // radians from +x (north)
   double budget_m = 300.0;       // camera-pass path length
   std::optional<planning::Area> area;  // default: the terrain's extent
   double resolution = 0.1;       // voxel edge of a new map, metres
