@@ -17,7 +17,10 @@
 # simulated with cam-sim's fast mode (ray-cast depth and the stereo error
 # model) and inserted into the same map with the camera's sensor model; every
 # 50 m it scores the map against the terrain's true mesh as mesh-eval does
-# (tile by tile, only where the map changed) and logs a row.
+# (tile by tile, only where the map changed) and logs a row. The score
+# reconstructs the map's sub-voxel top surface (SCORE_TOP, default subvoxel;
+# voxel: the occupied voxel centres, the paper's) by Poisson (RECON, default
+# poisson; heightfield: the grid's scoring, as Makefile.data's RECON).
 #
 # Writes into the output directory:
 #   terrain.{ply,tif,png}         ground truth: mesh, DEM, texture
@@ -35,13 +38,16 @@
 #                                 the edges of the observed region
 #   reconstruction.ply            the surface the last score rebuilt from the map
 #   metrics.csv                   the last score: mesh-eval's columns for the whole site
-#   report.txt                     the figures above, one line each
+#   report.txt                    a short summary: the prior, the score before
+#                                 and after the camera pass, the path
 # (report.txt, not summary.txt: GDAL takes a summary.txt beside GeoTIFFs for
 # an ALOS sidecar.)
 set -eu
 out=${1:-out/main-job}
 method=${METHOD:-informed}
 budget=${BUDGET:-150}
+score_top=${SCORE_TOP:-subvoxel}
+recon=${RECON:-poisson}
 mkdir -p "$out"
 cd "$out"
 say() { printf '%s\n' "main-job: $*" >&2; }
@@ -57,7 +63,7 @@ oct-rugosity -q prior.ot -r 0.5 -w 2 --top subvoxel --area 0,0,50,75 -o prior-ru
 
 say "pass 2: survey --method $method, $budget m of camera pass from (25, 2)"
 survey -q terrain --method "$method" --prior-map prior.ot --start 25,2 --budget "$budget" --score-every 50 --stride 16 \
-    --log survey-log.csv -o survey.ot --path-out camera-path.csv --mesh-out reconstruction.ply
+    --recon "$recon" --score-top "$score_top" --log survey-log.csv -o survey.ot --path-out camera-path.csv --mesh-out reconstruction.ply
 
 say "products"
 oct-rugosity -q survey.ot -r 0.5 -w 2 --top subvoxel --area 0,0,50,75 -o survey-rugosity.tif -o survey-rugosity.png
@@ -73,18 +79,24 @@ awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "recon_method") first = i
          END { print final }' survey-log.csv > metrics.csv
 
 {
-  grep 'top surface vs terrain' sonar.log | sed 's/^sonar2oct: /prior map: /'
-  printf 'camera pass: %s, %s m budget, from (25, 2)\n' "$method" "$budget"
-  # Six significant digits for people; metrics.csv and the log keep them all.
-  six_digits='function g(v) { return v ~ /^-?[0-9]+$/ || v !~ /^[-+0-9.eE]+$/ ? v : sprintf("%.6g", v) }'
-  awk -F, "$six_digits"'
+  # A short summary for people, 3 significant digits; metrics.csv and the log
+  # keep every figure.
+  printf 'main job: %s camera pass of %s m from (25, 2) over the 50 x 75 m uneven reef, after a sonar prior\n' \
+      "$method" "$budget"
+  sed -n 's/^sonar2oct: sub-voxel top surface vs terrain over \([0-9]*\) of \([0-9]*\) columns: mean |dz| \([^ ]*\) m, 95% \([^ ]*\) m.*/prior map: its sub-voxel top within \3 m of the terrain on average (95 %: \4 m), over \1 of \2 columns/p' sonar.log
+  awk -F, -v recon="$recon" -v top="$score_top" '
+      function g(v) { return v == "" ? "-" : sprintf("%.3g", v) }
       NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-      NR == 2 { printf "before the camera pass: to_truth_mean_m %s, rugosity_mse_1m %s\n", g($c["to_truth_mean_m"]), g($c["rugosity_mse_1m"]) }
-      { last = $0 }
-      END { split(last, f, ","); printf "after %s m: to_truth_mean_m %s, rugosity_mse_1m %s, camera-observed %s m2, %s frames\n",
-            g(f[c["path_m"]]), g(f[c["to_truth_mean_m"]]), g(f[c["rugosity_mse_1m"]]), g(f[c["observed_area_m2"]]), f[c["frames"]] }' survey-log.csv
-  awk -F, "$six_digits"'
-      NR == 1 { for (i = 1; i <= NF; i++) h[i] = $i; next } { for (i = 1; i <= NF; i++) print h[i] ": " g($i) }' metrics.csv
+      NR == 2 { printf "before the camera pass: mesh error %s m, 1 m rugosity MSE %s (site)\n", g($c["to_truth_mean_m"]), g($c["rugosity_site_mse_1m"]) }
+      { n = split($0, last, ",") }
+      END {
+          printf "after %s m: mesh error %s m, 1 m rugosity MSE %s (site); %s m2 camera-observed by %s frames\n",
+              last[c["path_m"]], g(last[c["to_truth_mean_m"]]), g(last[c["rugosity_site_mse_1m"]]),
+              sprintf("%.0f", last[c["observed_area_m2"]]), last[c["frames"]]
+          printf "path: %s m2 of new ground a metre, %s %% of it in transit\n", g(last[c["new_ground_m2_per_m"]]),
+              sprintf("%.0f", 100 * last[c["transit_share"]])
+          printf "scored by %s of the map'"'"'s %s top (RECON, SCORE_TOP); every figure: metrics.csv, survey-log.csv\n", recon, top
+      }' survey-log.csv
 } > report.txt
 cat report.txt
 say "outputs in $(pwd)"

@@ -196,6 +196,9 @@ int main(int argc, char** argv) {
     } else {
       beams.validate();
       terrain = terrain::load_terrain(terrain_path);
+      // A new map over a georeferenced terrain is in the terrain's CRS (as survey's), so that
+      // its products (oct-rugosity's GeoTIFFs) land on the DEM it came from.
+      if (input_map.empty() && crs.empty()) new_map.crs = io::compact_crs(terrain->dem.crs_wkt);
       const planning::Path path = planning::read_path_file(input);
       std::vector<sim::TrackPoint> track(path.size());
       for (std::size_t i = 0; i < path.size(); ++i) track[i] = {path[i].position, path[i].yaw, path[i].s};

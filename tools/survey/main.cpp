@@ -223,6 +223,7 @@ int main(int argc, char** argv) {
   app.add_option("--windows", windows, "Rugosity window sizes, metres, comma-separated")->capture_default_str()->group(score);
 
   tool.add_threads_option();
+  tool.add_progress_option();
 
   std::vector<std::string> args(argv + 1, argv + argc);
   if (const int failed = resumed_arguments(args)) return failed;
@@ -387,7 +388,11 @@ int main(int argc, char** argv) {
     }
     tool.note("flew " + human_number(result.flown.empty() ? 0.0 : result.flown.back().s) + " m, " +
               std::to_string(result.frames) + " frames" +
-              (result.failed_frames ? " (" + std::to_string(result.failed_frames) + " failed, skipped)" : "") + ", " +
+              (result.failed_frames ? " (" + std::to_string(result.failed_frames) + " failed, skipped)" : "") +
+              (result.off_terrain_frames
+                   ? ", " + std::to_string(result.off_terrain_frames) + " frame marks over no terrain (no frame)"
+                   : "") +
+              ", " +
               std::to_string(result.rows) + " log rows; ended: " +
               result.end);
     if (result.end == "stopped") interrupted = 2;

@@ -192,6 +192,9 @@ int main(int argc, char** argv) {
               human_number(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
               std::to_string(t.mesh.faces.size()) + " triangles, texture " + std::to_string(t.texture.width) + " x " +
               std::to_string(t.texture.height) + "; " + fixed(seconds, 1) + " s");
+    // The extent in the DEM's own coordinates, as --area takes it (plan-path, survey).
+    tool.note("extent " + io::format_short(t.x_min()) + "," + io::format_short(t.y_min()) + "," +
+              io::format_short(t.x_max()) + "," + io::format_short(t.y_max()) + " (XMIN,YMIN,XMAX,YMAX for --area)");
     if (is_mosaic) {
       double least = 1.0;
       for (const auto& p : mosaic_report.placed) least = std::min(least, p.max_weight);

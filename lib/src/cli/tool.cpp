@@ -104,8 +104,39 @@ Tool::Tool(std::string name, std::string description) : name_(std::move(name)), 
       [tool = name_](const std::string& message) { std::cerr << tool << ": warning: " << printable(message) << '\n'; });
 }
 
+namespace {
+// "tool: stage: 40% (40/100)" as lines, for a stderr that is no terminal: one
+// at each new stage and each tenth, so a log file gets a dozen lines a stage.
+class LineProgress {
+ public:
+  explicit LineProgress(std::string tool) : tool_(std::move(tool)) {}
+  void operator()(const std::string& stage, std::size_t done, std::size_t total) {
+    const int tenth = total == 0 ? 10 : static_cast<int>(10.0 * static_cast<double>(std::min(done, total)) / total);
+    if (stage == stage_ && tenth == tenth_) return;
+    stage_ = stage;
+    tenth_ = tenth;
+    std::cerr << tool_ << ": " << printable(stage) << ": " << tenth * 10 << "% (" << done << '/' << total << ")\n";
+  }
+
+ private:
+  std::string tool_;
+  std::string stage_;
+  int tenth_ = -1;
+};
+}  // namespace
+
+void Tool::add_progress_option() {
+  app_.add_flag("--progress", progress_,
+                "Progress on stderr even when it is no terminal: a line a stage and a tenth (-q wins)");
+}
+
 ProgressFn Tool::progress() const {
-  if (quiet_ || !::isatty(STDERR_FILENO)) return {};
+  if (quiet_) return {};
+  if (!::isatty(STDERR_FILENO)) {
+    if (!progress_) return {};
+    auto lines = std::make_shared<LineProgress>(name_);
+    return [lines](const std::string& stage, std::size_t done, std::size_t total) { (*lines)(stage, done, total); };
+  }
   auto bar = std::make_shared<TerminalProgress>(name_);
   return [bar](const std::string& stage, std::size_t done, std::size_t total) { (*bar)(stage, done, total); };
 }

@@ -229,14 +229,17 @@ std::string size_label(double metres) {
 }
 
 std::vector<std::string> summary_columns(const EvaluationOptions& options) {
-  std::vector<std::string> columns = {
-      "method",            "input_points",      "spacing_m",          "trim_distance_m",   "poisson_depth",     "recon_vertices",
-      "recon_faces",       "recon_area_m2",     "icp_converged",      "icp_fitness_m2",    "icp_tx_m",
-      "icp_ty_m",          "icp_tz_m",          "icp_roll_rad",       "icp_pitch_rad",     "icp_yaw_rad",
-      "icp_centre_x_m",    "icp_centre_y_m",    "icp_centre_z_m",
-      "to_truth_samples",  "to_truth_mean_m",   "to_truth_rms_m",     "to_truth_max_m",    "to_truth_std_m",
-      "from_truth_samples", "from_truth_mean_m", "from_truth_rms_m",  "from_truth_max_m",  "from_truth_std_m",
-      "hausdorff_m"};
+  std::vector<std::string> columns = {"method",         "input_points", "spacing_m",     "trim_distance_m",
+                                      "poisson_depth",  "recon_vertices", "recon_faces", "recon_area_m2"};
+  // Without ICP its columns would always be empty: they are left out.
+  if (options.icp)
+    for (const char* c : {"icp_converged", "icp_fitness_m2", "icp_tx_m", "icp_ty_m", "icp_tz_m", "icp_roll_rad",
+                          "icp_pitch_rad", "icp_yaw_rad", "icp_centre_x_m", "icp_centre_y_m", "icp_centre_z_m"})
+      columns.push_back(c);
+  for (const char* c : {"to_truth_samples", "to_truth_mean_m", "to_truth_rms_m", "to_truth_max_m", "to_truth_std_m",
+                        "from_truth_samples", "from_truth_mean_m", "from_truth_rms_m", "from_truth_max_m",
+                        "from_truth_std_m", "hausdorff_m"})
+    columns.push_back(c);
   for (double size : options.window_sizes) {
     const std::string s = size_label(size);
     columns.push_back("rugosity_windows_" + s + "m");
@@ -258,7 +261,7 @@ struct Field {
   bool is_text = false;
 };
 
-std::vector<Field> summary_fields(const EvaluationResult& result) {
+std::vector<Field> summary_fields(const EvaluationResult& result, bool icp_columns) {
   const double nan = std::nan("");
   std::vector<Field> f;
   auto num = [&](double v) { f.push_back({"", v, false}); };
@@ -271,7 +274,7 @@ std::vector<Field> summary_fields(const EvaluationResult& result) {
   num(static_cast<double>(mesh.vertices.size()));
   num(static_cast<double>(mesh.faces.size()));
   num(mesh_area(mesh));
-  if (result.icp) {
+  if (icp_columns && result.icp) {
     // About the truth's centroid (the ICP target's), not the world origin.
     const Eigen::Vector3d angles = rpy(result.icp->local.linear());
     const Eigen::Vector3d t = result.icp->local.translation(), c = result.icp->centre;
@@ -280,7 +283,7 @@ std::vector<Field> summary_fields(const EvaluationResult& result) {
     num(t.x()), num(t.y()), num(t.z());
     num(angles.x()), num(angles.y()), num(angles.z());
     num(c.x()), num(c.y()), num(c.z());
-  } else {
+  } else if (icp_columns) {
     for (int i = 0; i < 11; ++i) num(nan);
   }
   for (const DistanceStats* s : {&result.to_truth, &result.from_truth}) {
@@ -314,27 +317,27 @@ void write_summary_csv(std::ostream& out, const EvaluationResult& result, const 
     for (std::size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
     out << '\n';
   }
-  const auto fields = summary_fields(result);
+  const auto fields = summary_fields(result, options.icp);
   for (std::size_t i = 0; i < fields.size(); ++i) {
     if (i) out << ',';
     if (fields[i].is_text)
       out << fields[i].text;
     else if (std::isfinite(fields[i].number))
-      out << io::format_double(fields[i].number);
+      out << io::format_short(fields[i].number);
   }
   out << '\n';
 }
 
 void write_summary_json(std::ostream& out, const EvaluationResult& result, const EvaluationOptions& options) {
   const auto columns = summary_columns(options);
-  const auto fields = summary_fields(result);
+  const auto fields = summary_fields(result, options.icp);
   out << "{";
   for (std::size_t i = 0; i < fields.size(); ++i) {
     out << (i ? ", " : "") << '"' << columns[i] << "\": ";
     if (fields[i].is_text)
       out << '"' << json_escape(fields[i].text) << '"';
     else if (std::isfinite(fields[i].number))
-      out << io::format_double(fields[i].number);
+      out << io::format_short(fields[i].number);
     else
       out << "null";
   }
@@ -351,9 +354,11 @@ void write_distances_csv(std::ostream& out, const EvaluationResult& result) {
 }
 
 void write_windows_csv(std::ostream& out, const EvaluationResult& result) {
-  io::CsvWriter csv(out, {"size_m", "column", "row", "x_m", "y_m", "recon_surface_area_m2", "recon_coverage",
-                          "recon_rugosity", "recon_xy_rugosity", "truth_surface_area_m2", "truth_coverage",
-                          "truth_rugosity", "truth_xy_rugosity"});
+  io::CsvWriter csv(out,
+                    {"size_m", "column", "row", "x_m", "y_m", "recon_surface_area_m2", "recon_coverage",
+                     "recon_rugosity", "recon_xy_rugosity", "truth_surface_area_m2", "truth_coverage",
+                     "truth_rugosity", "truth_xy_rugosity"},
+                    io::Digits::short15);
   for (const auto& w : result.windows) {
     csv << w.truth.size << w.truth.column << w.truth.row << w.truth.center.x() << w.truth.center.y()
         << w.estimate.surface_area << w.estimate.coverage << w.estimate.rugosity << w.estimate.xy_rugosity

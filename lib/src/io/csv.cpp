@@ -53,6 +53,17 @@ std::string format_double(double value) {
   return std::string(buf, end);
 }
 
+std::string format_short(double value) {
+  if (!std::isfinite(value)) return format_double(value);
+  // 15 significant digits, then the shortest text of the double nearest them.
+  char buf[64];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::general, 15);
+  if (ec != std::errc()) return format_double(value);
+  double rounded = value;
+  std::from_chars(buf, end, rounded);
+  return format_double(rounded);
+}
+
 CsvTable CsvTable::read(const std::string& path) { return parse(read_file(path), path); }
 
 CsvTable CsvTable::parse(const std::string& text, const std::string& name) {
@@ -177,8 +188,8 @@ long long CsvTable::integer(std::size_t row, std::size_t column) const {
   return *value;
 }
 
-CsvWriter::CsvWriter(std::ostream& out, const std::vector<std::string>& header)
-    : out_(out), columns_(header.size()) {
+CsvWriter::CsvWriter(std::ostream& out, const std::vector<std::string>& header, Digits digits)
+    : out_(out), columns_(header.size()), digits_(digits) {
   for (std::size_t i = 0; i < header.size(); ++i) out_ << (i ? "," : "") << header[i];
   out_ << '\n';
 }
@@ -191,7 +202,7 @@ void CsvWriter::separator() {
 
 CsvWriter& CsvWriter::operator<<(double value) {
   separator();
-  if (std::isfinite(value)) out_ << format_double(value);
+  if (std::isfinite(value)) out_ << (digits_ == Digits::short15 ? format_short(value) : format_double(value));
   return *this;
 }
 

@@ -152,7 +152,8 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
 
 std::vector<std::string> log_columns(const SurveyOptions&, const TiledScorer& scorer) {
   std::vector<std::string> columns = {"path_m", "method", "scenario", "start", "start_x_m", "start_y_m", "seed",
-                                      "frames", "failed_frames", "observed_area_m2", "tiles_scored", "tiles_rebuilt"};
+                                      "frames", "failed_frames", "off_terrain_frames", "observed_area_m2",
+                                      "tiles_scored", "tiles_rebuilt"};
   for (const auto& c : scorer.summary_header()) columns.push_back(c == "method" ? "recon_method" : c);
   for (const char* c : {"planner", "new_ground_m2_per_m", "transit_share"}) columns.push_back(c);
   for (const char* c : {"sonar_s", "plan_s", "sense_s", "insert_s", "score_s", "wall_s"}) columns.push_back(c);
@@ -161,7 +162,7 @@ std::vector<std::string> log_columns(const SurveyOptions&, const TiledScorer& sc
 
 std::vector<std::string> log_values(const SurveyOptions& options, const TiledScorer& scorer, const LogRow& row,
                                     bool times) {
-  auto num = [](double v) { return io::format_double(v); };
+  auto num = [](double v) { return io::format_short(v); };
   std::vector<std::string> v = {num(row.path_m),
                                 method_name(options.method),
                                 options.scenario.empty() ? (options.prior ? "prior" : "no-prior") : options.scenario,
@@ -171,6 +172,7 @@ std::vector<std::string> log_values(const SurveyOptions& options, const TiledSco
                                 std::to_string(options.camera.seed),
                                 std::to_string(row.frames),
                                 std::to_string(row.failed_frames),
+                                std::to_string(row.off_terrain_frames),
                                 num(row.observed_area_m2),
                                 std::to_string(row.score.tiles_scored),
                                 std::to_string(row.score.tiles_rebuilt)};
@@ -305,6 +307,10 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     row.path_m = flown;
     row.frames = result.frames;
     row.failed_frames = result.failed_frames;
+    row.off_terrain_frames = result.off_terrain_frames;
+    // The bar names the stage while the map is scored (seconds on a large site).
+    report_progress(callbacks.progress, progress_text.empty() ? std::string("scoring") : progress_text + ", scoring",
+                    static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
     row.score = scorer.score(result.map);
     last_score_rebuilt = row.score.tiles_rebuilt;
     row.observed_area_m2 = row.score.observed_area_m2;
@@ -324,7 +330,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     text << "flown " << std::lround(flown) << " of " << std::lround(options.budget_m) << " m";
     const auto& rug = row.score.result.rugosity;
     if (row.score.valid && !rug.empty() && std::isfinite(rug.front().mse))
-      text << ", rugosity MSE " << rug.front().mse << " (" << eval::size_label(rug.front().size) << " m)";
+      text << ", rugosity MSE " << rug.front().mse << " (" << human_number(rug.front().size) << " m windows)";
     progress_text = text.str();
   };
   // The loop's variables a checkpoint carries (SurveyState), set from it on a resume.
@@ -347,6 +353,9 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     next_checkpoint = st.next_checkpoint_m;
     result.frames = st.frames;
     result.failed_frames = st.failed_frames;
+    // Every frame mark passed was a frame or over no terrain: the count needs no state of its own.
+    result.off_terrain_frames =
+        static_cast<std::size_t>(std::llround(st.next_frame_m / options.frame_spacing_m)) - result.frames;
     result.rows = st.rows;
     snapshots = st.snapshots;
     scored_now = st.scored_now;
@@ -455,6 +464,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
         next_frame += options.frame_spacing_m;
         const double ground = terrain.height_at(w.position.x(), w.position.y());
         if (!std::isfinite(ground)) {  // off the terrain: nothing to see
+          ++result.off_terrain_frames;
           transit_m += options.frame_spacing_m;
           continue;
         }
@@ -528,6 +538,10 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
       for (std::size_t i = result.flown.empty() ? 0 : 1; i < piece.size(); ++i) {
         planning::Waypoint w = piece[i];
         w.s += flown;
+        // The height flown: the camera altitude over the terrain under it, as the
+        // frames are taken (a planner's z is its own estimate, a pattern's none).
+        const double ground = terrain.height_at(w.position.x(), w.position.y());
+        if (std::isfinite(ground)) w.position.z() = ground + options.camera_altitude;
         result.flown.push_back(w);
       }
       flown = seg_end;

@@ -33,8 +33,12 @@ class Tool {
   bool quiet() const { return quiet_; }
 
   // Draws a progress bar on stderr when it is a terminal and -q was not given;
-  // otherwise a callback that does nothing.
+  // with --progress (add_progress_option) also when it is not, as a line at
+  // each tenth and each new stage; otherwise a callback that does nothing.
   ProgressFn progress() const;
+  // Adds --progress: progress lines on stderr even when it is no terminal
+  // (a log file, a batch job); -q wins.
+  void add_progress_option();
   // A line "tool: message" on stderr, unless -q.
   void note(const std::string& message) const;
 
@@ -52,6 +56,7 @@ class Tool {
   std::string name_;
   CLI::App app_;
   bool quiet_ = false;
+  bool progress_ = false;  // --progress
   bool strict_ = false;   // --strict: a warning fails the run (core/warning.hpp)
   unsigned threads_ = 0;  // 0: -j not given
 };

@@ -18,8 +18,18 @@ std::optional<double> parse_double(std::string_view text);
 std::optional<long long> parse_integer(std::string_view text);
 
 // Shortest text that reads back as the same double ("nan"/"inf" are never
-// written: callers write an empty field for a missing value).
+// written: callers write an empty field for a missing value). For what tools
+// read back as input: paths, poses, clouds, meshes, maps and their frames.
 std::string format_double(double value);
+
+// Results (logs, summaries, metrics tables): the shortest text of at most 15
+// significant digits, the most every double keeps, so that arithmetic's last
+// bit does not print as 70.00000000000001 or 2.6275999999999997 (70, 2.6276).
+// The text reads back as the double nearest it, which prints as the same text.
+std::string format_short(double value);
+
+// How a CsvWriter prints its doubles.
+enum class Digits { exact, short15 };  // format_double, format_short
 
 class CsvTable {
  public:
@@ -60,7 +70,7 @@ class CsvTable {
 
 class CsvWriter {
  public:
-  CsvWriter(std::ostream& out, const std::vector<std::string>& header);
+  CsvWriter(std::ostream& out, const std::vector<std::string>& header, Digits digits = Digits::exact);
   CsvWriter& operator<<(double value);            // empty field when not finite
   CsvWriter& operator<<(long long value);
   CsvWriter& operator<<(int value) { return *this << static_cast<long long>(value); }
@@ -75,6 +85,7 @@ class CsvWriter {
   std::ostream& out_;
   std::size_t columns_;
   std::size_t in_row_ = 0;
+  Digits digits_ = Digits::exact;
 };
 
 }  // namespace auvsurvey::io

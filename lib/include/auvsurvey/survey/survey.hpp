@@ -137,6 +137,7 @@ struct LogRow {
   double path_m = 0.0;
   std::size_t frames = 0;
   std::size_t failed_frames = 0;  // of those, frames whose sensing or insertion failed (skipped)
+  std::size_t off_terrain_frames = 0;  // frame marks over no terrain: no frame taken (not in `frames`)
   double observed_area_m2 = 0.0;  // camera-observed columns (oct-rugosity's "observed" state)
   Score score;
   StageTimes times;
@@ -153,7 +154,7 @@ struct LogRow {
 };
 
 // The log table: path_m, method, scenario, start, start_x_m, start_y_m,
-// seed, frames, failed_frames, observed_area_m2, tiles_scored, tiles_rebuilt, then
+// seed, frames, failed_frames, off_terrain_frames, observed_area_m2, tiles_scored, tiles_rebuilt, then
 // mesh-eval's summary columns (eval::summary_columns, its names), then
 // planner, new_ground_m2_per_m and transit_share (of path_m; empty at 0), then the
 // times (sonar_s, plan_s, sense_s, insert_s, score_s, wall_s; empty when
@@ -206,6 +207,7 @@ struct SurveyResult {
   std::string end;               // "budget", "done" (planner has nothing left) or "stopped"
   std::size_t frames = 0;
   std::size_t failed_frames = 0;  // skipped: their sensing or insertion threw Error
+  std::size_t off_terrain_frames = 0;  // frame marks over no terrain, where no frame was taken
   std::size_t rows = 0;
 };
 
