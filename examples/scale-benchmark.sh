@@ -5,7 +5,8 @@
 #
 #   sh examples/scale-benchmark.sh OUT SIDE [TILE_EDGE]
 #
-# Stages: the truth terrain (terrain-make, held whole), a 10 m Zamboni
+# Wall time depends on what else the machine runs; CPU time (user + system)
+# much less. Stages: the truth terrain (terrain-make, held whole), a 10 m Zamboni
 # multibeam prior into a map set (sonar2oct), the rugosity mosaic of the set
 # (oct-rugosity: GeoTIFF tiles, VRT and CSV); where SIDE is at most 100, the
 # same prior and rugosity on one map for comparison. The gain mosaic and the
@@ -18,13 +19,14 @@ edge=${3:-25.6}
 mkdir -p "$out"
 cd "$out"
 : > log.txt
-printf '| stage | side (m) | time (s) | peak memory (MB) |\n|---|---:|---:|---:|\n' > table.md
+printf '| stage | side (m) | wall time (s) | CPU time (s) | peak memory (MB) |\n|---|---:|---:|---:|---:|\n' > table.md
 stage() {
     name=$1
     shift
-    /usr/bin/time -f '%e %M' -o time.txt "$@" 2>> log.txt
-    read -r seconds kb < time.txt
-    printf '| %s | %s | %s | %d |\n' "$name" "$side" "$seconds" $((kb / 1024)) | tee -a table.md
+    /usr/bin/time -f '%e %U %S %M' -o time.txt "$@" 2>> log.txt
+    read -r seconds user system kb < time.txt
+    cpu=$(awk -v u="$user" -v s="$system" 'BEGIN { printf "%.2f", u + s }')
+    printf '| %s | %s | %s | %s | %d |\n' "$name" "$side" "$seconds" "$cpu" $((kb / 1024)) | tee -a table.md
 }
 cat table.md
 rm -rf prior rugosity
@@ -39,5 +41,5 @@ if [ "$side" -le 100 ] 2> /dev/null; then
     stage "rugosity, one map (oct-rugosity)" oct-rugosity -q prior.ot -w 1 -o one.csv
     cmp one.csv rugosity.csv && echo "the map set's rugosity CSV is the one map's, byte for byte" | tee -a table.md
 fi
-printf '| gain mosaic | %s | not built yet | |\n| one replanning step | %s | not built yet | |\n' "$side" "$side" | tee -a table.md
+printf '| gain mosaic | %s | not built yet | | |\n| one replanning step | %s | not built yet | | |\n' "$side" "$side" | tee -a table.md
 du -sk prior | awk '{ printf "map set: %d MB on disk\n", $1 / 1024 }' | tee -a table.md
