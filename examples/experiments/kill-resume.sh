@@ -16,15 +16,16 @@ kills=${2:-20}
 seed=${3:-$(date +%s)}
 mkdir -p "$dir"
 cd "$dir"
-rm -rf ck a.csv a.ot a.path
+# Everything made afresh: a reference from another build would not compare.
+rm -rf ck a.csv a.ot a.path ref.csv ref.ot ref.path
 echo "seed $seed"
-[ -f t.ply ] || terrain-make -q -k uneven --size 12,12 --seed 3 -o t
+terrain-make -q -k uneven --size 12,12 --seed 3 -o t
 # Small and quick, but every kind of state: the adaptive planner's caches,
 # several frames, scores and checkpoints a step.
 S="t --method proposed --no-prior --start 3,3 --budget 60 --score-every 5 --tile 4 --samples 5000
    --recon heightfield --stride 16 --update-period 5 --no-times"
 # shellcheck disable=SC2086
-[ -f ref.csv ] || survey -q $S --log ref.csv -o ref.ot --path-out ref.path
+survey -q $S --log ref.csv -o ref.ot --path-out ref.path
 
 delay() { awk -v s="$seed" -v k="$1" 'BEGIN { srand((s % 1000003) * 31 + k); printf "%.2f", 0.5 + 2.0 * rand() }'; }
 

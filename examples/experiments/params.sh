@@ -56,3 +56,14 @@ score_options() {
     echo "--tile $TILE --windows $WINDOWS --samples $SAMPLES --recon $RECON --score-top $SCORE_TOP -r $RESOLUTION" \
         "--score-seed $SCORE_SEED"
 }
+
+# remove_on_exit PATH...: remove these when the script ends, also when a
+# signal ends it (make passes SIGINT on to the whole job; a shell killed by
+# a signal runs no EXIT trap unless a trap of the signal exits first).
+remove_on_exit() {
+    _remove_on_exit="$*"
+    trap 'rm -rf $_remove_on_exit' EXIT
+    trap 'exit 129' HUP
+    trap 'exit 130' INT
+    trap 'exit 143' TERM
+}

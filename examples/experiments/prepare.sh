@@ -10,6 +10,9 @@ set -eu
 dir=$1 kind=$2
 mkdir -p "$dir"
 width=${SIZE%,*} length=${SIZE#*,}
+# What a run interrupted half way (make's SIGINT) must not leave behind.
+remove_on_exit "$dir/tmp-terrain-$kind.tif" "$dir/tmp-terrain-$kind.png" "$dir/tmp-terrain-$kind.ply" \
+    "$dir/tmp-reef-$kind.tif" "$dir/tmp-prior-score-$kind.csv" "$dir/tmp-prior-score-$kind.ot"
 # The terrain's reef weight (reef-KIND.tif, 0 sand .. 1 reef on the DEM's
 # grid) comes with it, for prior-fidelity.sh's reef and sand windows; a
 # terrain made again (a folder from before the masks) makes its prior and

@@ -9,7 +9,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 . "$here/params.sh"
 dir=$1
 tmp=$dir/.report.$$
-trap 'rm -rf "$tmp"' EXIT
+remove_on_exit "$tmp"
 mkdir -p "$tmp"
 
 # logs.csv: the terrain kind, then each run's own columns.
