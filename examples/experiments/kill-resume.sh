@@ -11,6 +11,12 @@
 # 1 when an output differs or a resumed run fails. SEED (default: the clock)
 # draws the moments; the line "seed S" repeats a run's.
 set -eu
+# The maps' content: their header comments record the command line that made
+# each (a resumed run's is survey --resume), not part of what is compared.
+same_map() {
+    for f in "$1" "$2"; do sed '/^data$/,$!{/^# auvsurvey \(version\|command\) /d}' "$f" > "$f.content"; done
+    cmp -s "$1.content" "$2.content"
+}
 dir=$1
 kills=${2:-20}
 seed=${3:-$(date +%s)}
@@ -55,11 +61,12 @@ while :; do
         # It finished first: the outputs must already be right; fly again from the start.
         wait "$pid" || { echo "kill-resume: a run failed (exit $?)" >&2; exit 1; }
         echo "kill $k after ${d} s: the run had finished"
-        cmp -s ref.csv a.csv && cmp -s ref.ot a.ot && cmp -s ref.path a.path || { echo "kill-resume: outputs differ" >&2; exit 1; }
+        cmp -s ref.csv a.csv && same_map ref.ot a.ot && cmp -s ref.path a.path || { echo "kill-resume: outputs differ" >&2; exit 1; }
         rm -rf ck a.csv a.ot a.path
     fi
 done
 same=yes
-for f in csv ot path; do cmp "ref.$f" "a.$f" || same=no; done
+for f in csv path; do cmp "ref.$f" "a.$f" || same=no; done
+same_map ref.ot a.ot || same=no
 echo "kills $k, resumes $resumes, fresh starts $fresh, identical: $same"
 test "$same" = yes

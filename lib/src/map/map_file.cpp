@@ -14,6 +14,7 @@
 // tools (octovis, compare_octrees, bt2vrml) skip:
 //   # auvsurvey frame_origin <x> <y> <z>
 //   # auvsurvey crs <one line>
+//   # auvsurvey version <version>, # auvsurvey command <the run's command line>
 // Stock tools that write maps (convert_octree) drop them, so the frame is also
 // kept in a sidecar beside the map, <stem>.frame, as GDAL keeps what a format
 // cannot hold in .aux.xml. A map without the comments takes its frame from the
@@ -26,6 +27,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/provenance.hpp"
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -220,6 +222,17 @@ std::string header_text(MapFormat format, const MapFrame& frame, std::size_t siz
     for (char& c : crs)
       if (c == '\n' || c == '\r') c = ' ';
     s << "# auvsurvey crs " << crs << "\n";
+  }
+  // What made the map, as GeoTIFFs record it (core/provenance.hpp): the
+  // version, and the command line of a tool's run (its newlines, inside
+  // quoted words, as spaces: a comment is one line).
+  const Provenance made_by = provenance();
+  s << "# auvsurvey version " << made_by.version << "\n";
+  if (!made_by.command.empty()) {
+    std::string command = made_by.command;
+    for (char& c : command)
+      if (c == '\n' || c == '\r') c = ' ';
+    s << "# auvsurvey command " << command << "\n";
   }
   s << "id OcTree\nsize " << size << "\nres " << io::format_double(resolution) << "\ndata\n";
   return s.str();
