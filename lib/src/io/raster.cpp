@@ -23,11 +23,13 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/provenance.hpp"
-#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "gdal_errors.hpp"
 
 namespace auvsurvey::io {
 namespace {
+
+using detail::GdalErrors;
 
 // Rasters larger than this many cells (all bands together, 512 MiB of
 // floats) are refused, so a header claiming a huge size cannot exhaust
@@ -80,51 +82,6 @@ void set_categories(GDALRasterBand* band, const std::vector<std::string>& names)
   // Inside the file too: the sidecar is lost when the file alone is copied.
   band->SetMetadataItem("CATEGORIES", inline_list.c_str());
 }
-
-// The library never prints: GDAL's messages are collected here instead of
-// going to stderr, and the last error becomes the Error's text. Its warnings
-// say the data changed on the way (libtiff ignoring a damaged GeoKey
-// directory or tie point drops the georeferencing; GDAL calls GeoTIFF tags
-// corrupt and ignores them): each becomes one of ours (core/warning.hpp),
-// named after the file. GDAL names the file in some of them and not in
-// others of the same cause, so its own name is taken off first.
-class GdalErrors {
- public:
-  explicit GdalErrors(std::string name = {}, std::string gdal_path = {})
-      : name_(std::move(name)), gdal_path_(std::move(gdal_path)) {
-    CPLPushErrorHandlerEx(&GdalErrors::handler, this);
-    CPLErrorReset();
-  }
-  ~GdalErrors() { CPLPopErrorHandler(); }
-  GdalErrors(const GdalErrors&) = delete;
-  GdalErrors& operator=(const GdalErrors&) = delete;
-  bool failed() const { return failed_; }
-  std::string last() const { return message_.empty() ? std::string("GDAL failed without a message") : message_; }
-
- private:
-  static void CPL_STDCALL handler(CPLErr level, CPLErrorNum, const char* message) {
-    auto* self = static_cast<GdalErrors*>(CPLGetErrorHandlerUserData());
-    if (!self) return;
-    if (level == CE_Warning && message) {
-      self->warning(message);
-      return;
-    }
-    if (level < CE_Failure) return;
-    self->failed_ = true;
-    self->message_ = message ? message : "";
-  }
-  void warning(std::string text) const {
-    for (const std::string& own : {gdal_path_, name_, std::filesystem::path(gdal_path_).filename().string()})
-      if (!own.empty() && text.rfind(own + ": ", 0) == 0) {
-        text = text.substr(own.size() + 2);
-        break;
-      }
-    warn((name_.empty() ? std::string() : name_ + ": ") + text);
-  }
-  std::string name_, gdal_path_;
-  bool failed_ = false;
-  std::string message_;
-};
 
 struct DatasetCloser {
   void operator()(GDALDataset* d) const { GDALClose(GDALDataset::ToHandle(d)); }

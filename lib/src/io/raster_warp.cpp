@@ -14,31 +14,14 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/raster.hpp"
+#include "gdal_errors.hpp"
 
 namespace auvsurvey::io {
 namespace {
 
 constexpr std::uint64_t kMaxWarpedCells = std::uint64_t{1} << 28;
 
-// GDAL's messages become the Error's text instead of reaching stderr.
-class CollectErrors {
- public:
-  CollectErrors() {
-    CPLPushErrorHandlerEx(&CollectErrors::handler, this);
-    CPLErrorReset();
-  }
-  ~CollectErrors() { CPLPopErrorHandler(); }
-  CollectErrors(const CollectErrors&) = delete;
-  CollectErrors& operator=(const CollectErrors&) = delete;
-  std::string last() const { return message_.empty() ? std::string("GDAL failed without a message") : message_; }
-
- private:
-  static void CPL_STDCALL handler(CPLErr level, CPLErrorNum, const char* message) {
-    auto* self = static_cast<CollectErrors*>(CPLGetErrorHandlerUserData());
-    if (self && level >= CE_Failure) self->message_ = message ? message : "";
-  }
-  std::string message_;
-};
+using detail::GdalErrors;
 
 struct DatasetCloser {
   void operator()(GDALDataset* d) const { GDALClose(GDALDataset::ToHandle(d)); }
@@ -103,7 +86,7 @@ Raster reproject_raster(const Raster& raster, const std::string& crs, double cel
   if (raster.cols == 0 || raster.rows == 0 || raster.bands.empty()) throw Error("the raster to reproject is empty");
   if (raster.crs_wkt.empty()) throw Error("the raster has no CRS to reproject from");
   if (!(cell >= 0.0) || !std::isfinite(cell)) throw UsageError("the reprojected cell size must be positive");
-  CollectErrors errors;
+  GdalErrors errors;
   const OGRSpatialReference source_srs = spatial_reference(raster.crs_wkt), target_srs = spatial_reference(crs);
   const std::string source_wkt = wkt_of(source_srs), target_wkt = wkt_of(target_srs);
   const int bands = static_cast<int>(raster.bands.size());
