@@ -47,6 +47,10 @@ bounded() {
     rc=0
     timeout -s KILL "$limit" "$@" > out.txt 2> err.txt || rc=$?
 }
+same_map() {
+    for f in "$1" "$2"; do sed '/^data$/,$!{/^# auvsurvey \(version\|command\) /d}' "$f" > "$f.content"; done
+    cmp -s "$1.content" "$2.content"
+}
 one_line_error() { [ "$(wc -l < err.txt)" -ge 1 ] && grep -q "^$1: " err.txt; }
 no_temporaries() { [ -z "$(find . -name '.*.tmp.*' | head -n 1)" ]; }
 
@@ -105,7 +109,8 @@ for round in 1 2; do
     status=0
     wait $pid || status=$?
     ok=1
-    [ "$status" = 0 ] && cmp -s pref.csv p.csv && cmp -s pref.ot p.ot || ok=0
+    # The maps' header comments name the command that made them (another --log).
+    [ "$status" = 0 ] && cmp -s pref.csv p.csv && same_map pref.ot p.ot || ok=0
     probe workers "round $round: $killed workers killed, exit $status" $((1 - ok))
 done
 

@@ -274,6 +274,8 @@ int main(int argc, char** argv) {
         throw UsageError("--checkpoint-dir " + checkpoint_dir + " holds a checkpoint: go on with survey --resume " +
                          checkpoint_dir + ", or remove it");
     }
+    std::optional<survey::CheckpointLock> checkpoint_lock;
+    if (!checkpoint_dir.empty()) checkpoint_lock.emplace(checkpoint_dir);
     std::optional<survey::StoredCheckpoint> resumed;
     if (!resume_dir.empty()) resumed = survey::read_checkpoint(resume_dir);
     if (camera == "rendered" && (app.count("--pixel-step") || app.count("--disparity-sigma")))

@@ -1,7 +1,13 @@
 #include "auvsurvey/survey/checkpoint.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 
@@ -250,6 +256,24 @@ Checkpoint read_checkpoint_options(const std::string& folder) {
   Part map_part, path_part;
   std::uint64_t waypoints = 0;
   return read_state(folder, map_part, path_part, waypoints);
+}
+
+CheckpointLock::CheckpointLock(const std::string& folder) {
+  fs::create_directories(folder);
+  const std::string name = join(folder, ".lock");
+  fd_ = ::open(name.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd_ < 0) throw Error(name, std::string("cannot open the checkpoint's lock: ") + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int e = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (e == EWOULDBLOCK) throw Error(folder, "another run holds this checkpoint folder (its .lock)");
+    throw Error(name, std::string("cannot lock: ") + std::strerror(e));
+  }
+}
+
+CheckpointLock::~CheckpointLock() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 std::uint64_t terrain_fingerprint(const terrain::Terrain& terrain) {

@@ -63,6 +63,21 @@ Checkpoint read_checkpoint_options(const std::string& folder);
 // True when `folder` holds a checkpoint file (whole or not).
 bool has_checkpoint(const std::string& folder);
 
+// Holds `folder` (made when missing) for one run: an exclusive lock on its
+// file .lock for the object's life, so that two runs (a resume started
+// twice, a grid job run by two drivers) never write one checkpoint. Throws
+// Error when another process holds it.
+class CheckpointLock {
+ public:
+  explicit CheckpointLock(const std::string& folder);
+  ~CheckpointLock();
+  CheckpointLock(const CheckpointLock&) = delete;
+  CheckpointLock& operator=(const CheckpointLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // A fingerprint of the terrain's mesh and DEM: a resumed run must fly over
 // the terrain its checkpoint was made on.
 std::uint64_t terrain_fingerprint(const terrain::Terrain& terrain);
