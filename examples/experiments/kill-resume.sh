@@ -56,7 +56,10 @@ while :; do
     sleep "$d"
     if kill -9 "$pid" 2> /dev/null; then
         wait "$pid" 2> /dev/null || true
-        echo "kill $k after ${d} s: $(ls ck 2> /dev/null | grep -c '^map-' || true) checkpoint map(s), log rows $(($(wc -l < a.csv 2> /dev/null || echo 1) - 1))"
+        # A run killed before its first row has no log yet.
+        lines=1
+        [ -f a.csv ] && lines=$(wc -l < a.csv)
+        echo "kill $k after ${d} s: $(ls ck 2> /dev/null | grep -c '^map-' || true) checkpoint map(s), log rows $((lines - 1))"
     else
         # It finished first: the outputs must already be right; fly again from the start.
         wait "$pid" || { echo "kill-resume: a run failed (exit $?)" >&2; exit 1; }
