@@ -1,1 +1,2 @@
-auvsurvey_add_tool(plan-path auvsurvey_planning)
+# The raster library (GDAL's OGR) writes --path-geojson.
+auvsurvey_add_tool(plan-path auvsurvey_planning auvsurvey_raster)

@@ -5,6 +5,7 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/vector.hpp>
 #include <auvsurvey/planning/adaptive.hpp>
 #include <auvsurvey/planning/informed.hpp>
 #include <auvsurvey/planning/patterns.hpp>
@@ -36,6 +37,9 @@ int main(int argc, char** argv) {
   cli::add_vector_option(app, "--area", area, 4, "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres")->required();
   cli::add_start_option(app, start, "Vehicle (--method: required; spiral: its centre, no heading)");
   app.add_option("-o,--output", output, "Path table to write ('-': stdout)")->capture_default_str();
+  std::string path_geojson;
+  app.add_option("--path-geojson", path_geojson,
+                 "With --method, also write the path as a GeoJSON line in the map's CRS, for GIS");
   app.add_option("-s,--spacing", options.spacing,
                  "Patterns: largest distance between lines in metres (default: the swath at --altitude, less --overlap)");
   app.add_option("--altitude", altitude,
@@ -129,6 +133,16 @@ int main(int argc, char** argv) {
   app.add_flag("--whole-plan", whole_plan, "Informed: write the whole plan, not only its first update period");
 
   return tool.run(argc, argv, [&] {
+    // The table, and with --path-geojson the same waypoints as a GIS line.
+    const auto write_path = [&](const planning::Path& path, const std::string& crs) {
+      if (!path_geojson.empty()) {
+        if (path_geojson == output) throw UsageError("--path-geojson and -o name the same file");
+        std::vector<Eigen::Vector3d> points;
+        for (const auto& w : path) points.push_back(w.position);
+        io::write_path_geojson(path_geojson, points, crs);
+      }
+      planning::write_path_file(output, path);
+    };
     const bool adaptive_mode = method_opt->count() > 0;
     for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--top", "--surface-radius",
                              "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--observed-p", "--free-p",
@@ -155,7 +169,7 @@ int main(int argc, char** argv) {
                         : pattern == "spiral"  ? planning::Pattern::spiral
                                                : planning::Pattern::zamboni;
       const planning::PlannedPath planned = planning::plan_pattern(kind, options);
-      planning::write_path_file(output, planned.path);
+      write_path(planned.path, "");  // a pattern has no map, so no CRS
       const std::string lines = pattern == "spiral" ? " legs " : " lanes ";
       tool.note(pattern + ": " + std::to_string(planned.lanes) + lines + human_number(planned.lane_spacing) +
                 " m apart, path length " + human_number(planned.length()) + " m, " +
@@ -211,7 +225,7 @@ int main(int argc, char** argv) {
         planning::write_informed_explain(out.stream(), step);
         out.commit();
       }
-      planning::write_path_file(output, whole_plan ? step.whole : step.path);
+      write_path(whole_plan ? step.whole : step.path, occupancy.frame().crs);
       tool.note(planning::describe(informed));
       if (step.done) {
         tool.note("informed: done: " + step.reason);
@@ -237,7 +251,7 @@ int main(int argc, char** argv) {
       planning::write_explain(out.stream(), step, pose);
       out.commit();
     }
-    planning::write_path_file(output, step.path);
+    write_path(step.path, occupancy.frame().crs);
     tool.note(step.variant);
     if (step.done) {
       tool.note(method + ": done: " + step.reason);
