@@ -7,8 +7,10 @@
 #include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/io/pcd.hpp>
+#include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/terrain/import.hpp>
 
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -35,6 +37,10 @@ int main(int argc, char** argv) {
   app.add_option("--distances-out", distances_out, "Per-sample distances CSV to write");
   app.add_option("--windows-out", windows_out, "Per-window rugosity CSV to write");
   cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the truth's XY bounds)");
+  std::string area_file;
+  app.add_option("--area-file", area_file,
+                 "Survey area as polygons (GeoJSON, shapefile or any OGR vector file, first layer), put into the map's "
+                 "CRS: only samples and rugosity windows inside them count");
   cli::add_deprecated_alias(app, cli::add_recon_option(app, method), "--method");
   app.add_option("--poisson", engine, "Poisson engine: pcl or cgal")->check(CLI::IsMember({"pcl", "cgal"}))->capture_default_str();
   app.add_option("--depth", options.reconstruction.depth, "Octree depth of PCL's Poisson (0: from extent and spacing)")
@@ -87,6 +93,14 @@ int main(int argc, char** argv) {
     std::optional<map::OccupancyMap> occupancy;
     if (kind != "ply" && kind != "obj" && kind != "off" && kind != "pcd") occupancy.emplace(map::OccupancyMap::read(input));
     const std::string crs = occupancy ? occupancy->frame().crs : "";  // the map's, for the mesh written
+    if (!area_file.empty()) {
+      options.polygon = std::make_shared<const io::PolygonArea>(io::read_polygon_area(area_file, crs));
+      eval::Area box{options.polygon->min, options.polygon->max};
+      if (options.area) box = {box.min.cwiseMax(options.area->min), box.max.cwiseMin(options.area->max)};
+      if (!(box.max.array() > box.min.array()).all())
+        throw UsageError("--area-file: the polygons lie outside --area");
+      options.area = box;
+    }
     const terrain::TruthSurface truth_surface = terrain::import_truth_surface(truth_path, crs);
     const io::TriangleMesh& truth = truth_surface.mesh;
     eval::validate_mesh(truth, display_name(truth_path));

@@ -1,2 +1,2 @@
-# The raster library (GDAL's OGR) writes --path-geojson.
+# The raster library (GDAL's OGR) reads --area-file's polygons and writes --path-geojson.
 auvsurvey_add_tool(plan-path auvsurvey_planning auvsurvey_raster)

@@ -5,12 +5,13 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
-#include <auvsurvey/io/vector.hpp>
+#include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/planning/adaptive.hpp>
 #include <auvsurvey/planning/informed.hpp>
 #include <auvsurvey/planning/patterns.hpp>
 
 #include <cmath>
+#include <memory>
 
 using namespace auvsurvey;
 
@@ -34,7 +35,12 @@ int main(int argc, char** argv) {
           ->check(CLI::IsMember({"proposed", "fb", "informed"}))->excludes(pattern_opt);
   app.add_option("map", input,
                  "With --method: the map (.bt or .ot by content, '-': stdin); none: an empty map (no prior, first step)");
-  cli::add_vector_option(app, "--area", area, 4, "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres")->required();
+  cli::add_vector_option(app, "--area", area, 4,
+                         "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres (with --area-file: within it)");
+  std::string area_file;
+  app.add_option("--area-file", area_file,
+                 "Survey area as polygons (GeoJSON, shapefile or any OGR vector file, first layer), put into the map's "
+                 "CRS: patterns are clipped to them, frontiers, goals and lanes lie inside them");
   cli::add_start_option(app, start, "Vehicle (--method: required; spiral: its centre, no heading)");
   app.add_option("-o,--output", output, "Path table to write ('-': stdout)")->capture_default_str();
   std::string path_geojson;
@@ -164,17 +170,31 @@ int main(int argc, char** argv) {
                                           : planning::LaneAxis::automatic;
       if (start.size() > 2) throw UsageError("--start: the spiral takes its centre X,Y, no heading");
       if (!start.empty()) options.start = Eigen::Vector2d(start[0], start[1]);
+    if (area.empty() && area_file.empty()) throw UsageError("--area or --area-file is required");
+    // The polygons in the map's CRS (patterns read no map: as the file gives them).
+    auto read_polygons = [&](const std::string& crs) {
+      std::optional<planning::Area> within;
+      if (!area.empty()) within = planning::Area{area[0], area[1], area[2], area[3]};
+      auto polygons = std::make_shared<const io::PolygonArea>(io::read_polygon_area(area_file, crs));
+      const planning::Area box = planning::polygon_bounds(*polygons, within);
+      area = {box.x_min, box.y_min, box.x_max, box.y_max};
+      tool.note(std::to_string(polygons->polygons.size()) + " polygon" + (polygons->polygons.size() == 1 ? "" : "s") +
+                " of " + human_number(polygons->area()) + " m2 from " + io::display_name(area_file));
+      return polygons;
+    };
       options.inward = inward;
       const auto kind = pattern == "lawnmower" ? planning::Pattern::lawnmower
                         : pattern == "spiral"  ? planning::Pattern::spiral
                                                : planning::Pattern::zamboni;
       const planning::PlannedPath planned = planning::plan_pattern(kind, options);
+      if (!area_file.empty()) options.polygon = read_polygons("");
       write_path(planned.path, "");  // a pattern has no map, so no CRS
       const std::string lines = pattern == "spiral" ? " legs " : " lanes ";
       tool.note(pattern + ": " + std::to_string(planned.lanes) + lines + human_number(planned.lane_spacing) +
                 " m apart, path length " + human_number(planned.length()) + " m, " +
                 std::to_string(planned.path.size()) + " waypoints, " + std::to_string(planned.loop_turns) +
-                " loop turns");
+                " loop turns" +
+                (options.polygon ? ", " + std::to_string(planned.transits) + " transits outside the polygons" : ""));
       return;
     }
 
@@ -205,12 +225,17 @@ int main(int argc, char** argv) {
     const planning::VehiclePose pose{start[0], start[1], heading};
     const planning::Method kind = method == "fb" ? planning::Method::fb : planning::Method::proposed;
     adaptive.validate();
-
-    // No map: a survey without a prior, before the camera has seen anything.
-    const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
     if (method == "informed") {
       informed.base = adaptive;
       const std::vector<double> prior =
+    // No map: a survey without a prior, before the camera has seen anything.
+    const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
+    if (!area_file.empty()) {
+      adaptive.polygon = read_polygons(occupancy.frame().crs);
+      if (!adaptive.polygon->contains({start[0], start[1]}))
+        throw UsageError("--start " + human_number(start[0]) + "," + human_number(start[1]) +
+                         " lies outside the --area-file polygons");
+    }
           prior_map.empty() ? std::vector<double>{}
                             : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
       planning::InformedStep step;

@@ -1,1 +1,1 @@
-auvsurvey_add_tool(survey auvsurvey_survey)
+auvsurvey_add_tool(survey auvsurvey_survey auvsurvey_raster)

@@ -5,6 +5,7 @@
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
+#include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/survey/checkpoint.hpp>
 #include <auvsurvey/survey/survey.hpp>
 #include <auvsurvey/version.hpp>
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -88,6 +90,11 @@ int main(int argc, char** argv) {
   app.add_option("--start-label", options.start_label, "Name of the start in the log's start column")->capture_default_str();
   app.add_option("--scenario", options.scenario, "Name of the scenario in the log (default: prior or no-prior)");
   cli::add_vector_option(app, "--area", area, 4, "Survey area XMIN,YMIN,XMAX,YMAX, world metres (default: the terrain's extent)");
+  std::string area_file;
+  app.add_option("--area-file", area_file,
+                 "Survey area as polygons (GeoJSON, shapefile or any OGR vector file, first layer), put into the "
+                 "terrain's CRS: patterns are clipped to them, frontiers, goals and lanes lie inside them, and the "
+                 "scores count only their samples and windows");
   app.add_option("-r,--resolution", options.resolution, "Voxel edge of the map, metres")
       ->check(cli::in_range(0.005, 10.0))->capture_default_str();
   std::vector<double> frame_origin;
@@ -240,6 +247,7 @@ int main(int argc, char** argv) {
       std::vector<io::NamedPath> in = {{"--score-cache", options.score_cache}};
       for (const std::string& f : terrain::terrain_files(terrain_path)) in.push_back({"terrain", f});
       if (!prior_map.empty()) in.push_back({"--prior-map", prior_map});
+      if (!area_file.empty()) in.push_back({"--area-file", area_file});
       // prior.ot and out.bt share prior.frame, which -o rewrites with the same frame.
       if (!prior_map.empty() && map::frame_sidecar_path(prior_map) != map::frame_sidecar_path(output))
         in.push_back({"--prior-map", map::frame_sidecar_path(prior_map)});
@@ -314,6 +322,9 @@ int main(int argc, char** argv) {
     options.scoring.evaluation.window_sizes = cli::parse_window_sizes(windows);
 
     const terrain::Terrain terrain = terrain::load_terrain(terrain_path);
+    if (!area_file.empty())
+      options.polygon = std::make_shared<const io::PolygonArea>(
+          io::read_polygon_area(area_file, io::compact_crs(terrain.dem.crs_wkt)));
     options.validate(terrain);
     // The planner is made before any work too: a method this build lacks fails here.
     survey::make_planner(options.method, [&] {

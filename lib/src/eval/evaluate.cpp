@@ -13,6 +13,7 @@
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/polygon.hpp"
 
 namespace auvsurvey::eval {
 
@@ -60,6 +61,39 @@ void validate_options(const EvaluationOptions& options) {
     throw UsageError("--min-coverage must be in (0, 1]");
 }
 
+}  // namespace
+
+bool window_inside(const io::PolygonArea& polygon, const WindowRugosity& window) {
+  const Eigen::Vector2d c = window.center;
+  // Corners a hair inside, so that a window whose edge is the polygon's counts.
+  const double h = 0.5 * window.size * (1.0 - 1e-9);
+  if (!polygon.contains(c)) return false;
+  for (const Eigen::Vector2d corner : {Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h), Eigen::Vector2d(h, h),
+                                       Eigen::Vector2d(-h, h)})
+    if (!polygon.contains(c + corner)) return false;
+  return true;
+}
+
+namespace {
+
+bool in_polygon(const EvaluationOptions& options, const Eigen::Vector3d& p) {
+  return !options.polygon || options.polygon->contains(p.head<2>());
+}
+
+// Keeps the window pairs that lie inside the polygon.
+void keep_windows_inside(const io::PolygonArea& polygon, std::vector<WindowRugosity>& estimate,
+                         std::vector<WindowRugosity>& reference) {
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < estimate.size(); ++i) {
+    if (!window_inside(polygon, estimate[i])) continue;
+    estimate[kept] = estimate[i];
+    reference[kept] = reference[i];
+    ++kept;
+  }
+  estimate.resize(kept);
+  reference.resize(kept);
+}
+
 // Everything after the reconstruction: ICP, distances, rugosity.
 void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& observed_points, double observed_cell,
              const io::TriangleMesh& truth, const Area& area, const EvaluationOptions& options,
@@ -76,7 +110,8 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     std::optional<ObservedCells> observed;
     if (options.observed_only) observed.emplace(observed_points, area.min, observed_cell);
     for (std::size_t i = 0; i < samples.size(); ++i)
-      if (area.contains(samples[i].x(), samples[i].y()) && (!observed || observed->contains(samples[i]))) {
+      if (area.contains(samples[i].x(), samples[i].y()) && in_polygon(options, samples[i]) &&
+          (!observed || observed->contains(samples[i]))) {
         truth_samples.push_back(samples[i]);
         truth_normals.push_back(normals[i]);
       }
@@ -92,7 +127,7 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     // Only the reconstruction inside the area: what lies outside has no truth to match.
     std::vector<Eigen::Vector3d> source;
     for (const auto& p : sample_surface(result.reconstruction.mesh, std::min(options.samples, options.icp_options.max_points), rng))
-      if (area.contains(p.x(), p.y())) source.push_back(p);
+      if (area.contains(p.x(), p.y()) && in_polygon(options, p)) source.push_back(p);
     IcpResult icp = align_icp(source, truth_samples, options.icp_options, truth_normals);
     result.reconstruction.mesh = transformed(result.reconstruction.mesh, icp.transform);
     result.icp = icp;
@@ -108,7 +143,11 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     result.outside_area_m2 = std::max(0.0, before - mesh_area(result.reconstruction.mesh));
   }
   report_progress(progress, "distances", 0, 2);
-  const auto estimate_samples = sample_surface(result.reconstruction.mesh, options.samples, rng);
+  auto estimate_samples = sample_surface(result.reconstruction.mesh, options.samples, rng);
+  if (options.polygon)
+    estimate_samples.erase(std::remove_if(estimate_samples.begin(), estimate_samples.end(),
+                                          [&](const Eigen::Vector3d& p) { return !in_polygon(options, p); }),
+                           estimate_samples.end());
   const std::vector<double> to_truth = SurfaceDistance(truth).distances(estimate_samples);
   report_progress(progress, "distances", 1, 2);
   const std::vector<double> from_truth = SurfaceDistance(result.reconstruction.mesh).distances(truth_samples);
@@ -127,8 +166,9 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
   for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
     report_progress(progress, "rugosity", k, options.window_sizes.size());
     const double size = options.window_sizes[k];
-    const auto estimate = window_rugosity(result.reconstruction.mesh, area, size);
-    const auto reference = window_rugosity(truth, area, size);
+    auto estimate = window_rugosity(result.reconstruction.mesh, area, size);
+    auto reference = window_rugosity(truth, area, size);
+    if (options.polygon) keep_windows_inside(*options.polygon, estimate, reference);
     result.rugosity.push_back(compare_rugosity(estimate, reference, options.min_coverage));
     result.rugosity.back().size = size;
     if (options.keep_windows)

@@ -127,7 +127,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   };
   bool any_observed = false;
   for (std::size_t k = 0; k < n && !any_observed; ++k)
-    any_observed = maps.inside[k] && maps.state[k] == ColumnState::observed;
+    any_observed = maps.target[k] && maps.state[k] == ColumnState::observed;
   if (!any_observed) {
     // Seed: nothing is camera-observed yet, so the vehicle's own cell is the frontier.
     FrontierCluster seed;
@@ -148,7 +148,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   }
   const auto segment_cells =
       options.segment_m > 0.0 ? static_cast<std::size_t>(std::max(1.0, std::round(options.segment_m / g.cell))) : 0;
-  step.clusters = find_frontiers(g, maps.inside, maps.state, options.min_cluster_cells, segment_cells);
+  step.clusters = find_frontiers(g, maps.target, maps.state, options.min_cluster_cells, segment_cells);
 
   rank_frontiers(step.clusters, maps, start, pose, method, options);
   step.timings.frontiers_s = seconds_since(t0);

@@ -120,7 +120,7 @@ void rank_frontiers(std::vector<FrontierCluster>& clusters, const PlanningMaps& 
         const long long a = i + kDi[d], b = j + kDj[d];
         if (a < 0 || b < 0 || a >= static_cast<long long>(nx) || b >= static_cast<long long>(g.ny)) continue;
         const std::size_t q = static_cast<std::size_t>(b) * nx + static_cast<std::size_t>(a);
-        if (!maps.inside[q] || maps.state[q] == ColumnState::observed || counted[q] == c.id + 1) continue;
+        if (!maps.target[q] || maps.state[q] == ColumnState::observed || counted[q] == c.id + 1) continue;
         counted[q] = c.id + 1;
         if (finite(maps.rugosity[q])) {
           beyond += maps.rugosity[q];
@@ -182,7 +182,7 @@ Eigen::Vector2d outward_normal(const FrontierCluster& target, const PlanningMaps
       const long long a = i + kDi[d], b = j + kDj[d];
       if (a < 0 || b < 0 || a >= static_cast<long long>(nx) || b >= static_cast<long long>(g.ny)) continue;
       const std::size_t q = static_cast<std::size_t>(b) * nx + static_cast<std::size_t>(a);
-      if (maps.inside[q] && maps.state[q] != ColumnState::observed) normal += Eigen::Vector2d(kDi[d], kDj[d]);
+      if (maps.target[q] && maps.state[q] != ColumnState::observed) normal += Eigen::Vector2d(kDi[d], kDj[d]);
     }
   }
   return normal;

@@ -118,7 +118,7 @@ std::vector<double> cell_values(const PlanningMaps& maps, const InformedOptions&
   // flat sand about 1.04, not 1, at the planner's defaults).
   std::vector<double> known;
   for (std::size_t k = 0; k < n; ++k)
-    if (maps.inside[k] && maps.state[k] != ColumnState::observed && finite(maps.rugosity[k]))
+    if (maps.target[k] && maps.state[k] != ColumnState::observed && finite(maps.rugosity[k]))
       known.push_back(maps.rugosity[k]);
   double floor = 1.0;
   if (!known.empty()) {
@@ -131,7 +131,7 @@ std::vector<double> cell_values(const PlanningMaps& maps, const InformedOptions&
   for (double r : known) known_sum += std::max(0.0, r - floor);
   const double fill = known.empty() ? 1.0 : known_sum / static_cast<double>(known.size());
   for (std::size_t k = 0; k < n; ++k) {
-    if (!maps.inside[k] || maps.state[k] == ColumnState::observed) continue;
+    if (!maps.target[k] || maps.state[k] == ColumnState::observed) continue;
     value[k] = finite(maps.rugosity[k]) ? std::max(0.0, maps.rugosity[k] - floor) : fill;
   }
   step.camera_to_prior = std::numeric_limits<double>::quiet_NaN();
@@ -200,7 +200,7 @@ std::vector<LaneSegment> lane_segments(const PlanningMaps& maps, const LaneFrame
   std::vector<std::size_t> strip_cells(segments.size(), 0), open_cells(segments.size(), 0);
   const double cell_area = g.cell * g.cell;
   for (std::size_t k = 0; k < g.size(); ++k) {
-    if (!maps.inside[k]) continue;
+    if (!maps.target[k]) continue;
     const double x = g.x_of(k % g.nx), y = g.y_of(k / g.nx);
     const double u = f.along_y ? y : x, v = f.along_y ? x : y;
     const auto lane = static_cast<std::size_t>(

@@ -247,6 +247,11 @@ PlannedPath plan_spiral(const PatternOptions& options) {
 
 PlannedPath plan_pattern(Pattern pattern, const PatternOptions& options) {
   options.validate();
+  if (options.polygon) {
+    PatternOptions box = options;
+    box.polygon.reset();
+    return clip_to_polygon(plan_pattern(pattern, box), *options.polygon, options.turn_radius, options.step);
+  }
   if (pattern == Pattern::spiral) return plan_spiral(options);
   const Area& a = options.area;
   bool along_y = (a.y_max - a.y_min) >= (a.x_max - a.x_min);

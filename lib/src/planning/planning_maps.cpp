@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "adaptive_detail.hpp"
+#include "auvsurvey/io/polygon.hpp"
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
 
@@ -27,6 +28,11 @@ void init_maps(const AdaptiveOptions& options, PlanningMaps& m) {
   for (std::size_t j = 0; j < g.ny; ++j)
     for (std::size_t i = 0; i < g.nx; ++i)
       m.inside[j * g.nx + i] = g.x_of(i) <= options.area.x_max && g.y_of(j) <= options.area.y_max;
+  m.target = m.inside;
+  if (options.polygon)
+    for (std::size_t j = 0; j < g.ny; ++j)
+      for (std::size_t i = 0; i < g.nx; ++i)
+        if (m.target[j * g.nx + i]) m.target[j * g.nx + i] = options.polygon->contains({g.x_of(i), g.y_of(j)});
   m.state.assign(n, ColumnState::unknown);
   m.rugosity.assign(n, kNaN);
   m.top_z.assign(n, kNaN);
@@ -89,10 +95,11 @@ void finish_maps(const AdaptiveOptions& options, PlanningMaps& m) {
 std::string maps_key(const map::OccupancyMap& map, const AdaptiveOptions& o) {
   char buffer[512];
   const Eigen::Vector3d origin = map.frame().origin;
-  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a %d", o.area.x_min, o.area.y_min,
+  // The polygon by identity: options share one, and a new one starts afresh.
+  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a %d %p", o.area.x_min, o.area.y_min,
                 o.area.x_max, o.area.y_max, o.cell, o.rugosity_window_m, o.observed.observed_p, o.observed.free_p,
                 o.observed.clearance_m, map.resolution(), origin.x(), origin.y(), origin.z(),
-                static_cast<int>(o.rugosity_top));
+                static_cast<int>(o.rugosity_top), static_cast<const void*>(o.polygon.get()));
   return buffer;
 }
 

@@ -56,6 +56,7 @@ namespace {
 planning::AdaptiveOptions adaptive_options(const PlannerOptions& options) {
   planning::AdaptiveOptions a = options.adaptive;
   a.area = options.area;
+  a.polygon = options.polygon;
   a.update_period_m = options.update_period_m;
   a.turn_radius = options.turn_radius;
   a.step = options.step;
@@ -132,6 +133,7 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
   options.validate();
   planning::PatternOptions po;
   po.area = options.area;
+  po.polygon = options.polygon;
   po.spacing = options.lane_spacing;
   po.turn_radius = options.turn_radius;
   po.step = options.step;

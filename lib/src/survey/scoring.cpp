@@ -138,7 +138,7 @@ class TiledScorer::Impl {
     std::mt19937_64 rng(ev.seed);
     truth_area_ = eval::mesh_area(truth_);
     for (const auto& p : eval::sample_surface(truth_, ev.samples, rng))
-      if (area_.contains(p.x(), p.y())) {
+      if (area_.contains(p.x(), p.y()) && in_polygon(p)) {
         tiles_[tile_of(p.x(), p.y())].truth_samples.push_back(truth_samples_.size());
         truth_samples_.push_back(p);
       }
@@ -148,7 +148,7 @@ class TiledScorer::Impl {
     }
     for (std::size_t k = 0; k < ev.window_sizes.size(); ++k)
       for (const auto& w : eval::window_rugosity(truth_, area_, ev.window_sizes[k]))
-        tiles_[tile_of(w.center.x(), w.center.y())].truth[k].push_back(w);
+        if (!ev.polygon || eval::window_inside(*ev.polygon, w)) tiles_[tile_of(w.center.x(), w.center.y())].truth[k].push_back(w);
     truth_distance_ = std::make_unique<eval::SurfaceDistance>(truth_);
 
     // Everything a tile's numbers depend on besides its points and index.
@@ -169,6 +169,15 @@ class TiledScorer::Impl {
     key.add(ev.seed);
     key.add(ev.window_sizes.size());
     for (double w : ev.window_sizes) key.add(w);
+    if (ev.polygon)
+      for (const io::Polygon& polygon : ev.polygon->polygons) {
+        key.add(polygon.outer.size());
+        key.bytes(polygon.outer.data(), polygon.outer.size() * sizeof(polygon.outer[0]));
+        for (const auto& hole : polygon.holes) {
+          key.add(hole.size());
+          key.bytes(hole.data(), hole.size() * sizeof(hole[0]));
+        }
+      }
     options_key_ = key.value();
   }
 
@@ -496,7 +505,13 @@ class TiledScorer::Impl {
     std::mt19937_64 rng(ev.seed ^ (0x9e3779b97f4a7c15ULL * (index + 1)));
     const double density = static_cast<double>(ev.samples) / truth_area_;
     const auto count = static_cast<std::size_t>(std::llround(density * eval::mesh_area(t.core_mesh)));
-    if (count > 0) t.to.add(truth_distance_->distances(eval::sample_surface(t.core_mesh, count, rng)));
+    if (count > 0) {
+      auto estimate = eval::sample_surface(t.core_mesh, count, rng);
+      estimate.erase(std::remove_if(estimate.begin(), estimate.end(),
+                                    [&](const Eigen::Vector3d& p) { return !in_polygon(p); }),
+                     estimate.end());
+      t.to.add(truth_distance_->distances(estimate));
+    }
     std::vector<Eigen::Vector3d> samples;
     samples.reserve(t.truth_samples.size());
     for (std::size_t i : t.truth_samples) samples.push_back(truth_samples_[i]);
@@ -513,6 +528,11 @@ class TiledScorer::Impl {
         t.estimate[k].push_back(found ? *found : unmapped(truth));
       }
     }
+  }
+
+  // Inside the survey polygon (anywhere without one).
+  bool in_polygon(const Eigen::Vector3d& p) const {
+    return !options_.evaluation.polygon || options_.evaluation.polygon->contains(p.head<2>());
   }
 
   // A window of the truth's grid where the map holds no surface.

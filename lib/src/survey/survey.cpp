@@ -12,6 +12,7 @@
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/geodetic.hpp"
+#include "auvsurvey/io/polygon.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 #include "auvsurvey/sensors/stereo_calibration.hpp"
@@ -45,8 +46,8 @@ std::pair<double, double> height_range(const terrain::Terrain& terrain) {
 }  // namespace
 
 planning::Area SurveyOptions::survey_area(const terrain::Terrain& terrain) const {
-  if (area) return *area;
-  return {terrain.x_min(), terrain.y_min(), terrain.x_max(), terrain.y_max()};
+  const planning::Area whole = area ? *area : planning::Area{terrain.x_min(), terrain.y_min(), terrain.x_max(), terrain.y_max()};
+  return polygon ? planning::polygon_bounds(*polygon, whole) : whole;
 }
 
 map::MapFrame SurveyOptions::map_frame(const terrain::Terrain& terrain) const {
@@ -83,6 +84,9 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
     throw UsageError("--start " + human_number(start.x()) + "," + human_number(start.y()) +
                      " lies outside the survey area " + human_number(a.x_min) + "," + human_number(a.y_min) +
                      "," + human_number(a.x_max) + "," + human_number(a.y_max));
+  if (polygon && !polygon->contains(start))
+    throw UsageError("the start " + human_number(start.x()) + "," + human_number(start.y()) +
+                     " lies outside the survey polygon");
   if (!std::isfinite(start_yaw)) throw UsageError("--start-yaw must be finite");
   if (!(budget_m >= 0.0) || !std::isfinite(budget_m) || budget_m > 1e6)
     throw UsageError("--budget must be a path length from 0 to 1e6 m");
@@ -233,10 +237,12 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
 
   ScoreOptions scoring = options.scoring;
   scoring.evaluation.area = eval_area;
+  scoring.evaluation.polygon = options.polygon;
   TiledScorer scorer(terrain.mesh, scoring);
 
   PlannerOptions planner_options = options.planner;
   planner_options.area = area;
+  planner_options.polygon = options.polygon;
   // Lanes from the camera's across-track footprint at the survey altitude.
   planner_options.lane_spacing = planning::swath_line_spacing(
       options.camera_altitude, options.camera.camera.horizontal_fov() * 180.0 / M_PI,
@@ -268,6 +274,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     report_progress(callbacks.progress, "sonar pass", 0, 1);
     planning::PatternOptions po;
     po.area = area;
+    po.polygon = options.polygon;
     po.spacing = planning::swath_line_spacing(options.sonar_altitude, options.multibeam.swath_deg, options.sonar_overlap);
     po.turn_radius = options.sonar_turn_radius;
     po.z = options.sonar_altitude;

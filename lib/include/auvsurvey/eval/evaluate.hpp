@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -16,11 +17,15 @@
 #include "auvsurvey/eval/reconstruct.hpp"
 #include "auvsurvey/eval/rugosity.hpp"
 #include "auvsurvey/io/mesh.hpp"
+#include "auvsurvey/io/polygon.hpp"
 
 namespace auvsurvey::eval {
 
 struct EvaluationOptions {
   std::optional<Area> area;  // survey area; default: the ground truth's XY bounds
+  // A survey polygon inside the area: the distances count the samples inside
+  // it, and the rugosity the windows that lie inside it (centre and corners).
+  std::shared_ptr<const io::PolygonArea> polygon;
   ReconstructionOptions reconstruction;
   bool icp = true;
   IcpOptions icp_options;
@@ -52,6 +57,9 @@ struct WindowPair {
 struct StageTimes {
   double reconstruct_s = 0.0, icp_s = 0.0, distance_s = 0.0, rugosity_s = 0.0;
 };
+
+// True when the window lies inside the polygon: its centre and corners.
+bool window_inside(const io::PolygonArea& polygon, const WindowRugosity& window);
 
 struct EvaluationResult {
   std::string method;  // "poisson-pcl", "poisson-cgal", "heightfield" or "mesh" (a given mesh)

@@ -127,6 +127,10 @@ struct VehiclePose {
 
 struct AdaptiveOptions {
   Area area;                        // survey area, world metres
+  // A survey polygon inside the area (its bounding box, say): frontiers,
+  // goals and the informed planner's lanes lie inside it; transits may cross
+  // the rest of the area. nullptr: the whole area.
+  std::shared_ptr<const io::PolygonArea> polygon;
   double cell = 0.5;                // planning cell edge, metres
   // Exact gain: views every gain_cell metres (from area.min): a planning cell takes
   // the gain of the view at the centre of the gain cell holding its centre.
@@ -182,6 +186,7 @@ struct AdaptiveOptions {
 struct PlanningMaps {
   metrics::Lattice lattice;              // from area.min, cells of edge `cell`
   std::vector<unsigned char> inside;     // 1 where the cell centre lies inside the area
+  std::vector<unsigned char> target;     // inside, and inside the polygon when there is one
   std::vector<metrics::ColumnState> state;
   std::vector<double> rugosity;          // fast rugosity R (NaN where none)
   std::vector<double> top_z;             // highest occupied voxel centre (NaN where none)

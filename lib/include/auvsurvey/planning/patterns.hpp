@@ -47,11 +47,16 @@
 
 #include <cstddef>
 #include <optional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "auvsurvey/core/defaults.hpp"
 #include "auvsurvey/planning/path.hpp"
+
+namespace auvsurvey::io {
+struct PolygonArea;
+}
 
 namespace auvsurvey::planning {
 
@@ -71,6 +76,9 @@ struct PatternOptions {
   LaneAxis axis = LaneAxis::automatic;
   std::optional<Eigen::Vector2d> start;  // spiral: its centre; default the area's centre
   bool inward = false;                   // spiral: fly it from the outside in
+  // A survey polygon inside `area` (its bounding box, say): the pattern is
+  // planned over `area` and clipped to it (clip_to_polygon). nullptr: none.
+  std::shared_ptr<const io::PolygonArea> polygon;
 
   // Throws UsageError naming the bad parameter.
   void validate() const;
@@ -82,6 +90,7 @@ struct PlannedPath {
   double lane_spacing = 0.0;            // the even spacing used, <= options.spacing
   std::size_t lanes = 0;
   std::size_t loop_turns = 0;           // turns that needed a loop (lanes closer than 2 * radius)
+  std::size_t transits = 0;             // stretches outside the polygon flown as transits
   double length() const { return path.empty() ? 0.0 : path.back().s; }
 };
 
@@ -94,5 +103,18 @@ double swath_line_spacing(double altitude, double swath_deg, double overlap);
 std::vector<std::size_t> zamboni_lane_order(std::size_t lanes, std::size_t min_jump);
 
 PlannedPath plan_pattern(Pattern pattern, const PatternOptions& options);
+
+// The pattern clipped to a survey polygon: it starts where it first enters
+// the polygon and ends where it last leaves; each stretch outside between
+// is replaced by the shortest Dubins path of the radius (0: a straight line)
+// from the pose where it leaves to the pose where it comes back (along a
+// lane through a notch: the lane itself; between lanes: the turn, which may
+// swing up to two radii beyond the polygon). Waypoints at most `step` apart.
+// Throws UsageError when no waypoint lies inside the polygon.
+PlannedPath clip_to_polygon(const PlannedPath& planned, const io::PolygonArea& polygon, double turn_radius,
+                            double step);
+// The area a survey polygon needs: its bounding box, within `within` when
+// given. Throws UsageError when the two do not overlap.
+Area polygon_bounds(const io::PolygonArea& polygon, const std::optional<Area>& within = std::nullopt);
 
 }  // namespace auvsurvey::planning

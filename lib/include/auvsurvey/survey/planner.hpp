@@ -54,6 +54,7 @@ class Planner {
 
 struct PlannerOptions {
   planning::Area area;          // the survey area, world metres
+  std::shared_ptr<const io::PolygonArea> polygon;  // a survey polygon inside it; nullptr: none
   double lane_spacing = 2.77;   // static patterns: camera footprint at altitude, less the overlap
   double turn_radius = 1.5;     // metres
   double step = 0.5;            // largest distance between waypoints, metres

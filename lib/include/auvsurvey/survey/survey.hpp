@@ -59,6 +59,10 @@ struct SurveyOptions {
   double start_yaw = defaults::kStartHeadingDeg * M_PI / 180.0;  // radians from +x (north)
   double budget_m = 300.0;       // camera-pass path length
   std::optional<planning::Area> area;  // default: the terrain's extent
+  // A survey polygon: the area becomes its bounding box (within the one
+  // above), the patterns are clipped to it, frontiers, goals and lanes lie
+  // inside it, and the scores count only its samples and windows.
+  std::shared_ptr<const io::PolygonArea> polygon;
   double resolution = 0.1;       // voxel edge of a new map, metres
   // A new map's frame origin (world = local + origin: map/occupancy_map.hpp).
   // nullopt: map::choose_frame_origin of the survey area's corners, which is
