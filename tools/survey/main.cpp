@@ -372,6 +372,7 @@ int main(int argc, char** argv) {
     }
     callbacks.progress = tool.progress();
     callbacks.note = [&](const std::string& text) { tool.note(text); };
+    callbacks.warning = [](const std::string& text) { warn(text); };
     callbacks.stop = [] { return interrupted != 0; };
     if (!snapshot_dir.empty()) {
       callbacks.snapshot = [&](const map::OccupancyMap& map, const planning::Path& path, std::size_t i) {

@@ -485,7 +485,11 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
         // skipped: one bad view must not end a survey of hundreds.
         auto skip = [&](const Error& e) {
           ++result.failed_frames;
-          if (callbacks.note) callbacks.note((e.file().empty() ? name + ": " : std::string()) + e.what() + "; frame skipped");
+          const std::string text = (e.file().empty() ? name + ": " : std::string()) + e.what() + "; frame skipped";
+          if (callbacks.warning)
+            callbacks.warning(text);
+          else if (callbacks.note)
+            callbacks.note(text);
         };
         try {
           if (options.camera_mode == CameraMode::fast) {

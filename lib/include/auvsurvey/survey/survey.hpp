@@ -198,6 +198,10 @@ struct SurveyCallbacks {
   ProgressFn progress;                     // stage text carries metres, budget and rugosity MSE
   std::function<bool()> stop;              // polled between frames; true ends the run early
   std::function<void(const std::string&)> note;  // a remark for the user (an unusable score cache, a skipped frame)
+  // Data lost on the way, the run going on: a frame whose sensing or
+  // insertion failed and was skipped (a tool makes it a warning,
+  // core/warning.hpp, which --strict refuses). Unset: handed to note.
+  std::function<void(const std::string&)> warning;
   // At the first replanning step at or past every checkpoint_every_m flown
   // (0: never), from path 0 (after the first row) on: the map, the path
   // and the loop's state, for survey/checkpoint.hpp.
