@@ -7,7 +7,9 @@
 # KILLS times (default 20) after a random 0.5-2.5 s of each attempt (a kill
 # may land in a frame, a score, a map write or a checkpoint write), resumed
 # after each kill, and left to finish after the last. Prints one line a kill
-# and the summary "kills K, resumes R, fresh starts F, identical: yes"; exits
+# and the summary "kills K (M of them mid-run), resumes R, fresh starts F,
+# identical: yes" (a kill that finds the run finished checks its outputs and
+# starts it again); exits
 # 1 when an output differs or a resumed run fails. SEED (default: the clock)
 # draws the moments; the line "seed S" repeats a run's.
 set -eu
@@ -28,14 +30,14 @@ echo "seed $seed"
 terrain-make -q -k uneven --size 12,12 --seed 3 -o t
 # Small and quick, but every kind of state: the adaptive planner's caches,
 # several frames, scores and checkpoints a step.
-S="t --method proposed --no-prior --start 3,3 --budget 60 --score-every 5 --tile 4 --samples 5000
+S="t --method proposed --no-prior --start 3,3 --budget 120 --score-every 5 --tile 4 --samples 5000
    --recon heightfield --stride 16 --update-period 5 --no-times"
 # shellcheck disable=SC2086
 survey -q $S --log ref.csv -o ref.ot --path-out ref.path
 
 delay() { awk -v s="$seed" -v k="$1" 'BEGIN { srand((s % 1000003) * 31 + k); printf "%.2f", 0.5 + 2.0 * rand() }'; }
 
-k=0 resumes=0 fresh=0
+k=0 resumes=0 fresh=0 late=0
 while :; do
     if [ -f ck/checkpoint ]; then
         survey -q --resume ck &
@@ -64,6 +66,7 @@ while :; do
         # It finished first: the outputs must already be right; fly again from the start.
         wait "$pid" || { echo "kill-resume: a run failed (exit $?)" >&2; exit 1; }
         echo "kill $k after ${d} s: the run had finished"
+        late=$((late + 1))
         cmp -s ref.csv a.csv && same_map ref.ot a.ot && cmp -s ref.path a.path || { echo "kill-resume: outputs differ" >&2; exit 1; }
         rm -rf ck a.csv a.ot a.path
     fi
@@ -71,5 +74,5 @@ done
 same=yes
 for f in csv path; do cmp "ref.$f" "a.$f" || same=no; done
 same_map ref.ot a.ot || same=no
-echo "kills $k, resumes $resumes, fresh starts $fresh, identical: $same"
+echo "kills $k ($((k - late)) of them mid-run), resumes $resumes, fresh starts $fresh, identical: $same"
 test "$same" = yes
