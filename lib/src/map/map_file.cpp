@@ -496,7 +496,9 @@ OccupancyMap OccupancyMap::read(const std::string& path) {
 }
 
 MapFormat map_format_for(const std::string& path, MapFormat fallback) {
-  if (path == "-") return fallback;
+  // Standard output and a device or FIFO (/dev/null, written through) have
+  // no extension to go by.
+  if (path == "-" || io::is_special_file(path)) return fallback;
   const std::string ext = io::extension(path);
   if (ext == "bt") return MapFormat::bt;
   if (ext == "ot") return MapFormat::ot;

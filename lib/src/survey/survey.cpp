@@ -316,7 +316,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     row.failed_frames = result.failed_frames;
     row.off_terrain_frames = result.off_terrain_frames;
     // The bar names the stage while the map is scored (seconds on a large site).
-    report_progress(callbacks.progress, progress_text.empty() ? std::string("scoring") : progress_text + ", scoring",
+    report_progress(callbacks.progress, "scoring the map at " + std::to_string(std::lround(flown)) + " m",
                     static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
     row.score = scorer.score(result.map);
     last_score_rebuilt = row.score.tiles_rebuilt;

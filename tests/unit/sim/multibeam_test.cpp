@@ -75,9 +75,9 @@ TEST(Multibeam, FlatTerrainGivesSoundingsAtItsDepth) {
   o.altitude = 3.0;  // a 3.5 m swath stays on the 10 m terrain
   sim::MultibeamReport report;
   const auto pings = sim::simulate_multibeam(t, caster, north_track(5, 1, 9), o, &report);
-  ASSERT_EQ(pings.size(), 17u);  // every 0.5 m over 8 m
+  ASSERT_EQ(pings.size(), 81u);  // every 0.1 m over 8 m: the default 10 Hz at 1 m/s
   EXPECT_EQ(report.beams_missed, 0u);
-  EXPECT_EQ(report.soundings, 17u * 601u);
+  EXPECT_EQ(report.soundings, 81u * 601u);
   for (const auto& ping : pings) {
     EXPECT_NEAR(ping.origin.z(), -1.97 + 3.0, 1e-6);
     ASSERT_EQ(ping.soundings.size(), 601u);

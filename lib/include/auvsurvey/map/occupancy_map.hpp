@@ -285,7 +285,7 @@ std::string frame_sidecar_path(const std::string& map_path);
 // Parses map bytes (the content of a .bt or .ot file); `name` is used in messages.
 OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
 
-// The map format an output name asks for; "-" gives `fallback`.
+// The map format an output name asks for; "-" and a device or FIFO give `fallback`.
 MapFormat map_format_for(const std::string& path, MapFormat fallback = MapFormat::ot);
 
 // The frame origin for a new map: zero when the first data already fit the
