@@ -26,12 +26,17 @@ esac
 # with its own options (survey(1), CHECKPOINTS), giving the log, path and map
 # it would have given unkilled; one killed before its first starts again.
 ck=$run/checkpoint
+# THREADS: survey's -j, which GNU parallel and Slurm set to the CPUs a run
+# has (parallel.sh: the cores over the jobs; slurm.sbatch: --cpus-per-task),
+# so that runs side by side do not start a thread a core each.
+threads=${THREADS:+-j $THREADS}
 if [ -f "$ck/checkpoint" ]; then
-    survey -q --resume "$ck"
+    # shellcheck disable=SC2086
+    survey -q $threads --resume "$ck"
 else
     rm -rf "$ck"
     # shellcheck disable=SC2086
-    survey -q "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
+    survey -q $threads "$dir/terrain-$kind" --method "$method" $prior --start "$(start_xy "$start")" --start-label "$start" \
         --scenario "$scenario" --budget "$BUDGET" --camera "$CAMERA" --score-every "$SCORE_EVERY" $(score_options) \
         --stride "$STRIDE" --seed $((start + 1)) --checkpoint-every "$CHECKPOINT_EVERY" --checkpoint-dir "$ck" \
         --log "$run/log.part.csv" --path-out "$run/path.csv" -o "$run/map.ot"

@@ -147,7 +147,8 @@ void Tool::note(const std::string& message) const {
 
 void Tool::add_threads_option() {
   app_.add_option("-j,--threads", threads_,
-                  "Worker threads (default: the machine's cores, at most 16); the output does not depend on them")
+                  "Worker threads (default: the CPUs this process may use, as taskset or a Slurm task's CPU count "
+                  "sets them, at most 16); the output does not depend on them")
       ->check(CLI::Range(1u, 256u));
 }
 

@@ -2,9 +2,13 @@
 
 #include <auvsurvey/core/parallel.hpp>
 
+#include <sched.h>
+
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -111,4 +115,71 @@ TEST(ParallelFor, DefaultThreadsCanBeSetAndRestored) {
   EXPECT_EQ(3u, default_threads());
   set_default_threads(0);
   EXPECT_EQ(machine, default_threads());
+}
+
+namespace {
+// How many bodies this thread has run, over the whole process.
+thread_local int bodies_on_this_thread = 0;
+
+// Runs 3 indices on 3 threads at once (each waits until all three are in) and
+// says whether some thread had run a body before this call.
+bool three_at_once_on_old_threads() {
+  std::atomic<int> arrived{0};
+  std::atomic<bool> old{false};
+  parallel_for(
+      3,
+      [&](std::size_t) {
+        if (bodies_on_this_thread++ > 0) old = true;
+        ++arrived;
+        while (arrived.load() < 3) std::this_thread::yield();
+      },
+      3, 1);
+  return old.load();
+}
+}  // namespace
+
+TEST(ParallelFor, ReusesItsThreadsFromCallToCall) {
+  // The caller is one of the three; the other two come from the pool, and a
+  // thread started afresh has run no body before.
+  bodies_on_this_thread = 0;
+  three_at_once_on_old_threads();
+  bodies_on_this_thread = 0;  // the caller's count: only the pool's threads may carry one over
+  EXPECT_TRUE(three_at_once_on_old_threads());
+}
+
+TEST(ParallelFor, NestedAndConcurrentCallsGiveTheSerialResult) {
+  const auto serial = squares(300, 1, 1);
+  std::vector<std::vector<double>> inner(8);
+  parallel_for(
+      inner.size(), [&](std::size_t i) { inner[i] = squares(300, 3, 7); }, 4, 1);
+  for (const auto& v : inner) EXPECT_EQ(0, std::memcmp(v.data(), serial.data(), v.size() * sizeof(double)));
+  std::vector<double> a, b;
+  std::thread other([&] { a = squares(3000, 3, 5); });
+  b = squares(3000, 3, 5);
+  other.join();
+  EXPECT_EQ(a, b);
+}
+
+TEST(ParallelFor, DefaultThreadsFollowTheAffinityMaskAndSlurm) {
+  set_default_threads(0);
+  cpu_set_t saved;
+  ASSERT_EQ(0, sched_getaffinity(0, sizeof saved, &saved));
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &saved)) {
+      CPU_SET(c, &one);
+      break;
+    }
+  ASSERT_EQ(0, sched_setaffinity(0, sizeof one, &one));  // as taskset -c N
+  EXPECT_EQ(1u, default_threads());
+  ASSERT_EQ(0, sched_setaffinity(0, sizeof saved, &saved));
+  const unsigned all = default_threads();
+  EXPECT_EQ(std::min(16, CPU_COUNT(&saved)), static_cast<int>(all));
+  setenv("SLURM_CPUS_PER_TASK", "1", 1);  // a Slurm task of --cpus-per-task=1
+  EXPECT_EQ(1u, default_threads());
+  setenv("SLURM_CPUS_PER_TASK", "not a number", 1);
+  EXPECT_EQ(all, default_threads());
+  unsetenv("SLURM_CPUS_PER_TASK");
+  EXPECT_EQ(all, default_threads());
 }

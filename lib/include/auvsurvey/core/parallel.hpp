@@ -12,13 +12,17 @@
 namespace auvsurvey {
 
 // Threads used when a caller does not say: the tools' -j/--threads, else the
-// machine's cores (at most 16).
+// CPUs the process may use (its affinity mask, as taskset or a batch system
+// sets it, and at most SLURM_CPUS_PER_TASK), at most 16.
 unsigned default_threads();
 // 0 restores the machine's cores.
 void set_default_threads(unsigned threads);
 
 // Runs chunk(begin, end) over [0, n) in chunks of at most `grain` indices,
-// in increasing order within a chunk, on `threads` threads (0: default_threads()).
+// in increasing order within a chunk, on `threads` threads (0: default_threads()):
+// the caller and threads of one pool kept for the process (started as first
+// needed), or, while that pool runs another call's work (a nested call, or one
+// from another thread), threads of the call's own.
 // The calling thread works too; `progress` (done indices, n) is called only
 // on the calling thread.
 void parallel_for_chunks(std::size_t n, std::size_t grain, const std::function<void(std::size_t, std::size_t)>& chunk,
