@@ -147,6 +147,17 @@ int main(int argc, char** argv) {
     } else if (!input_map.empty()) {
       occupancy = map::OccupancyMap::read(input_map);
     }
+    const double edge = app.count("--tile-edge") ? tile_edge : map::MapSetIndex::default_tile_edge(new_map.resolution);
+    const double set_margin = app.count("--margin") ? margin : std::min(margin, edge);
+    if (tiled && terrain_path.empty() && soundings_out.empty() && sim::is_soundings_table_file(input)) {
+      // A soundings table streams in pieces of whole pings: memory for a piece and a tile.
+      const sim::SoundingInsertReport report = sim::insert_soundings_file_tiled(
+          set, output, input, max_distance, model, new_map, edge, set_margin, footprint, tool.progress());
+      if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
+      tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
+                " pings; wrote " + std::to_string(report.tiles_written) + " tiles");
+      return;
+    }
     std::vector<sim::SonarPing> pings;
     std::optional<terrain::Terrain> terrain;
     if (terrain_path.empty()) {
@@ -212,10 +223,8 @@ int main(int argc, char** argv) {
     if (!soundings_out.empty()) sim::write_soundings_file(soundings_out, pings);
 
     if (tiled) {
-      const double edge = app.count("--tile-edge") ? tile_edge : map::MapSetIndex::default_tile_edge(new_map.resolution);
-      const sim::SoundingInsertReport report = sim::insert_pings_tiled(
-          set, output, pings, model, new_map, edge, app.count("--margin") ? margin : std::min(margin, edge), footprint,
-          tool.progress());
+      const sim::SoundingInsertReport report =
+          sim::insert_pings_tiled(set, output, pings, model, new_map, edge, set_margin, footprint, tool.progress());
       if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
       tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
                 " pings; wrote " + std::to_string(report.tiles_written) + " tiles");

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <fstream>
 #include <functional>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/gsf.hpp"
+#include "auvsurvey/sim/mblist_soundings.hpp"
 
 namespace auvsurvey::sim {
 
@@ -207,12 +210,18 @@ namespace {
 // the frame the footprints are computed in (null: no ping has soundings),
 // `insert` takes each ping's scan.
 using InsertFn = std::function<void(const std::vector<Eigen::Vector3d>&, const Eigen::Vector3d&)>;
-SoundingInsertReport insert_ping_scans(const map::OccupancyMap* frame_map, const std::vector<SonarPing>& pings,
-                                       const FootprintOptions& footprint, const InsertFn& insert,
-                                       const ProgressFn& progress) {
+// What the report needs of every ping, across the pieces of a file read in
+// pieces: the medians are taken at the end.
+struct PingTally {
   SoundingInsertReport report;
   std::vector<double> spacings, footprints;
-  const SonarPing* previous = nullptr;
+  bool has_previous = false;
+  Eigen::Vector3d previous = Eigen::Vector3d::Zero();  // the last ping with soundings
+};
+void insert_ping_scans(const map::OccupancyMap* frame_map, const std::vector<SonarPing>& pings,
+                       const FootprintOptions& footprint, const InsertFn& insert, const ProgressFn& progress,
+                       PingTally& tally) {
+  SoundingInsertReport& report = tally.report;
   const double t = std::tan(0.5 * footprint.beam_width_deg * kDeg);
   // A ping's footprint depends on the map's frame only, not on what earlier
   // pings inserted, so a chunk of pings gets its footprints in parallel; the
@@ -253,9 +262,10 @@ SoundingInsertReport insert_ping_scans(const map::OccupancyMap* frame_map, const
         nadir_range = r;
       }
     }
-    footprints.push_back(2.0 * nadir_range * t);
-    if (previous) spacings.push_back((ping.origin - previous->origin).head<2>().norm());
-    previous = &ping;
+    tally.footprints.push_back(2.0 * nadir_range * t);
+    if (tally.has_previous) tally.spacings.push_back((ping.origin - tally.previous).head<2>().norm());
+    tally.previous = ping.origin;
+    tally.has_previous = true;
     for (const auto& p : ping.soundings) {
       report.min = report.soundings == 0 ? p : report.min.cwiseMin(p);
       report.max = report.soundings == 0 ? p : report.max.cwiseMax(p);
@@ -264,9 +274,12 @@ SoundingInsertReport insert_ping_scans(const map::OccupancyMap* frame_map, const
     ++report.pings;
   }
   report_progress(progress, "inserting pings", pings.size(), pings.size());
-  report.ping_spacing_m = median(spacings);
-  report.footprint_m = median(footprints);
-  return report;
+}
+
+SoundingInsertReport finish_tally(PingTally& tally) {
+  tally.report.ping_spacing_m = median(tally.spacings);
+  tally.report.footprint_m = median(tally.footprints);
+  return tally.report;
 }
 
 // OctoMap reads only a negative max range as "no limit" (0 would cut every
@@ -298,11 +311,13 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
   footprint.validate();
   const map::SensorModel scan_model = scan_model_of(model);
   if (!map) map.emplace(new_map.resolution, new_frame(pings, new_map));
-  return insert_ping_scans(&*map, pings, footprint,
-                           [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
-                             map->insert_scan(points, origin, scan_model);
-                           },
-                           progress);
+  PingTally tally;
+  insert_ping_scans(&*map, pings, footprint,
+                    [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
+                      map->insert_scan(points, origin, scan_model);
+                    },
+                    progress, tally);
+  return finish_tally(tally);
 }
 
 SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const std::string& dir,
@@ -323,13 +338,139 @@ SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const s
   }
   const map::OccupancyMap frame_map = set->empty_map();
   map::TiledInserter inserter(*set, update);
-  SoundingInsertReport report = insert_ping_scans(
+  PingTally tally;
+  insert_ping_scans(
       &frame_map, pings, footprint,
       [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
         inserter.add(map::Scan{origin, points, {}, scan_model, 0.0}, "ping");
       },
-      progress);
+      progress, tally);
+  SoundingInsertReport report = finish_tally(tally);
   report.tiles_written = inserter.finish(progress).tiles_written;
+  return report;
+}
+
+bool is_soundings_table_file(const std::string& path) {
+  if (path == "-") return false;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::string head(1 << 16, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return !head.empty() && !io::looks_like_gsf(head) && !looks_like_mblist(head);
+}
+
+void for_each_soundings_piece(const std::string& path, double max_distance, std::size_t piece_bytes,
+                              const std::function<void(std::vector<SonarPing>&&)>& each) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path, "cannot open the soundings table");
+  std::string header;
+  if (!std::getline(in, header)) throw Error(path, "soundings table has no rows");
+  // The ping_id column, to cut pieces only where a new ping starts.
+  std::size_t c_ping = 0;
+  {
+    const io::CsvTable probe = io::CsvTable::parse(header + "\n", path);
+    c_ping = probe.column("ping_id");
+  }
+  auto ping_field = [&](const std::string& line) {
+    std::size_t at = 0;
+    for (std::size_t c = 0; c < c_ping && at != std::string::npos; ++c) {
+      at = line.find(',', at);
+      if (at != std::string::npos) ++at;
+    }
+    if (at == std::string::npos) return std::string();
+    std::string field = line.substr(at, line.find(',', at) - at);
+    if (!field.empty() && field.back() == '\r') field.pop_back();
+    return field;
+  };
+  long first_line = 2;  // the file line of the piece's first row
+  std::size_t rows = 0;
+  std::string piece, line, carried;
+  bool have_carried = false;
+  while (true) {
+    piece = header + "\n";
+    long lines = 0;
+    if (have_carried) {
+      piece += carried + "\n";
+      ++lines;
+      have_carried = false;
+    }
+    bool more = true;
+    // At least one row a piece, however small the pieces asked for.
+    while ((lines == 0 || piece.size() < piece_bytes) && (more = static_cast<bool>(std::getline(in, line)))) {
+      piece += line + "\n";
+      ++lines;
+    }
+    // Up to the end of the last ping: a ping is never split between pieces.
+    if (more && lines > 0) {
+      std::string last = piece.substr(0, piece.size() - 1);
+      last = last.substr(last.rfind('\n') + 1);
+      const std::string id = ping_field(last);
+      while ((more = static_cast<bool>(std::getline(in, line)))) {
+        if (ping_field(line) != id) {
+          carried = line;
+          have_carried = true;
+          break;
+        }
+        piece += line + "\n";
+        ++lines;
+      }
+    }
+    if (lines > 0) {
+      std::vector<SonarPing> pings;
+      try {
+        pings = read_soundings(io::CsvTable::parse(piece, path), max_distance);
+      } catch (const Error& e) {
+        // The piece's lines are the file's, past its first.
+        if (e.line() > 1) throw Error(e.file(), e.line() + first_line - 2, e.message());
+        throw;
+      }
+      rows += static_cast<std::size_t>(lines);
+      first_line += lines;
+      each(std::move(pings));
+    }
+    if (!more && !have_carried) break;
+  }
+  if (rows == 0) throw Error(path, "soundings table has no rows");
+}
+
+SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,
+                                                 const std::string& path, double max_distance,
+                                                 const map::SensorModel& model, const map::NewMapOptions& new_map,
+                                                 double tile_edge, double margin, const FootprintOptions& footprint,
+                                                 const ProgressFn& progress, std::size_t piece_bytes) {
+  model.validate();
+  footprint.validate();
+  const map::SensorModel scan_model = scan_model_of(model);
+  const bool update = set.has_value();
+  std::optional<map::OccupancyMap> frame_map;
+  std::unique_ptr<map::TiledInserter> inserter;
+  PingTally tally;
+  for_each_soundings_piece(path, max_distance, piece_bytes, [&](std::vector<SonarPing>&& pings) {
+    if (!set) {
+      // A new set's frame from the first ping with soundings, as one map's.
+      const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
+      if (first == pings.end() && !new_map.frame_origin) return;
+      map::MapSetIndex index;
+      index.resolution = new_map.resolution;
+      index.tile_edge = tile_edge;
+      index.margin = margin;
+      index.frame = new_frame(pings, new_map);
+      set = map::MapSet::create(dir, index);
+    }
+    if (!inserter) {
+      frame_map.emplace(set->empty_map());
+      inserter = std::make_unique<map::TiledInserter>(*set, update);
+    }
+    insert_ping_scans(
+        &*frame_map, pings, footprint,
+        [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
+          inserter->add(map::Scan{origin, points, {}, scan_model, 0.0}, "ping");
+        },
+        progress, tally);
+  });
+  SoundingInsertReport report = finish_tally(tally);
+  if (inserter) report.tiles_written = inserter->finish(progress).tiles_written;
   return report;
 }
 

@@ -5,6 +5,7 @@
 // Real soundings (exported from MB-System's mblist) and simulated ones
 // (sim/multibeam.hpp) take the same road into the map.
 
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -115,6 +116,24 @@ SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const s
                                         const std::vector<SonarPing>& pings, const map::SensorModel& model,
                                         const map::NewMapOptions& new_map, double tile_edge, double margin,
                                         const FootprintOptions& footprint, const ProgressFn& progress = {});
+// Whether a file is a soundings table rather than GSF or an mblist listing
+// (by its first 64 KiB; false for "-").
+bool is_soundings_table_file(const std::string& path);
+// Reads a soundings table file in pieces of about `piece_bytes`, each of
+// whole pings (a piece ends where ping_id changes), and hands each piece's
+// pings to `each` in file order: the pings read_soundings_file gives, with
+// its errors (file:line), without holding the file. A quoted field may not
+// hold a line break.
+void for_each_soundings_piece(const std::string& path, double max_distance, std::size_t piece_bytes,
+                              const std::function<void(std::vector<SonarPing>&&)>& each);
+// insert_pings_tiled from a soundings table file read in pieces: memory for
+// one piece and one tile, however long the survey.
+SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,
+                                                 const std::string& path, double max_distance,
+                                                 const map::SensorModel& model, const map::NewMapOptions& new_map,
+                                                 double tile_edge, double margin, const FootprintOptions& footprint,
+                                                 const ProgressFn& progress = {},
+                                                 std::size_t piece_bytes = std::size_t{64} << 20);
 // The same with the default footprint (axis, 3 degrees).
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,
