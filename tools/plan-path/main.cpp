@@ -6,6 +6,7 @@
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/polygon.hpp>
+#include <auvsurvey/io/vector.hpp>
 #include <auvsurvey/planning/adaptive.hpp>
 #include <auvsurvey/planning/informed.hpp>
 #include <auvsurvey/planning/patterns.hpp>
