@@ -158,19 +158,6 @@ int main(int argc, char** argv) {
     for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan"})
       if (method != "informed" && app.count(name)) throw UsageError(std::string(name) + " applies to --method informed");
     const double heading = cli::start_heading_rad(start);
-    if (!adaptive_mode) {
-      if (!input.empty()) throw UsageError("a map is read only with --method (patterns need none)");
-      if (pattern.empty()) pattern = "zamboni";
-      for (const char* name : {"--start", "--inward"})
-        if (pattern != "spiral" && app.count(name)) throw UsageError(std::string(name) + " applies to the spiral only");
-      options.area = {area[0], area[1], area[2], area[3]};
-      if (!app.count("--spacing")) options.spacing = planning::swath_line_spacing(altitude, swath_deg, overlap);
-      if (!app.count("--z")) options.z = altitude;
-      options.axis = lanes_along == "x" ? planning::LaneAxis::x
-                     : lanes_along == "y" ? planning::LaneAxis::y
-                                          : planning::LaneAxis::automatic;
-      if (start.size() > 2) throw UsageError("--start: the spiral takes its centre X,Y, no heading");
-      if (!start.empty()) options.start = Eigen::Vector2d(start[0], start[1]);
     if (area.empty() && area_file.empty()) throw UsageError("--area or --area-file is required");
     // The polygons in the map's CRS (patterns read no map: as the file gives them).
     auto read_polygons = [&](const std::string& crs) {
@@ -183,12 +170,25 @@ int main(int argc, char** argv) {
                 " of " + human_number(polygons->area()) + " m2 from " + io::display_name(area_file));
       return polygons;
     };
+    if (!adaptive_mode) {
+      if (!input.empty()) throw UsageError("a map is read only with --method (patterns need none)");
+      if (pattern.empty()) pattern = "zamboni";
+      for (const char* name : {"--start", "--inward"})
+        if (pattern != "spiral" && app.count(name)) throw UsageError(std::string(name) + " applies to the spiral only");
+      if (!area_file.empty()) options.polygon = read_polygons("");
+      options.area = {area[0], area[1], area[2], area[3]};
+      if (!app.count("--spacing")) options.spacing = planning::swath_line_spacing(altitude, swath_deg, overlap);
+      if (!app.count("--z")) options.z = altitude;
+      options.axis = lanes_along == "x" ? planning::LaneAxis::x
+                     : lanes_along == "y" ? planning::LaneAxis::y
+                                          : planning::LaneAxis::automatic;
+      if (start.size() > 2) throw UsageError("--start: the spiral takes its centre X,Y, no heading");
+      if (!start.empty()) options.start = Eigen::Vector2d(start[0], start[1]);
       options.inward = inward;
       const auto kind = pattern == "lawnmower" ? planning::Pattern::lawnmower
                         : pattern == "spiral"  ? planning::Pattern::spiral
                                                : planning::Pattern::zamboni;
       const planning::PlannedPath planned = planning::plan_pattern(kind, options);
-      if (!area_file.empty()) options.polygon = read_polygons("");
       write_path(planned.path, "");  // a pattern has no map, so no CRS
       const std::string lines = pattern == "spiral" ? " legs " : " lanes ";
       tool.note(pattern + ": " + std::to_string(planned.lanes) + lines + human_number(planned.lane_spacing) +
@@ -219,6 +219,14 @@ int main(int argc, char** argv) {
     adaptive.gain.method = metrics::gain_method_from_name(gain);
     adaptive.lanes = lanes == "on";
     adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
+    // No map: a survey without a prior, before the camera has seen anything.
+    const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
+    if (!area_file.empty()) {
+      adaptive.polygon = read_polygons(occupancy.frame().crs);
+      if (!adaptive.polygon->contains({start[0], start[1]}))
+        throw UsageError("--start " + human_number(start[0]) + "," + human_number(start[1]) +
+                         " lies outside the --area-file polygons");
+    }
     adaptive.area = {area[0], area[1], area[2], area[3]};
     if (app.count("--altitude")) adaptive.altitude = altitude;
     if (app.count("--turn-radius")) adaptive.turn_radius = options.turn_radius;
@@ -229,14 +237,6 @@ int main(int argc, char** argv) {
     if (method == "informed") {
       informed.base = adaptive;
       const std::vector<double> prior =
-    // No map: a survey without a prior, before the camera has seen anything.
-    const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
-    if (!area_file.empty()) {
-      adaptive.polygon = read_polygons(occupancy.frame().crs);
-      if (!adaptive.polygon->contains({start[0], start[1]}))
-        throw UsageError("--start " + human_number(start[0]) + "," + human_number(start[1]) +
-                         " lies outside the --area-file polygons");
-    }
           prior_map.empty() ? std::vector<double>{}
                             : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
       planning::InformedStep step;
