@@ -23,14 +23,8 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("-m,--map", input_map,
                  "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
-  double tile_edge = 0.0, margin = 5.0;
-  app.add_option("--tile-edge", tile_edge,
-                 "Tile edge of a new map set, metres: the resolution times a power of two (default 256 voxels)")
-      ->check(cli::positive());
-  app.add_option("--margin", margin,
-                 "Margin of a new map set, metres: how far tile-local products may read into the neighbours (at most "
-                 "the tile edge)")
-      ->check(cli::in_range(0.0, 1e5))->capture_default_str();
+  cli::MapSetArgs map_set;
+  cli::add_map_set_options(app, map_set);
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   cli::add_vector_option(app, "--origin", origin, 3, "Sensor origin X,Y,Z for every cloud, instead of each cloud's VIEWPOINT");
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
@@ -88,21 +82,21 @@ int main(int argc, char** argv) {
       if (!input_map.empty() && !(map::MapSet::names_map_set(output) && map::MapSet::names_map_set(input_map) &&
                                   io::same_file(input_map, output)))
         throw UsageError("a map set is updated in place: give it as both --map and --output");
-      if (!input_map.empty() && app.count("--tile-edge") + app.count("--margin"))
+      if (!input_map.empty() && map_set.given())
         throw UsageError("--tile-edge and --margin describe a new map set; they cannot change --map");
       std::optional<map::MapSet> set;
       if (!input_map.empty()) set = map::MapSet::open(input_map);
       map::InsertReport report;
-      const double edge = app.count("--tile-edge") ? tile_edge : map::MapSetIndex::default_tile_edge(new_map.resolution);
+      const double edge = map_set.edge(new_map.resolution);
       const map::TiledInsertReport tiled = map::insert_cloud_files_tiled(
-          set, output, clouds, options, new_map, edge, app.count("--margin") ? margin : std::min(margin, edge), report,
+          set, output, clouds, options, new_map, edge, map_set.margin_for(edge), report,
           tool.progress());
       tool.note("inserted " + std::to_string(report.points) + " points from " + std::to_string(report.clouds) +
                 " clouds" + (report.dropped_nan ? " (" + std::to_string(report.dropped_nan) + " NaN points skipped)" : "") +
                 "; wrote " + std::to_string(tiled.tiles_written) + " tiles");
       return;
     }
-    if (app.count("--tile-edge") || app.count("--margin"))
+    if (map_set.given())
       throw UsageError("--tile-edge and --margin describe a map set; " + output + " is one map (a map set's name ends in '/')");
     std::optional<map::OccupancyMap> occupancy;
     if (!input_map.empty()) occupancy = map::OccupancyMap::read(input_map);

@@ -45,14 +45,8 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("-m,--map", input_map,
                  "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
-  double tile_edge = 0.0, margin = 5.0;
-  app.add_option("--tile-edge", tile_edge,
-                 "Tile edge of a new map set, metres: the resolution times a power of two (default 256 voxels)")
-      ->check(cli::positive());
-  app.add_option("--margin", margin,
-                 "Margin of a new map set, metres: how far tile-local products may read into the neighbours (at most "
-                 "the tile edge)")
-      ->check(cli::in_range(0.0, 1e5))->capture_default_str();
+  cli::MapSetArgs map_set;
+  cli::add_map_set_options(app, map_set);
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
@@ -133,10 +127,10 @@ int main(int argc, char** argv) {
       if (!input_map.empty() && !(map::MapSet::names_map_set(output) && map::MapSet::names_map_set(input_map) &&
                                   io::same_file(input_map, output)))
         throw UsageError("a map set is updated in place: give it as both --map and --output");
-      if (!input_map.empty() && app.count("--tile-edge") + app.count("--margin"))
+      if (!input_map.empty() && map_set.given())
         throw UsageError("--tile-edge and --margin describe a new map set; they cannot change --map");
       if (compare || !compare_grid.empty()) throw UsageError("--compare and --compare-grid need one map, not a map set");
-    } else if (app.count("--tile-edge") || app.count("--margin")) {
+    } else if (map_set.given()) {
       throw UsageError("--tile-edge and --margin describe a map set; " + output + " is one map (a map set's name ends in '/')");
     }
     std::optional<map::OccupancyMap> occupancy;
@@ -147,8 +141,8 @@ int main(int argc, char** argv) {
     } else if (!input_map.empty()) {
       occupancy = map::OccupancyMap::read(input_map);
     }
-    const double edge = app.count("--tile-edge") ? tile_edge : map::MapSetIndex::default_tile_edge(new_map.resolution);
-    const double set_margin = app.count("--margin") ? margin : std::min(margin, edge);
+    const double edge = map_set.edge(new_map.resolution);
+    const double set_margin = map_set.margin_for(edge);
     if (tiled && terrain_path.empty() && soundings_out.empty() && sim::is_soundings_table_file(input)) {
       // A soundings table streams in pieces of whole pings: memory for a piece and a tile.
       const sim::SoundingInsertReport report = sim::insert_soundings_file_tiled(

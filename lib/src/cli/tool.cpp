@@ -23,6 +23,7 @@
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/version.hpp"
 
 namespace auvsurvey::cli {
@@ -402,6 +403,24 @@ CLI::Option* add_ping_rate_option(CLI::App& app, double& hz, const std::string& 
   return in_group(app.add_option("--ping-rate", hz, "Multibeam pings per second (a ping every speed / rate metres)")
                       ->check(positive())->capture_default_str(), group);
 }
+
+void add_map_set_options(CLI::App& app, MapSetArgs& args) {
+  args.tile_edge_option =
+      app.add_option("--tile-edge", args.tile_edge,
+                     "Tile edge of a new map set, metres: the resolution times a power of two (default 256 voxels)")
+          ->check(positive());
+  args.margin_option = app.add_option("--margin", args.margin,
+                                      "Margin of a new map set, metres: how far tile-local products may read into "
+                                      "the neighbours (at most the tile edge)")
+                           ->check(in_range(0.0, 1e5))
+                           ->capture_default_str();
+}
+
+double MapSetArgs::edge(double resolution) const {
+  return tile_edge_option->count() ? tile_edge : map::MapSetIndex::default_tile_edge(resolution);
+}
+
+double MapSetArgs::margin_for(double edge) const { return margin_option->count() ? margin : std::min(margin, edge); }
 
 void add_deprecated_alias(CLI::App& app, CLI::Option* option, const std::string& old_name) {
   const std::string name = "--" + option->get_lnames().front();

@@ -123,6 +123,20 @@ CLI::Option* add_score_top_option(CLI::App& app, std::string& top, const std::st
 // --ping-rate: multibeam pings per second.
 CLI::Option* add_ping_rate_option(CLI::App& app, double& hz, const std::string& group = "");
 
+// --tile-edge and --margin of a new map set (auvsurvey-formats(5), "Map sets"),
+// as the tools that write one take them.
+struct MapSetArgs {
+  double tile_edge = 0.0, margin = 5.0;
+  CLI::Option* tile_edge_option = nullptr;
+  CLI::Option* margin_option = nullptr;
+  bool given() const { return tile_edge_option->count() + margin_option->count() > 0; }
+  // The tile edge given, else the set's default for the resolution.
+  double edge(double resolution) const;
+  // The margin given, else the default at most the tile edge.
+  double margin_for(double edge) const;
+};
+void add_map_set_options(CLI::App& app, MapSetArgs& args);
+
 // An old name of `option`, kept so that scripts still run: it takes the same
 // value, is left out of --help, and warns that `option`'s name replaces it.
 // Giving both is a usage error.
