@@ -89,6 +89,16 @@ GridFormat grid_format_for(const std::string& path, const std::string& raster_dr
   throw UsageError("output '" + path + "' must end in .csv, .tif, .tiff or .png (or be '-' for CSV)");
 }
 
+void write_cell_values(io::CsvWriter& csv, const std::vector<Layer>& layers, std::size_t k) {
+  for (const auto& l : layers) {
+    const double v = l.values[k];
+    if (!l.categories.empty() && std::isfinite(v) && v >= 0 && v < static_cast<double>(l.categories.size()))
+      csv << l.categories[static_cast<std::size_t>(v)];
+    else
+      csv << v;
+  }
+}
+
 void write_grid_csv(std::ostream& out, const Grid& grid) {
   std::vector<std::string> header = {"x_m", "y_m"};
   for (const auto& l : grid.layers) header.push_back(l.name);
@@ -98,13 +108,7 @@ void write_grid_csv(std::ostream& out, const Grid& grid) {
     for (std::size_t i = 0; i < g.nx; ++i) {
       const std::size_t k = j * g.nx + i;
       csv << g.x_of(i) << g.y_of(j);
-      for (const auto& l : grid.layers) {
-        const double v = l.values[k];
-        if (!l.categories.empty() && std::isfinite(v) && v >= 0 && v < static_cast<double>(l.categories.size()))
-          csv << l.categories[static_cast<std::size_t>(v)];
-        else
-          csv << v;
-      }
+      write_cell_values(csv, grid.layers, k);
       csv.end_row();
     }
   }

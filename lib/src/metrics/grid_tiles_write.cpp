@@ -57,13 +57,7 @@ void TiledGridWriter::row(const Lattice& whole, const std::vector<GridPart>& par
         for (std::size_t ii = 0; ii < p.nx; ++ii) {
           const std::size_t k = jj * p.nx + ii;
           csv << whole.x_of(part.i0 + ii) << whole.y_of(j);
-          for (const auto& l : part.grid.layers) {
-            const double v = l.values[k];
-            if (!l.categories.empty() && std::isfinite(v) && v >= 0 && v < static_cast<double>(l.categories.size()))
-              csv << l.categories[static_cast<std::size_t>(v)];
-            else
-              csv << v;
-          }
+          write_cell_values(csv, part.grid.layers, k);
           csv.end_row();
           if (csv_->rows_only) {
             csv_->out.stream() << csv_->buffer.str();

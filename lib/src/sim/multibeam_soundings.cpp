@@ -302,6 +302,17 @@ map::MapFrame new_frame(const std::vector<SonarPing>& pings, const map::NewMapOp
   return frame;
 }
 
+// A new map set in `dir`, its frame as new_frame gives a new map's.
+map::MapSet create_set(const std::string& dir, const std::vector<SonarPing>& pings, const map::NewMapOptions& new_map,
+                       double tile_edge, double margin) {
+  map::MapSetIndex index;
+  index.resolution = new_map.resolution;
+  index.tile_edge = tile_edge;
+  index.margin = margin;
+  index.frame = new_frame(pings, new_map);
+  return map::MapSet::create(dir, index);
+}
+
 }  // namespace
 
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
@@ -329,12 +340,7 @@ SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const s
   const map::SensorModel scan_model = scan_model_of(model);
   const bool update = set.has_value();
   if (!set) {
-    map::MapSetIndex index;
-    index.resolution = new_map.resolution;
-    index.tile_edge = tile_edge;
-    index.margin = margin;
-    index.frame = new_frame(pings, new_map);
-    set = map::MapSet::create(dir, index);
+    set = create_set(dir, pings, new_map, tile_edge, margin);
   }
   const map::OccupancyMap frame_map = set->empty_map();
   map::TiledInserter inserter(*set, update);
@@ -451,12 +457,7 @@ SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set
       // A new set's frame from the first ping with soundings, as one map's.
       const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
       if (first == pings.end() && !new_map.frame_origin) return;
-      map::MapSetIndex index;
-      index.resolution = new_map.resolution;
-      index.tile_edge = tile_edge;
-      index.margin = margin;
-      index.frame = new_frame(pings, new_map);
-      set = map::MapSet::create(dir, index);
+      set = create_set(dir, pings, new_map, tile_edge, margin);
     }
     if (!inserter) {
       frame_map.emplace(set->empty_map());

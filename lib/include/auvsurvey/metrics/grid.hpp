@@ -77,6 +77,9 @@ GridFormat grid_format_for(const std::string& path, const std::string& raster_dr
 
 // Long format: x_m, y_m, then one column a layer, one row a cell.
 void write_grid_csv(std::ostream& out, const Grid& grid);
+// Cell k's value of each layer, as write_grid_csv writes them (a category's
+// name where the layer has categories).
+void write_cell_values(io::CsvWriter& csv, const std::vector<Layer>& layers, std::size_t k);
 
 // A point drawn over a PNG; one marker shape and colour a distinct kind.
 struct Mark {
