@@ -304,7 +304,7 @@ int main(int argc, char** argv) {
   // 3. The gain cache around a 10 m camera track, one update period.
   std::printf("\n3. gain cache: 0.5 m cells, stride 2, window 22 x 12 m around a 10 m track at y = 30 m\n");
   o.threads = 2;
-  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{14.0, 24.0}, {36.0, 36.0}}, 0.5);
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{14.0, 24.0}, {36.0, 36.0}}, 0.5);
   metrics::GainCache cache(lattice, o);
   t0 = Clock::now();
   cache.grid(m);
@@ -347,7 +347,7 @@ int main(int argc, char** argv) {
     const metrics::Grid g = fast.grid(m);
     std::printf("  footprint approximation, whole window: %.4f s; the whole 50 x 75 m site at 0.5 m (15000 cells):",
                 seconds_since(t0));
-    metrics::GainCache site(metrics::lattice_over(metrics::Area{{0.0, 0.0}, {50.0, 75.0}}, 0.5), fo);
+    metrics::GainCache site(metrics::lattice_over(Area{{0.0, 0.0}, {50.0, 75.0}}, 0.5), fo);
     t0 = Clock::now();
     site.grid(m);
     std::printf(" %.4f s\n", seconds_since(t0));
@@ -361,7 +361,7 @@ int main(int argc, char** argv) {
     for (bool prior : {false, true}) {
       const terrain::SyntheticSurface ts = bench::paper_site(kind);
       const map::OccupancyMap hm = half_surveyed(ts, prior);
-      const metrics::Area site{{0.0, 0.0}, {50.0, 75.0}};
+      const Area site{{0.0, 0.0}, {50.0, 75.0}};
       auto eo = o;
       eo.threads = 2;
       t0 = Clock::now();

@@ -86,7 +86,7 @@ void print(const char* name, const char* method, const char* how, const Timed& t
 
 planning::AdaptiveOptions bench_options(metrics::GainMethod gain) {
   planning::AdaptiveOptions o;
-  o.area = {0.0, 0.0, 50.0, 75.0};
+  o.area = {{0.0, 0.0}, {50.0, 75.0}};
   o.gain.method = gain;
   return o;
 }
@@ -111,7 +111,7 @@ void run(const char* name, map::OccupancyMap& m, const planning::VehiclePose& po
   for (int r = 0; r < runs; ++r) {
     metrics::RugosityOptions ro;
     ro.cell = 0.5;
-    ro.area = metrics::Area{{0.0, 0.0}, {50.0, 75.0}};
+    ro.area = Area{{0.0, 0.0}, {50.0, 75.0}};
     ro.window_m = 2.0;
     const auto t0 = Clock::now();
     (void)metrics::rugosity_grid(m, ro);

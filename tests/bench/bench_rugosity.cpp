@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
   std::printf("map: %.0f x %.0f m at %.2f m, %zu points, %zu leaves, built in %.1f s\n", so.width_m, so.length_m, res,
               points, m.leaf_count(), seconds_since(t0));
 
-  const metrics::Area area{{0.0, 0.0}, {so.width_m, so.length_m}};
+  const Area area{{0.0, 0.0}, {so.width_m, so.length_m}};
   if (kind == terrain::SeafloorKind::uneven) {
     const double t_columns =
         median_seconds(repetitions, [&] { volatile auto n = m.columns(area.min, area.max).cells.size(); (void)n; });

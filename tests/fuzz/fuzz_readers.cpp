@@ -17,7 +17,7 @@
 #include "auvsurvey/io/poses.hpp"
 #include "auvsurvey/io/raster.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/io/path.hpp"
 #include "auvsurvey/sensors/chessboard.hpp"
 #include "auvsurvey/sensors/image.hpp"
 #include "auvsurvey/sensors/stereo_calibration.hpp"
@@ -75,7 +75,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   refused_or_read([&] {
     const io::CsvTable table = io::CsvTable::parse(bytes, "fuzz.csv");
     refused_or_read([&] { io::read_poses(table); });
-    refused_or_read([&] { planning::read_path(table); });
+    refused_or_read([&] { io::read_path(table); });
   });
 #elif defined(AUVSURVEY_FUZZ_CALIBRATION)
   refused_or_read([&] { sensors::parse_stereo_calibration(bytes, "fuzz.yml"); });

@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
     options.keep_samples = !distances_out.empty();
     options.keep_windows = !windows_out.empty();
     if (!area.empty()) {
-      options.area = eval::Area{{area[0], area[1]}, {area[2], area[3]}};
+      options.area = Area{{area[0], area[1]}, {area[2], area[3]}};
       eval::validate_area(*options.area);
     }
 
@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
     const std::string crs = occupancy ? occupancy->frame().crs : "";  // the map's, for the mesh written
     if (!area_file.empty()) {
       options.polygon = std::make_shared<const io::PolygonArea>(io::read_polygon_area(area_file, crs));
-      eval::Area box{options.polygon->min, options.polygon->max};
+      Area box{options.polygon->min, options.polygon->max};
       if (options.area) box = {box.min.cwiseMax(options.area->min), box.max.cwiseMin(options.area->max)};
       if (!(box.max.array() > box.min.array()).all())
         throw UsageError("--area-file: the polygons lie outside --area");

@@ -114,10 +114,10 @@ int main(int argc, char** argv) {
     if (!area_file.empty()) polygons = io::read_polygon_area(area_file, occupancy.frame().crs);
     metrics::Grid grid;
     in_map([&] {
-      const metrics::Area a =
+      const Area a =
           polygons ? metrics::polygon_grid_area(*polygons, occupancy)
                    : metrics::grid_area(occupancy, area.empty() ? std::nullopt
-                                                                : std::optional<metrics::Area>(metrics::Area{
+                                                                : std::optional<Area>(Area{
                                                                       {area[0], area[1]}, {area[2], area[3]}}));
       grid = cache.empty() ? metrics::infogain_grid(occupancy, a, step, options, tool.progress())
                            : metrics::cached_infogain_grid(occupancy, a, step, options, cache, tool.progress());

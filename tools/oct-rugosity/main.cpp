@@ -8,7 +8,7 @@
 #include <auvsurvey/io/raster.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
 #include <auvsurvey/metrics/tiled.hpp>
-#include <auvsurvey/planning/path.hpp>
+#include <auvsurvey/io/path.hpp>
 
 #include <optional>
 
@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
       const map::MapSet set = map::MapSet::open(input);
       const double res = set.index().resolution;
       if (app.count("--resolution")) options.cell = resolution;
-      if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
+      if (!area.empty()) options.area = Area{{area[0], area[1]}, {area[2], area[3]}};
       options.top = metrics::parse_top_surface(top);
       options.window_m = window_cells > 0 ? window_cells * res : window;
       if (!window_opt->count() && window_cells == 0 && options.window_m < metrics::min_window_m(res))
@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
       tool.note(display_name(input) + ": no camera-coverage record (a stock OctoMap tool rewrote the map?): no column "
                 "counts as observed");
     if (app.count("--resolution")) options.cell = resolution;
-    if (!area.empty()) options.area = metrics::Area{{area[0], area[1]}, {area[2], area[3]}};
+    if (!area.empty()) options.area = Area{{area[0], area[1]}, {area[2], area[3]}};
     options.top = metrics::parse_top_surface(top);
     options.window_m = window_cells > 0 ? window_cells * occupancy.resolution() : window;
     // The default window widens on a coarse map; a window the user asked for is refused instead.
@@ -154,7 +154,7 @@ int main(int argc, char** argv) {
     if (!range.empty()) png.min = range[0], png.max = range[1];
     for (const auto& file : path_files) {
       std::vector<Eigen::Vector2d> line;
-      for (const auto& w : planning::read_path_file(file)) line.push_back(w.position.head<2>());
+      for (const auto& w : io::read_path_file(file)) line.push_back(w.position.head<2>());
       png.paths.push_back(std::move(line));
       png.path_names.push_back(io::display_name(file));
     }

@@ -5,6 +5,7 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/path.hpp>
 #include <auvsurvey/io/polygon.hpp>
 #include <auvsurvey/io/vector.hpp>
 #include <auvsurvey/planning/adaptive.hpp>
@@ -141,14 +142,14 @@ int main(int argc, char** argv) {
 
   return tool.run(argc, argv, [&] {
     // The table, and with --path-geojson the same waypoints as a GIS line.
-    const auto write_path = [&](const planning::Path& path, const std::string& crs) {
+    const auto write_path = [&](const Path& path, const std::string& crs) {
       if (!path_geojson.empty()) {
         if (path_geojson == output) throw UsageError("--path-geojson and -o name the same file");
         std::vector<Eigen::Vector3d> points;
         for (const auto& w : path) points.push_back(w.position);
         io::write_path_geojson(path_geojson, points, crs);
       }
-      planning::write_path_file(output, path);
+      io::write_path_file(output, path);
     };
     const bool adaptive_mode = method_opt->count() > 0;
     for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--top", "--surface-radius",
@@ -161,11 +162,11 @@ int main(int argc, char** argv) {
     if (area.empty() && area_file.empty()) throw UsageError("--area or --area-file is required");
     // The polygons in the map's CRS (patterns read no map: as the file gives them).
     auto read_polygons = [&](const std::string& crs) {
-      std::optional<planning::Area> within;
-      if (!area.empty()) within = planning::Area{area[0], area[1], area[2], area[3]};
+      std::optional<Area> within;
+      if (!area.empty()) within = Area{{area[0], area[1]}, {area[2], area[3]}};
       auto polygons = std::make_shared<const io::PolygonArea>(io::read_polygon_area(area_file, crs));
-      const planning::Area box = planning::polygon_bounds(*polygons, within);
-      area = {box.x_min, box.y_min, box.x_max, box.y_max};
+      const Area box = planning::polygon_bounds(*polygons, within);
+      area = {box.min.x(), box.min.y(), box.max.x(), box.max.y()};
       tool.note(std::to_string(polygons->polygons.size()) + " polygon" + (polygons->polygons.size() == 1 ? "" : "s") +
                 " of " + human_number(polygons->area()) + " m2 from " + io::display_name(area_file));
       return polygons;
@@ -176,7 +177,7 @@ int main(int argc, char** argv) {
       for (const char* name : {"--start", "--inward"})
         if (pattern != "spiral" && app.count(name)) throw UsageError(std::string(name) + " applies to the spiral only");
       if (!area_file.empty()) options.polygon = read_polygons("");
-      options.area = {area[0], area[1], area[2], area[3]};
+      options.area = {{area[0], area[1]}, {area[2], area[3]}};
       if (!app.count("--spacing")) options.spacing = planning::swath_line_spacing(altitude, swath_deg, overlap);
       if (!app.count("--z")) options.z = altitude;
       options.axis = lanes_along == "x" ? planning::LaneAxis::x
@@ -227,7 +228,7 @@ int main(int argc, char** argv) {
         throw UsageError("--start " + human_number(start[0]) + "," + human_number(start[1]) +
                          " lies outside the --area-file polygons");
     }
-    adaptive.area = {area[0], area[1], area[2], area[3]};
+    adaptive.area = {{area[0], area[1]}, {area[2], area[3]}};
     if (app.count("--altitude")) adaptive.altitude = altitude;
     if (app.count("--turn-radius")) adaptive.turn_radius = options.turn_radius;
     adaptive.step = options.step;

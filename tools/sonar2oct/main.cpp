@@ -8,7 +8,7 @@
 #include <auvsurvey/io/raster.hpp>
 #include <auvsurvey/map/map_set.hpp>
 #include <auvsurvey/map/resolution.hpp>
-#include <auvsurvey/planning/path.hpp>
+#include <auvsurvey/io/path.hpp>
 #include <auvsurvey/sim/gsf_soundings.hpp>
 #include <auvsurvey/sim/mblist_soundings.hpp>
 #include <auvsurvey/sim/multibeam.hpp>
@@ -204,7 +204,7 @@ int main(int argc, char** argv) {
       // A new map over a georeferenced terrain is in the terrain's CRS (as survey's), so that
       // its products (oct-rugosity's GeoTIFFs) land on the DEM it came from.
       if (input_map.empty() && crs.empty()) new_map.crs = io::compact_crs(terrain->dem.crs_wkt);
-      const planning::Path path = planning::read_path_file(input);
+      const Path path = io::read_path_file(input);
       std::vector<sim::TrackPoint> track(path.size());
       for (std::size_t i = 0; i < path.size(); ++i) track[i] = {path[i].position, path[i].yaw, path[i].s};
       const sim::Raycaster caster(terrain->mesh);

@@ -3,6 +3,7 @@
 #include <auvsurvey/core/format.hpp>
 #include <auvsurvey/core/warning.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/path.hpp>
 #include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/io/polygon.hpp>
@@ -310,7 +311,7 @@ int main(int argc, char** argv) {
       warn("--start-yaw is the old name of --start's heading, and was radians: give --start X,Y,HEADING in degrees");
       options.start_yaw = start_yaw_deg * M_PI / 180.0;
     }
-    if (!area.empty()) options.area = planning::Area{area[0], area[1], area[2], area[3]};
+    if (!area.empty()) options.area = Area{{area[0], area[1]}, {area[2], area[3]}};
     options.camera_mode = camera == "fast" ? survey::CameraMode::fast : survey::CameraMode::rendered;
     // The camera as cam-sim makes it from the same options, so both draw the same rays.
     options.camera.camera = camera_args.model();
@@ -357,7 +358,7 @@ int main(int argc, char** argv) {
     if (!checkpoint_dir.empty()) {
       callbacks.checkpoint = [&, run_arguments = survey::stored_arguments(args),
                               started_in = std::filesystem::current_path().string()](
-                                 const map::OccupancyMap& map, const planning::Path& path, const survey::SurveyState& state) {
+                                 const map::OccupancyMap& map, const Path& path, const survey::SurveyState& state) {
         survey::Checkpoint c;
         c.index = next_checkpoint++;
         c.arguments = run_arguments;
@@ -375,12 +376,12 @@ int main(int argc, char** argv) {
     callbacks.warning = [](const std::string& text) { warn(text); };
     callbacks.stop = [] { return interrupted != 0; };
     if (!snapshot_dir.empty()) {
-      callbacks.snapshot = [&](const map::OccupancyMap& map, const planning::Path& path, std::size_t i) {
+      callbacks.snapshot = [&](const map::OccupancyMap& map, const Path& path, std::size_t i) {
         std::filesystem::create_directories(snapshot_dir);
         char name[32];
         std::snprintf(name, sizeof name, "%04zu", i);
         map.write((std::filesystem::path(snapshot_dir) / ("map-" + std::string(name) + ".ot")).string());
-        planning::write_path_file((std::filesystem::path(snapshot_dir) / ("path-" + std::string(name) + ".csv")).string(), path);
+        io::write_path_file((std::filesystem::path(snapshot_dir) / ("path-" + std::string(name) + ".csv")).string(), path);
       };
     }
     // Not SA_RESTART: an open or a write that waits (a FIFO as --log with no
@@ -395,7 +396,7 @@ int main(int argc, char** argv) {
                                         resumed->checkpoint.state)
                 : survey::run_survey(terrain, options, callbacks, std::move(prior));
     result.map.write(output);
-    if (!path_out.empty()) planning::write_path_file(path_out, result.flown);
+    if (!path_out.empty()) io::write_path_file(path_out, result.flown);
     if (!mesh_out.empty() && !last_mesh.faces.empty()) {
       io::write_ply(mesh_out, last_mesh);
       if (!result.map.frame().crs.empty()) io::write_crs_sidecar(mesh_out, result.map.frame().crs);

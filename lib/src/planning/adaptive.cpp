@@ -28,7 +28,7 @@ double octile(long long di, long long dj) {
 }
 
 bool in_area(const Area& a, double x, double y) {
-  return x >= a.x_min && x <= a.x_max && y >= a.y_min && y <= a.y_max;
+  return x >= a.min.x() && x <= a.max.x() && y >= a.min.y() && y <= a.max.y();
 }
 
 std::size_t cell_of(const metrics::Lattice& g, const std::vector<unsigned char>& inside, double x, double y) {
@@ -63,14 +63,14 @@ metrics::InfoGainOptions AdaptiveOptions::default_gain_options() {
 
 void AdaptiveOptions::validate() const {
   const Area& a = area;
-  if (!finite(a.x_min) || !finite(a.x_max) || !finite(a.y_min) || !finite(a.y_max))
+  if (!finite(a.min.x()) || !finite(a.max.x()) || !finite(a.min.y()) || !finite(a.max.y()))
     throw UsageError("area: coordinates must be finite");
-  if (!(a.x_max > a.x_min) || !(a.y_max > a.y_min)) throw UsageError("area: needs x_min < x_max and y_min < y_max");
+  if (!(a.max.x() > a.min.x()) || !(a.max.y() > a.min.y())) throw UsageError("area: needs x_min < x_max and y_min < y_max");
   if (!(cell > 0.0) || !finite(cell)) throw UsageError("planning cell must be positive and finite");
   if (!(gain_cell > 0.0) || !finite(gain_cell)) throw UsageError("gain cell must be positive and finite");
-  if (a.x_max - a.x_min < cell || a.y_max - a.y_min < cell)
+  if (a.max.x() - a.min.x() < cell || a.max.y() - a.min.y() < cell)
     throw UsageError("area must be at least one planning cell (" + human_number(cell) + " m) on each side");
-  if ((a.x_max - a.x_min) / cell * ((a.y_max - a.y_min) / cell) > 1e8)
+  if ((a.max.x() - a.min.x()) / cell * ((a.max.y() - a.min.y()) / cell) > 1e8)
     throw UsageError("area holds more than 1e8 planning cells; use a larger cell");
   if (!(alpha > 0.0) || !finite(alpha)) throw UsageError("alpha (weight of length) must be positive and finite");
   if (!(beta >= 0.0) || !finite(beta)) throw UsageError("beta (weight of gain) must be non-negative and finite");
@@ -102,9 +102,9 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   if (!finite(pose.x) || !finite(pose.y) || !finite(pose.yaw)) throw UsageError("start pose must be finite");
   if (!in_area(options.area, pose.x, pose.y))
     throw UsageError("start " + human_number(pose.x) + "," + human_number(pose.y) +
-                     " lies outside the area " + human_number(options.area.x_min) + "," +
-                     human_number(options.area.y_min) + "," + human_number(options.area.x_max) + "," +
-                     human_number(options.area.y_max));
+                     " lies outside the area " + human_number(options.area.min.x()) + "," +
+                     human_number(options.area.min.y()) + "," + human_number(options.area.max.x()) + "," +
+                     human_number(options.area.max.y()));
   ReplanStep step;
   step.variant = describe(method, options);
   auto t0 = Clock::now();
@@ -180,8 +180,8 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     if (footprint) return (*footprint)[k];
     const auto tg = Clock::now();
     const double gc = options.gain_cell;
-    const double vx = options.area.x_min + (std::floor((g.x_of(k % nx) - options.area.x_min) / gc) + 0.5) * gc;
-    const double vy = options.area.y_min + (std::floor((g.y_of(k / nx) - options.area.y_min) / gc) + 0.5) * gc;
+    const double vx = options.area.min.x() + (std::floor((g.x_of(k % nx) - options.area.min.x()) / gc) + 0.5) * gc;
+    const double vy = options.area.min.y() + (std::floor((g.y_of(k / nx) - options.area.min.y()) / gc) + 0.5) * gc;
     const Eigen::Vector3d position(vx, vy, surface[cell_of(g, maps.inside, vx, vy)] + options.altitude);
     double fraction = 1.0;  // an empty map: every ray meets nothing
     if (const auto cached = gains.find(position.x(), position.y(), position.z())) {

@@ -41,11 +41,11 @@ struct LaneFrame {
 LaneFrame lane_frame(const InformedOptions& o) {
   const Area& a = o.base.area;
   LaneFrame f;
-  f.along_y = a.y_max - a.y_min > a.x_max - a.x_min;
+  f.along_y = a.max.y() - a.min.y() > a.max.x() - a.min.x();
   if (o.axis == LaneAxis::x) f.along_y = false;
   if (o.axis == LaneAxis::y) f.along_y = true;
-  const double u0 = f.along_y ? a.y_min : a.x_min, u1 = f.along_y ? a.y_max : a.x_max;
-  const double v0 = f.along_y ? a.x_min : a.y_min, v1 = f.along_y ? a.x_max : a.y_max;
+  const double u0 = f.along_y ? a.min.y() : a.min.x(), u1 = f.along_y ? a.max.y() : a.max.x();
+  const double v0 = f.along_y ? a.min.x() : a.min.y(), v1 = f.along_y ? a.max.x() : a.max.y();
   // Lane ends a turning radius in, so that a turn at an end stays near the area.
   const double margin = std::min(o.base.turn_radius, 0.25 * (u1 - u0));
   f.u_min = u0 + margin;
@@ -344,11 +344,11 @@ InformedStep plan_informed(const map::OccupancyMap& map, const VehiclePose& pose
   // A turn swings out of the area by up to two turning radii (a replanning
   // step may start there); farther out is not a pose of this survey.
   const double slack = 2.0 * options.base.turn_radius + 1e-9;
-  if (pose.x < area.x_min - slack || pose.x > area.x_max + slack || pose.y < area.y_min - slack ||
-      pose.y > area.y_max + slack)
+  if (pose.x < area.min.x() - slack || pose.x > area.max.x() + slack || pose.y < area.min.y() - slack ||
+      pose.y > area.max.y() + slack)
     throw UsageError("start " + human_number(pose.x) + "," + human_number(pose.y) + " lies outside the area " +
-                     human_number(area.x_min) + "," + human_number(area.y_min) + "," + human_number(area.x_max) +
-                     "," + human_number(area.y_max) + " (by more than two turning radii)");
+                     human_number(area.min.x()) + "," + human_number(area.min.y()) + "," + human_number(area.max.x()) +
+                     "," + human_number(area.max.y()) + " (by more than two turning radii)");
   InformedStep step;
   auto t0 = Clock::now();
   PlanningMaps own;

@@ -95,8 +95,8 @@ std::optional<std::pair<DubinsPath, DubinsPath>> straight_then_turn(const Pose2&
 bool piece_inside(const DubinsPath& piece, const Area& area, double step) {
   const double length = piece.length();
   const auto n = static_cast<std::size_t>(std::ceil(length / std::max(1e-3, 0.25 * step))) + 1;
-  const double slack = 1e-9 * (1.0 + std::abs(area.x_max) + std::abs(area.y_max));
-  Area grown{area.x_min - slack, area.y_min - slack, area.x_max + slack, area.y_max + slack};
+  const double slack = 1e-9 * (1.0 + std::abs(area.max.x()) + std::abs(area.max.y()));
+  Area grown{{area.min.x() - slack, area.min.y() - slack}, {area.max.x() + slack, area.max.y() + slack}};
   for (std::size_t k = 0; k <= n; ++k) {
     const Pose2 p = piece.at(length * static_cast<double>(k) / static_cast<double>(n));
     if (!in_area(grown, p.x, p.y)) return false;
@@ -130,10 +130,10 @@ std::vector<Eigen::Vector2d> thin_corners(const std::vector<Eigen::Vector2d>& co
 
 double reach_in_area(const Area& a, const Eigen::Vector2d& p, const Eigen::Vector2d& d) {
   double t = kInf;
-  if (d.x() > 1e-12) t = std::min(t, (a.x_max - p.x()) / d.x());
-  if (d.x() < -1e-12) t = std::min(t, (a.x_min - p.x()) / d.x());
-  if (d.y() > 1e-12) t = std::min(t, (a.y_max - p.y()) / d.y());
-  if (d.y() < -1e-12) t = std::min(t, (a.y_min - p.y()) / d.y());
+  if (d.x() > 1e-12) t = std::min(t, (a.max.x() - p.x()) / d.x());
+  if (d.x() < -1e-12) t = std::min(t, (a.min.x() - p.x()) / d.x());
+  if (d.y() > 1e-12) t = std::min(t, (a.max.y() - p.y()) / d.y());
+  if (d.y() < -1e-12) t = std::min(t, (a.min.y() - p.y()) / d.y());
   return std::max(0.0, t);
 }
 

@@ -77,9 +77,9 @@ std::vector<Leg> spiral_legs(const PatternOptions& o) {
   };
   // Plain variables, not structured bindings: C++17 lets no lambda capture
   // those (clang refuses it).
-  const std::pair<double, double> xs = inner(a.x_min, a.x_max), ys = inner(a.y_min, a.y_max);
+  const std::pair<double, double> xs = inner(a.min.x(), a.max.x()), ys = inner(a.min.y(), a.max.y());
   const double lo_x = xs.first, hi_x = xs.second, lo_y = ys.first, hi_y = ys.second;
-  const Eigen::Vector2d centre = o.start.value_or(Eigen::Vector2d(0.5 * (a.x_min + a.x_max), 0.5 * (a.y_min + a.y_max)));
+  const Eigen::Vector2d centre = o.start.value_or(Eigen::Vector2d(0.5 * (a.min.x() + a.max.x()), 0.5 * (a.min.y() + a.max.y())));
   const auto clamp = [&](const Eigen::Vector2d& p) {
     return Eigen::Vector2d(std::clamp(p.x(), lo_x, hi_x), std::clamp(p.y(), lo_y, hi_y));
   };
@@ -122,18 +122,18 @@ std::vector<Leg> spiral_legs(const PatternOptions& o) {
 
 void PatternOptions::validate() const {
   const Area& a = area;
-  if (!finite(a.x_min) || !finite(a.x_max) || !finite(a.y_min) || !finite(a.y_max))
+  if (!finite(a.min.x()) || !finite(a.max.x()) || !finite(a.min.y()) || !finite(a.max.y()))
     throw UsageError("area: coordinates must be finite");
-  if (!(a.x_max > a.x_min) || !(a.y_max > a.y_min)) throw UsageError("area: needs x_min < x_max and y_min < y_max");
+  if (!(a.max.x() > a.min.x()) || !(a.max.y() > a.min.y())) throw UsageError("area: needs x_min < x_max and y_min < y_max");
   if (!(spacing > 0.0) || !finite(spacing)) throw UsageError("line spacing must be positive and finite");
   if (!(turn_radius > 0.0) || !finite(turn_radius)) throw UsageError("turning radius must be positive and finite");
   if (!(step > 0.0) || !finite(step)) throw UsageError("waypoint step must be positive and finite");
   if (!finite(z)) throw UsageError("waypoint z must be finite");
-  if (start && (!start->allFinite() || start->x() < a.x_min || start->x() > a.x_max || start->y() < a.y_min ||
-                start->y() > a.y_max))
+  if (start && (!start->allFinite() || start->x() < a.min.x() || start->x() > a.max.x() || start->y() < a.min.y() ||
+                start->y() > a.max.y()))
     throw UsageError("start " + human_number(start->x()) + "," + human_number(start->y()) +
                      " lies outside the area");
-  const double width = std::max(a.x_max - a.x_min, a.y_max - a.y_min);
+  const double width = std::max(a.max.x() - a.min.x(), a.max.y() - a.min.y());
   const double lanes = std::ceil(width / spacing);
   const double per_lane = width / step + M_PI * std::max(turn_radius, width) / std::min(step, turn_radius * kMaxArcStepRad);
   if (lanes * per_lane > kMaxWaypoints)
@@ -224,8 +224,8 @@ PlannedPath plan_spiral(const PatternOptions& options) {
   planned.path = builder.take();
   if (planned.path.empty()) {  // an area within one spacing: one point
     Waypoint w;
-    const Eigen::Vector2d c = legs.empty() ? Eigen::Vector2d(0.5 * (options.area.x_min + options.area.x_max),
-                                                             0.5 * (options.area.y_min + options.area.y_max))
+    const Eigen::Vector2d c = legs.empty() ? Eigen::Vector2d(0.5 * (options.area.min.x() + options.area.max.x()),
+                                                             0.5 * (options.area.min.y() + options.area.max.y()))
                                            : legs.front().a;
     w.position = Eigen::Vector3d(c.x(), c.y(), options.z);
     planned.path.push_back(w);
@@ -254,13 +254,13 @@ PlannedPath plan_pattern(Pattern pattern, const PatternOptions& options) {
   }
   if (pattern == Pattern::spiral) return plan_spiral(options);
   const Area& a = options.area;
-  bool along_y = (a.y_max - a.y_min) >= (a.x_max - a.x_min);
+  bool along_y = (a.max.y() - a.min.y()) >= (a.max.x() - a.min.x());
   if (options.axis == LaneAxis::x) along_y = false;
   if (options.axis == LaneAxis::y) along_y = true;
 
   // u along the lanes, v across them.
-  const double u_min = along_y ? a.y_min : a.x_min, u_max = along_y ? a.y_max : a.x_max;
-  const double v_min = along_y ? a.x_min : a.y_min, v_max = along_y ? a.x_max : a.y_max;
+  const double u_min = along_y ? a.min.y() : a.min.x(), u_max = along_y ? a.max.y() : a.max.x();
+  const double v_min = along_y ? a.min.x() : a.min.y(), v_max = along_y ? a.max.x() : a.max.y();
   const double width = v_max - v_min;
   const auto lanes = static_cast<std::size_t>(std::max(1.0, std::ceil(width / options.spacing - 1e-9)));
   const double spacing = width / static_cast<double>(lanes);

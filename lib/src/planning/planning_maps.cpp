@@ -19,7 +19,7 @@ std::size_t tiles_along(std::size_t cells) { return (cells + kPlanningTileCells 
 
 // The 2D maps' lattice over the area, every cell unknown.
 void init_maps(const AdaptiveOptions& options, PlanningMaps& m) {
-  const metrics::Area area{{options.area.x_min, options.area.y_min}, {options.area.x_max, options.area.y_max}};
+  const Area area{{options.area.min.x(), options.area.min.y()}, {options.area.max.x(), options.area.max.y()}};
   m = PlanningMaps{};
   m.lattice = metrics::lattice_over(area, options.cell);
   const metrics::Lattice& g = m.lattice;
@@ -27,7 +27,7 @@ void init_maps(const AdaptiveOptions& options, PlanningMaps& m) {
   m.inside.assign(n, 0);
   for (std::size_t j = 0; j < g.ny; ++j)
     for (std::size_t i = 0; i < g.nx; ++i)
-      m.inside[j * g.nx + i] = g.x_of(i) <= options.area.x_max && g.y_of(j) <= options.area.y_max;
+      m.inside[j * g.nx + i] = g.x_of(i) <= options.area.max.x() && g.y_of(j) <= options.area.max.y();
   m.target = m.inside;
   if (options.polygon)
     for (std::size_t j = 0; j < g.ny; ++j)
@@ -62,7 +62,7 @@ bool read_tile(const map::OccupancyMap& map, const AdaptiveOptions& options, Pla
   if (!overlaps_bounds(map, min, max)) return false;
   metrics::RugosityOptions ro;
   ro.cell = options.cell;
-  ro.area = metrics::Area{min, max};
+  ro.area = Area{min, max};
   ro.window_m = options.rugosity_window_m;
   ro.top = options.rugosity_top;
   ro.observed = options.observed;
@@ -96,8 +96,8 @@ std::string maps_key(const map::OccupancyMap& map, const AdaptiveOptions& o) {
   char buffer[512];
   const Eigen::Vector3d origin = map.frame().origin;
   // The polygon by identity: options share one, and a new one starts afresh.
-  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a %d %p", o.area.x_min, o.area.y_min,
-                o.area.x_max, o.area.y_max, o.cell, o.rugosity_window_m, o.observed.observed_p, o.observed.free_p,
+  std::snprintf(buffer, sizeof buffer, "%a %a %a %a %a %a %a %a %a %a %a %a %a %d %p", o.area.min.x(), o.area.min.y(),
+                o.area.max.x(), o.area.max.y(), o.cell, o.rugosity_window_m, o.observed.observed_p, o.observed.free_p,
                 o.observed.clearance_m, map.resolution(), origin.x(), origin.y(), origin.z(),
                 static_cast<int>(o.rugosity_top), static_cast<const void*>(o.polygon.get()));
   return buffer;
@@ -109,11 +109,11 @@ namespace detail {
 
 void check_area(const map::OccupancyMap& map, const AdaptiveOptions& options) {
   const Area& a = options.area;
-  if (map.empty() || overlaps_bounds(map, {a.x_min, a.y_min}, {a.x_max, a.y_max})) return;
+  if (map.empty() || overlaps_bounds(map, {a.min.x(), a.min.y()}, {a.max.x(), a.max.y()})) return;
   Eigen::Vector3d bmin, bmax;
   map.bounds(bmin, bmax);
-  throw Error("area " + io::format_double(a.x_min) + "," + io::format_double(a.y_min) + "," +
-              io::format_double(a.x_max) + "," + io::format_double(a.y_max) + " lies outside the map, whose XY bounds are " +
+  throw Error("area " + io::format_double(a.min.x()) + "," + io::format_double(a.min.y()) + "," +
+              io::format_double(a.max.x()) + "," + io::format_double(a.max.y()) + " lies outside the map, whose XY bounds are " +
               io::format_double(bmin.x()) + "," + io::format_double(bmin.y()) + "," + io::format_double(bmax.x()) + "," +
               io::format_double(bmax.y()));
 }

@@ -96,16 +96,16 @@ PlannedPath clip_to_polygon(const PlannedPath& planned, const io::PolygonArea& p
 }
 
 Area polygon_bounds(const io::PolygonArea& polygon, const std::optional<Area>& within) {
-  Area a{polygon.min.x(), polygon.min.y(), polygon.max.x(), polygon.max.y()};
+  Area a{polygon.min, polygon.max};
   if (!within) return a;
-  a = {std::max(a.x_min, within->x_min), std::max(a.y_min, within->y_min), std::min(a.x_max, within->x_max),
-       std::min(a.y_max, within->y_max)};
-  if (!(a.x_max > a.x_min) || !(a.y_max > a.y_min))
+  a = {{std::max(a.min.x(), within->min.x()), std::max(a.min.y(), within->min.y())},
+       {std::min(a.max.x(), within->max.x()), std::min(a.max.y(), within->max.y())}};
+  if (!(a.max.x() > a.min.x()) || !(a.max.y() > a.min.y()))
     throw UsageError("the survey polygon (bounding box " + human_number(polygon.min.x()) + "," +
                      human_number(polygon.min.y()) + "," + human_number(polygon.max.x()) + "," +
-                     human_number(polygon.max.y()) + ") does not overlap the area " + human_number(within->x_min) +
-                     "," + human_number(within->y_min) + "," + human_number(within->x_max) + "," +
-                     human_number(within->y_max));
+                     human_number(polygon.max.y()) + ") does not overlap the area " + human_number(within->min.x()) +
+                     "," + human_number(within->min.y()) + "," + human_number(within->max.x()) + "," +
+                     human_number(within->max.y()));
   return a;
 }
 

@@ -1,3 +1,3 @@
 auvsurvey_add_stage(sim
   PUBLIC auvsurvey_terrain auvsurvey_map
-  PRIVATE embree auvsurvey_sensors auvsurvey_planning)
+  PRIVATE embree auvsurvey_sensors)

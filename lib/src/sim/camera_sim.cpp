@@ -6,7 +6,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/parallel.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/io/path.hpp"
 
 namespace auvsurvey::sim {
 namespace {
@@ -185,7 +185,7 @@ std::vector<Pose> camera_poses_from_path(const terrain::Terrain& terrain, const 
     throw UsageError("--altitude must be positive (at most 1000 m)");
   // The path-table rules of auvsurvey-formats(5): x_m, y_m, z_m required, a
   // missing yaw_rad is the direction to the next waypoint.
-  const planning::Path waypoints = planning::read_path(path);
+  const Path waypoints = io::read_path(path);
   std::vector<Pose> poses;
   for (std::size_t r = 0; r < waypoints.size(); ++r) {
     const double px = waypoints[r].position.x(), py = waypoints[r].position.y();

@@ -15,6 +15,7 @@
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/path.hpp"
 #include "binary.hpp"
 
 namespace auvsurvey::survey {
@@ -195,7 +196,7 @@ Checkpoint read_state(const std::string& folder, Part& map_part, Part& path_part
 }  // namespace
 
 void write_checkpoint(const std::string& folder, Checkpoint c, const map::OccupancyMap& map,
-                      const planning::Path& path) {
+                      const Path& path) {
   fs::create_directories(folder);
   // The run's outputs wait for its end (io::CommitGroup); a checkpoint must
   // be in place the moment it is written.
@@ -204,7 +205,7 @@ void write_checkpoint(const std::string& folder, Checkpoint c, const map::Occupa
   map.write(join(folder, map_name));
   const Part map_part = part_of(folder, map_name);
   std::ostringstream table;
-  planning::write_path(table, path);
+  io::write_path(table, path);
   io::write_file_atomically(join(folder, path_name), table.str());
   const Part path_part{path_name, table.str().size(), detail::fingerprint(table.str())};
 
@@ -245,7 +246,7 @@ StoredCheckpoint read_checkpoint(const std::string& folder) {
   s.checkpoint = read_state(folder, map_part, path_part, waypoints);
   s.map = map::read_map_bytes(read_part(folder, map_part), join(folder, map_part.name));
   const std::string table = read_part(folder, path_part);
-  if (waypoints > 0) s.path = planning::read_path(io::CsvTable::parse(table, join(folder, path_part.name)));
+  if (waypoints > 0) s.path = io::read_path(io::CsvTable::parse(table, join(folder, path_part.name)));
   if (s.path.size() != waypoints)
     throw Error(join(folder, path_part.name), "holds " + std::to_string(s.path.size()) + " waypoints, the checkpoint " +
                                                   std::to_string(waypoints));

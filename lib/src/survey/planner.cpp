@@ -40,8 +40,8 @@ void PlannerOptions::validate() const {
   auto positive = [](double v, const char* name) {
     if (!(v > 0.0) || !std::isfinite(v)) throw UsageError(std::string(name) + " must be a positive length");
   };
-  if (!(area.x_max > area.x_min) || !(area.y_max > area.y_min) || !std::isfinite(area.x_min) ||
-      !std::isfinite(area.x_max) || !std::isfinite(area.y_min) || !std::isfinite(area.y_max))
+  if (!(area.max.x() > area.min.x()) || !(area.max.y() > area.min.y()) || !std::isfinite(area.min.x()) ||
+      !std::isfinite(area.max.x()) || !std::isfinite(area.min.y()) || !std::isfinite(area.max.y()))
     throw UsageError("--area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
   positive(lane_spacing, "--lane-spacing");
   positive(turn_radius, "--turn-radius");
@@ -94,7 +94,7 @@ namespace {
 // A precomputed path flown in update-period chunks.
 class PatternPlanner : public Planner {
  public:
-  PatternPlanner(planning::Path path, double period) : path_(std::move(path)), period_(period) {}
+  PatternPlanner(Path path, double period) : path_(std::move(path)), period_(period) {}
   PlanStep next(const map::OccupancyMap&, const VehicleState&) override {
     PlanStep step;
     const double length = path_.empty() ? 0.0 : path_.back().s;
@@ -121,7 +121,7 @@ class PatternPlanner : public Planner {
   }
 
  private:
-  planning::Path path_;
+  Path path_;
   double period_;
   double s_ = 0.0;
 };
@@ -142,7 +142,7 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
   const planning::PlannedPath planned = planning::plan_pattern(pattern, po);
   // The transit from the start pose to the pattern's first waypoint counts as
   // flown path, as it would on a real dive.
-  planning::Path path;
+  Path path;
   if (!planned.path.empty()) {
     const auto& first = planned.path.front();
     const planning::DubinsPath transit =
@@ -154,7 +154,7 @@ std::unique_ptr<Planner> make_pattern_planner(planning::Pattern pattern, const P
     for (int i = 0; i < pieces; ++i) {
       const double s = length * i / pieces;
       const planning::Pose2 p = transit.at(s);
-      planning::Waypoint w;
+      Waypoint w;
       w.position = Eigen::Vector3d(p.x, p.y, 0.0);
       w.yaw = p.yaw;
       w.s = s;

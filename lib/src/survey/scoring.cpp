@@ -78,7 +78,7 @@ constexpr const char* kCacheMagic = "auvsurvey-score-cache 2\n";
 constexpr const char* kCacheMagicV1 = "auvsurvey-score-cache 1\n";
 
 struct Tile {
-  eval::Area core, outer;
+  Area core, outer;
   bool dirty = true;
   bool built = false;             // its numbers below come from input_hash's input
   std::uint64_t input_hash = 0;
@@ -94,7 +94,7 @@ struct Tile {
   std::vector<std::size_t> truth_samples;                   // indices into Impl::truth_samples
 };
 
-bool overlaps(const eval::Area& a, const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
+bool overlaps(const Area& a, const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
   return !(max.x() < a.min.x() || min.x() > a.max.x() || max.y() < a.min.y() || min.y() > a.max.y());
 }
 
@@ -398,7 +398,7 @@ class TiledScorer::Impl {
       }
     if (!any) return;
     resolution_ = map.resolution();
-    const auto points = eval::surface_points(map, eval::Area{lo, hi}, options_.top, options_.occupied);
+    const auto points = eval::surface_points(map, Area{lo, hi}, options_.top, options_.occupied);
     struct Job {
       std::size_t index;
       std::vector<Eigen::Vector3d> input;
@@ -451,7 +451,7 @@ class TiledScorer::Impl {
   }
 
   // Columns whose centre lies in [core.min, core.max) and that the camera observed.
-  std::size_t count_observed(const map::OccupancyMap& map, const eval::Area& core) const {
+  std::size_t count_observed(const map::OccupancyMap& map, const Area& core) const {
     if (map.empty()) return 0;
     const map::ColumnGrid grid = map.columns(core.min, core.max);
     std::size_t n = 0;
@@ -593,7 +593,7 @@ class TiledScorer::Impl {
 
   const io::TriangleMesh& truth_;
   ScoreOptions options_;
-  eval::Area area_;
+  Area area_;
   std::size_t nx_ = 1, ny_ = 1;
   std::vector<Tile> tiles_;
   double truth_area_ = 0.0;

@@ -45,8 +45,8 @@ std::pair<double, double> height_range(const terrain::Terrain& terrain) {
 
 }  // namespace
 
-planning::Area SurveyOptions::survey_area(const terrain::Terrain& terrain) const {
-  const planning::Area whole = area ? *area : planning::Area{terrain.x_min(), terrain.y_min(), terrain.x_max(), terrain.y_max()};
+Area SurveyOptions::survey_area(const terrain::Terrain& terrain) const {
+  const Area whole = area ? *area : Area{{terrain.x_min(), terrain.y_min()}, {terrain.x_max(), terrain.y_max()}};
   return polygon ? planning::polygon_bounds(*polygon, whole) : whole;
 }
 
@@ -57,33 +57,33 @@ map::MapFrame SurveyOptions::map_frame(const terrain::Terrain& terrain) const {
     frame.origin = *frame_origin;
     return frame;
   }
-  const planning::Area a = survey_area(terrain);
+  const Area a = survey_area(terrain);
   const auto [z_min, z_max] = height_range(terrain);
   std::vector<Eigen::Vector3d> corners;
   for (double z : {z_min, z_max})
-    for (double x : {a.x_min, a.x_max})
-      for (double y : {a.y_min, a.y_max}) corners.emplace_back(x, y, z);
-  const Eigen::Vector3d above(0.5 * (a.x_min + a.x_max), 0.5 * (a.y_min + a.y_max), z_max + sonar_altitude);
+    for (double x : {a.min.x(), a.max.x()})
+      for (double y : {a.min.y(), a.max.y()}) corners.emplace_back(x, y, z);
+  const Eigen::Vector3d above(0.5 * (a.min.x() + a.max.x()), 0.5 * (a.min.y() + a.max.y()), z_max + sonar_altitude);
   frame.origin = map::choose_frame_origin(corners, above, resolution);
   return frame;
 }
 
 void SurveyOptions::validate(const terrain::Terrain& terrain) const {
-  const planning::Area a = survey_area(terrain);
-  if (!(a.x_max > a.x_min) || !(a.y_max > a.y_min) || !std::isfinite(a.x_min) || !std::isfinite(a.y_max) ||
-      !std::isfinite(a.x_max) || !std::isfinite(a.y_min))
+  const Area a = survey_area(terrain);
+  if (!(a.max.x() > a.min.x()) || !(a.max.y() > a.min.y()) || !std::isfinite(a.min.x()) || !std::isfinite(a.max.y()) ||
+      !std::isfinite(a.max.x()) || !std::isfinite(a.min.y()))
     throw UsageError("--area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
   const double eps = 1e-9;
-  if (a.x_min < terrain.x_min() - eps || a.x_max > terrain.x_max() + eps || a.y_min < terrain.y_min() - eps ||
-      a.y_max > terrain.y_max() + eps)
-    throw UsageError("--area " + human_number(a.x_min) + "," + human_number(a.y_min) + "," +
-                     human_number(a.x_max) + "," + human_number(a.y_max) + " reaches beyond the terrain (" +
+  if (a.min.x() < terrain.x_min() - eps || a.max.x() > terrain.x_max() + eps || a.min.y() < terrain.y_min() - eps ||
+      a.max.y() > terrain.y_max() + eps)
+    throw UsageError("--area " + human_number(a.min.x()) + "," + human_number(a.min.y()) + "," +
+                     human_number(a.max.x()) + "," + human_number(a.max.y()) + " reaches beyond the terrain (" +
                      human_number(terrain.x_min()) + "," + human_number(terrain.y_min()) + "," +
                      human_number(terrain.x_max()) + "," + human_number(terrain.y_max()) + ")");
-  if (!start.allFinite() || start.x() < a.x_min || start.x() > a.x_max || start.y() < a.y_min || start.y() > a.y_max)
+  if (!start.allFinite() || start.x() < a.min.x() || start.x() > a.max.x() || start.y() < a.min.y() || start.y() > a.max.y())
     throw UsageError("--start " + human_number(start.x()) + "," + human_number(start.y()) +
-                     " lies outside the survey area " + human_number(a.x_min) + "," + human_number(a.y_min) +
-                     "," + human_number(a.x_max) + "," + human_number(a.y_max));
+                     " lies outside the survey area " + human_number(a.min.x()) + "," + human_number(a.min.y()) +
+                     "," + human_number(a.max.x()) + "," + human_number(a.max.y()));
   if (polygon && !polygon->contains(start))
     throw UsageError("the start " + human_number(start.x()) + "," + human_number(start.y()) +
                      " lies outside the survey polygon");
@@ -101,8 +101,8 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
     const map::OccupancyMap probe(resolution, frame);
     const auto [z_min, z_max] = height_range(terrain);
     for (double z : {z_min, z_max + std::max(sonar_altitude, camera_altitude)})
-      for (double x : {a.x_min, a.x_max})
-        for (double y : {a.y_min, a.y_max})
+      for (double x : {a.min.x(), a.max.x()})
+        for (double y : {a.min.y(), a.max.y()})
           if (!probe.addressable({x, y, z}))
             throw UsageError("the survey area reaches " + human_number(x) + "," + human_number(y) + "," +
                              human_number(z) + ", outside the map's addressable cube around the frame origin " +
@@ -150,7 +150,7 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   p.area = a;
   p.validate();
   ScoreOptions s = scoring;
-  s.evaluation.area = eval::Area{{a.x_min, a.y_min}, {a.x_max, a.y_max}};
+  s.evaluation.area = Area{{a.min.x(), a.min.y()}, {a.max.x(), a.max.y()}};
   s.validate();
 }
 
@@ -219,7 +219,7 @@ namespace {
 // Where a resumed run starts from.
 struct Resume {
   map::OccupancyMap map;
-  planning::Path flown;
+  Path flown;
   const SurveyState& state;
 };
 
@@ -232,8 +232,8 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
   const auto run_start =
       Clock::now() - std::chrono::duration_cast<Clock::duration>(
                          std::chrono::duration<double>(resume ? resume->state.wall_s : 0.0));
-  const planning::Area area = options.survey_area(terrain);
-  const eval::Area eval_area{{area.x_min, area.y_min}, {area.x_max, area.y_max}};
+  const Area area = options.survey_area(terrain);
+  const Area eval_area{{area.min.x(), area.min.y()}, {area.max.x(), area.max.y()}};
 
   ScoreOptions scoring = options.scoring;
   scoring.evaluation.area = eval_area;
@@ -299,8 +299,8 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
   // Ground the camera's points have fallen on (cells of kSeenCell over the
   // area), for the log's transit share.
   constexpr double kSeenCell = 0.5;
-  const auto seen_nx = static_cast<std::size_t>(std::ceil((area.x_max - area.x_min) / kSeenCell));
-  const auto seen_ny = static_cast<std::size_t>(std::ceil((area.y_max - area.y_min) / kSeenCell));
+  const auto seen_nx = static_cast<std::size_t>(std::ceil((area.max.x() - area.min.x()) / kSeenCell));
+  const auto seen_ny = static_cast<std::size_t>(std::ceil((area.max.y() - area.min.y()) / kSeenCell));
   std::vector<unsigned char> seen(seen_nx * seen_ny, 0);
   const double fresh_frame_m2 = options.frame_spacing_m * options.camera_altitude *
                                 static_cast<double>(options.camera.camera.width) / options.camera.camera.fx;
@@ -467,7 +467,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
           stopped = true;
           break;
         }
-        const planning::Waypoint w = waypoint_at(step.path, next_frame - step_start);
+        const Waypoint w = waypoint_at(step.path, next_frame - step_start);
         next_frame += options.frame_spacing_m;
         const double ground = terrain.height_at(w.position.x(), w.position.y());
         if (!std::isfinite(ground)) {  // off the terrain: nothing to see
@@ -514,7 +514,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
         {
           std::size_t fresh = 0;
           for (const auto& p : cloud.points) {
-            const double fx = (p.x() - area.x_min) / kSeenCell, fy = (p.y() - area.y_min) / kSeenCell;
+            const double fx = (p.x() - area.min.x()) / kSeenCell, fy = (p.y() - area.min.y()) / kSeenCell;
             if (!(fx >= 0.0 && fy >= 0.0 && fx < static_cast<double>(seen_nx) && fy < static_cast<double>(seen_ny))) continue;
             unsigned char& cell = seen[static_cast<std::size_t>(fy) * seen_nx + static_cast<std::size_t>(fx)];
             fresh += cell == 0;
@@ -545,9 +545,9 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
         report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
       }
       if (stopped) break;
-      const planning::Path piece = sub_path(step.path, flown - step_start, seg_end - step_start);
+      const Path piece = sub_path(step.path, flown - step_start, seg_end - step_start);
       for (std::size_t i = result.flown.empty() ? 0 : 1; i < piece.size(); ++i) {
-        planning::Waypoint w = piece[i];
+        Waypoint w = piece[i];
         w.s += flown;
         // The height flown: the camera altitude over the terrain under it, as the
         // frames are taken (a planner's z is its own estimate, a pattern's none).
@@ -587,7 +587,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
 }
 
 SurveyResult resume_survey(const terrain::Terrain& terrain, const SurveyOptions& options,
-                           const SurveyCallbacks& callbacks, map::OccupancyMap map, planning::Path flown,
+                           const SurveyCallbacks& callbacks, map::OccupancyMap map, Path flown,
                            const SurveyState& state) {
   return fly(terrain, options, callbacks, std::nullopt, Resume{std::move(map), std::move(flown), state});
 }

@@ -52,7 +52,7 @@ void expect_same(const metrics::Grid& a, const metrics::Grid& b) {
 TEST(GainCache, LazyCellsAreTheViewGainsOfTheirCameras) {
   const auto m = test::surface_map(kWavy, 0, 0, 8, 8, 0.1);
   const auto o = small_camera();
-  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {8, 8}}, 1.0);
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {8, 8}}, 1.0);
   metrics::GainCache cache(lattice, o);
   const auto g = cache.gain(m, 3, 4);
   const Eigen::Vector3d cam = cache.camera(m, 3, 4);
@@ -70,7 +70,7 @@ TEST(GainCache, LazyCellsAreTheViewGainsOfTheirCameras) {
 TEST(GainCache, AfterInsertionsOnlyReachableCellsAreRecomputedAndAllAgreeWithAFreshGrid) {
   map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 12, 12, 0.1);
   auto o = small_camera();
-  const metrics::Area area{{0, 0}, {12, 12}};
+  const Area area{{0, 0}, {12, 12}};
   const metrics::Lattice lattice = metrics::lattice_over(area, 0.5);
   metrics::GainCache cache(lattice, o);
   cache.grid(m);
@@ -97,7 +97,7 @@ TEST(GainCache, TurnedWideCameraMissesNoCellThatSeesAChange) {
   auto o = small_camera();
   o.camera = sensors::CameraModel::from_fov(80, 30, 70.0 * M_PI / 180.0);
   o.yaw = 0.6;
-  const metrics::Area area{{0, 0}, {12, 12}};
+  const Area area{{0, 0}, {12, 12}};
   const metrics::Lattice lattice = metrics::lattice_over(area, 0.5);
   metrics::GainCache cache(lattice, o);
   cache.grid(m);
@@ -123,7 +123,7 @@ TEST(GainCache, TurnedWideCameraMissesNoCellThatSeesAChange) {
 TEST(GainCache, SavedCacheIsReusedByTheNextProcessAndDroppedWhereTheMapChanged) {
   map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 10, 10, 0.1);
   const auto o = small_camera();
-  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {10, 10}}, 1.0);
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {10, 10}}, 1.0);
   const std::string path = ::testing::TempDir() + "/gain_cache_test.cache";
   std::remove(path.c_str());
   {
@@ -177,7 +177,7 @@ TEST(FootprintGain, FlatFloorMatchesTheExactGainAndRanksLikeItWhereHalfIsSeen) {
   // mislead the planner), and agree closely on a flat floor.
   const auto m = test::surface_map([](double, double) { return 0.03; }, 0, 0, 6, 10, 0.1);
   auto o = small_camera();
-  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {12, 10}}, 1.0);
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {12, 10}}, 1.0);
   metrics::GainCache exact(lattice, o);
   o.method = metrics::GainMethod::footprint;
   metrics::GainCache approx(lattice, o);
@@ -223,7 +223,7 @@ std::string with_checksum(std::string body) {
 TEST(GainCache, DamagedCachesAreRefusedNeverUsed) {
   map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 6, 6, 0.1);
   const auto o = small_camera();
-  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {6, 6}}, 1.5);
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {6, 6}}, 1.5);
   const std::string path = ::testing::TempDir() + "/gain_cache_damaged.cache";
   std::remove(path.c_str());
   {
@@ -282,7 +282,7 @@ TEST(GainCache, DamagedCachesAreRefusedNeverUsed) {
 
 TEST(GainCache, SpecialFilesAreRefusedWithoutBlocking) {
   const auto o = small_camera();
-  const metrics::Lattice lattice = metrics::lattice_over(metrics::Area{{0, 0}, {6, 6}}, 1.5);
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {6, 6}}, 1.5);
   const std::string fifo = ::testing::TempDir() + "/gain_cache_fifo";
   std::remove(fifo.c_str());
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);

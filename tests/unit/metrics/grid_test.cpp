@@ -47,7 +47,7 @@ TEST(GridOutput, GeoTiffCarriesWorldCoordinatesCrsAndBandNames) {
   const auto m = georeferenced_floor();
   metrics::RugosityOptions o;
   o.cell = 0.5;
-  o.area = metrics::Area{{500010.0, 8700020.0}, {500012.0, 8700021.0}};
+  o.area = Area{{500010.0, 8700020.0}, {500012.0, 8700021.0}};
   const metrics::Grid g = metrics::rugosity_grid(m, o);
   TempDir dir;
   const std::string tif = (dir.path / "products.tif").string();
@@ -71,7 +71,7 @@ TEST(GridOutput, CsvIsLongFormatInWorldCoordinates) {
   const auto m = georeferenced_floor();
   metrics::RugosityOptions o;
   o.cell = 0.5;
-  o.area = metrics::Area{{500010.0, 8700020.0}, {500012.0, 8700021.0}};
+  o.area = Area{{500010.0, 8700020.0}, {500012.0, 8700021.0}};
   const metrics::Grid g = metrics::rugosity_grid(m, o);
   std::ostringstream out;
   metrics::write_grid_csv(out, g);
@@ -103,7 +103,7 @@ TEST(GridOutput, PngIsReadableAndFormatsFollowTheName) {
   EXPECT_EQ(metrics::grid_format_for("a.TIFF"), metrics::GridFormat::geotiff);
   EXPECT_EQ(metrics::grid_format_for("a.png"), metrics::GridFormat::png);
   EXPECT_THROW(metrics::grid_format_for("a.jpg"), UsageError);
-  EXPECT_THROW(metrics::lattice_over(metrics::Area{{0, 0}, {1e6, 1e6}}, 0.01), Error);
+  EXPECT_THROW(metrics::lattice_over(Area{{0, 0}, {1e6, 1e6}}, 0.01), Error);
 }
 
 namespace {

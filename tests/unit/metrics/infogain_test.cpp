@@ -87,7 +87,7 @@ TEST(InfoGain, GridGainFallsWhereTheFloorIsObserved) {
   // the unexplored floor (rays meeting nothing count ln 2).
   const auto m = test::surface_map(kFloor, 0.0, 0.0, 6.0, 8.0, 0.1);
   auto o = small_camera();
-  const metrics::Grid g = metrics::infogain_grid(m, metrics::Area{{0.0, 0.0}, {12.0, 8.0}}, 2.0, o);
+  const metrics::Grid g = metrics::infogain_grid(m, Area{{0.0, 0.0}, {12.0, 8.0}}, 2.0, o);
   ASSERT_EQ(g.lattice.nx, 6u);
   const auto& fraction = g.layer("gain_fraction").values;
   const auto& z = g.layer("camera_z_m").values;
@@ -133,7 +133,7 @@ TEST(InfoGain, RefusesCamerasUnderTheSeafloorAndBadOptions) {
   o.stride = 0;
   EXPECT_THROW(o.validate(), UsageError);
   map::OccupancyMap empty(0.1);
-  EXPECT_THROW(metrics::infogain_grid(empty, metrics::Area{{0, 0}, {1, 1}}, 0.5, small_camera()), Error);
+  EXPECT_THROW(metrics::infogain_grid(empty, Area{{0, 0}, {1, 1}}, 0.5, small_camera()), Error);
 }
 
 TEST(InfoGain, ViewSumsEqualStockCastRayOnTheSameTreeAndRays) {

@@ -96,7 +96,7 @@ TEST(FastRugosity, RanksWindowsLikeTrueSurfaceRugosity) {
       o.cell = w;
       o.window_m = w;
       o.top = top;
-      o.area = metrics::Area{{0.0, 0.0}, {size, size}};
+      o.area = Area{{0.0, 0.0}, {size, size}};
       const metrics::Grid g = metrics::rugosity_grid(m, o);
       std::vector<double> fast = g.layer("rugosity").values, truth;
       for (std::size_t j = 0; j < g.lattice.ny; ++j)

@@ -93,7 +93,7 @@ TEST(FastRugosity, TiltedPlaneIsSecantWithinQuantisation) {
     o.cell = 1.0;
     o.window_m = 2.0;  // 40 columns along the slope
     o.top = metrics::TopSurface::voxel;  // the paper's voxel centres, whose steps this bounds
-    o.area = metrics::Area{{2.0, 1.0}, {4.0, 3.0}};
+    o.area = Area{{2.0, 1.0}, {4.0, 3.0}};
     const metrics::Grid g = metrics::rugosity_grid(m, o);
     const double k = 2.0 / res;
     // The fraction of n + 1 steps in a window of k columns is off by at most 1/k.
@@ -130,7 +130,7 @@ TEST(FastRugosity, SinusoidMatchesItsSurfaceAreaRatio) {
   o.cell = 1.0;
   o.window_m = wavelength;  // whole periods
   o.top = metrics::TopSurface::voxel;  // the paper's voxel centres, whose steps this bounds
-  o.area = metrics::Area{{2.0, 1.0}, {6.0, 3.0}};
+  o.area = Area{{2.0, 1.0}, {6.0, 3.0}};
   const metrics::Grid g = metrics::rugosity_grid(m, o);
   double worst_vs_quantised = 0.0, worst_vs_analytic = 0.0;
   for (double r : layer(g, "rugosity").values) {
@@ -155,7 +155,7 @@ TEST(ColumnState, CameraSurfaceObservedSonarUncertainNothingUnknown) {
   const auto camera = surface_map(flat, 0.0, 0.0, 4.0, 4.0, res);
   const auto sonar = surface_map(flat, 0.0, 0.0, 4.0, 4.0, res, 1, 2.0, map::SensorModel::sonar());
   metrics::RugosityOptions o;
-  o.area = metrics::Area{{0.0, 0.0}, {4.0, 4.0}};
+  o.area = Area{{0.0, 0.0}, {4.0, 4.0}};
   auto count = [](const metrics::Grid& g, metrics::ColumnState s) {
     std::size_t n = 0;
     for (double v : g.layer("state").values) n += (v == static_cast<double>(s));
@@ -175,7 +175,7 @@ TEST(ColumnState, CameraSurfaceObservedSonarUncertainNothingUnknown) {
   EXPECT_EQ(count(gs, metrics::ColumnState::observed), 0u);
   EXPECT_EQ(count(gs, metrics::ColumnState::uncertain), gs.lattice.size());
   // Outside the map, in an area that overlaps it: unknown columns, no occupancy.
-  o.area = metrics::Area{{3.0, 3.0}, {6.0, 6.0}};
+  o.area = Area{{3.0, 3.0}, {6.0, 6.0}};
   const metrics::Grid ge = metrics::rugosity_grid(camera, o);
   const std::size_t far = (ge.lattice.ny - 1) * ge.lattice.nx + ge.lattice.nx - 1;
   EXPECT_EQ(ge.layer("state").values[far], 0.0);
@@ -187,7 +187,7 @@ TEST(ColumnState, ObservedMeansSeenByTheCameraHoweverOftenTheSonarHit) {
   const double res = 0.1;
   const auto flat = [](double, double) { return 0.03; };
   metrics::RugosityOptions o;
-  o.area = metrics::Area{{0.0, 0.0}, {4.0, 4.0}};
+  o.area = Area{{0.0, 0.0}, {4.0, 4.0}};
   auto observed = [](const metrics::Grid& g) {
     std::size_t n = 0;
     for (double v : g.layer("state").values) n += (v == static_cast<double>(metrics::ColumnState::observed));
@@ -227,7 +227,7 @@ TEST(FastRugosity, RefusesEmptyMapsAndAreasOutsideTheMap) {
   EXPECT_THROW(metrics::rugosity_grid(empty, {}), Error);
   const auto m = surface_map([](double, double) { return 0.03; }, 0.0, 0.0, 2.0, 2.0, 0.1);
   metrics::RugosityOptions o;
-  o.area = metrics::Area{{10.0, 10.0}, {12.0, 12.0}};
+  o.area = Area{{10.0, 10.0}, {12.0, 12.0}};
   EXPECT_THROW(metrics::rugosity_grid(m, o), Error);
   o.area.reset();
   o.window_m = 0.0;

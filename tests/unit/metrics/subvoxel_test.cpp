@@ -20,7 +20,7 @@ using auvsurvey::test::surface_map;
 namespace {
 
 metrics::Grid grid_of(const map::OccupancyMap& m, double cell, double window, metrics::TopSurface top,
-                      const metrics::Area& area) {
+                      const Area& area) {
   metrics::RugosityOptions o;
   o.cell = cell;
   o.window_m = window;
@@ -213,7 +213,7 @@ TEST(CoarseCells, FractionsOfObservedAndUnknownColumns) {
   // Camera ground over x in [0, 1.7): coarse cells [0, 1) are seen, [1, 2)
   // hold 7 seen columns of 10 across and 3 unknown, [2, 3) nothing.
   const auto m = surface_map([](double, double) { return 0.03; }, 0.0, 0.0, 1.7, 2.0, res);
-  const metrics::Area area{{0.0, 0.0}, {3.0, 2.0}};
+  const Area area{{0.0, 0.0}, {3.0, 2.0}};
   const metrics::Grid fine = grid_of(m, res, 1.0, metrics::TopSurface::voxel, area);
   const metrics::Grid coarse = grid_of(m, 1.0, 1.0, metrics::TopSurface::voxel, area);
   ASSERT_EQ(coarse.lattice.nx, 3u);

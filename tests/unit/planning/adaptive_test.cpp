@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/path.hpp"
 
 using namespace auvsurvey;
 using namespace auvsurvey::planning;
@@ -96,7 +97,7 @@ double rough(double x, double y) { return 0.05 + 0.3 * std::sin(7.0 * x) * std::
 
 AdaptiveOptions small_options(double x_max, double y_max) {
   AdaptiveOptions o;
-  o.area = {0.0, 0.0, x_max, y_max};
+  o.area = {{0.0, 0.0}, {x_max, y_max}};
   o.cell = 0.5;
   o.rugosity_window_m = 1.0;
   o.gain.stride = 32;  // 32 x 24 rays: enough for the tests, and fast
@@ -106,7 +107,7 @@ AdaptiveOptions small_options(double x_max, double y_max) {
 
 std::string path_bytes(const Path& p) {
   std::ostringstream s;
-  write_path(s, p);
+  io::write_path(s, p);
   return s.str();
 }
 
@@ -424,7 +425,7 @@ TEST(Replan, ClearErrors) {
   AdaptiveOptions o = small_options(12.0, 4.0);
   EXPECT_THROW(replan(m, {13.0, 2.0, 0.0}, Method::proposed, o), UsageError);  // start outside
   AdaptiveOptions far = o;
-  far.area = {100.0, 100.0, 120.0, 110.0};
+  far.area = {{100.0, 100.0}, {120.0, 110.0}};
   EXPECT_THROW(replan(m, {110.0, 105.0, 0.0}, Method::proposed, far), Error);  // area off the map
   for (auto bad : std::vector<std::function<void(AdaptiveOptions&)>>{
            [](AdaptiveOptions& a) { a.alpha = 0.0; }, [](AdaptiveOptions& a) { a.beta = -1.0; },

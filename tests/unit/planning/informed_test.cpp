@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/path.hpp"
 
 using namespace auvsurvey;
 using namespace auvsurvey::planning;
@@ -42,7 +43,7 @@ map::OccupancyMap prior_site() {
 
 InformedOptions site_options() {
   InformedOptions o;
-  o.base.area = {0.0, 0.0, 30.0, 10.0};
+  o.base.area = {{0.0, 0.0}, {30.0, 10.0}};
   o.base.rugosity_window_m = 1.0;
   o.base.turn_radius = 1.5;
   o.segment_m = 2.0;  // lanes from x = 1.5 to 28.5: segments [1.5, 3.5), [3.5, 5.5), ...
@@ -51,7 +52,7 @@ InformedOptions site_options() {
 
 std::string bytes(const Path& p) {
   std::ostringstream s;
-  write_path(s, p);
+  io::write_path(s, p);
   return s.str();
 }
 
@@ -108,10 +109,10 @@ TEST(Informed, NoLoopsAndTurnsStayNearTheArea) {
     // a lane: a turn stays within a radius of the area along the lanes.
     const double r = o.base.turn_radius, across = 2.0 * r - 0.5 * step.lane_spacing_m;
     for (const Waypoint& w : step.whole) {
-      EXPECT_GE(w.position.x(), o.base.area.x_min - r - 1e-6);
-      EXPECT_LE(w.position.x(), o.base.area.x_max + r + 1e-6);
-      EXPECT_GE(w.position.y(), o.base.area.y_min - across - 1e-6);
-      EXPECT_LE(w.position.y(), o.base.area.y_max + across + 1e-6);
+      EXPECT_GE(w.position.x(), o.base.area.min.x() - r - 1e-6);
+      EXPECT_LE(w.position.x(), o.base.area.max.x() + r + 1e-6);
+      EXPECT_GE(w.position.y(), o.base.area.min.y() - across - 1e-6);
+      EXPECT_LE(w.position.y(), o.base.area.max.y() + across + 1e-6);
     }
     // s is the path length.
     for (std::size_t k = 1; k < step.whole.size(); ++k)

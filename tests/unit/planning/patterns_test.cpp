@@ -9,8 +9,10 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/path.hpp"
 #include "auvsurvey/planning/dubins.hpp"
 
+using namespace auvsurvey;
 using namespace auvsurvey::planning;
 
 namespace {
@@ -42,7 +44,7 @@ double distance_to_path(const Eigen::Vector2d& p, const Path& path) {
 
 PatternOptions options_for(double w, double h, double spacing, double radius) {
   PatternOptions o;
-  o.area = {0.0, 0.0, w, h};
+  o.area = {{0.0, 0.0}, {w, h}};
   o.spacing = spacing;
   o.turn_radius = radius;
   o.step = 0.5;
@@ -156,8 +158,8 @@ TEST(Zamboni, WideAreaNeedsNoLoops) {
 TEST(Zamboni, Deterministic) {
   const PatternOptions o = options_for(50.0, 75.0, 9.2, 5.0);
   std::ostringstream a, b;
-  write_path(a, plan_pattern(Pattern::zamboni, o).path);
-  write_path(b, plan_pattern(Pattern::zamboni, o).path);
+  io::write_path(a, plan_pattern(Pattern::zamboni, o).path);
+  io::write_path(b, plan_pattern(Pattern::zamboni, o).path);
   EXPECT_EQ(a.str(), b.str());
 }
 
@@ -166,7 +168,7 @@ TEST(Patterns, SwathSpacingAndValidation) {
   EXPECT_NEAR(swath_line_spacing(10.0, 60.0, 0.25), 15.0 * std::tan(M_PI / 6.0), 1e-12);
   EXPECT_THROW(swath_line_spacing(10.0, 60.0, 1.0), auvsurvey::UsageError);
   PatternOptions o = options_for(10, 10, 1, 1);
-  o.area.x_max = -1;
+  o.area.max.x() = -1;
   EXPECT_THROW(plan_pattern(Pattern::zamboni, o), auvsurvey::UsageError);
   o = options_for(1e7, 1e7, 0.01, 1);
   EXPECT_THROW(plan_pattern(Pattern::zamboni, o), auvsurvey::UsageError);
@@ -178,21 +180,21 @@ TEST(Patterns, SwathSpacingAndValidation) {
 TEST(PathTable, RoundTripsAndFillsOptionalColumns) {
   const PlannedPath planned = plan_pattern(Pattern::zamboni, options_for(20.0, 30.0, 5.0, 4.0));
   std::ostringstream out;
-  write_path(out, planned.path);
-  const Path back = read_path(auvsurvey::io::CsvTable::parse(out.str(), "path.csv"));
+  io::write_path(out, planned.path);
+  const Path back = io::read_path(auvsurvey::io::CsvTable::parse(out.str(), "path.csv"));
   ASSERT_EQ(back.size(), planned.path.size());
   for (std::size_t i = 0; i < back.size(); ++i) {
     EXPECT_EQ(back[i].position, planned.path[i].position);
     EXPECT_EQ(back[i].yaw, planned.path[i].yaw);
     EXPECT_EQ(back[i].s, planned.path[i].s);
   }
-  const Path bare = read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n0,0,1\n3,4,1\n3,4,1\n", "p.csv"));
+  const Path bare = io::read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n0,0,1\n3,4,1\n3,4,1\n", "p.csv"));
   EXPECT_DOUBLE_EQ(bare[1].s, 5.0);
   EXPECT_DOUBLE_EQ(bare[0].yaw, std::atan2(4.0, 3.0));
-  EXPECT_THROW(read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n", "p.csv")), auvsurvey::Error);
-  EXPECT_THROW(read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m,s_m\n0,0,0,1\n0,1,0,0\n", "p.csv")),
+  EXPECT_THROW(io::read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n", "p.csv")), auvsurvey::Error);
+  EXPECT_THROW(io::read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m,s_m\n0,0,0,1\n0,1,0,0\n", "p.csv")),
                auvsurvey::Error);
-  EXPECT_THROW(read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n0,nan,0\n", "p.csv")), auvsurvey::Error);
+  EXPECT_THROW(io::read_path(auvsurvey::io::CsvTable::parse("x_m,y_m,z_m\n0,nan,0\n", "p.csv")), auvsurvey::Error);
 }
 
 TEST(Zamboni, RandomAreasKeepRadiusCoverageAndEachLaneOnce) {
@@ -200,8 +202,8 @@ TEST(Zamboni, RandomAreasKeepRadiusCoverageAndEachLaneOnce) {
   std::uniform_real_distribution<double> size(5.0, 120.0), spacing(1.0, 15.0), radius(0.5, 20.0);
   for (int k = 0; k < 40; ++k) {
     PatternOptions o = options_for(size(rng), size(rng), spacing(rng), radius(rng));
-    o.area.x_min -= 30.0;  // away from the origin
-    o.area.x_max -= 30.0;
+    o.area.min.x() -= 30.0;  // away from the origin
+    o.area.max.x() -= 30.0;
     o.step = 1.0;
     for (const Pattern pattern : {Pattern::zamboni, Pattern::lawnmower}) {
       const PlannedPath planned = plan_pattern(pattern, o);
@@ -210,8 +212,8 @@ TEST(Zamboni, RandomAreasKeepRadiusCoverageAndEachLaneOnce) {
       EXPECT_EQ(lanes.size(), planned.lanes);
       // The outer lanes are half a spacing in: every edge point is covered.
       for (const double f : {0.0, 0.37, 1.0}) {
-        const double x = o.area.x_min + f * (o.area.x_max - o.area.x_min);
-        const double y = o.area.y_min + (1.0 - f) * (o.area.y_max - o.area.y_min);
+        const double x = o.area.min.x() + f * (o.area.max.x() - o.area.min.x());
+        const double y = o.area.min.y() + (1.0 - f) * (o.area.max.y() - o.area.min.y());
         EXPECT_LE(distance_to_path({x, y}, planned.path), o.spacing / 2 + 1e-9) << k;
       }
       // Lanes at least 2R apart wherever a block fits: no loops then.
@@ -233,7 +235,7 @@ TEST(Patterns, TurnsStayNearTheAreaFor8To75Metres) {
     for (const auto& [radius, spacing] : {std::pair{1.5, 2.77}, std::pair{5.0, 9.24}, std::pair{5.0, 2.77}})
       for (Pattern pattern : {Pattern::spiral, Pattern::zamboni, Pattern::lawnmower}) {
         PatternOptions o;
-        o.area = {0.0, 0.0, side, 1.5 * side};
+        o.area = {{0.0, 0.0}, {side, 1.5 * side}};
         o.spacing = spacing;
         o.turn_radius = radius;
         o.step = 0.25;
@@ -241,10 +243,10 @@ TEST(Patterns, TurnsStayNearTheAreaFor8To75Metres) {
         const PlannedPath p = plan_pattern(pattern, o);
         const double bound = (p.loop_turns > 0 ? 3.0 : 1.0) * radius + 1e-6;
         for (const Waypoint& w : p.path) {
-          ASSERT_GE(w.position.x(), o.area.x_min - bound) << side << " " << radius << " " << static_cast<int>(pattern);
-          ASSERT_LE(w.position.x(), o.area.x_max + bound) << side << " " << radius << " " << static_cast<int>(pattern);
-          ASSERT_GE(w.position.y(), o.area.y_min - bound) << side << " " << radius << " " << static_cast<int>(pattern);
-          ASSERT_LE(w.position.y(), o.area.y_max + bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_GE(w.position.x(), o.area.min.x() - bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_LE(w.position.x(), o.area.max.x() + bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_GE(w.position.y(), o.area.min.y() - bound) << side << " " << radius << " " << static_cast<int>(pattern);
+          ASSERT_LE(w.position.y(), o.area.max.y() + bound) << side << " " << radius << " " << static_cast<int>(pattern);
         }
       }
 }

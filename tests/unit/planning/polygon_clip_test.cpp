@@ -106,19 +106,19 @@ TEST(ClipToPolygon, StraightOnThroughAGap) {
 
 TEST(ClipToPolygon, BoundsAndRefusals) {
   const io::PolygonArea l = l_shape();
-  const Area inner = polygon_bounds(l, Area{10, -5, 60, 30});
-  EXPECT_DOUBLE_EQ(inner.x_min, 10);
-  EXPECT_DOUBLE_EQ(inner.y_min, 0);
-  EXPECT_DOUBLE_EQ(inner.x_max, 40);
-  EXPECT_DOUBLE_EQ(inner.y_max, 30);
-  EXPECT_THROW(polygon_bounds(l, Area{50, 50, 60, 60}), UsageError);
+  const Area inner = polygon_bounds(l, Area{{10, -5}, {60, 30}});
+  EXPECT_DOUBLE_EQ(inner.min.x(), 10);
+  EXPECT_DOUBLE_EQ(inner.min.y(), 0);
+  EXPECT_DOUBLE_EQ(inner.max.x(), 40);
+  EXPECT_DOUBLE_EQ(inner.max.y(), 30);
+  EXPECT_THROW(polygon_bounds(l, Area{{50, 50}, {60, 60}}), UsageError);
   // A small triangle between two lanes: nothing of the pattern crosses it.
   io::PolygonArea tiny;
   tiny.polygons.push_back({{{1, 9}, {2, 9}, {1.5, 10}}, {}});
   tiny.min = {1, 9};
   tiny.max = {2, 10};
   PatternOptions o;
-  o.area = {0, 0, 40, 40};
+  o.area = {{0, 0}, {40, 40}};
   o.spacing = 8.0;
   o.turn_radius = 0.0;
   o.axis = LaneAxis::x;  // lanes at y = 4, 12, ...

@@ -8,13 +8,14 @@
 #include "auvsurvey/planning/dubins.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 
+using namespace auvsurvey;
 using namespace auvsurvey::planning;
 
 namespace {
 
 PatternOptions spiral_options(double w, double h, double spacing, double radius) {
   PatternOptions o;
-  o.area = {0.0, 0.0, w, h};
+  o.area = {{0.0, 0.0}, {w, h}};
   o.spacing = spacing;
   o.turn_radius = radius;
   o.step = 0.1;
@@ -31,8 +32,8 @@ struct Coverage {
 
 Coverage measure(const Area& a, const Path& path, double grid) {
   Coverage c;
-  for (double y = a.y_min; y <= a.y_max + 1e-9; y += grid)
-    for (double x = a.x_min; x <= a.x_max + 1e-9; x += grid) {
+  for (double y = a.min.y(); y <= a.max.y() + 1e-9; y += grid)
+    for (double x = a.min.x(); x <= a.max.x() + 1e-9; x += grid) {
       double cheb = std::numeric_limits<double>::infinity(), eucl = cheb;
       for (const auto& w : path) {
         const double dx = std::abs(w.position.x() - x), dy = std::abs(w.position.y() - y);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/path.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/survey/checkpoint.hpp"
 #include "auvsurvey/survey/survey.hpp"
@@ -33,14 +34,14 @@ survey::SurveyOptions options(survey::Method method) {
   o.method = method;
   o.prior = method == survey::Method::informed;  // its prior is the sonar pass's rugosity
   o.start = Eigen::Vector2d(2.0, 2.0);
-  o.area = planning::Area{0.0, 0.0, 8.0, 8.0};
+  o.area = Area{{0.0, 0.0}, {8.0, 8.0}};
   o.budget_m = 24.0;
   o.frame_spacing_m = 2.0;
   o.fast.pixel_step = 8;
   o.score_every_m = 5.0;
   o.planner.update_period_m = 4.0;
   o.planner.adaptive.cell = 0.5;
-  o.scoring.evaluation.area = eval::Area{{0.0, 0.0}, {8.0, 8.0}};
+  o.scoring.evaluation.area = Area{{0.0, 0.0}, {8.0, 8.0}};
   o.scoring.evaluation.icp = false;
   o.scoring.evaluation.samples = 5000;
   o.scoring.evaluation.window_sizes = {1.0, 2.0};
@@ -74,9 +75,9 @@ class Scratch {
   fs::path dir_;
 };
 
-std::string path_text(const planning::Path& p) {
+std::string path_text(const Path& p) {
   std::ostringstream out;
-  planning::write_path(out, p);
+  io::write_path(out, p);
   return out.str();
 }
 
@@ -90,7 +91,7 @@ void resumes_exactly(survey::Method method) {
     whole.rows.push_back(v);
   };
   cb.checkpoint_every_m = 6.0;
-  cb.checkpoint = [&](const map::OccupancyMap& m, const planning::Path& p, const survey::SurveyState& s) {
+  cb.checkpoint = [&](const map::OccupancyMap& m, const Path& p, const survey::SurveyState& s) {
     survey::Checkpoint c;
     c.state = s;
     // One folder each, to resume from every one of them below.
@@ -138,7 +139,7 @@ TEST(Checkpoint, RefusesDamagedOrMissingFiles) {
   const std::string dir = (scratch / "ck").string();
   std::size_t written = 0;
   cb.checkpoint_every_m = 10.0;
-  cb.checkpoint = [&](const map::OccupancyMap& m, const planning::Path& p, const survey::SurveyState& s) {
+  cb.checkpoint = [&](const map::OccupancyMap& m, const Path& p, const survey::SurveyState& s) {
     survey::Checkpoint c;
     c.index = written++;
     c.arguments = {"t", "--method", "lawnmower"};

@@ -25,13 +25,13 @@ survey::SurveyOptions options(survey::CameraMode camera) {
   o.method = survey::Method::lawnmower;
   o.prior = false;
   o.start = Eigen::Vector2d(4.0, 1.0);
-  o.area = planning::Area{0.0, 0.0, 8.0, 8.0};
+  o.area = Area{{0.0, 0.0}, {8.0, 8.0}};
   o.budget_m = 4.0;
   o.frame_spacing_m = 1.0;
   o.fast.pixel_step = 4;
   o.score_every_m = 4.0;
   o.camera_mode = camera;
-  o.scoring.evaluation.area = eval::Area{{0.0, 0.0}, {8.0, 8.0}};
+  o.scoring.evaluation.area = Area{{0.0, 0.0}, {8.0, 8.0}};
   o.scoring.evaluation.icp = false;
   o.scoring.evaluation.samples = 20000;
   o.scoring.evaluation.window_sizes = {1.0};

@@ -20,10 +20,10 @@ using namespace auvsurvey;
 
 namespace {
 
-planning::Path straight(double length, double step) {
-  planning::Path p;
+Path straight(double length, double step) {
+  Path p;
   for (double s = 0.0; s <= length + 1e-9; s += step) {
-    planning::Waypoint w;
+    Waypoint w;
     w.position = Eigen::Vector3d(s, 0.0, 0.0);
     w.s = s;
     p.push_back(w);
@@ -56,7 +56,7 @@ map::OccupancyMap camera_map(double x0, double x1) {
 
 survey::ScoreOptions score_options(double tile, double margin) {
   survey::ScoreOptions o;
-  o.evaluation.area = eval::Area{{0.0, 0.0}, {8.0, 8.0}};
+  o.evaluation.area = Area{{0.0, 0.0}, {8.0, 8.0}};
   o.evaluation.icp = false;
   o.evaluation.samples = 20000;
   o.evaluation.window_sizes = {1.0, 2.0};
@@ -77,10 +77,10 @@ double column(const survey::TiledScorer& scorer, const survey::Score& score, con
 }  // namespace
 
 TEST(PathFollowing, InterpolatesAndRebases) {
-  const planning::Path p = straight(10.0, 2.0);
+  const Path p = straight(10.0, 2.0);
   EXPECT_NEAR(survey::waypoint_at(p, 3.0).position.x(), 3.0, 1e-12);
   EXPECT_NEAR(survey::waypoint_at(p, 99.0).position.x(), 10.0, 1e-12);
-  const planning::Path piece = survey::sub_path(p, 3.0, 7.0);
+  const Path piece = survey::sub_path(p, 3.0, 7.0);
   ASSERT_EQ(piece.size(), 4u);  // 3, 4, 6, 7
   EXPECT_NEAR(piece.front().position.x(), 3.0, 1e-12);
   EXPECT_NEAR(piece.back().position.x(), 7.0, 1e-12);
@@ -90,7 +90,7 @@ TEST(PathFollowing, InterpolatesAndRebases) {
 
 TEST(PatternPlanner, ChunksThePatternByUpdatePeriod) {
   survey::PlannerOptions o;
-  o.area = {0.0, 0.0, 12.0, 12.0};
+  o.area = {{0.0, 0.0}, {12.0, 12.0}};
   o.lane_spacing = 3.0;
   o.update_period_m = 10.0;
   auto planner = survey::make_planner(survey::Method::lawnmower, o, {{0.0, 0.0}, M_PI / 2});
@@ -121,7 +121,7 @@ TEST(PatternPlanner, ChunksThePatternByUpdatePeriod) {
 
 TEST(PatternPlanner, EveryMethodPlans) {
   survey::PlannerOptions o;
-  o.area = {0.0, 0.0, 12.0, 12.0};
+  o.area = {{0.0, 0.0}, {12.0, 12.0}};
   const map::OccupancyMap empty(0.1);
   for (const char* name : {"proposed", "fb", "zamboni", "spiral", "lawnmower"}) {
     auto planner = survey::make_planner(survey::parse_method(name), o, {{6.0, 6.0}, 0.0});
@@ -270,7 +270,7 @@ survey::SurveyOptions loop_options() {
   o.method = survey::Method::lawnmower;
   o.prior = false;
   o.start = Eigen::Vector2d(2.0, 2.0);
-  o.area = planning::Area{0.0, 0.0, 8.0, 8.0};
+  o.area = Area{{0.0, 0.0}, {8.0, 8.0}};
   o.budget_m = 25.0;
   o.frame_spacing_m = 2.0;
   o.fast.pixel_step = 8;
@@ -344,7 +344,7 @@ TEST(RunSurvey, StopsWhenAskedAndRefusesBadStarts) {
   o.start = Eigen::Vector2d(10.0, 2.0);
   EXPECT_THROW(survey::run_survey(reef(), o, {}), UsageError);
   o = loop_options();
-  o.area = planning::Area{0.0, 0.0, 30.0, 8.0};
+  o.area = Area{{0.0, 0.0}, {30.0, 8.0}};
   EXPECT_THROW(survey::run_survey(reef(), o, {}), UsageError);
 }
 

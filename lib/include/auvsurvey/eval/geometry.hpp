@@ -10,20 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/area.hpp"
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/metrics/rugosity.hpp"
 
 namespace auvsurvey::eval {
-
-// An axis-aligned XY rectangle, world metres.
-struct Area {
-  Eigen::Vector2d min = Eigen::Vector2d::Zero();
-  Eigen::Vector2d max = Eigen::Vector2d::Zero();
-  bool contains(double x, double y) const { return x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y(); }
-  double width() const { return max.x() - min.x(); }
-  double height() const { return max.y() - min.y(); }
-};
 
 // Throws UsageError unless min < max in both axes and all four are finite.
 void validate_area(const Area& area);

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "auvsurvey/core/area.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/polygon.hpp"
 
@@ -25,11 +26,6 @@ struct Lattice {
   double x_of(std::size_t i) const { return x_min + (static_cast<double>(i) + 0.5) * cell; }
   double y_of(std::size_t j) const { return y_min + (static_cast<double>(j) + 0.5) * cell; }
   std::size_t size() const { return nx * ny; }
-};
-
-// An axis-aligned XY box, world metres.
-struct Area {
-  Eigen::Vector2d min = Eigen::Vector2d::Zero(), max = Eigen::Vector2d::Zero();
 };
 
 // The lattice of cells of edge `cell` from area.min that covers `area`

@@ -108,7 +108,7 @@
 #include "auvsurvey/metrics/rugosity.hpp"
 #include "auvsurvey/metrics/infogain.hpp"
 #include "auvsurvey/metrics/rugosity.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/core/path.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 
 namespace auvsurvey::planning {

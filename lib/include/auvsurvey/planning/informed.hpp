@@ -69,7 +69,7 @@
 
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/planning/adaptive.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/core/path.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 
 namespace auvsurvey::planning {

@@ -51,18 +51,15 @@
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/area.hpp"
 #include "auvsurvey/core/defaults.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/core/path.hpp"
 
 namespace auvsurvey::io {
 struct PolygonArea;
 }
 
 namespace auvsurvey::planning {
-
-struct Area {
-  double x_min = 0.0, y_min = 0.0, x_max = 0.0, y_max = 0.0;
-};
 
 enum class LaneAxis { automatic, x, y };  // automatic: along the longer side
 enum class Pattern { lawnmower, zamboni, spiral };

@@ -20,7 +20,7 @@
 
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/core/path.hpp"
 #include "auvsurvey/survey/survey.hpp"
 #include "auvsurvey/terrain/terrain.hpp"
 
@@ -42,14 +42,14 @@ struct Checkpoint {
 struct StoredCheckpoint {
   Checkpoint checkpoint;
   std::optional<map::OccupancyMap> map;  // always set by read_checkpoint
-  planning::Path path;
+  Path path;
 };
 
 // Writes `checkpoint` with `map` and `path` into `folder` (made when
 // missing), as the next after the one there, and removes the one it
 // replaces and any temporary a killed write left. Throws Error.
 void write_checkpoint(const std::string& folder, Checkpoint checkpoint, const map::OccupancyMap& map,
-                      const planning::Path& path);
+                      const Path& path);
 
 // The checkpoint in `folder`, its map and path checked against the sizes and
 // checksums it holds. Throws Error naming the file that is missing, damaged

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "auvsurvey/map/occupancy_map.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/core/path.hpp"
 #include "auvsurvey/planning/adaptive.hpp"
 #include "auvsurvey/planning/informed.hpp"
 #include "auvsurvey/planning/patterns.hpp"
@@ -30,7 +30,7 @@ struct VehicleState {
 };
 
 struct PlanStep {
-  planning::Path path;  // from the vehicle's position; s_m from 0
+  Path path;  // from the vehicle's position; s_m from 0
   bool done = false;    // nothing left to fly (pattern flown, no frontier left)
 };
 
@@ -53,7 +53,7 @@ class Planner {
 };
 
 struct PlannerOptions {
-  planning::Area area;          // the survey area, world metres
+  Area area;          // the survey area, world metres
   std::shared_ptr<const io::PolygonArea> polygon;  // a survey polygon inside it; nullptr: none
   double lane_spacing = 2.77;   // static patterns: camera footprint at altitude, less the overlap
   double turn_radius = 1.5;     // metres

@@ -30,7 +30,7 @@
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/core/path.hpp"
 #include "auvsurvey/sensors/stereo.hpp"
 #include "auvsurvey/sim/camera_sim.hpp"
 #include "auvsurvey/sim/multibeam.hpp"
@@ -58,7 +58,7 @@ struct SurveyOptions {
   Eigen::Vector2d start = Eigen::Vector2d::Zero();
   double start_yaw = defaults::kStartHeadingDeg * M_PI / 180.0;  // radians from +x (north)
   double budget_m = 300.0;       // camera-pass path length
-  std::optional<planning::Area> area;  // default: the terrain's extent
+  std::optional<Area> area;  // default: the terrain's extent
   // A survey polygon: the area becomes its bounding box (within the one
   // above), the patterns are clipped to it, frontiers, goals and lanes lie
   // inside it, and the scores count only its samples and windows.
@@ -125,7 +125,7 @@ struct SurveyOptions {
 
   // Throws UsageError naming the bad option; `terrain` for the area and start.
   void validate(const terrain::Terrain& terrain) const;
-  planning::Area survey_area(const terrain::Terrain& terrain) const;
+  Area survey_area(const terrain::Terrain& terrain) const;
   // The frame of the maps the run makes: the origin above and the terrain's
   // CRS (io::compact_crs of its DEM's), so the map, its sidecar and every
   // product made from it stay in the data's own coordinates.
@@ -194,7 +194,7 @@ struct SurveyCallbacks {
   std::function<void(const LogRow&, const std::vector<std::string>& header, const std::vector<std::string>& values)> row;
   // Every snapshot_every_m flown (0: never): the map and the path so far.
   double snapshot_every_m = 0.0;
-  std::function<void(const map::OccupancyMap&, const planning::Path&, std::size_t index)> snapshot;
+  std::function<void(const map::OccupancyMap&, const Path&, std::size_t index)> snapshot;
   ProgressFn progress;                     // stage text carries metres, budget and rugosity MSE
   std::function<bool()> stop;              // polled between frames; true ends the run early
   std::function<void(const std::string&)> note;  // a remark for the user (an unusable score cache, a skipped frame)
@@ -206,12 +206,12 @@ struct SurveyCallbacks {
   // (0: never), from path 0 (after the first row) on: the map, the path
   // and the loop's state, for survey/checkpoint.hpp.
   double checkpoint_every_m = 0.0;
-  std::function<void(const map::OccupancyMap&, const planning::Path&, const SurveyState&)> checkpoint;
+  std::function<void(const map::OccupancyMap&, const Path&, const SurveyState&)> checkpoint;
 };
 
 struct SurveyResult {
   map::OccupancyMap map;
-  planning::Path flown;          // camera pass, s_m from the start
+  Path flown;          // camera pass, s_m from the start
   std::string end;               // "budget", "done" (planner has nothing left) or "stopped"
   std::size_t frames = 0;
   std::size_t failed_frames = 0;  // skipped: their sensing or insertion threw Error
@@ -231,7 +231,7 @@ SurveyResult run_survey(const terrain::Terrain& terrain, const SurveyOptions& op
 // another terrain is an Error). The rows, snapshots and checkpoints that
 // follow are those of the run had it not stopped.
 SurveyResult resume_survey(const terrain::Terrain& terrain, const SurveyOptions& options,
-                           const SurveyCallbacks& callbacks, map::OccupancyMap map, planning::Path flown,
+                           const SurveyCallbacks& callbacks, map::OccupancyMap map, Path flown,
                            const SurveyState& state);
 
 // The CSV log, rewritten whole and renamed into place after each row, so

@@ -1,23 +1,15 @@
 #pragma once
-// Paths as planners write them: waypoints with heading and arc length, kept
-// as path tables (see auvsurvey-formats(5): x_m, y_m, z_m, yaw_rad, s_m).
+// Path tables: a path's waypoints with heading and arc length (see
+// auvsurvey-formats(5): x_m, y_m, z_m, yaw_rad, s_m).
 
-#include <Eigen/Core>
 #include <ostream>
 #include <string>
 #include <vector>
 
+#include "auvsurvey/core/path.hpp"
 #include "auvsurvey/io/csv.hpp"
 
-namespace auvsurvey::planning {
-
-struct Waypoint {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // world metres
-  double yaw = 0.0;                                    // radians counter-clockwise from +x
-  double s = 0.0;                                      // path length from the first waypoint, metres
-};
-
-using Path = std::vector<Waypoint>;
+namespace auvsurvey::io {
 
 inline const std::vector<std::string> kPathColumns = {"x_m", "y_m", "z_m", "yaw_rad", "s_m"};
 
@@ -32,4 +24,4 @@ void write_path_file(const std::string& target, const Path& path);
 Path read_path(const io::CsvTable& table);
 Path read_path_file(const std::string& path);
 
-}  // namespace auvsurvey::planning
+}  // namespace auvsurvey::io

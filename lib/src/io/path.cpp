@@ -1,4 +1,4 @@
-#include "auvsurvey/planning/path.hpp"
+#include "auvsurvey/io/path.hpp"
 
 #include <cmath>
 
@@ -6,10 +6,10 @@
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/poses.hpp"
 
-namespace auvsurvey::planning {
+namespace auvsurvey::io {
 
 void write_path(std::ostream& out, const Path& path) {
-  io::CsvWriter csv(out, kPathColumns);
+  CsvWriter csv(out, kPathColumns);
   for (const auto& w : path) {
     csv << w.position.x() << w.position.y() << w.position.z() << w.yaw << w.s;
     csv.end_row();
@@ -17,7 +17,7 @@ void write_path(std::ostream& out, const Path& path) {
 }
 
 void write_path_file(const std::string& target, const Path& path) {
-  io::AtomicOutput output(target);
+  AtomicOutput output(target);
   write_path(output.stream(), path);
   output.commit();
 }
@@ -38,8 +38,8 @@ Path read_path(const io::CsvTable& table) {
     if (cs) {
       w.s = table.number(r, *cs);
       if (r > 0 && w.s < path[r - 1].s)
-        throw Error(table.name(), table.line_of(r), "s_m decreases (" + io::format_double(w.s) + " after " +
-                                                        io::format_double(path[r - 1].s) + ")");
+        throw Error(table.name(), table.line_of(r), "s_m decreases (" + format_double(w.s) + " after " +
+                                                        format_double(path[r - 1].s) + ")");
     } else if (r > 0) {
       w.s = path[r - 1].s + (w.position - path[r - 1].position).norm();
     }
@@ -47,12 +47,12 @@ Path read_path(const io::CsvTable& table) {
   if (!cyaw) {
     std::vector<Eigen::Vector3d> points(path.size());
     for (std::size_t r = 0; r < path.size(); ++r) points[r] = path[r].position;
-    const std::vector<double> yaw = io::headings_along(points);
+    const std::vector<double> yaw = headings_along(points);
     for (std::size_t r = 0; r < path.size(); ++r) path[r].yaw = yaw[r];
   }
   return path;
 }
 
-Path read_path_file(const std::string& path) { return read_path(io::CsvTable::read(path)); }
+Path read_path_file(const std::string& path) { return read_path(CsvTable::read(path)); }
 
-}  // namespace auvsurvey::planning
+}  // namespace auvsurvey::io
