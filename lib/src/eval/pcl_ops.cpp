@@ -30,6 +30,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/silenced_fd.hpp"
+#include "auvsurvey/core/stderr_warnings.hpp"
 #include "auvsurvey/eval/distance.hpp"
 #include "auvsurvey/eval/geometry.hpp"
 #include "auvsurvey/eval/reconstruct.hpp"
@@ -139,13 +140,18 @@ const std::optional<std::string>& poisson_worker_path() {
 // descriptor here is close-on-exec, so a worker another thread starts
 // meanwhile holds no end of this socket, and a read of it ends when this
 // worker does.
-int start_worker(const std::string& worker, pid_t& pid, int& connection) {
+int start_worker(const std::string& worker, pid_t& pid, int& connection, int& messages) {
   int ends[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, ends) != 0) return errno;
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, ends[1], STDIN_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  // The worker's stderr (PCL's Poisson code prints its warnings there) goes
+  // to a file of its own, forwarded as warnings once it ends
+  // (core/stderr_warnings.hpp); without one it inherits ours.
+  messages = make_capture_fd();
+  if (messages >= 0) posix_spawn_file_actions_adddup2(&actions, messages, STDERR_FILENO);
   std::vector<char> argv0(worker.begin(), worker.end());
   argv0.push_back('\0');
   char* argv[] = {argv0.data(), nullptr};
@@ -154,6 +160,8 @@ int start_worker(const std::string& worker, pid_t& pid, int& connection) {
   ::close(ends[1]);
   if (spawned != 0) {
     ::close(ends[0]);
+    if (messages >= 0) ::close(messages);
+    messages = -1;
     return spawned;
   }
   connection = ends[0];
@@ -170,7 +178,7 @@ struct WorkerLost {
 // One solve in the started worker: the request, then its reply up to the
 // end of the socket. Throws Error when the worker reports a failure of the
 // solve itself, WorkerLost when it gave no answer.
-detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int connection,
+detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int connection, int messages,
                                     const pcl::PointCloud<pcl::PointNormal>& cloud, int depth) {
   std::vector<float> values;
   values.reserve(cloud.size() * 6);
@@ -192,6 +200,10 @@ detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int co
   ::close(connection);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (messages >= 0) {
+    forward_lines_as_warnings(messages, "poisson: ");
+    ::close(messages);
   }
   if (!reply.empty() && static_cast<std::uint8_t>(reply[0]) == detail::kReplyError) throw Error(reply.substr(1));
   if (WIFSIGNALED(status))
@@ -242,30 +254,31 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
   std::unique_lock<std::mutex> lock(in_process, std::defer_lock);
   const auto& worker = poisson_worker_path();
   pid_t pid = 0;
-  int connection = -1;
+  int connection = -1, messages = -1;
   int not_started = ENOENT;
   if (!(where == PoissonProcess::shared && lock.try_lock()) && worker)
-    not_started = start_worker(*worker, pid, connection);
+    not_started = start_worker(*worker, pid, connection, messages);
   detail::PoissonMesh solved;
   if (connection >= 0) {
     try {
-      solved = solve_in_worker(*worker, pid, connection, *cloud, depth);
+      solved = solve_in_worker(*worker, pid, connection, messages, *cloud, depth);
     } catch (const WorkerLost& lost) {
       // Once more: a shared solve in this process when its turn comes (the
       // same bytes), a worker-only one in a new worker; a second loss fails
       // the solve with both reasons.
       if (where == PoissonProcess::worker) {
         connection = -1;
-        const int again = start_worker(*worker, pid, connection);
+        const int again = start_worker(*worker, pid, connection, messages);
         if (again != 0) throw Error(lost.what + "; a new worker cannot start: " + std::strerror(again));
         try {
-          solved = solve_in_worker(*worker, pid, connection, *cloud, depth);
+          solved = solve_in_worker(*worker, pid, connection, messages, *cloud, depth);
         } catch (const WorkerLost& twice) {
           throw Error(lost.what + "; retried: " + twice.what);
         }
       } else {
         if (!lock.owns_lock()) lock.lock();
         const SilencedFd silence(STDOUT_FILENO);
+        const StderrWarnings messages_here("poisson: ");
         solved = detail::solve_pcl_poisson(cloud, depth);
       }
     }
@@ -275,6 +288,7 @@ io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const s
   } else {
     if (!lock.owns_lock()) lock.lock();
     const SilencedFd silence(STDOUT_FILENO);
+    const StderrWarnings messages_here("poisson: ");
     solved = detail::solve_pcl_poisson(cloud, depth);
   }
   io::TriangleMesh mesh;
@@ -323,9 +337,9 @@ void run_icp(Icp& icp, const IcpOptions& options, double max_range, bool& conver
   icp.setEuclideanFitnessEpsilon(1e-12);
   typename Icp::PointCloudSource aligned;
   {
-    // PCL reports "not enough correspondences" on stderr; the library never
-    // prints (an unconverged ICP is in the result).
-    const SilencedFd quiet(STDERR_FILENO);
+    // PCL reports "not enough correspondences" on stderr: the alignment
+    // asked for was not made, a warning (core/stderr_warnings.hpp).
+    const StderrWarnings messages("icp: ");
     icp.align(aligned);
   }
   converged = icp.hasConverged();

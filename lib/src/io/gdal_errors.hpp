@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "auvsurvey/core/warning.hpp"
 
@@ -28,6 +29,15 @@ class GdalErrors {
   GdalErrors(const GdalErrors&) = delete;
   GdalErrors& operator=(const GdalErrors&) = delete;
   bool failed() const { return failed_; }
+  // GDAL's errors in a call that went on and succeeded say what it dropped
+  // (PROJ's "proj_create: crs not found" for a layer's CRS, which the
+  // layer then lacks): where the caller keeps the result, each is a warning.
+  void failures_as_warnings() {
+    for (const std::string& f : failures_) warning(f);
+    if (more_failures_ > 0) warning(std::to_string(more_failures_) + " more GDAL errors not shown");
+    failures_.clear();
+    more_failures_ = 0;
+  }
   std::string last() const { return message_.empty() ? std::string("GDAL failed without a message") : message_; }
 
  private:
@@ -41,6 +51,10 @@ class GdalErrors {
     if (level < CE_Failure) return;
     self->failed_ = true;
     self->message_ = message ? message : "";
+    if (self->failures_.size() < 20)
+      self->failures_.push_back(self->message_);
+    else
+      ++self->more_failures_;
   }
   void warning(std::string text) const {
     for (const std::string& own : {gdal_path_, name_, std::filesystem::path(gdal_path_).filename().string()})
@@ -53,6 +67,8 @@ class GdalErrors {
   std::string name_, gdal_path_;
   bool failed_ = false;
   std::string message_;
+  std::vector<std::string> failures_;
+  std::size_t more_failures_ = 0;
 };
 
 }  // namespace auvsurvey::io::detail

@@ -10,6 +10,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/polygon.hpp"
+#include "gdal_errors.hpp"
 
 namespace auvsurvey::io {
 namespace {
@@ -69,12 +70,12 @@ class Reader {
 PolygonArea read_polygon_area(const std::string& path, const std::string& target_crs) {
   static std::once_flag once;
   std::call_once(once, [] { GDALAllRegister(); });
-  CPLPushErrorHandler(CPLQuietErrorHandler);
-  struct Pop {
-    ~Pop() { CPLPopErrorHandler(); }
-  } pop;
-  CPLErrorReset();
   const std::string source = path == "-" ? "/vsistdin/" : path;
+  // GDAL's and PROJ's messages (GDAL sets the log function of the PROJ
+  // context it uses, which reports PROJ's as GDAL errors "PROJ: ..."):
+  // warnings ("Non closed ring detected") reach the user, and so do errors
+  // after which the read went on (a layer CRS PROJ does not know is dropped).
+  detail::GdalErrors errors(path, source);
   std::unique_ptr<GDALDataset, Closer> ds(
       GDALDataset::FromHandle(GDALOpenEx(source.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
   if (!ds) throw Error(path, "not a vector file OGR can read: " + last_gdal_message());
@@ -132,6 +133,7 @@ PolygonArea read_polygon_area(const std::string& path, const std::string& target
   area.max = area.min;
   for (const Polygon& p : area.polygons)
     for (const Eigen::Vector2d& v : p.outer) area.min = area.min.cwiseMin(v), area.max = area.max.cwiseMax(v);
+  errors.failures_as_warnings();
   return area;
 }
 

@@ -14,7 +14,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
-#include "auvsurvey/core/silenced_fd.hpp"
+#include "auvsurvey/core/stderr_warnings.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::sensors {
@@ -110,8 +110,10 @@ Image8 read_image(const std::string& path) {
   cv::Mat decoded;
   try {
     std::vector<unsigned char> buffer(bytes.begin(), bytes.end());
-    // libpng and libjpeg complain on stderr before OpenCV reports a failure.
-    const SilencedFd quiet(STDERR_FILENO);
+    // libpng and libjpeg print on stderr: before OpenCV reports a failure,
+    // or where a damaged image decodes with a loss ("Corrupt JPEG data:
+    // premature end of data segment": the rest is grey), a warning.
+    const StderrWarnings messages(name + ": ");
     decoded = cv::imdecode(buffer, cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {
     throw Error(name, "cannot decode the image: " + e.err);

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stderr_warnings.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/poses.hpp"
 
@@ -332,7 +333,11 @@ io::PointCloud remove_statistical_outliers(const io::PointCloud& cloud, int neig
   sor.setMeanK(neighbours);
   sor.setStddevMulThresh(std_mul);
   pcl::Indices kept;
-  sor.filter(kept);  // in input order
+  {
+    // PCL warns on stderr (a neighbour search that failed keeps no point).
+    const StderrWarnings messages("outlier removal: ");
+    sor.filter(kept);  // in input order
+  }
   io::PointCloud result = without_points(cloud);
   result.points.reserve(kept.size());
   for (const auto i : kept) {
@@ -377,7 +382,12 @@ io::PointCloud voxel_downsample(const io::PointCloud& cloud, double voxel, const
   const float leaf = static_cast<float>(voxel);
   grid.setLeafSize(leaf, leaf, leaf);
   grid.setDownsampleAllData(color);
-  grid.filter(out);
+  {
+    // PCL's float arithmetic may still find the voxels too many, print so
+    // and return the cloud unfiltered: a warning, in PCL's words.
+    const StderrWarnings messages(name + ": ");
+    grid.filter(out);
+  }
   io::PointCloud result = without_points(cloud);
   result.points.reserve(out.size());
   for (const auto& q : out.points) {

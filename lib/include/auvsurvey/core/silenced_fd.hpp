@@ -1,10 +1,10 @@
 #pragma once
 // Points a standard stream's file descriptor at /dev/null for a scope.
 //
-// Some libraries print on their own (PCL's bundled Poisson code printf()s to
-// stdout, where the tools write data; libpng and libjpeg complain on stderr
-// before OpenCV reports a failure), and the library must never print. This is
-// process-wide: use it only around single-threaded calls into such code.
+// Some libraries print on their own (PCL's bundled Poisson code printf()s its
+// progress to stdout, where the tools write data), and the library must never
+// print. This is process-wide: use it only around single-threaded calls into
+// such code. What they print on stderr are warnings (core/stderr_warnings.hpp).
 
 namespace auvsurvey {
 
