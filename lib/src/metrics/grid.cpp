@@ -102,7 +102,7 @@ void write_cell_values(io::CsvWriter& csv, const std::vector<Layer>& layers, std
 void write_grid_csv(std::ostream& out, const Grid& grid) {
   std::vector<std::string> header = {"x_m", "y_m"};
   for (const auto& l : grid.layers) header.push_back(l.name);
-  io::CsvWriter csv(out, header);
+  io::CsvWriter csv(out, header, io::Digits::short15);
   const Lattice& g = grid.lattice;
   for (std::size_t j = 0; j < g.ny; ++j) {
     for (std::size_t i = 0; i < g.nx; ++i) {

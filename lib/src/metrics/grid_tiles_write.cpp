@@ -41,10 +41,10 @@ void TiledGridWriter::row(const Lattice& whole, const std::vector<GridPart>& par
       std::vector<std::string> header = {"x_m", "y_m"};
       for (const auto& l : first.layers) header.push_back(l.name);
       if (header_) {
-        csv_->csv = std::make_unique<io::CsvWriter>(csv_->out.stream(), header);
+        csv_->csv = std::make_unique<io::CsvWriter>(csv_->out.stream(), header, io::Digits::short15);
       } else {
         // A later job's rows: the writer's header is dropped, its rows go on to the file.
-        csv_->csv = std::make_unique<io::CsvWriter>(csv_->buffer, header);
+        csv_->csv = std::make_unique<io::CsvWriter>(csv_->buffer, header, io::Digits::short15);
         csv_->buffer.str("");
         csv_->rows_only = true;
       }

@@ -28,7 +28,8 @@ std::string describe(Method method, const AdaptiveOptions& o) {
 
 void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose& pose) {
   io::CsvWriter csv(out, {"x_m", "y_m", "kind", "cluster", "rank", "rugosity", "path_length_m", "cells",
-                          "astar_length_m", "gain_term_m", "gain_sum_nats", "cost", "paper_cost", "variant"});
+                          "astar_length_m", "gain_term_m", "gain_sum_nats", "cost", "paper_cost", "variant"},
+                    io::Digits::short15);
   auto blanks = [&](int count) {
     for (int i = 0; i < count; ++i) csv << kNaN;
   };

@@ -436,7 +436,8 @@ std::string describe(const InformedOptions& o) {
 
 void write_informed_explain(std::ostream& out, const InformedStep& step) {
   io::CsvWriter csv(out, {"order", "lane", "x0_m", "y0_m", "x1_m", "y1_m", "value_m2", "unobserved", "transit_m",
-                          "join_m", "start_s_m"});
+                          "join_m", "start_s_m"},
+                    io::Digits::short15);
   for (std::size_t r = 0; r < step.plan.size(); ++r) {
     const PlannedSegment& p = step.plan[r];
     const LaneSegment& s = step.segments[p.segment];
