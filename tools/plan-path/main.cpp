@@ -294,11 +294,10 @@ int main(int argc, char** argv) {
     const planning::StepTimings& t = step.timings;
     tool.note(method + ": " + std::to_string(step.clusters.size()) + " frontier clusters; chose cluster " +
               std::to_string(c.id) + " (rank " + std::to_string(c.rank) + ", rugosity " + human_number(c.rugosity) +
-              ", " + human_number(c.path_length_m) + " m away); path " +
-              human_number(step.grid_path.length_m) + " m on the grid, " +
-              human_number(step.smoothed_length_m) + " m smoothed (Dubins adds " +
-              human_number(step.dubins_added_m()) + " m, " + std::to_string(step.sharp_turns) +
-              " sharp turns kept), " + std::to_string(step.path.size()) +  " waypoints to the next replanning; gain at " +
+              ", " + human_number(c.path_length_m) + " m away); step length " +
+              human_number(std::round(step.path.back().s * 1e3) / 1e3) + " m to the next replanning (" +
+              std::to_string(step.path.size()) + " waypoints, " + std::to_string(step.sharp_turns) +
+              " sharp turns kept); gain at " +
               std::to_string(step.grid_path.gain_evaluations) + " cells from " + std::to_string(step.views_cast) +
               " views; " + human_number(std::round(t.total_s() * 1e3) / 1e3) +
               " s (2D maps " + human_number(std::round(t.maps_s * 1e3) / 1e3) + ", frontiers " +
