@@ -14,8 +14,8 @@ fi
 : "${METHODS:=informed proposed fb zamboni spiral lawnmower}"
 : "${START_STEP:=5}"                # starts 5 m apart along x (the paper's stand-in for navigation error)
 : "${CAMERA:=fast}"
-# How a score reconstructs the map (survey --recon and --score-top, mesh-eval
-# --method and --top): by default a height field of the sub-voxel top surface,
+# How a score reconstructs the map (survey's and mesh-eval's --recon and
+# --score-top): by default a height field of the sub-voxel top surface,
 # one point a column, so that a window's score depends on its own columns
 # alone and tiles give the whole site's numbers (survey(1)); RECON=poisson
 # SCORE_TOP=voxel is the paper's Poisson of the occupied voxel centres, whose
@@ -33,8 +33,28 @@ fi
 : "${SUMMARY_METRIC:=rugosity_site_mse}"
 : "${CHECKPOINT_EVERY:=100}"         # metres between a run's checkpoints (survey --checkpoint-every), for resuming a killed run
 : "${SCORE_SEED:=1}"                # one sample draw scores every run alike (and shares the prior's score cache)
+# THREADS: the -j of each run's tools (survey, and prepare.sh's terrain-make
+# and sonar2oct), so that runs side by side do not start a thread a core each.
+# parallel.sh sets it to the cores over its jobs and slurm.sbatch to the
+# task's CPUs; under make -j N (a recipe's MAKEFLAGS holds -jN) it is the
+# cores over N here, and 1 under a bare make -j; otherwise unset: each tool's
+# default, the CPUs the process may use.
+if [ -z "${THREADS:-}" ]; then
+    for _flag in ${MAKEFLAGS:-}; do
+        case $_flag in
+            -j) THREADS=1 ;;
+            -j[0-9]*) _jobs=${_flag#-j} _cpus=$(nproc); THREADS=$((_cpus / _jobs > 0 ? _cpus / _jobs : 1)) ;;
+        esac
+    done
+fi
+: "${THREADS:=}"
 export GRID SIZE KINDS STARTS START_X0 START_Y0 BUDGET SCORE_EVERY TILE WINDOWS SAMPLES SCENARIOS METHODS \
-    START_STEP CAMERA RECON SCORE_TOP RESOLUTION STRIDE SUMMARY_WINDOW SUMMARY_METRIC SCORE_SEED CHECKPOINT_EVERY
+    START_STEP CAMERA RECON SCORE_TOP RESOLUTION STRIDE SUMMARY_WINDOW SUMMARY_METRIC SCORE_SEED CHECKPOINT_EVERY THREADS
+
+# The tools' -j option for THREADS (nothing when it is unset).
+threads_option() {
+    if [ -n "$THREADS" ]; then echo "-j $THREADS"; fi
+}
 
 # How the scores reconstruct the map, in words, for titles and the summary.
 scoring_words() {

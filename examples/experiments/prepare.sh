@@ -18,7 +18,8 @@ remove_on_exit "$dir/tmp-terrain-$kind.tif" "$dir/tmp-terrain-$kind.png" "$dir/t
 # terrain made again (a folder from before the masks) makes its prior and
 # score again.
 if [ ! -f "$dir/terrain-$kind.ply" ] || [ ! -f "$dir/reef-$kind.tif" ]; then
-    terrain-make -q -k "$kind" --size "$SIZE" -r 0.05 --seed 1 --reef-mask "$dir/tmp-reef-$kind.tif" \
+    # shellcheck disable=SC2046
+    terrain-make -q $(threads_option) -k "$kind" --size "$SIZE" -r 0.05 --seed 1 --reef-mask "$dir/tmp-reef-$kind.tif" \
         -o "$dir/tmp-terrain-$kind"
     for ext in tif png ply; do mv "$dir/tmp-terrain-$kind.$ext" "$dir/terrain-$kind.$ext"; done
     mv "$dir/tmp-reef-$kind.tif" "$dir/reef-$kind.tif"
@@ -26,11 +27,12 @@ if [ ! -f "$dir/terrain-$kind.ply" ] || [ ! -f "$dir/reef-$kind.tif" ]; then
 fi
 if [ ! -f "$dir/prior-$kind.ot" ]; then
     plan-path -q --pattern zamboni --area "0,0,$width,$length" --altitude 10 -R 5 -o "$dir/zamboni-$kind.csv"
-    sonar2oct -q -t "$dir/terrain-$kind" -r "$RESOLUTION" --ping-rate 10 -o "$dir/prior-$kind.ot" "$dir/zamboni-$kind.csv"
+    # shellcheck disable=SC2046
+    sonar2oct -q $(threads_option) -t "$dir/terrain-$kind" -r "$RESOLUTION" --ping-rate 10 -o "$dir/prior-$kind.ot" "$dir/zamboni-$kind.csv"
 fi
 if [ ! -f "$dir/score-cache-$kind.bin" ]; then
     # shellcheck disable=SC2046
-    survey -q "$dir/terrain-$kind" --method lawnmower --prior-map "$dir/prior-$kind.ot" --start "$(start_xy 0)" \
+    survey -q $(threads_option) "$dir/terrain-$kind" --method lawnmower --prior-map "$dir/prior-$kind.ot" --start "$(start_xy 0)" \
         --budget 0 $(score_options) --score-cache "$dir/score-cache-$kind.bin" \
         --log "$dir/tmp-prior-score-$kind.csv" -o "$dir/tmp-prior-score-$kind.ot"
     rm -f "$dir/tmp-prior-score-$kind.csv" "$dir/tmp-prior-score-$kind.ot"

@@ -26,10 +26,10 @@ esac
 # with its own options (survey(1), CHECKPOINTS), giving the log, path and map
 # it would have given unkilled; one killed before its first starts again.
 ck=$run/checkpoint
-# THREADS: survey's -j, which GNU parallel and Slurm set to the CPUs a run
-# has (parallel.sh: the cores over the jobs; slurm.sbatch: --cpus-per-task),
-# so that runs side by side do not start a thread a core each.
-threads=${THREADS:+-j $THREADS}
+# THREADS: survey's -j, the CPUs a run has (params.sh: make -j, GNU parallel
+# and Slurm each set it), so that runs side by side do not start a thread a
+# core each.
+threads=$(threads_option)
 if [ -f "$ck/checkpoint" ]; then
     # shellcheck disable=SC2086
     survey -q $threads --resume "$ck"
