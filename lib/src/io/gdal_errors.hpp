@@ -57,6 +57,8 @@ class GdalErrors {
       ++self->more_failures_;
   }
   void warning(std::string text) const {
+    // Some drivers end their message with a newline.
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
     for (const std::string& own : {gdal_path_, name_, std::filesystem::path(gdal_path_).filename().string()})
       if (!own.empty() && text.rfind(own + ": ", 0) == 0) {
         text = text.substr(own.size() + 2);

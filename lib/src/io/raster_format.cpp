@@ -16,6 +16,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/raster.hpp"
+#include "gdal_errors.hpp"
 
 namespace auvsurvey::io {
 namespace {
@@ -74,16 +75,21 @@ void write_raster(const std::string& path, const Raster& raster, const std::stri
     CommitNow now;
     write_geotiff(source, raster);
   }
-  CPLPushErrorHandler(CPLQuietErrorHandler);
-  CPLErrorReset();
-  GDALDataset* src = GDALDataset::Open(source.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
-  GDALDataset* out = src ? d->CreateCopy(made.c_str(), src, FALSE, nullptr, nullptr, nullptr) : nullptr;
-  std::string message = CPLGetLastErrorMsg();
-  while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) message.pop_back();
-  if (out) GDALClose(GDALDataset::ToHandle(out));
-  if (src) GDALClose(GDALDataset::ToHandle(src));
-  CPLPopErrorHandler();
-  if (!out)
+  std::string message;
+  bool made_it = false;
+  {
+    // A driver that copies with a loss says so as a GDAL warning ("XYZ
+    // driver only uses the first band of the dataset"): one of ours.
+    const detail::GdalErrors errors(path, made);
+    GDALDataset* src = GDALDataset::Open(source.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
+    GDALDataset* out = src ? d->CreateCopy(made.c_str(), src, FALSE, nullptr, nullptr, nullptr) : nullptr;
+    message = CPLGetLastErrorMsg();
+    while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) message.pop_back();
+    made_it = out != nullptr;
+    if (out) GDALClose(GDALDataset::ToHandle(out));
+    if (src) GDALClose(GDALDataset::ToHandle(src));
+  }
+  if (!made_it)
     throw Error(path, "GDAL's " + driver + " driver cannot write this raster" + (message.empty() ? "" : ": " + message));
   // Every file the driver made goes beside the target, committed with the
   // run's other outputs (io::CommitGroup).
