@@ -14,11 +14,18 @@
 #include <auvsurvey/sim/multibeam.hpp>
 #include <auvsurvey/sim/multibeam_soundings.hpp>
 #include <auvsurvey/sim/raycaster.hpp>
+#include <auvsurvey/sim/tiled_raycaster.hpp>
 #include <auvsurvey/terrain/terrain.hpp>
 
 #include <optional>
 
 using namespace auvsurvey;
+
+namespace {
+bool tiled_output(const std::string& output, const std::string& input_map) {
+  return map::MapSet::names_map_set(output) || map::MapSet::names_map_set(input_map);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   cli::Tool tool("sonar2oct",
@@ -37,6 +44,7 @@ int main(int argc, char** argv) {
   bool use_path_z = false, compare = false;
   std::string compare_grid;
   double max_distance = 20000.0;
+  double terrain_chunk = 0.0;
 
   app.add_option("input", input,
                  "Soundings: a GSF file, an mblist listing or a soundings table (known by their content); with "
@@ -89,6 +97,10 @@ int main(int argc, char** argv) {
   app.add_option("--seed", beams.seed, "Seed of the range noise")->capture_default_str()->group(sim);
   app.add_flag("--compare", compare,
                "Report on stderr how the map's top surface matches the terrain (mean and 95th percentile |dz|)")->group(sim);
+  app.add_option("--terrain-chunk", terrain_chunk,
+                 "Into a map set: edge in metres of the chunks the terrain's mesh is cast against, each built when a "
+                 "ping first reaches it (0: about 131072 triangles a chunk)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str()->group(sim);
   app.add_option("--compare-grid", compare_grid,
                  "Write the map's top surface, the terrain and their difference per column as a GeoTIFF")->group(sim);
 
@@ -105,9 +117,12 @@ int main(int argc, char** argv) {
       throw UsageError("--resolution, --frame-origin and --crs describe a new map; they cannot change --map");
     if (terrain_path.empty()) {
       for (const char* name : {"--swath", "--beam-spacing", "--rays-per-beam", "--detection", "--phase-switch", "--altitude",
-                               "--use-path-z", "--range-noise", "--ping-rate", "--speed", "--seed", "--compare", "--compare-grid"})
+                               "--use-path-z", "--range-noise", "--ping-rate", "--speed", "--seed", "--compare", "--compare-grid",
+                               "--terrain-chunk"})
         if (app.count(name)) throw UsageError(std::string(name) + " needs --terrain (it describes a simulated pass)");
     }
+    if (app.count("--terrain-chunk") && !tiled_output(output, input_map))
+      throw UsageError("--terrain-chunk needs a map set (-o DIR/)");
     if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     new_map.crs = crs;
     model.validate();
@@ -122,7 +137,7 @@ int main(int argc, char** argv) {
     beams.detection = sim::parse_beam_detection(detection);
     beams.max_range = model.max_range > 0.0 ? model.max_range : 1e6;
 
-    const bool tiled = map::MapSet::names_map_set(output) || map::MapSet::names_map_set(input_map);
+    const bool tiled = tiled_output(output, input_map);
     if (tiled) {
       if (!input_map.empty() && !(map::MapSet::names_map_set(output) && map::MapSet::names_map_set(input_map) &&
                                   io::same_file(input_map, output)))
@@ -200,13 +215,49 @@ int main(int argc, char** argv) {
       }
     } else {
       beams.validate();
-      terrain = terrain::load_terrain(terrain_path);
+      // Into a map set the mesh is read in chunks by the caster below, never whole.
+      terrain = tiled ? terrain::load_terrain_dem(terrain_path) : terrain::load_terrain(terrain_path);
       // A new map over a georeferenced terrain is in the terrain's CRS (as survey's), so that
       // its products (oct-rugosity's GeoTIFFs) land on the DEM it came from.
       if (input_map.empty() && crs.empty()) new_map.crs = io::compact_crs(terrain->dem.crs_wkt);
       const Path path = io::read_path_file(input);
       std::vector<sim::TrackPoint> track(path.size());
       for (std::size_t i = 0; i < path.size(); ++i) track[i] = {path[i].position, path[i].yaw, path[i].s};
+      if (tiled) {
+        // The mesh in chunks built as the pings reach them, the pings
+        // simulated and inserted a piece at a time: memory for a few chunks,
+        // a piece and a tile, and the tiles of the pings simulated whole.
+        sim::TiledRaycasterOptions chunks;
+        chunks.chunk_edge = terrain_chunk;
+        const sim::TiledRaycaster caster(terrain::terrain_files(terrain_path)[0], chunks);
+        std::optional<sim::SoundingsWriter> writer;
+        if (!soundings_out.empty()) writer.emplace(soundings_out);
+        constexpr std::size_t kPiecePings = 4096;
+        sim::MultibeamReport simulated;
+        const sim::SoundingInsertReport report = sim::insert_ping_pieces_tiled(
+            set, output,
+            [&](const std::function<void(std::vector<sim::SonarPing>&&)>& each) {
+              simulated = sim::simulate_multibeam_pieces(
+                  *terrain, caster, track, beams, kPiecePings,
+                  [&](std::vector<sim::SonarPing>&& piece) {
+                    if (writer) writer->write(piece);
+                    each(std::move(piece));
+                  },
+                  tool.progress());
+            },
+            model, new_map, edge, set_margin, footprint, tool.progress());
+        if (writer) writer->commit();
+        tool.note("simulated " + std::to_string(simulated.soundings) + " soundings in " +
+                  std::to_string(simulated.pings) + " pings (" + std::to_string(simulated.beams_missed) +
+                  " beams without a return, " + std::to_string(simulated.pings_empty) +
+                  " pings off the terrain); the mesh's " + std::to_string(caster.face_count()) + " triangles in " +
+                  std::to_string(caster.chunk_count()) + " chunks of " + human_number(caster.chunk_edge()) +
+                  " m, " + std::to_string(caster.chunks_built()) + " builds");
+        if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
+        tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
+                  " pings; wrote " + std::to_string(report.tiles_written) + " tiles");
+        return;
+      }
       const sim::Raycaster caster(terrain->mesh);
       sim::MultibeamReport report;
       pings = sim::simulate_multibeam(*terrain, caster, track, beams, &report, tool.progress());

@@ -165,94 +165,124 @@ std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::ve
   return pings;
 }
 
-std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const Raycaster& caster,
+namespace {
+
+// One ping's beams over the terrain: its soundings and beams filled in, the
+// beams without a return counted.
+std::size_t simulate_ping(SonarPing& ping, double yaw, const RayTracer& caster, const MultibeamOptions& options,
+                          std::size_t beams, double first_angle) {
+  std::size_t missed = 0;
+  // One generator per ping, seeded from the seed and the ping number: the
+  // noise of a ping does not depend on how many beams earlier pings hit.
+  std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(ping.id));
+  std::normal_distribution<double> noise(0.0, options.range_noise);
+  const Eigen::Vector3d forward(std::cos(yaw), std::sin(yaw), 0.0);
+  const Eigen::Vector3d starboard(std::sin(yaw), -std::cos(yaw), 0.0);
+  const Eigen::Vector3d down(0.0, 0.0, -1.0);
+
+  std::vector<Eigen::Vector3d> directions, axes(beams);
+  std::vector<double> ranges;
+  std::vector<char> by_phase(beams, 0);
+  for (std::size_t b = 0; b < beams; ++b) {
+    const double deg = first_angle + static_cast<double>(b) * options.beam_spacing_deg;
+    const double angle = deg * kDeg;
+    axes[b] = std::cos(angle) * down + std::sin(angle) * starboard;
+    by_phase[b] = options.detection == BeamDetection::phase ||
+                  (options.detection == BeamDetection::automatic && std::abs(deg) > options.phase_switch_deg);
+    const auto rays = by_phase[b] ? beam_line_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam)
+                                  : beam_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam);
+    directions.insert(directions.end(), rays.begin(), rays.end());
+  }
+  const auto hits = caster.cast_many({ping.origin}, directions, options.max_range);
+  const auto per_beam = static_cast<std::size_t>(options.rays_per_beam);
+  for (std::size_t b = 0; b < beams; ++b) {
+    ranges.clear();
+    for (std::size_t r = 0; r < per_beam; ++r)
+      if (const auto& h = hits[b * per_beam + r]) ranges.push_back(h->distance);
+    const double draw = options.range_noise > 0.0 ? noise(rng) : 0.0;  // drawn for every beam: stable streams
+    if (2 * ranges.size() < per_beam) {
+      ++missed;
+      continue;
+    }
+    double range = 0.0;
+    // A phase-detected beam's rays lie on its axis plane: their mean is
+    // the range at the phase's zero crossing, over the along-track width.
+    const BeamDetection detection =
+        options.detection == BeamDetection::automatic || by_phase[b] ? BeamDetection::mean : options.detection;
+    switch (detection) {
+      case BeamDetection::phase:
+      case BeamDetection::automatic:
+      case BeamDetection::mean:
+        for (double r : ranges) range += r;
+        range /= static_cast<double>(ranges.size());
+        break;
+      case BeamDetection::median: {
+        const std::size_t mid = ranges.size() / 2;
+        std::nth_element(ranges.begin(), ranges.begin() + static_cast<long>(mid), ranges.end());
+        range = ranges[mid];
+        if (ranges.size() % 2 == 0) {
+          const double below = *std::max_element(ranges.begin(), ranges.begin() + static_cast<long>(mid));
+          range = 0.5 * (range + below);
+        }
+        break;
+      }
+      case BeamDetection::minimum:
+        range = *std::min_element(ranges.begin(), ranges.end());
+        break;
+    }
+    range = std::max(0.0, range + draw);
+    ping.soundings.push_back(ping.origin + range * axes[b]);
+    ping.beams.push_back(static_cast<int>(b));
+  }
+  return missed;
+}
+
+}  // namespace
+
+MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const RayTracer& caster,
                                           const std::vector<TrackPoint>& track, const MultibeamOptions& options,
-                                          MultibeamReport* report, const ProgressFn& progress) {
+                                          std::size_t piece_pings,
+                                          const std::function<void(std::vector<SonarPing>&&)>& each,
+                                          const ProgressFn& progress) {
   std::vector<double> yaws;
-  std::vector<SonarPing> pings = ping_poses(terrain, track, options, &yaws);
+  std::vector<SonarPing> poses = ping_poses(terrain, track, options, &yaws);
   const std::size_t beams = options.beams();
   const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
-
-  // Pings are simulated in parallel: each has its own generator and writes
-  // only itself, so the output does not depend on the thread count.
-  std::vector<std::size_t> missed(pings.size(), 0);
-  parallel_for(pings.size(), [&](std::size_t i) {
-    SonarPing& ping = pings[i];
-    // One generator per ping, seeded from the seed and the ping number: the
-    // noise of a ping does not depend on how many beams earlier pings hit.
-    std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(ping.id));
-    std::normal_distribution<double> noise(0.0, options.range_noise);
-    const Eigen::Vector3d forward(std::cos(yaws[i]), std::sin(yaws[i]), 0.0);
-    const Eigen::Vector3d starboard(std::sin(yaws[i]), -std::cos(yaws[i]), 0.0);
-    const Eigen::Vector3d down(0.0, 0.0, -1.0);
-
-    std::vector<Eigen::Vector3d> directions, axes(beams);
-    std::vector<double> ranges;
-    std::vector<char> by_phase(beams, 0);
-    for (std::size_t b = 0; b < beams; ++b) {
-      const double deg = first_angle + static_cast<double>(b) * options.beam_spacing_deg;
-      const double angle = deg * kDeg;
-      axes[b] = std::cos(angle) * down + std::sin(angle) * starboard;
-      by_phase[b] = options.detection == BeamDetection::phase ||
-                    (options.detection == BeamDetection::automatic && std::abs(deg) > options.phase_switch_deg);
-      const auto rays = by_phase[b] ? beam_line_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam)
-                                    : beam_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam);
-      directions.insert(directions.end(), rays.begin(), rays.end());
-    }
-    const auto hits = caster.cast_many({ping.origin}, directions, options.max_range);
-    const auto per_beam = static_cast<std::size_t>(options.rays_per_beam);
-    for (std::size_t b = 0; b < beams; ++b) {
-      ranges.clear();
-      for (std::size_t r = 0; r < per_beam; ++r)
-        if (const auto& h = hits[b * per_beam + r]) ranges.push_back(h->distance);
-      const double draw = options.range_noise > 0.0 ? noise(rng) : 0.0;  // drawn for every beam: stable streams
-      if (2 * ranges.size() < per_beam) {
-        ++missed[i];
-        continue;
-      }
-      double range = 0.0;
-      // A phase-detected beam's rays lie on its axis plane: their mean is
-      // the range at the phase's zero crossing, over the along-track width.
-      const BeamDetection detection =
-          options.detection == BeamDetection::automatic || by_phase[b] ? BeamDetection::mean : options.detection;
-      switch (detection) {
-        case BeamDetection::phase:
-        case BeamDetection::automatic:
-        case BeamDetection::mean:
-          for (double r : ranges) range += r;
-          range /= static_cast<double>(ranges.size());
-          break;
-        case BeamDetection::median: {
-          const std::size_t mid = ranges.size() / 2;
-          std::nth_element(ranges.begin(), ranges.begin() + static_cast<long>(mid), ranges.end());
-          range = ranges[mid];
-          if (ranges.size() % 2 == 0) {
-            const double below = *std::max_element(ranges.begin(), ranges.begin() + static_cast<long>(mid));
-            range = 0.5 * (range + below);
-          }
-          break;
-        }
-        case BeamDetection::minimum:
-          range = *std::min_element(ranges.begin(), ranges.end());
-          break;
-      }
-      range = std::max(0.0, range + draw);
-      ping.soundings.push_back(ping.origin + range * axes[b]);
-      ping.beams.push_back(static_cast<int>(b));
-    }
-  }, 0, 1, [&, reported = std::size_t{0}](std::size_t done) mutable {
-    if (done < reported + 64) return;
-    reported = done;
-    report_progress(progress, "simulating pings", done, pings.size());
-  });
+  const std::size_t total = poses.size(), piece = std::max<std::size_t>(piece_pings, 1);
   MultibeamReport counts;
-  for (std::size_t i = 0; i < pings.size(); ++i) {
-    counts.beams_missed += missed[i];
-    if (pings[i].soundings.empty()) ++counts.pings_empty;
-    counts.soundings += pings[i].soundings.size();
+  for (std::size_t begin = 0; begin < total; begin += piece) {
+    const std::size_t end = std::min(total, begin + piece);
+    std::vector<SonarPing> pings(std::make_move_iterator(poses.begin() + static_cast<long>(begin)),
+                                 std::make_move_iterator(poses.begin() + static_cast<long>(end)));
+    // Pings are simulated in parallel: each has its own generator and writes
+    // only itself, so the output does not depend on the thread count or the pieces.
+    std::vector<std::size_t> missed(pings.size(), 0);
+    parallel_for(pings.size(), [&](std::size_t i) {
+      missed[i] = simulate_ping(pings[i], yaws[begin + i], caster, options, beams, first_angle);
+    }, 0, 1, [&, reported = std::size_t{0}](std::size_t done) mutable {
+      if (done < reported + 64) return;
+      reported = done;
+      report_progress(progress, "simulating pings", begin + done, total);
+    });
+    for (std::size_t i = 0; i < pings.size(); ++i) {
+      counts.beams_missed += missed[i];
+      if (pings[i].soundings.empty()) ++counts.pings_empty;
+      counts.soundings += pings[i].soundings.size();
+    }
+    each(std::move(pings));
   }
-  report_progress(progress, "simulating pings", pings.size(), pings.size());
-  counts.pings = pings.size() - counts.pings_empty;
+  report_progress(progress, "simulating pings", total, total);
+  counts.pings = total - counts.pings_empty;
+  return counts;
+}
+
+std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const RayTracer& caster,
+                                          const std::vector<TrackPoint>& track, const MultibeamOptions& options,
+                                          MultibeamReport* report, const ProgressFn& progress) {
+  std::vector<SonarPing> pings;
+  const MultibeamReport counts = simulate_multibeam_pieces(
+      terrain, caster, track, options, std::numeric_limits<std::size_t>::max(),
+      [&](std::vector<SonarPing>&& piece) { pings = std::move(piece); }, progress);
   if (report) *report = counts;
   return pings;
 }

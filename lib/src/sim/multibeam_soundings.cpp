@@ -15,8 +15,9 @@
 
 namespace auvsurvey::sim {
 
-void write_soundings(std::ostream& out, const std::vector<SonarPing>& pings) {
-  io::CsvWriter csv(out, kSoundingColumns);
+namespace {
+
+void write_sounding_rows(io::CsvWriter& csv, const std::vector<SonarPing>& pings) {
   for (const auto& ping : pings)
     for (std::size_t k = 0; k < ping.soundings.size(); ++k) {
       const Eigen::Vector3d& p = ping.soundings[k];
@@ -29,10 +30,17 @@ void write_soundings(std::ostream& out, const std::vector<SonarPing>& pings) {
     }
 }
 
+}  // namespace
+
+void write_soundings(std::ostream& out, const std::vector<SonarPing>& pings) {
+  io::CsvWriter csv(out, kSoundingColumns);
+  write_sounding_rows(csv, pings);
+}
+
 void write_soundings_file(const std::string& target, const std::vector<SonarPing>& pings) {
-  io::AtomicOutput output(target);
-  write_soundings(output.stream(), pings);
-  output.commit();
+  SoundingsWriter writer(target);
+  writer.write(pings);
+  writer.commit();
 }
 
 std::vector<SonarPing> read_soundings(const io::CsvTable& table, double max_distance) {
@@ -440,11 +448,11 @@ void for_each_soundings_piece(const std::string& path, double max_distance, std:
   if (rows == 0) throw Error(path, "soundings table has no rows");
 }
 
-SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,
-                                                 const std::string& path, double max_distance,
-                                                 const map::SensorModel& model, const map::NewMapOptions& new_map,
-                                                 double tile_edge, double margin, const FootprintOptions& footprint,
-                                                 const ProgressFn& progress, std::size_t piece_bytes) {
+SoundingInsertReport insert_ping_pieces_tiled(
+    std::optional<map::MapSet>& set, const std::string& dir,
+    const std::function<void(const std::function<void(std::vector<SonarPing>&&)>&)>& produce,
+    const map::SensorModel& model, const map::NewMapOptions& new_map, double tile_edge, double margin,
+    const FootprintOptions& footprint, const ProgressFn& progress) {
   model.validate();
   footprint.validate();
   const map::SensorModel scan_model = scan_model_of(model);
@@ -452,7 +460,7 @@ SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set
   std::optional<map::OccupancyMap> frame_map;
   std::unique_ptr<map::TiledInserter> inserter;
   PingTally tally;
-  for_each_soundings_piece(path, max_distance, piece_bytes, [&](std::vector<SonarPing>&& pings) {
+  produce([&](std::vector<SonarPing>&& pings) {
     if (!set) {
       // A new set's frame from the first ping with soundings, as one map's.
       const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
@@ -474,5 +482,28 @@ SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set
   if (inserter) report.tiles_written = inserter->finish(progress).tiles_written;
   return report;
 }
+
+SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,
+                                                 const std::string& path, double max_distance,
+                                                 const map::SensorModel& model, const map::NewMapOptions& new_map,
+                                                 double tile_edge, double margin, const FootprintOptions& footprint,
+                                                 const ProgressFn& progress, std::size_t piece_bytes) {
+  return insert_ping_pieces_tiled(
+      set, dir,
+      [&](const std::function<void(std::vector<SonarPing>&&)>& each) {
+        for_each_soundings_piece(path, max_distance, piece_bytes, each);
+      },
+      model, new_map, tile_edge, margin, footprint, progress);
+}
+
+SoundingsWriter::SoundingsWriter(const std::string& target)
+    : output_(std::make_unique<io::AtomicOutput>(target)),
+      csv_(std::make_unique<io::CsvWriter>(output_->stream(), kSoundingColumns)) {}
+
+SoundingsWriter::~SoundingsWriter() = default;
+
+void SoundingsWriter::write(const std::vector<SonarPing>& pings) { write_sounding_rows(*csv_, pings); }
+
+void SoundingsWriter::commit() { output_->commit(); }
 
 }  // namespace auvsurvey::sim

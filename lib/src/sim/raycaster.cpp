@@ -112,13 +112,16 @@ struct Raycaster::Impl {
       normal = -dir;
     }
     hit.distance = distance;
+    hit.traced_distance = query.ray.tfar;
     hit.point = origin + distance * dir;
     hit.normal = normal;
     return hit;
   }
 };
 
-Raycaster::Raycaster(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+Raycaster::Raycaster(const io::TriangleMesh& mesh) : Raycaster(mesh, Eigen::Vector3d::Constant(std::nan(""))) {}
+
+Raycaster::Raycaster(const io::TriangleMesh& mesh, const Eigen::Vector3d& centre) : impl_(std::make_unique<Impl>()) {
   const std::size_t n = mesh.vertices.size();
   if (n > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
       mesh.faces.size() > static_cast<std::size_t>(std::numeric_limits<unsigned>::max() / 2))
@@ -133,8 +136,15 @@ Raycaster::Raycaster(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl
   for (const auto& f : mesh.faces)
     for (int k = 0; k < 3; ++k)
       if (f[k] < 0 || static_cast<std::size_t>(f[k]) >= n) throw Error("mesh face index out of range");
-  if (n > 0) impl_->centre = 0.5 * (lo + hi);
   if (n > 0 && !((hi - lo).maxCoeff() <= 2.0 * kMaxReach)) throw Error("mesh spans more than 20,000 km");
+  if (finite(centre)) {
+    if (n > 0 && !((hi - centre).cwiseAbs().maxCoeff() <= 2.0 * kMaxReach &&
+                   (lo - centre).cwiseAbs().maxCoeff() <= 2.0 * kMaxReach))
+      throw Error("mesh lies more than 20,000 km from the given centre");
+    impl_->centre = centre;
+  } else if (n > 0) {
+    impl_->centre = 0.5 * (lo + hi);
+  }
   impl_->vertices = mesh.vertices;
   impl_->faces = mesh.faces;
 

@@ -131,20 +131,36 @@ std::vector<std::string> terrain_files(const std::string& path) {
   return {stem + ".ply", stem + ".tif", stem + ".png"};
 }
 
+namespace {
+
+// The DEM's height band.
+io::Raster read_dem(const std::string& stem) {
+  io::Raster dem = io::read_raster(stem + ".tif");
+  if (dem.bands.size() > 1) {
+    // Keep the height band only.
+    std::size_t keep = 0;
+    for (std::size_t b = 0; b < dem.band_names.size(); ++b)
+      if (dem.band_names[b] == "height_m") keep = b;
+    dem.bands = {std::move(dem.bands[keep])};
+    dem.band_names = {dem.band_names[keep]};
+  }
+  return dem;
+}
+
+}  // namespace
+
 Terrain load_terrain(const std::string& path) {
   const std::string stem = stem_of(path);
   Terrain t;
   t.mesh = io::read_mesh(stem + ".ply");
-  t.dem = io::read_raster(stem + ".tif");
-  if (t.dem.bands.size() > 1) {
-    // Keep the height band only.
-    std::size_t keep = 0;
-    for (std::size_t b = 0; b < t.dem.band_names.size(); ++b)
-      if (t.dem.band_names[b] == "height_m") keep = b;
-    t.dem.bands = {std::move(t.dem.bands[keep])};
-    t.dem.band_names = {t.dem.band_names[keep]};
-  }
+  t.dem = read_dem(stem);
   t.texture = read_png_texture(stem + ".png");
+  return t;
+}
+
+Terrain load_terrain_dem(const std::string& path) {
+  Terrain t;
+  t.dem = read_dem(stem_of(path));
   return t;
 }
 

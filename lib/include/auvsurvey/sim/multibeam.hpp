@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -123,9 +124,20 @@ struct MultibeamReport {
 std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::vector<TrackPoint>& track,
                                   const MultibeamOptions& options, std::vector<double>* yaws = nullptr);
 
-std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const Raycaster& caster,
+std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const RayTracer& caster,
                                           const std::vector<TrackPoint>& track, const MultibeamOptions& options,
                                           MultibeamReport* report = nullptr, const ProgressFn& progress = {});
+// simulate_multibeam in pieces: the track's pings in runs of at most
+// `piece_pings`, each run simulated, handed to `each` in track order and
+// dropped. The pings are simulate_multibeam's whatever the pieces (a ping's
+// noise depends on its id alone), so memory holds a piece, not the survey.
+// Only the terrain's DEM is read (ping_poses): its mesh may be left empty
+// when the caster holds it (TiledRaycaster).
+MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const RayTracer& caster,
+                                          const std::vector<TrackPoint>& track, const MultibeamOptions& options,
+                                          std::size_t piece_pings,
+                                          const std::function<void(std::vector<SonarPing>&&)>& each,
+                                          const ProgressFn& progress = {});
 
 // The unit directions of every sub-ray of one beam (exposed for tests): a
 // sunflower over the cone's disc.

@@ -6,6 +6,7 @@
 // (sim/multibeam.hpp) take the same road into the map.
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -13,6 +14,7 @@
 
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "auvsurvey/io/file.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
@@ -26,6 +28,21 @@ inline const std::vector<std::string> kSoundingColumns = {"ping_id", "time_s",  
 // Writes one row per sounding, pings in order.
 void write_soundings(std::ostream& out, const std::vector<SonarPing>& pings);
 void write_soundings_file(const std::string& target, const std::vector<SonarPing>& pings);
+// A soundings table written a piece of pings at a time, atomically: nothing
+// is in place until commit() ('-': stdout).
+class SoundingsWriter {
+ public:
+  explicit SoundingsWriter(const std::string& target);
+  ~SoundingsWriter();
+  SoundingsWriter(const SoundingsWriter&) = delete;
+  SoundingsWriter& operator=(const SoundingsWriter&) = delete;
+  void write(const std::vector<SonarPing>& pings);
+  void commit();
+
+ private:
+  std::unique_ptr<io::AtomicOutput> output_;
+  std::unique_ptr<io::CsvWriter> csv_;
+};
 
 // Groups rows into pings: a ping is a run of consecutive rows with the same
 // ping_id and the same sensor position (a sensor that moves within a ping
@@ -126,6 +143,15 @@ bool is_soundings_table_file(const std::string& path);
 // hold a line break.
 void for_each_soundings_piece(const std::string& path, double max_distance, std::size_t piece_bytes,
                               const std::function<void(std::vector<SonarPing>&&)>& each);
+// insert_pings_tiled from pings made in pieces: `produce` hands each piece,
+// in order, to the function it is given, and the pieces are inserted as
+// they come (a new set's frame from the first ping with soundings). The
+// tiles equal insert_pings_tiled's of all the pings at once.
+SoundingInsertReport insert_ping_pieces_tiled(
+    std::optional<map::MapSet>& set, const std::string& dir,
+    const std::function<void(const std::function<void(std::vector<SonarPing>&&)>&)>& produce,
+    const map::SensorModel& model, const map::NewMapOptions& new_map, double tile_edge, double margin,
+    const FootprintOptions& footprint, const ProgressFn& progress = {});
 // insert_pings_tiled from a soundings table file read in pieces: memory for
 // one piece and one tile, however long the survey.
 SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,

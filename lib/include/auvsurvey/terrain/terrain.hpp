@@ -47,6 +47,10 @@ struct Terrain {
 
 // `path` may be the stem or any of the three files.
 Terrain load_terrain(const std::string& path);
+// The DEM alone, as load_terrain reads it (mesh and texture left empty): for
+// a simulation whose ray caster reads the mesh file in chunks itself
+// (sim::TiledRaycaster), so that the whole mesh is never held.
+Terrain load_terrain_dem(const std::string& path);
 // The three files (.ply, .tif, .png) of the terrain `path` names, as
 // load_terrain reads them: for the check that no output replaces one.
 std::vector<std::string> terrain_files(const std::string& path);
