@@ -114,6 +114,38 @@ StderrWarnings::StderrWarnings(std::string prefix) : prefix_(std::move(prefix)) 
   }
 }
 
+void forward_text_as_warnings(const std::string& text, const std::string& prefix) {
+  Forwarder forwarder(prefix);
+  forwarder.add(text.data(), text.size());
+  forwarder.finish();
+}
+
+std::string StderrWarnings::finish() {
+  std::string text;
+  if (!owner_) return text;
+  flush_all();
+  if (saved_ >= 0) {
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+    saved_ = -1;
+    char buffer[1 << 16];
+    off_t at = 0;
+    while (text.size() < sizeof buffer) {
+      const ssize_t n = ::pread(capture_, buffer, sizeof buffer - text.size(), at);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      text.append(buffer, static_cast<std::size_t>(n));
+      at += n;
+    }
+  }
+  if (capture_ >= 0) ::close(capture_);
+  capture_ = -1;
+  owner_ = false;
+  capturing = false;
+  capture_mutex().unlock();
+  return text;
+}
+
 StderrWarnings::~StderrWarnings() {
   if (!owner_) return;
   flush_all();

@@ -108,17 +108,23 @@ Image8 read_image(const std::string& path) {
   const std::string name = display_name(path);
   check_header(bytes, name);
   cv::Mat decoded;
+  // libpng and libjpeg print on stderr: why OpenCV then fails (the error
+  // says it), or where a damaged image decodes with a loss ("Corrupt JPEG
+  // data: premature end of data segment": the rest is grey), a warning.
+  std::string said;
   try {
     std::vector<unsigned char> buffer(bytes.begin(), bytes.end());
-    // libpng and libjpeg print on stderr: before OpenCV reports a failure,
-    // or where a damaged image decodes with a loss ("Corrupt JPEG data:
-    // premature end of data segment": the rest is grey), a warning.
-    const StderrWarnings messages(name + ": ");
+    StderrWarnings messages(name + ": ");
     decoded = cv::imdecode(buffer, cv::IMREAD_COLOR);
+    said = messages.finish();
   } catch (const cv::Exception& e) {
     throw Error(name, "cannot decode the image: " + e.err);
   }
-  if (decoded.empty()) throw Error(name, "cannot decode the image (corrupt or truncated)");
+  if (decoded.empty()) {
+    const std::string why = said.substr(0, said.find('\n'));
+    throw Error(name, "cannot decode the image" + (why.empty() ? std::string(" (corrupt or truncated)") : ": " + why));
+  }
+  forward_text_as_warnings(said, name + ": ");
   check_side(decoded.cols, decoded.rows, name);
   Image8 image;
   image.width = decoded.cols;

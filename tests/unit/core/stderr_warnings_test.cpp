@@ -90,3 +90,18 @@ TEST(StderrWarnings, ScopesOnSeveralThreadsTakeTurns) {
                           "thread " + std::to_string(t) + ": message " + std::to_string(i)),
                 got.messages.end());
 }
+
+TEST(StderrWarnings, FinishHandsTheTextBackInsteadOfWarning) {
+  Collected got;
+  std::string text;
+  {
+    StderrWarnings scope("lib-c: ");
+    std::fprintf(stderr, "why it failed\n");
+    text = scope.finish();
+    std::fprintf(stderr, "%s: after the scope, on stderr again\n", program_invocation_short_name);
+  }
+  EXPECT_EQ(text, "why it failed\n");
+  EXPECT_TRUE(got.messages.empty());
+  forward_text_as_warnings(text, "lib-c: ");
+  EXPECT_EQ(got.messages, (std::vector<std::string>{"lib-c: why it failed"}));
+}

@@ -27,6 +27,10 @@ class StderrWarnings {
  public:
   explicit StderrWarnings(std::string prefix);
   ~StderrWarnings();
+  // Ends the scope early and returns what was printed (at most 64 kB)
+  // instead of forwarding it: for a call that failed, whose message then
+  // belongs in the error (forward_text_as_warnings forwards it otherwise).
+  std::string finish();
   StderrWarnings(const StderrWarnings&) = delete;
   StderrWarnings& operator=(const StderrWarnings&) = delete;
 
@@ -46,6 +50,9 @@ inline constexpr std::size_t kMaxForwardedLines = 20;
 // file another process wrote, e.g. a worker's stderr) as warnings, as a
 // StderrWarnings scope does with its own; `fd` stays open.
 void forward_lines_as_warnings(int fd, const std::string& prefix);
+
+// The same for text taken with StderrWarnings::finish.
+void forward_text_as_warnings(const std::string& text, const std::string& prefix);
 
 // An unnamed in-memory file for such output (close-on-exec), or -1.
 int make_capture_fd();
