@@ -19,8 +19,8 @@
 # 50 m it scores the map against the terrain's true mesh as mesh-eval does
 # (tile by tile, only where the map changed) and logs a row. The score
 # reconstructs the map's sub-voxel top surface (SCORE_TOP, default subvoxel;
-# voxel: the occupied voxel centres, the paper's) by Poisson (RECON, default
-# poisson; heightfield: the grid's scoring, as Makefile.data's RECON).
+# voxel: the occupied voxel centres, the paper's) by a height field (RECON,
+# default heightfield, the tools' and the grid's; poisson: the paper's).
 #
 # Writes into the output directory:
 #   terrain.{ply,tif,png}         ground truth: mesh, DEM, texture
@@ -47,7 +47,7 @@ out=${1:-out/main-job}
 method=${METHOD:-informed}
 budget=${BUDGET:-150}
 score_top=${SCORE_TOP:-subvoxel}
-recon=${RECON:-poisson}
+recon=${RECON:-heightfield}
 mkdir -p "$out"
 cd "$out"
 say() { printf '%s\n' "main-job: $*" >&2; }

@@ -93,7 +93,7 @@ for i in $(seq 1 "$kills"); do probe kill-resume "kill-resume.sh (see $dir/work/
 [ "${k:-0}" = "$kills" ] || probe kill-resume "kill-resume.sh did not reach $kills kills" 1
 
 # Poisson workers killed.
-P="t --method lawnmower --no-prior --start 3,3 --budget 20 --score-every 5 --tile 4 --samples 2000 --stride 16 --no-times -j 2"
+P="t --method lawnmower --no-prior --start 3,3 --budget 20 --score-every 5 --tile 4 --samples 2000 --stride 16 --no-times -j 2 --recon poisson"
 # shellcheck disable=SC2086
 survey -q $P --log pref.csv -o pref.ot
 for round in 1 2; do

@@ -386,8 +386,8 @@ CLI::Option* add_top_option(CLI::App& app, std::string& top, const std::string& 
 }
 
 CLI::Option* add_recon_option(CLI::App& app, std::string& recon, const std::string& group) {
-  recon = "poisson";
-  return in_group(app.add_option("--recon", recon, "Score's reconstruction: poisson or heightfield")
+  recon = defaults::kReconstructionName;
+  return in_group(app.add_option("--recon", recon, "Score's reconstruction: heightfield or poisson (the paper's)")
                       ->check(CLI::IsMember({"poisson", "heightfield"}))->capture_default_str(), group);
 }
 

@@ -115,7 +115,7 @@ CLI::Option* add_rugosity_window_option(CLI::App& app, double& window_m, const s
 // --top: the top surface of a fast rugosity, subvoxel (default) or voxel.
 CLI::Option* add_top_option(CLI::App& app, std::string& top, const std::string& what = "",
                             const std::string& group = "");
-// --recon: the score's reconstruction, poisson (default) or heightfield.
+// --recon: the score's reconstruction, heightfield (default) or poisson.
 CLI::Option* add_recon_option(CLI::App& app, std::string& recon, const std::string& group = "");
 // --score-top: the map's points the score's reconstruction takes, subvoxel
 // (default) or voxel.

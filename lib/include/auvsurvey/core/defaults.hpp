@@ -31,6 +31,17 @@ inline constexpr double kRugosityWindowM = 2.0;
 // top, 0.97 by the sub-voxel top). "voxel" gives the paper's.
 inline constexpr const char* kTopSurfaceName = "subvoxel";
 
+// The score's reconstruction of a map (survey's and mesh-eval's --recon): a
+// height field of the map's top surface, because every rugosity window then
+// scores by its own columns alone (tiles give the whole site's numbers) and
+// because on the sub-voxel top it was closer to the truth than Poisson on the
+// main job and three more sites (30 x 30 m, uneven seeds 2 and 5, even seed
+// 3, 80 m informed surveys): mean distance to the truth 0.0101/0.0060/0.0172/
+// 0.0096 m against Poisson's 0.0101/0.0061/0.0181/0.0097, 1 m site rugosity
+// MSE 0.0072/0.00005/0.032/0.0061 against 0.0090/0.00016/0.036/0.0066, in a
+// third to a fifth of the time. "poisson" gives the paper's (survey(1)).
+inline constexpr const char* kReconstructionName = "heightfield";
+
 // Multibeam pings per second at 1 m/s: a ping every 0.1 m, the map's voxel
 // edge, so every voxel row along the track gets one (2 Hz left four in five
 // without).

@@ -22,7 +22,7 @@ const char* method_name(ReconstructionMethod method);
 const char* engine_name(PoissonEngine engine);
 
 struct ReconstructionOptions {
-  ReconstructionMethod method = ReconstructionMethod::poisson;
+  ReconstructionMethod method = ReconstructionMethod::heightfield;  // defaults::kReconstructionName
   PoissonEngine engine = PoissonEngine::pcl;
   // Octree depth of PCL's Poisson (CGAL's refines to the point spacing
   // instead); <= 0: the depth whose finest cell is just below the point
