@@ -1,14 +1,17 @@
 #pragma once
 // The engine behind OccupancyMap (private to lib/map).
 //
-// Insertion: scans update a hashed grid of 8^3-voxel blocks, fed by OctoMap's
-// own ray keys (computeRayKeys) with OctoMap's own arithmetic (float log-odds,
-// clamping after each update, each voxel at most once a scan, hits winning),
-// and the blocks are written once into the OcTree when the map is next read.
+// A brick is 8^3 voxels (brick_id); both parts of the engine work by bricks.
+//
+// Insertion (brick_grid.cpp): scans update a hashed grid of bricks, fed by
+// OctoMap's own ray keys (computeRayKeys) with OctoMap's own arithmetic (float
+// log-odds, clamping after each update, each voxel at most once a scan, hits
+// winning), and the bricks are written once into the OcTree when the map is
+// next read.
 // The OcTree stays the exchange format and the reference: its leaves are the
 // same as stock insertPointCloud's (tests/unit/map/conformance_test.cpp).
 //
-// Ray casting: the occupied voxels of each 8^3 brick, indexed densely over
+// Ray casting (ray_index.cpp): the occupied voxels of each brick, indexed densely over
 // the bounding box of the occupied bricks, plus the top occupied voxel of
 // each brick column. Built once per map version (incrementally from the
 // bricks that changed), shared read-only between threads.
@@ -36,32 +39,62 @@ inline octomap::OcTreeKey brick_key(std::uint64_t id, unsigned voxel) {
                             static_cast<octomap::key_type>((((id >> 32) & 0xffff) << 3) | ((voxel >> 6) & 7u)));
 }
 
+constexpr unsigned kBrickDepth = 13;  // of 16: a node at depth 13 covers one brick
+
+template <typename Visit>
+void visit_subtree(const octomap::OcTree& tree, const octomap::OcTreeNode* node, unsigned size, unsigned ox,
+                   unsigned oy, unsigned oz, const Visit& visit) {
+  if (!tree.nodeHasChildren(node)) {
+    const float v = node->getLogOdds();
+    for (unsigned z = oz; z < oz + size; ++z)
+      for (unsigned y = oy; y < oy + size; ++y)
+        for (unsigned x = ox; x < ox + size; ++x) visit(x | y << 3 | z << 6, v);
+    return;
+  }
+  const unsigned half = size / 2;
+  for (unsigned c = 0; c < 8; ++c)
+    if (tree.nodeChildExists(node, c))
+      visit_subtree(tree, tree.getNodeChild(node, c), half, ox + (c & 1 ? half : 0), oy + (c & 2 ? half : 0),
+                    oz + (c & 4 ? half : 0), visit);
+}
+
 // Visits the voxels of brick `id` that the tree knows: visit(voxel_index, log_odds).
 template <typename Visit>
-void for_each_known_voxel(const octomap::OcTree& tree, std::uint64_t id, const Visit& visit);
+void for_each_known_voxel(const octomap::OcTree& tree, std::uint64_t id, const Visit& visit) {
+  const octomap::OcTreeNode* node = tree.getRoot();
+  if (!node) return;
+  const octomap::OcTreeKey base = brick_key(id, 0);
+  for (unsigned d = 0; d < kBrickDepth; ++d) {
+    if (!tree.nodeHasChildren(node)) break;  // a pruned leaf covering the whole brick
+    const unsigned child = octomap::computeChildIdx(base, static_cast<int>(tree.getTreeDepth() - 1 - d));
+    if (!tree.nodeChildExists(node, child)) return;
+    node = tree.getNodeChild(node, child);
+  }
+  visit_subtree(tree, node, 8, 0, 0, 0, visit);
+}
 
 // --- insertion ---------------------------------------------------------------
 
-struct Block {
+struct Brick {
   float value[512];
   std::uint64_t known[8];     // bit set: the voxel exists (in the tree or updated)
   std::uint64_t dirty[8];     // bit set: updated since the last write into the tree
   std::uint64_t version = 0;  // map version of the last update
 };
 
-class BlockGrid {
+class BrickGrid {
  public:
-  // The block holding `key`, read from the tree when first met.
-  Block& block(const octomap::OcTree& tree, const octomap::OcTreeKey& key);
-  bool empty() const { return blocks_.empty(); }
-  std::size_t bytes() const { return blocks_.size() * sizeof(Block); }
+  // The brick holding `key`, read from the tree when first met.
+  Brick& brick(const octomap::OcTree& tree, const octomap::OcTreeKey& key);
+  bool empty() const { return bricks_.empty(); }
+  std::size_t bytes() const { return bricks_.size() * sizeof(Brick); }
   // Writes every updated voxel into the tree, prunes it, and empties the grid.
   void write_into(octomap::OcTree& tree);
 
  private:
-  std::unordered_map<std::uint64_t, std::unique_ptr<Block>> blocks_;
+  std::unordered_map<std::uint64_t, std::unique_ptr<Brick>> bricks_;
   std::uint64_t last_id_ = ~std::uint64_t{0};
-  Block* last_ = nullptr;
+  Brick* last_ = nullptr;
 };
 
 // One scan's rays, marked in a dense byte grid over the key box of its sensor
@@ -175,8 +208,8 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
 // Everything OccupancyMap keeps beside its tree.
 struct Engine {
   std::mutex mutex;
-  std::atomic<bool> pending{false};  // the block grid holds updates the tree lacks
-  BlockGrid blocks;
+  std::atomic<bool> pending{false};  // the brick grid holds updates the tree lacks
+  BrickGrid bricks;
   std::uint64_t version = 0;
   std::unordered_map<std::uint64_t, std::uint64_t> changed_at;  // brick -> version of its last update
   std::shared_ptr<const RayIndex> index;

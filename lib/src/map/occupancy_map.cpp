@@ -211,16 +211,16 @@ void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const
   const octomap::point3d origin = to_local(sensor_origin, frame_);
 
   detail::Engine& e = *engine_;
-  detail::BlockGrid& blocks = e.blocks;
-  // Blocks hold every voxel of a brick where the tree would hold a pruned
+  detail::BrickGrid& bricks = e.bricks;
+  // The grid's bricks hold every voxel where the tree would hold a pruned
   // leaf: a long run of scans (a sonar pass) is written into the tree now and
   // then, so that the grid never outgrows what the tree would hold.
-  constexpr std::size_t kMaxBlockBytes = std::size_t{64} << 20;
-  if (blocks.bytes() > kMaxBlockBytes) blocks.write_into(tree);
+  constexpr std::size_t kMaxBrickBytes = std::size_t{64} << 20;
+  if (bricks.bytes() > kMaxBrickBytes) bricks.write_into(tree);
   const std::uint64_t version = ++e.version;
   e.pending = true;
-  // OccupancyOcTreeBase::updateNode and updateNodeLogOdds, on a block voxel.
-  auto update = [&](detail::Block& b, unsigned v, float u) {
+  // OccupancyOcTreeBase::updateNode and updateNodeLogOdds, on a brick voxel.
+  auto update = [&](detail::Brick& b, unsigned v, float u) {
     const std::uint64_t bit = std::uint64_t{1} << (v & 63);
     const bool known = b.known[v >> 6] & bit;
     if (known && ((u >= 0 && b.value[v] >= hi) || (u <= 0 && b.value[v] <= lo))) return;
@@ -231,8 +231,8 @@ void OccupancyMap::insert_keys(const std::vector<Eigen::Vector3d>& points, const
     b.known[v >> 6] |= bit;
     b.dirty[v >> 6] |= bit;
   };
-  auto voxel = [&](const octomap::OcTreeKey& key) -> detail::Block& {
-    detail::Block& b = blocks.block(tree, key);
+  auto voxel = [&](const octomap::OcTreeKey& key) -> detail::Brick& {
+    detail::Brick& b = bricks.brick(tree, key);
     if (b.version != version) {
       b.version = version;
       e.changed_at[detail::brick_id(key)] = version;
@@ -311,7 +311,7 @@ void OccupancyMap::sync() const {
   if (!engine_->pending.load(std::memory_order_acquire)) return;
   std::lock_guard<std::mutex> lock(engine_->mutex);
   if (!engine_->pending.load()) return;
-  engine_->blocks.write_into(*tree_);
+  engine_->bricks.write_into(*tree_);
   engine_->pending.store(false, std::memory_order_release);
 }
 
@@ -327,9 +327,9 @@ void OccupancyMap::forget(const std::vector<Eigen::Vector3d>& points) {
     // evidence: kept, the sonar's heights would pull the sub-voxel surface of
     // the camera's later hits toward the sonar's smoothed one.
     heights_.erase(SurfaceHeights::voxel(key[0], key[1], key[2]));
-    // In the block grid, like an insertion, so that nothing is written into
+    // In the brick grid, like an insertion, so that nothing is written into
     // the tree until the map is next read.
-    detail::Block& b = e.blocks.block(*tree_, key);
+    detail::Brick& b = e.bricks.brick(*tree_, key);
     const unsigned v = detail::voxel_index(key);
     const std::uint64_t bit = std::uint64_t{1} << (v & 63);
     if (!(b.known[v >> 6] & bit) || b.value[v] == 0.0f) continue;

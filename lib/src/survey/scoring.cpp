@@ -18,6 +18,7 @@
 #include "auvsurvey/eval/rugosity.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "binary.hpp"
+#include "score_tiles.hpp"
 
 namespace auvsurvey::survey {
 
@@ -38,61 +39,11 @@ void ScoreOptions::validate() const {
 
 namespace {
 
-// Running sums of one direction's distances; added tile by tile, in tile
-// order, so the totals do not depend on which tiles were rebuilt.
-struct Sums {
-  std::size_t n = 0;
-  double sum = 0.0, sq = 0.0, max = 0.0;
-  void add(const std::vector<double>& d) {
-    for (double v : d) {
-      ++n;
-      sum += v;
-      sq += v * v;
-      max = std::max(max, v);
-    }
-  }
-  void add(const Sums& o) {
-    n += o.n;
-    sum += o.sum;
-    sq += o.sq;
-    max = std::max(max, o.max);
-  }
-  eval::DistanceStats stats() const {
-    eval::DistanceStats s;
-    s.samples = n;
-    if (n == 0) return s;
-    s.mean = sum / static_cast<double>(n);
-    s.rms = std::sqrt(sq / static_cast<double>(n));
-    s.max = max;
-    s.stddev = std::sqrt(std::max(0.0, sq / static_cast<double>(n) - s.mean * s.mean));
-    return s;
-  }
-};
 
-using detail::ByteReader;
-using detail::Bytes;
 using detail::Fingerprint;
+using detail::Sums;
+using detail::Tile;
 
-constexpr const char* kCacheMagic = "auvsurvey-score-cache 2\n";
-// Version 1 had no checksum: such a cache is scored afresh and written anew.
-constexpr const char* kCacheMagicV1 = "auvsurvey-score-cache 1\n";
-
-struct Tile {
-  Area core, outer;
-  bool dirty = true;
-  bool built = false;             // its numbers below come from input_hash's input
-  std::uint64_t input_hash = 0;
-  bool has_surface = false;
-  std::size_t core_points = 0;
-  std::size_t observed_columns = 0;
-  io::TriangleMesh core_mesh;
-  Sums to, from;
-  int depth = 0;
-  double trim = 0.0;
-  std::vector<std::vector<eval::WindowRugosity>> estimate;  // per window size, in core
-  std::vector<std::vector<eval::WindowRugosity>> truth;     // the matching truth windows
-  std::vector<std::size_t> truth_samples;                   // indices into Impl::truth_samples
-};
 
 bool overlaps(const Area& a, const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
   return !(max.x() < a.min.x() || min.x() > a.max.x() || max.y() < a.min.y() || min.y() > a.max.y());
@@ -227,144 +178,17 @@ class TiledScorer::Impl {
 
   const ScoreOptions& options() const { return options_; }
 
-  std::string save_state() const {
-    Bytes out;
-    out.text() = kCacheMagic;
-    out.put(options_key_);
-    std::uint64_t built = 0;
-    for (const auto& t : tiles_) built += t.built ? 1 : 0;
-    out.put(built);
-    for (std::size_t index = 0; index < tiles_.size(); ++index) {
-      const Tile& t = tiles_[index];
-      if (!t.built) continue;
-      out.put(static_cast<std::uint64_t>(index));
-      out.put(t.input_hash);
-      out.put(static_cast<std::uint8_t>(t.has_surface));
-      out.put(static_cast<std::uint64_t>(t.core_points));
-      out.put(static_cast<std::int32_t>(t.depth));
-      out.put(t.trim);
-      for (const Sums* sums : {&t.to, &t.from}) {
-        out.put(static_cast<std::uint64_t>(sums->n));
-        out.put(sums->sum);
-        out.put(sums->sq);
-        out.put(sums->max);
-      }
-      out.put(static_cast<std::uint64_t>(t.core_mesh.vertices.size()));
-      for (const auto& v : t.core_mesh.vertices) out.put(v);
-      out.put(static_cast<std::uint64_t>(t.core_mesh.faces.size()));
-      for (const auto& f : t.core_mesh.faces) out.put(f);
-      out.put(static_cast<std::uint64_t>(t.estimate.size()));
-      for (const auto& windows : t.estimate) {
-        out.put(static_cast<std::uint64_t>(windows.size()));
-        for (const auto& w : windows) put_window(out, w);
-      }
-    }
-    // The last 8 bytes: a checksum of all before them, so that a flipped bit
-    // or a torn write is caught before any of it is believed.
-    Fingerprint check;
-    check.bytes(out.text().data(), out.text().size());
-    out.put(check.value());
-    return std::move(out.text());
-  }
+  std::string save_state() const { return detail::write_score_cache(options_key_, tiles_); }
 
   std::size_t load_state(const std::string& file) {
-    const std::string magic = kCacheMagic;
-    if (file.compare(0, magic.size(), kCacheMagicV1) == 0) return 0;  // no checksum: score afresh
-    if (file.compare(0, magic.size(), magic) != 0) throw Error("score cache: not a score cache (no '" +
-                                                               magic.substr(0, magic.size() - 1) + "' line)");
-    if (file.size() < magic.size() + 8) throw Error("score cache: truncated");
-    const std::string bytes = file.substr(0, file.size() - 8);
-    std::uint64_t stored;
-    std::memcpy(&stored, file.data() + bytes.size(), sizeof stored);
-    Fingerprint check;
-    check.bytes(bytes.data(), bytes.size());
-    if (check.value() != stored) throw Error("score cache: damaged (its checksum does not match its content)");
-    ByteReader in(bytes, magic.size());
-    if (in.get<std::uint64_t>() != options_key_) return 0;  // other options, truth or version
-    std::unordered_map<std::size_t, Tile> loaded;
-    const std::size_t n = in.count(16);
-    for (std::size_t e = 0; e < n; ++e) {
-      const auto index = in.get<std::uint64_t>();
-      if (index >= tiles_.size()) throw Error("score cache: tile " + std::to_string(index) + " beyond the grid");
-      Tile t = tiles_[index];  // geometry and truth from this run
-      t.input_hash = in.get<std::uint64_t>();
-      t.built = true;
-      t.has_surface = in.get<std::uint8_t>() != 0;
-      t.core_points = in.get<std::uint64_t>();
-      t.depth = in.get<std::int32_t>();
-      t.trim = in.get<double>();
-      if (!std::isfinite(t.trim) || t.depth < 0 || t.depth > 64)
-        throw Error("score cache: a tile's trim distance or Poisson depth is out of its range");
-      for (Sums* sums : {&t.to, &t.from}) {
-        sums->n = in.get<std::uint64_t>();
-        sums->sum = in.get<double>();
-        sums->sq = in.get<double>();
-        sums->max = in.get<double>();
-        // Distances: never negative, never more than n times the largest.
-        if (!(sums->sum >= 0.0 && sums->sq >= 0.0 && sums->max >= 0.0) || !std::isfinite(sums->sum) ||
-            !std::isfinite(sums->sq) || !std::isfinite(sums->max) ||
-            sums->sum > static_cast<double>(sums->n) * sums->max * (1.0 + 1e-9) + 1e-300)
-          throw Error("score cache: a tile's distance sums are out of their range");
-      }
-      t.core_mesh.vertices.resize(in.count(sizeof(Eigen::Vector3d)));
-      for (auto& v : t.core_mesh.vertices) {
-        in.get(v);
-        if (!v.allFinite()) throw Error("score cache: a vertex is not finite");
-      }
-      t.core_mesh.faces.resize(in.count(sizeof(t.core_mesh.faces[0])));
-      for (auto& f : t.core_mesh.faces) {
-        in.get(f);
-        for (int c = 0; c < 3; ++c)
-          if (f[c] < 0 || static_cast<std::size_t>(f[c]) >= t.core_mesh.vertices.size())
-            throw Error("score cache: a face names a vertex the tile lacks");
-      }
-      if (in.count(8) != t.estimate.size()) throw Error("score cache: window sizes differ");
-      for (std::size_t k = 0; k < t.estimate.size(); ++k) {
-        t.estimate[k].resize(in.count(kWindowBytes));
-        // A tile without a surface has no windows of its own.
-        if (!t.estimate[k].empty() && t.estimate[k].size() != t.truth[k].size())
-          throw Error("score cache: windows differ from the truth's");
-        for (auto& w : t.estimate[k]) w = get_window(in);
-      }
-      loaded[index] = std::move(t);
-    }
-    if (!in.done()) throw Error("score cache: bytes after the last tile");
-    loaded_ = std::move(loaded);
+    auto loaded = detail::read_score_cache(file, options_key_, tiles_);
+    if (!loaded) return 0;  // other options, truth or version: score afresh
+    loaded_ = std::move(*loaded);
     return loaded_.size();
   }
 
  private:
   static constexpr std::uint64_t kCacheVersion = 1;
-  static constexpr std::size_t kWindowBytes = 14 * 8;
-
-  static void put_window(Bytes& out, const eval::WindowRugosity& w) {
-    out.put(w.size);
-    out.put(static_cast<std::uint64_t>(w.column));
-    out.put(static_cast<std::uint64_t>(w.row));
-    out.put(w.center);
-    out.put(w.surface_area);
-    out.put(w.xy_area);
-    out.put(w.plane_area);
-    out.put(w.plane_normal);
-    out.put(w.coverage);
-    out.put(w.rugosity);
-    out.put(w.xy_rugosity);
-  }
-  static eval::WindowRugosity get_window(ByteReader& in) {
-    eval::WindowRugosity w;
-    w.size = in.get<double>();
-    w.column = in.get<std::uint64_t>();
-    w.row = in.get<std::uint64_t>();
-    in.get(w.center);
-    w.surface_area = in.get<double>();
-    w.xy_area = in.get<double>();
-    w.plane_area = in.get<double>();
-    in.get(w.plane_normal);
-    w.coverage = in.get<double>();
-    w.rugosity = in.get<double>();
-    w.xy_rugosity = in.get<double>();
-    return w;
-  }
 
   std::size_t tile_of(double x, double y) const {
     const double tile = options_.tile_m;
