@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
@@ -183,6 +184,10 @@ std::string non_finite_option(const CLI::App& app) {
 }
 }  // namespace
 
+void Tool::name_quantity(const std::string& quantity, const std::string& option) {
+  quantity_options_[quantity] = option;
+}
+
 int Tool::run(int argc, char** argv, const std::function<void()>& body) {
   try {
     app_.parse(argc, argv);
@@ -225,6 +230,18 @@ int Tool::run(int argc, char** argv, const std::function<void()>& body) {
     outputs.commit();
     if (warnings > 0) note(counted + " (above)");
     return kSuccess;
+  } catch (const QuantityError& e) {
+    // The library names the quantity; the user gave it as an option.
+    std::string option;
+    if (const auto named = quantity_options_.find(e.quantity()); named != quantity_options_.end()) {
+      option = named->second;
+    } else {
+      option = "--" + e.quantity();
+      std::replace(option.begin(), option.end(), ' ', '-');
+      if (!app_.get_option_no_throw(option)) option = e.quantity();
+    }
+    std::cerr << name_ << ": " << printable(option + e.rest()) << '\n';
+    return kUsageError;
   } catch (const UsageError& e) {
     std::cerr << name_ << ": " << printable(e.what()) << '\n';
     return kUsageError;

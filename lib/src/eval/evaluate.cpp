@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/core/stage_error.hpp"
@@ -53,12 +54,12 @@ class ObservedCells {
 
 void validate_options(const EvaluationOptions& options) {
   if (options.area) validate_area(*options.area);
-  if (options.samples < 3) throw UsageError("--samples must be at least 3");
+  if (options.samples < 3) throw QuantityError("samples", " must be at least 3");
   if (options.window_sizes.empty()) throw UsageError("at least one window size is needed");
   for (double s : options.window_sizes)
     if (!(s > 0.0) || !std::isfinite(s)) throw UsageError("window sizes must be positive lengths");
   if (!(options.min_coverage > 0.0) || options.min_coverage > 1.0)
-    throw UsageError("--min-coverage must be in (0, 1]");
+    throw QuantityError("min coverage", " must be in (0, 1]");
 }
 
 }  // namespace

@@ -29,6 +29,7 @@
 #include <string>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/silenced_fd.hpp"
 #include "auvsurvey/core/stderr_warnings.hpp"
 #include "auvsurvey/eval/distance.hpp"
@@ -232,7 +233,7 @@ detail::PoissonMesh solve_in_worker(const std::string& worker, pid_t pid, int co
 io::TriangleMesh poisson_pcl(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
                              int depth, PoissonProcess where) {
   if (points.size() != normals.size()) throw Error("poisson: one normal per point is needed");
-  if (depth < 1 || depth > 14) throw UsageError("--depth must be between 1 and 14");
+  if (depth < 1 || depth > 14) throw QuantityError("depth", " must be between 1 and 14");
   validate_points(points, "poisson", 4, PointSpread::volumetric, 0.0);
   pcl::PointCloud<pcl::PointNormal>::Ptr cloud(new pcl::PointCloud<pcl::PointNormal>);
   cloud->reserve(points.size());
@@ -352,8 +353,8 @@ void run_icp(Icp& icp, const IcpOptions& options, double max_range, bool& conver
 IcpResult align_icp(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
                     const IcpOptions& options, const std::vector<Eigen::Vector3d>& target_normals) {
   if (!(options.max_correspondence_distance > 0.0) || !std::isfinite(options.max_correspondence_distance))
-    throw UsageError("--icp-max-distance must be a positive number of metres");
-  if (options.iterations < 1) throw UsageError("--icp-iterations must be at least 1");
+    throw QuantityError("icp max distance", " must be a positive number of metres");
+  if (options.iterations < 1) throw QuantityError("icp iterations", " must be at least 1");
   if (!target_normals.empty() && target_normals.size() != target.size())
     throw Error("icp: one normal per target point is needed");
   // PCL's ICP dereferences an empty source when asked for its fitness, and

@@ -14,6 +14,7 @@
 #include <system_error>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/raster.hpp"
 #include "gdal_errors.hpp"
@@ -50,11 +51,11 @@ void check_raster_driver(const std::string& driver) {
   if (is_geotiff_driver(driver)) return;
   GDALDriver* d = find_driver(driver);
   if (!d)
-    throw UsageError("--output-format " + driver + ": GDAL has no such driver (gdalinfo --formats lists them)");
+    throw QuantityError("output format", " " + driver + ": GDAL has no such driver (gdalinfo --formats lists them)");
   if (!d->GetMetadataItem(GDAL_DCAP_RASTER))
-    throw UsageError("--output-format " + driver + ": GDAL's " + driver + " driver is not a raster driver");
+    throw QuantityError("output format", " " + driver + ": GDAL's " + driver + " driver is not a raster driver");
   if (!d->GetMetadataItem(GDAL_DCAP_CREATE) && !d->GetMetadataItem(GDAL_DCAP_CREATECOPY))
-    throw UsageError("--output-format " + driver + ": GDAL's " + driver +
+    throw QuantityError("output format", " " + driver + ": GDAL's " + driver +
                      " driver reads rasters but cannot write them (gdalinfo --formats marks writers rw)");
 }
 
@@ -64,7 +65,7 @@ void write_raster(const std::string& path, const Raster& raster, const std::stri
     return;
   }
   check_raster_driver(driver);
-  if (path == "-") throw UsageError("--output-format " + driver + " writes files: give -o a file name, not '-'");
+  if (path == "-") throw QuantityError("output format", " " + driver + " writes files: give -o a file name, not '-'");
   GDALDriver* d = find_driver(driver);
   const ScratchDir scratch;
   const std::filesystem::path target(path);

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/sensors/image.hpp"
 #include "cv_eigen.hpp"
@@ -27,9 +28,9 @@ cv::Mat grey_mat(const Image8& image) {
 
 void ChessboardOptions::validate() const {
   if (cols < 2 || rows < 2 || cols > 100 || rows > 100) throw UsageError("the board needs 2 to 100 inner corners a side");
-  if (!(max_view_rms >= 0.0) || !std::isfinite(max_view_rms)) throw UsageError("--max-view-rms must not be negative");
+  if (!(max_view_rms >= 0.0) || !std::isfinite(max_view_rms)) throw QuantityError("max view rms", " must not be negative");
   if (!(square_size > 0.0) || !std::isfinite(square_size) || square_size > 10.0)
-    throw UsageError("--square-size must be a positive length in metres (at most 10)");
+    throw QuantityError("square size", " must be a positive length in metres (at most 10)");
 }
 
 std::vector<ImagePair> read_image_list(const std::string& path) {

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/stderr_warnings.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/poses.hpp"
@@ -123,17 +124,17 @@ int unmatched_left_columns(const MatcherOptions& options, int width) {
 
 void MatcherOptions::validate() const {
   if (num_disparities <= 0 || num_disparities % 16 != 0 || num_disparities > 1024)
-    throw UsageError("--num-disparities must be a positive multiple of 16, at most 1024");
+    throw QuantityError("num disparities", " must be a positive multiple of 16, at most 1024");
   if (block_size < 1 || block_size > 31 || block_size % 2 == 0)
-    throw UsageError("--block-size must be odd, 1 to 31");
-  if (std::abs(min_disparity) > 1024) throw UsageError("--min-disparity must be within +-1024");
+    throw QuantityError("block size", " must be odd, 1 to 31");
+  if (std::abs(min_disparity) > 1024) throw QuantityError("min disparity", " must be within +-1024");
   if (p1 < 0 || p2 < 0) throw UsageError("--p1 and --p2 must not be negative");
   const int area = block_size * block_size;
   if ((p2 > 0 ? p2 : 32 * area) <= (p1 > 0 ? p1 : 8 * area)) throw UsageError("--p2 must be larger than --p1");
-  if (uniqueness < 0 || uniqueness > 100) throw UsageError("--uniqueness must be 0 to 100 percent");
+  if (uniqueness < 0 || uniqueness > 100) throw QuantityError("uniqueness", " must be 0 to 100 percent");
   if (speckle_window < 0 || speckle_range < 0) throw UsageError("speckle window and range must not be negative");
   if (pre_filter_cap < 1 || pre_filter_cap > 63) throw UsageError("pre-filter cap must be 1 to 63");
-  if (!std::isfinite(lr_check)) throw UsageError("--lr-check must be a number");
+  if (!std::isfinite(lr_check)) throw QuantityError("lr check", " must be a number");
 }
 
 FloatImage compute_disparity(const Image8& left, const Image8& right, const MatcherOptions& options) {
@@ -302,18 +303,18 @@ void CloudOptions::validate() const {
       !std::isfinite(min_range))
     throw UsageError("ranges and voxel size must be finite and not negative");
   if (!(expected_depth >= 0.0) || !std::isfinite(expected_depth))
-    throw UsageError("--expected-range must be 0 (no gate) or a positive distance");
+    throw QuantityError("expected range", " must be 0 (no gate) or a positive distance");
   if (expected_depth > 0.0 && (!(gate_width > 0.0) || !std::isfinite(gate_width)))
-    throw UsageError("--range-gate must be a positive distance");
+    throw QuantityError("range gate", " must be a positive distance");
   if (outlier_neighbours < 0 || outlier_neighbours > 1000)
-    throw UsageError("--outlier-neighbours must be 0 (off) to 1000");
-  if (!(outlier_std > 0.0) || !std::isfinite(outlier_std)) throw UsageError("--outlier-std must be positive");
+    throw QuantityError("outlier neighbours", " must be 0 (off) to 1000");
+  if (!(outlier_std > 0.0) || !std::isfinite(outlier_std)) throw QuantityError("outlier std", " must be positive");
 }
 
 io::PointCloud remove_statistical_outliers(const io::PointCloud& cloud, int neighbours, double std_mul,
                                            std::size_t* removed) {
-  if (neighbours < 1 || neighbours > 1000) throw UsageError("--outlier-neighbours must be 1 to 1000");
-  if (!(std_mul > 0.0) || !std::isfinite(std_mul)) throw UsageError("--outlier-std must be positive");
+  if (neighbours < 1 || neighbours > 1000) throw QuantityError("outlier neighbours", " must be 1 to 1000");
+  if (!(std_mul > 0.0) || !std::isfinite(std_mul)) throw QuantityError("outlier std", " must be positive");
   if (removed) *removed = 0;
   // PCL's filter keeps every point of a cloud no larger than its neighbourhood.
   if (cloud.points.size() <= static_cast<std::size_t>(neighbours)) return cloud;

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/path.hpp"
 
@@ -71,9 +72,9 @@ void CameraSimOptions::validate() const {
   if (!(c.baseline > 0.0) || c.baseline > 10.0) throw UsageError("baseline must be positive, at most 10 m");
   if (!(exposure_range > 0.0) || !std::isfinite(exposure_range)) throw UsageError("exposure range must be positive");
   if (!(exposure_level > 0.0) || !std::isfinite(exposure_level)) throw UsageError("exposure level must be positive");
-  if (!(attenuation >= 0.0) || attenuation > 100.0) throw UsageError("--attenuation must be 0 to 100 per metre");
-  if (!(backscatter >= 0.0) || backscatter > 1.0) throw UsageError("--backscatter must be 0 to 1");
-  if (!(noise_sigma >= 0.0) || noise_sigma > 255.0) throw UsageError("--noise must be 0 to 255 grey levels");
+  if (!(attenuation >= 0.0) || attenuation > 100.0) throw QuantityError("attenuation", " must be 0 to 100 per metre");
+  if (!(backscatter >= 0.0) || backscatter > 1.0) throw QuantityError("backscatter", " must be 0 to 1");
+  if (!(noise_sigma >= 0.0) || noise_sigma > 255.0) throw QuantityError("noise", " must be 0 to 255 grey levels");
   if (!(max_range > 0.0) || !std::isfinite(max_range)) throw UsageError("maximum range must be positive");
 }
 
@@ -182,7 +183,7 @@ io::PointCloud CameraSimulator::fast_cloud(const Pose& left_camera, std::size_t 
 
 std::vector<Pose> camera_poses_from_path(const terrain::Terrain& terrain, const io::CsvTable& path, double altitude) {
   if (!(altitude > 0.0) || !std::isfinite(altitude) || altitude > 1000.0)
-    throw UsageError("--altitude must be positive (at most 1000 m)");
+    throw QuantityError("altitude", " must be positive (at most 1000 m)");
   // The path-table rules of auvsurvey-formats(5): x_m, y_m, z_m required, a
   // missing yaw_rad is the direction to the next waypoint.
   const Path waypoints = io::read_path(path);

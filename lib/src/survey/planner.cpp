@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/planning/dubins.hpp"
 #include "auvsurvey/survey/path_following.hpp"
@@ -17,7 +18,7 @@ Method parse_method(const std::string& text) {
   if (text == "zamboni") return Method::zamboni;
   if (text == "spiral") return Method::spiral;
   if (text == "lawnmower") return Method::lawnmower;
-  throw UsageError("--method: '" + text + "' is not one of proposed, fb, informed, zamboni, spiral, lawnmower");
+  throw QuantityError("method", ": '" + text + "' is not one of proposed, fb, informed, zamboni, spiral, lawnmower");
 }
 
 const char* method_name(Method method) {
@@ -42,7 +43,7 @@ void PlannerOptions::validate() const {
   };
   if (!(area.max.x() > area.min.x()) || !(area.max.y() > area.min.y()) || !std::isfinite(area.min.x()) ||
       !std::isfinite(area.max.x()) || !std::isfinite(area.min.y()) || !std::isfinite(area.max.y()))
-    throw UsageError("--area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
+    throw QuantityError("area", " must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
   positive(lane_spacing, "--lane-spacing");
   positive(turn_radius, "--turn-radius");
   positive(step, "--step");

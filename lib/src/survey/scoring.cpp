@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/eval/distance.hpp"
@@ -25,14 +26,14 @@ namespace auvsurvey::survey {
 void ScoreOptions::validate() const {
   if (!evaluation.area) throw UsageError("scoring needs the survey area");
   eval::validate_area(*evaluation.area);
-  if (!(tile_m >= 0.0) || !std::isfinite(tile_m)) throw UsageError("--tile must be 0 or a positive length");
-  if (!(margin_m >= 0.0) || !std::isfinite(margin_m)) throw UsageError("--tile-margin must be 0 or a positive length");
-  if (!(occupied > 0.0 && occupied < 1.0)) throw UsageError("--occupied must lie in (0, 1)");
+  if (!(tile_m >= 0.0) || !std::isfinite(tile_m)) throw QuantityError("tile", " must be 0 or a positive length");
+  if (!(margin_m >= 0.0) || !std::isfinite(margin_m)) throw QuantityError("tile margin", " must be 0 or a positive length");
+  if (!(occupied > 0.0 && occupied < 1.0)) throw QuantityError("occupied", " must lie in (0, 1)");
   if (tile_m > 0.0)
     for (double s : evaluation.window_sizes) {
       const double k = tile_m / s;
       if (!(s > 0.0) || std::abs(k - std::round(k)) > 1e-9 || std::round(k) < 1.0)
-        throw UsageError("--tile " + human_number(tile_m) + " must be a multiple of every rugosity window (" +
+        throw QuantityError("tile", " " + human_number(tile_m) + " must be a multiple of every rugosity window (" +
                          human_number(s) + " m is not a divisor)");
     }
 }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/pose.hpp"
 #include "auvsurvey/io/csv.hpp"
@@ -14,7 +15,6 @@
 #include "auvsurvey/io/geodetic.hpp"
 #include "auvsurvey/io/polygon.hpp"
 #include "auvsurvey/map/insert.hpp"
-#include "auvsurvey/planning/path_quality.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 #include "auvsurvey/sensors/stereo_calibration.hpp"
 #include "auvsurvey/sim/multibeam_soundings.hpp"
@@ -73,26 +73,26 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   const Area a = survey_area(terrain);
   if (!(a.max.x() > a.min.x()) || !(a.max.y() > a.min.y()) || !std::isfinite(a.min.x()) || !std::isfinite(a.max.y()) ||
       !std::isfinite(a.max.x()) || !std::isfinite(a.min.y()))
-    throw UsageError("--area must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
+    throw QuantityError("area", " must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX");
   const double eps = 1e-9;
   if (a.min.x() < terrain.x_min() - eps || a.max.x() > terrain.x_max() + eps || a.min.y() < terrain.y_min() - eps ||
       a.max.y() > terrain.y_max() + eps)
-    throw UsageError("--area " + human_number(a.min.x()) + "," + human_number(a.min.y()) + "," +
+    throw QuantityError("area", " " + human_number(a.min.x()) + "," + human_number(a.min.y()) + "," +
                      human_number(a.max.x()) + "," + human_number(a.max.y()) + " reaches beyond the terrain (" +
                      human_number(terrain.x_min()) + "," + human_number(terrain.y_min()) + "," +
                      human_number(terrain.x_max()) + "," + human_number(terrain.y_max()) + ")");
   if (!start.allFinite() || start.x() < a.min.x() || start.x() > a.max.x() || start.y() < a.min.y() || start.y() > a.max.y())
-    throw UsageError("--start " + human_number(start.x()) + "," + human_number(start.y()) +
+    throw QuantityError("start", " " + human_number(start.x()) + "," + human_number(start.y()) +
                      " lies outside the survey area " + human_number(a.min.x()) + "," + human_number(a.min.y()) +
                      "," + human_number(a.max.x()) + "," + human_number(a.max.y()));
   if (polygon && !polygon->contains(start))
     throw UsageError("the start " + human_number(start.x()) + "," + human_number(start.y()) +
                      " lies outside the survey polygon");
-  if (!std::isfinite(start_yaw)) throw UsageError("--start-yaw must be finite");
+  if (!std::isfinite(start_yaw)) throw QuantityError("start yaw", " must be finite");
   if (!(budget_m >= 0.0) || !std::isfinite(budget_m) || budget_m > 1e6)
-    throw UsageError("--budget must be a path length from 0 to 1e6 m");
+    throw QuantityError("budget", " must be a path length from 0 to 1e6 m");
   positive(resolution, "--resolution");
-  if (resolution < 0.005 || resolution > 10.0) throw UsageError("--resolution must lie in 0.005 to 10 m");
+  if (resolution < 0.005 || resolution > 10.0) throw QuantityError("resolution", " must lie in 0.005 to 10 m");
   if (frame_origin && (!frame_origin->allFinite() || frame_origin->cwiseAbs().maxCoeff() > 1e9))
     throw UsageError("the frame origin needs three finite numbers of at most 1e9 m");
   {
@@ -112,8 +112,8 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   }
   positive(sonar_altitude, "--sonar-altitude");
   positive(sonar_turn_radius, "--sonar-turn-radius");
-  if (!(sonar_overlap >= 0.0 && sonar_overlap < 1.0)) throw UsageError("--sonar-overlap must lie in [0, 1)");
-  if (!(lane_overlap >= 0.0 && lane_overlap < 1.0)) throw UsageError("--overlap must lie in [0, 1)");
+  if (!(sonar_overlap >= 0.0 && sonar_overlap < 1.0)) throw QuantityError("sonar overlap", " must lie in [0, 1)");
+  if (!(lane_overlap >= 0.0 && lane_overlap < 1.0)) throw QuantityError("lane overlap", " must lie in [0, 1)");
   positive(camera_altitude, "--altitude");
   positive(frame_spacing_m, "--frame-spacing");
   positive(score_every_m, "--score-every");
@@ -134,19 +134,19 @@ void SurveyOptions::validate(const terrain::Terrain& terrain) const {
   sonar_model.validate();
   camera_model.validate();
   if (!(fast.disparity_sigma >= 0.0) || !std::isfinite(fast.disparity_sigma))
-    throw UsageError("--disparity-sigma must be 0 or positive");
+    throw QuantityError("disparity sigma", " must be 0 or positive");
   if (evidence_disparity_sigma_px && !(*evidence_disparity_sigma_px >= 0.0 && std::isfinite(*evidence_disparity_sigma_px)))
-    throw UsageError("--disparity-sigma-px must be 0 or positive");
+    throw QuantityError("disparity sigma px", " must be 0 or positive");
   camera.validate();
   if (camera_mode == CameraMode::rendered) matcher.validate();
   if (range_gate_m && (!(*range_gate_m >= 0.0) || !std::isfinite(*range_gate_m)))
-    throw UsageError("--range-gate must be 0 (off) or a positive distance");
-  if (outlier_neighbours < 0 || outlier_neighbours > 1000) throw UsageError("--outlier-neighbours must be 0 to 1000");
+    throw QuantityError("range gate", " must be 0 (off) or a positive distance");
+  if (outlier_neighbours < 0 || outlier_neighbours > 1000) throw QuantityError("outlier neighbours", " must be 0 to 1000");
   positive(outlier_std, "--outlier-std");
-  if (fast.pixel_step < 1 || fast.pixel_step > 64) throw UsageError("--pixel-step must be 1 to 64");
-  if (!(voxel >= 0.0) || !std::isfinite(voxel)) throw UsageError("--voxel must be 0 or a positive length");
+  if (fast.pixel_step < 1 || fast.pixel_step > 64) throw QuantityError("pixel step", " must be 1 to 64");
+  if (!(voxel >= 0.0) || !std::isfinite(voxel)) throw QuantityError("voxel", " must be 0 or a positive length");
   if (!(supersede_m >= 0.0) || !std::isfinite(supersede_m) || supersede_m > 10.0)
-    throw UsageError("--supersede must be 0 to 10 m");
+    throw QuantityError("supersede", " must be 0 to 10 m");
   PlannerOptions p = planner;
   p.area = a;
   p.validate();
@@ -160,7 +160,7 @@ std::vector<std::string> log_columns(const SurveyOptions&, const TiledScorer& sc
                                       "frames", "failed_frames", "off_terrain_frames", "observed_area_m2",
                                       "tiles_scored", "tiles_rebuilt"};
   for (const auto& c : scorer.summary_header()) columns.push_back(c == "method" ? "recon_method" : c);
-  for (const char* c : {"planner", "new_ground_m2_per_m", "transit_share", "loops"}) columns.push_back(c);
+  for (const char* c : {"planner", "new_ground_m2_per_m", "transit_share"}) columns.push_back(c);
   for (const char* c : {"sonar_s", "plan_s", "sense_s", "insert_s", "score_s", "wall_s"}) columns.push_back(c);
   return columns;
 }
@@ -185,7 +185,6 @@ std::vector<std::string> log_values(const SurveyOptions& options, const TiledSco
   v.push_back(row.planner);
   v.push_back(row.path_m > 0.0 ? num(row.new_ground_m2 / row.path_m) : std::string());
   v.push_back(row.path_m > 0.0 ? num(row.transit_m / row.path_m) : std::string());
-  v.push_back(std::to_string(row.loops));
   const StageTimes& t = row.times;
   for (double s : {t.sonar_s, t.plan_s, t.sense_s, t.insert_s, t.score_s, row.wall_s})
     v.push_back(times ? num(s) : std::string());
@@ -229,7 +228,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
                  std::optional<map::OccupancyMap> prior, std::optional<Resume> resume) {
   options.validate(terrain);
   if (callbacks.checkpoint && !(callbacks.checkpoint_every_m > 0.0 && std::isfinite(callbacks.checkpoint_every_m)))
-    throw UsageError("--checkpoint-every must be a positive length");
+    throw QuantityError("checkpoint every", " must be a positive length");
   // The wall clock goes on from the checkpoint's.
   const auto run_start =
       Clock::now() - std::chrono::duration_cast<Clock::duration>(
@@ -326,7 +325,6 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     if (first_observed_m2 < 0.0) first_observed_m2 = row.observed_area_m2;
     row.new_ground_m2 = row.observed_area_m2 - first_observed_m2;
     row.transit_m = transit_m;
-    row.loops = planning::short_loops(result.flown, options.planner.turn_radius);
     row.planner = planner_text;
     times.score_s += seconds_since(start_score);
     row.times = times;

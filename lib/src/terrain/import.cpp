@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/geodetic.hpp"
@@ -53,7 +54,7 @@ io::Raster crop_dem(const io::Raster& dem, const std::array<double, 4>& box) {
   const double c1 = std::min(static_cast<double>(dem.cols) - 1, last(box[2], dem.x_min, dem.dx));
   const double r0 = std::max(0.0, first(-box[3], -dem.y_max, dem.dy));
   const double r1 = std::min(static_cast<double>(dem.rows) - 1, last(-box[1], -dem.y_max, dem.dy));
-  if (!(c1 >= c0) || !(r1 >= r0)) throw UsageError("--crop box holds no cell of the DEM");
+  if (!(c1 >= c0) || !(r1 >= r0)) throw QuantityError("crop", " box holds no cell of the DEM");
   io::Raster out;
   out.cols = static_cast<std::size_t>(c1 - c0) + 1;
   out.rows = static_cast<std::size_t>(r1 - r0) + 1;
@@ -91,7 +92,7 @@ io::TriangleMesh crop_mesh(const io::TriangleMesh& mesh, const std::array<double
     }
     out.faces.push_back(g);
   }
-  if (out.faces.empty()) throw UsageError("--crop box holds no triangle of the mesh");
+  if (out.faces.empty()) throw QuantityError("crop", " box holds no triangle of the mesh");
   return out;
 }
 
@@ -152,7 +153,7 @@ void import_dem(io::Raster raster, const ImportOptions& o, ImportReport& rep, co
   t.dem.crs_wkt = raster.crs_wkt;
   t.dem.band_names = {"height_m"};
   t.dem.bands = {std::move(raster.bands[0])};  // a DEM is the first band
-  if (o.resolution_m != 0.0) throw UsageError("--resolution applies to synthetic terrain and meshes; a DEM keeps its cells");
+  if (o.resolution_m != 0.0) throw QuantityError("resolution", " applies to synthetic terrain and meshes; a DEM keeps its cells");
   check_reach(t.dem.x_min, t.dem.y_max, 0.0, name);
   for (float z : t.dem.bands[0])
     if (std::isfinite(z)) check_reach(0.0, 0.0, z, name);
@@ -245,8 +246,8 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
   if (o.crop) {
     const auto& b = *o.crop;
     for (double v : b)
-      if (!std::isfinite(v)) throw UsageError("--crop must be four finite numbers");
-    if (!(b[2] > b[0]) || !(b[3] > b[1])) throw UsageError("--crop needs xmin < xmax and ymin < ymax");
+      if (!std::isfinite(v)) throw QuantityError("crop", " must be four finite numbers");
+    if (!(b[2] > b[0]) || !(b[3] > b[1])) throw QuantityError("crop", " needs xmin < xmax and ymin < ymax");
   }
   ImportReport rep;
   rep.negated = o.depth_positive_down;

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -48,8 +49,14 @@ class Tool {
   // The threads a run uses: -j, else the pool's default (the machine's cores).
   unsigned threads() const;
 
+  // The option a library quantity (core/quantity_error.hpp) is read from,
+  // where it is not "--" and the quantity's words joined by '-' (the
+  // default: "tile margin" -> --tile-margin, when the tool has that option).
+  void name_quantity(const std::string& quantity, const std::string& option);
+
   // Parses the arguments, runs `body`, and maps every failure to its exit code
-  // and one-line message. Returns the exit code for main() to return.
+  // and one-line message (a library quantity named by its option). Returns
+  // the exit code for main() to return.
   int run(int argc, char** argv, const std::function<void()>& body);
 
  private:
@@ -59,6 +66,7 @@ class Tool {
   bool progress_ = false;  // --progress
   bool strict_ = false;   // --strict: a warning fails the run (core/warning.hpp)
   unsigned threads_ = 0;  // 0: -j not given
+  std::map<std::string, std::string> quantity_options_;  // name_quantity
 };
 
 // Adds --p-hit, --p-miss, --max-range, --clamp-min, --clamp-max, with the
