@@ -58,7 +58,7 @@ awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring
     { t = $c["terrain"]; sc = $c["scenario"]; me = $c["method"]; st = $c["start"]; p = $c["path_m"] + 0; v = $c[rug]
       g = t SUBSEP sc SUBSEP me; r = g SUBSEP st
       if (!(r in seen)) { seen[r] = 1; runs[++nr] = r; if (!(g in gm)) { gm[g] = 1; groups[++ng] = g } }
-      last_p[r] = p; last_v[r] = v; last_mesh[r] = $c["to_truth_mean_m"]; last_area[r] = $c["observed_area_m2"]; last_transit[r] = ("transit_share" in c) ? $c["transit_share"] : ""
+      last_p[r] = p; last_v[r] = v; last_mesh[r] = $c["to_truth_mean_m"]; last_area[r] = $c["observed_area_m2"]; last_transit[r] = ("transit_share" in c) ? $c["transit_share"] : ""; last_loops[r] = ("loops" in c) ? $c["loops"] : ""
       if (v == "") next
       if (sc == "prior" && p == 0) { ref[t] += v; nref[t]++ }
       rows[r] = rows[r] " " p ":" v
@@ -70,22 +70,23 @@ awk -F, -v w="$SUMMARY_WINDOW" -v metric="$SUMMARY_METRIC" -v scoring="$(scoring
     function prior_of(t) { return nref[t] ? ref[t] / nref[t] : "" }
     function stats(x, n,   i, s, q, mu) { s = 0; q = 0; for (i = 1; i <= n; i++) { s += x[i]; q += x[i] * x[i] }
       mu = s / n; sdv = q / n - mu * mu > 0 ? sqrt(q / n - mu * mu) : 0; return mu }
-    function ending(   g, f, i, k, n, rv, mv, av, pv, tv, mu_r, sd_r, mu_m, sd_m, mu_a, mu_p, mu_t, pr) {
+    function ending(   g, f, i, k, n, rv, mv, av, pv, tv, lv, mu_r, sd_r, mu_m, sd_m, mu_a, mu_p, mu_t, mu_l, pr) {
       print "### At the end of each run"; print ""
-      print "Each run'"'"'s last row (the budget, or where its plan ran out): mean and sd over starts. \"vs prior\" is the mean MSE over the sonar-only prior'"'"'s; \"observed per metre\" the ground the camera observed over the path flown; \"transit\" the share of the path flown over ground already seen (survey(1), transit_share)."
+      print "Each run'"'"'s last row (the budget, or where its plan ran out): mean and sd over starts. \"vs prior\" is the mean MSE over the sonar-only prior'"'"'s; \"observed per metre\" the ground the camera observed over the path flown; \"transit\" the share of the path flown over ground already seen (survey(1), transit_share); \"loops per 100 m\" the places a path crosses its own track again within three turning circles (survey(1), loops)."
       print ""
-      print "| terrain | scenario | method | starts | path (m) | MSE mean | MSE sd | vs prior | mesh error mean (m) | sd (m) | observed per metre (m2/m) | transit |"
-      print "|---|---|---|---|---|---|---|---|---|---|---|---|"
-      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); n = 0; delete rv; delete mv; delete av; delete pv; delete tv
+      print "| terrain | scenario | method | starts | path (m) | MSE mean | MSE sd | vs prior | mesh error mean (m) | sd (m) | observed per metre (m2/m) | transit | loops per 100 m |"
+      print "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+      for (g = 1; g <= ng; g++) { split(groups[g], f, SUBSEP); n = 0; delete rv; delete mv; delete av; delete pv; delete tv; delete lv
         for (i = 1; i <= nr; i++) { split(runs[i], k, SUBSEP); if (k[1] != f[1] || k[2] != f[2] || k[3] != f[3]) continue
           if (last_v[runs[i]] == "") continue
           n++; rv[n] = last_v[runs[i]]; mv[n] = last_mesh[runs[i]]; pv[n] = last_p[runs[i]]
-          av[n] = last_p[runs[i]] > 0 ? last_area[runs[i]] / last_p[runs[i]] : 0; tv[n] = last_transit[runs[i]] + 0 }
+          av[n] = last_p[runs[i]] > 0 ? last_area[runs[i]] / last_p[runs[i]] : 0; tv[n] = last_transit[runs[i]] + 0
+          lv[n] = last_p[runs[i]] > 0 ? 100 * last_loops[runs[i]] / last_p[runs[i]] : 0 }
         if (n == 0) continue
-        mu_r = stats(rv, n); sd_r = sdv; mu_m = stats(mv, n); sd_m = sdv; mu_a = stats(av, n); mu_p = stats(pv, n); mu_t = stats(tv, n)
+        mu_r = stats(rv, n); sd_r = sdv; mu_m = stats(mv, n); sd_m = sdv; mu_a = stats(av, n); mu_p = stats(pv, n); mu_t = stats(tv, n); mu_l = stats(lv, n)
         pr = prior_of(f[1])
-        printf "| %s | %s | %s | %d | %.0f | %.4g | %.2g | %s | %.4f | %.4f | %.2f | %.0f %% |\n", f[1], f[2], f[3], n, mu_p, mu_r, sd_r,
-               pr != "" ? sprintf("%.1f %%", 100 * mu_r / pr) : "", mu_m, sd_m, mu_a, 100 * mu_t }
+        printf "| %s | %s | %s | %d | %.0f | %.4g | %.2g | %s | %.4f | %.4f | %.2f | %.0f %% | %.2f |\n", f[1], f[2], f[3], n, mu_p, mu_r, sd_r,
+               pr != "" ? sprintf("%.1f %%", 100 * mu_r / pr) : "", mu_m, sd_m, mu_a, 100 * mu_t, mu_l }
       print "" }
     function table(title, levelkind,   g, f, i, k, cnt, s, q, reached, p, mu, sd, level, ts) {
       print "### " title; print ""

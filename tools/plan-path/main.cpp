@@ -101,6 +101,11 @@ int main(int argc, char** argv) {
   app.add_option("--rank-distance", adaptive.rank_distance_m,
                  "Proposed: rank by (rugosity - 1) D / (path length + D), D metres (0: by rugosity alone, the paper's)")
       ->capture_default_str();
+  std::string rank_tolerance = "0";
+  app.add_option("--rank-tolerance", rank_tolerance,
+                 "Proposed: frontier rugosities this close to the best are ties, nearest first: a rugosity difference "
+                 "(0: every difference counts, the paper's), or auto (3 robust standard deviations of flat ground's)")
+      ->capture_default_str();
   std::string rank_rugosity = "frontier";
   app.add_option("--rank-rugosity", rank_rugosity,
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
@@ -220,6 +225,7 @@ int main(int argc, char** argv) {
     adaptive.gain.method = metrics::gain_method_from_name(gain);
     adaptive.lanes = lanes == "on";
     adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
+    adaptive.rank_tolerance = planning::parse_rank_tolerance(rank_tolerance);
     // No map: a survey without a prior, before the camera has seen anything.
     const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
     if (!area_file.empty()) {

@@ -201,6 +201,11 @@ int main(int argc, char** argv) {
   app.add_option("--correction-block", options.planner.informed.correction_block_m,
                  "Informed: blocks in which the camera's disagreement with the prior scales the values, metres (0: off)")
       ->check(cli::non_negative())->capture_default_str()->group(plan);
+  std::string rank_tolerance = "0";
+  app.add_option("--rank-tolerance", rank_tolerance,
+                 "Proposed: frontier rugosities this close to the best are ties, nearest first: a rugosity difference "
+                 "(0: every difference counts, the paper's), or auto (3 robust standard deviations of flat ground's)")
+      ->capture_default_str()->group(plan);
   std::string rank_rugosity = "frontier";
   app.add_option("--rank-rugosity", rank_rugosity,
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
@@ -297,6 +302,7 @@ int main(int argc, char** argv) {
     options.camera_evidence = map::parse_evidence_model(sensor_model);
     options.planner.adaptive.rugosity_top = metrics::parse_top_surface(top);
     options.planner.adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
+    options.planner.adaptive.rank_tolerance = planning::parse_rank_tolerance(rank_tolerance);
     if (app.count("--disparity-sigma-px")) {
       if (options.camera_evidence != map::EvidenceModel::stereo)
         throw UsageError("--disparity-sigma-px needs --sensor-model stereo");

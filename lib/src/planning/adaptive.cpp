@@ -4,6 +4,8 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <stdexcept>
+#include <string>
 
 #include "adaptive_detail.hpp"
 #include "auvsurvey/core/error.hpp"
@@ -54,6 +56,20 @@ RankRugosity parse_rank_rugosity(const std::string& name) {
   throw UsageError("unknown frontier rugosity '" + name + "' (beyond or frontier)");
 }
 
+std::optional<double> parse_rank_tolerance(const std::string& text) {
+  if (text == "auto") return std::nullopt;
+  std::size_t used = 0;
+  double value = kNaN;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !(value >= 0.0) || !finite(value))
+    throw UsageError("rank tolerance '" + text + "' is neither auto nor a non-negative rugosity difference");
+  return value;
+}
+
 metrics::InfoGainOptions AdaptiveOptions::default_gain_options() {
   metrics::InfoGainOptions g;
   g.stride = 8;
@@ -87,6 +103,8 @@ void AdaptiveOptions::validate() const {
   if (!(segment_m >= 0.0) || !finite(segment_m)) throw UsageError("frontier segment must be a non-negative length");
   if (!(rank_distance_m >= 0.0) || !finite(rank_distance_m))
     throw UsageError("rank distance must be a non-negative length");
+  if (rank_tolerance && (!(*rank_tolerance >= 0.0) || !finite(*rank_tolerance)))
+    throw UsageError("rank tolerance must be a non-negative rugosity difference");
   if (!(overlap >= 0.0) || !(overlap < 1.0)) throw UsageError("lane overlap must be in [0, 1)");
   observed.validate();
   gain.validate();
@@ -150,7 +168,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
       options.segment_m > 0.0 ? static_cast<std::size_t>(std::max(1.0, std::round(options.segment_m / g.cell))) : 0;
   step.clusters = find_frontiers(g, maps.target, maps.state, options.min_cluster_cells, segment_cells);
 
-  rank_frontiers(step.clusters, maps, start, pose, method, options);
+  step.rank_tolerance = rank_frontiers(step.clusters, maps, start, pose, method, options);
   step.timings.frontiers_s = seconds_since(t0);
   if (step.clusters.empty()) {
     step.done = true;

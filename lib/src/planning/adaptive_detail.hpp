@@ -51,8 +51,12 @@ const PlanningMaps& cached_maps(const map::OccupancyMap& map, const AdaptiveOpti
 // ----------------------------------------------------------- frontiers
 // Sets each cluster's rugosity and path length from the vehicle (`start` is
 // its cell) and sorts them by the method's rank; ranks are the sorted order.
-void rank_frontiers(std::vector<FrontierCluster>& clusters, const PlanningMaps& maps, std::size_t start,
+// Returns the rugosity tolerance of proposed's ties (0 for fb).
+double rank_frontiers(std::vector<FrontierCluster>& clusters, const PlanningMaps& maps, std::size_t start,
                     const VehiclePose& pose, Method method, const AdaptiveOptions& options);
+// Flat ground's scatter in the fast rugosity (AdaptiveOptions::rank_tolerance):
+// 3 robust standard deviations of the smoother half of the finite values.
+double auto_rank_tolerance(const std::vector<double>& rugosity, const std::vector<unsigned char>& target);
 // The frontier's outward normal near its goal: the mean direction from the
 // cluster's cells near the goal to their unobserved 4-neighbours (zero when
 // none is unobserved).

@@ -15,7 +15,8 @@ std::string describe(Method method, const AdaptiveOptions& o) {
   std::string text = std::string(method_name(method));
   if (method == Method::proposed)
     text += " rank=" + std::string(o.rank_rugosity == RankRugosity::frontier ? "frontier" : "beyond") +
-            " rank_distance_m=" + num(o.rank_distance_m) + " alpha=" + num(o.alpha) + " beta=" + num(o.beta) +
+            " rank_distance_m=" + num(o.rank_distance_m) +
+            " rank_tolerance=" + (o.rank_tolerance ? num(*o.rank_tolerance) : std::string("auto")) + " alpha=" + num(o.alpha) + " beta=" + num(o.beta) +
             " gain=" + (o.gain.method == metrics::GainMethod::exact ? "exact" : "footprint") +
             " stride=" + std::to_string(o.gain.stride);
   text += " cell_m=" + num(o.cell) + " rugosity_window_m=" + num(o.rugosity_window_m) +
@@ -35,7 +36,9 @@ void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose&
   };
   csv << pose.x << pose.y << "vehicle";
   blanks(10);
-  csv << step.variant;
+  // An automatic rank tolerance changes with the map: the value this step used.
+  const bool auto_tolerance = step.variant.find(" rank_tolerance=auto") != std::string::npos;
+  csv << (auto_tolerance ? step.variant + " rank_tolerance_used=" + human_number(step.rank_tolerance) : step.variant);
   csv.end_row();
   const metrics::Lattice& g = step.lattice;
   for (const FrontierCluster& c : step.clusters)

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <utility>
 
@@ -100,7 +101,7 @@ std::vector<FrontierCluster> find_frontiers(const metrics::Lattice& g, const std
 
 namespace detail {
 
-void rank_frontiers(std::vector<FrontierCluster>& clusters, const PlanningMaps& maps, std::size_t start,
+double rank_frontiers(std::vector<FrontierCluster>& clusters, const PlanningMaps& maps, std::size_t start,
                     const VehiclePose& pose, Method method, const AdaptiveOptions& options) {
   const metrics::Lattice& g = maps.lattice;
   const std::size_t nx = g.nx, n = g.size();
@@ -159,15 +160,62 @@ void rank_frontiers(std::vector<FrontierCluster>& clusters, const PlanningMaps& 
     if (options.rank_distance_m <= 0.0) return c.rugosity;
     return (c.rugosity - 1.0) / (c.path_length_m + options.rank_distance_m) * options.rank_distance_m;
   };
+  auto nearer = [](const FrontierCluster& a, const FrontierCluster& b) {
+    if (a.path_length_m != b.path_length_m) return a.path_length_m < b.path_length_m;
+    return a.goal_cell < b.goal_cell;
+  };
+  double tolerance = 0.0;
+  if (method == Method::proposed)
+    tolerance = options.rank_tolerance ? *options.rank_tolerance : auto_rank_tolerance(maps.rugosity, maps.target);
+  const long long band = key(1.0 + tolerance) - key(1.0);
   std::sort(clusters.begin(), clusters.end(), [&](const FrontierCluster& a, const FrontierCluster& b) {
     if (method == Method::proposed) {
       const long long ra = key(score(a)), rb = key(score(b));
       if (ra != rb) return ra > rb;
     }
-    if (a.path_length_m != b.path_length_m) return a.path_length_m < b.path_length_m;
-    return a.goal_cell < b.goal_cell;
+    return nearer(a, b);
   });
+  if (method == Method::proposed && band > 0) {
+    // Sorted by score, so the best left is the first left: take the nearest
+    // of those within the band below it, and go on with the rest.
+    std::vector<FrontierCluster> ranked;
+    ranked.reserve(clusters.size());
+    std::vector<unsigned char> taken(clusters.size(), 0);
+    std::size_t first = 0;
+    while (first < clusters.size()) {
+      const long long top = key(score(clusters[first]));
+      std::size_t pick = first;
+      for (std::size_t k = first; k < clusters.size(); ++k) {
+        if (taken[k]) continue;
+        const long long v = key(score(clusters[k]));
+        if (top != std::numeric_limits<long long>::min() && v < top - band) break;
+        if (top == std::numeric_limits<long long>::min() && v != top) break;
+        if (nearer(clusters[k], clusters[pick])) pick = k;
+      }
+      taken[pick] = 1;
+      ranked.push_back(std::move(clusters[pick]));
+      while (first < clusters.size() && taken[first]) ++first;
+    }
+    clusters = std::move(ranked);
+  }
   for (std::size_t r = 0; r < clusters.size(); ++r) clusters[r].rank = r;
+  return tolerance;
+}
+
+double auto_rank_tolerance(const std::vector<double>& rugosity, const std::vector<unsigned char>& target) {
+  std::vector<double> values;
+  for (std::size_t k = 0; k < rugosity.size(); ++k)
+    if (target[k] && finite(rugosity[k])) values.push_back(rugosity[k]);
+  if (values.size() < 8) return 0.0;
+  // The lower quartile and the median: the smoother half, flat ground on a
+  // site where reef covers less than half; a site all reef gives its own
+  // scatter, and the ranking then weighs distance more.
+  const auto q1 = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 4);
+  const auto q2 = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), q2, values.end());
+  std::nth_element(values.begin(), q1, q2);
+  const double sigma = (*q2 - *q1) / 0.6745;
+  return sigma > 1e-6 ? 3.0 * sigma : 0.0;
 }
 
 Eigen::Vector2d outward_normal(const FrontierCluster& target, const PlanningMaps& maps) {

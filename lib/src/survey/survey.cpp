@@ -15,6 +15,7 @@
 #include "auvsurvey/io/geodetic.hpp"
 #include "auvsurvey/io/polygon.hpp"
 #include "auvsurvey/map/insert.hpp"
+#include "auvsurvey/planning/path_quality.hpp"
 #include "auvsurvey/planning/patterns.hpp"
 #include "auvsurvey/sensors/stereo_calibration.hpp"
 #include "auvsurvey/sim/multibeam_soundings.hpp"
@@ -160,7 +161,7 @@ std::vector<std::string> log_columns(const SurveyOptions&, const TiledScorer& sc
                                       "frames", "failed_frames", "off_terrain_frames", "observed_area_m2",
                                       "tiles_scored", "tiles_rebuilt"};
   for (const auto& c : scorer.summary_header()) columns.push_back(c == "method" ? "recon_method" : c);
-  for (const char* c : {"planner", "new_ground_m2_per_m", "transit_share"}) columns.push_back(c);
+  for (const char* c : {"planner", "new_ground_m2_per_m", "transit_share", "loops"}) columns.push_back(c);
   for (const char* c : {"sonar_s", "plan_s", "sense_s", "insert_s", "score_s", "wall_s"}) columns.push_back(c);
   return columns;
 }
@@ -185,6 +186,7 @@ std::vector<std::string> log_values(const SurveyOptions& options, const TiledSco
   v.push_back(row.planner);
   v.push_back(row.path_m > 0.0 ? num(row.new_ground_m2 / row.path_m) : std::string());
   v.push_back(row.path_m > 0.0 ? num(row.transit_m / row.path_m) : std::string());
+  v.push_back(std::to_string(row.loops));
   const StageTimes& t = row.times;
   for (double s : {t.sonar_s, t.plan_s, t.sense_s, t.insert_s, t.score_s, row.wall_s})
     v.push_back(times ? num(s) : std::string());
@@ -325,6 +327,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
     if (first_observed_m2 < 0.0) first_observed_m2 = row.observed_area_m2;
     row.new_ground_m2 = row.observed_area_m2 - first_observed_m2;
     row.transit_m = transit_m;
+    row.loops = planning::short_loops(result.flown, options.planner.turn_radius);
     row.planner = planner_text;
     times.score_s += seconds_since(start_score);
     row.times = times;

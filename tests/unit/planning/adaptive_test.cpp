@@ -326,6 +326,42 @@ TEST(Replan, EqualRugosityFallsBackToPathLength) {
   EXPECT_GT(chosen(s).goal.x(), 6.0);  // the nearer, right edge of the strip
 }
 
+TEST(Replan, RugositiesWithinTheRankToleranceAreTiesTakenNearestFirst) {
+  const map::OccupancyMap m = strip_site(rough, flat);
+  AdaptiveOptions o = small_options(12.0, 4.0);
+  const VehiclePose pose{6.6, 2.0, 0.0};  // nearer the strip's flat, right side
+  const ReplanStep exact = replan(m, pose, Method::proposed, o);
+  ASSERT_GE(exact.clusters.size(), 2u);
+  EXPECT_LT(chosen(exact).goal.x(), 6.0);  // the rough side, farther
+  EXPECT_EQ(exact.rank_tolerance, 0.0);
+  // The best segment's rugosity over the nearest right-side one's.
+  double right = -1.0;
+  for (const FrontierCluster& c : exact.clusters)
+    if (c.goal.x() > 6.0) right = std::max(right, c.rugosity);
+  const double gap = exact.clusters[0].rugosity - right;
+  ASSERT_GT(gap, 1e-3);
+  // A tolerance under the gap keeps the rough side first; one over it makes
+  // the two sides a tie, and the nearer one goes first.
+  o.rank_tolerance = 0.5 * gap;
+  EXPECT_LT(chosen(replan(m, pose, Method::proposed, o)).goal.x(), 6.0);
+  o.rank_tolerance = 1.5 * gap;
+  const ReplanStep tied = replan(m, pose, Method::proposed, o);
+  EXPECT_GT(chosen(tied).goal.x(), 6.0);
+  EXPECT_EQ(tied.rank_tolerance, 1.5 * gap);
+  // Every segment stays ranked, once.
+  EXPECT_EQ(tied.clusters.size(), exact.clusters.size());
+  for (std::size_t r = 0; r < tied.clusters.size(); ++r) EXPECT_EQ(tied.clusters[r].rank, r);
+  // auto: flat ground's scatter, which names itself in the variant.
+  o.rank_tolerance = std::nullopt;
+  const ReplanStep automatic = replan(m, pose, Method::proposed, o);
+  EXPECT_GE(automatic.rank_tolerance, 0.0);
+  EXPECT_NE(automatic.variant.find(" rank_tolerance=auto "), std::string::npos);
+  EXPECT_EQ(parse_rank_tolerance("auto"), std::nullopt);
+  EXPECT_EQ(parse_rank_tolerance("0.02"), 0.02);
+  for (const char* bad : {"", "-0.1", "nan", "inf", "0.1x", "automatic"})
+    EXPECT_THROW(parse_rank_tolerance(bad), UsageError) << bad;
+}
+
 TEST(Replan, PathStaysInsideAtAltitudeAndIsCutAtThePeriod) {
   const map::OccupancyMap m = strip_site(rough, flat);
   AdaptiveOptions o = small_options(12.0, 4.0);

@@ -34,9 +34,15 @@
 //     rugosity (no prior), the mean over the cluster's own cells.
 //     proposed: by rugosity alone when D = rank_distance_m is 0 (the default,
 //     the paper's), else by (rugosity - 1) D / (path length + D); highest
-//     first (NaN last), ties (equal to
-//     1e-6) broken by path length, then by goal cell. fb: by path length
-//     alone, nearest first. The path length is the 8-connected grid distance
+//     first (NaN last), ties broken by path length, then by goal cell. Ties
+//     are values equal to 1e-6, or with a rank tolerance t > 0 values within
+//     t of the best one left: the first in rank is the nearest of the
+//     segments within t of the highest, the second the nearest within t of
+//     the highest of the rest, and so on. An automatic t is 3 s, s the robust
+//     standard deviation (the distance from the lower quartile to the median
+//     over 0.6745) of the fast rugosity of the smoother half of the area's
+//     cells, flat ground's scatter (0 where that half is flat to 1e-6).
+//     fb: by path length alone, nearest first. The path length is the 8-connected grid distance
 //     from the vehicle's cell to the goal (exact: the area is a rectangle
 //     without obstacles, since the vehicle follows the terrain at survey
 //     altitude), plus, with a turning radius, what the shortest Dubins path
@@ -118,6 +124,8 @@ enum class Method { proposed, fb };
 // Where the proposed planner reads a frontier segment's rugosity (step 3).
 enum class RankRugosity { beyond, frontier };
 RankRugosity parse_rank_rugosity(const std::string& name);  // "beyond" or "frontier"; UsageError otherwise
+// "auto" (nullopt) or a non-negative rugosity difference; UsageError otherwise.
+std::optional<double> parse_rank_tolerance(const std::string& text);
 const char* method_name(Method method);
 
 // Position and heading (radians counter-clockwise from +x) in world metres.
@@ -160,6 +168,15 @@ struct AdaptiveOptions {
   // (rugosity - 1) / (path length + this) (the rugosity in excess of flat
   // ground per metre to go, counted from this far ahead).
   double rank_distance_m = 0.0;
+  // proposed: rugosities closer than this to the best segment's are ties,
+  // broken by path length, as equal ones are (step 3). 0, the default: every
+  // difference counts, as in the paper. Differences below the map's own
+  // scatter over flat ground carry no information, and ranking by them can
+  // send the vehicle across the observed region between sand frontiers that
+  // differ by noise; nullopt ("auto") takes 3 robust standard deviations of
+  // that scatter, found at each step. Measured on 12 runs (issue 25's note)
+  // auto did not beat 0 beyond the spread between starts, so 0 stays.
+  std::optional<double> rank_tolerance = 0.0;
   // The segment's rugosity: at the frontier cells (what the camera measured
   // there: the paper's "rugosity in these locations"), or beyond the frontier
   // (the prior's, where the camera has not been).
@@ -328,6 +345,7 @@ struct ReplanStep {
   metrics::Lattice lattice;
   std::vector<FrontierCluster> clusters;   // in rank order
   std::optional<std::size_t> chosen;       // index into clusters
+  double rank_tolerance = 0.0;             // the rugosity tolerance the ranking used (proposed)
   GridPath grid_path;                      // the A* result towards the chosen goal
   double gain_max_nats = 0.0;              // G_max = rays ln 2
   std::size_t views_cast = 0;              // gain views ray cast (not found in the memo)

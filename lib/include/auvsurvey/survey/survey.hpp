@@ -155,12 +155,15 @@ struct LogRow {
   // shows (its across-track footprint times the spacing) counts the frame
   // spacing before it as transit (frames off the terrain too).
   double transit_m = 0.0;
+  // Loops in the path flown so far (planning::short_loops: the path crossing
+  // its own track within three turning circles' length).
+  std::size_t loops = 0;
 };
 
 // The log table: path_m, method, scenario, start, start_x_m, start_y_m,
 // seed, frames, failed_frames, off_terrain_frames, observed_area_m2, tiles_scored, tiles_rebuilt, then
 // mesh-eval's summary columns (eval::summary_columns, its names), then
-// planner, new_ground_m2_per_m and transit_share (of path_m; empty at 0), then the
+// planner, new_ground_m2_per_m and transit_share (of path_m; empty at 0), loops, then the
 // times (sonar_s, plan_s, sense_s, insert_s, score_s, wall_s; empty when
 // `times` is false, so that a run's log is reproducible byte for byte).
 std::vector<std::string> log_columns(const SurveyOptions& options, const TiledScorer& scorer);
