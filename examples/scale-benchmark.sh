@@ -8,9 +8,11 @@
 # Wall time depends on what else the machine runs; CPU time (user + system)
 # much less. Stages: the truth terrain (terrain-make, held whole), a 10 m Zamboni
 # multibeam prior into a map set (sonar2oct), the rugosity mosaic of the set
-# (oct-rugosity: GeoTIFF tiles, VRT and CSV); where SIDE is at most 100, the
-# same prior and rugosity on one map for comparison. The gain mosaic and the
-# replanning step on a map set are not built yet (issue 28 items 3 and 4).
+# (oct-rugosity: GeoTIFF tiles, VRT and CSV), the exact gain mosaic of views
+# every 10 m (oct-infogain, stride 16, 8 m rays: within the set's 5 m margin);
+# where SIDE is at most 100, the same prior, rugosity and gain on one map for
+# comparison. The replanning step on a map set is not built yet (issue 28
+# item 4).
 set -e
 out=$1
 side=$2
@@ -29,17 +31,22 @@ stage() {
     printf '| %s | %s | %s | %s | %d |\n' "$name" "$side" "$seconds" "$cpu" $((kb / 1024)) | tee -a table.md
 }
 cat table.md
-rm -rf prior rugosity
+rm -rf prior rugosity gain
 stage "truth terrain (terrain-make, 0.1 m)" terrain-make -q --size "$side,$side" -r 0.1 --mesh-resolution 0.1 \
     --texture-resolution 0.1 -o truth
 plan-path --pattern zamboni --area "0,0,$side,$side" > path.csv 2>> log.txt
 stage "10 m Zamboni prior, map set of $edge m tiles (sonar2oct)" sonar2oct -q -t truth -r 0.1 --tile-edge "$edge" \
     --margin 5 -o prior/ path.csv
 stage "rugosity mosaic, 1 m windows (oct-rugosity)" oct-rugosity -q prior/ -w 1 -o rugosity/ -o rugosity.csv
+views="-s 10 --stride 16 --max-range 8"
+stage "gain mosaic, views every 10 m (oct-infogain)" oct-infogain -q $views prior/ -o gain/
+oct-infogain -q $views prior/ -o gain.csv 2>> log.txt
 if [ "$side" -le 100 ] 2> /dev/null; then
     stage "10 m Zamboni prior, one map (sonar2oct)" sonar2oct -q -t truth -r 0.1 -o prior.ot path.csv
     stage "rugosity, one map (oct-rugosity)" oct-rugosity -q prior.ot -w 1 -o one.csv
     cmp one.csv rugosity.csv && echo "the map set's rugosity CSV is the one map's, byte for byte" | tee -a table.md
+    stage "gain, one map (oct-infogain)" oct-infogain -q $views prior.ot -o one-gain.csv
+    cmp one-gain.csv gain.csv && echo "the map set's gain CSV is the one map's, byte for byte" | tee -a table.md
 fi
-printf '| gain mosaic | %s | not built yet | | |\n| one replanning step | %s | not built yet | | |\n' "$side" "$side" | tee -a table.md
+printf '| one replanning step | %s | not built yet | | |\n' "$side" | tee -a table.md
 du -sk prior | awk '{ printf "map set: %d MB on disk\n", $1 / 1024 }' | tee -a table.md

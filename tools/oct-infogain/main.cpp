@@ -8,6 +8,7 @@
 #include <auvsurvey/metrics/gain_cache.hpp>
 #include <auvsurvey/metrics/infogain.hpp>
 #include <auvsurvey/metrics/rugosity.hpp>
+#include <auvsurvey/metrics/tiled.hpp>
 
 #include <cmath>
 #include <optional>
@@ -23,7 +24,7 @@ int main(int argc, char** argv) {
   double step = 1.0, yaw_deg = 0.0;
   cli::CameraArgs camera;
   metrics::InfoGainOptions options;
-  app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin)")->required();
+  app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin), or a map set (a folder)")->required();
   app.add_option("-o,--output", output,
                  "Output: a grid (.csv, .tif or .png by extension) or, with --poses, a CSV table; '-' for CSV on stdout")
       ->required();
@@ -84,9 +85,24 @@ int main(int argc, char** argv) {
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     if (!raster_driver.empty()) io::check_raster_driver(raster_driver);
     if (!raster_driver.empty() && !poses.empty()) throw UsageError("--output-format is for a grid; --poses writes a CSV table");
-    if (poses.empty()) metrics::grid_format_for(output, raster_driver);
-    else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
+    if (poses.empty()) {
+      if (!map::MapSet::names_map_set(input)) metrics::grid_format_for(output, raster_driver);
+    } else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
 
+    if (map::MapSet::names_map_set(input)) {
+      // A map set, tile by tile: the one map's cells and values.
+      if (!poses.empty() || !cache.empty() || !area_file.empty() || !range.empty() || !raster_driver.empty())
+        throw UsageError("--poses, --cache, --area-file, --range and --output-format need one map, not a map set");
+      const map::MapSet set = map::MapSet::open(input);
+      const std::optional<Area> requested =
+          area.empty() ? std::nullopt : std::optional<Area>(Area{{area[0], area[1]}, {area[2], area[3]}});
+      const metrics::TiledGridReport report =
+          metrics::write_infogain_tiles(set, requested, step, options, {output}, tool.progress());
+      tool.note("wrote " + std::to_string(report.lattice.nx) + " x " + std::to_string(report.lattice.ny) +
+                " views from " + std::to_string(report.tiles) + " tiles (margin " + human_number(report.margin_m) +
+                " m), " + std::to_string(metrics::view_rays(options.camera, options.stride).size()) + " rays each");
+      return;
+    }
     const map::OccupancyMap occupancy = map::OccupancyMap::read(input);
     if (occupancy.empty()) throw Error(input, "the map is empty: it knows no voxel");
     auto in_map = [&](const std::function<void()>& body) {

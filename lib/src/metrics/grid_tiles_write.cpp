@@ -93,10 +93,10 @@ void TiledGridWriter::finish() {
 
 namespace auvsurvey::metrics {
 
-TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
-                                     const std::vector<std::string>& outputs, const ProgressFn& progress,
-                                     std::optional<int> tile_row) {
-  std::string csv, dir;
+namespace {
+
+// A map set's outputs: one CSV and one folder (a name ending in '/') at most.
+void split_tiled_outputs(const std::vector<std::string>& outputs, std::string& csv, std::string& dir) {
   for (const auto& output : outputs) {
     const bool folder = !output.empty() && output.back() == '/';
     if (!folder && grid_format_for(output) != GridFormat::csv)
@@ -106,6 +106,15 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
     if (!slot.empty()) throw UsageError("-o " + output + ": one CSV and one folder at most for a map set");
     slot = output;
   }
+}
+
+}  // namespace
+
+TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
+                                     const std::vector<std::string>& outputs, const ProgressFn& progress,
+                                     std::optional<int> tile_row) {
+  std::string csv, dir;
+  split_tiled_outputs(outputs, csv, dir);
   TiledGridWriter writer(csv, dir);
   if (tile_row) {
     if (!options.area)
@@ -119,6 +128,19 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
   const TiledGridReport report = rugosity_tiles(
       set, options, [&](const Lattice& g, const std::vector<GridPart>& row) { writer.row(g, row); }, std::nullopt,
       progress, tile_row);
+  writer.finish();
+  return report;
+}
+
+TiledGridReport write_infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
+                                     const InfoGainOptions& options, const std::vector<std::string>& outputs,
+                                     const ProgressFn& progress) {
+  std::string csv, dir;
+  split_tiled_outputs(outputs, csv, dir);
+  TiledGridWriter writer(csv, dir);
+  const TiledGridReport report = infogain_tiles(
+      set, area, step, options, [&](const Lattice& g, const std::vector<GridPart>& row) { writer.row(g, row); },
+      std::nullopt, progress);
   writer.finish();
   return report;
 }

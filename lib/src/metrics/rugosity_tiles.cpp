@@ -7,6 +7,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/metrics/tiled.hpp"
+#include "margin_reader.hpp"
 
 namespace auvsurvey::metrics {
 
@@ -60,79 +61,6 @@ Area map_set_area(const map::MapSet& set, const std::optional<Area>& requested) 
   return a;
 }
 
-namespace {
-
-// A tile and its neighbours' margin, each tile file read twice at most
-// rather than nine times: the first time a tile is read, the strips its
-// neighbours will need are cut from it and kept until they are used (in
-// row-major order: two rows of strips at most).
-class MarginReader {
- public:
-  MarginReader(const map::MapSet& set, double margin) : set_(set), margin_(margin) {}
-
-  map::OccupancyMap region(map::TileKey key) {
-    // Strips for tiles already done (or never to be: off the lattice's rows) go.
-    for (auto it = strips_.begin(); it != strips_.end();)
-      it = it->first.first < key ? strips_.erase(it) : std::next(it);
-    std::vector<map::OccupancyMap> pieces;
-    pieces.reserve(9);
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const map::TileKey n{key.x + dx, key.y + dy};
-        if (!set_.on_grid(n) || !set_.has_tile(n)) continue;
-        if (n == key) {
-          map::OccupancyMap own = set_.read_tile(n);
-          if (cut_.insert(n).second) cut(n, own);
-          pieces.push_back(std::move(own));
-          continue;
-        }
-        if (cut_.insert(n).second) cut(n, set_.read_tile(n));
-        const auto it = strips_.find({key, n});
-        if (it == strips_.end()) continue;
-        pieces.push_back(std::move(it->second));
-        strips_.erase(it);
-      }
-    if (pieces.empty()) return set_.empty_map();
-    std::vector<const map::OccupancyMap*> parts;
-    for (const auto& p : pieces) parts.push_back(&p);
-    return map::OccupancyMap::assemble(parts, set_.margin_box(key, margin_));
-  }
-
- private:
-  // The strips of `source` its neighbours read.
-  void cut(map::TileKey source, const map::OccupancyMap& tile) {
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) {
-        const map::TileKey c{source.x + dx, source.y + dy};
-        if (c == source || !set_.on_grid(c)) continue;
-        map::OccupancyMap strip = map::OccupancyMap::assemble({&tile}, set_.margin_box(c, margin_));
-        if (!strip.empty() || !strip.surface_heights().empty() || !strip.camera_coverage().empty())
-          strips_.emplace(std::make_pair(c, source), std::move(strip));
-      }
-  }
-
-  const map::MapSet& set_;
-  double margin_;
-  std::map<std::pair<map::TileKey, map::TileKey>, map::OccupancyMap> strips_;  // (consumer, source)
-  std::set<map::TileKey> cut_;
-};
-
-// Runs of cells by the tile their centre lies in: (tile index, first, end).
-struct Run {
-  int tile = 0;
-  std::size_t first = 0, end = 0;
-};
-std::vector<Run> runs(std::size_t n, const std::function<double(std::size_t)>& centre, double origin, double edge) {
-  std::vector<Run> out;
-  for (std::size_t i = 0; i < n; ++i) {
-    const int t = static_cast<int>(std::floor((centre(i) - origin) / edge));
-    if (out.empty() || out.back().tile != t) out.push_back(Run{t, i, i});
-    out.back().end = i + 1;
-  }
-  return out;
-}
-
-}  // namespace
 
 TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& options, const GridRowFn& each_row,
                                std::optional<double> margin_m, const ProgressFn& progress,
@@ -156,15 +84,15 @@ TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& op
   report.lattice = lattice_over(area, o.cell.value_or(res), std::size_t{1} << 42);
   report.margin_m = margin;
   const Lattice& g = report.lattice;
-  const auto columns = runs(g.nx, [&](std::size_t i) { return g.x_of(i); }, index.frame.origin.x(), index.tile_edge);
-  const auto rows = runs(g.ny, [&](std::size_t j) { return g.y_of(j); }, index.frame.origin.y(), index.tile_edge);
+  const auto columns = detail::runs(g.nx, [&](std::size_t i) { return g.x_of(i); }, index.frame.origin.x(), index.tile_edge);
+  const auto rows = detail::runs(g.ny, [&](std::size_t j) { return g.y_of(j); }, index.frame.origin.y(), index.tile_edge);
   std::size_t done = 0;
-  MarginReader reader(set, std::min(margin, index.margin));
-  for (const Run& r : rows) {
+  detail::MarginReader reader(set, std::min(margin, index.margin));
+  for (const detail::Run& r : rows) {
     if (tile_row && r.tile != *tile_row) continue;
     std::vector<GridPart> row;
     row.reserve(columns.size());
-    for (const Run& c : columns) {
+    for (const detail::Run& c : columns) {
       report_progress(progress, "rugosity tiles", done++, rows.size() * columns.size());
       GridPart part;
       part.key = map::TileKey{c.tile, r.tile};

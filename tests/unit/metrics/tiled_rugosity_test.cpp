@@ -166,3 +166,69 @@ TEST_F(TiledRugosity, AWindowPastTheSetsMarginIsAUsageError) {
   o.window_m = 4.0;
   EXPECT_THROW(whole_of(*set_, o, std::nullopt), UsageError);
 }
+
+namespace {
+
+// The gain map's parts put back on the whole lattice.
+metrics::Grid whole_gain(const map::MapSet& set, const metrics::InfoGainOptions& o, double step,
+                         std::optional<double> margin, std::size_t* tiles = nullptr) {
+  metrics::Grid whole;
+  const auto report = metrics::infogain_tiles(
+      set, std::nullopt, step, o,
+      [&](const metrics::Lattice& g, const std::vector<metrics::GridPart>& row) {
+        if (whole.layers.empty()) {
+          whole.lattice = g;
+          for (const auto& l : row.front().grid.layers) whole.add_layer(l.name, l.categories);
+        }
+        for (const auto& part : row)
+          for (std::size_t L = 0; L < whole.layers.size(); ++L)
+            for (std::size_t jj = 0; jj < part.grid.lattice.ny; ++jj)
+              for (std::size_t ii = 0; ii < part.grid.lattice.nx; ++ii)
+                whole.layers[L].values[(part.j0 + jj) * g.nx + part.i0 + ii] =
+                    part.grid.layers[L].values[jj * part.grid.lattice.nx + ii];
+      },
+      margin);
+  if (tiles) *tiles = report.tiles;
+  return whole;
+}
+
+metrics::InfoGainOptions small_views(double altitude, double max_range) {
+  metrics::InfoGainOptions o;
+  o.camera = sensors::CameraModel::from_fov(32, 24, 60.0 * M_PI / 180.0);
+  o.stride = 2;
+  o.altitude = altitude;
+  o.max_range = max_range;
+  o.threads = 2;
+  return o;
+}
+
+}  // namespace
+
+// Issue 28 item 3: the gain map of the set equals the one map's (both passes:
+// the local surfaces, the highest of them for cells with none, and the views'
+// rays), and less margin than the rays reach shows at the seams.
+TEST_F(TiledRugosity, GainMapEqualsTheOneMapsAndNeedsItsMargin) {
+  for (const double altitude : {1.0, 1.8})
+    for (const double step : {0.3, 0.5}) {
+      const metrics::InfoGainOptions o = small_views(altitude, 2.4);  // rays reach 1.55 m of the 1.6 m margin
+      ASSERT_LE(metrics::gain_margin_m(o, 0.1), 1.6);
+      const metrics::Grid single =
+          metrics::infogain_grid(*one_, metrics::grid_area(*one_, std::nullopt), step, o);
+      std::size_t tiles = 0;
+      const metrics::Grid tiled = whole_gain(*set_, o, step, std::nullopt, &tiles);
+      EXPECT_GT(tiles, 9u);
+      EXPECT_EQ(cells_differing(single, tiled), 0u) << "altitude " << altitude << ", step " << step;
+      // Something to compare: the views see mapped ground, not only unexplored.
+      std::size_t seeing = 0;
+      for (double f : single.layer("gain_fraction").values) seeing += f < 0.99;
+      EXPECT_GT(seeing, single.lattice.size() / 4);
+      EXPECT_GT(cells_differing(single, whole_gain(*set_, o, step, 0.0)), single.lattice.size() / 20);
+      EXPECT_GT(cells_differing(single, whole_gain(*set_, o, step, 0.3)), 0u);  // the surface window, not the rays
+    }
+  // The footprint's sums are the one map's only: refused.
+  metrics::InfoGainOptions footprint = small_views(1.0, 2.4);
+  footprint.method = metrics::GainMethod::footprint;
+  EXPECT_THROW(whole_gain(*set_, footprint, 0.5, std::nullopt), UsageError);
+  // Rays that reach past the set's 1.6 m margin.
+  EXPECT_THROW(whole_gain(*set_, small_views(2.0, 10.0), 0.5, std::nullopt), UsageError);
+}

@@ -15,6 +15,7 @@
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/metrics/grid.hpp"
+#include "auvsurvey/metrics/infogain.hpp"
 #include "auvsurvey/metrics/rugosity.hpp"
 
 namespace auvsurvey::metrics {
@@ -50,6 +51,25 @@ TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& op
                                std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {},
                                std::optional<int> tile_row = std::nullopt);
 
+// How far a gain view over a map set reads into a tile's neighbours: the XY
+// reach of its rays (max_range times the sine of the widest ray's angle from
+// straight down) or the surface window, whichever is larger, and two voxels.
+double gain_margin_m(const InfoGainOptions& options, double resolution);
+// The XY bounds of a map set's voxels, free ones too: grid_area's default for
+// the one map (each tile read alone). Error for a set with no voxel.
+Area map_set_bounds(const map::MapSet& set);
+// infogain_grid over a map set (GainMethod::exact): every cell's local top
+// surface from its tile with the margin, then each view's gain from its tile
+// with the margin its rays reach (gain_margin_m; UsageError when the set's
+// index allows less; `margin_m` replaces it, and tests show that a smaller one
+// breaks the seams). The cameras of cells with no surface are held above the
+// highest surface of the whole grid, as for one map, so the cells and values
+// are infogain_grid's of the merged map bit for bit. `area` as grid_area's
+// (default: map_set_bounds). UsageError for GainMethod::footprint.
+TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
+                               const InfoGainOptions& options, const GridRowFn& each_row,
+                               std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {});
+
 // Writes tiled grids (auvsurvey_metrics_output): a CSV of every cell in the
 // one map's order, and a folder of GeoTIFF tiles tile_<i>_<j>.tif with their
 // GDAL VRT mosaic, mosaic.vrt. Either may be empty. Each tile is in place as
@@ -84,5 +104,11 @@ class TiledGridWriter {
 TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
                                      const std::vector<std::string>& outputs, const ProgressFn& progress = {},
                                      std::optional<int> tile_row = std::nullopt);
+
+// oct-infogain on a map set (auvsurvey_metrics_output): outputs as
+// write_rugosity_tiles's.
+TiledGridReport write_infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
+                                     const InfoGainOptions& options, const std::vector<std::string>& outputs,
+                                     const ProgressFn& progress = {});
 
 }  // namespace auvsurvey::metrics
