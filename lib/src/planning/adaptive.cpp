@@ -125,6 +125,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
                      human_number(options.area.max.y()));
   ReplanStep step;
   step.variant = describe(method, options);
+  step.rank_tolerance_auto = method == Method::proposed && !options.rank_tolerance;
   auto t0 = Clock::now();
   const PlanningMaps& maps = get_maps();
   step.timings.maps_s = seconds_since(t0);

@@ -37,8 +37,8 @@ void write_explain(std::ostream& out, const ReplanStep& step, const VehiclePose&
   csv << pose.x << pose.y << "vehicle";
   blanks(10);
   // An automatic rank tolerance changes with the map: the value this step used.
-  const bool auto_tolerance = step.variant.find(" rank_tolerance=auto") != std::string::npos;
-  csv << (auto_tolerance ? step.variant + " rank_tolerance_used=" + human_number(step.rank_tolerance) : step.variant);
+  csv << (step.rank_tolerance_auto ? step.variant + " rank_tolerance_used=" + human_number(step.rank_tolerance)
+                                   : step.variant);
   csv.end_row();
   const metrics::Lattice& g = step.lattice;
   for (const FrontierCluster& c : step.clusters)

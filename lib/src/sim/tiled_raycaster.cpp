@@ -338,6 +338,14 @@ struct TiledRaycaster::Impl {
     if (vertices > 0 && !((hi - lo).maxCoeff() <= 2.0 * kMaxReach)) throw Error("mesh spans more than 20,000 km");
   }
 
+  // Once the box is known: its checks, the chunk grid over it, the spill file.
+  void lay_out_chunks(const TiledRaycasterOptions& options) {
+    check_extent();
+    if (vertices == 0) lo = hi = Eigen::Vector3d::Zero();
+    set_grid(options);
+    open_spill(options.spill_dir);
+  }
+
   void from_memory(const TiledRaycasterOptions& options) {
     vertices = memory.vertices.size();
     faces = memory.faces.size();
@@ -348,10 +356,7 @@ struct TiledRaycaster::Impl {
       lo = lo.cwiseMin(v);
       hi = hi.cwiseMax(v);
     }
-    check_extent();
-    if (vertices == 0) lo = hi = Eigen::Vector3d::Zero();
-    set_grid(options);
-    open_spill(options.spill_dir);
+    lay_out_chunks(options);
     bucket([&](int i) { return memory.vertices[static_cast<std::size_t>(i)]; },
            [&](std::size_t f) { return memory.faces[f]; });
   }
@@ -378,10 +383,7 @@ struct TiledRaycaster::Impl {
         }
       }
     }
-    check_extent();
-    if (vertices == 0) lo = hi = Eigen::Vector3d::Zero();
-    set_grid(options);
-    open_spill(options.spill_dir);
+    lay_out_chunks(options);
 
     // Vertex blocks, direct mapped: a grid mesh's faces reach two rows of vertices.
     struct CacheBlock {

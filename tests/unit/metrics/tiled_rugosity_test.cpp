@@ -39,24 +39,30 @@ std::vector<map::Scan> site_scans() {
   return scans;
 }
 
+// A tile runner's row callback that puts each row's parts back into `whole`
+// (its lattice and layers taken from the first row).
+auto put_back(metrics::Grid& whole) {
+  return [&whole](const metrics::Lattice& g, const std::vector<metrics::GridPart>& row) {
+    if (whole.layers.empty()) {
+      whole.lattice = g;
+      for (const auto& l : row.front().grid.layers) whole.add_layer(l.name, l.categories);
+    }
+    for (const auto& part : row)
+      for (std::size_t L = 0; L < whole.layers.size(); ++L)
+        for (std::size_t jj = 0; jj < part.grid.lattice.ny; ++jj)
+          for (std::size_t ii = 0; ii < part.grid.lattice.nx; ++ii)
+            whole.layers[L].values[(part.j0 + jj) * g.nx + part.i0 + ii] =
+                part.grid.layers[L].values[jj * part.grid.lattice.nx + ii];
+  };
+}
+
 // The parts put back on the whole lattice.
 metrics::Grid whole_of(const map::MapSet& set, const metrics::RugosityOptions& o, std::optional<double> margin,
                        std::size_t* tiles = nullptr) {
   metrics::Grid whole;
   const auto report = metrics::rugosity_tiles(
       set, o,
-      [&](const metrics::Lattice& g, const std::vector<metrics::GridPart>& row) {
-        if (whole.layers.empty()) {
-          whole.lattice = g;
-          for (const auto& l : row.front().grid.layers) whole.add_layer(l.name, l.categories);
-        }
-        for (const auto& part : row)
-          for (std::size_t L = 0; L < whole.layers.size(); ++L)
-            for (std::size_t jj = 0; jj < part.grid.lattice.ny; ++jj)
-              for (std::size_t ii = 0; ii < part.grid.lattice.nx; ++ii)
-                whole.layers[L].values[(part.j0 + jj) * g.nx + part.i0 + ii] =
-                    part.grid.layers[L].values[jj * part.grid.lattice.nx + ii];
-      },
+      put_back(whole),
       margin);
   if (tiles) *tiles = report.tiles;
   return whole;
@@ -175,18 +181,7 @@ metrics::Grid whole_gain(const map::MapSet& set, const metrics::InfoGainOptions&
   metrics::Grid whole;
   const auto report = metrics::infogain_tiles(
       set, std::nullopt, step, o,
-      [&](const metrics::Lattice& g, const std::vector<metrics::GridPart>& row) {
-        if (whole.layers.empty()) {
-          whole.lattice = g;
-          for (const auto& l : row.front().grid.layers) whole.add_layer(l.name, l.categories);
-        }
-        for (const auto& part : row)
-          for (std::size_t L = 0; L < whole.layers.size(); ++L)
-            for (std::size_t jj = 0; jj < part.grid.lattice.ny; ++jj)
-              for (std::size_t ii = 0; ii < part.grid.lattice.nx; ++ii)
-                whole.layers[L].values[(part.j0 + jj) * g.nx + part.i0 + ii] =
-                    part.grid.layers[L].values[jj * part.grid.lattice.nx + ii];
-      },
+      put_back(whole),
       margin);
   if (tiles) *tiles = report.tiles;
   return whole;

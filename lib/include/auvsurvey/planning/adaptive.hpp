@@ -346,6 +346,7 @@ struct ReplanStep {
   std::vector<FrontierCluster> clusters;   // in rank order
   std::optional<std::size_t> chosen;       // index into clusters
   double rank_tolerance = 0.0;             // the rugosity tolerance the ranking used (proposed)
+  bool rank_tolerance_auto = false;        // found from the map (AdaptiveOptions::rank_tolerance nullopt)
   GridPath grid_path;                      // the A* result towards the chosen goal
   double gain_max_nats = 0.0;              // G_max = rays ln 2
   std::size_t views_cast = 0;              // gain views ray cast (not found in the memo)
