@@ -564,6 +564,20 @@ TriangleMesh read_mesh(const std::string& path) {
   return mesh;
 }
 
+namespace {
+
+void write_ply_header(std::ostream& os, bool ascii, bool colored, std::uint64_t vertices, std::uint64_t faces) {
+  os << "ply\nformat " << (ascii ? "ascii" : "binary_little_endian") << " 1.0\n"
+     << "comment auvsurvey\n"
+     << "element vertex " << vertices << "\n"
+     << "property double x\nproperty double y\nproperty double z\n";
+  if (colored) os << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  os << "element face " << faces << "\n"
+     << "property list uchar int vertex_indices\nend_header\n";
+}
+
+}  // namespace
+
 void write_ply(const std::string& path, const TriangleMesh& mesh, bool ascii) {
   const bool colored = !mesh.colors.empty();
   if (colored && mesh.colors.size() != mesh.vertices.size())
@@ -578,13 +592,7 @@ void write_ply(const std::string& path, const TriangleMesh& mesh, bool ascii) {
 
   AtomicOutput out(path);
   std::ostream& os = out.stream();
-  os << "ply\nformat " << (ascii ? "ascii" : "binary_little_endian") << " 1.0\n"
-     << "comment auvsurvey\n"
-     << "element vertex " << mesh.vertices.size() << "\n"
-     << "property double x\nproperty double y\nproperty double z\n";
-  if (colored) os << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  os << "element face " << mesh.faces.size() << "\n"
-     << "property list uchar int vertex_indices\nend_header\n";
+  write_ply_header(os, ascii, colored, mesh.vertices.size(), mesh.faces.size());
   if (ascii) {
     std::string row;
     for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
@@ -637,6 +645,62 @@ void write_ply(const std::string& path, const TriangleMesh& mesh, bool ascii) {
     flush();
   }
   out.commit();
+}
+
+PlyStreamWriter::PlyStreamWriter(const std::string& path, std::uint64_t vertices, std::uint64_t faces)
+    : out_(std::make_unique<AtomicOutput>(path)), vertices_(vertices), faces_(faces) {
+  if (vertices > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
+    throw Error(path, std::to_string(vertices) + " vertices are more than a PLY face's 32-bit index can address");
+  write_ply_header(out_->stream(), false, false, vertices, faces);
+  buffer_.reserve((std::size_t{1} << 20) + 64);
+}
+
+PlyStreamWriter::~PlyStreamWriter() = default;
+
+void PlyStreamWriter::put(const void* p, std::size_t size) {
+  char raw[8];
+  std::memcpy(raw, p, size);
+  if (!host_is_little_endian()) std::reverse(raw, raw + size);
+  buffer_.append(raw, size);
+}
+
+void PlyStreamWriter::flush() {
+  out_->stream().write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  buffer_.clear();
+}
+
+void PlyStreamWriter::add_vertex(double x, double y, double z) {
+  if (vertices_written_ == vertices_) throw Error(out_->target(), "more vertices written than the header counts");
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+    throw Error(out_->target(), "mesh has a non-finite vertex");
+  put(&x, 8);
+  put(&y, 8);
+  put(&z, 8);
+  ++vertices_written_;
+  if (buffer_.size() > (std::size_t{1} << 20)) flush();
+}
+
+void PlyStreamWriter::add_face(std::int64_t a, std::int64_t b, std::int64_t c) {
+  if (vertices_written_ != vertices_) throw Error(out_->target(), "a face written before every vertex");
+  if (faces_written_ == faces_) throw Error(out_->target(), "more faces written than the header counts");
+  const std::int64_t n = static_cast<std::int64_t>(vertices_);
+  buffer_.push_back(3);
+  for (std::int64_t v : {a, b, c}) {
+    if (v < 0 || v >= n) throw Error(out_->target(), "mesh face index " + std::to_string(v) + " is out of range");
+    const std::int32_t idx = static_cast<std::int32_t>(v);
+    put(&idx, 4);
+  }
+  ++faces_written_;
+  if (buffer_.size() > (std::size_t{1} << 20)) flush();
+}
+
+void PlyStreamWriter::commit() {
+  if (vertices_written_ != vertices_ || faces_written_ != faces_)
+    throw Error(out_->target(), "PLY of " + std::to_string(vertices_) + " vertices and " + std::to_string(faces_) +
+                                    " faces committed after " + std::to_string(vertices_written_) + " and " +
+                                    std::to_string(faces_written_));
+  flush();
+  out_->commit();
 }
 
 double surface_area(const TriangleMesh& mesh) {

@@ -19,6 +19,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 
 #include "auvsurvey/core/error.hpp"
@@ -296,33 +297,105 @@ Raster read_raster(const std::string& path) {
   return r;
 }
 
-void write_geotiff(const std::string& path, const Raster& raster) {
-  register_gdal();
-  if (raster.cols == 0 || raster.rows == 0 || raster.bands.empty()) throw Error(path, "raster to write is empty");
+namespace {
+
+// What write_geotiff and GeoTiffRowWriter both check of a raster to write,
+// bands aside.
+void check_geotiff_header(const std::string& path, const Raster& raster) {
+  if (raster.cols == 0 || raster.rows == 0) throw Error(path, "raster to write is empty");
   if (raster.cols > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
       raster.rows > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw Error(path, "raster is too large for GeoTIFF");
-  for (const auto& band : raster.bands)
-    if (band.size() != raster.cols * raster.rows) throw Error(path, "raster band size does not match cols x rows");
   if (!(raster.dx > 0.0) || !(raster.dy > 0.0) || !std::isfinite(raster.x_min) || !std::isfinite(raster.y_max))
     throw Error(path, "raster georeferencing is not finite and positive");
+}
 
-  GdalErrors errors(path);
+// The GeoTIFF dataset both writers fill: float32, DEFLATE with the floating
+// point predictor, 256 x 256 tiles, georeferenced, with what made it.
+GDALDataset* create_geotiff(const std::string& gdal_path, const std::string& path, const Raster& raster, int bands,
+                            const GdalErrors& errors) {
   GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
   if (!driver) throw Error(path, "GDAL has no GTiff driver");
-  // Written in GDAL's memory filesystem, then committed through AtomicOutput:
-  // the target appears only when complete, and "-" writes to stdout.
-  const std::string mem = unique_vsimem_name(".tif");
   char** options = nullptr;
   options = CSLSetNameValue(options, "COMPRESS", "DEFLATE");
   options = CSLSetNameValue(options, "PREDICTOR", "3");
   options = CSLSetNameValue(options, "TILED", "YES");
   options = CSLSetNameValue(options, "BIGTIFF", "IF_SAFER");
-  const int bands = static_cast<int>(raster.bands.size());
-  GDALDataset* created =
-      driver->Create(mem.c_str(), static_cast<int>(raster.cols), static_cast<int>(raster.rows), bands, GDT_Float32, options);
+  GDALDataset* created = driver->Create(gdal_path.c_str(), static_cast<int>(raster.cols),
+                                        static_cast<int>(raster.rows), bands, GDT_Float32, options);
   CSLDestroy(options);
   if (!created) throw Error(path, "cannot create GeoTIFF: " + errors.last());
+  return created;
+}
+
+void describe_geotiff(GDALDataset* ds, const std::string& path, const Raster& raster, const GdalErrors& errors) {
+  double gt[6] = {raster.x_min, raster.dx, 0.0, raster.y_max, 0.0, -raster.dy};
+  ds->SetGeoTransform(gt);
+  if (!raster.crs_wkt.empty() && ds->SetProjection(raster.crs_wkt.c_str()) != CE_None)
+    throw Error(path, "GDAL refuses the CRS: " + errors.last());
+  // What made the file: the TIFF's own Software tag, and GDAL metadata.
+  const Provenance made_by = provenance();
+  for (const auto& [key, value] : raster.metadata) ds->SetMetadataItem(key.c_str(), value.c_str());
+  ds->SetMetadataItem("TIFFTAG_SOFTWARE", ("auvsurvey " + made_by.version).c_str());
+  ds->SetMetadataItem("AUVSURVEY_VERSION", made_by.version.c_str());
+  if (!made_by.command.empty()) ds->SetMetadataItem("AUVSURVEY_COMMAND", made_by.command.c_str());
+}
+
+void describe_geotiff_band(GDALRasterBand* band, const Raster& raster, std::size_t i) {
+  band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
+  const std::string name = i < raster.band_names.size() ? raster.band_names[i] : std::string();
+  if (!name.empty()) band->SetDescription(name.c_str());
+  const std::string unit =
+      i < raster.band_units.size() && !raster.band_units[i].empty() ? raster.band_units[i] : unit_from_name(name);
+  if (!unit.empty()) band->SetUnitType(unit.c_str());
+  if (i < raster.band_long_names.size() && !raster.band_long_names[i].empty())
+    band->SetMetadataItem("LONG_NAME", raster.band_long_names[i].c_str());
+  if (i < raster.band_categories.size() && !raster.band_categories[i].empty())
+    set_categories(band, raster.band_categories[i]);
+}
+
+// GeoTIFF keeps category names and attribute tables in GDAL's sidecar,
+// <path>.aux.xml, which GDAL (and QGIS) read with the file. It is written
+// beside the file, in the same commit group, so both appear together; where
+// GDAL made none, a sidecar the replaced file left is emptied (its
+// statistics or categories would be read as this file's).
+void commit_sidecar(const std::string& path, const std::string& made_aux) {
+  if (path == "-") return;
+  const std::string sidecar = path + ".aux.xml";
+  vsi_l_offset aux_length = 0;
+  GByte* aux = VSIGetMemFileBuffer(made_aux.c_str(), &aux_length, FALSE);
+  std::string on_disk;
+  VSIStatBufL made_st;
+  if (!aux && made_aux.rfind("/vsimem/", 0) != 0 && VSIStatL(made_aux.c_str(), &made_st) == 0) {
+    on_disk = read_file(made_aux);
+    aux = reinterpret_cast<GByte*>(on_disk.data());
+    aux_length = on_disk.size();
+  }
+  struct stat st;
+  if (aux) {
+    AtomicOutput side(sidecar);
+    side.stream().write(reinterpret_cast<const char*>(aux), static_cast<std::streamsize>(aux_length));
+    side.commit();
+  } else if (::stat(sidecar.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    write_file_atomically(sidecar, "<PAMDataset>\n</PAMDataset>\n");
+  }
+}
+
+}  // namespace
+
+void write_geotiff(const std::string& path, const Raster& raster) {
+  register_gdal();
+  check_geotiff_header(path, raster);
+  if (raster.bands.empty()) throw Error(path, "raster to write is empty");
+  for (const auto& band : raster.bands)
+    if (band.size() != raster.cols * raster.rows) throw Error(path, "raster band size does not match cols x rows");
+
+  GdalErrors errors(path);
+  // Written in GDAL's memory filesystem, then committed through AtomicOutput:
+  // the target appears only when complete, and "-" writes to stdout.
+  const std::string mem = unique_vsimem_name(".tif");
+  const int bands = static_cast<int>(raster.bands.size());
+  GDALDataset* created = create_geotiff(mem, path, raster, bands, errors);
   struct Unlink {
     std::string name;
     ~Unlink() {
@@ -332,29 +405,10 @@ void write_geotiff(const std::string& path, const Raster& raster) {
   } unlink_mem{mem};
   {
     DatasetPtr ds(created);
-    double gt[6] = {raster.x_min, raster.dx, 0.0, raster.y_max, 0.0, -raster.dy};
-    ds->SetGeoTransform(gt);
-    if (!raster.crs_wkt.empty() && ds->SetProjection(raster.crs_wkt.c_str()) != CE_None)
-      throw Error(path, "GDAL refuses the CRS: " + errors.last());
-    // What made the file: the TIFF's own Software tag, and GDAL metadata.
-    const Provenance made_by = provenance();
-    for (const auto& [key, value] : raster.metadata) ds->SetMetadataItem(key.c_str(), value.c_str());
-    ds->SetMetadataItem("TIFFTAG_SOFTWARE", ("auvsurvey " + made_by.version).c_str());
-    ds->SetMetadataItem("AUVSURVEY_VERSION", made_by.version.c_str());
-    if (!made_by.command.empty()) ds->SetMetadataItem("AUVSURVEY_COMMAND", made_by.command.c_str());
+    describe_geotiff(ds.get(), path, raster, errors);
     for (int b = 0; b < bands; ++b) {
-      const auto i = static_cast<std::size_t>(b);
       GDALRasterBand* band = ds->GetRasterBand(b + 1);
-      band->SetNoDataValue(std::numeric_limits<double>::quiet_NaN());
-      const std::string name = i < raster.band_names.size() ? raster.band_names[i] : std::string();
-      if (!name.empty()) band->SetDescription(name.c_str());
-      const std::string unit =
-          i < raster.band_units.size() && !raster.band_units[i].empty() ? raster.band_units[i] : unit_from_name(name);
-      if (!unit.empty()) band->SetUnitType(unit.c_str());
-      if (i < raster.band_long_names.size() && !raster.band_long_names[i].empty())
-        band->SetMetadataItem("LONG_NAME", raster.band_long_names[i].c_str());
-      if (i < raster.band_categories.size() && !raster.band_categories[i].empty())
-        set_categories(band, raster.band_categories[i]);
+      describe_geotiff_band(band, raster, static_cast<std::size_t>(b));
       auto& data = const_cast<std::vector<float>&>(raster.bands[static_cast<std::size_t>(b)]);
       if (band->RasterIO(GF_Write, 0, 0, static_cast<int>(raster.cols), static_cast<int>(raster.rows), data.data(),
                          static_cast<int>(raster.cols), static_cast<int>(raster.rows), GDT_Float32, 0, 0) != CE_None)
@@ -368,23 +422,114 @@ void write_geotiff(const std::string& path, const Raster& raster) {
   AtomicOutput out(path);
   out.stream().write(reinterpret_cast<const char*>(bytes), static_cast<std::streamsize>(length));
   out.commit();
-  // GeoTIFF keeps category names and attribute tables in GDAL's sidecar,
-  // <path>.aux.xml, which GDAL (and QGIS) read with the file. It is written
-  // beside the file, in the same commit group, so both appear together.
-  if (path == "-") return;
-  const std::string sidecar = path + ".aux.xml";
-  vsi_l_offset aux_length = 0;
-  GByte* aux = VSIGetMemFileBuffer((mem + ".aux.xml").c_str(), &aux_length, FALSE);
-  struct stat st;
-  if (aux) {
-    AtomicOutput side(sidecar);
-    side.stream().write(reinterpret_cast<const char*>(aux), static_cast<std::streamsize>(aux_length));
-    side.commit();
-  } else if (::stat(sidecar.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
-    // The replaced file's statistics or categories would be read as this
-    // file's: an empty sidecar (what GDAL reads as none) takes its place.
-    write_file_atomically(sidecar, "<PAMDataset>\n</PAMDataset>\n");
+  commit_sidecar(path, mem + ".aux.xml");
+}
+
+struct GeoTiffRowWriter::State {
+  std::string path, gdal_path;
+  std::unique_ptr<AtomicOutput> out;  // the temporary GDAL writes into (none: GDAL's memory filesystem)
+  DatasetPtr ds;
+  Raster header;
+  int bands = 0, block_rows = 0;
+  std::size_t next_row = 0;    // the first row not yet given
+  std::size_t block_row0 = 0;  // the first row of the block row being gathered
+  std::vector<std::vector<float>> pending;  // each band's rows from block_row0 to next_row
+  bool closed = false;
+  ~State() {
+    // A writer dropped unfinished (an exception on the way) closes quietly.
+    CPLPushErrorHandler(CPLQuietErrorHandler);
+    ds.reset();
+    CPLPopErrorHandler();
+    if (!out) VSIUnlink(gdal_path.c_str());
+    VSIUnlink((gdal_path + ".aux.xml").c_str());
   }
+};
+
+GeoTiffRowWriter::GeoTiffRowWriter(const std::string& path, const Raster& header, int bands)
+    : state_(std::make_unique<State>()) {
+  register_gdal();
+  check_geotiff_header(path, header);
+  if (bands < 1 || bands > kMaxRasterBands) throw Error(path, "raster to write has no bands or too many");
+  State& s = *state_;
+  s.path = path;
+  s.header = header;
+  s.header.bands.clear();
+  s.bands = bands;
+  // GDAL writes straight into the temporary AtomicOutput makes beside the
+  // target (renamed into place by commit), so the compressed file is never
+  // held; stdout or a device gets it through GDAL's memory filesystem.
+  s.out = std::make_unique<AtomicOutput>(path);
+  s.gdal_path = s.out->temporary();
+  if (s.gdal_path.empty()) s.gdal_path = unique_vsimem_name(".tif");
+  // GDAL's messages are taken call by call: its handlers are a stack on the
+  // calling thread.
+  GdalErrors errors(path, s.gdal_path);
+  s.ds.reset(create_geotiff(s.gdal_path, path, s.header, bands, errors));
+  describe_geotiff(s.ds.get(), path, s.header, errors);
+  for (int b = 0; b < bands; ++b) describe_geotiff_band(s.ds->GetRasterBand(b + 1), s.header, static_cast<std::size_t>(b));
+  int block_cols = 0;
+  s.ds->GetRasterBand(1)->GetBlockSize(&block_cols, &s.block_rows);
+  if (s.block_rows < 1) throw Error(path, "GDAL gives the GeoTIFF no block size");
+  s.pending.assign(static_cast<std::size_t>(bands), {});
+}
+
+GeoTiffRowWriter::~GeoTiffRowWriter() = default;
+
+void GeoTiffRowWriter::write_rows(std::size_t rows, const std::vector<const float*>& bands) {
+  State& s = *state_;
+  if (s.closed) throw Error(s.path, "GeoTIFF rows written after commit");
+  if (bands.size() != static_cast<std::size_t>(s.bands)) throw Error(s.path, "rows given for the wrong number of bands");
+  if (rows > s.header.rows - s.next_row) throw Error(s.path, "more rows written than the raster holds");
+  const std::size_t cols = s.header.cols;
+  GdalErrors errors(s.path, s.gdal_path);
+  std::size_t done = 0;
+  while (done < rows) {
+    // Gathered into whole block rows, each written once and flushed at once:
+    // GDAL writes the tiles in the order the whole raster's write makes,
+    // and no tile is read back or rewritten.
+    const std::size_t block_end = std::min(s.header.rows, s.block_row0 + static_cast<std::size_t>(s.block_rows));
+    const std::size_t take = std::min(rows - done, block_end - s.next_row);
+    for (int b = 0; b < s.bands; ++b) {
+      const float* from = bands[static_cast<std::size_t>(b)] + done * cols;
+      s.pending[static_cast<std::size_t>(b)].insert(s.pending[static_cast<std::size_t>(b)].end(), from, from + take * cols);
+    }
+    done += take;
+    s.next_row += take;
+    if (s.next_row < block_end) continue;
+    const int n = static_cast<int>(block_end - s.block_row0);
+    for (int b = 0; b < s.bands; ++b) {
+      GDALRasterBand* band = s.ds->GetRasterBand(b + 1);
+      if (band->RasterIO(GF_Write, 0, static_cast<int>(s.block_row0), static_cast<int>(cols), n,
+                         s.pending[static_cast<std::size_t>(b)].data(), static_cast<int>(cols), n, GDT_Float32, 0,
+                         0) != CE_None)
+        throw Error(s.path, "cannot write GeoTIFF rows: " + errors.last());
+      s.pending[static_cast<std::size_t>(b)].clear();
+    }
+    for (int b = 0; b < s.bands; ++b)
+      if (s.ds->GetRasterBand(b + 1)->FlushCache(false) != CE_None)
+        throw Error(s.path, "cannot write GeoTIFF rows: " + errors.last());
+    s.block_row0 = block_end;
+  }
+}
+
+void GeoTiffRowWriter::commit() {
+  State& s = *state_;
+  if (s.closed) throw Error(s.path, "GeoTIFF committed twice");
+  if (s.next_row != s.header.rows)
+    throw Error(s.path, "GeoTIFF of " + std::to_string(s.header.rows) + " rows committed after " +
+                            std::to_string(s.next_row));
+  s.closed = true;
+  GdalErrors errors(s.path, s.gdal_path);
+  s.ds.reset();  // closing the dataset writes the directory
+  if (errors.failed()) throw Error(s.path, "writing GeoTIFF failed: " + errors.last());
+  if (s.gdal_path.rfind("/vsimem/", 0) == 0) {
+    vsi_l_offset length = 0;
+    GByte* bytes = VSIGetMemFileBuffer(s.gdal_path.c_str(), &length, FALSE);
+    if (!bytes) throw Error(s.path, "GeoTIFF was not produced");
+    s.out->stream().write(reinterpret_cast<const char*>(bytes), static_cast<std::streamsize>(length));
+  }
+  s.out->commit();
+  commit_sidecar(s.path, s.gdal_path + ".aux.xml");
 }
 
 }  // namespace auvsurvey::io

@@ -20,9 +20,10 @@
 #include "gdal_errors.hpp"
 
 namespace auvsurvey::io {
-namespace {
 
 bool is_geotiff_driver(const std::string& driver) { return driver.empty() || EQUAL(driver.c_str(), "GTiff"); }
+
+namespace {
 
 GDALDriver* find_driver(const std::string& name) {
   static std::once_flag once;

@@ -44,6 +44,10 @@ class AtomicOutput {
   // Flushes, syncs, closes and renames into place; throws Error on any failure.
   void commit();
   const std::string& target() const { return target_; }
+  // The temporary file beside the target ("" for stdout or a device): a
+  // writer that must open the file itself by name (GDAL) writes into it, and
+  // writes nothing to stream(); commit() then syncs and renames it.
+  const std::string& temporary() const { return temporary_; }
 
  private:
   class Buffer;

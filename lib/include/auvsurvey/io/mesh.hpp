@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,31 @@ struct TriangleMesh {
 TriangleMesh read_mesh(const std::string& path);
 // Binary little-endian PLY with double vertices; atomic.
 void write_ply(const std::string& path, const TriangleMesh& mesh, bool ascii = false);
+
+class AtomicOutput;
+// The binary PLY write_ply makes of an uncoloured mesh, byte for byte,
+// written vertex by vertex and then face by face, for a mesh never held
+// whole: the counts are given first (the header holds them), every vertex
+// comes before the first face, and commit() checks that the counts were met
+// (atomic, as write_ply). More vertices than a 32-bit index addresses, a
+// non-finite vertex and an index out of range are Errors.
+class PlyStreamWriter {
+ public:
+  PlyStreamWriter(const std::string& path, std::uint64_t vertices, std::uint64_t faces);
+  ~PlyStreamWriter();
+  PlyStreamWriter(const PlyStreamWriter&) = delete;
+  PlyStreamWriter& operator=(const PlyStreamWriter&) = delete;
+  void add_vertex(double x, double y, double z);
+  void add_face(std::int64_t a, std::int64_t b, std::int64_t c);
+  void commit();
+
+ private:
+  void put(const void* p, std::size_t size);
+  void flush();
+  std::unique_ptr<AtomicOutput> out_;
+  std::uint64_t vertices_, faces_, vertices_written_ = 0, faces_written_ = 0;
+  std::string buffer_;
+};
 
 // Surface area and bounding box helpers shared by terrain, sim and eval.
 double surface_area(const TriangleMesh& mesh);

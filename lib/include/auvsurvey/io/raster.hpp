@@ -4,6 +4,7 @@
 // Georeferencing is north-up: cell (col, row) has its centre at
 //   x = x_min + (col + 0.5) * dx,   y = y_max - (row + 0.5) * dy.
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -46,6 +47,26 @@ Raster read_raster(const std::string& path);
 // sidecar left by the file it replaces is emptied, since its statistics
 // and categories were the old file's.
 void write_geotiff(const std::string& path, const Raster& raster);
+// The GeoTIFF write_geotiff makes, byte for byte, written a few rows at a
+// time, so that the raster is never held whole: `header` gives everything
+// but the bands (size, georeferencing, names, metadata), write_rows the next
+// rows of every band (bands[b] holds rows x header.cols floats), commit()
+// the file once every row is written (atomic, as write_geotiff; the
+// temporary beside the target is what GDAL writes into). Rows are gathered
+// into whole rows of tiles (256), each written and flushed once.
+class GeoTiffRowWriter {
+ public:
+  GeoTiffRowWriter(const std::string& path, const Raster& header, int bands = 1);
+  ~GeoTiffRowWriter();
+  GeoTiffRowWriter(const GeoTiffRowWriter&) = delete;
+  GeoTiffRowWriter& operator=(const GeoTiffRowWriter&) = delete;
+  void write_rows(std::size_t rows, const std::vector<const float*>& bands);
+  void commit();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 // The raster in GDAL's `driver` format ("COG", "netCDF", ...; "" or "GTiff":
 // write_geotiff): the GeoTIFF write_geotiff makes, copied by GDALCreateCopy,
 // which any driver that can write (Create or CreateCopy) takes; every file
@@ -53,6 +74,8 @@ void write_geotiff(const std::string& path, const Raster& raster);
 // AtomicOutput commits. UsageError for a driver GDAL lacks or cannot write
 // with, and for "-"; Error when the driver refuses the raster.
 void write_raster(const std::string& path, const Raster& raster, const std::string& driver);
+// True for the drivers write_raster writes as write_geotiff ("" and GTiff).
+bool is_geotiff_driver(const std::string& driver);
 // The check write_raster makes of `driver`, for a tool to make before any work.
 void check_raster_driver(const std::string& driver);
 // A GDAL VRT mosaic of GeoTIFF tiles of one grid (GDALBuildVRT), sources
