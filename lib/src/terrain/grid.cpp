@@ -132,6 +132,67 @@ io::Raster rasterise_top_surface(const io::TriangleMesh& mesh, double x_min, dou
   return r;
 }
 
+namespace {
+
+// The rugosity of window (wr, wc) of k x k cells: `h` points at the DEM's
+// row wr * k, and `rows_left` rows from there are the DEM's (the window's
+// own, and the next one that its last quads reach), of `cols` columns.
+float window_rugosity(const float* h, std::size_t rows_left, std::size_t cols, std::size_t wc, std::size_t k, double dx,
+                      double dy, double min_valid) {
+  double area = 0.0;
+  Eigen::Vector3d vector_area = Eigen::Vector3d::Zero();  // sum of area x upward normal
+  std::size_t quads = 0;
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  for (std::size_t r = 0; r < k; ++r)
+    for (std::size_t c = wc * k; c < (wc + 1) * k; ++c) {
+      const double z = h[r * cols + c];
+      if (!std::isnan(z)) {
+        // Local coordinates keep the normal equations well conditioned.
+        const Eigen::Vector3d p(static_cast<double>(c - wc * k) * dx, -static_cast<double>(r) * dy, 1.0);
+        ata += p * p.transpose();
+        atb += p * z;
+      }
+      // The quad whose north-west corner is this cell (it may reach into the next window).
+      if (r + 1 >= rows_left || c + 1 >= cols) continue;
+      const double nw = z, ne = h[r * cols + c + 1];
+      const double sw = h[(r + 1) * cols + c], se = h[(r + 1) * cols + c + 1];
+      if (std::isnan(nw) || std::isnan(ne) || std::isnan(sw) || std::isnan(se)) continue;
+      const Eigen::Vector3d pnw(0, dy, nw), pne(dx, dy, ne), psw(0, 0, sw), pse(dx, 0, se);
+      const Eigen::Vector3d s1 = 0.5 * (pse - psw).cross(pne - psw), s2 = 0.5 * (pne - psw).cross(pnw - psw);
+      area += s1.norm() + s2.norm();
+      vector_area += s1 + s2;
+      ++quads;
+    }
+  const std::size_t possible = std::min(k, rows_left - 1) * (std::min((wc + 1) * k, cols - 1) - wc * k);
+  if (quads == 0 || static_cast<double>(quads) < min_valid * static_cast<double>(possible))
+    return kNaN;
+  const Eigen::Vector3d plane = ata.ldlt().solve(atb);  // z = a x + b y + c
+  // The surface over its projection onto that plane: |n . sum of
+  // vector areas| <= sum of areas, so never below 1 (dividing the
+  // horizontal area by cos(tilt) instead went below 1 on curved ground).
+  Eigen::Vector3d normal(-plane[0], -plane[1], 1.0);
+  if (!normal.allFinite()) normal = Eigen::Vector3d::UnitZ();
+  const double projected = std::abs(vector_area.dot(normal.normalized()));
+  return projected > 0.0 ? static_cast<float>(area / projected) : kNaN;
+}
+
+// The mean of the finite values of window (wr, wc), `v` pointing at row wr * k.
+float window_average(const float* v, std::size_t cols, std::size_t wc, std::size_t k) {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t r = 0; r < k; ++r)
+    for (std::size_t c = wc * k; c < (wc + 1) * k; ++c) {
+      const float x = v[r * cols + c];
+      if (std::isnan(x)) continue;
+      sum += x;
+      ++n;
+    }
+  return n > 0 ? static_cast<float>(sum / static_cast<double>(n)) : kNaN;
+}
+
+}  // namespace
+
 io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid) {
   check_dem(dem, "dem_rugosity");
   if (!(window_m > 0.0) || !std::isfinite(window_m)) throw UsageError("rugosity window must be positive");
@@ -141,48 +202,12 @@ io::Raster dem_rugosity(const io::Raster& dem, double window_m, double min_valid
   out.band_names = {"rugosity"};
   out.bands.assign(1, std::vector<float>(out.cols * out.rows, kNaN));
   const auto& h = dem.bands[0];
-  const double dx = dem.dx, dy = dem.dy;
   for_each_row(
       out.rows,
       [&](std::size_t wr) {
-        for (std::size_t wc = 0; wc < out.cols; ++wc) {
-          double area = 0.0;
-          Eigen::Vector3d vector_area = Eigen::Vector3d::Zero();  // sum of area x upward normal
-          std::size_t quads = 0;
-          Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
-          Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-          for (std::size_t r = wr * k; r < (wr + 1) * k; ++r)
-            for (std::size_t c = wc * k; c < (wc + 1) * k; ++c) {
-              const double z = h[r * dem.cols + c];
-              if (!std::isnan(z)) {
-                // Local coordinates keep the normal equations well conditioned.
-                const Eigen::Vector3d p(static_cast<double>(c - wc * k) * dx, -static_cast<double>(r - wr * k) * dy, 1.0);
-                ata += p * p.transpose();
-                atb += p * z;
-              }
-              // The quad whose north-west corner is this cell (it may reach into the next window).
-              if (r + 1 >= dem.rows || c + 1 >= dem.cols) continue;
-              const double nw = z, ne = h[r * dem.cols + c + 1];
-              const double sw = h[(r + 1) * dem.cols + c], se = h[(r + 1) * dem.cols + c + 1];
-              if (std::isnan(nw) || std::isnan(ne) || std::isnan(sw) || std::isnan(se)) continue;
-              const Eigen::Vector3d pnw(0, dy, nw), pne(dx, dy, ne), psw(0, 0, sw), pse(dx, 0, se);
-              const Eigen::Vector3d s1 = 0.5 * (pse - psw).cross(pne - psw), s2 = 0.5 * (pne - psw).cross(pnw - psw);
-              area += s1.norm() + s2.norm();
-              vector_area += s1 + s2;
-              ++quads;
-            }
-          const std::size_t possible = (std::min((wr + 1) * k, dem.rows - 1) - wr * k) *
-                                       (std::min((wc + 1) * k, dem.cols - 1) - wc * k);
-          if (quads == 0 || static_cast<double>(quads) < min_valid * static_cast<double>(possible)) continue;
-          const Eigen::Vector3d plane = ata.ldlt().solve(atb);  // z = a x + b y + c
-          // The surface over its projection onto that plane: |n . sum of
-          // vector areas| <= sum of areas, so never below 1 (dividing the
-          // horizontal area by cos(tilt) instead went below 1 on curved ground).
-          Eigen::Vector3d normal(-plane[0], -plane[1], 1.0);
-          if (!normal.allFinite()) normal = Eigen::Vector3d::UnitZ();
-          const double projected = std::abs(vector_area.dot(normal.normalized()));
-          if (projected > 0.0) out.bands[0][wr * out.cols + wc] = static_cast<float>(area / projected);
-        }
+        for (std::size_t wc = 0; wc < out.cols; ++wc)
+          out.bands[0][wr * out.cols + wc] = window_rugosity(h.data() + wr * k * dem.cols, dem.rows - wr * k, dem.cols,
+                                                             wc, k, dem.dx, dem.dy, min_valid);
       },
       {}, "rugosity");
   return out;
@@ -196,23 +221,50 @@ io::Raster window_mean(const io::Raster& raster, double window_m) {
   out.band_names = {raster.band_names.empty() ? std::string("mean") : raster.band_names[0]};
   out.bands.assign(1, std::vector<float>(out.cols * out.rows, kNaN));
   for (std::size_t wr = 0; wr < out.rows; ++wr)
-    for (std::size_t wc = 0; wc < out.cols; ++wc) {
-      double sum = 0.0;
-      std::size_t n = 0;
-      for (std::size_t r = wr * k; r < (wr + 1) * k; ++r)
-        for (std::size_t c = wc * k; c < (wc + 1) * k; ++c) {
-          const float v = raster.bands[0][r * raster.cols + c];
-          if (std::isnan(v)) continue;
-          sum += v;
-          ++n;
-        }
-      if (n > 0) out.bands[0][wr * out.cols + wc] = static_cast<float>(sum / static_cast<double>(n));
-    }
+    for (std::size_t wc = 0; wc < out.cols; ++wc)
+      out.bands[0][wr * out.cols + wc] = window_average(raster.bands[0].data() + wr * k * raster.cols, raster.cols, wc, k);
   return out;
 }
 
+BandedWindows::BandedWindows(const io::Raster& dem, double window_m, bool weights, double min_valid)
+    : dem_(dem), min_valid_(min_valid), weights_(weights) {
+  dem_.bands.clear();
+  if (!(window_m > 0.0) || !std::isfinite(window_m)) throw UsageError("rugosity window must be positive");
+  rugosity = window_lattice(dem_, window_m, k_);
+  if (rugosity.cols == 0 || rugosity.rows == 0) throw UsageError("the DEM is smaller than one rugosity window");
+  weight = rugosity;
+  rugosity.band_names = {"rugosity"};
+  rugosity.bands.assign(1, std::vector<float>(rugosity.cols * rugosity.rows, kNaN));
+  if (weights_) {
+    weight.band_names = {"reef_weight"};
+    weight.bands.assign(1, std::vector<float>(weight.cols * weight.rows, kNaN));
+  }
+}
+
+void BandedWindows::add_band(std::size_t row0, std::size_t rows, const float* h, const float* w) {
+  if (row0 % k_ != 0 || (rows % k_ != 0 && row0 + rows != dem_.rows) || row0 + rows > dem_.rows)
+    throw Error("BandedWindows: a band of rows " + std::to_string(row0) + " to " + std::to_string(row0 + rows) +
+                " does not hold whole windows of " + std::to_string(k_) + " rows");
+  const std::size_t wr0 = row0 / k_, wr1 = std::min(rugosity.rows, (row0 + rows) / k_);
+  if (wr1 <= wr0) return;
+  for_each_row(
+      wr1 - wr0,
+      [&](std::size_t i) {
+        const std::size_t wr = wr0 + i, offset = (wr * k_ - row0) * dem_.cols;
+        for (std::size_t wc = 0; wc < rugosity.cols; ++wc) {
+          rugosity.bands[0][wr * rugosity.cols + wc] =
+              window_rugosity(h + offset, dem_.rows - wr * k_, dem_.cols, wc, k_, dem_.dx, dem_.dy, min_valid_);
+          if (weights_) weight.bands[0][wr * weight.cols + wc] = window_average(w + offset, dem_.cols, wc, k_);
+        }
+      },
+      {}, "rugosity");
+}
+
 ReefSandRugosity rugosity_by_reef(const io::Raster& rugosity, const io::Raster& reef, double window_m) {
-  const io::Raster weight = window_mean(reef, window_m);
+  return rugosity_by_reef_windows(rugosity, window_mean(reef, window_m));
+}
+
+ReefSandRugosity rugosity_by_reef_windows(const io::Raster& rugosity, const io::Raster& weight) {
   if (weight.cols != rugosity.cols || weight.rows != rugosity.rows)
     throw Error("rugosity_by_reef: the rugosity grid and the reef weight's windows differ");
   std::vector<float> on_reef, on_sand;

@@ -126,7 +126,7 @@ std::string to_string(SeafloorKind kind) {
   return "?";
 }
 
-void SyntheticOptions::validate() const {
+void SyntheticOptions::validate(std::uint64_t mesh_vertex_limit) const {
   auto positive = [](double v, const char* what) {
     if (!(v > 0.0) || !std::isfinite(v)) throw UsageError(std::string(what) + " must be a positive number");
   };
@@ -148,7 +148,7 @@ void SyntheticOptions::validate() const {
                        std::to_string(limit) + "; use a coarser resolution or a smaller area");
   };
   grid(resolution_m, kMaxDemCells, "DEM");
-  grid(mesh_resolution_m, kMaxMeshVertices, "mesh");
+  grid(mesh_resolution_m, mesh_vertex_limit, "mesh");
   grid(texture_resolution_m, kMaxTexturePixels, "texture");
 }
 

@@ -50,6 +50,31 @@ struct ReefSandRugosity {
   Summary reef, sand;
 };
 ReefSandRugosity rugosity_by_reef(const io::Raster& rugosity, const io::Raster& reef, double window_m);
+// The same from the windows' mean reef weight (window_mean's grid).
+ReefSandRugosity rugosity_by_reef_windows(const io::Raster& rugosity, const io::Raster& window_weight);
+
+// dem_rugosity's and window_mean's grids, value for value, from a DEM given
+// a band of rows at a time (one never held whole): `dem` gives the grid (its
+// bands are not read). add_band(row0, rows, h, w) takes the heights of DEM
+// rows row0 to row0 + rows, and of the next row where there is one (the
+// last quads of a window reach it: h holds rows + 1 rows then), and with
+// `weights` the reef weight of the same rows (w, rows of them); row0 and
+// rows are whole windows (a multiple of window_rows()), the last band
+// excepted. Bands may come in any order.
+class BandedWindows {
+ public:
+  BandedWindows(const io::Raster& dem, double window_m, bool weights, double min_valid = 0.5);
+  std::size_t window_rows() const { return k_; }
+  void add_band(std::size_t row0, std::size_t rows, const float* h, const float* w);
+  io::Raster rugosity;  // band "rugosity", as dem_rugosity
+  io::Raster weight;    // band "reef_weight", as window_mean of the reef weight (no band without `weights`)
+
+ private:
+  io::Raster dem_;
+  std::size_t k_ = 1;
+  double min_valid_;
+  bool weights_;
+};
 
 // Spearman rank correlation over the positions where both are finite.
 double rank_correlation(const std::vector<float>& a, const std::vector<float>& b);

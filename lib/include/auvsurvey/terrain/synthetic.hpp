@@ -46,6 +46,13 @@ enum class SeafloorKind { uneven, even, flat };
 SeafloorKind parse_seafloor_kind(const std::string& name);  // throws UsageError
 std::string to_string(SeafloorKind kind);
 
+// Bommies and colonies are drawn for the whole extent at once: 4 km^2 (about
+// 250,000 of them) a terrain; a larger site is made in tiles (--origin).
+inline constexpr double kMaxSyntheticArea = 4e6;
+inline constexpr std::uint64_t kMaxDemCells = std::uint64_t{1} << 28;       // 1 GiB of float
+inline constexpr std::uint64_t kMaxMeshVertices = std::uint64_t{1} << 26;   // ~3 GiB with faces
+inline constexpr std::uint64_t kMaxTexturePixels = std::uint64_t{1} << 28;  // 768 MiB of RGB
+
 struct SyntheticOptions {
   SeafloorKind kind = SeafloorKind::uneven;
   double width_m = 50.0;   // along x (east)
@@ -57,16 +64,10 @@ struct SyntheticOptions {
   double roughness = 1.0;  // scales the reef relief (framework, bommies, colonies); 0 leaves rippled sand only
   std::uint64_t seed = 1;
   // Throws UsageError for sizes that are not finite and positive, or grids
-  // larger than the limits below (so no option can exhaust memory).
-  void validate() const;
+  // larger than the limits above (so no option can exhaust memory); a mesh
+  // written in bands (banded.hpp), never held, has a limit of its own.
+  void validate(std::uint64_t mesh_vertex_limit = kMaxMeshVertices) const;
 };
-
-// Bommies and colonies are drawn for the whole extent at once: 4 km^2 (about
-// 250,000 of them) a terrain; a larger site is made in tiles (--origin).
-inline constexpr double kMaxSyntheticArea = 4e6;
-inline constexpr std::uint64_t kMaxDemCells = std::uint64_t{1} << 28;       // 1 GiB of float
-inline constexpr std::uint64_t kMaxMeshVertices = std::uint64_t{1} << 26;   // ~3 GiB with faces
-inline constexpr std::uint64_t kMaxTexturePixels = std::uint64_t{1} << 28;  // 768 MiB of RGB
 
 class SyntheticSurface {
  public:
