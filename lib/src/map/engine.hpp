@@ -208,6 +208,10 @@ float first_occupied_log_odds(const octomap::OcTree& tree, const RayIndex& index
 // Everything OccupancyMap keeps beside its tree.
 struct Engine {
   std::mutex mutex;
+  // One a map, from 1 up across the process: a moved map keeps its engine
+  // and so its serial (ChangeCursor follows it).
+  const std::uint64_t serial = next_serial();
+  static std::uint64_t next_serial();
   std::atomic<bool> pending{false};  // the brick grid holds updates the tree lacks
   BrickGrid bricks;
   std::uint64_t version = 0;

@@ -376,6 +376,25 @@ std::vector<Brick> OccupancyMap::changed_since(std::uint64_t version) const {
   return bricks;
 }
 
+std::uint64_t detail::Engine::next_serial() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+
+std::optional<std::vector<Brick>> ChangeCursor::changes(const OccupancyMap& map) {
+  const detail::Engine& e = *map.engine_;
+  const std::uint64_t now = map.version();
+  if (serial_ != e.serial || now < version_) {
+    serial_ = e.serial;
+    version_ = now;
+    return std::nullopt;
+  }
+  std::vector<Brick> bricks;
+  if (now != version_) bricks = map.changed_since(version_);
+  version_ = now;
+  return bricks;
+}
+
 std::optional<double> OccupancyMap::probability(const Eigen::Vector3d& world) const {
   if (!addressable(world)) return std::nullopt;
   sync();

@@ -187,6 +187,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   // at the centre of the gain cell that holds its centre.
   GainMemo local;
   GainMemo& gains = memo ? *memo : local;
+  gains.follow(map, options.gain.max_range);
   double gain_seconds = 0.0;
   const bool exact = options.gain.method == metrics::GainMethod::exact;
   const std::vector<double>* footprint = nullptr;
@@ -302,8 +303,7 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
   return replan_step(
       map, pose, method, options, &cache.memo_,
       [&]() -> const PlanningMaps& {
-        return cached_maps(map, options, cache.maps_, cache.tile_valid_, cache.map_, cache.version_, cache.key_,
-                           cache.stats_);
+        return cached_maps(map, options, cache.maps_, cache.tile_valid_, cache.changes_, cache.key_, cache.stats_);
       },
       [&](const PlanningMaps& m) -> const std::vector<double>& {
         const std::string key = cache.key_ + " " + gain_key(options);

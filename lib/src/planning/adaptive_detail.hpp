@@ -45,8 +45,8 @@ std::size_t cell_of(const metrics::Lattice& g, const std::vector<unsigned char>&
 void check_area(const map::OccupancyMap& map, const AdaptiveOptions& options);
 // The cache's 2D maps brought up to date with the map (ReplanCache's rule).
 const PlanningMaps& cached_maps(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps& m,
-                                std::vector<unsigned char>& valid, const map::OccupancyMap*& seen,
-                                std::uint64_t& version, std::string& key, ReplanCache::Stats& stats);
+                                std::vector<unsigned char>& valid, map::ChangeCursor& changes, std::string& key,
+                                ReplanCache::Stats& stats);
 
 // ----------------------------------------------------------- frontiers
 // Sets each cluster's rugosity and path length from the vehicle (`start` is

@@ -121,23 +121,23 @@ void check_area(const map::OccupancyMap& map, const AdaptiveOptions& options) {
 // Brings the cache's 2D maps up to date with the map: the tiles that a brick
 // changed since the last call can reach are read again.
 const PlanningMaps& cached_maps(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps& m,
-                                std::vector<unsigned char>& valid, const map::OccupancyMap*& seen,
-                                std::uint64_t& version, std::string& key, ReplanCache::Stats& stats) {
+                                std::vector<unsigned char>& valid, map::ChangeCursor& changes, std::string& key,
+                                ReplanCache::Stats& stats) {
   check_area(map, options);
   const std::string now = maps_key(map, options);
-  if (seen != &map || key != now || m.lattice.size() == 0) {
+  const auto changed = changes.changes(map);
+  if (!changed || key != now || m.lattice.size() == 0) {
     init_maps(options, m);
     valid.assign(tiles_along(m.lattice.nx) * tiles_along(m.lattice.ny), 0);
-    seen = &map;
     key = now;
-  } else if (map.version() != version) {
+  } else if (!changed->empty()) {
     const metrics::Lattice& g = m.lattice;
     const std::size_t tnx = tiles_along(g.nx), tny = tiles_along(g.ny);
     const double tile = static_cast<double>(kPlanningTileCells) * g.cell;
     // rugosity_grid reads the columns within half a window and a voxel of a
     // tile; one more voxel of slack for the voxel lattice's snapping.
     const double reach = 0.5 * options.rugosity_window_m + 2.0 * map.resolution();
-    for (const map::Brick& b : map.changed_since(version)) {
+    for (const map::Brick& b : *changed) {
       const double a0 = std::floor((b.min.x() - reach - g.x_min) / tile), a1 = std::floor((b.max.x() + reach - g.x_min) / tile);
       const double c0 = std::floor((b.min.y() - reach - g.y_min) / tile), c1 = std::floor((b.max.y() + reach - g.y_min) / tile);
       if (a1 < 0.0 || c1 < 0.0 || a0 >= static_cast<double>(tnx) || c0 >= static_cast<double>(tny)) continue;
@@ -148,7 +148,6 @@ const PlanningMaps& cached_maps(const map::OccupancyMap& map, const AdaptiveOpti
         for (std::size_t i = i0; i <= i1; ++i) valid[j * tnx + i] = 0;
     }
   }
-  version = map.version();
   if (!map.empty())
     for (std::size_t t = 0; t < valid.size(); ++t) {
       if (valid[t]) {
@@ -177,7 +176,7 @@ PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& 
 }
 
 const PlanningMaps& ReplanCache::maps(const map::OccupancyMap& map, const AdaptiveOptions& options) {
-  return cached_maps(map, options, maps_, tile_valid_, map_, version_, key_, stats_);
+  return cached_maps(map, options, maps_, tile_valid_, changes_, key_, stats_);
 }
 
 std::size_t planning_cell(const PlanningMaps& maps, double x, double y) {

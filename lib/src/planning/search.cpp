@@ -43,6 +43,28 @@ void GainMemo::invalidate(const Eigen::Vector2d& min, const Eigen::Vector2d& max
   }
 }
 
+void GainMemo::follow(const map::OccupancyMap& map, double max_range) {
+  const auto changed = changes_.changes(map);
+  if (!changed) {
+    gains_.clear();
+    return;
+  }
+  // A frame changes bricks one above another: one box a column of them.
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> columns;
+  for (const map::Brick& b : *changed) {
+    const Eigen::Vector2d min = b.min.head<2>(), max = b.max.head<2>();
+    if (columns.empty() || columns.back().first != min) columns.emplace_back(min, max);
+  }
+  std::sort(columns.begin(), columns.end(), [](const auto& a, const auto& b) {
+    return std::make_pair(a.first.x(), a.first.y()) < std::make_pair(b.first.x(), b.first.y());
+  });
+  columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
+  for (const auto& [min, max] : columns) {
+    if (gains_.empty()) break;
+    invalidate(min, max, max_range);
+  }
+}
+
 // --------------------------------------------------------------------- A*
 
 GridPath astar(const metrics::Lattice& g, const std::vector<unsigned char>& inside, std::size_t start,

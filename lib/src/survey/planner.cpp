@@ -185,9 +185,6 @@ class AdaptivePlanner : public Planner {
     out.path = step.path;
     return out;
   }
-  void map_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) override {
-    cache_.memo().invalidate(min, max, options_.gain.max_range);
-  }
 
  private:
   planning::Method method_;

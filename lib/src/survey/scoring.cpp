@@ -133,16 +133,14 @@ class TiledScorer::Impl {
     options_key_ = key.value();
   }
 
-  void mark_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
-    for (auto& t : tiles_)
-      if (overlaps(t.outer, min, max)) t.dirty = true;
-  }
-  void mark_all_changed() {
-    for (auto& t : tiles_) t.dirty = true;
-  }
-
   Score score(const map::OccupancyMap& map) {
     const auto start = std::chrono::steady_clock::now();
+    // What changed since the last score, from the map's own record.
+    if (const auto changed = changes_.changes(map)) {
+      for (const map::Brick& b : *changed) mark_changed(b.min.head<2>(), b.max.head<2>());
+    } else {
+      for (auto& t : tiles_) t.dirty = true;
+    }
     Score score;
     score.tiles = tiles_.size();
     if (options_.tile_m <= 0.0) {
@@ -190,6 +188,29 @@ class TiledScorer::Impl {
 
  private:
   static constexpr std::uint64_t kCacheVersion = 1;
+
+  // Marks the tiles whose core or margin meets the XY box.
+  void mark_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
+    if (options_.tile_m <= 0.0) {
+      tiles_.front().dirty = true;
+      return;
+    }
+    // The tiles' columns and rows the box can reach (one of slack each way), then the exact test.
+    const double tile = options_.tile_m, margin = options_.margin_m;
+    auto first = [&](double v, double lo, std::size_t n) {
+      return static_cast<std::size_t>(std::clamp(std::floor((v - margin - lo) / tile) - 1.0, 0.0, double(n - 1)));
+    };
+    auto last = [&](double v, double lo, std::size_t n) {
+      return static_cast<std::size_t>(std::clamp(std::floor((v + margin - lo) / tile) + 1.0, 0.0, double(n - 1)));
+    };
+    const std::size_t i0 = first(min.x(), area_.min.x(), nx_), i1 = last(max.x(), area_.min.x(), nx_);
+    const std::size_t j0 = first(min.y(), area_.min.y(), ny_), j1 = last(max.y(), area_.min.y(), ny_);
+    for (std::size_t j = j0; j <= j1; ++j)
+      for (std::size_t i = i0; i <= i1; ++i) {
+        Tile& t = tiles_[j * nx_ + i];
+        if (overlaps(t.outer, min, max)) t.dirty = true;
+      }
+  }
 
   std::size_t tile_of(double x, double y) const {
     const double tile = options_.tile_m;
@@ -427,6 +448,7 @@ class TiledScorer::Impl {
   std::unique_ptr<eval::SurfaceDistance> truth_distance_;
   std::uint64_t options_key_ = 0;
   std::unordered_map<std::size_t, Tile> loaded_;  // from load_state, until their tile is dirty
+  map::ChangeCursor changes_;                      // the map's changes since the last score
 };
 
 TiledScorer::TiledScorer(const io::TriangleMesh& truth, ScoreOptions options)
@@ -434,8 +456,6 @@ TiledScorer::TiledScorer(const io::TriangleMesh& truth, ScoreOptions options)
 TiledScorer::~TiledScorer() = default;
 TiledScorer::TiledScorer(TiledScorer&&) noexcept = default;
 TiledScorer& TiledScorer::operator=(TiledScorer&&) noexcept = default;
-void TiledScorer::mark_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max) { impl_->mark_changed(min, max); }
-void TiledScorer::mark_all_changed() { impl_->mark_all_changed(); }
 Score TiledScorer::score(const map::OccupancyMap& map) { return impl_->score(map); }
 std::vector<std::string> TiledScorer::summary_header() const { return impl_->header(); }
 std::vector<std::string> TiledScorer::summary_values(const Score& score) const { return impl_->values(score); }

@@ -537,15 +537,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
           continue;
         }
         times.insert_s += seconds_since(t0);
-        // Rays run from the camera to each point: nothing outside their box changed.
-        Eigen::Vector2d lo = pose.position.head<2>(), hi = lo;
-        for (const auto& p : cloud.points) {
-          lo = lo.cwiseMin(p.head<2>());
-          hi = hi.cwiseMax(p.head<2>());
-        }
-        const double pad = result.map.resolution();
-        scorer.mark_changed(lo.array() - pad, hi.array() + pad);
-        planner->map_changed(lo.array() - pad, hi.array() + pad);
+        // The scorer and the planner learn what the frame changed from the map.
         report_progress(callbacks.progress, progress_text, static_cast<std::size_t>(flown), static_cast<std::size_t>(options.budget_m));
       }
       if (stopped) break;

@@ -219,6 +219,47 @@ TEST(Engine, ChangedSinceReportsTheBricksAScanTouched) {
   EXPECT_GT(fb.size(), fa.size());
 }
 
+// A consumer's cursor: everything on its first look and for another map, then
+// exactly the bricks changed since its last look, whatever object holds the map.
+TEST(Engine, ChangeCursorFollowsOneMap) {
+  map::OccupancyMap m(0.1);
+  map::ChangeCursor cursor;
+  EXPECT_FALSE(cursor.changes(m));  // first look: take everything as changed
+  const auto none = cursor.changes(m);
+  ASSERT_TRUE(none);
+  EXPECT_TRUE(none->empty());
+  auto a = synthetic::stereo_view(0.0, 0.0, 3.0, 32, 24, 1);
+  m.insert_scan(a.points, a.origin, map::SensorModel::camera());
+  const auto first = cursor.changes(m);
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->size(), m.changed_since(0).size());
+  EXPECT_TRUE(cursor.changes(m)->empty());  // moved to now
+  // A map moved into another object goes on where it was.
+  map::OccupancyMap moved = std::move(m);
+  auto b = synthetic::stereo_view(20.0, 0.0, 3.0, 32, 24, 2);
+  moved.insert_scan(b.points, b.origin, map::SensorModel::camera());
+  const auto second = cursor.changes(moved);
+  ASSERT_TRUE(second);
+  ASSERT_FALSE(second->empty());
+  for (const auto& brick : *second) EXPECT_GT(brick.max.x(), 15.0);
+  EXPECT_EQ(second->size(), moved.changed_since(1).size());
+  // Another map, even at the same version: everything again; reset() forgets.
+  map::OccupancyMap other(0.1);
+  other.insert_scan(a.points, a.origin, map::SensorModel::camera());
+  other.insert_scan(b.points, b.origin, map::SensorModel::camera());
+  ASSERT_EQ(other.version(), moved.version());
+  EXPECT_FALSE(cursor.changes(other));
+  EXPECT_TRUE(cursor.changes(other)->empty());
+  cursor.reset();
+  EXPECT_FALSE(cursor.changes(other));
+  // forget() is a change too.
+  other.forget({b.points.front()});
+  const auto forgotten = cursor.changes(other);
+  ASSERT_TRUE(forgotten);
+  ASSERT_EQ(forgotten->size(), 1u);
+  EXPECT_EQ(forgotten->front().id, other.brick_at(b.points.front()).id);
+}
+
 TEST(Engine, ConstantPerPointEvidenceIsTheModel) {
   const map::SensorModel model = map::SensorModel::camera();
   map::OccupancyMap plain(0.05), per_point(0.05);

@@ -431,6 +431,53 @@ TEST(Replan, DeterministicAndGainOnlyWherePopped) {
   EXPECT_EQ(memo.size(), 0u);  // every view lies within max_range (10 m) of the box
 }
 
+// The memo learns what changed from the map: gains whose views reach a
+// changed brick go, the others stay, and a step with the memo is a step
+// without one.
+TEST(GainMemo, FollowsTheMapsChanges) {
+  map::OccupancyMap m(0.1);
+  GainMemo memo;
+  memo.store(1.0, 1.0, 3.0, 0.5);
+  memo.follow(m, 2.0);  // a map it did not follow: nothing it holds is known to be of it
+  EXPECT_EQ(memo.size(), 0u);
+  memo.store(1.0, 1.0, 3.0, 0.5);
+  memo.store(20.0, 1.0, 3.0, 0.25);
+  memo.follow(m, 2.0);
+  EXPECT_EQ(memo.size(), 2u);  // nothing changed
+  // A patch of floor under the first view: its gain goes, the far one stays.
+  add_surface(m, flat, 0.0, 0.0, 2.0, 2.0, map::SensorModel::camera());
+  memo.follow(m, 2.0);
+  EXPECT_FALSE(memo.find(1.0, 1.0, 3.0));
+  ASSERT_TRUE(memo.find(20.0, 1.0, 3.0));
+  EXPECT_EQ(*memo.find(20.0, 1.0, 3.0), 0.25);
+  // Moved, the map is the same map; another map holds none of these gains.
+  map::OccupancyMap moved = std::move(m);
+  memo.follow(moved, 2.0);
+  EXPECT_EQ(memo.size(), 1u);
+  const map::OccupancyMap other(0.1);
+  memo.follow(other, 2.0);
+  EXPECT_EQ(memo.size(), 0u);
+
+  // replan with a memo across a change of the map plans as replan afresh.
+  map::OccupancyMap site = strip_site(rough, flat);
+  AdaptiveOptions o = small_options(12.0, 4.0);
+  o.gain.method = metrics::GainMethod::exact;
+  GainMemo warm;
+  replan(site, {7.0, 2.0, 0.0}, Method::proposed, o, &warm);
+  const std::size_t before = warm.size();
+  ASSERT_GT(before, 0u);
+  // The camera sees the rough west strip, above where the sonar put it.
+  add_surface(site, rough, 0.0, 0.0, 4.0, 4.0, map::SensorModel::camera());
+  const ReplanStep with = replan(site, {7.0, 2.0, 0.0}, Method::proposed, o, &warm);
+  EXPECT_GT(with.views_cast, 0u);  // the memo dropped what the change reached
+  const ReplanStep fresh = replan(site, {7.0, 2.0, 0.0}, Method::proposed, o);
+  EXPECT_EQ(path_bytes(with.path), path_bytes(fresh.path));
+  std::ostringstream ew, ef;
+  write_explain(ew, with, {7.0, 2.0, 0.0});
+  write_explain(ef, fresh, {7.0, 2.0, 0.0});
+  EXPECT_EQ(ew.str(), ef.str());
+}
+
 TEST(Replan, ExplainListsClustersGoalsAndCostTerms) {
   const map::OccupancyMap m = strip_site(rough, flat);
   const AdaptiveOptions o = small_options(12.0, 4.0);

@@ -187,7 +187,7 @@ TEST(TiledScorer, SubvoxelHeightfieldTilesMatchTheWholeArea) {
 }
 
 // Rebuilding only the tiles whose voxels changed gives exactly the numbers of
-// a fresh score of the whole map.
+// a fresh score of the whole map; the scorer learns what changed from the map.
 TEST(TiledScorer, IncrementalEqualsFresh) {
   // The west half first; 1 m margins, so views over the east edge touch only the east tiles.
   map::OccupancyMap m = camera_map(1.0, 3.0);
@@ -200,21 +200,19 @@ TEST(TiledScorer, IncrementalEqualsFresh) {
   sim::FastCloudOptions fo;
   fo.pixel_step = 6;
   map::InsertReport report;
-  Eigen::Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
-  for (double y = 1.0; y <= 7.0; y += 2.0) {
-    const Pose pose = downward_camera_pose(Eigen::Vector3d(7.0, y, reef().height_at(7.0, y) + 3.0), M_PI / 2);
-    const io::PointCloud cloud = sensors::voxel_downsample(simulator.fast_cloud(pose, 100, fo), 0.05, "view");
-    map::insert_cloud(m, cloud, "view", {}, report);
-    lo = lo.cwiseMin(pose.position.head<2>());
-    hi = hi.cwiseMax(pose.position.head<2>());
-    for (const auto& p : cloud.points) {
-      lo = lo.cwiseMin(p.head<2>());
-      hi = hi.cwiseMax(p.head<2>());
+  auto add_east = [&](map::OccupancyMap& to) {
+    for (double y = 1.0; y <= 7.0; y += 2.0) {
+      const Pose pose = downward_camera_pose(Eigen::Vector3d(7.0, y, reef().height_at(7.0, y) + 3.0), M_PI / 2);
+      const io::PointCloud cloud = sensors::voxel_downsample(simulator.fast_cloud(pose, 100, fo), 0.05, "view");
+      map::insert_cloud(to, cloud, "view", {}, report);
     }
-  }
-  scorer.mark_changed(lo, hi);
+  };
+  add_east(m);
   const survey::Score second = scorer.score(m);
   EXPECT_EQ(second.tiles_rebuilt, 2u);
+  // A changed brick (0.8 m) may reach into a west tile's margin: that tile is
+  // looked at and kept, its input unchanged.
+  EXPECT_LE(second.tiles_reused, 2u);
   survey::TiledScorer fresh(reef().mesh, score_options(4.0, 1.0));
   const survey::Score all = fresh.score(m);
   EXPECT_EQ(scorer.summary_values(second), fresh.summary_values(all));
@@ -223,7 +221,27 @@ TEST(TiledScorer, IncrementalEqualsFresh) {
   // Nothing changed: nothing is rebuilt, and the numbers stay.
   const survey::Score third = scorer.score(m);
   EXPECT_EQ(third.tiles_rebuilt, 0u);
+  EXPECT_EQ(third.tiles_reused, 0u);
   EXPECT_EQ(scorer.summary_values(third), scorer.summary_values(second));
+  // A map moved into another object is the same map: nothing to rebuild.
+  map::OccupancyMap moved = std::move(m);
+  const survey::Score fourth = scorer.score(moved);
+  EXPECT_EQ(fourth.tiles_rebuilt + fourth.tiles_reused, 0u);
+  EXPECT_EQ(scorer.summary_values(fourth), scorer.summary_values(second));
+  // Another map is new everywhere, even one at the same version: every tile
+  // is looked at again (here the same points: all reused), and the score is
+  // that map's.
+  map::OccupancyMap again = camera_map(1.0, 3.0);
+  add_east(again);
+  ASSERT_EQ(again.version(), moved.version());
+  const survey::Score fifth = scorer.score(again);
+  EXPECT_EQ(fifth.tiles_rebuilt, 0u);
+  EXPECT_EQ(fifth.tiles_reused, 4u);
+  EXPECT_EQ(scorer.summary_values(fifth), scorer.summary_values(second));
+  const map::OccupancyMap west = camera_map(1.0, 3.0);
+  const survey::Score sixth = scorer.score(west);
+  EXPECT_EQ(sixth.tiles_rebuilt, 2u);
+  EXPECT_EQ(scorer.summary_values(sixth), scorer.summary_values(first));
 }
 
 // A saved state scores a map like a rebuild, tile by tile: the tiles whose

@@ -190,7 +190,8 @@ class OccupancyMap {
   // (information gain) recomputes only where the map changed.
   std::uint64_t version() const;
   // The bricks that insertions touched after `version` (in id order); every
-  // voxel whose log-odds changed lies in one of them.
+  // voxel whose log-odds changed lies in one of them. A consumer keeps its
+  // place with a ChangeCursor (below).
   std::vector<Brick> changed_since(std::uint64_t version) const;
   // The brick holding a world point; its box.
   Brick brick_at(const Eigen::Vector3d& world) const;
@@ -273,6 +274,32 @@ class OccupancyMap {
                    bool camera);
   std::unique_ptr<detail::Engine> engine_;
   friend OccupancyMap read_map_bytes(const std::string& bytes, const std::string& name);
+  friend class ChangeCursor;
+};
+
+// The one way to learn what changed in a map: a cursor is a consumer's place
+// in one map's changes (the scorer's tiles, the planner's gains and 2D maps
+// each keep one). It follows a map, not an address: a map moved into another
+// object goes on where it was, and a map read, made or assembled anew is
+// another map.
+//
+//   map::ChangeCursor cursor;
+//   cursor.changes(map);                 // nullopt: everything is new to it
+//   map.insert_scan(...);
+//   for (const map::Brick& b : *cursor.changes(map)) ...  // the scan's bricks
+class ChangeCursor {
+ public:
+  // The bricks the map changed since the last call (changed_since, in id
+  // order; empty when nothing changed), and the cursor moved to now.
+  // nullopt on the first call and for another map than the last call's:
+  // the caller takes everything as changed.
+  std::optional<std::vector<Brick>> changes(const OccupancyMap& map);
+  // Forgets the map: the next call answers nullopt.
+  void reset() { serial_ = 0; }
+
+ private:
+  std::uint64_t serial_ = 0;  // the map's (never 0)
+  std::uint64_t version_ = 0;
 };
 
 // The frame's sidecar beside a map file: the name with its extension

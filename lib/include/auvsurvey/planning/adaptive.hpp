@@ -252,21 +252,26 @@ std::vector<FrontierCluster> find_frontiers(const metrics::Lattice& lattice, con
 
 // Gains of planning cells, keyed by cell centre and camera z, so one memo
 // serves steps over the same lattice. Recomputation rule: a gain is valid as
-// long as the map is unchanged within max_range of the view; a caller that
-// inserts data into the map calls invalidate() with the XY box of what it
-// inserted (grown by nothing: the memo adds the view's reach itself), or
-// clear(). plan-path keeps no memo between calls (every shell step reads a new
-// map), so each call ray casts only the cells its search pops.
+// long as the map is unchanged within max_range of the view. The memo learns
+// what changed from the map itself: replan calls follow() before its search.
+// plan-path keeps no memo between calls (every shell step reads a new map),
+// so each call ray casts only the cells its search pops.
 class GainMemo {
  public:
   std::optional<double> find(double x, double y, double z) const;
   void store(double x, double y, double z, double fraction);
+  // Catches up with `map` (map::ChangeCursor): drops every gain whose view
+  // could reach a brick the map changed since the last call (invalidate with
+  // the brick's XY box), and every gain when the last call followed another
+  // map or none.
+  void follow(const map::OccupancyMap& map, double max_range);
   // Drops every gain whose view could reach into the box (max_range around it).
   void invalidate(const Eigen::Vector2d& min, const Eigen::Vector2d& max, double max_range);
   void clear() { gains_.clear(); }
   std::size_t size() const { return gains_.size(); }
 
  private:
+  map::ChangeCursor changes_;
   struct Key {
     long long x, y, z;  // millimetres
     bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
@@ -280,12 +285,12 @@ class GainMemo {
 
 // What replan keeps between the steps of one survey over one map, so that a
 // step recomputes only what the insertions since the last step can have
-// changed (map::OccupancyMap::changed_since): the 2D maps' tiles within half
-// a rugosity window (and a voxel) of a changed brick, the footprint gains
-// when anything changed (the whole lattice: milliseconds), and the exact gains
-// (memo(), under GainMemo's rule: the caller invalidates it). A step with a
-// cache gives the same path as one without. The cache follows one map
-// object; another map, or other options, start it afresh.
+// changed (the map's own record, map::ChangeCursor): the 2D maps' tiles
+// within half a rugosity window (and a voxel) of a changed brick, the
+// footprint gains when anything changed (the whole lattice: milliseconds),
+// and the exact gains (memo(), which follows the map the same way). A step
+// with a cache gives the same path as one without. The cache follows one
+// map; another map, or other options, start it afresh.
 class ReplanCache {
  public:
   GainMemo& memo() { return memo_; }
@@ -304,8 +309,7 @@ class ReplanCache {
   friend ReplanStep replan(const map::OccupancyMap&, const VehiclePose&, Method, const AdaptiveOptions&,
                            ReplanCache&);
   GainMemo memo_;
-  const map::OccupancyMap* map_ = nullptr;
-  std::uint64_t version_ = 0;
+  map::ChangeCursor changes_;                 // the 2D maps' place in the map's changes
   std::string key_;                           // the options the maps were made with
   PlanningMaps maps_;
   std::vector<unsigned char> tile_valid_;     // tiles kept; outside the map's bounds: never kept

@@ -39,9 +39,6 @@ class Planner {
   virtual ~Planner() = default;
   // The waypoints to fly next, from the vehicle's pose over the map as it is.
   virtual PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) = 0;
-  // Voxels inside this XY box changed (an adaptive planner drops the gains
-  // it kept there).
-  virtual void map_changed(const Eigen::Vector2d& /*min*/, const Eigen::Vector2d& /*max*/) {}
   // What next() depends on besides the map and the vehicle's pose, as bytes
   // for a survey checkpoint (survey/checkpoint.hpp), and back into a planner
   // made with the same options: a pattern's position along its path, the

@@ -17,9 +17,11 @@
 //     so windows never straddle a seam), from the reconstruction with its
 //     margin (triangles are clipped to each window exactly).
 // Sums over tiles give the same statistics mesh-eval computes over one
-// mesh. Only tiles whose core or margin holds a changed voxel are rebuilt
-// (mark_changed); the others keep their numbers, which are exactly what a
-// rebuild would give (each tile's samples have their own seed).
+// mesh. Only tiles whose core or margin holds a changed voxel are rebuilt:
+// the scorer learns what changed from the map itself (map::ChangeCursor,
+// the bricks changed since its last score; a map it has not scored yet
+// changed everywhere). The others keep their numbers, which are exactly
+// what a rebuild would give (each tile's samples have their own seed).
 //
 // Tiles without enough points for a surface contribute nothing: the
 // distances and windows are then over the tiles that hold a reconstruction
@@ -87,10 +89,9 @@ class TiledScorer {
   TiledScorer(TiledScorer&&) noexcept;
   TiledScorer& operator=(TiledScorer&&) noexcept;
 
-  // Voxels inside this XY box (world metres) may have changed.
-  void mark_changed(const Eigen::Vector2d& min, const Eigen::Vector2d& max);
-  void mark_all_changed();
-  // Rebuilds the changed tiles from `map` and sums all tiles.
+  // Rebuilds the tiles whose core or margin meets a brick `map` changed
+  // since the last score (all of them for another map than the last's) and
+  // sums all tiles.
   Score score(const map::OccupancyMap& map);
   // The summary row as mesh-eval writes it (columns eval::summary_columns).
   std::vector<std::string> summary_header() const;
