@@ -6,7 +6,7 @@
 #   sh examples/scale-benchmark.sh OUT SIDE [TILE_EDGE]
 #
 # Wall time depends on what else the machine runs; CPU time (user + system)
-# much less. Stages: the truth terrain (terrain-make, held whole), a 10 m Zamboni
+# much less. Stages: the truth terrain (terrain-make, in bands), a 10 m Zamboni
 # multibeam prior into a map set (sonar2oct), the rugosity mosaic of the set
 # (oct-rugosity: GeoTIFF tiles, VRT and CSV), the exact gain mosaic of views
 # every 10 m (oct-infogain, stride 16, 8 m rays: within the set's 5 m margin);

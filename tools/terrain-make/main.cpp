@@ -5,6 +5,7 @@
 #include <auvsurvey/io/csv.hpp>
 #include <auvsurvey/io/file.hpp>
 #include <auvsurvey/io/raster.hpp>
+#include <auvsurvey/terrain/banded.hpp>
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/import.hpp>
 #include <auvsurvey/terrain/mosaic.hpp>
@@ -12,8 +13,9 @@
 
 #include <chrono>
 #include <cmath>
-#include <optional>
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 
 using namespace auvsurvey;
 
@@ -23,6 +25,21 @@ std::string fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
   return buf;
+}
+
+// AUVSURVEY_TERRAIN_BAND_ROWS: the rows a synthetic site is made and written
+// in (0: held whole, as an import or a mosaic is); unset: terrain-make's own.
+std::optional<std::size_t> band_rows_from_environment() {
+  const char* text = std::getenv("AUVSURVEY_TERRAIN_BAND_ROWS");
+  if (!text || !*text) return terrain::BandedOptions{}.band_rows;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long n = std::strtoull(text, &end, 10);
+  if (*end || errno || text[0] == '-' || n > (1ull << 31))
+    throw UsageError(std::string("AUVSURVEY_TERRAIN_BAND_ROWS must be a number of rows (0: the whole site), not '") +
+                     text + "'");
+  if (n == 0) return std::nullopt;
+  return static_cast<std::size_t>(n);
 }
 
 }  // namespace
@@ -123,6 +140,10 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     terrain::Terrain t;
     terrain::MosaicReport mosaic_report;
+    // A synthetic site is made and written a band of rows at a time
+    // (terrain/banded.hpp), the same bytes as the site held whole; then only
+    // the DEM's grid, the counts and the windows' grids are held here.
+    std::optional<terrain::BandedTerrain> banded;
     if (input.empty()) {
       if (!crop.empty() || import.recentre || (import.depth_positive_down && !is_mosaic) ||
           !import.target_crs.empty() || import.refuse_geographic)
@@ -148,6 +169,20 @@ int main(int argc, char** argv) {
         if (!piece.empty()) mosaic.piece_m = std::array<double, 2>{piece[0], piece[1]};
         for (const auto& p : places) mosaic.places.push_back(terrain::parse_placement(p));
         t = terrain::make_mosaic_terrain(mosaic, &mosaic_report, tool.progress());
+      } else if (const std::optional<std::size_t> band_rows = band_rows_from_environment()) {
+        terrain::BandedOptions options;
+        options.band_rows = *band_rows;
+        synthetic.validate(terrain::kMaxStreamedMeshVertices);
+        terrain::Terrain grid;
+        grid.dem = terrain::synthetic_dem_grid(synthetic);
+        if (grid.x_max() - grid.x_min() >= window && grid.y_max() - grid.y_min() >= window) options.window_m = window;
+        else if (!rugosity_out.empty())
+          throw UsageError("the terrain is smaller than one --truth-window of " + human_number(window) + " m");
+        if (io::is_geotiff_driver(raster_driver)) options.reef_mask_path = reef_mask_out;
+        else options.keep_reef = !reef_mask_out.empty();
+        banded = terrain::write_synthetic_terrain(stem, synthetic, options, tool.progress());
+        t.dem = std::move(banded->dem);
+        if (banded->reef) t.reef = std::move(*banded->reef);
       } else {
         t = terrain::make_synthetic_terrain(synthetic, tool.progress());
       }
@@ -181,17 +216,27 @@ int main(int argc, char** argv) {
     const bool fits = t.x_max() - t.x_min() >= window && t.y_max() - t.y_min() >= window;
     if (!fits && !rugosity_out.empty())
       throw UsageError("the terrain is smaller than one --truth-window of " + human_number(window) + " m");
-    std::optional<io::Raster> rugosity;
-    if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
-    terrain::save_terrain(stem, t);
+    std::optional<io::Raster> rugosity, reef_windows;
+    if (banded) {
+      rugosity = std::move(banded->rugosity);
+      reef_windows = std::move(banded->reef_windows);
+    } else {
+      if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
+      if (fits && !t.reef.bands.empty()) reef_windows = terrain::window_mean(t.reef, window);
+      terrain::save_terrain(stem, t);
+    }
     if (!rugosity_out.empty()) io::write_raster(rugosity_out, *rugosity, raster_driver);
-    if (!reef_mask_out.empty()) io::write_raster(reef_mask_out, t.reef, raster_driver);
+    if (!reef_mask_out.empty() && !t.reef.bands.empty()) io::write_raster(reef_mask_out, t.reef, raster_driver);
     if (!placements_out.empty()) terrain::write_placements_csv(placements_out, mosaic, mosaic_report);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const std::uint64_t vertices = banded ? banded->mesh_vertices : t.mesh.vertices.size();
+    const std::uint64_t faces = banded ? banded->mesh_faces : t.mesh.faces.size();
+    const std::size_t texture_width = banded ? banded->texture_width : t.texture.width;
+    const std::size_t texture_height = banded ? banded->texture_height : t.texture.height;
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
-              human_number(t.dem.dx) + " m, mesh " + std::to_string(t.mesh.vertices.size()) + " vertices / " +
-              std::to_string(t.mesh.faces.size()) + " triangles, texture " + std::to_string(t.texture.width) + " x " +
-              std::to_string(t.texture.height) + "; " + fixed(seconds, 1) + " s");
+              human_number(t.dem.dx) + " m, mesh " + std::to_string(vertices) + " vertices / " +
+              std::to_string(faces) + " triangles, texture " + std::to_string(texture_width) + " x " +
+              std::to_string(texture_height) + "; " + fixed(seconds, 1) + " s");
     // The extent in the DEM's own coordinates, as --area takes it (plan-path, survey).
     tool.note("extent " + io::format_short(t.x_min()) + "," + io::format_short(t.y_min()) + "," +
               io::format_short(t.x_max()) + "," + io::format_short(t.y_max()) + " (XMIN,YMIN,XMAX,YMAX for --area)");
@@ -213,8 +258,8 @@ int main(int argc, char** argv) {
     tool.note("rugosity in " + human_number(window) + " m windows (" + std::to_string(s.count) +
               "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
               fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
-    if (t.reef.bands.empty()) return;
-    const terrain::ReefSandRugosity by_reef = terrain::rugosity_by_reef(*rugosity, t.reef, window);
+    if (!reef_windows) return;
+    const terrain::ReefSandRugosity by_reef = terrain::rugosity_by_reef_windows(*rugosity, *reef_windows);
     auto part = [&](const terrain::Summary& p) {
       return "(" + std::to_string(p.count) + ")" +
              (p.count ? ": 5% " + fixed(p.p05, 3) + ", median " + fixed(p.median, 3) + ", 95% " + fixed(p.p95, 3)
