@@ -14,6 +14,7 @@
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/terrain/grid.hpp"
+#include "sampling.hpp"
 
 namespace auvsurvey::terrain {
 namespace {
@@ -96,16 +97,8 @@ void check_disk(const std::string& path, std::uint64_t bytes) {
 }  // namespace
 
 io::Raster synthetic_dem_grid(const SyntheticOptions& o) {
-  // As detail::sample_dem lays it out.
-  io::Raster dem;
-  dem.cols = cells_along(o.width_m, o.resolution_m);
-  dem.rows = cells_along(o.length_m, o.resolution_m);
-  dem.dx = o.width_m / static_cast<double>(dem.cols);
-  dem.dy = o.length_m / static_cast<double>(dem.rows);
-  dem.x_min = o.x_min;
-  dem.y_max = o.y_min + o.length_m;
-  dem.band_names = {"height_m"};
-  return dem;
+  return detail::dem_grid(o.x_min, o.y_min, o.width_m, o.length_m, cells_along(o.width_m, o.resolution_m),
+                          cells_along(o.length_m, o.resolution_m));
 }
 
 BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOptions& o, const BandedOptions& banded,
@@ -119,14 +112,9 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
   io::Raster reef_header = dem;
   reef_header.band_names = {"reef_weight"};
 
-  // The mesh's grid and size, checked against the disk before any work.
-  io::Raster grid;
-  grid.cols = cells_along(o.width_m, o.mesh_resolution_m);
-  grid.rows = cells_along(o.length_m, o.mesh_resolution_m);
-  grid.dx = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(grid.cols);
-  grid.dy = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(grid.rows);
-  grid.x_min = dem.x_min;
-  grid.y_max = dem.y_max;
+  // The mesh's grid (detail::sample_mesh's) and size, checked against the disk before any work.
+  const io::Raster grid =
+      detail::mesh_grid(dem, cells_along(o.width_m, o.mesh_resolution_m), cells_along(o.length_m, o.mesh_resolution_m));
   result.mesh_vertices = static_cast<std::uint64_t>(grid.cols) * grid.rows;
   result.mesh_faces = 2 * static_cast<std::uint64_t>(grid.cols - 1) * (grid.rows - 1);
   check_disk(stem + ".ply", 300 + 24 * result.mesh_vertices + 13 * result.mesh_faces);
@@ -216,28 +204,20 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
     ply.commit();
   }
 
-  // The texture, as detail::sample_texture samples it, a band of rows at a time.
+  // The texture, as detail::sample_texture samples it (texture_row), a band of rows at a time.
   result.texture_width = cells_along(o.width_m, o.texture_resolution_m);
   result.texture_height = cells_along(o.length_m, o.texture_resolution_m);
   {
     const std::size_t width = result.texture_width, height = result.texture_height;
     PngRowWriter png(stem + ".png", width, height);
-    const double px = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(width);
-    const double py = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(height);
+    const auto albedo = [&](double x, double y) { return surface.albedo(x, y); };
     const std::size_t tex_band = band_rows_for(banded.band_rows, width, 1);
     std::vector<std::uint8_t> rgb(tex_band * width * 3);
     for (std::size_t row0 = 0; row0 < height; row0 += tex_band) {
       const std::size_t rows = std::min(tex_band, height - row0);
       for_each_row(
           rows,
-          [&](std::size_t i) {
-            const double y = dem.y_max - (static_cast<double>(row0 + i) + 0.5) * py;
-            std::uint8_t* out = rgb.data() + i * width * 3;
-            for (std::size_t c = 0; c < width; ++c) {
-              const Eigen::Vector3d a = surface.albedo(dem.x_min + (static_cast<double>(c) + 0.5) * px, y);
-              for (int n = 0; n < 3; ++n) out[3 * c + n] = static_cast<std::uint8_t>(std::lround(a[n] * 255.0));
-            }
-          },
+          [&](std::size_t i) { detail::texture_row(dem, width, height, row0 + i, albedo, rgb.data() + i * width * 3); },
           {}, "texture");
       for (std::size_t i = 0; i < rows; ++i) png.write_row(rgb.data() + i * width * 3);
       report_progress(progress, "texture", row0 + rows, height);

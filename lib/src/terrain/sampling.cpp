@@ -7,10 +7,8 @@
 
 namespace auvsurvey::terrain::detail {
 
-void sample_dem(Terrain& t, double x_min, double y_min, double width, double length, std::size_t cols,
-                std::size_t rows, const std::function<void(double, double, double&, double&)>& sample,
-                const ProgressFn& progress) {
-  io::Raster& dem = t.dem;
+io::Raster dem_grid(double x_min, double y_min, double width, double length, std::size_t cols, std::size_t rows) {
+  io::Raster dem;
   dem.cols = cols;
   dem.rows = rows;
   dem.dx = width / static_cast<double>(cols);
@@ -18,6 +16,36 @@ void sample_dem(Terrain& t, double x_min, double y_min, double width, double len
   dem.x_min = x_min;
   dem.y_max = y_min + length;
   dem.band_names = {"height_m"};
+  return dem;
+}
+
+io::Raster mesh_grid(const io::Raster& dem, std::size_t cols, std::size_t rows) {
+  io::Raster grid;
+  grid.cols = cols;
+  grid.rows = rows;
+  grid.dx = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(cols);
+  grid.dy = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(rows);
+  grid.x_min = dem.x_min;
+  grid.y_max = dem.y_max;
+  return grid;
+}
+
+void texture_row(const io::Raster& dem, std::size_t width, std::size_t height, std::size_t r,
+                 const std::function<Eigen::Vector3d(double, double)>& albedo, std::uint8_t* out) {
+  const double px = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(width);
+  const double py = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(height);
+  const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
+  for (std::size_t c = 0; c < width; ++c) {
+    const Eigen::Vector3d a = albedo(dem.x_min + (static_cast<double>(c) + 0.5) * px, y);
+    for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
+  }
+}
+
+void sample_dem(Terrain& t, double x_min, double y_min, double width, double length, std::size_t cols,
+                std::size_t rows, const std::function<void(double, double, double&, double&)>& sample,
+                const ProgressFn& progress) {
+  io::Raster& dem = t.dem;
+  dem = dem_grid(x_min, y_min, width, length, cols, rows);
   dem.bands.assign(1, std::vector<float>(cols * rows));
   t.reef = dem;
   t.reef.band_names = {"reef_weight"};
@@ -39,13 +67,7 @@ void sample_dem(Terrain& t, double x_min, double y_min, double width, double len
 
 io::TriangleMesh sample_mesh(const io::Raster& dem, std::size_t cols, std::size_t rows,
                              const std::function<double(double, double)>& height, const ProgressFn& progress) {
-  io::Raster grid;
-  grid.cols = cols;
-  grid.rows = rows;
-  grid.dx = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(cols);
-  grid.dy = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(rows);
-  grid.x_min = dem.x_min;
-  grid.y_max = dem.y_max;
+  io::Raster grid = mesh_grid(dem, cols, rows);
   grid.bands.assign(1, std::vector<float>(cols * rows, 0.0f));
   std::vector<double> z(cols * rows);
   for_each_row(
@@ -66,18 +88,8 @@ Texture sample_texture(const io::Raster& dem, std::size_t width, std::size_t hei
   tex.width = width;
   tex.height = height;
   tex.rgb.resize(width * height * 3);
-  const double px = static_cast<double>(dem.cols) * dem.dx / static_cast<double>(width);
-  const double py = static_cast<double>(dem.rows) * dem.dy / static_cast<double>(height);
   for_each_row(
-      height,
-      [&](std::size_t r) {
-        const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
-        std::uint8_t* out = tex.rgb.data() + r * width * 3;
-        for (std::size_t c = 0; c < width; ++c) {
-          const Eigen::Vector3d a = albedo(dem.x_min + (static_cast<double>(c) + 0.5) * px, y);
-          for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
-        }
-      },
+      height, [&](std::size_t r) { texture_row(dem, width, height, r, albedo, tex.rgb.data() + r * width * 3); },
       progress, "texture");
   return tex;
 }
