@@ -15,6 +15,7 @@
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/pose.hpp"
+#include "auvsurvey/io/cache_file.hpp"
 #include "auvsurvey/io/file.hpp"
 
 namespace auvsurvey::metrics {
@@ -22,19 +23,12 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-const char* const kMagic = "# auvsurvey gain cache 2";
-// Version 1 had no checksum: such a cache is recomputed and written anew.
-const char* const kMagicV1 = "# auvsurvey gain cache 1";
+// The cache's framing is io/cache_file.hpp's: "# auvsurvey gain cache 2",
+// the body, the checksum line. Version 1 had no checksum: such a cache, as
+// any of another version, is recomputed and written anew.
+constexpr int kVersion = 2;
 // A cache of 2^22 cells and a large site's bricks is a few hundred MB.
 constexpr std::uint64_t kMaxCacheBytes = std::uint64_t{1} << 31;
-
-// 64-bit FNV-1a of the bytes before the checksum line: catches a damaged
-// file (a flipped bit, a lost or doubled line), not a forged one.
-std::uint64_t fnv1a(const char* p, std::size_t n) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 0x100000001b3ULL;
-  return h;
-}
 
 std::string exact(double v) {
   char buf[40];
@@ -297,7 +291,7 @@ Grid GainCache::grid(const map::OccupancyMap& map, const ProgressFn& progress) {
 
 void GainCache::save(const std::string& path) const {
   std::ostringstream s;
-  s << kMagic << '\n' << options_line(lattice_, options_) << '\n';
+  s << options_line(lattice_, options_) << '\n';
   s << "map " << exact(resolution_) << ' ' << exact(frame_origin_.x()) << ' ' << exact(frame_origin_.y()) << ' '
     << exact(frame_origin_.z()) << '\n';
   s << "bricks " << (bricks_known_ ? bricks_.size() : 0) << '\n';
@@ -319,10 +313,7 @@ void GainCache::save(const std::string& path) const {
       << '\n';
   }
   s << "end\n";
-  std::string text = s.str();
-  std::snprintf(buf, sizeof buf, "checksum %016" PRIx64 "\n", fnv1a(text.data(), text.size()));
-  text += buf;
-  io::write_file_atomically(path, text);
+  io::write_file_atomically(path, io::frame_cache("gain", kVersion, s.str()));
 }
 
 GainCache GainCache::load(const std::string& path, const Lattice& lattice, const InfoGainOptions& options) {
@@ -333,31 +324,17 @@ GainCache GainCache::load(const std::string& path, const Lattice& lattice, const
   const std::string bytes = io::read_regular_file(path, kMaxCacheBytes);
   long lines = 0;
   for (char c : bytes) lines += c == '\n';
-  if (bytes.compare(0, std::strlen(kMagicV1) + 1, std::string(kMagicV1) + "\n") == 0) return cache;
-  if (bytes.compare(0, std::strlen(kMagic) + 1, std::string(kMagic) + "\n") != 0)
-    throw Error(path, 1, "not an auvsurvey gain cache (first line must be '" + std::string(kMagic) + "')");
-  // The last line: "checksum HEX" over every byte before it.
-  const std::size_t tail = bytes.size() >= 2 ? bytes.rfind('\n', bytes.size() - 2) : std::string::npos;
-  const std::string last = tail == std::string::npos || bytes.back() != '\n'
-                               ? std::string()
-                               : bytes.substr(tail + 1, bytes.size() - tail - 2);
-  char hex[17] = {0};
-  std::uint64_t want = 0;
-  if (last.size() != 25 || std::sscanf(last.c_str(), "checksum %16[0-9a-f]", hex) != 1 || std::strlen(hex) != 16)
-    throw Error(path, lines, "truncated gain cache: no 'checksum' line at the end");
-  want = std::strtoull(hex, nullptr, 16);
-  if (fnv1a(bytes.data(), tail + 1) != want)
-    throw Error(path, lines, "gain cache damaged: its checksum does not match its content (delete it to recompute)");
-  std::istringstream in(bytes.substr(0, tail + 1));
+  const std::optional<std::string> body = io::cache_body(bytes, "gain", kVersion, path);
+  if (!body) return cache;  // another version: recomputed
+  std::istringstream in(*body);
   std::string line;
-  long number = 0;
+  long number = 1;  // the first line, checked
   auto next = [&]() -> std::istringstream {
     if (!std::getline(in, line)) throw Error(path, number + 1, "truncated gain cache");
     ++number;
     return std::istringstream(line);
   };
   auto bad = [&](const std::string& what) { return Error(path, number, what); };
-  next();  // the magic, checked above
   std::string expected = options_line(lattice, cache.options_), got;
   for (int k = 0; k < 3; ++k) got += (k ? "\n" : "") + next().str();
   if (got != expected) return GainCache(lattice, options);  // made for other views

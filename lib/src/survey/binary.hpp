@@ -2,10 +2,10 @@
 // Binary state of the survey stage (the score cache, a survey checkpoint):
 // host-order scalars appended to a string and read back with every count
 // checked against the bytes left, so that a truncated or corrupt state is an
-// Error naming it, never a huge allocation; and the 64-bit FNV-1a
-// fingerprint the states end in. These files are local (a cache, a
-// checkpoint beside the run), not an exchange format, so host byte order is
-// enough.
+// Error naming it, never a huge allocation; and the toolkit's one
+// fingerprint (core/hash.hpp) with the points a tile's input holds. These
+// files are local (a cache, a checkpoint beside the run), not an exchange
+// format, so host byte order is enough.
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -16,36 +16,19 @@
 #include <vector>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/hash.hpp"
 
 namespace auvsurvey::survey::detail {
 
-// 64-bit FNV-1a: the same on every run and machine of one byte order.
-class Fingerprint {
+class Fingerprint : public Fnv1a {
  public:
-  void bytes(const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) hash_ = (hash_ ^ p[i]) * 0x100000001b3ULL;
-  }
-  template <class T>
-  void add(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    bytes(&v, sizeof v);
-  }
   void add_points(const std::vector<Eigen::Vector3d>& points) {
     add(points.size());
     if (!points.empty()) bytes(points.data(), points.size() * sizeof(Eigen::Vector3d));
   }
-  std::uint64_t value() const { return hash_; }
-
- private:
-  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
 };
 
-inline std::uint64_t fingerprint(const std::string& bytes) {
-  Fingerprint f;
-  f.bytes(bytes.data(), bytes.size());
-  return f.value();
-}
+inline std::uint64_t fingerprint(const std::string& bytes) { return fnv1a(bytes); }
 
 class Bytes {
  public:

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/io/cache_file.hpp"
 #include "binary.hpp"
 #include "score_tiles.hpp"
 
@@ -11,9 +12,12 @@ namespace auvsurvey::survey::detail {
 
 namespace {
 
-constexpr const char* kCacheMagic = "auvsurvey-score-cache 2\n";
-// Version 1 had no checksum: such a cache is scored afresh and written anew.
-constexpr const char* kCacheMagicV1 = "auvsurvey-score-cache 1\n";
+// The cache's framing is io/cache_file.hpp's: "# auvsurvey score cache 3",
+// the binary body, the checksum line. Versions 1 and 2 began
+// "auvsurvey-score-cache " (2 ended in a binary checksum, 1 in none): such a
+// cache, as any of another version, is scored afresh and written anew.
+constexpr int kCacheVersion = 3;
+constexpr const char* kOlderFirstLine = "auvsurvey-score-cache ";
 constexpr std::size_t kWindowBytes = 14 * 8;
 
 void put_window(Bytes& out, const eval::WindowRugosity& w) {
@@ -49,7 +53,6 @@ eval::WindowRugosity get_window(ByteReader& in) {
 
 std::string write_score_cache(std::uint64_t options_key, const std::vector<Tile>& tiles) {
   Bytes out;
-  out.text() = kCacheMagic;
   out.put(options_key);
   std::uint64_t built = 0;
   for (const auto& t : tiles) built += t.built ? 1 : 0;
@@ -79,29 +82,17 @@ std::string write_score_cache(std::uint64_t options_key, const std::vector<Tile>
       for (const auto& w : windows) put_window(out, w);
     }
   }
-  // The last 8 bytes: a checksum of all before them, so that a flipped bit
-  // or a torn write is caught before any of it is believed.
-  Fingerprint check;
-  check.bytes(out.text().data(), out.text().size());
-  out.put(check.value());
-  return std::move(out.text());
+  // The checksum line catches a flipped bit or a torn write before any of it is believed.
+  return io::frame_cache("score", kCacheVersion, out.text());
 }
 
 std::optional<std::unordered_map<std::size_t, Tile>> read_score_cache(const std::string& file,
                                                                      std::uint64_t options_key,
                                                                      const std::vector<Tile>& tiles) {
-  const std::string magic = kCacheMagic;
-  if (file.compare(0, magic.size(), kCacheMagicV1) == 0) return std::nullopt;  // no checksum: score afresh
-  if (file.compare(0, magic.size(), magic) != 0) throw Error("score cache: not a score cache (no '" +
-                                                             magic.substr(0, magic.size() - 1) + "' line)");
-  if (file.size() < magic.size() + 8) throw Error("score cache: truncated");
-  const std::string bytes = file.substr(0, file.size() - 8);
-  std::uint64_t stored;
-  std::memcpy(&stored, file.data() + bytes.size(), sizeof stored);
-  Fingerprint check;
-  check.bytes(bytes.data(), bytes.size());
-  if (check.value() != stored) throw Error("score cache: damaged (its checksum does not match its content)");
-  ByteReader in(bytes, magic.size());
+  const std::optional<std::string> body = io::cache_body(file, "score", kCacheVersion, "", kOlderFirstLine);
+  if (!body) return std::nullopt;  // another version: score afresh
+  const std::string& bytes = *body;
+  ByteReader in(bytes, 0);
   if (in.get<std::uint64_t>() != options_key) return std::nullopt;  // other options, truth or version
   std::unordered_map<std::size_t, Tile> loaded;
   const std::size_t n = in.count(16);

@@ -68,12 +68,11 @@ struct Tile {
 };
 
 // The score cache: the built tiles' numbers, keyed by the scorer's options
-// (options_key: options, truth and version) and each tile's input hash, in a
-// binary file that ends in a checksum of all before it.
+// (options_key: options, truth and version) and each tile's input hash, a
+// binary body in the framing of every cache file (io/cache_file.hpp).
 std::string write_score_cache(std::uint64_t options_key, const std::vector<Tile>& tiles);
 // The tiles a cache holds, each starting from `tiles`' geometry and truth;
-// nullopt for a cache of other options or of the first version (no
-// checksum): score afresh. Throws Error on anything else that is not a whole,
+// nullopt for a cache of other options or of another version: score afresh. Throws Error on anything else that is not a whole,
 // undamaged score cache of this grid.
 std::optional<std::unordered_map<std::size_t, Tile>> read_score_cache(const std::string& file,
                                                                      std::uint64_t options_key,

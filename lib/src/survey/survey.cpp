@@ -387,7 +387,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
   if (!options.score_cache.empty() && std::filesystem::exists(options.score_cache)) {
     try {
       if (scorer.load_state(io::read_regular_file(options.score_cache, std::uint64_t{1} << 34)) == 0 && callbacks.note)
-        callbacks.note(options.score_cache + ": score cache made with other options or another terrain; not used");
+        callbacks.note(options.score_cache + ": score cache made with other options, another terrain or another version; not used");
     } catch (const Error& e) {
       if (callbacks.note) callbacks.note(options.score_cache + ": " + e.what() + "; not used");
     }

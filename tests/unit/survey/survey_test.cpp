@@ -276,6 +276,14 @@ TEST(TiledScorer, SavedStateGivesTheSameScore) {
   for (std::size_t cut : {std::size_t{0}, std::size_t{10}, state.size() / 2, state.size() - 1})
     EXPECT_THROW(same.load_state(state.substr(0, cut)), Error) << cut;
   EXPECT_THROW(same.load_state(state + "x"), Error);
+  // The framing of every cache file, the same bytes each time; a cache of an
+  // earlier format (the binary one, whose first line was
+  // "auvsurvey-score-cache 2") or of another version is a miss, not an error.
+  EXPECT_EQ(state.rfind("# auvsurvey score cache 3\n", 0), 0u);
+  EXPECT_EQ(first.save_state(), state);
+  EXPECT_EQ(same.load_state("auvsurvey-score-cache 2\n" + state.substr(26, state.size() - 52) + "12345678"), 0u);
+  EXPECT_EQ(same.load_state("# auvsurvey score cache 4\n" + state.substr(26)), 0u);
+  EXPECT_EQ(same.load_state(state), 4u);
 }
 
 TEST(TiledScorer, TilesMustHoldWholeWindows) {
