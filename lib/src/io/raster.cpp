@@ -181,16 +181,30 @@ std::string read_head(const std::string& path, std::size_t n) {
 
 }  // namespace
 
-Raster read_raster(const std::string& path) {
+namespace {
+
+// A raster opened for reading, checked as read_raster checks it (the file,
+// its TIFF structure, its size, bands and blocks, its georeferencing), with
+// its grid in `header` (no bands yet; every band's name).
+struct OpenRaster {
+  std::string name;
+  std::unique_ptr<MemFile> stdin_copy;
+  std::unique_ptr<GdalErrors> errors;
+  DatasetPtr ds;
+  Raster header;
+  bool south_up = false;
+};
+
+void open_raster(const std::string& path, OpenRaster& o, bool limit_cells) {
   register_gdal();
   const std::string name = display_name(path);
-  std::unique_ptr<MemFile> stdin_copy;
+  o.name = name;
   std::string open_path = path;
   if (path == "-") {
     std::string bytes = read_file(path);
     check_tiff_structure(bytes, true, name);
-    stdin_copy = std::make_unique<MemFile>(unique_vsimem_name(".raster"), std::move(bytes));
-    open_path = stdin_copy->name();
+    o.stdin_copy = std::make_unique<MemFile>(unique_vsimem_name(".raster"), std::move(bytes));
+    open_path = o.stdin_copy->name();
   } else {
     // A missing, unreadable or empty file gets a clearer message from us than from GDAL.
     struct stat st {};
@@ -204,13 +218,15 @@ Raster read_raster(const std::string& path) {
     const std::string head = read_head(path, 1 << 20);
     check_tiff_structure(head, head.size() < (1 << 20), name);
   }
-  GdalErrors errors(name, open_path);
-  DatasetPtr ds(GDALDataset::Open(open_path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  o.errors = std::make_unique<GdalErrors>(name, open_path);
+  GdalErrors& errors = *o.errors;
+  o.ds.reset(GDALDataset::Open(open_path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+  DatasetPtr& ds = o.ds;
   if (!ds) throw Error(name, "not a raster GDAL can read" + (errors.failed() ? ": " + errors.last() : std::string()));
   const int cols = ds->GetRasterXSize(), rows = ds->GetRasterYSize(), bands = ds->GetRasterCount();
   if (cols <= 0 || rows <= 0 || bands <= 0) throw Error(name, "raster has no cells or no bands");
   const std::uint64_t cells = static_cast<std::uint64_t>(cols) * static_cast<std::uint64_t>(rows);
-  if (cells * static_cast<std::uint64_t>(bands) > kMaxRasterCells)
+  if (limit_cells && cells * static_cast<std::uint64_t>(bands) > kMaxRasterCells)
     throw Error(name, "raster of " + std::to_string(cols) + " x " + std::to_string(rows) + " x " +
                           std::to_string(bands) + " cells is larger than the limit of " +
                           std::to_string(kMaxRasterCells) + " cells");
@@ -232,7 +248,7 @@ Raster read_raster(const std::string& path) {
                             " bytes, more than the limit of " + std::to_string(kMaxBlockBytes));
   }
 
-  Raster r;
+  Raster& r = o.header;
   r.cols = static_cast<std::size_t>(cols);
   r.rows = static_cast<std::size_t>(rows);
   double gt[6] = {0.0, 1.0, 0.0, 0.0, 0.0, -1.0};
@@ -253,41 +269,61 @@ Raster read_raster(const std::string& path) {
     if (!std::isfinite(g)) throw Error(name, "raster geotransform has a non-finite term");
   if (gt[2] != 0.0 || gt[4] != 0.0) throw Error(name, "rotated or sheared rasters are not supported (geotransform terms 2 and 4 must be 0)");
   if (gt[1] <= 0.0 || gt[5] == 0.0) throw Error(name, "raster cell size must be positive");
-  const bool south_up = gt[5] > 0.0;
+  o.south_up = gt[5] > 0.0;
   r.dx = gt[1];
   r.dy = std::abs(gt[5]);
   r.x_min = gt[0];
-  r.y_max = south_up ? gt[3] + gt[5] * rows : gt[3];
+  r.y_max = o.south_up ? gt[3] + gt[5] * rows : gt[3];
   if (const char* wkt = ds->GetProjectionRef(); wkt) r.crs_wkt = wkt;
-
-  std::vector<float> row_values(static_cast<std::size_t>(cols));
-  std::vector<GByte> row_mask(static_cast<std::size_t>(cols));
   for (int b = 1; b <= bands; ++b) {
     GDALRasterBand* band = ds->GetRasterBand(b);
     std::string band_name = band->GetDescription() ? band->GetDescription() : "";
     r.band_names.push_back(band_name.empty() ? "band_" + std::to_string(b) : band_name);
+  }
+}
+
+// One row of a band as read_raster reads it: float, NaN where the mask band
+// (a nodata value, an alpha band, an external mask) says no data, and where
+// the value is infinite. `row` is the file's row.
+void read_band_row(OpenRaster& o, int b, int row, float* values, std::vector<GByte>& mask_row) {
+  GDALRasterBand* band = o.ds->GetRasterBand(b);
+  const int cols = static_cast<int>(o.header.cols);
+  GDALRasterBand* mask = band->GetMaskBand();
+  const bool all_valid = band->GetMaskFlags() == GMF_ALL_VALID;
+  mask_row.resize(o.header.cols);
+  if (band->RasterIO(GF_Read, 0, row, cols, 1, values, cols, 1, GDT_Float32, 0, 0) != CE_None)
+    throw Error(o.name, "cannot read band " + std::to_string(b) + " row " + std::to_string(row) + ": " + o.errors->last());
+  if (!all_valid && mask &&
+      mask->RasterIO(GF_Read, 0, row, cols, 1, mask_row.data(), cols, 1, GDT_Byte, 0, 0) != CE_None)
+    throw Error(o.name, "cannot read the mask of band " + std::to_string(b) + ": " + o.errors->last());
+  for (int c = 0; c < cols; ++c) {
+    float& v = values[c];
+    // Infinite cells are treated as no data, like NaN.
+    if ((!all_valid && mask_row[static_cast<std::size_t>(c)] == 0) || !std::isfinite(v))
+      v = std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
+}  // namespace
+
+Raster read_raster(const std::string& path) {
+  OpenRaster o;
+  open_raster(path, o, true);
+  Raster r = o.header;
+  const std::size_t cells = r.cols * r.rows;
+  const int rows = static_cast<int>(r.rows);
+  std::vector<float> row_values(r.cols);
+  std::vector<GByte> row_mask;
+  for (int b = 1; b <= static_cast<int>(r.band_names.size()); ++b) {
     // Grown row by row (reserve only maps address space), so a header that
     // claims more rows than the file holds fails before memory is touched.
     std::vector<float> values;
     values.reserve(cells);
-    // The mask band covers a nodata value, an alpha band and external masks alike.
-    GDALRasterBand* mask = band->GetMaskBand();
-    const bool all_valid = band->GetMaskFlags() == GMF_ALL_VALID;
     for (int row = 0; row < rows; ++row) {
-      if (band->RasterIO(GF_Read, 0, row, cols, 1, row_values.data(), cols, 1, GDT_Float32, 0, 0) != CE_None)
-        throw Error(name, "cannot read band " + std::to_string(b) + " row " + std::to_string(row) + ": " + errors.last());
-      if (!all_valid && mask &&
-          mask->RasterIO(GF_Read, 0, row, cols, 1, row_mask.data(), cols, 1, GDT_Byte, 0, 0) != CE_None)
-        throw Error(name, "cannot read the mask of band " + std::to_string(b) + ": " + errors.last());
-      for (int c = 0; c < cols; ++c) {
-        float v = row_values[static_cast<std::size_t>(c)];
-        // Infinite cells are treated as no data, like NaN.
-        if ((!all_valid && row_mask[static_cast<std::size_t>(c)] == 0) || !std::isfinite(v))
-          v = std::numeric_limits<float>::quiet_NaN();
-        values.push_back(v);
-      }
+      read_band_row(o, b, row, row_values.data(), row_mask);
+      values.insert(values.end(), row_values.begin(), row_values.end());
     }
-    if (south_up)
+    if (o.south_up)
       for (std::size_t top = 0, bottom = r.rows - 1; top < bottom; ++top, --bottom)
         std::swap_ranges(values.begin() + static_cast<std::ptrdiff_t>(top * r.cols),
                          values.begin() + static_cast<std::ptrdiff_t>((top + 1) * r.cols),
@@ -295,6 +331,28 @@ Raster read_raster(const std::string& path) {
     r.bands.push_back(std::move(values));
   }
   return r;
+}
+
+struct RasterRowReader::State {
+  OpenRaster open;
+  std::vector<GByte> mask_row;
+};
+
+RasterRowReader::RasterRowReader(const std::string& path) : state_(std::make_unique<State>()) {
+  open_raster(path, state_->open, false);
+}
+
+RasterRowReader::~RasterRowReader() = default;
+
+const Raster& RasterRowReader::header() const { return state_->open.header; }
+
+void RasterRowReader::read_rows(std::size_t row0, std::size_t rows, float* out) {
+  OpenRaster& o = state_->open;
+  if (row0 > o.header.rows || rows > o.header.rows - row0) throw Error(o.name, "rows read past the raster's end");
+  for (std::size_t i = 0; i < rows; ++i) {
+    const std::size_t north_up = row0 + i, file_row = o.south_up ? o.header.rows - 1 - north_up : north_up;
+    read_band_row(o, 1, static_cast<int>(file_row), out + i * o.header.cols, state_->mask_row);
+  }
 }
 
 namespace {

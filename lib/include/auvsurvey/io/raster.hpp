@@ -39,6 +39,24 @@ struct Raster {
 
 // Reads every band of any GDAL raster; nodata values become NaN.
 Raster read_raster(const std::string& path);
+// The first band of a raster a few rows at a time, values as read_raster
+// reads them and rows north-up whatever the file's order, for a raster never
+// held whole (so without read_raster's limit on its cells): header() is the
+// grid and every band's name, without bands; read_rows(row0, rows, out)
+// fills rows x header().cols floats. The file's checks are read_raster's.
+class RasterRowReader {
+ public:
+  explicit RasterRowReader(const std::string& path);
+  ~RasterRowReader();
+  RasterRowReader(const RasterRowReader&) = delete;
+  RasterRowReader& operator=(const RasterRowReader&) = delete;
+  const Raster& header() const;
+  void read_rows(std::size_t row0, std::size_t rows, float* out);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 // GeoTIFF, atomic (written to a temporary beside the target, then renamed).
 // Every file records what made it: TIFFTAG_SOFTWARE "auvsurvey <version>",
 // AUVSURVEY_VERSION and, in a tool's run, AUVSURVEY_COMMAND (the command
