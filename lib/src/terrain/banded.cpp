@@ -14,6 +14,7 @@
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/terrain/grid.hpp"
+#include "png_rows.hpp"
 #include "sampling.hpp"
 
 namespace auvsurvey::terrain {
@@ -28,61 +29,53 @@ std::size_t band_rows_for(std::size_t asked, std::size_t cols, std::size_t multi
   return (n + multiple - 1) / multiple * multiple;
 }
 
-// The PNG OpenCV's imencode(".png", image, {IMWRITE_PNG_COMPRESSION, 3})
-// makes of an 8-bit RGB image (terrain.cpp's texture encoder), written row by
-// row through libpng: compression level 3, zlib's default strategy,
-// libpng's default (adaptive) row filters, no other chunk.
-class PngRowWriter {
- public:
-  PngRowWriter(const std::string& path, std::size_t width, std::size_t height) : out_(path), path_(path) {
-    if (width > 0x7fffffff / 3 || height > 0x7fffffff) throw Error(path, "texture is too large for PNG");
-    png_ = png_create_write_struct(PNG_LIBPNG_VER_STRING, this, &PngRowWriter::on_error, &PngRowWriter::on_warning);
-    if (!png_) throw Error(path, "cannot start libpng");
-    info_ = png_create_info_struct(png_);
-    if (!info_) throw Error(path, "cannot start libpng");
-    if (setjmp(png_jmpbuf(png_))) throw Error(path, "cannot encode the PNG texture: " + message_);
-    png_set_write_fn(png_, this, &PngRowWriter::on_write, &PngRowWriter::on_flush);
-    png_set_compression_level(png_, 3);
-    png_set_compression_strategy(png_, 0);  // Z_DEFAULT_STRATEGY
-    png_set_IHDR(png_, info_, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGB,
-                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png_, info_);
-  }
-  ~PngRowWriter() { png_destroy_write_struct(&png_, &info_); }
-  PngRowWriter(const PngRowWriter&) = delete;
-  PngRowWriter& operator=(const PngRowWriter&) = delete;
+}  // namespace
 
-  void write_row(const std::uint8_t* rgb) {
-    if (setjmp(png_jmpbuf(png_))) throw Error(path_, "cannot encode the PNG texture: " + message_);
-    png_write_row(png_, const_cast<png_bytep>(rgb));
-  }
-  void commit() {
-    if (setjmp(png_jmpbuf(png_))) throw Error(path_, "cannot encode the PNG texture: " + message_);
-    png_write_end(png_, info_);
-    out_.commit();
-  }
+namespace detail {
 
- private:
-  static void on_error(png_structp png, png_const_charp message) {
-    auto* self = static_cast<PngRowWriter*>(png_get_error_ptr(png));
-    self->message_ = message ? message : "libpng error";
-    png_longjmp(png, 1);
-  }
-  static void on_warning(png_structp, png_const_charp) {}
-  static void on_write(png_structp png, png_bytep data, png_size_t size) {
-    auto* self = static_cast<PngRowWriter*>(png_get_io_ptr(png));
-    self->out_.stream().write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-  }
-  static void on_flush(png_structp) {}
+PngRowWriter::PngRowWriter(const std::string& path, std::size_t width, std::size_t height) : out_(path), path_(path) {
+  if (width > 0x7fffffff / 3 || height > 0x7fffffff) throw Error(path, "texture is too large for PNG");
+  png_ = png_create_write_struct(PNG_LIBPNG_VER_STRING, this, &PngRowWriter::on_error, &PngRowWriter::on_warning);
+  if (!png_) throw Error(path, "cannot start libpng");
+  info_ = png_create_info_struct(png_);
+  if (!info_) throw Error(path, "cannot start libpng");
+  if (setjmp(png_jmpbuf(png_))) throw Error(path, "cannot encode the PNG texture: " + message_);
+  png_set_write_fn(png_, this, &PngRowWriter::on_write, &PngRowWriter::on_flush);
+  png_set_compression_level(png_, 3);
+  png_set_compression_strategy(png_, 0);  // Z_DEFAULT_STRATEGY
+  png_set_IHDR(png_, info_, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8, PNG_COLOR_TYPE_RGB,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png_, info_);
+}
 
-  io::AtomicOutput out_;
-  std::string path_, message_;
-  png_structp png_ = nullptr;
-  png_infop info_ = nullptr;
-};
+PngRowWriter::~PngRowWriter() { png_destroy_write_struct(&png_, &info_); }
 
-// Refuses a mesh the disk holding `path` cannot take (its size is known
-// before the first byte); the rasters compress, and are left to their writes.
+void PngRowWriter::write_row(const std::uint8_t* rgb) {
+  if (setjmp(png_jmpbuf(png_))) throw Error(path_, "cannot encode the PNG texture: " + message_);
+  png_write_row(png_, const_cast<png_bytep>(rgb));
+}
+
+void PngRowWriter::commit() {
+  if (setjmp(png_jmpbuf(png_))) throw Error(path_, "cannot encode the PNG texture: " + message_);
+  png_write_end(png_, info_);
+  out_.commit();
+}
+
+void PngRowWriter::on_error(png_structp png, png_const_charp message) {
+  auto* self = static_cast<PngRowWriter*>(png_get_error_ptr(png));
+  self->message_ = message ? message : "libpng error";
+  png_longjmp(png, 1);
+}
+
+void PngRowWriter::on_warning(png_structp, png_const_charp) {}
+
+void PngRowWriter::on_write(png_structp png, png_bytep data, png_size_t size) {
+  auto* self = static_cast<PngRowWriter*>(png_get_io_ptr(png));
+  self->out_.stream().write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+}
+
+void PngRowWriter::on_flush(png_structp) {}
+
 void check_disk(const std::string& path, std::uint64_t bytes) {
   std::filesystem::path p(path);
   const std::string dir = p.parent_path().empty() ? std::string(".") : p.parent_path().string();
@@ -94,7 +87,7 @@ void check_disk(const std::string& path, std::uint64_t bytes) {
                           std::to_string(free / 1000000) + " MB free");
 }
 
-}  // namespace
+}  // namespace detail
 
 io::Raster synthetic_dem_grid(const SyntheticOptions& o) {
   return detail::dem_grid(o.x_min, o.y_min, o.width_m, o.length_m, cells_along(o.width_m, o.resolution_m),
@@ -117,13 +110,17 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
       detail::mesh_grid(dem, cells_along(o.width_m, o.mesh_resolution_m), cells_along(o.length_m, o.mesh_resolution_m));
   result.mesh_vertices = static_cast<std::uint64_t>(grid.cols) * grid.rows;
   result.mesh_faces = 2 * static_cast<std::uint64_t>(grid.cols - 1) * (grid.rows - 1);
-  check_disk(stem + ".ply", 300 + 24 * result.mesh_vertices + 13 * result.mesh_faces);
+  detail::check_disk(stem + ".ply", 300 + 24 * result.mesh_vertices + 13 * result.mesh_faces);
 
   // DEM and reef weight, with the rugosity windows, a band at a time. A band
   // holds its rows and the next one (the windows' last quads reach it),
   // which the next band then starts from.
   std::optional<BandedWindows> windows;
-  if (banded.window_m) windows.emplace(dem, *banded.window_m, true);
+  Terrain view;
+  view.dem = dem;
+  if (banded.window_m && view.x_max() - view.x_min() >= *banded.window_m &&
+      view.y_max() - view.y_min() >= *banded.window_m)
+    windows.emplace(dem, *banded.window_m, true);
   const std::size_t k = windows ? windows->window_rows() : 1;
   const std::size_t band = band_rows_for(banded.band_rows, dem.cols, k);
   io::GeoTiffRowWriter dem_out(stem + ".tif", dem);
@@ -209,7 +206,7 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
   result.texture_height = cells_along(o.length_m, o.texture_resolution_m);
   {
     const std::size_t width = result.texture_width, height = result.texture_height;
-    PngRowWriter png(stem + ".png", width, height);
+    detail::PngRowWriter png(stem + ".png", width, height);
     const auto albedo = [&](double x, double y) { return surface.albedo(x, y); };
     const std::size_t tex_band = band_rows_for(banded.band_rows, width, 1);
     std::vector<std::uint8_t> rgb(tex_band * width * 3);

@@ -10,9 +10,14 @@
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/geodetic.hpp"
+#include "auvsurvey/io/mesh.hpp"
+#include "auvsurvey/io/raster.hpp"
 #include "auvsurvey/terrain/grid.hpp"
 #include "auvsurvey/terrain/synthetic.hpp"
+#include "auvsurvey/terrain/banded.hpp"
 #include "noise.hpp"
+#include "png_rows.hpp"
+#include "sampling.hpp"
 
 namespace auvsurvey::terrain {
 namespace {
@@ -46,8 +51,9 @@ double median_height(const io::Raster& dem) {
   return v[v.size() / 2];
 }
 
-io::Raster crop_dem(const io::Raster& dem, const std::array<double, 4>& box) {
-  // Cells whose centres lie inside the box.
+// The cells of `dem` whose centres lie inside the box: the grid (no bands),
+// and its first column and row in the DEM.
+io::Raster crop_grid(const io::Raster& dem, const std::array<double, 4>& box, std::size_t& col0, std::size_t& row0) {
   auto first = [](double lo, double origin, double cell) { return std::ceil((lo - origin) / cell - 0.5); };
   auto last = [](double hi, double origin, double cell) { return std::floor((hi - origin) / cell - 0.5); };
   const double c0 = std::max(0.0, first(box[0], dem.x_min, dem.dx));
@@ -64,11 +70,17 @@ io::Raster crop_dem(const io::Raster& dem, const std::array<double, 4>& box) {
   out.y_max = dem.y_max - r0 * dem.dy;
   out.crs_wkt = dem.crs_wkt;
   out.band_names = {"height_m"};
+  col0 = static_cast<std::size_t>(c0);
+  row0 = static_cast<std::size_t>(r0);
+  return out;
+}
+
+io::Raster crop_dem(const io::Raster& dem, const std::array<double, 4>& box) {
+  std::size_t c0 = 0, r0 = 0;
+  io::Raster out = crop_grid(dem, box, c0, r0);
   out.bands.assign(1, std::vector<float>(out.cols * out.rows));
   for (std::size_t r = 0; r < out.rows; ++r)
-    for (std::size_t c = 0; c < out.cols; ++c)
-      out.bands[0][r * out.cols + c] =
-          dem.bands[0][(r + static_cast<std::size_t>(r0)) * dem.cols + c + static_cast<std::size_t>(c0)];
+    for (std::size_t c = 0; c < out.cols; ++c) out.bands[0][r * out.cols + c] = dem.bands[0][(r + r0) * dem.cols + c + c0];
   return out;
 }
 
@@ -191,56 +203,87 @@ void import_dem(io::Raster raster, const ImportOptions& o, ImportReport& rep, co
 
 }  // namespace
 
-Texture make_texture(const io::Raster& dem, double resolution_m, std::uint64_t seed, const ProgressFn& progress) {
+namespace {
+
+// How coral-like DEM cell (r, c) looks: its steepness, from central
+// differences; at(row, col) gives heights.
+template <class At>
+float slope_weight(const io::Raster& dem, std::size_t r, std::size_t c, const At& at) {
+  const std::size_t cl = c > 0 ? c - 1 : c, cr = c + 1 < dem.cols ? c + 1 : c;
+  const std::size_t ru = r > 0 ? r - 1 : r, rd = r + 1 < dem.rows ? r + 1 : r;
+  const double gx = (cr > cl) ? (at(r, cr) - at(r, cl)) / (static_cast<double>(cr - cl) * dem.dx) : 0.0;
+  const double gy = (rd > ru) ? (at(ru, c) - at(rd, c)) / (static_cast<double>(rd - ru) * dem.dy) : 0.0;
+  const double slope = std::hypot(gx, gy);
+  return std::isfinite(slope) ? static_cast<float>(detail::smoothstep(0.15, 0.8, slope)) : 0.0f;
+}
+
+// The generated texture's size over the DEM's extent, checked.
+void texture_size(const io::Raster& dem, double resolution_m, std::size_t& width, std::size_t& height) {
   if (!(resolution_m > 0.0) || !std::isfinite(resolution_m)) throw UsageError("texture resolution must be positive");
   Terrain view;
   view.dem = dem;
-  const double width = view.x_max() - view.x_min(), length = view.y_max() - view.y_min();
-  Texture tex;
-  tex.width = static_cast<std::size_t>(std::max(1.0, std::round(width / resolution_m)));
-  tex.height = static_cast<std::size_t>(std::max(1.0, std::round(length / resolution_m)));
-  check_cells(static_cast<std::uint64_t>(tex.width) * tex.height, kMaxTexturePixels, "texture");
-  tex.rgb.resize(tex.width * tex.height * 3);
-  // Steepness per DEM cell, from central differences, sets how coral-like a place looks.
-  std::vector<float> weight(dem.cols * dem.rows, 0.0f);
-  const auto& h = dem.bands[0];
-  for (std::size_t r = 0; r < dem.rows; ++r)
-    for (std::size_t c = 0; c < dem.cols; ++c) {
-      auto at = [&](std::size_t cc, std::size_t rr) { return h[rr * dem.cols + cc]; };
-      const std::size_t cl = c > 0 ? c - 1 : c, cr = c + 1 < dem.cols ? c + 1 : c;
-      const std::size_t ru = r > 0 ? r - 1 : r, rd = r + 1 < dem.rows ? r + 1 : r;
-      const double gx = (cr > cl) ? (at(cr, r) - at(cl, r)) / (static_cast<double>(cr - cl) * dem.dx) : 0.0;
-      const double gy = (rd > ru) ? (at(c, ru) - at(c, rd)) / (static_cast<double>(rd - ru) * dem.dy) : 0.0;
-      const double slope = std::hypot(gx, gy);
-      weight[r * dem.cols + c] = std::isfinite(slope) ? static_cast<float>(detail::smoothstep(0.15, 0.8, slope)) : 0.0f;
-    }
+  const double w = view.x_max() - view.x_min(), l = view.y_max() - view.y_min();
+  width = static_cast<std::size_t>(std::max(1.0, std::round(w / resolution_m)));
+  height = static_cast<std::size_t>(std::max(1.0, std::round(l / resolution_m)));
+  check_cells(static_cast<std::uint64_t>(width) * height, kMaxTexturePixels, "texture");
+}
+
+// The synthetic palette the generated texture is coloured with.
+SyntheticSurface texture_colours(std::uint64_t seed) {
   SyntheticOptions colour_options;
   colour_options.kind = SeafloorKind::even;
   colour_options.seed = seed;
-  const SyntheticSurface colours(colour_options);
-  const double px = width / static_cast<double>(tex.width), py = length / static_cast<double>(tex.height);
+  return SyntheticSurface(colour_options);
+}
+
+// Row r of the generated texture over the grid of `dem` (bands not read):
+// at(row, col) gives a cell's height, weight(row, col) its slope_weight.
+template <class At, class Weight>
+void generated_texture_row(const io::Raster& dem, std::size_t width, std::size_t height, std::size_t r,
+                 const SyntheticSurface& colours, const At& at, const Weight& weight, std::uint8_t* out) {
+  const double x_max = dem.x_min + static_cast<double>(dem.cols) * dem.dx;
+  const double y_min = dem.y_max - static_cast<double>(dem.rows) * dem.dy;
+  const double px = (x_max - dem.x_min) / static_cast<double>(width), py = (dem.y_max - y_min) / static_cast<double>(height);
+  const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
+  for (std::size_t c = 0; c < width; ++c) {
+    const double x = dem.x_min + (static_cast<double>(c) + 0.5) * px;
+    Eigen::Vector3d a = Eigen::Vector3d::Constant(0.2);
+    if (!std::isnan(detail::bilinear_height(dem, x, y, at))) {
+      const std::size_t dc = std::min(dem.cols - 1, static_cast<std::size_t>((x - dem.x_min) / dem.dx));
+      const std::size_t dr = std::min(dem.rows - 1, static_cast<std::size_t>((dem.y_max - y) / dem.dy));
+      a = colours.albedo(x, y, weight(dr, dc));
+    }
+    for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
+  }
+}
+
+}  // namespace
+
+Texture make_texture(const io::Raster& dem, double resolution_m, std::uint64_t seed, const ProgressFn& progress) {
+  Texture tex;
+  texture_size(dem, resolution_m, tex.width, tex.height);
+  tex.rgb.resize(tex.width * tex.height * 3);
+  const auto& h = dem.bands[0];
+  const auto at = [&](std::size_t r, std::size_t c) { return h[r * dem.cols + c]; };
+  // Steepness per DEM cell sets how coral-like a place looks.
+  std::vector<float> weight(dem.cols * dem.rows, 0.0f);
+  for (std::size_t r = 0; r < dem.rows; ++r)
+    for (std::size_t c = 0; c < dem.cols; ++c) weight[r * dem.cols + c] = slope_weight(dem, r, c, at);
+  const SyntheticSurface colours = texture_colours(seed);
   for_each_row(
       tex.height,
       [&](std::size_t r) {
-        const double y = view.y_max() - (static_cast<double>(r) + 0.5) * py;
-        std::uint8_t* out = tex.rgb.data() + r * tex.width * 3;
-        for (std::size_t c = 0; c < tex.width; ++c) {
-          const double x = view.x_min() + (static_cast<double>(c) + 0.5) * px;
-          Eigen::Vector3d a = Eigen::Vector3d::Constant(0.2);
-          if (!std::isnan(view.height_at(x, y))) {
-            const std::size_t dc = std::min(dem.cols - 1, static_cast<std::size_t>((x - dem.x_min) / dem.dx));
-            const std::size_t dr = std::min(dem.rows - 1, static_cast<std::size_t>((dem.y_max - y) / dem.dy));
-            a = colours.albedo(x, y, weight[dr * dem.cols + dc]);
-          }
-          for (int k = 0; k < 3; ++k) out[3 * c + k] = static_cast<std::uint8_t>(std::lround(a[k] * 255.0));
-        }
+        generated_texture_row(dem, tex.width, tex.height, r, colours, at,
+                    [&](std::size_t dr, std::size_t dc) { return weight[dr * dem.cols + dc]; },
+                    tex.rgb.data() + r * tex.width * 3);
       },
       progress, "texture");
   return tex;
 }
 
-Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportReport* report,
-                       const ProgressFn& progress) {
+namespace {
+
+void check_import_options(const ImportOptions& o) {
   for (double v : {o.resolution_m, o.mesh_resolution_m, o.texture_resolution_m})
     if (!(v >= 0.0) || !std::isfinite(v)) throw UsageError("resolutions must be positive numbers");
   if (o.crop) {
@@ -249,6 +292,13 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
       if (!std::isfinite(v)) throw QuantityError("crop", " must be four finite numbers");
     if (!(b[2] > b[0]) || !(b[3] > b[1])) throw QuantityError("crop", " needs xmin < xmax and ymin < ymax");
   }
+}
+
+}  // namespace
+
+Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportReport* report,
+                       const ProgressFn& progress) {
+  check_import_options(o);
   ImportReport rep;
   rep.negated = o.depth_positive_down;
   Terrain t;
@@ -344,6 +394,226 @@ TruthSurface import_truth_surface(const std::string& path, const std::string& fr
   truth.reprojected_to = rep.reprojected_to;
   truth.mesh = std::move(t.mesh);
   return truth;
+}
+
+
+namespace {
+
+// The DEM's rows as import_dem makes them, read a row at a time: cropped,
+// depths negated.
+class DemRows {
+ public:
+  DemRows(const std::string& path, const ImportOptions& o) : reader_(path) {
+    header_ = reader_.header();
+    header_.band_names = {"height_m"};
+    if (o.crop) header_ = crop_grid(reader_.header(), *o.crop, col0_, row0_);
+    negate_ = o.depth_positive_down;
+    row_.resize(reader_.header().cols);
+  }
+  const io::Raster& header() const { return header_; }
+  const io::Raster& file() const { return reader_.header(); }
+  void read(std::size_t r, float* out) {
+    reader_.read_rows(row0_ + r, 1, row_.data());
+    std::copy_n(row_.data() + col0_, header_.cols, out);
+    if (negate_)
+      for (std::size_t c = 0; c < header_.cols; ++c) out[c] = -out[c];
+  }
+
+ private:
+  io::RasterRowReader reader_;
+  io::Raster header_;
+  std::size_t col0_ = 0, row0_ = 0;
+  bool negate_ = false;
+  std::vector<float> row_;
+};
+
+// DEM rows [first, first + rows.size()) of a DemRows read in order, kept
+// while a band of texture rows needs them.
+class RowWindow {
+ public:
+  explicit RowWindow(DemRows& dem) : dem_(dem) {}
+  // Holds rows lo to hi (inclusive) afterwards; lo never decreases.
+  void hold(std::size_t lo, std::size_t hi) {
+    while (first_ < lo && !rows_.empty()) {
+      rows_.erase(rows_.begin());
+      ++first_;
+    }
+    if (rows_.empty()) first_ = std::max(first_, lo);
+    while (first_ + rows_.size() <= hi) {
+      std::vector<float> row(dem_.header().cols);
+      dem_.read(first_ + rows_.size(), row.data());
+      rows_.push_back(std::move(row));
+    }
+  }
+  float at(std::size_t r, std::size_t c) const { return rows_[r - first_][c]; }
+
+ private:
+  DemRows& dem_;
+  std::size_t first_ = 0;
+  std::vector<std::vector<float>> rows_;
+};
+
+}  // namespace
+
+std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const std::string& stem,
+                                                 const ImportOptions& o, const BandedOptions& banded,
+                                                 ImportReport* report, const ProgressFn& progress) {
+  check_import_options(o);
+  if (path == "-" || looks_like_mesh(path) || o.recentre) return std::nullopt;
+  DemRows rows(path, o);
+  const io::Raster& dem = rows.header();
+  const std::string name = display_name(path);
+  if (io::crs_is_geographic(rows.file().crs_wkt) || !o.target_crs.empty()) return std::nullopt;
+  if (o.resolution_m != 0.0) throw QuantityError("resolution", " applies to synthetic terrain and meshes; a DEM keeps its cells");
+  if (!(o.mesh_resolution_m == 0.0 || std::abs(o.mesh_resolution_m - dem.dx) < 1e-9 * dem.dx)) return std::nullopt;
+  check_reach(dem.x_min, dem.y_max, 0.0, name);
+  double tex_res = o.texture_resolution_m;
+  if (tex_res == 0.0) tex_res = std::min(dem.dx, 0.01);
+  BandedTerrain result;
+  result.dem = dem;
+  texture_size(dem, tex_res, result.texture_width, result.texture_height);
+
+  // A first pass counts what the mesh holds: each row's valid cells (a
+  // vertex's index is the count before it) and the triangles.
+  const std::size_t cols = dem.cols;
+  std::vector<std::uint64_t> first_vertex(dem.rows + 1, 0);
+  std::vector<float> above(cols), below(cols);
+  auto triangles = [&](const float* north, const float* south) {
+    std::uint64_t n = 0;
+    for (std::size_t c = 0; c + 1 < cols; ++c) {
+      const int present = !std::isnan(north[c]) + !std::isnan(north[c + 1]) + !std::isnan(south[c]) +
+                          !std::isnan(south[c + 1]);
+      n += present == 4 ? 2 : present == 3 ? 1 : 0;
+    }
+    return n;
+  };
+  for (std::size_t r = 0; r < dem.rows; ++r) {
+    rows.read(r, below.data());
+    std::uint64_t valid = 0;
+    for (float z : below)
+      if (std::isfinite(z)) {
+        check_reach(0.0, 0.0, z, name);
+        ++valid;
+      }
+    first_vertex[r + 1] = first_vertex[r] + valid;
+    if (r > 0) result.mesh_faces += triangles(above.data(), below.data());
+    std::swap(above, below);
+    report_progress(progress, "counting", r + 1, dem.rows);
+  }
+  result.mesh_vertices = first_vertex[dem.rows];
+  if (result.mesh_vertices == 0) throw Error(name, "the DEM has no valid cell (all no data)");
+  if (result.mesh_faces == 0) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+  if (report) {
+    *report = ImportReport{};
+    report->negated = o.depth_positive_down;
+    report->valid_cells = result.mesh_vertices;
+  }
+  detail::check_disk(stem + ".ply", 300 + 24 * result.mesh_vertices + 13 * result.mesh_faces);
+
+  // The DEM, the rugosity windows and the mesh's vertices, a band of rows at
+  // a time (a band holds the next row too, for the windows' last quads).
+  std::optional<BandedWindows> windows;
+  Terrain view;
+  view.dem = dem;
+  if (banded.window_m && view.x_max() - view.x_min() >= *banded.window_m &&
+      view.y_max() - view.y_min() >= *banded.window_m)
+    windows.emplace(dem, *banded.window_m, false);
+  const std::size_t k = windows ? windows->window_rows() : 1;
+  std::size_t band = banded.band_rows > 0 ? banded.band_rows : std::max<std::size_t>(1, kBandCells / cols);
+  band = (band + k - 1) / k * k;
+  {
+    DemRows again(path, o);
+    io::GeoTiffRowWriter dem_out(stem + ".tif", dem);
+    io::PlyStreamWriter ply(stem + ".ply", result.mesh_vertices, result.mesh_faces);
+    std::vector<float> h((band + 1) * cols);
+    std::size_t have = 0;
+    for (std::size_t row0 = 0; row0 < dem.rows; row0 += band) {
+      const std::size_t n = std::min(band, dem.rows - row0), made = std::min(n + 1, dem.rows - row0);
+      for (std::size_t i = have; i < made; ++i) again.read(row0 + i, h.data() + i * cols);
+      dem_out.write_rows(n, {h.data()});
+      if (windows) windows->add_band(row0, n, h.data(), nullptr);
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t c = 0; c < cols; ++c) {
+          const float z = h[i * cols + c];
+          if (!std::isnan(z)) ply.add_vertex(dem.x_of(c), dem.y_of(row0 + i), static_cast<double>(z));
+        }
+      have = made - n;
+      if (have) std::copy_n(h.data() + n * cols, cols, h.data());
+      report_progress(progress, "DEM", row0 + n, dem.rows);
+    }
+    dem_out.commit();
+    // The faces mesh_from_dem makes, two rows at a time.
+    DemRows third(path, o);
+    std::vector<std::int64_t> north_index(cols), south_index(cols);
+    auto index_row = [&](std::size_t r, const std::vector<float>& z, std::vector<std::int64_t>& index) {
+      std::int64_t next = static_cast<std::int64_t>(first_vertex[r]);
+      for (std::size_t c = 0; c < cols; ++c) index[c] = std::isnan(z[c]) ? -1 : next++;
+    };
+    third.read(0, above.data());
+    index_row(0, above, north_index);
+    for (std::size_t r = 0; r + 1 < dem.rows; ++r) {
+      third.read(r + 1, below.data());
+      index_row(r + 1, below, south_index);
+      for (std::size_t c = 0; c + 1 < cols; ++c) {
+        // Row r is north of row r + 1: nw, ne above sw, se.
+        const std::int64_t nw = north_index[c], ne = north_index[c + 1], sw = south_index[c], se = south_index[c + 1];
+        const int present = (nw >= 0) + (ne >= 0) + (sw >= 0) + (se >= 0);
+        if (present == 4) {
+          ply.add_face(sw, se, ne);
+          ply.add_face(sw, ne, nw);
+        } else if (present == 3) {
+          if (nw < 0) ply.add_face(sw, se, ne);
+          else if (ne < 0) ply.add_face(sw, se, nw);
+          else if (sw < 0) ply.add_face(se, ne, nw);
+          else ply.add_face(sw, ne, nw);
+        }
+      }
+      std::swap(above, below);
+      std::swap(north_index, south_index);
+      report_progress(progress, "mesh", r + 2, dem.rows);
+    }
+    ply.commit();
+  }
+  if (windows) result.rugosity = std::move(windows->rugosity);
+
+  // The generated texture, a band of rows at a time over the DEM rows it
+  // reaches: a pixel's height and the slope of its cell reach one row past.
+  {
+    DemRows fourth(path, o);
+    RowWindow window(fourth);
+    const std::size_t width = result.texture_width, height = result.texture_height;
+    const SyntheticSurface colours = texture_colours(o.seed);
+    detail::PngRowWriter png(stem + ".png", width, height);
+    const std::size_t tex_band = std::max<std::size_t>(1, kBandCells / width);
+    std::vector<std::uint8_t> rgb(tex_band * width * 3);
+    const double y_min = dem.y_max - static_cast<double>(dem.rows) * dem.dy;
+    const double py = (dem.y_max - y_min) / static_cast<double>(height);
+    // The northern row of the cells a texture row's heights interpolate
+    // (bilinear_height's r0): its cell's row (for the slope) is r0 or r0 + 1,
+    // and the slope reaches one row further each way.
+    auto dem_row = [&](std::size_t r) {
+      const double y = dem.y_max - (static_cast<double>(r) + 0.5) * py;
+      return static_cast<std::size_t>(std::clamp((dem.y_max - y) / dem.dy - 0.5, 0.0, static_cast<double>(dem.rows - 1)));
+    };
+    for (std::size_t row0 = 0; row0 < height; row0 += tex_band) {
+      const std::size_t n = std::min(tex_band, height - row0);
+      const std::size_t lo = dem_row(row0), hi = std::min(dem.rows - 1, dem_row(row0 + n - 1) + 2);
+      window.hold(lo > 0 ? lo - 1 : 0, hi);
+      const auto at = [&](std::size_t r, std::size_t c) { return window.at(r, c); };
+      for_each_row(
+          n,
+          [&](std::size_t i) {
+            generated_texture_row(dem, width, height, row0 + i, colours, at,
+                                  [&](std::size_t dr, std::size_t dc) { return slope_weight(dem, dr, dc, at); },
+                                  rgb.data() + i * width * 3);
+          },
+          {}, "texture");
+      for (std::size_t i = 0; i < n; ++i) png.write_row(rgb.data() + i * width * 3);
+      report_progress(progress, "texture", row0 + n, height);
+    }
+    png.commit();
+  }
+  return result;
 }
 
 }  // namespace auvsurvey::terrain

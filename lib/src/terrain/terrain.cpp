@@ -11,6 +11,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "sampling.hpp"
 
 namespace auvsurvey::terrain {
 namespace {
@@ -103,27 +104,10 @@ Eigen::Vector3d Texture::sample(double x, double y, double x_min, double x_max, 
 }
 
 double Terrain::height_at(double x, double y) const {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (dem.cols == 0 || dem.rows == 0 || dem.bands.empty() || dem.bands[0].size() != dem.cols * dem.rows) return nan;
-  if (!(x >= x_min() && x <= x_max() && y >= y_min() && y <= y_max())) return nan;
-  const double u = std::clamp((x - dem.x_min) / dem.dx - 0.5, 0.0, static_cast<double>(dem.cols - 1));
-  const double v = std::clamp((dem.y_max - y) / dem.dy - 0.5, 0.0, static_cast<double>(dem.rows - 1));
-  const std::size_t c0 = static_cast<std::size_t>(u), r0 = static_cast<std::size_t>(v);
-  const std::size_t c1 = std::min(c0 + 1, dem.cols - 1), r1 = std::min(r0 + 1, dem.rows - 1);
-  const double fu = u - static_cast<double>(c0), fv = v - static_cast<double>(r0);
+  if (dem.cols == 0 || dem.rows == 0 || dem.bands.empty() || dem.bands[0].size() != dem.cols * dem.rows)
+    return std::numeric_limits<double>::quiet_NaN();
   const auto& h = dem.bands[0];
-  double sum = 0.0;
-  const std::size_t cs[2] = {c0, c1}, rs[2] = {r0, r1};
-  const double wc[2] = {1.0 - fu, fu}, wr[2] = {1.0 - fv, fv};
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j) {
-      const double w = wr[i] * wc[j];
-      if (w == 0.0) continue;
-      const double z = h[rs[i] * dem.cols + cs[j]];
-      if (std::isnan(z)) return nan;  // a cell with no surface poisons its neighbourhood
-      sum += w * z;
-    }
-  return sum;
+  return detail::bilinear_height(dem, x, y, [&](std::size_t r, std::size_t c) { return h[r * dem.cols + c]; });
 }
 
 std::vector<std::string> terrain_files(const std::string& path) {

@@ -15,6 +15,7 @@
 
 #include "auvsurvey/core/progress.hpp"
 #include "auvsurvey/io/raster.hpp"
+#include "auvsurvey/terrain/import.hpp"
 #include "auvsurvey/terrain/synthetic.hpp"
 
 namespace auvsurvey::terrain {
@@ -58,5 +59,17 @@ io::Raster synthetic_dem_grid(const SyntheticOptions& options);
 // the mesh.
 BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOptions& options,
                                       const BandedOptions& banded, const ProgressFn& progress = {});
+
+// A DEM imported as import_terrain imports it and save_terrain writes it,
+// byte for byte, a few rows at a time (so without read_raster's limit on the
+// cells): the DEM is read four times, to count the mesh's vertices and
+// triangles (and check every height), for the DEM, the windows and the
+// vertices, for the faces, and for the texture. Nothing where only the
+// whole import can do it (std::nullopt: a mesh, standard input, a DEM to
+// reproject, --recentre, a mesh at other spacing than the DEM's cells).
+// The report's offset and reprojection stay unset; no reef.
+std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const std::string& stem,
+                                                 const ImportOptions& options, const BandedOptions& banded,
+                                                 ImportReport* report = nullptr, const ProgressFn& progress = {});
 
 }  // namespace auvsurvey::terrain
