@@ -199,7 +199,17 @@ int main(int argc, char** argv) {
       import.seed = seed;
       if (!crop.empty()) import.crop = std::array<double, 4>{crop[0], crop[1], crop[2], crop[3]};
       terrain::ImportReport report;
-      t = terrain::import_terrain(input, import, &report, tool.progress());
+      // A projected DEM is imported a band of rows at a time (the same bytes);
+      // what only the whole import does (a mesh, a reprojection, --recentre,
+      // a mesh at its own spacing) holds it.
+      if (const std::optional<std::size_t> band_rows = band_rows_from_environment()) {
+        terrain::BandedOptions options;
+        options.band_rows = *band_rows;
+        options.window_m = window;  // none where the DEM is smaller than a window
+        banded = terrain::import_dem_in_bands(input, stem, import, options, &report, tool.progress());
+      }
+      if (banded) t.dem = std::move(banded->dem);
+      else t = terrain::import_terrain(input, import, &report, tool.progress());
       if (!report.reprojected_to.empty())
         tool.note(std::string(report.reprojected_from_geographic ? "the DEM is in degrees (a geographic CRS): " : "") +
                   "reprojected to " + report.reprojected_to + " at " + human_number(t.dem.dx) +
