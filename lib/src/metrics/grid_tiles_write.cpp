@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/raster.hpp"
@@ -118,7 +119,7 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
   TiledGridWriter writer(csv, dir);
   if (tile_row) {
     if (!options.area)
-      throw UsageError("a job of one tile row needs --area, so that every job computes the same grid");
+      throw QuantityError("area", " must be given for a job of one tile row, so that every job computes the same grid");
     // The header goes with the grid's first row of tiles.
     const Lattice g = lattice_over(map_set_area(set, options.area), options.cell.value_or(set.index().resolution),
                                    std::size_t{1} << 42);

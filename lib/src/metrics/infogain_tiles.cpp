@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/quantity_error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/core/pose.hpp"
@@ -50,7 +51,7 @@ TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>
                                std::optional<double> margin_m, const ProgressFn& progress) {
   options.validate();
   if (options.method != GainMethod::exact)
-    throw UsageError("a map set's gain map is exact (--method exact): the footprint's sums are the one map's");
+    throw QuantityError("method", " must be exact for a map set's gain map: the footprint's sums are the one map's");
   const map::MapSetIndex& index = set.index();
   const double res = index.resolution;
   const double need = gain_margin_m(options, res);

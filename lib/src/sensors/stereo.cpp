@@ -128,9 +128,11 @@ void MatcherOptions::validate() const {
   if (block_size < 1 || block_size > 31 || block_size % 2 == 0)
     throw QuantityError("block size", " must be odd, 1 to 31");
   if (std::abs(min_disparity) > 1024) throw QuantityError("min disparity", " must be within +-1024");
-  if (p1 < 0 || p2 < 0) throw UsageError("--p1 and --p2 must not be negative");
+  if (p1 < 0) throw QuantityError("p1", " must not be negative (SGBM's smoothness penalty; 0: 8 x block size^2)");
+  if (p2 < 0) throw QuantityError("p2", " must not be negative (SGBM's smoothness penalty; 0: 32 x block size^2)");
   const int area = block_size * block_size;
-  if ((p2 > 0 ? p2 : 32 * area) <= (p1 > 0 ? p1 : 8 * area)) throw UsageError("--p2 must be larger than --p1");
+  if ((p2 > 0 ? p2 : 32 * area) <= (p1 > 0 ? p1 : 8 * area))
+    throw QuantityError("p2", " must be larger than P1 (SGBM's penalties for large and small disparity steps)");
   if (uniqueness < 0 || uniqueness > 100) throw QuantityError("uniqueness", " must be 0 to 100 percent");
   if (speckle_window < 0 || speckle_range < 0) throw UsageError("speckle window and range must not be negative");
   if (pre_filter_cap < 1 || pre_filter_cap > 63) throw UsageError("pre-filter cap must be 1 to 63");
