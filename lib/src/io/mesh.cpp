@@ -684,9 +684,10 @@ void PlyStreamWriter::add_face(std::int64_t a, std::int64_t b, std::int64_t c) {
   if (vertices_written_ != vertices_) throw Error(out_->target(), "a face written before every vertex");
   if (faces_written_ == faces_) throw Error(out_->target(), "more faces written than the header counts");
   const std::int64_t n = static_cast<std::int64_t>(vertices_);
+  for (std::int64_t v : {a, b, c})
+    if (v < 0 || v >= n) throw Error(out_->target(), "mesh face index " + std::to_string(v) + " is out of range");
   buffer_.push_back(3);
   for (std::int64_t v : {a, b, c}) {
-    if (v < 0 || v >= n) throw Error(out_->target(), "mesh face index " + std::to_string(v) + " is out of range");
     const std::int32_t idx = static_cast<std::int32_t>(v);
     put(&idx, 4);
   }
