@@ -83,7 +83,8 @@ void check_disk(const std::string& path, std::uint64_t bytes) {
   if (::statvfs(dir.c_str(), &st) != 0) return;  // the write reports what is wrong
   const std::uint64_t free = static_cast<std::uint64_t>(st.f_bavail) * st.f_frsize;
   if (bytes > free)
-    throw Error(path, "the mesh takes " + std::to_string(bytes / 1000000) + " MB and the disk has " +
+    // What it takes rounded up, what is free rounded down.
+    throw Error(path, "the mesh takes " + std::to_string((bytes + 999999) / 1000000) + " MB and the disk has " +
                           std::to_string(free / 1000000) + " MB free");
 }
 
