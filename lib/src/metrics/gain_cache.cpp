@@ -116,7 +116,10 @@ void GainCache::invalidate(const map::Brick& brick, double lowest_z) {
 }
 
 std::size_t GainCache::update(const map::OccupancyMap& map) {
-  if (map_ == &map && version_ == map.version() && bricks_known_) return 0;
+  // Nothing changed in the map it followed last (map::ChangeCursor); else the
+  // occupied bricks' fingerprints tell what changed for the views.
+  const auto changed = changes_.changes(map);
+  if (changed && changed->empty() && bricks_known_) return 0;
   const std::size_t before = stats_.invalidated;
   const bool same_lattice = resolution_ == map.resolution() && frame_origin_ == map.frame().origin;
   std::vector<map::Brick> now = map.occupied_bricks();
@@ -153,8 +156,6 @@ std::size_t GainCache::update(const map::OccupancyMap& map) {
   bricks_.reserve(now.size());
   for (const auto& b : now) bricks_.push_back(KnownBrick{b.id, b.hash, b.lowest_z});
   bricks_known_ = true;
-  map_ = &map;
-  version_ = map.version();
   resolution_ = map.resolution();
   frame_origin_ = map.frame().origin;
   if (surfaces_ && options_.method == GainMethod::exact) {

@@ -280,6 +280,28 @@ TEST(GainCache, DamagedCachesAreRefusedNeverUsed) {
   std::remove(path.c_str());
 }
 
+// The cache follows a map, not the object holding it (map::ChangeCursor): a
+// map moved elsewhere is recomputed nowhere, another map moved into the same
+// object at the same version is compared afresh, never taken for the first.
+TEST(GainCache, FollowsTheMapNotItsAddress) {
+  const auto o = small_camera();
+  const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {6, 6}}, 1.5);
+  map::OccupancyMap m = test::surface_map(kWavy, 0, 0, 6, 6, 0.1);
+  metrics::GainCache cache(lattice, o);
+  const metrics::Grid first = cache.grid(m);
+  const std::size_t computed = cache.stats().computed;
+  map::OccupancyMap moved = std::move(m);
+  expect_same(cache.grid(moved), first);
+  EXPECT_EQ(cache.stats().computed, computed);
+  const std::uint64_t version = moved.version();
+  moved = test::surface_map([](double x, double) { return 0.1 * x; }, 0, 0, 6, 6, 0.1);
+  ASSERT_EQ(moved.version(), version);
+  const metrics::Grid second = cache.grid(moved);
+  EXPECT_GT(cache.stats().computed, computed);
+  metrics::GainCache fresh(lattice, o);
+  expect_same(second, fresh.grid(moved));
+}
+
 TEST(GainCache, SpecialFilesAreRefusedWithoutBlocking) {
   const auto o = small_camera();
   const metrics::Lattice lattice = metrics::lattice_over(Area{{0, 0}, {6, 6}}, 1.5);

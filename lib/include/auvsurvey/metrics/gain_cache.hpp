@@ -92,8 +92,7 @@ class GainCache {
   bool surfaces_ = false;     // every cell's surface known
   double highest_ = 0.0;      // highest local surface of the lattice
   // What the cached cells were computed from.
-  const map::OccupancyMap* map_ = nullptr;
-  std::uint64_t version_ = 0;
+  map::ChangeCursor changes_;  // the map's changes since the last update
   double resolution_ = 0.0;
   Eigen::Vector3d frame_origin_ = Eigen::Vector3d::Zero();
   struct KnownBrick {
