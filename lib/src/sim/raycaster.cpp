@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -38,6 +39,56 @@ bool finite(const Eigen::Vector3d& v) { return std::isfinite(v.x()) && std::isfi
 // float origin exceeds ~1.8e18, and loses all precision long before: rays and
 // meshes are kept within 10,000 km of the mesh's centre, beyond any survey.
 constexpr double kMaxReach = 1e7;
+
+// The tie rule. Where a ray meets several triangles at the same float
+// distance (through a shared edge or vertex, or where surfaces meet), which
+// one Embree reports depends on the order its BVH visits them, so two scenes
+// holding the same triangles (the whole mesh and a chunk of it) may report
+// different ones, and their hits differ in the last bits. A ray therefore
+// takes, among the triangles Embree finds at its nearest float distance, the
+// one of lowest face index: after the closest-hit query (where the hit lies on
+// an edge of its triangle, near_an_edge), a second query over a short
+// stretch around that distance collects every hit there through a
+// filter that rejects them all (so Embree skips none), and the lowest
+// (distance, face) pair wins. The stretch is far wider than the float
+// rounding of any distance, so the collected set, and the winner, depend only
+// on the triangles and the ray, not on the scene. (An Embree filter in the
+// closest-hit query alone would not do: a hit at the same distance as the one
+// held may be dropped by the box tests before a filter sees it.) One case
+// stays the tree's: a ray with an exactly zero x or y direction whose origin
+// lies on a plane x or y = const through vertices runs along faces of the
+// tree's boxes, and the box test then culls the triangles on one side, which
+// triangles depending on the grouping (unit TiledRaycasterTest says so).
+struct TieContext {
+  RTCIntersectContext base;  // first: Embree hands the filter a pointer to it
+  float distance;
+  unsigned face;
+};
+
+void keep_lowest(const RTCFilterFunctionNArguments* args) {
+  auto* tie = reinterpret_cast<TieContext*>(args->context);
+  const float t = RTCRayN_tfar(args->ray, args->N, 0);  // the candidate's distance while the filter runs
+  const unsigned face = RTCHitN_primID(args->hit, args->N, 0);
+  if (t < tie->distance || (t == tie->distance && face < tie->face)) {
+    tie->distance = t;
+    tie->face = face;
+  }
+  args->valid[0] = 0;  // rejected: tfar stays, and the rest of the stretch is searched
+}
+
+// Whether a hit may tie: Embree's triangle test is watertight (a ray
+// passes inside two triangles sharing an edge only exactly on that edge), so
+// triangles meeting only at shared edges and vertices tie only where the ray
+// meets the reported one on its boundary, where a barycentric coordinate is
+// zero (to within its float rounding, ~1e-7; 1e-4 leaves room). Elsewhere,
+// the second query would find no other triangle at that distance (unless two
+// sheets of the mesh cross or coincide there, which a terrain's do not), so it
+// is skipped.
+bool near_an_edge(float u, float v) { return std::min({u, v, 1.0f - u - v}) <= 1e-4f; }
+
+// Half the stretch searched around the nearest distance t: 1e-5 relative
+// (100 ulps of a float), at least 1e-6 m.
+float tie_stretch(float t) { return 1e-6f + 1e-5f * t; }
 
 }  // namespace
 
@@ -89,9 +140,24 @@ struct Raycaster::Impl {
     rtcIntersect1(scene, &context, &query);
     if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
 
+    TieContext tie;
+    tie.distance = query.ray.tfar;
+    tie.face = query.hit.primID;
+    if (near_an_edge(query.hit.u, query.hit.v)) {
+      rtcInitIntersectContext(&tie.base);
+      tie.base.filter = keep_lowest;
+      RTCRayHit again;
+      again.ray = query.ray;
+      again.ray.tnear = std::max(0.0f, tie.distance - tie_stretch(tie.distance));
+      again.ray.tfar = tie.distance + tie_stretch(tie.distance);
+      again.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      again.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(scene, &tie.base, &again);
+    }
+
     Hit hit;
-    hit.face = static_cast<int>(query.hit.primID);
-    const Eigen::Vector3i& f = faces[query.hit.primID];
+    hit.face = static_cast<int>(tie.face);
+    const Eigen::Vector3i& f = faces[tie.face];
     const Eigen::Vector3d& a = vertices[f[0]];
     const Eigen::Vector3d& b = vertices[f[1]];
     const Eigen::Vector3d& c = vertices[f[2]];
@@ -99,7 +165,7 @@ struct Raycaster::Impl {
     const double area2 = normal.norm();
     // Refine the float distance against the double plane of the face: exact
     // for the analytic cases and free of the float rounding at large offsets.
-    double distance = query.ray.tfar;
+    double distance = tie.distance;
     if (area2 > 0.0) {
       normal /= area2;
       const double denom = normal.dot(dir);
@@ -112,7 +178,7 @@ struct Raycaster::Impl {
       normal = -dir;
     }
     hit.distance = distance;
-    hit.traced_distance = query.ray.tfar;
+    hit.traced_distance = tie.distance;
     hit.point = origin + distance * dir;
     hit.normal = normal;
     return hit;
@@ -158,7 +224,8 @@ Raycaster::Raycaster(const io::TriangleMesh& mesh, const Eigen::Vector3d& centre
   check_device(impl_->device, "new scene");
   // Robust traversal closes the cracks between neighbouring triangles, so a
   // ray through a shared edge of a terrain grid never slips through.
-  rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  // The context filter is the tie rule's (see TieContext).
+  rtcSetSceneFlags(impl_->scene, static_cast<RTCSceneFlags>(RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION));
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
 
   if (!mesh.faces.empty()) {

@@ -458,6 +458,9 @@ struct TiledRaycaster::Impl {
     auto local_index = [&](std::uint32_t id) {
       return static_cast<int>(std::lower_bound(ids.begin(), ids.end(), id) - ids.begin());
     };
+    // The records are in the mesh's face order (bucket visits faces in order
+    // and a chunk's blocks are read in the order written): the tie rule needs
+    // a chunk's local order to be the mesh's.
     auto out = std::make_shared<Chunk>();
     local.faces.reserve(records.size());
     out->faces.reserve(records.size());
@@ -547,10 +550,13 @@ struct TiledRaycaster::Impl {
           c = local.back().second.get();
         }
         if (auto hit = c->caster->cast(origin, direction, max_range)) {  // normalised as one scene does
-          if (!best || hit->traced_distance < best->traced_distance) {
-            hit->face = static_cast<int>(c->faces[static_cast<std::size_t>(hit->face)]);
+          // Raycaster's tie rule across chunks: the nearest float distance,
+          // then the lowest face of the whole mesh. A chunk's faces keep the
+          // mesh's order (build), so its own choice is the lowest there too.
+          hit->face = static_cast<int>(c->faces[static_cast<std::size_t>(hit->face)]);
+          if (!best || hit->traced_distance < best->traced_distance ||
+              (hit->traced_distance == best->traced_distance && hit->face < best->face))
             best = hit;
-          }
         }
       }
       const double exit = std::min(tx, ty);

@@ -137,6 +137,84 @@ TEST_F(TiledRaycasterTest, HitsEqualOneSceneFromFileAndMemory) {
   expect_same_hits(whole, one, all);
 }
 
+TEST_F(TiledRaycasterTest, RaysThroughSharedEdgesAndVerticesTakeTheLowestFace) {
+  // Rays exactly through the grid's vertices, edge midpoints and diagonals'
+  // midpoints (where two or six triangles may meet the ray at the same float
+  // distance), many on the seams of the chunks, straight down and slanted.
+  // With one tie rule the chunked scenes report the one scene's face, bit for
+  // bit, and that face is the lowest of those the ray meets there.
+  // A power-of-two cell and heights on a 1/4096 m grid: every vertex, edge
+  // midpoint and the mesh's centre are exact in float, so rays straight down
+  // pass exactly through them.
+  const double cell = 0.125;
+  io::TriangleMesh mesh = rough_grid(-2.0, -1.5, 32, 24, cell);
+  for (auto& v : mesh.vertices) v.z() = std::round(v.z() * 4096.0) / 4096.0;
+  const sim::Raycaster whole(mesh);
+  std::vector<Ray> through;
+  for (int j = 0; j <= 24; ++j)
+    for (int i = 0; i <= 32; ++i) {
+      const Vector3d vertex(-2.0 + i * cell, -1.5 + j * cell, 0.0);
+      const std::vector<Vector3d> points = {vertex, vertex + Vector3d(0.5 * cell, 0, 0),
+                                            vertex + Vector3d(0, 0.5 * cell, 0),
+                                            vertex + Vector3d(0.5 * cell, 0.5 * cell, 0)};
+      for (std::size_t p = 0; p < points.size(); ++p) {
+        const Vector3d& at = points[p];
+        // Straight down through a diagonal's middle. (Not through a vertex or
+        // an axis-aligned edge: a ray along a plane x = const or y = const
+        // that holds a vertex lies on a face of the boxes of Embree's tree,
+        // which its box test may pass or cull depending on how the tree
+        // groups the triangles; no tie rule over the triangles Embree
+        // reports can mend a triangle it culled.)
+        if (p == 3) through.push_back({at + Vector3d(0, 0, 4.0), Vector3d(0, 0, -1), 0.0});
+        // Slanted, aimed at the point on the surface below it (within the
+        // float rounding of the direction): the two or six triangles there
+        // meet the ray at distances that round to the same float.
+        const auto down = whole.cast(at + Vector3d(0, 0, 4.0), Vector3d(0, 0, -1), 0.0);
+        if (!down) continue;
+        through.push_back({down->point + Vector3d(-0.75, 0.5, 2.0), Vector3d(0.75, -0.5, -2.0), 0.0});
+        through.push_back({down->point + Vector3d(0.25, 0.125, 3.0), Vector3d(-0.25, -0.125, -3.0), 0.0});
+      }
+    }
+  for (const double edge : {0.8, 0.25, 3.0 * cell}) {
+    sim::TiledRaycasterOptions options;
+    options.chunk_edge = edge;
+    options.cached_chunks = 6;
+    const sim::TiledRaycaster tiled(mesh, options);
+    EXPECT_GT(tiled.chunk_count(), 8u);
+    expect_same_hits(whole, tiled, through);
+  }
+  // Where a ray meets two triangles at the same float distance, the lower
+  // face is reported. A ray straight down through the middle of a cell's
+  // diagonal meets both of its triangles (faces 2k and 2k + 1); each
+  // triangle alone, in a scene with the whole mesh's centre (so the same
+  // floats), tells whether they tie.
+  Vector3d lo = mesh.vertices[0], hi = mesh.vertices[0];
+  for (const auto& v : mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  std::size_t ties = 0;
+  for (int j = 0; j < 24; ++j)
+    for (int i = 0; i < 32; ++i) {
+      const int k = j * 32 + i;
+      const Vector3d origin(-2.0 + (i + 0.5) * cell, -1.5 + (j + 0.5) * cell, 4.0);
+      std::optional<sim::Hit> alone[2];
+      for (int t = 0; t < 2; ++t) {
+        io::TriangleMesh one;
+        one.vertices = mesh.vertices;
+        one.faces = {mesh.faces[static_cast<std::size_t>(2 * k + t)]};
+        alone[t] = sim::Raycaster(one, 0.5 * (lo + hi)).cast(origin, Vector3d(0, 0, -1), 0.0);
+      }
+      const auto hit = whole.cast(origin, Vector3d(0, 0, -1), 0.0);
+      ASSERT_TRUE(hit);
+      if (alone[0] && alone[1] && alone[0]->traced_distance == alone[1]->traced_distance) {
+        ++ties;
+        EXPECT_EQ(hit->face, 2 * k) << "cell " << k;
+      }
+    }
+  EXPECT_GT(ties, 100u);
+}
+
 TEST_F(TiledRaycasterTest, ManyRaysAndErrorsAsOneScene) {
   const io::TriangleMesh mesh = rough_grid(-4.0, -3.0, 80, 60, 0.1);
   const sim::Raycaster whole(mesh);

@@ -38,6 +38,11 @@ class RayTracer {
                                                     double max_range) const = 0;
 };
 
+// A ray's hit is its nearest triangle; where several lie at the same float
+// distance (a ray through a shared edge or vertex), the one of lowest face
+// index, whatever the scene's BVH: the whole mesh's scene and a chunk's give
+// the same hit, bit for bit (but for an axis-parallel ray along a plane of
+// vertices, and where two sheets of a mesh cross: raycaster.cpp).
 class Raycaster : public RayTracer {
  public:
   // Builds the scene once. Coordinates are recentred internally (Embree works

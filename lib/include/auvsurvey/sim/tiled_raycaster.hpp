@@ -7,9 +7,9 @@
 // ray visits the chunks its XY path crosses, nearest first, and stops once
 // the nearest hit found lies before the next chunk. Every chunk is recentred
 // on the whole mesh's centre, so a triangle's float coordinates, and the hit
-// Embree reports on it, are those of one Raycaster over the whole mesh: the
-// hits equal that scene's (but where a ray meets two triangles at the same
-// float distance, which either scene may report).
+// Embree reports on it, are those of one Raycaster over the whole mesh, and
+// with Raycaster's tie rule (among triangles at the same float distance, the
+// lowest face index) the hits equal that scene's, bit for bit.
 //
 // Memory: the chunks held, and while the file is read, a few megabytes of
 // vertex blocks and chunk buffers. A binary little-endian PLY whose face
