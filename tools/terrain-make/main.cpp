@@ -11,6 +11,7 @@
 #include <auvsurvey/terrain/mosaic.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
