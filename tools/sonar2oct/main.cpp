@@ -14,7 +14,6 @@
 #include <auvsurvey/sim/multibeam.hpp>
 #include <auvsurvey/sim/multibeam_soundings.hpp>
 #include <auvsurvey/sim/raycaster.hpp>
-#include <auvsurvey/sim/tiled_raycaster.hpp>
 #include <auvsurvey/terrain/terrain.hpp>
 
 #include <optional>
@@ -225,34 +224,20 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < path.size(); ++i) track[i] = {path[i].position, path[i].yaw, path[i].s};
       if (tiled) {
         // The mesh in chunks built as the pings reach them, the pings
-        // simulated and inserted a piece at a time: memory for a few chunks,
-        // a piece and a tile, and the tiles of the pings simulated whole.
+        // simulated and inserted a piece at a time.
         sim::TiledRaycasterOptions chunks;
         chunks.chunk_edge = terrain_chunk;
-        const sim::TiledRaycaster caster(terrain::terrain_files(terrain_path)[0], chunks);
-        std::optional<sim::SoundingsWriter> writer;
-        if (!soundings_out.empty()) writer.emplace(soundings_out);
-        constexpr std::size_t kPiecePings = 4096;
-        sim::MultibeamReport simulated;
-        const sim::SoundingInsertReport report = sim::insert_ping_pieces_tiled(
-            set, output,
-            [&](const std::function<void(std::vector<sim::SonarPing>&&)>& each) {
-              simulated = sim::simulate_multibeam_pieces(
-                  *terrain, caster, track, beams, kPiecePings,
-                  [&](std::vector<sim::SonarPing>&& piece) {
-                    if (writer) writer->write(piece);
-                    each(std::move(piece));
-                  },
-                  tool.progress());
-            },
-            model, new_map, edge, set_margin, footprint, tool.progress());
-        if (writer) writer->commit();
+        const sim::StreamedPassReport pass = sim::simulate_pass_into_map_set(
+            set, output, *terrain, terrain::terrain_files(terrain_path)[0], track, beams, chunks, soundings_out, model,
+            new_map, edge, set_margin, footprint, tool.progress());
+        const sim::MultibeamReport& simulated = pass.simulated;
         tool.note("simulated " + std::to_string(simulated.soundings) + " soundings in " +
                   std::to_string(simulated.pings) + " pings (" + std::to_string(simulated.beams_missed) +
                   " beams without a return, " + std::to_string(simulated.pings_empty) +
-                  " pings off the terrain); the mesh's " + std::to_string(caster.face_count()) + " triangles in " +
-                  std::to_string(caster.chunk_count()) + " chunks of " + human_number(caster.chunk_edge()) +
-                  " m, " + std::to_string(caster.chunks_built()) + " builds");
+                  " pings off the terrain); the mesh's " + std::to_string(pass.faces) + " triangles in " +
+                  std::to_string(pass.chunks) + " chunks of " + human_number(pass.chunk_edge) + " m, " +
+                  std::to_string(pass.chunk_builds) + " builds");
+        const sim::SoundingInsertReport& report = pass.inserted;
         if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
         tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
                   " pings; wrote " + std::to_string(report.tiles_written) + " tiles");

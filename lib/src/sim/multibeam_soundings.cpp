@@ -496,6 +496,38 @@ SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set
       model, new_map, tile_edge, margin, footprint, progress);
 }
 
+StreamedPassReport simulate_pass_into_map_set(std::optional<map::MapSet>& set, const std::string& dir,
+                                              const terrain::Terrain& terrain, const std::string& mesh_path,
+                                              const std::vector<TrackPoint>& track, const MultibeamOptions& beams,
+                                              const TiledRaycasterOptions& chunks,
+                                              const std::string& soundings_out, const map::SensorModel& model,
+                                              const map::NewMapOptions& new_map, double tile_edge, double margin,
+                                              const FootprintOptions& footprint, const ProgressFn& progress,
+                                              std::size_t piece_pings) {
+  const TiledRaycaster caster(mesh_path, chunks);
+  std::optional<SoundingsWriter> writer;
+  if (!soundings_out.empty()) writer.emplace(soundings_out);
+  StreamedPassReport report;
+  report.inserted = insert_ping_pieces_tiled(
+      set, dir,
+      [&](const std::function<void(std::vector<SonarPing>&&)>& each) {
+        report.simulated = simulate_multibeam_pieces(
+            terrain, caster, track, beams, piece_pings,
+            [&](std::vector<SonarPing>&& piece) {
+              if (writer) writer->write(piece);
+              each(std::move(piece));
+            },
+            progress);
+      },
+      model, new_map, tile_edge, margin, footprint, progress);
+  if (writer) writer->commit();
+  report.faces = caster.face_count();
+  report.chunks = caster.chunk_count();
+  report.chunk_builds = caster.chunks_built();
+  report.chunk_edge = caster.chunk_edge();
+  return report;
+}
+
 SoundingsWriter::SoundingsWriter(const std::string& target)
     : output_(std::make_unique<io::AtomicOutput>(target)),
       csv_(std::make_unique<io::CsvWriter>(output_->stream(), kSoundingColumns)) {}

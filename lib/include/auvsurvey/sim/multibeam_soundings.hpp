@@ -19,6 +19,7 @@
 #include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/sim/multibeam.hpp"
+#include "auvsurvey/sim/tiled_raycaster.hpp"
 
 namespace auvsurvey::sim {
 
@@ -152,6 +153,30 @@ SoundingInsertReport insert_ping_pieces_tiled(
     const std::function<void(const std::function<void(std::vector<SonarPing>&&)>&)>& produce,
     const map::SensorModel& model, const map::NewMapOptions& new_map, double tile_edge, double margin,
     const FootprintOptions& footprint, const ProgressFn& progress = {});
+// The simulated multibeam pass into a map set, streamed (sonar2oct -t into a
+// set): the mesh file is cast against in chunks (TiledRaycaster, `chunks`),
+// the pings along `track` are simulated a piece of `piece_pings` at a time
+// over `terrain` (its DEM; the mesh need not be loaded), each piece written
+// to `soundings_out` when that is not empty (a soundings table, atomically,
+// '-': stdout) and inserted into the set as insert_ping_pieces_tiled does:
+// memory for a few chunks, a piece and a tile. The tiles and soundings equal
+// simulate_multibeam's over one Raycaster inserted by insert_pings_tiled.
+struct StreamedPassReport {
+  MultibeamReport simulated;
+  SoundingInsertReport inserted;
+  // The caster's chunks: the mesh's triangles, the chunks holding any, their
+  // edge (metres) and how many scene builds the pass took.
+  std::size_t faces = 0, chunks = 0, chunk_builds = 0;
+  double chunk_edge = 0.0;
+};
+StreamedPassReport simulate_pass_into_map_set(std::optional<map::MapSet>& set, const std::string& dir,
+                                              const terrain::Terrain& terrain, const std::string& mesh_path,
+                                              const std::vector<TrackPoint>& track, const MultibeamOptions& beams,
+                                              const TiledRaycasterOptions& chunks,
+                                              const std::string& soundings_out, const map::SensorModel& model,
+                                              const map::NewMapOptions& new_map, double tile_edge, double margin,
+                                              const FootprintOptions& footprint, const ProgressFn& progress = {},
+                                              std::size_t piece_pings = 4096);
 // insert_pings_tiled from a soundings table file read in pieces: memory for
 // one piece and one tile, however long the survey.
 SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,
