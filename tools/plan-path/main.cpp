@@ -113,6 +113,11 @@ int main(int argc, char** argv) {
   std::string lanes = "on";
   app.add_option("--lanes", lanes, "Methods: the leg beyond the goal may run along the frontier one lane over: on, off")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+  std::string loops = "avoid";
+  app.add_option("--loops", loops,
+                 "Proposed, fb: a step whose path would loop over its own track takes another approach or the next goal "
+                 "(avoid), or flies the first-ranked goal's shortest approach regardless (allow, the paper's)")
+      ->check(CLI::IsMember({"avoid", "allow"}))->capture_default_str();
   app.add_option("--observed-p", adaptive.observed.observed_p,
                  "Methods: probability a column's surface needs to count as camera-observed")
       ->capture_default_str();
@@ -158,7 +163,7 @@ int main(int argc, char** argv) {
     };
     const bool adaptive_mode = method_opt->count() > 0;
     for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--top", "--surface-radius",
-                             "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--observed-p", "--free-p",
+                             "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--loops", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
     for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan"})
@@ -224,6 +229,7 @@ int main(int argc, char** argv) {
     }
     adaptive.gain.method = metrics::gain_method_from_name(gain);
     adaptive.lanes = lanes == "on";
+    adaptive.avoid_loops = loops == "avoid";
     adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
     adaptive.rank_tolerance = planning::parse_rank_tolerance(rank_tolerance);
     // No map: a survey without a prior, before the camera has seen anything.
@@ -296,8 +302,17 @@ int main(int argc, char** argv) {
                 " waypoints");
       return;
     }
+    if (step.straight_on) {
+      tool.note(method + ": all " + std::to_string(step.approaches_tried - 1) +
+                " approaches to the first-ranked goals loop; " + human_number(step.path.back().s) + " m straight ahead, " +
+                std::to_string(step.path.size()) + " waypoints");
+      return;
+    }
     const planning::FrontierCluster& c = step.clusters[*step.chosen];
     const planning::StepTimings& t = step.timings;
+    if (step.approaches_tried > 1)
+      tool.note(method + ": " + std::to_string(step.approaches_tried - 1) + " approaches looped" +
+                (step.loop_kept ? ", as did every other: the first is flown" : ", the next did not"));
     tool.note(method + ": " + std::to_string(step.clusters.size()) + " frontier clusters; chose cluster " +
               std::to_string(c.id) + " (rank " + std::to_string(c.rank) + ", rugosity " + human_number(c.rugosity) +
               ", " + human_number(c.path_length_m) + " m away); step length " +

@@ -210,6 +210,11 @@ int main(int argc, char** argv) {
   app.add_option("--rank-rugosity", rank_rugosity,
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
       ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str()->group(plan);
+  std::string loops = "avoid";
+  app.add_option("--loops", loops,
+                 "Proposed, fb: a step whose path would loop over the recent track takes another approach or the next "
+                 "goal (avoid), or flies the first-ranked goal's shortest approach regardless (allow, the paper's)")
+      ->check(CLI::IsMember({"avoid", "allow"}))->capture_default_str()->group(plan);
   app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
       ->check(CLI::Range(1, 16384))->capture_default_str()->group(plan);
   std::string gain = "footprint";
@@ -303,6 +308,7 @@ int main(int argc, char** argv) {
     options.planner.adaptive.rugosity_top = metrics::parse_top_surface(top);
     options.planner.adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
     options.planner.adaptive.rank_tolerance = planning::parse_rank_tolerance(rank_tolerance);
+    options.planner.adaptive.avoid_loops = loops == "avoid";
     if (app.count("--disparity-sigma-px")) {
       if (options.camera_evidence != map::EvidenceModel::stereo)
         throw UsageError("--disparity-sigma-px needs --sensor-model stereo");

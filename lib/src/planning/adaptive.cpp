@@ -11,6 +11,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/pose.hpp"
+#include "auvsurvey/planning/path_quality.hpp"
 
 // One replanning step of the frontier planners (proposed, fb): the 2D maps,
 // the frontiers and their ranking, A* to the first-ranked goal, and the path
@@ -176,10 +177,8 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     step.reason = "no frontier left in the area";
     return step;
   }
-  step.chosen = 0;
 
   // A* with lazily evaluated gain.
-  const FrontierCluster& target = step.clusters[*step.chosen];
   const std::vector<Eigen::Vector3d> rays = metrics::view_rays(options.gain.camera, options.gain.stride);
   step.gain_max_nats = static_cast<double>(rays.size()) * kLn2;
   const double beta = method == Method::fb ? 0.0 : options.beta;
@@ -188,13 +187,14 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   GainMemo local;
   GainMemo& gains = memo ? *memo : local;
   gains.follow(map, options.gain.max_range);
-  double gain_seconds = 0.0;
+  double gain_seconds = 0.0, astar_seconds = 0.0;
+  std::size_t views_cast = 0;
   const bool exact = options.gain.method == metrics::GainMethod::exact;
   const std::vector<double>* footprint = nullptr;
   if (!exact && beta != 0.0) {
     const auto tg = Clock::now();
     footprint = &get_footprint(maps);
-    step.timings.gain_s = seconds_since(tg);
+    gain_seconds += seconds_since(tg);
   }
   auto gain_fraction = [&](std::size_t k) {
     if (footprint) return (*footprint)[k];
@@ -214,75 +214,140 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
           metrics::view_gain(map, downward_camera_pose(position, 0.0), rays, options.gain.max_range);
       fraction = v.gain_nats / step.gain_max_nats;
       gains.store(position.x(), position.y(), position.z(), fraction);
-      ++step.views_cast;
+      ++views_cast;
     }
     gain_seconds += seconds_since(tg);
     return fraction;
   };
-  t0 = Clock::now();
-  step.grid_path = astar(g, maps.inside, start, target.goal_cell, options.alpha, beta, gain_fraction);
-  step.timings.gain_s += gain_seconds;
-  step.timings.astar_s = seconds_since(t0) - gain_seconds;
-  const GridPath& gp = step.grid_path;
-  if (gp.cells.empty()) throw Error("no path inside the area to the chosen frontier (internal error)");
-  if (beta != 0.0) {
-    double fractions = 0.0;
-    for (std::size_t s = 1; s < gp.cells.size(); ++s) fractions += gp.gain_fractions[s];
-    step.gain_sum_nats = fractions * step.gain_max_nats;
-    step.paper_cost = (options.alpha + beta) * gp.length_m - beta * g.cell * fractions;
-  } else {
-    step.gain_sum_nats = kNaN;
-    step.paper_cost = options.alpha * gp.length_m;
+
+  // The search to the goal of cluster r: `step` with its search fields set.
+  auto search_to = [&](std::size_t r) {
+    ReplanStep trial = step;
+    trial.chosen = r;
+    const FrontierCluster& target = trial.clusters[r];
+    const auto ta = Clock::now();
+    const double gain_before = gain_seconds;
+    trial.grid_path = astar(g, maps.inside, start, target.goal_cell, options.alpha, beta, gain_fraction);
+    astar_seconds += seconds_since(ta) - (gain_seconds - gain_before);
+    const GridPath& gp = trial.grid_path;
+    if (gp.cells.empty()) throw Error("no path inside the area to the chosen frontier (internal error)");
+    if (beta != 0.0) {
+      double fractions = 0.0;
+      for (std::size_t s = 1; s < gp.cells.size(); ++s) fractions += gp.gain_fractions[s];
+      trial.gain_sum_nats = fractions * trial.gain_max_nats;
+      trial.paper_cost = (options.alpha + beta) * gp.length_m - beta * g.cell * fractions;
+    } else {
+      trial.gain_sum_nats = kNaN;
+      trial.paper_cost = options.alpha * gp.length_m;
+    }
+    return trial;
+  };
+  // The searched step's path, leaving by `turn`.
+  auto shape = [&](const ReplanStep& searched, FirstTurn turn) {
+    ReplanStep trial = searched;
+    const FrontierCluster& target = trial.clusters[*trial.chosen];
+    const GridPath& gp = trial.grid_path;
+    // Polyline from the vehicle's exact position through the cell centres.
+    std::vector<Eigen::Vector2d> pts{{pose.x, pose.y}};
+    for (std::size_t s = 1; s < gp.cells.size(); ++s)
+      pts.emplace_back(g.x_of(gp.cells[s] % nx), g.y_of(gp.cells[s] / nx));
+    std::vector<Eigen::Vector2d> corners = simplified_corners(pts, 0.5 * g.cell);
+    double to_goal = 0.0;
+    for (std::size_t k = 1; k < corners.size(); ++k) to_goal += (corners[k] - corners[k - 1]).norm();
+
+    // Across the frontier: on from the goal along the frontier's outward normal
+    // near the goal, for what is left of the update period, so the camera sees
+    // what lies beyond.
+    Eigen::Vector2d normal = outward_normal(target, maps);
+    if (normal.norm() < 1e-9) normal = corners.back() - corners.front();
+    if (normal.norm() < 1e-9) normal = Eigen::Vector2d(std::cos(pose.yaw), std::sin(pose.yaw));
+    normal.normalize();
+    // On along the frontier, one lane over, or straight across it: whichever
+    // turns least from the heading the vehicle arrives with (the last leg's,
+    // or the vehicle's own when it is at the goal). Along the frontier the
+    // lane's centre lies lane_spacing - half a footprint beyond the frontier's
+    // edge (half a cell beyond the goal's centre), so the footprint overlaps the
+    // ground seen by `overlap` of its width, as the lawnmower's lanes do.
+    Eigen::Vector2d arrive(std::cos(pose.yaw), std::sin(pose.yaw));
+    if (corners.size() >= 2 && (corners.back() - corners[corners.size() - 2]).norm() > 0.5 * g.cell)
+      arrive = (corners.back() - corners[corners.size() - 2]).normalized();
+    Eigen::Vector2d direction = normal;
+    Eigen::Vector2d entry = corners.back();
+    if (options.lanes) {
+      const Eigen::Vector2d tangent(-normal.y(), normal.x());
+      const Eigen::Vector2d along = tangent.dot(arrive) >= 0.0 ? tangent : Eigen::Vector2d(-tangent);
+      if (along.dot(arrive) > normal.dot(arrive) + 1e-9) {
+        const sensors::CameraModel& cam = options.gain.camera;
+        const double half = options.altitude * 0.5 * static_cast<double>(cam.width) / cam.fx;
+        const double offset = std::max(0.0, 0.5 * g.cell + 2.0 * half * (1.0 - options.overlap) - half);
+        const Eigen::Vector2d p = corners.back() + offset * normal;
+        if (in_area(options.area, p.x(), p.y())) {
+          direction = along;
+          entry = p;
+        }
+      }
+    }
+    trial.beyond_direction = direction;
+    const double beyond = std::min(std::max(0.0, options.update_period_m - to_goal - (entry - corners.back()).norm()),
+                                   0.999999 * reach_in_area(options.area, entry, direction));
+    // Corners closer than 2 R to their neighbours would make Dubins loops.
+    corners = thin_corners(corners, options.turn_radius);
+    if ((entry - corners.back()).norm() > 1e-9) corners.push_back(entry);
+    if (beyond > 1e-9) corners.push_back(corners.back() + beyond * direction);
+    trial.path = fly(corners, pose, options, trial, waypoint_at, turn);
+    return std::make_pair(trial, corners);
+  };
+  // The whole of a step's path, uncut: a path whose first period closes no
+  // loop can still lead the vehicle into a hook of its track that the next
+  // step cannot leave without crossing.
+  AdaptiveOptions uncut = options;
+  uncut.update_period_m = std::numeric_limits<double>::max();
+  auto whole_path = [&](const std::vector<Eigen::Vector2d>& corners, FirstTurn turn) {
+    ReplanStep scratch;
+    return fly(corners, pose, uncut, scratch, waypoint_at, turn);
+  };
+
+  // The first-ranked goal by the shortest approach, unless that closes a
+  // loop over the recent track: then its other approaches, then the next
+  // goals' (AdaptiveOptions::avoid_loops).
+  std::optional<ReplanStep> flown;
+  std::size_t tried = 0;
+  bool loop_free = false;
+  const std::size_t goals = options.avoid_loops ? std::min(step.clusters.size(), kLoopFreeGoals) : 1;
+  for (std::size_t r = 0; r < goals && !loop_free; ++r) {
+    const ReplanStep searched = search_to(r);
+    for (const FirstTurn turn : {FirstTurn::towards, FirstTurn::away, FirstTurn::ahead}) {
+      auto [trial, corners] = shape(searched, turn);
+      ++tried;
+      loop_free = !options.avoid_loops || !closes_loop(pose.track, whole_path(corners, turn), options.turn_radius);
+      if (loop_free || !flown) flown = std::move(trial);  // the first is flown when every one loops
+      if (loop_free || !options.avoid_loops) break;
+    }
   }
-
-  // Polyline from the vehicle's exact position through the cell centres.
-  std::vector<Eigen::Vector2d> pts{{pose.x, pose.y}};
-  for (std::size_t s = 1; s < gp.cells.size(); ++s)
-    pts.emplace_back(g.x_of(gp.cells[s] % nx), g.y_of(gp.cells[s] / nx));
-  std::vector<Eigen::Vector2d> corners = simplified_corners(pts, 0.5 * g.cell);
-  double to_goal = 0.0;
-  for (std::size_t k = 1; k < corners.size(); ++k) to_goal += (corners[k] - corners[k - 1]).norm();
-
-  // Across the frontier: on from the goal along the frontier's outward normal
-  // near the goal, for what is left of the update period, so the camera sees
-  // what lies beyond.
-  Eigen::Vector2d normal = outward_normal(target, maps);
-  if (normal.norm() < 1e-9) normal = corners.back() - corners.front();
-  if (normal.norm() < 1e-9) normal = Eigen::Vector2d(std::cos(pose.yaw), std::sin(pose.yaw));
-  normal.normalize();
-  // On along the frontier, one lane over, or straight across it: whichever
-  // turns least from the heading the vehicle arrives with (the last leg's,
-  // or the vehicle's own when it is at the goal). Along the frontier the
-  // lane's centre lies lane_spacing - half a footprint beyond the frontier's
-  // edge (half a cell beyond the goal's centre), so the footprint overlaps the
-  // ground seen by `overlap` of its width, as the lawnmower's lanes do.
-  Eigen::Vector2d arrive(std::cos(pose.yaw), std::sin(pose.yaw));
-  if (corners.size() >= 2 && (corners.back() - corners[corners.size() - 2]).norm() > 0.5 * g.cell)
-    arrive = (corners.back() - corners[corners.size() - 2]).normalized();
-  Eigen::Vector2d direction = normal;
-  Eigen::Vector2d entry = corners.back();
-  if (options.lanes) {
-    const Eigen::Vector2d tangent(-normal.y(), normal.x());
-    const Eigen::Vector2d along = tangent.dot(arrive) >= 0.0 ? tangent : Eigen::Vector2d(-tangent);
-    if (along.dot(arrive) > normal.dot(arrive) + 1e-9) {
-      const sensors::CameraModel& cam = options.gain.camera;
-      const double half = options.altitude * 0.5 * static_cast<double>(cam.width) / cam.fx;
-      const double offset = std::max(0.0, 0.5 * g.cell + 2.0 * half * (1.0 - options.overlap) - half);
-      const Eigen::Vector2d p = corners.back() + offset * normal;
-      if (in_area(options.area, p.x(), p.y())) {
-        direction = along;
-        entry = p;
+  if (!loop_free) {
+    // Every approach to every goal tried loops (a vehicle boxed in by its
+    // track and the area's edge): straight on, as far as the period and the
+    // area allow, where that loops not, and replan from there.
+    ReplanStep ahead = step;
+    ahead.chosen.reset();
+    ahead.straight_on = true;
+    const Eigen::Vector2d p(pose.x, pose.y), d(std::cos(pose.yaw), std::sin(pose.yaw));
+    const double length = std::min(options.update_period_m, 0.999999 * reach_in_area(options.area, p, d));
+    if (length > 2.0 * options.step) {
+      ahead.path = fly({p, p + length * d}, pose, options, ahead, waypoint_at);
+      ++tried;
+      if (!closes_loop(pose.track, ahead.path, options.turn_radius)) {
+        flown = std::move(ahead);
+        loop_free = true;
       }
     }
   }
-  step.beyond_direction = direction;
-  const double beyond = std::min(std::max(0.0, options.update_period_m - to_goal - (entry - corners.back()).norm()),
-                                 0.999999 * reach_in_area(options.area, entry, direction));
-  // Corners closer than 2 R to their neighbours would make Dubins loops.
-  corners = thin_corners(corners, options.turn_radius);
-  if ((entry - corners.back()).norm() > 1e-9) corners.push_back(entry);
-  if (beyond > 1e-9) corners.push_back(corners.back() + beyond * direction);
-  step.path = fly(corners, pose, options, step, waypoint_at);
+  step = std::move(*flown);
+  step.loop_kept = !loop_free;
+  step.approaches_tried = tried;
+  step.views_cast = views_cast;
+  step.timings.gain_s = gain_seconds;
+  step.timings.astar_s = astar_seconds;
   return step;
 }
 

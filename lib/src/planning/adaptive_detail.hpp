@@ -80,9 +80,15 @@ std::vector<Eigen::Vector2d> thin_corners(const std::vector<Eigen::Vector2d>& co
 // How far from p (inside the area) one can go along the unit vector d
 // before leaving the area.
 double reach_in_area(const Area& a, const Eigen::Vector2d& p, const Eigen::Vector2d& d);
+// How the path leaves towards its first corner: turning towards it (the
+// shortest way), turning the other way first, or straight ahead until the
+// corner lies outside the turning circle on its side and then towards it.
+// The last two are the other approaches a step takes where the first would
+// close a loop over the vehicle's recent track.
+enum class FirstTurn { towards, away, ahead };
 // The corners (the first one the vehicle's position) joined by turns of the
 // radius from the vehicle's heading, cut at the update period and sampled.
 Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, const AdaptiveOptions& options,
-         ReplanStep& step, const WaypointAt& waypoint_at);
+         ReplanStep& step, const WaypointAt& waypoint_at, FirstTurn first_turn = FirstTurn::towards);
 
 }  // namespace auvsurvey::planning::detail

@@ -22,7 +22,8 @@ std::string describe(Method method, const AdaptiveOptions& o) {
   text += " cell_m=" + num(o.cell) + " rugosity_window_m=" + num(o.rugosity_window_m) +
           " top=" + (o.rugosity_top == metrics::TopSurface::subvoxel ? "subvoxel" : "voxel") +
           " segment_m=" + num(o.segment_m) + " min_cluster=" + std::to_string(o.min_cluster_cells) +
-          " lanes=" + (o.lanes ? "on" : "off") + " update_period_m=" + num(o.update_period_m) +
+          " lanes=" + (o.lanes ? "on" : "off") + " loops=" + (o.avoid_loops ? "avoid" : "allow") +
+          " update_period_m=" + num(o.update_period_m) +
           " turn_radius_m=" + num(o.turn_radius) + " altitude_m=" + num(o.altitude);
   return text;
 }

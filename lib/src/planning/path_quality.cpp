@@ -48,4 +48,31 @@ std::size_t short_loops(const Path& path, double turn_radius) {
   return loops;
 }
 
+bool closes_loop(const Path& track, const Path& next, double turn_radius) {
+  if (!(turn_radius > 0.0) || next.size() < 2) return false;
+  const double reach = 6.0 * M_PI * turn_radius;
+  // One chain: the track's tail within reach of next's start, then next,
+  // its s continuing the track's.
+  Path chain;
+  const double end_s = track.empty() ? 0.0 : track.back().s;
+  std::size_t first = track.size();
+  while (first > 0 && end_s - track[first - 1].s <= reach) --first;
+  if (first > 0) --first;  // the segment that reaches back past reach
+  for (std::size_t k = first; k < track.size(); ++k) chain.push_back(track[k]);
+  const std::size_t from_next = chain.empty() ? 0 : chain.size() - 1;  // next's first segment
+  for (std::size_t k = chain.empty() ? 0 : 1; k < next.size(); ++k) {
+    Waypoint w = next[k];
+    w.s += end_s;
+    chain.push_back(w);
+  }
+  if (chain.size() < 4) return false;
+  auto xy = [&](std::size_t k) { return Eigen::Vector2d(chain[k].position.x(), chain[k].position.y()); };
+  for (std::size_t j = std::max<std::size_t>(2, from_next); j + 1 < chain.size(); ++j)
+    for (std::size_t k = j - 1; k-- > 0;) {
+      if (chain[j].s - chain[k + 1].s > reach) break;
+      if (segments_cross(xy(k), xy(k + 1), xy(j), xy(j + 1))) return true;
+    }
+  return false;
+}
+
 }  // namespace auvsurvey::planning

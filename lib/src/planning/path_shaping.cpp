@@ -138,7 +138,7 @@ double reach_in_area(const Area& a, const Eigen::Vector2d& p, const Eigen::Vecto
 }
 
 Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, const AdaptiveOptions& options,
-         ReplanStep& step, const WaypointAt& waypoint_at) {
+         ReplanStep& step, const WaypointAt& waypoint_at, FirstTurn first_turn) {
   Path path;
   for (std::size_t k = 1; k < corners.size(); ++k) step.polyline_length_m += (corners[k] - corners[k - 1]).norm();
   std::vector<DubinsPath> pieces;
@@ -162,7 +162,19 @@ Path fly(const std::vector<Eigen::Vector2d>& corners, const VehiclePose& pose, c
       const Pose2 end = pieces[k].at(pieces[k].length());
       const Eigen::Vector2d to(end.x, end.y);
       const bool last = k + 1 == pieces.size();
-      std::optional<DubinsPath> piece = turn_then_straight(at, to, options.turn_radius, false);
+      std::optional<DubinsPath> piece;
+      if (k == 0 && first_turn == FirstTurn::away) {
+        piece = turn_then_straight(at, to, options.turn_radius, true);
+        if (piece && !piece_inside(*piece, options.area, options.step)) piece.reset();
+      } else if (k == 0 && first_turn == FirstTurn::ahead && !turn_then_straight(at, to, options.turn_radius, false)) {
+        if (const auto ahead = straight_then_turn(at, to, options.turn_radius);
+            ahead && piece_inside(ahead->first, options.area, options.step) &&
+            piece_inside(ahead->second, options.area, options.step)) {
+          smooth.push_back(ahead->first);
+          piece = ahead->second;
+        }
+      }
+      if (!piece) piece = turn_then_straight(at, to, options.turn_radius, false);
       if (!piece && !last) continue;
       if (!piece) {
         // The last corner lies inside the turning circle: turning the other

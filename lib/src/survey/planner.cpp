@@ -96,7 +96,7 @@ namespace {
 class PatternPlanner : public Planner {
  public:
   PatternPlanner(Path path, double period) : path_(std::move(path)), period_(period) {}
-  PlanStep next(const map::OccupancyMap&, const VehicleState&) override {
+  PlanStep next(const map::OccupancyMap&, const VehicleState&, const Path&) override {
     PlanStep step;
     const double length = path_.empty() ? 0.0 : path_.back().s;
     if (s_ >= length - 1e-9) {
@@ -177,9 +177,9 @@ class AdaptivePlanner : public Planner {
  public:
   AdaptivePlanner(planning::Method method, planning::AdaptiveOptions options)
       : method_(method), options_(std::move(options)) {}
-  PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) override {
+  PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle, const Path& flown) override {
     const planning::ReplanStep step =
-        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw}, method_, options_, cache_);
+        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw, flown}, method_, options_, cache_);
     PlanStep out;
     out.done = step.done;
     out.path = step.path;
@@ -198,7 +198,7 @@ class AdaptivePlanner : public Planner {
 class InformedPlanner : public Planner {
  public:
   explicit InformedPlanner(planning::InformedOptions options) : options_(std::move(options)) {}
-  PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) override {
+  PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle, const Path&) override {
     if (first_) {
       prior_ = planning::prior_rugosity(map, options_, &cache_);
       first_ = false;

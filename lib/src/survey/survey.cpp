@@ -451,7 +451,7 @@ SurveyResult fly(const terrain::Terrain& terrain, const SurveyOptions& options, 
       break;
     }
     t0 = Clock::now();
-    PlanStep step = planner->next(result.map, vehicle);
+    PlanStep step = planner->next(result.map, vehicle, result.flown);
     times.plan_s += seconds_since(t0);
     if (step.done || step.path.size() < 2 || !(step.path.back().s > 0.0)) {
       result.end = "done";

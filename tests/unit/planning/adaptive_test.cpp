@@ -11,6 +11,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/path.hpp"
+#include "auvsurvey/planning/path_quality.hpp"
 
 using namespace auvsurvey;
 using namespace auvsurvey::planning;
@@ -596,4 +597,83 @@ TEST(Replan, PathTurnsNoTighterThanTheRadiusAndMakesNoLoop) {
       EXPECT_LT(turned, 2.0 * M_PI) << "heading " << k;
       EXPECT_EQ(s.sharp_turns, 0u) << "heading " << k;
     }
+}
+
+namespace {
+
+// The track of a vehicle that flew 5 m straight, then turned right by
+// `turn` radians at radius r, placed so that it ends at (x, y) heading yaw.
+Path track_into(double x, double y, double yaw, double r, double turn) {
+  Path t{Waypoint{}};
+  for (int k = 1; k <= 20; ++k) {
+    Waypoint w;
+    w.position.x() = 0.25 * k;
+    w.s = 0.25 * k;
+    t.push_back(w);
+  }
+  const auto n = static_cast<int>(std::ceil(turn * r / 0.25));
+  for (int k = 1; k <= n; ++k) {
+    const double a = turn * k / n;
+    Waypoint w;
+    w.position.x() = 5.0 + r * std::sin(a);
+    w.position.y() = -r + r * std::cos(a);
+    w.yaw = -a;
+    w.s = 5.0 + r * a;
+    t.push_back(w);
+  }
+  const Eigen::Vector2d end = t.back().position.head<2>();
+  const double spin = yaw - t.back().yaw;
+  const Eigen::Rotation2Dd rot(spin);
+  for (Waypoint& w : t) {
+    w.position.head<2>() = rot * (w.position.head<2>() - end) + Eigen::Vector2d(x, y);
+    w.yaw = std::remainder(w.yaw + spin, 2.0 * M_PI);
+  }
+  return t;
+}
+
+}  // namespace
+
+// Flown after a turn of 200 degrees, the first-ranked goal's shortest
+// approach sometimes turns on round over the track; with avoid_loops the
+// step then flies another approach that closes no loop, and where the
+// shortest one closes none it is flown unchanged.
+TEST(Replan, AvoidsTheLoopsTheRecentTrackWouldClose) {
+  map::OccupancyMap m(0.1);
+  add_surface(m, rough, 0.0, 0.0, 30.0, 12.0, map::SensorModel::sonar());
+  add_surface(m, rough, 2.0, 2.0, 14.0, 8.0, map::SensorModel::camera());
+  AdaptiveOptions o = small_options(30.0, 12.0);
+  o.turn_radius = 1.5;
+  o.step = 0.25;
+  std::size_t looped = 0, mended = 0;
+  for (Method method : {Method::proposed, Method::fb})
+    for (const Eigen::Vector2d& at : {Eigen::Vector2d(8.0, 5.0), Eigen::Vector2d(5.0, 4.0), Eigen::Vector2d(11.0, 6.5)})
+      for (int k = 0; k < 8; ++k) {
+        const double yaw = k * M_PI / 4;
+        const VehiclePose pose{at.x(), at.y(), yaw, track_into(at.x(), at.y(), yaw, o.turn_radius, 200.0 * M_PI / 180.0)};
+        AdaptiveOptions paper = o;
+        paper.avoid_loops = false;
+        const ReplanStep allow = replan(m, pose, method, paper);
+        const ReplanStep avoid = replan(m, pose, method, o);
+        EXPECT_EQ(allow.approaches_tried, 1u);
+        const bool loops = closes_loop(pose.track, allow.path, o.turn_radius);
+        if (!loops) {
+          EXPECT_EQ(path_bytes(avoid.path), path_bytes(allow.path)) << at.transpose() << " heading " << k;
+          EXPECT_EQ(avoid.approaches_tried, 1u);
+          continue;
+        }
+        ++looped;
+        EXPECT_GT(avoid.approaches_tried, 1u);
+        if (avoid.loop_kept) {
+          EXPECT_EQ(path_bytes(avoid.path), path_bytes(allow.path));
+          continue;
+        }
+        ++mended;
+        EXPECT_FALSE(closes_loop(pose.track, avoid.path, o.turn_radius)) << at.transpose() << " heading " << k;
+        for (std::size_t i = 1; i < avoid.path.size(); ++i) {
+          const double dyaw = std::abs(std::remainder(avoid.path[i].yaw - avoid.path[i - 1].yaw, 2.0 * M_PI));
+          EXPECT_LE(dyaw, (avoid.path[i].s - avoid.path[i - 1].s) / o.turn_radius + 1e-6);
+        }
+      }
+  EXPECT_GT(looped, 0u);   // the case arises
+  EXPECT_EQ(mended, looped);  // and this open site always leaves a way out
 }

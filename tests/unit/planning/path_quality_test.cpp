@@ -103,3 +103,60 @@ TEST(ShortLoops, StaticPatternsLoopOnlyInTheirLoopTurnsFor8To75Metres) {
             << side << " m, R " << radius << ", spacing " << spacing << ", pattern " << static_cast<int>(pattern);
       }
 }
+
+// A step's path against the track flown before it: a loop is one that its
+// own segments close, with the track's tail or among themselves; loops the
+// track holds alone, and crossings of track farther back than 6 pi R, are not.
+TEST(ClosesLoop, TheStepsOwnCrossingsWithTheRecentTrackCount) {
+  const double r = 1.5;
+  // The track turns right 210 degrees; a step that turns right on another
+  // 210 degrees (a metre on) flies round over it, one that goes on straight
+  // does not.
+  Path track = from_origin();
+  straight(track, 5.0);
+  arc(track, r, -210.0 * M_PI / 180.0);
+  auto step_from = [&](const Path& t) {
+    Waypoint w = t.back();
+    w.s = 0.0;
+    return Path{w};
+  };
+  Path round = step_from(track);
+  straight(round, 1.0);
+  arc(round, r, -210.0 * M_PI / 180.0);
+  straight(round, 3.0);
+  EXPECT_TRUE(closes_loop(track, round, r));
+  EXPECT_EQ(short_loops(round, r), 0u);  // the step alone loops nowhere
+  Path on = step_from(track);
+  straight(on, 10.0);
+  EXPECT_FALSE(closes_loop(track, on, r));
+  // Without the track, the same step is loop free; a step whose own path is
+  // a teardrop loops with any track, the empty one included.
+  EXPECT_FALSE(closes_loop(Path{}, round, r));
+  Path teardrop = step_from(track);
+  straight(teardrop, 2.0);
+  arc(teardrop, r, 1.5 * M_PI);
+  straight(teardrop, 5.0);
+  EXPECT_TRUE(closes_loop(track, teardrop, r));
+  EXPECT_TRUE(closes_loop(Path{}, teardrop, r));
+  // The track's own loop is not the step's.
+  Path looped = from_origin();
+  straight(looped, 5.0);
+  arc(looped, r, 1.5 * M_PI);
+  straight(looped, 5.0);
+  ASSERT_EQ(short_loops(looped, r), 1u);
+  Path away = step_from(looped);
+  straight(away, 5.0);
+  EXPECT_FALSE(closes_loop(looped, away, r));
+  // Crossing the track 40 m back along it is a transit.
+  Path lane = from_origin();
+  straight(lane, 40.0);
+  arc(lane, r, M_PI / 2.0);
+  straight(lane, 6.0);
+  arc(lane, r, M_PI / 2.0);
+  straight(lane, 30.0);
+  arc(lane, r, M_PI / 2.0);
+  Path across = step_from(lane);
+  straight(across, 10.0);
+  EXPECT_FALSE(closes_loop(lane, across, r));
+  EXPECT_FALSE(closes_loop(track, round, 0.0));
+}

@@ -100,7 +100,7 @@ TEST(PatternPlanner, ChunksThePatternByUpdatePeriod) {
   int steps = 0;
   for (;; ++steps) {
     ASSERT_LT(steps, 1000);
-    const survey::PlanStep step = planner->next(empty, {end, 0.0});
+    const survey::PlanStep step = planner->next(empty, {end, 0.0}, {});
     if (step.done) break;
     ASSERT_GE(step.path.size(), 2u);
     EXPECT_LE(step.path.back().s, 10.0 + 1e-9);
@@ -125,7 +125,7 @@ TEST(PatternPlanner, EveryMethodPlans) {
   const map::OccupancyMap empty(0.1);
   for (const char* name : {"proposed", "fb", "zamboni", "spiral", "lawnmower"}) {
     auto planner = survey::make_planner(survey::parse_method(name), o, {{6.0, 6.0}, 0.0});
-    const survey::PlanStep step = planner->next(empty, {{6.0, 6.0}, 0.0});
+    const survey::PlanStep step = planner->next(empty, {{6.0, 6.0}, 0.0}, {});
     EXPECT_FALSE(step.done) << name;
     ASSERT_GE(step.path.size(), 2u) << name;
     EXPECT_LE(step.path.back().s, o.update_period_m + 1e-9) << name;

@@ -128,10 +128,18 @@ RankRugosity parse_rank_rugosity(const std::string& name);  // "beyond" or "fron
 std::optional<double> parse_rank_tolerance(const std::string& text);
 const char* method_name(Method method);
 
-// Position and heading (radians counter-clockwise from +x) in world metres.
+// Position and heading (radians counter-clockwise from +x) in world metres,
+// and the track flown to get there (oldest first, ending at the position; s
+// in metres along it), so that a step can see the loops it would close with
+// what was just flown (AdaptiveOptions::avoid_loops). Empty: a step knows
+// only its own path.
 struct VehiclePose {
   double x = 0.0, y = 0.0, yaw = 0.0;
+  Path track = {};
 };
+
+// How many goals, in rank order, a step tries for a path without a loop.
+constexpr std::size_t kLoopFreeGoals = 8;
 
 struct AdaptiveOptions {
   Area area;                        // survey area, world metres
@@ -186,6 +194,17 @@ struct AdaptiveOptions {
   // this overlap), where that turns less than crossing it; false: always across.
   bool lanes = true;
   double overlap = 0.2;
+  // A step whose path would close a loop (planning::closes_loop: its whole
+  // planned path, to the goal and beyond, uncut by the update period, crossing
+  // itself or the recent track within three turning circles) tries the
+  // goal's other approaches (turning the other way first, or straight on
+  // first), then the goals ranked next, up to kLoopFreeGoals of them, then
+  // straight on; it flies the first that closes none, and when all do, the
+  // first-ranked goal's path as before. The goal choice across steps is what
+  // makes the loops (issue 25's note), and the paper says nothing of them;
+  // false: always the first-ranked goal by the shortest approach, as in the
+  // paper.
+  bool avoid_loops = true;
   metrics::ObservedRule observed;
   // Camera, stride, range and method (footprint, the default, or exact) of
   // the gain views; its altitude, surface_radius, yaw and threads are ignored
@@ -362,6 +381,13 @@ struct ReplanStep {
   double polyline_length_m = 0.0;          // the simplified polyline and the leg beyond, before smoothing
   double smoothed_length_m = 0.0;          // after Dubins smoothing, before the cut
   std::size_t sharp_turns = 0;             // Dubins pieces replaced by straights (area edge)
+  // avoid_loops: the approaches planned before one closed no loop (1: the
+  // first did), and whether every one tried closed a loop (the first flown).
+  // straight_on: every approach looped, and the step flies straight on
+  // instead (chosen is then empty).
+  std::size_t approaches_tried = 1;
+  bool loop_kept = false;
+  bool straight_on = false;
   StepTimings timings;
   double dubins_added_m() const { return smoothed_length_m - polyline_length_m; }
 };

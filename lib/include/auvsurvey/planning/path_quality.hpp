@@ -23,4 +23,11 @@ namespace auvsurvey::planning {
 // 2 R force a turn to loop (PlannedPath::loop_turns). turn_radius <= 0: 0.
 std::size_t short_loops(const Path& path, double turn_radius);
 
+// Whether flying `next` after `track` closes a loop by short_loops' rule:
+// a segment of `next` crosses an earlier segment of `next`, or of `track`,
+// that ends within 6 pi R of path length before it. `track` is the path
+// flown so far (oldest first, s in metres along it, ending where `next`
+// starts); `next` starts at s 0. Loops inside `track` alone are not counted.
+bool closes_loop(const Path& track, const Path& next, double turn_radius);
+
 }  // namespace auvsurvey::planning

@@ -37,8 +37,10 @@ struct PlanStep {
 class Planner {
  public:
   virtual ~Planner() = default;
-  // The waypoints to fly next, from the vehicle's pose over the map as it is.
-  virtual PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle) = 0;
+  // The waypoints to fly next, from the vehicle's pose over the map as it
+  // is; `flown` is the path flown so far (s along it), which the adaptive
+  // planners read to keep from looping over their recent track.
+  virtual PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle, const Path& flown) = 0;
   // What next() depends on besides the map and the vehicle's pose, as bytes
   // for a survey checkpoint (survey/checkpoint.hpp), and back into a planner
   // made with the same options: a pattern's position along its path, the
