@@ -336,10 +336,15 @@ Raster read_raster(const std::string& path) {
 struct RasterRowReader::State {
   OpenRaster open;
   std::vector<GByte> mask_row;
+  int block_rows = 1;
+  long long cached_block_row = -1;  // the row of blocks GDAL's cache holds
 };
 
 RasterRowReader::RasterRowReader(const std::string& path) : state_(std::make_unique<State>()) {
   open_raster(path, state_->open, false);
+  int block_cols = 0;
+  state_->open.ds->GetRasterBand(1)->GetBlockSize(&block_cols, &state_->block_rows);
+  state_->block_rows = std::max(state_->block_rows, 1);
 }
 
 RasterRowReader::~RasterRowReader() = default;
@@ -349,8 +354,20 @@ const Raster& RasterRowReader::header() const { return state_->open.header; }
 void RasterRowReader::read_rows(std::size_t row0, std::size_t rows, float* out) {
   OpenRaster& o = state_->open;
   if (row0 > o.header.rows || rows > o.header.rows - row0) throw Error(o.name, "rows read past the raster's end");
+  GDALRasterBand* band = o.ds->GetRasterBand(1);
   for (std::size_t i = 0; i < rows; ++i) {
     const std::size_t north_up = row0 + i, file_row = o.south_up ? o.header.rows - 1 - north_up : north_up;
+    // GDAL keeps the blocks it decoded until its cache (5 % of the memory)
+    // is full: a row of blocks read is dropped once the next one is reached,
+    // so memory stays one row of blocks whatever the raster's size.
+    const long long block_row = static_cast<long long>(file_row) / state_->block_rows;
+    if (block_row != state_->cached_block_row) {
+      if (state_->cached_block_row >= 0) {
+        band->FlushCache(false);
+        if (GDALRasterBand* mask = band->GetMaskBand(); mask && mask != band) mask->FlushCache(false);
+      }
+      state_->cached_block_row = block_row;
+    }
     read_band_row(o, 1, static_cast<int>(file_row), out + i * o.header.cols, state_->mask_row);
   }
 }
