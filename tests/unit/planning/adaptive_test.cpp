@@ -576,25 +576,43 @@ TEST(Replan, CacheGivesTheFreshStepsAndReusesTiles) {
 // The smoothed path turns no tighter than the radius and never circles: a
 // step's headings turn through less than a full turn, from every start
 // heading, goals behind the vehicle included.
-TEST(Replan, PathTurnsNoTighterThanTheRadiusAndMakesNoLoop) {
+namespace {
+
+// A 30 x 12 m sonar-seen site whose camera has seen x in [2, 14), y in
+// [2, 8), and options with a turning radius of 1.5 m.
+map::OccupancyMap turning_site() {
   map::OccupancyMap m(0.1);
   add_surface(m, rough, 0.0, 0.0, 30.0, 12.0, map::SensorModel::sonar());
   add_surface(m, rough, 2.0, 2.0, 14.0, 8.0, map::SensorModel::camera());
+  return m;
+}
+AdaptiveOptions turning_options() {
   AdaptiveOptions o = small_options(30.0, 12.0);
   o.turn_radius = 1.5;
   o.step = 0.25;
+  return o;
+}
+// The headings the path turns through, each step no tighter than the radius.
+double turned_within_radius(const Path& path, double radius) {
+  double turned = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const double dyaw = std::abs(std::remainder(path[i].yaw - path[i - 1].yaw, 2.0 * M_PI));
+    EXPECT_LE(dyaw, (path[i].s - path[i - 1].s) / radius + 1e-6) << "waypoint " << i;
+    turned += dyaw;
+  }
+  return turned;
+}
+
+}  // namespace
+
+TEST(Replan, PathTurnsNoTighterThanTheRadiusAndMakesNoLoop) {
+  const map::OccupancyMap m = turning_site();
+  const AdaptiveOptions o = turning_options();
   for (Method method : {Method::proposed, Method::fb})
     for (int k = 0; k < 8; ++k) {
       const ReplanStep s = replan(m, {8.0, 5.0, k * M_PI / 4}, method, o);
       ASSERT_GE(s.path.size(), 3u);
-      double turned = 0.0;
-      for (std::size_t i = 1; i < s.path.size(); ++i) {
-        const double dyaw = std::abs(std::remainder(s.path[i].yaw - s.path[i - 1].yaw, 2.0 * M_PI));
-        const double ds = s.path[i].s - s.path[i - 1].s;
-        EXPECT_LE(dyaw, ds / o.turn_radius + 1e-6) << "heading " << k << " waypoint " << i;
-        turned += dyaw;
-      }
-      EXPECT_LT(turned, 2.0 * M_PI) << "heading " << k;
+      EXPECT_LT(turned_within_radius(s.path, o.turn_radius), 2.0 * M_PI) << "heading " << k;
       EXPECT_EQ(s.sharp_turns, 0u) << "heading " << k;
     }
 }
@@ -638,12 +656,8 @@ Path track_into(double x, double y, double yaw, double r, double turn) {
 // step then flies another approach that closes no loop, and where the
 // shortest one closes none it is flown unchanged.
 TEST(Replan, AvoidsTheLoopsTheRecentTrackWouldClose) {
-  map::OccupancyMap m(0.1);
-  add_surface(m, rough, 0.0, 0.0, 30.0, 12.0, map::SensorModel::sonar());
-  add_surface(m, rough, 2.0, 2.0, 14.0, 8.0, map::SensorModel::camera());
-  AdaptiveOptions o = small_options(30.0, 12.0);
-  o.turn_radius = 1.5;
-  o.step = 0.25;
+  const map::OccupancyMap m = turning_site();
+  const AdaptiveOptions o = turning_options();
   std::size_t looped = 0, mended = 0;
   for (Method method : {Method::proposed, Method::fb})
     for (const Eigen::Vector2d& at : {Eigen::Vector2d(8.0, 5.0), Eigen::Vector2d(5.0, 4.0), Eigen::Vector2d(11.0, 6.5)})
@@ -669,10 +683,7 @@ TEST(Replan, AvoidsTheLoopsTheRecentTrackWouldClose) {
         }
         ++mended;
         EXPECT_FALSE(closes_loop(pose.track, avoid.path, o.turn_radius)) << at.transpose() << " heading " << k;
-        for (std::size_t i = 1; i < avoid.path.size(); ++i) {
-          const double dyaw = std::abs(std::remainder(avoid.path[i].yaw - avoid.path[i - 1].yaw, 2.0 * M_PI));
-          EXPECT_LE(dyaw, (avoid.path[i].s - avoid.path[i - 1].s) / o.turn_radius + 1e-6);
-        }
+        turned_within_radius(avoid.path, o.turn_radius);
       }
   EXPECT_GT(looped, 0u);   // the case arises
   EXPECT_EQ(mended, looped);  // and this open site always leaves a way out

@@ -42,6 +42,19 @@ void straight(Path& path, double length, double step = 0.25) {
 
 Path from_origin() { return Path{Waypoint{}}; }
 
+// 40 m east, a lane 6 m north and 30 m back west, then turned south: on
+// south, the path crosses its first lane some 80 m after it.
+Path lanes_back(double r) {
+  Path p = from_origin();
+  straight(p, 40.0);
+  arc(p, r, M_PI / 2.0);
+  straight(p, 6.0);
+  arc(p, r, M_PI / 2.0);
+  straight(p, 30.0);
+  arc(p, r, M_PI / 2.0);
+  return p;
+}
+
 }  // namespace
 
 TEST(ShortLoops, ATeardropCountsButTurnsThatDoNotCrossDoNot) {
@@ -60,13 +73,7 @@ TEST(ShortLoops, ATeardropCountsButTurnsThatDoNotCrossDoNot) {
   straight(two, 5.0);
   EXPECT_EQ(short_loops(two, r), 2u);
   // The same crossing with 40 m between the passes: a transit, no loop.
-  Path transit = from_origin();
-  straight(transit, 40.0);
-  arc(transit, r, M_PI / 2.0);
-  straight(transit, 6.0);
-  arc(transit, r, M_PI / 2.0);
-  straight(transit, 30.0);
-  arc(transit, r, M_PI / 2.0);
+  Path transit = lanes_back(r);
   straight(transit, 10.0);
   EXPECT_EQ(short_loops(transit, r), 0u);
   // A U-turn back and forth (a lawnmower's) and two half turns one way with a
@@ -148,13 +155,7 @@ TEST(ClosesLoop, TheStepsOwnCrossingsWithTheRecentTrackCount) {
   straight(away, 5.0);
   EXPECT_FALSE(closes_loop(looped, away, r));
   // Crossing the track 40 m back along it is a transit.
-  Path lane = from_origin();
-  straight(lane, 40.0);
-  arc(lane, r, M_PI / 2.0);
-  straight(lane, 6.0);
-  arc(lane, r, M_PI / 2.0);
-  straight(lane, 30.0);
-  arc(lane, r, M_PI / 2.0);
+  const Path lane = lanes_back(r);
   Path across = step_from(lane);
   straight(across, 10.0);
   EXPECT_FALSE(closes_loop(lane, across, r));
