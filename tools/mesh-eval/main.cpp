@@ -8,6 +8,7 @@
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/io/pcd.hpp>
 #include <auvsurvey/io/polygon.hpp>
+#include <auvsurvey/map/map_set.hpp>
 #include <auvsurvey/terrain/import.hpp>
 
 #include <memory>
@@ -28,7 +29,9 @@ int main(int argc, char** argv) {
   bool json = false, no_header = false, no_icp = false;
   double occupied = 0.5;
   eval::EvaluationOptions options;
-  app.add_option("input", input, "Survey: map (.bt/.ot, '-': stdin), cloud (.pcd) or mesh (.ply/.obj/.off)")->required();
+  app.add_option("input", input,
+                 "Survey: map (.bt/.ot, '-': stdin), map set (a folder with an index), cloud (.pcd) or mesh "
+                 "(.ply/.obj/.off)")->required();
   app.add_option("truth", truth_path, "Ground truth: mesh (.ply/.obj/.off) or DEM (any GDAL raster), by content")->required();
   app.add_option("-o,--output", output, "Reconstructed (and aligned) mesh to write, .ply");
   app.add_option("--metrics-out", metrics_out, "Summary row to write ('-': stdout)")->capture_default_str();
@@ -89,10 +92,15 @@ int main(int argc, char** argv) {
     }
 
     const std::string kind = io::extension(input);
-    // A map is read first: its CRS is the frame a DEM truth must be in.
+    // A map is read first: its CRS is the frame a DEM truth must be in. A map
+    // set's index is read now, its tiles one at a time below.
     std::optional<map::OccupancyMap> occupancy;
-    if (kind != "ply" && kind != "obj" && kind != "off" && kind != "pcd") occupancy.emplace(map::OccupancyMap::read(input));
-    const std::string crs = occupancy ? occupancy->frame().crs : "";  // the map's, for the mesh written
+    std::optional<map::MapSet> set;
+    if (map::MapSet::names_map_set(input))
+      set.emplace(map::MapSet::open(input));
+    else if (kind != "ply" && kind != "obj" && kind != "off" && kind != "pcd")
+      occupancy.emplace(map::OccupancyMap::read(input));
+    const std::string crs = occupancy ? occupancy->frame().crs : set ? set->index().frame.crs : "";  // for the mesh written
     if (!area_file.empty()) {
       options.polygon = std::make_shared<const io::PolygonArea>(io::read_polygon_area(area_file, crs));
       Area box{options.polygon->min, options.polygon->max};
@@ -107,14 +115,18 @@ int main(int argc, char** argv) {
     if (!truth_surface.reprojected_to.empty())
       tool.note(display_name(truth_path) + ": the DEM is in degrees: reprojected to " + truth_surface.reprojected_to);
     eval::EvaluationResult result;
-    if (kind == "ply" || kind == "obj" || kind == "off") {
+    if (!set && (kind == "ply" || kind == "obj" || kind == "off")) {
       const io::TriangleMesh estimate = io::read_mesh(input);
       eval::validate_mesh(estimate, display_name(input));
       result = eval::evaluate_mesh(estimate, truth, options, tool.progress());
     } else {
       std::vector<Eigen::Vector3d> points;
       double spacing = -1.0;
-      if (kind == "pcd") {
+      if (set) {
+        // The points the one map of its tiles would give, in its order: the same evaluation.
+        points = eval::surface_points(*set, options.area, top_surface, occupied);
+        spacing = set->index().resolution;
+      } else if (kind == "pcd") {
         points = io::read_pcd(input).points;
         if (options.area) points = eval::points_in_area(points, *options.area);
       } else {

@@ -7,6 +7,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/stage_error.hpp"
@@ -135,25 +137,49 @@ io::TriangleMesh compact_mesh(const io::TriangleMesh& mesh) {
   return out;
 }
 
+namespace {
+
+// An occupied leaf's voxels of the finest level (a pruned leaf stands for
+// (size / resolution)^3 of them) whose XY lies in `area`, appended.
+void expand_leaf(const map::Leaf& leaf, double resolution, const std::optional<Area>& area, std::size_t max_points,
+                 std::vector<Eigen::Vector3d>& centres) {
+  const long n = std::max(1L, std::lround(leaf.size / resolution));
+  const Eigen::Vector3d corner = leaf.center - Eigen::Vector3d::Constant(0.5 * leaf.size);
+  for (long i = 0; i < n; ++i)
+    for (long j = 0; j < n; ++j) {
+      const double x = corner.x() + (i + 0.5) * resolution, y = corner.y() + (j + 0.5) * resolution;
+      if (area && !area->contains(x, y)) continue;
+      for (long k = 0; k < n; ++k) {
+        if (centres.size() >= max_points)
+          throw Error("the map holds more than " + std::to_string(max_points) + " occupied voxels in the area");
+        centres.emplace_back(x, y, corner.z() + (k + 0.5) * resolution);
+      }
+    }
+}
+
+// Where OctoMap's leaf iterator visits a leaf: depth first, children in the
+// order of their index (x the low bit, then y, then z), so leaves come in the
+// order of the Morton code of their lowest key, z y x interleaved from the
+// top bit down.
+std::uint64_t morton_of(const map::Leaf& leaf, const map::MapFrame& frame, double resolution) {
+  const Eigen::Vector3d corner = leaf.center - frame.origin - Eigen::Vector3d::Constant(0.5 * leaf.size);
+  std::uint64_t key[3];
+  for (int a = 0; a < 3; ++a)
+    key[a] = static_cast<std::uint64_t>(std::llround(corner[a] / resolution) + 32768) & 0xFFFFu;
+  std::uint64_t code = 0;
+  for (int bit = 15; bit >= 0; --bit)
+    code = (code << 3) | (((key[2] >> bit) & 1u) << 2) | (((key[1] >> bit) & 1u) << 1) | ((key[0] >> bit) & 1u);
+  return code;
+}
+
+}  // namespace
+
 std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map, const std::optional<Area>& area,
                                                     double occupied_probability, std::size_t max_points) {
   const double resolution = map.resolution();
   std::vector<Eigen::Vector3d> centres;
   map.for_each_leaf([&](const map::Leaf& leaf) {
-    if (!(leaf.probability > occupied_probability)) return;
-    // A pruned leaf stands for (size / resolution)^3 voxels of the finest level.
-    const long n = std::max(1L, std::lround(leaf.size / resolution));
-    const Eigen::Vector3d corner = leaf.center - Eigen::Vector3d::Constant(0.5 * leaf.size);
-    for (long i = 0; i < n; ++i)
-      for (long j = 0; j < n; ++j) {
-        const double x = corner.x() + (i + 0.5) * resolution, y = corner.y() + (j + 0.5) * resolution;
-        if (area && !area->contains(x, y)) continue;
-        for (long k = 0; k < n; ++k) {
-          if (centres.size() >= max_points)
-            throw Error("the map holds more than " + std::to_string(max_points) + " occupied voxels in the area");
-          centres.emplace_back(x, y, corner.z() + (k + 0.5) * resolution);
-        }
-      }
+    if (leaf.probability > occupied_probability) expand_leaf(leaf, resolution, area, max_points, centres);
   });
   return centres;
 }
@@ -194,6 +220,56 @@ std::vector<Eigen::Vector3d> surface_points(const map::OccupancyMap& map, const 
       const double y = o.y() + (ky0 + static_cast<double>(j) + 0.5) * res;
       if (std::isfinite(z) && x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y()) points.emplace_back(x, y, z);
     }
+  return points;
+}
+
+std::vector<Eigen::Vector3d> surface_points(const map::MapSet& set, const std::optional<Area>& area,
+                                            metrics::TopSurface top, double occupied_probability) {
+  const double resolution = set.index().resolution;
+  const map::MapFrame& frame = set.index().frame;
+  std::vector<Eigen::Vector3d> points;
+  // The tiles whose columns may give a point: those meeting the area grown
+  // by a column (surface_points takes columns half a column past it).
+  auto box_for = [&](map::TileKey key, Area& box) {
+    Eigen::Vector2d min, max;
+    set.box_of(key, min, max);
+    box = Area{min.array() - resolution, max.array() + resolution};
+    if (area) box = Area{box.min.cwiseMax(area->min), box.max.cwiseMin(area->max)};
+    return (box.max.array() >= box.min.array()).all();
+  };
+  if (top == metrics::TopSurface::voxel) {
+    // Every tile is whole octree nodes in the one map's key space, so the one
+    // map's leaves are the tiles' leaves; put in the one map's leaf order.
+    std::vector<std::pair<std::uint64_t, map::Leaf>> leaves;
+    for (const map::TileKey key : set.tiles()) {
+      Area box;
+      if (!box_for(key, box)) continue;
+      set.read_tile(key).for_each_leaf([&](const map::Leaf& leaf) {
+        if (leaf.probability > occupied_probability) leaves.emplace_back(morton_of(leaf, frame, resolution), leaf);
+      });
+    }
+    std::sort(leaves.begin(), leaves.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [code, leaf] : leaves) expand_leaf(leaf, resolution, area, std::size_t{1} << 27, points);
+    return points;
+  }
+  // A column's sub-voxel top depends on that column alone, and a tile holds
+  // whole columns: each tile gives its own columns' points, which go into
+  // the one map's row-major order of columns.
+  for (const map::TileKey key : set.tiles()) {
+    Area box;
+    if (!box_for(key, box)) continue;
+    // With an area the one map takes the columns within half a column of it:
+    // where the area's edge crosses this tile, box's edge is the area's.
+    const map::OccupancyMap tile = set.read_tile(key);
+    const std::vector<Eigen::Vector3d> own = surface_points(tile, box, top, occupied_probability);
+    points.insert(points.end(), own.begin(), own.end());
+  }
+  auto row = [&](const Eigen::Vector3d& p) { return std::llround((p.y() - frame.origin.y()) / resolution - 0.5); };
+  auto column = [&](const Eigen::Vector3d& p) { return std::llround((p.x() - frame.origin.x()) / resolution - 0.5); };
+  std::sort(points.begin(), points.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const long long ra = row(a), rb = row(b);
+    return ra != rb ? ra < rb : column(a) < column(b);
+  });
   return points;
 }
 

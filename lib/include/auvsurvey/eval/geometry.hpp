@@ -12,6 +12,7 @@
 
 #include "auvsurvey/core/area.hpp"
 #include "auvsurvey/io/mesh.hpp"
+#include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/metrics/rugosity.hpp"
 
@@ -76,6 +77,15 @@ std::vector<Eigen::Vector3d> occupied_voxel_centres(const map::OccupancyMap& map
 // `occupied_probability` applies to TopSurface::voxel; the top surface uses
 // the map's own occupancy test, as oct-rugosity does.
 std::vector<Eigen::Vector3d> surface_points(const map::OccupancyMap& map, const std::optional<Area>& area,
+                                            metrics::TopSurface top, double occupied_probability = 0.5);
+
+// surface_points of a map set: the points, in the order, that surface_points
+// gives for the one map its tiles make (MapSet::merged), from one tile read
+// at a time (the voxel top holds the occupied leaves, the sub-voxel top the
+// points, never the whole map). No margin is read: a tile holds whole
+// columns and whole octree nodes, and a column's top depends on that column
+// alone.
+std::vector<Eigen::Vector3d> surface_points(const map::MapSet& set, const std::optional<Area>& area,
                                             metrics::TopSurface top, double occupied_probability = 0.5);
 
 // The points whose XY lies in `area`.
