@@ -310,6 +310,8 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
   // The first-ranked goal by the shortest approach, unless that closes a
   // loop over the recent track: then its other approaches, then the next
   // goals' (AdaptiveOptions::avoid_loops).
+  // A loop is not traded for a sharp turn (one the vehicle cannot fly): an
+  // approach counts only with no more of them than the first one has.
   std::optional<ReplanStep> flown;
   std::size_t tried = 0;
   bool loop_free = false;
@@ -319,7 +321,9 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     for (const FirstTurn turn : {FirstTurn::towards, FirstTurn::away, FirstTurn::ahead}) {
       auto [trial, corners] = shape(searched, turn);
       ++tried;
-      loop_free = !options.avoid_loops || !closes_loop(pose.track, whole_path(corners, turn), options.turn_radius);
+      loop_free = !options.avoid_loops ||
+                  ((!flown || trial.sharp_turns <= flown->sharp_turns) &&
+                   !closes_loop(pose.track, whole_path(corners, turn), options.turn_radius));
       if (loop_free || !flown) flown = std::move(trial);  // the first is flown when every one loops
       if (loop_free || !options.avoid_loops) break;
     }
@@ -336,7 +340,7 @@ ReplanStep replan_step(const map::OccupancyMap& map, const VehiclePose& pose, Me
     if (length > 2.0 * options.step) {
       ahead.path = fly({p, p + length * d}, pose, options, ahead, waypoint_at);
       ++tried;
-      if (!closes_loop(pose.track, ahead.path, options.turn_radius)) {
+      if (ahead.sharp_turns <= flown->sharp_turns && !closes_loop(pose.track, ahead.path, options.turn_radius)) {
         flown = std::move(ahead);
         loop_free = true;
       }
