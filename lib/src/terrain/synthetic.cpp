@@ -139,7 +139,7 @@ void SyntheticOptions::validate(std::uint64_t mesh_vertex_limit) const {
     throw UsageError("origin must be finite and within 1e8 m");
   if (width_m > 1e5 || length_m > 1e5) throw UsageError("terrain sides are limited to 100 km");
   if (kind != SeafloorKind::flat && width_m * length_m > kMaxSyntheticArea)
-    throw UsageError("a synthetic reef covers at most 4 km^2 a terrain; make a larger site in tiles with --origin");
+    throw UsageError("a synthetic reef covers at most 4 km^2 a terrain; make a larger site in tiles, each with its own origin");
   if (!(roughness >= 0.0) || roughness > 10.0) throw UsageError("roughness must be between 0 and 10");
   auto grid = [&](double cell, std::uint64_t limit, const char* what) {
     const std::uint64_t n = cells_for(width_m, cell, what) * cells_for(length_m, cell, what);
