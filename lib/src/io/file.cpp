@@ -64,6 +64,10 @@ extern "C" void remove_temporaries_and_die(int sig) {
   const std::size_t used = std::min(g_tracked_used.load(), kTrackedSlots);
   for (std::size_t i = 0; i < used; ++i)
     if (char* name = g_tracked[i].load()) ::unlink(name);
+  // Then the scratch folders, now that the files in them are gone (unlink
+  // leaves a folder, rmdir a file).
+  for (std::size_t i = 0; i < used; ++i)
+    if (char* name = g_tracked[i].load()) ::rmdir(name);
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -427,6 +431,31 @@ std::string display_name(const std::string& path) {
   if (path == "-") return "stdin";
   const std::string name = std::filesystem::path(path).filename().string();
   return name.empty() ? path : name;
+}
+
+ScratchFolder::ScratchFolder(std::string path) : path_(std::move(path)) {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+  track(path_);
+  std::filesystem::create_directories(path_, ec);
+  if (ec) {
+    untrack(path_);
+    throw Error(path_, "cannot make the scratch folder: " + ec.message());
+  }
+}
+
+ScratchFolder::~ScratchFolder() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+  for (const std::string& f : files_) untrack(f);
+  untrack(path_);
+}
+
+std::string ScratchFolder::file(const std::string& name) {
+  std::string f = path_ + "/" + name;
+  track(f);
+  files_.push_back(f);
+  return f;
 }
 
 }  // namespace auvsurvey::io

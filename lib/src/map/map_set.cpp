@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -393,7 +394,8 @@ struct TiledInserter::Impl {
   const MapSet& set;
   bool update;
   OccupancyMap frame_map;  // empty: the set's addressable cube and keys
-  std::string spill_dir;
+  std::optional<io::ScratchFolder> spill;
+  std::map<TileKey, std::string> spill_files;  // a tile's, once it has one
   std::map<TileKey, std::string> buffers;  // every tile with scans has an entry
   std::size_t buffered = 0;
   TiledInsertReport report;
@@ -401,8 +403,10 @@ struct TiledInserter::Impl {
 
   Impl(const MapSet& s, bool u) : set(s), update(u), frame_map(s.empty_map()) {}
 
-  std::string spill_path(TileKey key) const {
-    return spill_dir + "/tile_" + std::to_string(key.x) + "_" + std::to_string(key.y) + ".spill";
+  const std::string& spill_path(TileKey key) {
+    auto [at, added] = spill_files.try_emplace(key);
+    if (added) at->second = spill->file("tile_" + std::to_string(key.x) + "_" + std::to_string(key.y) + ".spill");
+    return at->second;
   }
 
   void flush() {
@@ -422,17 +426,10 @@ struct TiledInserter::Impl {
 TiledInserter::TiledInserter(const MapSet& set, bool update) : impl_(std::make_unique<Impl>(set, update)) {
   if (!update && !set.tiles().empty())
     throw Error(set.dir(), "already holds tiles; update them with --map " + set.dir());
-  impl_->spill_dir = set.dir() + ".spill-" + std::to_string(::getpid());
-  std::error_code ec;
-  fs::remove_all(impl_->spill_dir, ec);
-  fs::create_directories(impl_->spill_dir, ec);
-  if (ec) throw Error(impl_->spill_dir, "cannot make the spill folder: " + ec.message());
+  impl_->spill.emplace(set.dir() + ".spill-" + std::to_string(::getpid()));
 }
 
-TiledInserter::~TiledInserter() {
-  std::error_code ec;
-  if (impl_) fs::remove_all(impl_->spill_dir, ec);
-}
+TiledInserter::~TiledInserter() = default;
 
 void TiledInserter::add(const Scan& scan, const std::string& source) {
   Impl& m = *impl_;

@@ -245,3 +245,34 @@ TEST(CommitGroup, SigtermAndSighupRemoveEveryTemporaryOfALargeRun) {
     fs::remove_all(dir);
   }
 }
+
+// A spill folder goes with its object, and with the process on SIGTERM:
+// files first, then the folder (13 GB of a square kilometre's sorted
+// soundings were left in the output folder of a terminated sonar2oct).
+TEST(ScratchFolder, RemovedWithItsObjectAndOnSigterm) {
+  const fs::path dir = scratch("scratch-folder");
+  fs::remove_all(dir);
+  {
+    io::ScratchFolder spill(dir.string());
+    EXPECT_TRUE(fs::is_directory(dir));
+    io::write_file_atomically(spill.file("a.spill"), "a");
+    std::ofstream(spill.file("b.spill")) << "b";
+    EXPECT_TRUE(fs::exists(dir / "b.spill"));
+  }
+  EXPECT_FALSE(fs::exists(dir));
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    io::ScratchFolder spill(dir.string());
+    for (int k = 0; k < 50; ++k) std::ofstream(spill.file("tile_" + std::to_string(k) + ".spill")) << k;
+    ::kill(::getpid(), SIGTERM);
+    ::_exit(0);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  EXPECT_FALSE(fs::exists(dir));
+  // A folder that cannot be made is an Error naming it.
+  EXPECT_THROW(io::ScratchFolder("/proc/auvsurvey-no/spill"), Error);
+}

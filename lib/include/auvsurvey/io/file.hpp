@@ -99,6 +99,26 @@ class CommitNow {
   CommitGroup* saved_;
 };
 
+// A fresh scratch folder (a spill of sorted records, gigabytes on a survey
+// of a square kilometre) removed with everything in it when the object goes,
+// and, like the temporaries above, when the process gets SIGTERM, SIGINT or
+// SIGHUP: the files made through file() are unlinked, then the folder
+// removed. Throws Error when the folder cannot be made.
+class ScratchFolder {
+ public:
+  explicit ScratchFolder(std::string path);
+  ~ScratchFolder();
+  ScratchFolder(const ScratchFolder&) = delete;
+  ScratchFolder& operator=(const ScratchFolder&) = delete;
+  const std::string& path() const { return path_; }
+  // path()/name, removed on a signal from now on (call it before making the file).
+  std::string file(const std::string& name);
+
+ private:
+  std::string path_;
+  std::vector<std::string> files_;
+};
+
 // Convenience: write `bytes` to `target` atomically.
 void write_file_atomically(const std::string& target, const std::string& bytes);
 
