@@ -23,9 +23,12 @@ namespace {
 std::size_t cells_along(double extent, double cell) { return static_cast<std::size_t>(std::round(extent / cell)); }
 
 // Rows a band of `cols` columns: about kBandCells cells, or what was asked;
-// a multiple of `multiple`.
-std::size_t band_rows_for(std::size_t asked, std::size_t cols, std::size_t multiple) {
+// a multiple of `multiple`, and no more than the `rows` there are (rounded
+// up to the multiple), so that a huge band asked for holds the site, not
+// gigabytes of rows that are not there.
+std::size_t band_rows_for(std::size_t asked, std::size_t cols, std::size_t multiple, std::size_t rows) {
   std::size_t n = asked > 0 ? asked : std::max<std::size_t>(1, kBandCells / std::max<std::size_t>(cols, 1));
+  n = std::min(n, std::max<std::size_t>(rows, 1));
   return (n + multiple - 1) / multiple * multiple;
 }
 
@@ -123,7 +126,7 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
       view.y_max() - view.y_min() >= *banded.window_m)
     windows.emplace(dem, *banded.window_m, true);
   const std::size_t k = windows ? windows->window_rows() : 1;
-  const std::size_t band = band_rows_for(banded.band_rows, dem.cols, k);
+  const std::size_t band = band_rows_for(banded.band_rows, dem.cols, k, dem.rows);
   io::GeoTiffRowWriter dem_out(stem + ".tif", dem);
   std::optional<io::GeoTiffRowWriter> reef_out;
   if (!banded.reef_mask_path.empty()) reef_out.emplace(banded.reef_mask_path, reef_header);
@@ -174,7 +177,7 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
   // a grid with every cell valid, two a cell quad, by formula.
   {
     io::PlyStreamWriter ply(stem + ".ply", result.mesh_vertices, result.mesh_faces);
-    const std::size_t mesh_band = band_rows_for(banded.band_rows, grid.cols, 1);
+    const std::size_t mesh_band = band_rows_for(banded.band_rows, grid.cols, 1, grid.rows);
     std::vector<double> z(mesh_band * grid.cols);
     for (std::size_t row0 = 0; row0 < grid.rows; row0 += mesh_band) {
       const std::size_t rows = std::min(mesh_band, grid.rows - row0);
@@ -209,7 +212,7 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
     const std::size_t width = result.texture_width, height = result.texture_height;
     detail::PngRowWriter png(stem + ".png", width, height);
     const auto albedo = [&](double x, double y) { return surface.albedo(x, y); };
-    const std::size_t tex_band = band_rows_for(banded.band_rows, width, 1);
+    const std::size_t tex_band = band_rows_for(banded.band_rows, width, 1, height);
     std::vector<std::uint8_t> rgb(tex_band * width * 3);
     for (std::size_t row0 = 0; row0 < height; row0 += tex_band) {
       const std::size_t rows = std::min(tex_band, height - row0);

@@ -520,6 +520,7 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
     windows.emplace(dem, *banded.window_m, false);
   const std::size_t k = windows ? windows->window_rows() : 1;
   std::size_t band = banded.band_rows > 0 ? banded.band_rows : std::max<std::size_t>(1, kBandCells / cols);
+  band = std::min(band, std::max<std::size_t>(dem.rows, 1));  // a huge band asked for holds the DEM, no more
   band = (band + k - 1) / k * k;
   {
     DemRows again(path, o);
