@@ -304,15 +304,19 @@ int main(int argc, char** argv) {
     }
     if (step.straight_on) {
       tool.note(method + ": all " + std::to_string(step.approaches_tried - 1) +
-                " approaches to the first-ranked goals loop; " + human_number(step.path.back().s) + " m straight ahead, " +
+                " approaches to the first-ranked goals loop or turn sharper; " + human_number(step.path.back().s) +
+                " m straight ahead, " +
                 std::to_string(step.path.size()) + " waypoints");
       return;
     }
     const planning::FrontierCluster& c = step.clusters[*step.chosen];
     const planning::StepTimings& t = step.timings;
     if (step.approaches_tried > 1)
-      tool.note(method + ": " + std::to_string(step.approaches_tried - 1) + " approaches looped" +
-                (step.loop_kept ? ", as did every other: the first is flown" : ", the next did not"));
+      tool.note(method + ": " +
+                (step.loop_kept ? "all " + std::to_string(step.approaches_tried) +
+                                      " approaches tried loop or turn sharper than the first: the first is flown"
+                                : std::to_string(step.approaches_tried - 1) +
+                                      " approaches looped or turned sharper, the next did not"));
     tool.note(method + ": " + std::to_string(step.clusters.size()) + " frontier clusters; chose cluster " +
               std::to_string(c.id) + " (rank " + std::to_string(c.rank) + ", rugosity " + human_number(c.rugosity) +
               ", " + human_number(c.path_length_m) + " m away); step length " +

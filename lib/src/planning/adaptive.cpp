@@ -376,10 +376,12 @@ ReplanStep replan(const map::OccupancyMap& map, const VehiclePose& pose, Method 
       },
       [&](const PlanningMaps& m) -> const std::vector<double>& {
         const std::string key = cache.key_ + " " + gain_key(options);
-        if (!cache.gain_valid_ || cache.gain_version_ != map.version() || cache.gain_key_ != key) {
+        // Any change in the map, or another map (the cursor's nullopt), makes
+        // the whole lattice's fractions anew (milliseconds).
+        const auto changed = cache.gain_changes_.changes(map);
+        if (!cache.gain_valid_ || !changed || !changed->empty() || cache.gain_key_ != key) {
           cache.gain_key_ = key;
           cache.gain_fraction_ = footprint_fractions(map, options, m);
-          cache.gain_version_ = map.version();
           cache.gain_valid_ = true;
           ++cache.stats_.gain_maps;
         }

@@ -1,6 +1,7 @@
 #include "auvsurvey/survey/planner.hpp"
 
 #include <cmath>
+#include <iterator>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/quantity_error.hpp"
@@ -178,8 +179,15 @@ class AdaptivePlanner : public Planner {
   AdaptivePlanner(planning::Method method, planning::AdaptiveOptions options)
       : method_(method), options_(std::move(options)) {}
   PlanStep next(const map::OccupancyMap& map, const VehicleState& vehicle, const Path& flown) override {
+    // The step reads the track's last 6 pi R (closes_loop): a survey's whole
+    // path need not be copied every step.
+    const double reach = 6.0 * M_PI * options_.turn_radius;
+    auto first = flown.end();
+    while (first != flown.begin() && flown.back().s - std::prev(first)->s <= reach) --first;
+    if (first != flown.begin()) --first;
+    const Path track(first, flown.end());
     const planning::ReplanStep step =
-        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw, flown}, method_, options_, cache_);
+        planning::replan(map, {vehicle.position.x(), vehicle.position.y(), vehicle.yaw, track}, method_, options_, cache_);
     PlanStep out;
     out.done = step.done;
     out.path = step.path;

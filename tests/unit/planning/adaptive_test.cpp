@@ -669,14 +669,14 @@ TEST(Replan, AvoidsTheLoopsTheRecentTrackWouldClose) {
         const ReplanStep allow = replan(m, pose, method, paper);
         const ReplanStep avoid = replan(m, pose, method, o);
         EXPECT_EQ(allow.approaches_tried, 1u);
-        const bool loops = closes_loop(pose.track, allow.path, o.turn_radius);
-        if (!loops) {
+        // The planner checks the whole uncut path; what is flown of it must
+        // close no loop wherever the first approach was kept.
+        if (avoid.approaches_tried == 1) {
           EXPECT_EQ(path_bytes(avoid.path), path_bytes(allow.path)) << at.transpose() << " heading " << k;
-          EXPECT_EQ(avoid.approaches_tried, 1u);
+          EXPECT_FALSE(closes_loop(pose.track, avoid.path, o.turn_radius)) << at.transpose() << " heading " << k;
           continue;
         }
         ++looped;
-        EXPECT_GT(avoid.approaches_tried, 1u);
         if (avoid.loop_kept) {
           EXPECT_EQ(path_bytes(avoid.path), path_bytes(allow.path));
           continue;
@@ -687,4 +687,13 @@ TEST(Replan, AvoidsTheLoopsTheRecentTrackWouldClose) {
       }
   EXPECT_GT(looped, 0u);   // the case arises
   EXPECT_EQ(mended, looped);  // and this open site always leaves a way out
+  // Some of these are the loops the flown part alone shows.
+  std::size_t flown_loops = 0;
+  for (int k = 0; k < 8; ++k) {
+    const VehiclePose pose{8.0, 5.0, k * M_PI / 4, track_into(8.0, 5.0, k * M_PI / 4, o.turn_radius, 200.0 * M_PI / 180.0)};
+    AdaptiveOptions paper = o;
+    paper.avoid_loops = false;
+    flown_loops += closes_loop(pose.track, replan(m, pose, Method::proposed, paper).path, o.turn_radius);
+  }
+  EXPECT_GT(flown_loops, 0u);
 }

@@ -332,7 +332,7 @@ class ReplanCache {
   std::string key_;                           // the options the maps were made with
   PlanningMaps maps_;
   std::vector<unsigned char> tile_valid_;     // tiles kept; outside the map's bounds: never kept
-  std::uint64_t gain_version_ = 0;
+  map::ChangeCursor gain_changes_;  // the footprint fractions' place in the map's changes
   bool gain_valid_ = false;
   std::string gain_key_;
   std::vector<double> gain_fraction_;         // footprint, over the planning lattice
@@ -381,8 +381,9 @@ struct ReplanStep {
   double polyline_length_m = 0.0;          // the simplified polyline and the leg beyond, before smoothing
   double smoothed_length_m = 0.0;          // after Dubins smoothing, before the cut
   std::size_t sharp_turns = 0;             // Dubins pieces replaced by straights (area edge)
-  // avoid_loops: the approaches planned before one closed no loop (1: the
-  // first did), and whether every one tried closed a loop (the first flown).
+  // avoid_loops: the approaches planned, the one flown included (1: the
+  // first closed no loop), and whether every one tried closed a loop or
+  // turned sharper than the first (which is then flown).
   // straight_on: every approach looped, and the step flies straight on
   // instead (chosen is then empty).
   std::size_t approaches_tried = 1;
