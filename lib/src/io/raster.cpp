@@ -502,7 +502,7 @@ void write_geotiff(const std::string& path, const Raster& raster) {
 
 struct GeoTiffRowWriter::State {
   std::string path, gdal_path;
-  std::unique_ptr<AtomicOutput> out;  // the temporary GDAL writes into (none: GDAL's memory filesystem)
+  std::unique_ptr<AtomicOutput> out;  // its temporary is what GDAL writes into, or (stdout, a device) none
   DatasetPtr ds;
   Raster header;
   int bands = 0, block_rows = 0;
@@ -515,7 +515,8 @@ struct GeoTiffRowWriter::State {
     CPLPushErrorHandler(CPLQuietErrorHandler);
     ds.reset();
     CPLPopErrorHandler();
-    if (!out) VSIUnlink(gdal_path.c_str());
+    // The copy in GDAL's memory filesystem of a raster for stdout or a device.
+    if (gdal_path.rfind("/vsimem/", 0) == 0) VSIUnlink(gdal_path.c_str());
     VSIUnlink((gdal_path + ".aux.xml").c_str());
   }
 };

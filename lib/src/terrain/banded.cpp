@@ -40,9 +40,14 @@ PngRowWriter::PngRowWriter(const std::string& path, std::size_t width, std::size
   if (width > 0x7fffffff / 3 || height > 0x7fffffff) throw Error(path, "texture is too large for PNG");
   png_ = png_create_write_struct(PNG_LIBPNG_VER_STRING, this, &PngRowWriter::on_error, &PngRowWriter::on_warning);
   if (!png_) throw Error(path, "cannot start libpng");
+  // A constructor that throws runs no destructor: libpng's structures go here.
+  auto fail = [&](const std::string& message) {
+    png_destroy_write_struct(&png_, &info_);
+    throw Error(path, message);
+  };
   info_ = png_create_info_struct(png_);
-  if (!info_) throw Error(path, "cannot start libpng");
-  if (setjmp(png_jmpbuf(png_))) throw Error(path, "cannot encode the PNG texture: " + message_);
+  if (!info_) fail("cannot start libpng");
+  if (setjmp(png_jmpbuf(png_))) fail("cannot encode the PNG texture: " + message_);
   png_set_write_fn(png_, this, &PngRowWriter::on_write, &PngRowWriter::on_flush);
   png_set_compression_level(png_, 3);
   png_set_compression_strategy(png_, 0);  // Z_DEFAULT_STRATEGY

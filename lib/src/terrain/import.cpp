@@ -585,7 +585,10 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
     const std::size_t width = result.texture_width, height = result.texture_height;
     const SyntheticSurface colours = texture_colours(o.seed);
     detail::PngRowWriter png(stem + ".png", width, height);
-    const std::size_t tex_band = std::max<std::size_t>(1, kBandCells / width);
+    // AUVSURVEY_TERRAIN_BAND_ROWS sets it as for the synthetic site's texture.
+    const std::size_t tex_band = std::min(std::max<std::size_t>(height, 1),
+                                          banded.band_rows > 0 ? banded.band_rows
+                                                               : std::max<std::size_t>(1, kBandCells / width));
     std::vector<std::uint8_t> rgb(tex_band * width * 3);
     const double y_min = dem.y_max - static_cast<double>(dem.rows) * dem.dy;
     const double py = (dem.y_max - y_min) / static_cast<double>(height);
