@@ -114,10 +114,7 @@ int main(int argc, char** argv) {
   app.add_option("--lanes", lanes, "Methods: the leg beyond the goal may run along the frontier one lane over: on, off")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
   std::string loops = "avoid";
-  app.add_option("--loops", loops,
-                 "Proposed, fb: a step whose path would loop over its own track takes another approach or the next goal "
-                 "(avoid), or flies the first-ranked goal's shortest approach regardless (allow, the paper's)")
-      ->check(CLI::IsMember({"avoid", "allow"}))->capture_default_str();
+  cli::add_loops_option(app, loops);
   app.add_option("--observed-p", adaptive.observed.observed_p,
                  "Methods: probability a column's surface needs to count as camera-observed")
       ->capture_default_str();

@@ -211,10 +211,7 @@ int main(int argc, char** argv) {
                  "Proposed: a frontier segment's rugosity, beyond it (the prior's) or at its cells (the camera's)")
       ->check(CLI::IsMember({"beyond", "frontier"}))->capture_default_str()->group(plan);
   std::string loops = "avoid";
-  app.add_option("--loops", loops,
-                 "Proposed, fb: a step whose path would loop over the recent track takes another approach or the next "
-                 "goal (avoid), or flies the first-ranked goal's shortest approach regardless (allow, the paper's)")
-      ->check(CLI::IsMember({"avoid", "allow"}))->capture_default_str()->group(plan);
+  cli::add_loops_option(app, loops, plan);
   app.add_option("--stride", options.planner.adaptive.gain.stride, "Proposed: a gain ray every STRIDE pixels")
       ->check(CLI::Range(1, 16384))->capture_default_str()->group(plan);
   std::string gain = "footprint";

@@ -421,6 +421,14 @@ CLI::Option* add_ping_rate_option(CLI::App& app, double& hz, const std::string& 
                       ->check(positive())->capture_default_str(), group);
 }
 
+CLI::Option* add_loops_option(CLI::App& app, std::string& loops, const std::string& group) {
+  return in_group(app.add_option("--loops", loops,
+                                 "Proposed, fb: a step whose planned path would loop over its own or the recent track "
+                                 "takes another approach, the next goal or straight on (avoid), or flies the "
+                                 "first-ranked goal's shortest approach regardless (allow, the paper's)")
+                      ->check(CLI::IsMember({"avoid", "allow"}))->capture_default_str(), group);
+}
+
 void add_map_set_options(CLI::App& app, MapSetArgs& args) {
   args.tile_edge_option =
       app.add_option("--tile-edge", args.tile_edge,

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 
 #include "auvsurvey/core/error.hpp"
@@ -26,6 +27,22 @@ std::string slurp(const fs::path& p) {
 }
 std::size_t entries(const fs::path& dir) {
   return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+}
+// Runs `body` in a forked child, which it ends by signalling itself while
+// its objects still live (signal_self), and checks that the child died of
+// `sig` (a body that returns exits 0, and fails the check).
+void signal_self(int sig) { ::kill(::getpid(), sig); }
+void die_by_signal(int sig, const std::function<void()>& body) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    body();
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  EXPECT_EQ(WTERMSIG(status), sig);
 }
 }  // namespace
 
@@ -164,18 +181,11 @@ TEST(AtomicOutput, SigtermRemovesTheTemporary) {
   const fs::path target = scratch("signalled.txt");
   io::write_file_atomically(target.string(), "old");
   const std::size_t before = entries(target.parent_path());
-  const pid_t child = ::fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
+  die_by_signal(SIGTERM, [&] {
     io::AtomicOutput out(target.string());
     out.stream() << "half" << std::flush;
-    ::kill(::getpid(), SIGTERM);
-    ::_exit(0);  // not reached
-  }
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFSIGNALED(status));
-  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+    signal_self(SIGTERM);
+  });
   EXPECT_EQ(slurp(target), "old");
   EXPECT_EQ(entries(target.parent_path()), before);
 }
@@ -225,22 +235,15 @@ TEST(CommitGroup, SigtermAndSighupRemoveEveryTemporaryOfALargeRun) {
     const fs::path dir = base / ("auvsurvey-many-" + std::to_string(::getpid()) + "-" + std::to_string(sig));
     fs::remove_all(dir);
     fs::create_directories(dir);
-    const pid_t child = ::fork();
-    ASSERT_GE(child, 0);
-    if (child == 0) {
+    die_by_signal(sig, [&] {
       io::CommitGroup group;
       for (int k = 0; k < 5000; ++k) {
         io::AtomicOutput out((dir / ("view-" + std::to_string(k) + ".pcd")).string());
         out.stream() << k;
         out.commit();  // finished, waiting for the group's rename
       }
-      ::kill(::getpid(), sig);
-      ::_exit(0);  // not reached
-    }
-    int status = 0;
-    ASSERT_EQ(::waitpid(child, &status, 0), child);
-    ASSERT_TRUE(WIFSIGNALED(status));
-    EXPECT_EQ(WTERMSIG(status), sig);
+      signal_self(sig);
+    });
     EXPECT_EQ(entries(dir), 0u) << "signal " << sig;
     fs::remove_all(dir);
   }
@@ -260,18 +263,11 @@ TEST(ScratchFolder, RemovedWithItsObjectAndOnSigterm) {
     EXPECT_TRUE(fs::exists(dir / "b.spill"));
   }
   EXPECT_FALSE(fs::exists(dir));
-  const pid_t child = ::fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
+  die_by_signal(SIGTERM, [&] {
     io::ScratchFolder spill(dir.string());
     for (int k = 0; k < 50; ++k) std::ofstream(spill.file("tile_" + std::to_string(k) + ".spill")) << k;
-    ::kill(::getpid(), SIGTERM);
-    ::_exit(0);  // not reached
-  }
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFSIGNALED(status));
-  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+    signal_self(SIGTERM);
+  });
   EXPECT_FALSE(fs::exists(dir));
   // A folder that cannot be made is an Error naming it.
   EXPECT_THROW(io::ScratchFolder("/proc/auvsurvey-no/spill"), Error);

@@ -130,6 +130,10 @@ CLI::Option* add_recon_option(CLI::App& app, std::string& recon, const std::stri
 CLI::Option* add_score_top_option(CLI::App& app, std::string& top, const std::string& group = "");
 // --ping-rate: multibeam pings per second.
 CLI::Option* add_ping_rate_option(CLI::App& app, double& hz, const std::string& group = "");
+// --loops: whether a proposed or fb step whose planned path would loop over
+// its own or the recent track takes another approach, goal or straight on
+// (avoid, the default) or not (allow, the paper's planner).
+CLI::Option* add_loops_option(CLI::App& app, std::string& loops, const std::string& group = "");
 
 // --tile-edge and --margin of a new map set (auvsurvey-formats(5), "Map sets"),
 // as the tools that write one take them.
