@@ -22,19 +22,24 @@ namespace {
 
 std::size_t cells_along(double extent, double cell) { return static_cast<std::size_t>(std::round(extent / cell)); }
 
-// Rows a band of `cols` columns: about kBandCells cells, or what was asked;
-// a multiple of `multiple`, and no more than the `rows` there are (rounded
-// up to the multiple), so that a huge band asked for holds the site, not
-// gigabytes of rows that are not there.
+}  // namespace
+
+namespace detail {
+
 std::size_t band_rows_for(std::size_t asked, std::size_t cols, std::size_t multiple, std::size_t rows) {
   std::size_t n = asked > 0 ? asked : std::max<std::size_t>(1, kBandCells / std::max<std::size_t>(cols, 1));
   n = std::min(n, std::max<std::size_t>(rows, 1));
   return (n + multiple - 1) / multiple * multiple;
 }
 
-}  // namespace
-
-namespace detail {
+std::optional<BandedWindows> banded_windows(const io::Raster& dem, const std::optional<double>& window_m,
+                                            bool weights) {
+  Terrain view;
+  view.dem = dem;
+  if (!window_m || view.x_max() - view.x_min() < *window_m || view.y_max() - view.y_min() < *window_m)
+    return std::nullopt;
+  return std::make_optional<BandedWindows>(dem, *window_m, weights);
+}
 
 PngRowWriter::PngRowWriter(const std::string& path, std::size_t width, std::size_t height) : out_(path), path_(path) {
   if (width > 0x7fffffff / 3 || height > 0x7fffffff) throw Error(path, "texture is too large for PNG");
@@ -124,14 +129,9 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
   // DEM and reef weight, with the rugosity windows, a band at a time. A band
   // holds its rows and the next one (the windows' last quads reach it),
   // which the next band then starts from.
-  std::optional<BandedWindows> windows;
-  Terrain view;
-  view.dem = dem;
-  if (banded.window_m && view.x_max() - view.x_min() >= *banded.window_m &&
-      view.y_max() - view.y_min() >= *banded.window_m)
-    windows.emplace(dem, *banded.window_m, true);
+  std::optional<BandedWindows> windows = detail::banded_windows(dem, banded.window_m, true);
   const std::size_t k = windows ? windows->window_rows() : 1;
-  const std::size_t band = band_rows_for(banded.band_rows, dem.cols, k, dem.rows);
+  const std::size_t band = detail::band_rows_for(banded.band_rows, dem.cols, k, dem.rows);
   io::GeoTiffRowWriter dem_out(stem + ".tif", dem);
   std::optional<io::GeoTiffRowWriter> reef_out;
   if (!banded.reef_mask_path.empty()) reef_out.emplace(banded.reef_mask_path, reef_header);
@@ -182,7 +182,7 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
   // a grid with every cell valid, two a cell quad, by formula.
   {
     io::PlyStreamWriter ply(stem + ".ply", result.mesh_vertices, result.mesh_faces);
-    const std::size_t mesh_band = band_rows_for(banded.band_rows, grid.cols, 1, grid.rows);
+    const std::size_t mesh_band = detail::band_rows_for(banded.band_rows, grid.cols, 1, grid.rows);
     std::vector<double> z(mesh_band * grid.cols);
     for (std::size_t row0 = 0; row0 < grid.rows; row0 += mesh_band) {
       const std::size_t rows = std::min(mesh_band, grid.rows - row0);
@@ -217,7 +217,7 @@ BandedTerrain write_synthetic_terrain(const std::string& stem, const SyntheticOp
     const std::size_t width = result.texture_width, height = result.texture_height;
     detail::PngRowWriter png(stem + ".png", width, height);
     const auto albedo = [&](double x, double y) { return surface.albedo(x, y); };
-    const std::size_t tex_band = band_rows_for(banded.band_rows, width, 1, height);
+    const std::size_t tex_band = detail::band_rows_for(banded.band_rows, width, 1, height);
     std::vector<std::uint8_t> rgb(tex_band * width * 3);
     for (std::size_t row0 = 0; row0 < height; row0 += tex_band) {
       const std::size_t rows = std::min(tex_band, height - row0);

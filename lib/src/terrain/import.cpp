@@ -512,16 +512,9 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
 
   // The DEM, the rugosity windows and the mesh's vertices, a band of rows at
   // a time (a band holds the next row too, for the windows' last quads).
-  std::optional<BandedWindows> windows;
-  Terrain view;
-  view.dem = dem;
-  if (banded.window_m && view.x_max() - view.x_min() >= *banded.window_m &&
-      view.y_max() - view.y_min() >= *banded.window_m)
-    windows.emplace(dem, *banded.window_m, false);
+  std::optional<BandedWindows> windows = detail::banded_windows(dem, banded.window_m, false);
   const std::size_t k = windows ? windows->window_rows() : 1;
-  std::size_t band = banded.band_rows > 0 ? banded.band_rows : std::max<std::size_t>(1, kBandCells / cols);
-  band = std::min(band, std::max<std::size_t>(dem.rows, 1));  // a huge band asked for holds the DEM, no more
-  band = (band + k - 1) / k * k;
+  const std::size_t band = detail::band_rows_for(banded.band_rows, cols, k, dem.rows);
   {
     DemRows again(path, o);
     io::GeoTiffRowWriter dem_out(stem + ".tif", dem);
@@ -585,10 +578,7 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
     const std::size_t width = result.texture_width, height = result.texture_height;
     const SyntheticSurface colours = texture_colours(o.seed);
     detail::PngRowWriter png(stem + ".png", width, height);
-    // AUVSURVEY_TERRAIN_BAND_ROWS sets it as for the synthetic site's texture.
-    const std::size_t tex_band = std::min(std::max<std::size_t>(height, 1),
-                                          banded.band_rows > 0 ? banded.band_rows
-                                                               : std::max<std::size_t>(1, kBandCells / width));
+    const std::size_t tex_band = detail::band_rows_for(banded.band_rows, width, 1, height);
     std::vector<std::uint8_t> rgb(tex_band * width * 3);
     const double y_min = dem.y_max - static_cast<double>(dem.rows) * dem.dy;
     const double py = (dem.y_max - y_min) / static_cast<double>(height);

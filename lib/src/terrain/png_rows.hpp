@@ -1,14 +1,18 @@
 #pragma once
 // What the terrain writers in bands share (private to lib/src/terrain):
-// the texture's PNG written row by row, and the mesh's room on the disk.
+// the band size, the rugosity windows carried across bands, the texture's
+// PNG written row by row, and the mesh's room on the disk.
 
 #include <png.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "auvsurvey/io/file.hpp"
+#include "auvsurvey/io/raster.hpp"
+#include "auvsurvey/terrain/grid.hpp"
 
 namespace auvsurvey::terrain::detail {
 
@@ -40,5 +44,16 @@ class PngRowWriter {
 // size is known before the first byte; the rasters compress, and are left to
 // their writes.
 void check_disk(const std::string& path, std::uint64_t bytes);
+
+// Rows a band of `cols` columns: about kBandCells cells, or what was asked
+// (AUVSURVEY_TERRAIN_BAND_ROWS); a multiple of `multiple`, and no more than
+// the `rows` there are (rounded up to the multiple), so that a huge band
+// asked for holds the site, not gigabytes of rows that are not there.
+std::size_t band_rows_for(std::size_t asked, std::size_t cols, std::size_t multiple, std::size_t rows);
+
+// The rugosity windows of `window_m` over `dem`, carried across its bands;
+// none without a window, or where the site is smaller than one.
+std::optional<BandedWindows> banded_windows(const io::Raster& dem, const std::optional<double>& window_m,
+                                            bool weights);
 
 }  // namespace auvsurvey::terrain::detail
