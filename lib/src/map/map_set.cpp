@@ -315,9 +315,15 @@ OccupancyMap MapSet::merged() const {
 
 // ---------------------------------------------------------------------------
 // Spill files: one a tile, records in input order, native byte order (they
-// live only as long as the run that writes them).
+// live only as long as the run that writes them). A record is a kind byte,
+// the scan's origin, model and point count, then its points: as 3 doubles
+// (kWorld), or as the 3 floats of their map-frame coordinates (kLocal, half
+// the bytes). A scan travels as kLocal only where the floats give it back
+// exactly as apply_scan sees it (see local_exact).
 
 namespace {
+
+enum RecordKind : std::uint8_t { kWorld = 0, kLocal = 1 };
 
 template <typename T>
 void put(std::string& out, const T& v) {
@@ -343,7 +349,32 @@ class Reader {
   std::size_t at_ = 0;
 };
 
-void put_scan(std::string& out, const Scan& scan, const std::vector<std::uint32_t>& which) {
+// The world point a kLocal record gives back for the floats `f`.
+Eigen::Vector3d from_local(const Eigen::Vector3f& f, const Eigen::Vector3d& frame_origin) {
+  return frame_origin + f.cast<double>();
+}
+
+// The map-frame floats of `p`, computed as OccupancyMap hands a point to
+// OctoMap (double difference, then float).
+Eigen::Vector3f to_local_float(const Eigen::Vector3d& p, const Eigen::Vector3d& frame_origin) {
+  const Eigen::Vector3d local = p - frame_origin;
+  return Eigen::Vector3f(static_cast<float>(local.x()), static_cast<float>(local.y()), static_cast<float>(local.z()));
+}
+
+// Whether apply_scan gives the same map for the point rebuilt from its floats
+// as for `p` itself: insert_scan reads a point only through its floats, its
+// addressability and (for the surface heights) whether its double range from
+// the sensor passes the model's max range. A scan with per-point evidence or
+// camera supersession reads more of its points and is never local.
+bool local_exact(const Eigen::Vector3d& p, const Eigen::Vector3f& f, const Eigen::Vector3d& frame_origin,
+                 const Eigen::Vector3d& sensor, double max_range, const OccupancyMap& frame_map) {
+  const Eigen::Vector3d r = from_local(f, frame_origin);
+  if (to_local_float(r, frame_origin) != f || !frame_map.addressable(r)) return false;
+  return max_range <= 0.0 || (((p - sensor).norm() > max_range) == ((r - sensor).norm() > max_range));
+}
+
+void put_header(std::string& out, RecordKind kind, const Scan& scan, std::size_t points) {
+  put(out, static_cast<std::uint8_t>(kind));
   for (int i = 0; i < 3; ++i) put(out, scan.origin[i]);
   put(out, scan.model.p_hit);
   put(out, scan.model.p_miss);
@@ -352,8 +383,12 @@ void put_scan(std::string& out, const Scan& scan, const std::vector<std::uint32_
   put(out, scan.model.clamp_max);
   put(out, static_cast<std::uint8_t>(scan.model.camera_evidence));
   put(out, scan.supersede_m);
-  put(out, static_cast<std::uint64_t>(which.size()));
+  put(out, static_cast<std::uint64_t>(points));
   put(out, static_cast<std::uint8_t>(!scan.evidence.empty()));
+}
+
+void put_scan(std::string& out, const Scan& scan, const std::vector<std::uint32_t>& which) {
+  put_header(out, kWorld, scan, which.size());
   for (std::uint32_t k : which)
     for (int i = 0; i < 3; ++i) put(out, scan.points[k][i]);
   if (!scan.evidence.empty())
@@ -363,7 +398,16 @@ void put_scan(std::string& out, const Scan& scan, const std::vector<std::uint32_
     }
 }
 
-Scan get_scan(Reader& in) {
+void put_local_scan(std::string& out, const Scan& scan, const std::vector<Eigen::Vector3f>& local,
+                    const std::vector<std::uint32_t>& which) {
+  put_header(out, kLocal, scan, which.size());
+  for (std::uint32_t k : which)
+    for (int i = 0; i < 3; ++i) put(out, local[k][i]);
+}
+
+Scan get_scan(Reader& in, const Eigen::Vector3d& frame_origin, const std::string& name) {
+  const auto kind = in.get<std::uint8_t>();
+  if (kind != kWorld && kind != kLocal) throw Error(name, "spill file holds a record of unknown kind");
   Scan scan;
   for (int i = 0; i < 3; ++i) scan.origin[i] = in.get<double>();
   scan.model.p_hit = in.get<double>();
@@ -376,8 +420,16 @@ Scan get_scan(Reader& in) {
   const auto n = in.get<std::uint64_t>();
   const bool evidence = in.get<std::uint8_t>() != 0;
   scan.points.resize(n);
-  for (auto& p : scan.points)
-    for (int i = 0; i < 3; ++i) p[i] = in.get<double>();
+  if (kind == kLocal) {
+    for (auto& p : scan.points) {
+      Eigen::Vector3f f;
+      for (int i = 0; i < 3; ++i) f[i] = in.get<float>();
+      p = from_local(f, frame_origin);
+    }
+  } else {
+    for (auto& p : scan.points)
+      for (int i = 0; i < 3; ++i) p[i] = in.get<double>();
+  }
   if (evidence) {
     scan.evidence.resize(n);
     for (auto& e : scan.evidence) {
@@ -399,6 +451,7 @@ struct TiledInserter::Impl {
   std::map<TileKey, std::string> buffers;  // every tile with scans has an entry
   std::size_t buffered = 0;
   TiledInsertReport report;
+  std::vector<Eigen::Vector3f> local;  // the scan's points in map-frame floats (add's scratch)
   static constexpr std::size_t kMaxBuffered = std::size_t{64} << 20;
 
   Impl(const MapSet& s, bool u) : set(s), update(u), frame_map(s.empty_map()) {}
@@ -420,6 +473,25 @@ struct TiledInserter::Impl {
       bytes.shrink_to_fit();
     }
     buffered = 0;
+  }
+
+  // The tile of `key` from its spill (and the tile there when updating): its
+  // own columns, or nothing when the rays left it nothing and no tile was there.
+  std::optional<OccupancyMap> make_tile(TileKey key) const {
+    OccupancyMap tile = update && set.has_tile(key) ? set.read_tile(key) : set.empty_map();
+    const std::string& path = spill_files.at(key);
+    {
+      const std::string bytes = io::read_file(path, std::uint64_t{1} << 40);
+      Reader in(bytes, path);
+      while (!in.done()) apply_scan(tile, get_scan(in, set.index().frame.origin, path));
+    }
+    std::error_code ec;
+    fs::remove(path, ec);
+    OccupancyMap own = OccupancyMap::assemble({&tile}, set.columns_of(key));
+    // Rays that only passed by the tile's corner may leave it nothing.
+    if (own.empty() && own.camera_coverage().empty() && own.surface_heights().empty() && !set.has_tile(key))
+      return std::nullopt;
+    return own;
   }
 };
 
@@ -463,11 +535,23 @@ void TiledInserter::add(const Scan& scan, const std::string& source) {
       for (int tx = tx0; tx <= tx1; ++tx)
         if (m.set.on_grid(TileKey{tx, ty})) share[TileKey{tx, ty}].push_back(static_cast<std::uint32_t>(k));
   }
+  // Half the bytes where the floats give the points back exactly.
+  const Eigen::Vector3d& fo = m.set.index().frame.origin;
+  const double hit_range = scan.model.max_range > 0.0 ? scan.model.max_range : -1.0;
+  bool local = scan.evidence.empty() && !(scan.supersede_m > 0.0 && scan.model.camera_evidence);
+  m.local.resize(local ? scan.points.size() : 0);
+  for (std::size_t k = 0; local && k < scan.points.size(); ++k) {
+    m.local[k] = to_local_float(scan.points[k], fo);
+    local = local_exact(scan.points[k], m.local[k], fo, scan.origin, hit_range, m.frame_map);
+  }
   // A scan without points still sets nothing; it need not travel.
   for (const auto& [key, which] : share) {
     std::string& buffer = m.buffers[key];
     const std::size_t before = buffer.size();
-    put_scan(buffer, scan, which);
+    if (local)
+      put_local_scan(buffer, scan, m.local, which);
+    else
+      put_scan(buffer, scan, which);
     m.buffered += buffer.size() - before;
   }
   ++m.report.scans;
@@ -481,19 +565,10 @@ TiledInsertReport TiledInserter::finish(const ProgressFn& progress) {
   std::size_t done = 0;
   for (const auto& [key, unused] : m.buffers) {
     report_progress(progress, "writing tiles", done++, m.buffers.size());
-    OccupancyMap tile = m.update && m.set.has_tile(key) ? m.set.read_tile(key) : m.set.empty_map();
-    const std::string path = m.spill_path(key);
-    {
-      const std::string bytes = io::read_file(path, std::uint64_t{1} << 40);
-      Reader in(bytes, path);
-      while (!in.done()) apply_scan(tile, get_scan(in));
-    }
-    std::error_code ec;
-    fs::remove(path, ec);
-    const OccupancyMap own = OccupancyMap::assemble({&tile}, m.set.columns_of(key));
-    // Rays that only passed by the tile's corner may leave it nothing.
-    if (own.empty() && own.camera_coverage().empty() && own.surface_heights().empty() && !m.set.has_tile(key)) continue;
-    own.write(m.set.tile_path(key));
+    m.spill_path(key);
+    const std::optional<OccupancyMap> own = m.make_tile(key);
+    if (!own) continue;
+    own->write(m.set.tile_path(key));
     ++m.report.tiles_written;
   }
   report_progress(progress, "writing tiles", m.buffers.size(), m.buffers.size());

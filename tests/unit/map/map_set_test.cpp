@@ -230,6 +230,47 @@ TEST_F(MapSetTest, StreamedTilesGiveTheOneMapsVoxels) {
   EXPECT_THROW(set.read_with_margin(centre, 6.0), UsageError);
 }
 
+// A spill record keeps a ray's end in map-frame floats where they give the
+// point back as apply_scan reads it. A point 1e-7 m past the max range rounds
+// to a float right on it: the float point would be a surface height, the
+// double one is not (OctoMap's float test still hits its voxel). Such a scan
+// must travel in doubles, or the tile gets a height the one map has not.
+TEST_F(MapSetTest, PointsTheFloatsWouldMoveAcrossTheRangeTravelWhole) {
+  const double res = 0.1;
+  map::SensorModel model = map::SensorModel::sonar();
+  model.max_range = 10.0;
+  std::vector<map::Scan> scans;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d origin(0.55 + 0.2 * i, 0.55, 0.0);  // floats 1e-6 m apart at 10 m below
+    map::Scan s{origin, {}, {}, model, 0.0};
+    s.points.push_back(origin + Eigen::Vector3d(0.0, 0.0, -(10.0 + 1e-7)));  // past the range by less than a float step
+    s.points.push_back(origin + Eigen::Vector3d(0.3, 0.0, -9.0));
+    ASSERT_GT((s.points[0] - origin).norm(), model.max_range);
+    scans.push_back(std::move(s));
+  }
+  map::MapFrame frame;  // origin 0: map-frame and world coordinates alike
+  map::OccupancyMap one(res, frame);
+  for (const auto& s : scans) map::apply_scan(one, s);
+  map::MapSetIndex index;
+  index.resolution = res;
+  index.tile_edge = 1.6;
+  index.margin = 0.8;
+  index.frame = frame;
+  const map::MapSet set = map::MapSet::create(path("set"), index);
+  {
+    map::TiledInserter inserter(set, false);
+    for (const auto& s : scans) inserter.add(s, "scan");
+    inserter.finish();
+  }
+  const map::OccupancyMap merged = set.merged();
+  expect_same_map(one, merged, Eigen::Vector2d(0, 0), Eigen::Vector2d(3, 1.5));
+  // The voxel at the range's end is hit, its column has no height there.
+  const map::ColumnGrid columns = one.columns(Eigen::Vector2d(0.55, 0.55), Eigen::Vector2d(0.55, 0.55));
+  ASSERT_EQ(columns.cells.size(), 1u);
+  EXPECT_GT(columns.cells[0].occupied_voxels, 0u);
+  EXPECT_FALSE(std::isfinite(columns.cells[0].top_hit_z));
+}
+
 TEST_F(MapSetTest, TilesOfAnotherResolutionAreRefused) {
   map::MapSetIndex index;
   index.tile_edge = 1.6;
