@@ -10,6 +10,7 @@
 #include <auvsurvey/io/vector.hpp>
 #include <auvsurvey/planning/adaptive.hpp>
 #include <auvsurvey/planning/informed.hpp>
+#include <auvsurvey/planning/map_set_step.hpp>
 #include <auvsurvey/planning/patterns.hpp>
 
 #include <cmath>
@@ -36,7 +37,8 @@ int main(int argc, char** argv) {
       app.add_option("-m,--method", method, "Adaptive planner, one replanning step over MAP: proposed, fb, informed")
           ->check(CLI::IsMember({"proposed", "fb", "informed"}))->excludes(pattern_opt);
   app.add_option("map", input,
-                 "With --method: the map (.bt or .ot by content, '-': stdin); none: an empty map (no prior, first step)");
+                 "With --method: the map (.bt or .ot by content, '-': stdin), or a map set (a folder ending in '/' or "
+                 "holding index.mapset: only the tiles the step reads are read); none: an empty map (no prior, first step)");
   cli::add_vector_option(app, "--area", area, 4,
                          "Survey area X_MIN,Y_MIN,X_MAX,Y_MAX in world metres (with --area-file: within it)");
   std::string area_file;
@@ -83,6 +85,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--update-period", adaptive.update_period_m,
                  "Methods: metres flown before the next replanning; the path is cut there")
+      ->capture_default_str();
+  double horizon = 0.0;
+  app.add_option("--horizon", horizon,
+                 "Proposed, fb: plan within this many metres of the vehicle (a square grown to whole planning tiles, "
+                 "doubled while it holds no frontier), reading only the map there; 0: the whole area")
       ->capture_default_str();
   cli::add_rugosity_window_option(app, adaptive.rugosity_window_m, "Methods: ");
   std::string top;
@@ -161,10 +168,11 @@ int main(int argc, char** argv) {
     const bool adaptive_mode = method_opt->count() > 0;
     for (const char* name : {"--cell", "--gain", "--gain-cell", "--alpha", "--beta", "--update-period", "--rugosity-window", "--top", "--surface-radius",
                              "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--loops", "--observed-p", "--free-p",
-                             "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain"})
+                             "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain", "--horizon"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
     for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan"})
       if (method != "informed" && app.count(name)) throw UsageError(std::string(name) + " applies to --method informed");
+    if (method == "informed" && app.count("--horizon")) throw UsageError("--horizon applies to --method proposed and fb");
     const double heading = cli::start_heading_rad(start);
     if (area.empty() && area_file.empty()) throw UsageError("--area or --area-file is required");
     // The polygons in the map's CRS (patterns read no map: as the file gives them).
@@ -230,9 +238,14 @@ int main(int argc, char** argv) {
     adaptive.rank_rugosity = planning::parse_rank_rugosity(rank_rugosity);
     adaptive.rank_tolerance = planning::parse_rank_tolerance(rank_tolerance);
     // No map: a survey without a prior, before the camera has seen anything.
-    const map::OccupancyMap occupancy = input.empty() ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
+    // A map set is read a few tiles at a time, where the step reads.
+    std::optional<map::MapSet> set;
+    if (!input.empty() && input != "-" && map::MapSet::names_map_set(input)) set = map::MapSet::open(input);
+    const map::OccupancyMap occupancy =
+        input.empty() || set ? map::OccupancyMap(0.1) : map::OccupancyMap::read(input);
+    const std::string crs = set ? set->index().frame.crs : occupancy.frame().crs;
     if (!area_file.empty()) {
-      adaptive.polygon = read_polygons(occupancy.frame().crs);
+      adaptive.polygon = read_polygons(crs);
       if (!adaptive.polygon->contains({start[0], start[1]}))
         throw UsageError("--start " + human_number(start[0]) + "," + human_number(start[1]) +
                          " lies outside the --area-file polygons");
@@ -246,12 +259,16 @@ int main(int argc, char** argv) {
     adaptive.validate();
     if (method == "informed") {
       informed.base = adaptive;
-      const std::vector<double> prior =
-          prior_map.empty() ? std::vector<double>{}
-                            : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
+      std::vector<double> prior;
+      if (!prior_map.empty())
+        prior = map::MapSet::names_map_set(prior_map)
+                    ? planning::prior_rugosity(map::MapSet::open(prior_map), informed)
+                    : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
       planning::InformedStep step;
+      std::size_t tiles_read = 0;
       try {
-        step = planning::plan_informed(occupancy, pose, informed, prior.empty() ? nullptr : &prior);
+        step = set ? planning::plan_informed(*set, pose, informed, prior.empty() ? nullptr : &prior, &tiles_read)
+                   : planning::plan_informed(occupancy, pose, informed, prior.empty() ? nullptr : &prior);
       } catch (const Error& e) {
         if (!e.file().empty()) throw;
         throw Error(input, e.message());
@@ -261,8 +278,9 @@ int main(int argc, char** argv) {
         planning::write_informed_explain(out.stream(), step);
         out.commit();
       }
-      write_path(whole_plan ? step.whole : step.path, occupancy.frame().crs);
+      write_path(whole_plan ? step.whole : step.path, crs);
       tool.note(planning::describe(informed));
+      if (set) tool.note("informed: the 2D maps from " + std::to_string(tiles_read) + " tile reads of " + input);
       if (step.done) {
         tool.note("informed: done: " + step.reason);
         return;
@@ -276,8 +294,10 @@ int main(int argc, char** argv) {
       return;
     }
     planning::ReplanStep step;
+    planning::HorizonReport within;
     try {
-      step = planning::replan(occupancy, pose, kind, adaptive);
+      step = set ? planning::replan_within(*set, pose, kind, adaptive, horizon, &within)
+                 : planning::replan_within(occupancy, pose, kind, adaptive, horizon, &within);
     } catch (const Error& e) {
       if (!e.file().empty()) throw;
       throw Error(input, e.message());
@@ -287,8 +307,17 @@ int main(int argc, char** argv) {
       planning::write_explain(out.stream(), step, pose);
       out.commit();
     }
-    write_path(step.path, occupancy.frame().crs);
+    write_path(step.path, crs);
     tool.note(step.variant);
+    if (horizon > 0.0 || set) {
+      const Area& w = within.window;
+      tool.note(method + ": planned within " + human_number(w.min.x()) + "," + human_number(w.min.y()) + "," +
+                human_number(w.max.x()) + "," + human_number(w.max.y()) +
+                (horizon > 0.0 ? " (horizon " + human_number(within.horizon_m) + " m" +
+                                     (within.tries > 1 ? ", doubled " + std::to_string(within.tries - 1) + " times" : "") + ")"
+                               : "") +
+                (set ? "; read " + std::to_string(within.tiles_read) + " tiles of " + input : ""));
+    }
     if (step.done) {
       tool.note(method + ": done: " + step.reason);
       return;

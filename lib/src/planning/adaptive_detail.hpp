@@ -43,6 +43,16 @@ std::size_t cell_of(const metrics::Lattice& g, const std::vector<unsigned char>&
 
 // ------------------------------------------------------------- 2D maps
 void check_area(const map::OccupancyMap& map, const AdaptiveOptions& options);
+// Planning tiles along `cells` cells of the lattice.
+std::size_t tiles_along(std::size_t cells);
+// The 2D maps' lattice over options.area, every cell unknown.
+void init_maps(const AdaptiveOptions& options, PlanningMaps& m);
+// Reads planning tile t (row-major) from the map: the columns within half a
+// rugosity window and two voxels of it; false, the tile left unknown, where it
+// lies outside the map's XY bounds.
+bool read_tile(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps& m, std::size_t t);
+// highest_top_z and any_surface from the cells.
+void finish_maps(const AdaptiveOptions& options, PlanningMaps& m);
 // The cache's 2D maps brought up to date with the map (ReplanCache's rule).
 const PlanningMaps& cached_maps(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps& m,
                                 std::vector<unsigned char>& valid, map::ChangeCursor& changes, std::string& key,

@@ -12,7 +12,8 @@ namespace auvsurvey::planning {
 using namespace detail;
 using metrics::ColumnState;
 
-namespace {
+// The 2D maps' steps, shared with map_set_step.cpp (adaptive_detail.hpp).
+namespace detail {
 
 // The tiles of the planning lattice, kPlanningTileCells on a side.
 std::size_t tiles_along(std::size_t cells) { return (cells + kPlanningTileCells - 1) / kPlanningTileCells; }
@@ -103,10 +104,6 @@ std::string maps_key(const map::OccupancyMap& map, const AdaptiveOptions& o) {
   return buffer;
 }
 
-}  // namespace
-
-namespace detail {
-
 void check_area(const map::OccupancyMap& map, const AdaptiveOptions& options) {
   const Area& a = options.area;
   if (map.empty() || overlaps_bounds(map, {a.min.x(), a.min.y()}, {a.max.x(), a.max.y()})) return;
@@ -177,6 +174,14 @@ PlanningMaps planning_maps(const map::OccupancyMap& map, const AdaptiveOptions& 
 
 const PlanningMaps& ReplanCache::maps(const map::OccupancyMap& map, const AdaptiveOptions& options) {
   return cached_maps(map, options, maps_, tile_valid_, changes_, key_, stats_);
+}
+
+void ReplanCache::adopt(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps maps) {
+  clear();
+  key_ = maps_key(map, options);
+  changes_.changes(map);
+  tile_valid_.assign(tiles_along(maps.lattice.nx) * tiles_along(maps.lattice.ny), 1);
+  maps_ = std::move(maps);
 }
 
 std::size_t planning_cell(const PlanningMaps& maps, double x, double y) {

@@ -316,6 +316,10 @@ class ReplanCache {
   // The 2D maps of `map` under `options`, recomputed only where the map
   // changed since the last call (as replan does).
   const PlanningMaps& maps(const map::OccupancyMap& map, const AdaptiveOptions& options);
+  // 2D maps made elsewhere (planning_maps of a map set, tile by tile) as the
+  // ones of `map` under `options`: the next maps(map, options) returns them
+  // without reading the map, and later calls follow its changes as usual.
+  void adopt(const map::OccupancyMap& map, const AdaptiveOptions& options, PlanningMaps maps);
   void clear();
   struct Stats {
     std::size_t tiles_computed = 0;   // 2D map tiles read from the map
