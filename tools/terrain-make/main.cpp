@@ -10,6 +10,7 @@
 #include <auvsurvey/terrain/import.hpp>
 #include <auvsurvey/terrain/mosaic.hpp>
 #include <auvsurvey/terrain/synthetic.hpp>
+#include <auvsurvey/terrain/write.hpp>
 
 #include <cerrno>
 #include <chrono>
@@ -139,12 +140,15 @@ int main(int argc, char** argv) {
     for (const auto& tile : mosaic.tiles)
       for (const char* ext : {".ply", ".tif", ".png"}) io::refuse_output_over_input(stem + ext, tile);
     const auto start = std::chrono::steady_clock::now();
-    terrain::Terrain t;
     terrain::MosaicReport mosaic_report;
-    // A synthetic site is made and written a band of rows at a time
-    // (terrain/banded.hpp), the same bytes as the site held whole; then only
-    // the DEM's grid, the counts and the windows' grids are held here.
-    std::optional<terrain::BandedTerrain> banded;
+    terrain::TerrainOutputs outputs;
+    outputs.stem = stem;
+    outputs.window_m = window;
+    outputs.rugosity_required = !rugosity_out.empty();
+    outputs.reef_mask_path = reef_mask_out;
+    outputs.reef_mask_driver = raster_driver;
+    outputs.band_rows = band_rows_from_environment();
+    terrain::WrittenTerrain t;
     if (input.empty()) {
       if (!crop.empty() || import.recentre || (import.depth_positive_down && !is_mosaic) ||
           !import.target_crs.empty() || import.refuse_geographic)
@@ -169,23 +173,9 @@ int main(int argc, char** argv) {
         mosaic.depth_positive_down = import.depth_positive_down;
         if (!piece.empty()) mosaic.piece_m = std::array<double, 2>{piece[0], piece[1]};
         for (const auto& p : places) mosaic.places.push_back(terrain::parse_placement(p));
-        t = terrain::make_mosaic_terrain(mosaic, &mosaic_report, tool.progress());
-      } else if (const std::optional<std::size_t> band_rows = band_rows_from_environment()) {
-        terrain::BandedOptions options;
-        options.band_rows = *band_rows;
-        synthetic.validate(terrain::kMaxStreamedMeshVertices);
-        terrain::Terrain grid;
-        grid.dem = terrain::synthetic_dem_grid(synthetic);
-        if (grid.x_max() - grid.x_min() >= window && grid.y_max() - grid.y_min() >= window) options.window_m = window;
-        else if (!rugosity_out.empty())
-          throw UsageError("the terrain is smaller than one --truth-window of " + human_number(window) + " m");
-        if (io::is_geotiff_driver(raster_driver)) options.reef_mask_path = reef_mask_out;
-        else options.keep_reef = !reef_mask_out.empty();
-        banded = terrain::write_synthetic_terrain(stem, synthetic, options, tool.progress());
-        t.dem = std::move(banded->dem);
-        if (banded->reef) t.reef = std::move(*banded->reef);
+        t = terrain::write_mosaic(mosaic, outputs, &mosaic_report, tool.progress());
       } else {
-        t = terrain::make_synthetic_terrain(synthetic, tool.progress());
+        t = terrain::write_synthetic(synthetic, outputs, tool.progress());
       }
     } else {
       if (app.count("--kind") || !size.empty() || !origin.empty() || app.count("--roughness"))
@@ -200,17 +190,7 @@ int main(int argc, char** argv) {
       import.seed = seed;
       if (!crop.empty()) import.crop = std::array<double, 4>{crop[0], crop[1], crop[2], crop[3]};
       terrain::ImportReport report;
-      // A projected DEM is imported a band of rows at a time (the same bytes);
-      // what only the whole import does (a mesh, a reprojection, --recentre,
-      // a mesh at its own spacing) holds it.
-      if (const std::optional<std::size_t> band_rows = band_rows_from_environment()) {
-        terrain::BandedOptions options;
-        options.band_rows = *band_rows;
-        options.window_m = window;  // none where the DEM is smaller than a window
-        banded = terrain::import_dem_in_bands(input, stem, import, options, &report, tool.progress());
-      }
-      if (banded) t.dem = std::move(banded->dem);
-      else t = terrain::import_terrain(input, import, &report, tool.progress());
+      t = terrain::write_import(input, import, outputs, &report, tool.progress());
       if (!report.reprojected_to.empty())
         tool.note(std::string(report.reprojected_from_geographic ? "the DEM is in degrees (a geographic CRS): " : "") +
                   "reprojected to " + report.reprojected_to + " at " + human_number(t.dem.dx) +
@@ -223,31 +203,13 @@ int main(int argc, char** argv) {
                 std::to_string(report.valid_cells) + " of " + std::to_string(t.dem.cols * t.dem.rows) +
                 " cells have a height");
     }
-    // A terrain smaller than one window (a single coral head) gets no summary, unless a grid was asked for.
-    const bool fits = t.x_max() - t.x_min() >= window && t.y_max() - t.y_min() >= window;
-    if (!fits && !rugosity_out.empty())
-      throw UsageError("the terrain is smaller than one --truth-window of " + human_number(window) + " m");
-    std::optional<io::Raster> rugosity, reef_windows;
-    if (banded) {
-      rugosity = std::move(banded->rugosity);
-      reef_windows = std::move(banded->reef_windows);
-    } else {
-      if (fits) rugosity = terrain::dem_rugosity(t.dem, window);
-      if (fits && !t.reef.bands.empty()) reef_windows = terrain::window_mean(t.reef, window);
-      terrain::save_terrain(stem, t);
-    }
-    if (!rugosity_out.empty()) io::write_raster(rugosity_out, *rugosity, raster_driver);
-    if (!reef_mask_out.empty() && !t.reef.bands.empty()) io::write_raster(reef_mask_out, t.reef, raster_driver);
+    if (!rugosity_out.empty()) io::write_raster(rugosity_out, *t.rugosity, raster_driver);
     if (!placements_out.empty()) terrain::write_placements_csv(placements_out, mosaic, mosaic_report);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const std::uint64_t vertices = banded ? banded->mesh_vertices : t.mesh.vertices.size();
-    const std::uint64_t faces = banded ? banded->mesh_faces : t.mesh.faces.size();
-    const std::size_t texture_width = banded ? banded->texture_width : t.texture.width;
-    const std::size_t texture_height = banded ? banded->texture_height : t.texture.height;
     tool.note("DEM " + std::to_string(t.dem.cols) + " x " + std::to_string(t.dem.rows) + " at " +
-              human_number(t.dem.dx) + " m, mesh " + std::to_string(vertices) + " vertices / " +
-              std::to_string(faces) + " triangles, texture " + std::to_string(texture_width) + " x " +
-              std::to_string(texture_height) + "; " + fixed(seconds, 1) + " s");
+              human_number(t.dem.dx) + " m, mesh " + std::to_string(t.mesh_vertices) + " vertices / " +
+              std::to_string(t.mesh_faces) + " triangles, texture " + std::to_string(t.texture_width) + " x " +
+              std::to_string(t.texture_height) + "; " + fixed(seconds, 1) + " s");
     // The extent in the DEM's own coordinates, as --area takes it (plan-path, survey).
     tool.note("extent " + io::format_short(t.x_min()) + "," + io::format_short(t.y_min()) + "," +
               io::format_short(t.x_max()) + "," + io::format_short(t.y_max()) + " (XMIN,YMIN,XMAX,YMAX for --area)");
@@ -261,16 +223,16 @@ int main(int argc, char** argv) {
       if (least < 1.0)
         tool.note("a tile's data is narrower than twice --feather: its weight reaches only " + fixed(least, 3));
     }
-    if (!rugosity) {
+    if (!t.rugosity) {
       tool.note("the terrain is smaller than one " + human_number(window) + " m rugosity window: no summary");
       return;
     }
-    const terrain::Summary s = terrain::summarise(rugosity->bands[0]);
+    const terrain::Summary s = terrain::summarise(t.rugosity->bands[0]);
     tool.note("rugosity in " + human_number(window) + " m windows (" + std::to_string(s.count) +
               "): min " + fixed(s.min, 3) + ", 5% " + fixed(s.p05, 3) + ", median " + fixed(s.median, 3) + ", 95% " +
               fixed(s.p95, 3) + ", max " + fixed(s.max, 3));
-    if (!reef_windows) return;
-    const terrain::ReefSandRugosity by_reef = terrain::rugosity_by_reef_windows(*rugosity, *reef_windows);
+    if (!t.reef_windows) return;
+    const terrain::ReefSandRugosity by_reef = terrain::rugosity_by_reef_windows(*t.rugosity, *t.reef_windows);
     auto part = [&](const terrain::Summary& p) {
       return "(" + std::to_string(p.count) + ")" +
              (p.count ? ": 5% " + fixed(p.p05, 3) + ", median " + fixed(p.median, 3) + ", 95% " + fixed(p.p95, 3)
