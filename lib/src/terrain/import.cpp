@@ -503,6 +503,10 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
   result.mesh_vertices = first_vertex[dem.rows];
   if (result.mesh_vertices == 0) throw Error(name, "the DEM has no valid cell (all no data)");
   if (result.mesh_faces == 0) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+  if (result.mesh_vertices > kMaxStreamedMeshVertices)
+    throw Error(name, "its " + std::to_string(result.mesh_vertices) + " valid cells exceed the mesh's limit of " +
+                          std::to_string(kMaxStreamedMeshVertices) +
+                          " vertices (a PLY face's 32-bit index); --crop it or import it coarser");
   if (report) {
     *report = ImportReport{};
     report->negated = o.depth_positive_down;
