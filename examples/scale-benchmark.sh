@@ -11,8 +11,14 @@
 # (oct-rugosity: GeoTIFF tiles, VRT and CSV), the exact gain mosaic of views
 # every 10 m (oct-infogain, stride 16, 8 m rays: within the set's 5 m margin);
 # where SIDE is at most 100, the same prior, rugosity and gain on one map for
-# comparison. The replanning step on a map set is not built yet (issue 28
-# item 4).
+# comparison. Then one replanning step of the proposed planner on the set
+# (plan-path --horizon 10: it reads only the tiles around the vehicle): the
+# camera flies a first step east from the site's centre (planned on the prior
+# alone: nothing camera-observed, so straight ahead; cam-sim over the truth
+# cropped to 30 m around the centre), its views go into the set, and the
+# step plans from the end of it over real frontiers (at most 100 m: also on
+# the one map, with the same horizon, whose path must be the same bytes, and
+# without a horizon, over the whole area).
 set -e
 out=$1
 side=$2
@@ -48,5 +54,25 @@ if [ "$side" -le 100 ] 2> /dev/null; then
     stage "gain, one map (oct-infogain)" oct-infogain -q $views prior.ot -o one-gain.csv
     cmp one-gain.csv gain.csv && echo "the map set's gain CSV is the one map's, byte for byte" | tee -a table.md
 fi
-printf '| one replanning step | %s | not built yet | | |\n' "$side" | tee -a table.md
-du -sk prior | awk '{ printf "map set: %d MB on disk\n", $1 / 1024 }' | tee -a table.md
+du -sk prior | awk '{ printf "map set: %d MB on disk\n", $1 / 1024 }' > disk.txt
+c=$(awk -v s="$side" 'BEGIN { print s / 2 }')
+area="0,0,$side,$side"
+stage "first step, prior alone, 10 m horizon (plan-path on the set)" plan-path -q -m proposed prior/ --area "$area" \
+    --start "$c,$c,0" --horizon 10 -o step1.csv
+crop=$(awk -v c="$c" 'BEGIN { printf "%s,%s,%s,%s", c - 15, c - 15, c + 15, c + 15 }')
+terrain-make -q truth.tif --crop "$crop" --mesh-resolution 0.1 --texture-resolution 0.1 -o camera-site 2>> log.txt
+rm -rf views
+cam-sim -q camera-site --path step1.csv --fast --pixel-step 8 --voxel 0.1 -o views 2>> log.txt
+oct-insert -q -m prior/ -o prior/ views/*.pcd 2>> log.txt
+start=$(tail -1 step1.csv | awk -F, '{ printf "%s,%s,%s", $1, $2, $4 * 57.29578 }')
+stage "one replanning step, proposed, 10 m horizon (plan-path on the set)" plan-path -q -m proposed prior/ \
+    --area "$area" --start "$start" --horizon 10 -o step2.csv
+if [ "$side" -le 100 ] 2> /dev/null; then
+    oct-insert -q -m prior.ot -o map.ot views/*.pcd 2>> log.txt
+    stage "one replanning step, proposed, 10 m horizon, one map" plan-path -q -m proposed map.ot --area "$area" \
+        --start "$start" --horizon 10 -o one-step2.csv
+    cmp one-step2.csv step2.csv && echo "the map set's step is the one map's, byte for byte" | tee -a table.md
+    stage "one replanning step, proposed, whole area, one map" plan-path -q -m proposed map.ot --area "$area" \
+        --start "$start" -o whole-step2.csv
+fi
+tee -a table.md < disk.txt

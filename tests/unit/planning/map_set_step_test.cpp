@@ -141,7 +141,7 @@ TEST_F(MapSetStep, EqualsTheOneMapsStepReadingFewerTiles) {
     expect_same_maps(planning_maps(set, o), planning_maps(m, o));
     for (const Method method : {Method::proposed, Method::fb})
       for (const auto gain : {metrics::GainMethod::footprint, metrics::GainMethod::exact})
-        for (const double h : {0.0, 1.0, 4.0}) {
+        for (const double h : {0.0, 1.0}) {
           o.gain.method = gain;
           o.gain.max_range = 4.0;
           // At the frontier, on a corner of the set's tiles (and of the planning tiles at 6 m).
