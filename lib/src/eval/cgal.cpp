@@ -34,11 +34,11 @@ DistanceKernel::Point_3 to_cgal(const Eigen::Vector3d& p) { return {p.x(), p.y()
 
 class SurfaceDistance::Impl {
  public:
-  explicit Impl(const io::TriangleMesh& mesh) {
+  Impl(const io::TriangleMesh& mesh, const Eigen::Vector3d* origin) {
     validate_mesh(mesh, "mesh");
     // Distances are computed about the mesh's first vertex: for UTM
     // coordinates the squared distances would otherwise lose millimetres.
-    origin_ = mesh.vertices[mesh.faces.front()[0]];
+    origin_ = origin ? *origin : mesh.vertices[mesh.faces.front()[0]];
     triangles_.reserve(mesh.faces.size());
     for (const auto& f : mesh.faces) {
       const Eigen::Vector3d a = mesh.vertices[f[0]] - origin_, b = mesh.vertices[f[1]] - origin_,
@@ -65,7 +65,9 @@ class SurfaceDistance::Impl {
   Tree tree_;
 };
 
-SurfaceDistance::SurfaceDistance(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {}
+SurfaceDistance::SurfaceDistance(const io::TriangleMesh& mesh) : impl_(std::make_unique<Impl>(mesh, nullptr)) {}
+SurfaceDistance::SurfaceDistance(const io::TriangleMesh& mesh, const Eigen::Vector3d& origin)
+    : impl_(std::make_unique<Impl>(mesh, &origin)) {}
 SurfaceDistance::~SurfaceDistance() = default;
 SurfaceDistance::SurfaceDistance(SurfaceDistance&&) noexcept = default;
 SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&&) noexcept = default;

@@ -4,13 +4,11 @@
 #include <cmath>
 
 #include "auvsurvey/eval/geometry.hpp"
+#include "sampling.hpp"
 
 namespace auvsurvey::eval {
 
-namespace {
-// A uniform double in [0, 1) from the top 53 bits of the engine's output.
-double canonical(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-}  // namespace
+using detail::canonical;
 
 std::vector<Eigen::Vector3d> sample_surface(const io::TriangleMesh& mesh, std::size_t count, std::mt19937_64& rng,
                                             std::vector<Eigen::Vector3d>* normals) {
@@ -36,8 +34,7 @@ std::vector<Eigen::Vector3d> sample_surface(const io::TriangleMesh& mesh, std::s
     // Uniform in the triangle (Osada et al. 2002): the square root undoes the
     // crowding toward the first corner.
     const double s = std::sqrt(canonical(rng)), t = canonical(rng);
-    samples.push_back((1.0 - s) * mesh.vertices[f[0]] + s * (1.0 - t) * mesh.vertices[f[1]] +
-                      s * t * mesh.vertices[f[2]]);
+    samples.push_back(detail::point_in_triangle(mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]], s, t));
     if (normals)
       normals->push_back((mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]).normalized());
   }

@@ -8,6 +8,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/eval/geometry.hpp"
+#include "heightfield.hpp"
 
 namespace auvsurvey::eval {
 
@@ -28,43 +29,44 @@ const char* method_name(ReconstructionMethod method) {
 }
 const char* engine_name(PoissonEngine engine) { return engine == PoissonEngine::pcl ? "pcl" : "cgal"; }
 
-io::TriangleMesh heightfield_surface(const std::vector<Eigen::Vector3d>& points, double cell) {
-  if (!(cell > 0.0) || !std::isfinite(cell)) throw UsageError("the height-field cell must be a positive length");
-  validate_points(points, "heightfield", 3, PointSpread::coplanar, 0.0);
-  Eigen::Vector2d lo = points.front().head<2>(), hi = lo;
-  for (const auto& p : points) {
-    lo = lo.cwiseMin(p.head<2>());
-    hi = hi.cwiseMax(p.head<2>());
-  }
-  const double nx_real = std::floor((hi.x() - lo.x()) / cell + 0.5) + 1.0;
-  const double ny_real = std::floor((hi.y() - lo.y()) / cell + 0.5) + 1.0;
-  if (nx_real * ny_real > static_cast<double>(std::size_t{1} << 28))
-    throw Error("heightfield: " + std::to_string(static_cast<long long>(nx_real)) + " x " +
-                std::to_string(static_cast<long long>(ny_real)) + " cells of " + std::to_string(cell) +
-                " m is too many; use a larger --cell or a smaller --area");
-  const auto nx = static_cast<std::size_t>(nx_real), ny = static_cast<std::size_t>(ny_real);
+namespace detail {
+
+HeightfieldGrid heightfield_grid(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double cell) {
+  HeightfieldGrid grid;
+  grid.lo = lo;
+  grid.cell = cell;
+  grid.nx = static_cast<long>(std::floor((hi.x() - lo.x()) / cell + 0.5)) + 1;
+  grid.ny = static_cast<long>(std::floor((hi.y() - lo.y()) / cell + 0.5)) + 1;
+  return grid;
+}
+
+HeightfieldPart heightfield_part(const std::vector<Eigen::Vector3d>& points, const HeightfieldGrid& grid, long i0,
+                                 long i1, long j0, long j1) {
+  HeightfieldPart part;
+  if (i1 <= i0 || j1 <= j0) return part;
+  const long nx = i1 - i0 + 1, ny = j1 - j0 + 1;  // grid points of the block
   const double none = -std::numeric_limits<double>::infinity();
-  std::vector<double> top(nx * ny, none);
+  std::vector<double> top(static_cast<std::size_t>(nx * ny), none);
   for (const auto& p : points) {
-    const auto i = static_cast<std::size_t>(std::floor((p.x() - lo.x()) / cell + 0.5));
-    const auto j = static_cast<std::size_t>(std::floor((p.y() - lo.y()) / cell + 0.5));
-    double& z = top[std::min(j, ny - 1) * nx + std::min(i, nx - 1)];
+    const long i = grid.column_of(p.x()), j = grid.row_of(p.y());
+    if (i < i0 || i > i1 || j < j0 || j > j1) continue;
+    double& z = top[static_cast<std::size_t>((j - j0) * nx + (i - i0))];
     z = std::max(z, p.z());
   }
-  io::TriangleMesh mesh;
-  std::vector<int> vertex(nx * ny, -1);
-  for (std::size_t j = 0; j < ny; ++j)
-    for (std::size_t i = 0; i < nx; ++i)
-      if (top[j * nx + i] != none) {
-        vertex[j * nx + i] = static_cast<int>(mesh.vertices.size());
-        mesh.vertices.emplace_back(lo.x() + static_cast<double>(i) * cell, lo.y() + static_cast<double>(j) * cell,
-                                   top[j * nx + i]);
+  io::TriangleMesh& mesh = part.mesh;
+  std::vector<int> vertex(static_cast<std::size_t>(nx * ny), -1);
+  for (long j = 0; j < ny; ++j)
+    for (long i = 0; i < nx; ++i)
+      if (top[static_cast<std::size_t>(j * nx + i)] != none) {
+        vertex[static_cast<std::size_t>(j * nx + i)] = static_cast<int>(mesh.vertices.size());
+        mesh.vertices.emplace_back(grid.x(i0 + i), grid.y(j0 + j), top[static_cast<std::size_t>(j * nx + i)]);
+        part.vertex_id.push_back(grid.id(i0 + i, j0 + j));
       }
-  for (std::size_t j = 0; j + 1 < ny; ++j)
-    for (std::size_t i = 0; i + 1 < nx; ++i) {
+  auto at = [&](long i, long j) { return vertex[static_cast<std::size_t>(j * nx + i)]; };
+  for (long j = 0; j + 1 < ny; ++j)
+    for (long i = 0; i + 1 < nx; ++i) {
       // Corners counter-clockwise seen from above.
-      const int a = vertex[j * nx + i], b = vertex[j * nx + i + 1], c = vertex[(j + 1) * nx + i + 1],
-                d = vertex[(j + 1) * nx + i];
+      const int a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
       const int present = (a >= 0) + (b >= 0) + (c >= 0) + (d >= 0);
       if (present == 4) {
         // Split along the diagonal whose ends differ less in height: it
@@ -84,7 +86,29 @@ io::TriangleMesh heightfield_surface(const std::vector<Eigen::Vector3d>& points,
           if (v >= 0) corner[k++] = v;
         mesh.faces.emplace_back(corner[0], corner[1], corner[2]);
       }
+      part.face_row.resize(mesh.faces.size(), j0 + j);
     }
+  return part;
+}
+
+}  // namespace detail
+
+io::TriangleMesh heightfield_surface(const std::vector<Eigen::Vector3d>& points, double cell) {
+  if (!(cell > 0.0) || !std::isfinite(cell)) throw UsageError("the height-field cell must be a positive length");
+  validate_points(points, "heightfield", 3, PointSpread::coplanar, 0.0);
+  Eigen::Vector2d lo = points.front().head<2>(), hi = lo;
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  const double nx_real = std::floor((hi.x() - lo.x()) / cell + 0.5) + 1.0;
+  const double ny_real = std::floor((hi.y() - lo.y()) / cell + 0.5) + 1.0;
+  if (nx_real * ny_real > static_cast<double>(std::size_t{1} << 28))
+    throw Error("heightfield: " + std::to_string(static_cast<long long>(nx_real)) + " x " +
+                std::to_string(static_cast<long long>(ny_real)) + " cells of " + std::to_string(cell) +
+                " m is too many; use a larger --cell or a smaller --area");
+  const detail::HeightfieldGrid grid = detail::heightfield_grid(lo, hi, cell);
+  io::TriangleMesh mesh = detail::heightfield_part(points, grid, 0, grid.nx - 1, 0, grid.ny - 1).mesh;
   if (mesh.faces.empty())
     throw Error("heightfield: no two neighbouring cells of " + std::to_string(cell) +
                 " m hold points; the points are too sparse for this cell");
@@ -109,14 +133,19 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
   result.spacing = spacing > 0.0 ? spacing : median_spacing(points);
   if (!(result.spacing > 0.0)) throw StageError("reconstruction", "cannot estimate the point spacing");
 
-  // Recentred: Poisson's octree and PCL's float arithmetic lose millimetres
-  // at UTM offsets.
+  // Recentred for Poisson: its octree and PCL's float arithmetic lose
+  // millimetres at UTM offsets. The height field is not: it does nothing but
+  // pick heights and place grid points in doubles, and in world coordinates
+  // a grid point does not depend on the mean of every point of the site, so
+  // a map set's tiles give the whole site's faces bit for bit.
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  for (const auto& p : points) origin += p - points.front();
-  origin = points.front() + origin / static_cast<double>(points.size());
   std::vector<Eigen::Vector3d> local;
-  local.reserve(points.size());
-  for (const auto& p : points) local.push_back(p - origin);
+  if (poisson) {
+    for (const auto& p : points) origin += p - points.front();
+    origin = points.front() + origin / static_cast<double>(points.size());
+    local.reserve(points.size());
+    for (const auto& p : points) local.push_back(p - origin);
+  }
 
   io::TriangleMesh mesh;
   if (poisson) {
@@ -140,14 +169,15 @@ Reconstruction reconstruct_surface(const std::vector<Eigen::Vector3d>& points, d
     mesh = trim_to_points(mesh, local, result.trim_distance);
     report_progress(progress, "trimming", 3, 3);
   } else {
-    mesh = heightfield_surface(local, options.cell > 0.0 ? options.cell : result.spacing);
+    mesh = heightfield_surface(points, options.cell > 0.0 ? options.cell : result.spacing);
     result.untrimmed_faces = mesh.faces.size();
   }
   mesh = compact_mesh(mesh);
   if (mesh.faces.empty())
     throw StageError("reconstruction", std::string(method_name(options.method)) +
                                       " produced no surface near the points (try a larger --trim-distance or --depth)");
-  for (auto& v : mesh.vertices) v += origin;
+  if (poisson)
+    for (auto& v : mesh.vertices) v += origin;
   result.mesh = std::move(mesh);
   return result;
 }

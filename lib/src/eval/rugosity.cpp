@@ -62,7 +62,7 @@ bool fit_height_plane(const Accumulator& acc, double& a, double& b) {
 
 }  // namespace
 
-std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size) {
+WindowRange window_grid(const Area& area, double size) {
   if (!(size > 0.0) || !std::isfinite(size)) throw UsageError("window sizes must be positive lengths");
   validate_area(area);
   const double columns_real = std::floor(area.width() / size + 1e-9);
@@ -72,9 +72,22 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
   if (columns_real * rows_real > static_cast<double>(std::size_t{1} << 21))
     throw Error("windows of " + human_number(size) + " m over an area of " + human_number(area.width()) + " x " +
                 human_number(area.height()) + " m would be more than 2^21 windows");
-  const auto columns = static_cast<std::size_t>(columns_real), rows = static_cast<std::size_t>(rows_real);
+  return {0, static_cast<std::size_t>(columns_real), 0, static_cast<std::size_t>(rows_real)};
+}
+
+std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size) {
+  return window_rugosity(mesh, area, size, window_grid(area, size));
+}
+
+std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size,
+                                            const WindowRange& range) {
+  const WindowRange grid = window_grid(area, size);
+  if (range.c1 > grid.c1 || range.r1 > grid.r1) throw Error("rugosity: windows past the area's grid");
   std::vector<WindowRugosity> windows;
-  if (columns == 0 || rows == 0) return windows;
+  if (range.c1 <= range.c0 || range.r1 <= range.r0) return windows;
+  const std::size_t columns = range.c1 - range.c0, rows = range.r1 - range.r0;
+  const double c_first = static_cast<double>(range.c0), c_last = static_cast<double>(range.c1) - 1;
+  const double r_first = static_cast<double>(range.r0), r_last = static_cast<double>(range.r1) - 1;
 
   // Moments about the area's corner: georeferenced coordinates would swamp
   // the covariance in rounding.
@@ -89,8 +102,8 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
       lo = lo.cwiseMin(triangle.corners[k].head<2>());
       hi = hi.cwiseMax(triangle.corners[k].head<2>());
     }
-    const double c0 = std::max(0.0, std::floor(lo.x() / size)), c1 = std::min(columns_real - 1, std::floor(hi.x() / size));
-    const double r0 = std::max(0.0, std::floor(lo.y() / size)), r1 = std::min(rows_real - 1, std::floor(hi.y() / size));
+    const double c0 = std::max(c_first, std::floor(lo.x() / size)), c1 = std::min(c_last, std::floor(hi.x() / size));
+    const double r0 = std::max(r_first, std::floor(lo.y() / size)), r1 = std::min(r_last, std::floor(hi.y() / size));
     if (!(c0 <= c1) || !(r0 <= r1)) continue;
     for (auto r = static_cast<std::size_t>(r0); r <= static_cast<std::size_t>(r1); ++r) {
       const Polygon band = clip(clip(triangle, 1, static_cast<double>(r) * size, -1.0), 1,
@@ -99,7 +112,7 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
       for (auto c = static_cast<std::size_t>(c0); c <= static_cast<std::size_t>(c1); ++c) {
         const Polygon piece = clip(clip(band, 0, static_cast<double>(c) * size, -1.0), 0,
                                    static_cast<double>(c + 1) * size, 1.0);
-        Accumulator& acc = accumulators[r * columns + c];
+        Accumulator& acc = accumulators[(r - range.r0) * columns + (c - range.c0)];
         for (int k = 1; k + 1 < piece.size; ++k) add_triangle(acc, piece.corners[0], piece.corners[k], piece.corners[k + 1]);
       }
     }
@@ -107,9 +120,9 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
 
   windows.reserve(columns * rows);
   const double nan = std::nan("");
-  for (std::size_t r = 0; r < rows; ++r)
-    for (std::size_t c = 0; c < columns; ++c) {
-      const Accumulator& acc = accumulators[r * columns + c];
+  for (std::size_t r = range.r0; r < range.r1; ++r)
+    for (std::size_t c = range.c0; c < range.c1; ++c) {
+      const Accumulator& acc = accumulators[(r - range.r0) * columns + (c - range.c0)];
       WindowRugosity w;
       w.size = size;
       w.column = c;

@@ -28,6 +28,9 @@ std::vector<Eigen::Vector3d> sample_surface(const io::TriangleMesh& mesh, std::s
 class SurfaceDistance {
  public:
   explicit SurfaceDistance(const io::TriangleMesh& mesh);  // validates the mesh
+  // Computed about `origin` instead of the mesh's first vertex (a part of a
+  // mesh measures as the whole does about the whole's first vertex).
+  SurfaceDistance(const io::TriangleMesh& mesh, const Eigen::Vector3d& origin);
   ~SurfaceDistance();
   SurfaceDistance(SurfaceDistance&&) noexcept;
   SurfaceDistance& operator=(SurfaceDistance&&) noexcept;

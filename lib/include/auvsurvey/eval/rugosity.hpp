@@ -43,6 +43,18 @@ struct WindowRugosity {
 // far edges is dropped.
 std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size);
 
+// Columns [c0, c1) and rows [r0, r1) of that grid of windows.
+struct WindowRange {
+  std::size_t c0 = 0, c1 = 0, r0 = 0, r1 = 0;
+};
+// The whole grid of windows of `size` over `area` (Error past 2^21 windows).
+WindowRange window_grid(const Area& area, double size);
+// The windows of `range` alone, in row-major order, each bit for bit what the
+// whole grid gives for it from the same faces in the same order: a map set's
+// evaluation computes a tile's windows from the faces near the tile.
+std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size,
+                                            const WindowRange& range);
+
 struct RugosityComparison {
   double size = 0.0;
   std::size_t windows = 0;     // windows both surfaces cover
