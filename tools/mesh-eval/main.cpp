@@ -115,7 +115,17 @@ int main(int argc, char** argv) {
     if (!truth_surface.reprojected_to.empty())
       tool.note(display_name(truth_path) + ": the DEM is in degrees: reprojected to " + truth_surface.reprojected_to);
     eval::EvaluationResult result;
-    if (!set && (kind == "ply" || kind == "obj" || kind == "off")) {
+    bool mesh_written = false;
+    if (set && eval::tile_local(options)) {
+      // Tile by tile: the one map's result without holding the site's
+      // reconstruction (mesh-eval(1), "Map sets").
+      try {
+        result = eval::evaluate_map_set(*set, top_surface, occupied, truth, options, output, tool.progress());
+      } catch (const StageError& e) {
+        throw e.in_file(display_name(e.stage() == "truth" ? truth_path : input));
+      }
+      mesh_written = !output.empty();
+    } else if (!set && (kind == "ply" || kind == "obj" || kind == "off")) {
       const io::TriangleMesh estimate = io::read_mesh(input);
       eval::validate_mesh(estimate, display_name(input));
       result = eval::evaluate_mesh(estimate, truth, options, tool.progress());
@@ -123,7 +133,10 @@ int main(int argc, char** argv) {
       std::vector<Eigen::Vector3d> points;
       double spacing = -1.0;
       if (set) {
-        // The points the one map of its tiles would give, in its order: the same evaluation.
+        // Poisson solves over the whole site: the points the one map of its
+        // tiles would give, in its order, all at once.
+        tool.note(display_name(input) + ": Poisson reconstructs the whole map set at once; only the heightfield "
+                  "reconstruction evaluates it tile by tile");
         points = eval::surface_points(*set, options.area, top_surface, occupied);
         spacing = set->index().resolution;
       } else if (kind == "pcd") {
@@ -142,7 +155,7 @@ int main(int argc, char** argv) {
     }
 
     if (!output.empty()) {
-      io::write_ply(output, result.reconstruction.mesh);
+      if (!mesh_written) io::write_ply(output, result.reconstruction.mesh);
       if (!crs.empty()) io::write_crs_sidecar(output, crs);
     }
     if (!distances_out.empty()) {
@@ -165,7 +178,7 @@ int main(int argc, char** argv) {
     }
     std::ostringstream note;
     note.precision(3);
-    note << result.method << ": " << result.input_points << " input points, " << result.reconstruction.mesh.faces.size()
+    note << result.method << ": " << result.input_points << " input points, " << result.recon_faces
          << " faces; mean error " << result.to_truth.mean << " / " << result.from_truth.mean << " m, Hausdorff "
          << result.hausdorff << " m; " << result.outside_area_m2 << " m^2 outside the area clipped; times: reconstruct " << result.times.reconstruct_s << " s, icp "
          << result.times.icp_s << " s, distances " << result.times.distance_s << " s, rugosity "

@@ -15,6 +15,7 @@
 #include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/polygon.hpp"
+#include "evaluate_detail.hpp"
 
 namespace auvsurvey::eval {
 
@@ -24,35 +25,9 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-// XY cells that hold a point, grown by one cell, for --observed-only.
-class ObservedCells {
- public:
-  ObservedCells(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector2d& origin, double cell)
-      : origin_(origin), cell_(cell) {
-    for (const auto& p : points) {
-      const auto [i, j] = index(p);
-      for (long di = -1; di <= 1; ++di)
-        for (long dj = -1; dj <= 1; ++dj) cells_.insert(key(i + di, j + dj));
-    }
-  }
-  bool contains(const Eigen::Vector3d& p) const {
-    const auto [i, j] = index(p);
-    return cells_.count(key(i, j)) != 0;
-  }
+}  // namespace
 
- private:
-  std::pair<long, long> index(const Eigen::Vector3d& p) const {
-    return {std::lround(std::floor((p.x() - origin_.x()) / cell_)), std::lround(std::floor((p.y() - origin_.y()) / cell_))};
-  }
-  static std::uint64_t key(long i, long j) {
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32) | static_cast<std::uint32_t>(j);
-  }
-  Eigen::Vector2d origin_;
-  double cell_;
-  std::unordered_set<std::uint64_t> cells_;
-};
-
-void validate_options(const EvaluationOptions& options) {
+void detail::validate_options(const EvaluationOptions& options) {
   if (options.area) validate_area(*options.area);
   if (options.samples < 3) throw QuantityError("samples", " must be at least 3");
   if (options.window_sizes.empty()) throw UsageError("at least one window size is needed");
@@ -62,7 +37,6 @@ void validate_options(const EvaluationOptions& options) {
     throw QuantityError("min coverage", " must be in (0, 1]");
 }
 
-}  // namespace
 
 bool window_inside(const io::PolygonArea& polygon, const WindowRugosity& window) {
   const Eigen::Vector2d c = window.center;
@@ -77,9 +51,9 @@ bool window_inside(const io::PolygonArea& polygon, const WindowRugosity& window)
 
 namespace {
 
-bool in_polygon(const EvaluationOptions& options, const Eigen::Vector3d& p) {
-  return !options.polygon || options.polygon->contains(p.head<2>());
-}
+using detail::in_polygon;
+using detail::ObservedCells;
+using detail::validate_options;
 
 // Keeps the window pairs that lie inside the polygon.
 void keep_windows_inside(const io::PolygonArea& polygon, std::vector<WindowRugosity>& estimate,
@@ -106,13 +80,12 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
   {
     // Samples of the truth inside the area only: the truth may extend beyond
     // what was surveyed.
-    std::vector<Eigen::Vector3d> normals;
-    const auto samples = sample_surface(truth, options.samples, rng, &normals);
+    std::vector<Eigen::Vector3d> samples, normals;
+    detail::sample_truth(truth, area, options, rng, samples, normals);
     std::optional<ObservedCells> observed;
     if (options.observed_only) observed.emplace(observed_points, area.min, observed_cell);
     for (std::size_t i = 0; i < samples.size(); ++i)
-      if (area.contains(samples[i].x(), samples[i].y()) && in_polygon(options, samples[i]) &&
-          (!observed || observed->contains(samples[i]))) {
+      if (!observed || observed->contains(samples[i])) {
         truth_samples.push_back(samples[i]);
         truth_normals.push_back(normals[i]);
       }
@@ -153,6 +126,48 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
   report_progress(progress, "distances", 1, 2);
   const std::vector<double> from_truth = SurfaceDistance(result.reconstruction.mesh).distances(truth_samples);
   report_progress(progress, "distances", 2, 2);
+  detail::put_distances(result, options, estimate_samples, to_truth, truth_samples, from_truth);
+  result.times.distance_s = sampling_s + seconds_since(start);
+
+  start = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
+    report_progress(progress, "rugosity", k, options.window_sizes.size());
+    const double size = options.window_sizes[k];
+    detail::put_rugosity(result, options, size, window_rugosity(result.reconstruction.mesh, area, size),
+                         window_rugosity(truth, area, size));
+  }
+  report_progress(progress, "rugosity", options.window_sizes.size(), options.window_sizes.size());
+  result.times.rugosity_s = seconds_since(start);
+  const io::TriangleMesh& mesh = result.reconstruction.mesh;
+  result.recon_vertices = mesh.vertices.size();
+  result.recon_faces = mesh.faces.size();
+  result.recon_area_m2 = mesh_area(mesh);
+}
+
+}  // namespace
+
+Eigen::Vector3d detail::rpy(const Eigen::Matrix3d& r) {
+  // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll).
+  return {std::atan2(r(2, 1), r(2, 2)), std::asin(std::clamp(-r(2, 0), -1.0, 1.0)), std::atan2(r(1, 0), r(0, 0))};
+}
+
+void detail::sample_truth(const io::TriangleMesh& truth, const Area& area, const EvaluationOptions& options,
+                          std::mt19937_64& rng, std::vector<Eigen::Vector3d>& samples,
+                          std::vector<Eigen::Vector3d>& normals) {
+  std::vector<Eigen::Vector3d> all_normals;
+  const auto all = sample_surface(truth, options.samples, rng, &all_normals);
+  samples.clear();
+  normals.clear();
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (area.contains(all[i].x(), all[i].y()) && in_polygon(options, all[i])) {
+      samples.push_back(all[i]);
+      normals.push_back(all_normals[i]);
+    }
+}
+
+void detail::put_distances(EvaluationResult& result, const EvaluationOptions& options,
+                           const std::vector<Eigen::Vector3d>& estimate_samples, const std::vector<double>& to_truth,
+                           const std::vector<Eigen::Vector3d>& truth_samples, const std::vector<double>& from_truth) {
   result.to_truth = summarize(to_truth);
   result.from_truth = summarize(from_truth);
   result.hausdorff = std::max(result.to_truth.max, result.from_truth.max);
@@ -161,30 +176,28 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
     for (std::size_t i = 0; i < to_truth.size(); ++i) result.samples.push_back({true, estimate_samples[i], to_truth[i]});
     for (std::size_t i = 0; i < from_truth.size(); ++i) result.samples.push_back({false, truth_samples[i], from_truth[i]});
   }
-  result.times.distance_s = sampling_s + seconds_since(start);
-
-  start = std::chrono::steady_clock::now();
-  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
-    report_progress(progress, "rugosity", k, options.window_sizes.size());
-    const double size = options.window_sizes[k];
-    auto estimate = window_rugosity(result.reconstruction.mesh, area, size);
-    auto reference = window_rugosity(truth, area, size);
-    if (options.polygon) keep_windows_inside(*options.polygon, estimate, reference);
-    result.rugosity.push_back(compare_rugosity(estimate, reference, options.min_coverage));
-    result.rugosity.back().size = size;
-    if (options.keep_windows)
-      for (std::size_t i = 0; i < estimate.size(); ++i) result.windows.push_back({estimate[i], reference[i]});
-  }
-  report_progress(progress, "rugosity", options.window_sizes.size(), options.window_sizes.size());
-  result.times.rugosity_s = seconds_since(start);
 }
 
-Eigen::Vector3d rpy(const Eigen::Matrix3d& r) {
-  // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll).
-  return {std::atan2(r(2, 1), r(2, 2)), std::asin(std::clamp(-r(2, 0), -1.0, 1.0)), std::atan2(r(1, 0), r(0, 0))};
+void detail::put_rugosity(EvaluationResult& result, const EvaluationOptions& options, double size,
+                          std::vector<WindowRugosity> estimate, std::vector<WindowRugosity> reference) {
+  if (options.polygon) keep_windows_inside(*options.polygon, estimate, reference);
+  result.rugosity.push_back(compare_rugosity(estimate, reference, options.min_coverage));
+  result.rugosity.back().size = size;
+  if (options.keep_windows)
+    for (std::size_t i = 0; i < estimate.size(); ++i) result.windows.push_back({estimate[i], reference[i]});
 }
 
-}  // namespace
+void detail::warn_far_points(std::size_t far_points, std::size_t points, const NearBox& box,
+                             const Eigen::Vector3d& first) {
+  const auto h = [](double v) { return human_number(v); };
+  warn(std::to_string(far_points) + " of " + std::to_string(points) + " survey point" + (points == 1 ? "" : "s") +
+       (far_points == 1 ? " lies" : " lie") + " more than " + h(box.margin) +
+       " m beyond the area and the truth's heights (x " + h(box.min.x() + box.margin) + " to " +
+       h(box.max.x() - box.margin) + ", y " + h(box.min.y() + box.margin) + " to " + h(box.max.y() - box.margin) +
+       ", z " + h(box.min.z() + box.margin) + " to " + h(box.max.z() - box.margin) + " m) and " +
+       (far_points == 1 ? "is" : "are") + " left out; the first at " + h(first.x()) + ", " + h(first.y()) + ", " +
+       h(first.z()));
+}
 
 NearBox near_box(const io::TriangleMesh& truth, const Area& area) {
   double z_min = std::numeric_limits<double>::infinity(), z_max = -z_min;
@@ -217,16 +230,7 @@ EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spa
     else if (!first_far)
       first_far = &p;
   result.far_points = points.size() - near.size();
-  if (first_far) {
-    const auto h = [](double v) { return human_number(v); };
-    warn(std::to_string(result.far_points) + " of " + std::to_string(points.size()) + " survey point" +
-         (points.size() == 1 ? "" : "s") + (result.far_points == 1 ? " lies" : " lie") + " more than " +
-         h(box.margin) + " m beyond the area and the truth's heights (x " + h(box.min.x() + box.margin) + " to " +
-         h(box.max.x() - box.margin) + ", y " + h(box.min.y() + box.margin) + " to " + h(box.max.y() - box.margin) +
-         ", z " + h(box.min.z() + box.margin) + " to " + h(box.max.z() - box.margin) +
-         " m) and " + (result.far_points == 1 ? "is" : "are") + " left out; the first at " + h(first_far->x()) +
-         ", " + h(first_far->y()) + ", " + h(first_far->z()));
-  }
+  if (first_far) detail::warn_far_points(result.far_points, points.size(), box, *first_far);
   const auto start = std::chrono::steady_clock::now();
   result.reconstruction = reconstruct_surface(near, spacing, options.reconstruction, progress);
   result.times.reconstruct_s = seconds_since(start);
@@ -307,17 +311,16 @@ std::vector<Field> summary_fields(const EvaluationResult& result, bool icp_colum
   std::vector<Field> f;
   auto num = [&](double v) { f.push_back({"", v, false}); };
   f.push_back({result.method, 0.0, true});
-  const auto& mesh = result.reconstruction.mesh;
   num(static_cast<double>(result.input_points));
   num(result.reconstruction.spacing);
   num(result.reconstruction.trim_distance > 0.0 ? result.reconstruction.trim_distance : nan);
   num(result.reconstruction.depth > 0 ? static_cast<double>(result.reconstruction.depth) : nan);
-  num(static_cast<double>(mesh.vertices.size()));
-  num(static_cast<double>(mesh.faces.size()));
-  num(mesh_area(mesh));
+  num(static_cast<double>(result.recon_vertices));
+  num(static_cast<double>(result.recon_faces));
+  num(result.recon_area_m2);
   if (icp_columns && result.icp) {
     // About the truth's centroid (the ICP target's), not the world origin.
-    const Eigen::Vector3d angles = rpy(result.icp->local.linear());
+    const Eigen::Vector3d angles = detail::rpy(result.icp->local.linear());
     const Eigen::Vector3d t = result.icp->local.translation(), c = result.icp->centre;
     num(result.icp->converged ? 1.0 : 0.0);
     num(result.icp->fitness_m2);

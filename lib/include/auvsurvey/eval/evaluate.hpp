@@ -18,6 +18,8 @@
 #include "auvsurvey/eval/rugosity.hpp"
 #include "auvsurvey/io/mesh.hpp"
 #include "auvsurvey/io/polygon.hpp"
+#include "auvsurvey/map/map_set.hpp"
+#include "auvsurvey/metrics/rugosity.hpp"
 
 namespace auvsurvey::eval {
 
@@ -64,7 +66,12 @@ bool window_inside(const io::PolygonArea& polygon, const WindowRugosity& window)
 struct EvaluationResult {
   std::string method;  // "poisson-pcl", "poisson-cgal", "heightfield" or "mesh" (a given mesh)
   std::size_t input_points = 0;
-  Reconstruction reconstruction;  // mesh after ICP and clipping (world coordinates)
+  // Mesh after ICP and clipping (world coordinates). Empty after
+  // evaluate_map_set, which never holds it whole: the recon_* fields below
+  // describe the mesh either way.
+  Reconstruction reconstruction;
+  std::size_t recon_vertices = 0, recon_faces = 0;
+  double recon_area_m2 = 0.0;
   std::optional<IcpResult> icp;   // nullopt with icp off
   DistanceStats to_truth;         // reconstruction samples -> ground truth
   DistanceStats from_truth;       // ground-truth samples -> reconstruction
@@ -98,6 +105,25 @@ NearBox near_box(const io::TriangleMesh& truth, const Area& area);
 // out with a warning (core/warning.hpp) and counted in `far_points`.
 EvaluationResult evaluate(const std::vector<Eigen::Vector3d>& points, double spacing, const io::TriangleMesh& truth,
                           const EvaluationOptions& options, const ProgressFn& progress = {});
+
+// Whether evaluate_map_set evaluates with these options tile by tile: with
+// the height-field reconstruction. Poisson solves over the whole site at once.
+bool tile_local(const EvaluationOptions& options);
+
+// evaluate() of the surface_points that the set's one map would give
+// (surface_points(set, options.area, top, occupied_probability), at the
+// set's resolution), tile by tile: the same result, field for field and bit
+// for bit (mesh-eval(1), "Map sets"), with the reconstruction never held
+// whole. Each tile's block of the height field is built with the margin its
+// windows and distances need, from the points of the tiles it reaches. ICP
+// aligns from the one map's own samples (at most icp_options.max_points,
+// drawn from the tiles' faces as from the whole mesh), and its transform
+// moves each block. The ground truth is held whole. With `mesh_out`, the
+// reconstruction is written there as io::write_ply writes the one map's.
+// Throws UsageError unless tile_local(options).
+EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
+                                  const io::TriangleMesh& truth, const EvaluationOptions& options,
+                                  const std::string& mesh_out = {}, const ProgressFn& progress = {});
 
 // Evaluates a given mesh instead of a reconstruction (mesh against mesh).
 EvaluationResult evaluate_mesh(const io::TriangleMesh& estimate, const io::TriangleMesh& truth,

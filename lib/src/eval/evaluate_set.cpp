@@ -1,0 +1,651 @@
+// evaluate() of a map set, tile by tile (issue 28 item 3).
+//
+// The one map's evaluation is a sequence of global steps: a height field over
+// all the points, samples drawn over the whole mesh's area (ICP's, then the
+// distances'), windows over the area, statistics over all samples and
+// windows. Each is done here from blocks of the height field that a tile and
+// its margin need, with the whole site's arithmetic:
+//
+// - A face of the height field depends on its cell's four grid points alone,
+//   and grid points are world positions (lo + index x cell), so a block's
+//   faces are the whole site's faces bit for bit, in the same relative order.
+// - A sample is three numbers drawn in turn from the seeded engine, whatever
+//   the mesh: the face it lands on is where the running sum of face areas,
+//   in the whole mesh's face order (row-major over cells), first passes the
+//   first number times the total. A sweep over the tiles' faces in that
+//   order, one row of tiles at a time, makes the same running sum; a second
+//   sweep finds every sample's face. Samples are few (--samples), faces many.
+// - ICP aligns those samples onto the truth's, so its transform is the one
+//   map's; each block is moved by it.
+// - A window takes its faces in mesh order: the tile holding its centre
+//   computes it from a block reaching past the window's edge.
+// - A truth sample's distance to the reconstruction is the distance to the
+//   block around its tile once no face outside the block can be nearer;
+//   otherwise the block grows.
+// - Statistics are sums over samples and windows in their one-map order.
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <list>
+#include <map>
+#include <numeric>
+#include <set>
+#include <unordered_map>
+
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/stage_error.hpp"
+#include "auvsurvey/eval/evaluate.hpp"
+#include "evaluate_detail.hpp"
+#include "heightfield.hpp"
+#include "polygon.hpp"
+#include "sampling.hpp"
+
+namespace auvsurvey::eval {
+
+bool tile_local(const EvaluationOptions& options) {
+  return options.reconstruction.method == ReconstructionMethod::heightfield;
+}
+
+namespace {
+
+using detail::HeightfieldGrid;
+using detail::HeightfieldPart;
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+long floor_div(long a, long b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+// The set's points as surface_points(set, area, top) takes them, a tile at a
+// time, the near ones kept for the last few tiles asked for.
+class SitePoints {
+ public:
+  SitePoints(const map::MapSet& set, const std::optional<Area>& area, metrics::TopSurface top, double occupied,
+             const NearBox& box)
+      : set_(set), area_(area), top_(top), occupied_(occupied), box_(box) {
+    for (const auto key : set.tiles()) present_.insert(key);
+    n_ = static_cast<long>(set.index().tile_voxels());
+    res_ = set.index().resolution;
+    origin_ = set.index().frame.origin.head<2>();
+  }
+  void set_capacity(std::size_t tiles) { capacity_ = std::max<std::size_t>(tiles, 4); }
+  const std::set<map::TileKey>& present() const { return present_; }
+  double resolution() const { return res_; }
+
+  // The tile column (row) of a world x (y): the tiles' columns partition the plane.
+  long tile_x(double x) const { return floor_div(static_cast<long>(std::floor((x - origin_.x()) / res_)), n_); }
+  long tile_y(double y) const { return floor_div(static_cast<long>(std::floor((y - origin_.y()) / res_)), n_); }
+
+  // The tile's share of the one map's points (each point comes from the
+  // tile holding its column), far ones included.
+  std::vector<Eigen::Vector3d> all(map::TileKey key) const {
+    const map::OccupancyMap tile = set_.read_tile(key);
+    if (top_ == metrics::TopSurface::voxel) return occupied_voxel_centres(tile, area_, occupied_);
+    Eigen::Vector2d min, max;
+    set_.box_of(key, min, max);
+    Area b{min.array() - res_, max.array() + res_};
+    if (area_) b = Area{b.min.cwiseMax(area_->min), b.max.cwiseMin(area_->max)};
+    if (!(b.max.array() >= b.min.array()).all()) return {};
+    return surface_points(tile, b, top_, occupied_);
+  }
+
+  // The tile's points inside near_box().
+  const std::vector<Eigen::Vector3d>& near(map::TileKey key) {
+    static const std::vector<Eigen::Vector3d> none;
+    if (!present_.count(key)) return none;
+    auto it = cache_.find(key);
+    if (it != cache_.end()) {
+      order_.splice(order_.begin(), order_, it->second.second);
+      return it->second.first;
+    }
+    std::vector<Eigen::Vector3d> points = all(key);
+    points.erase(std::remove_if(points.begin(), points.end(), [&](const Eigen::Vector3d& p) { return box_.excludes(p); }),
+                 points.end());
+    order_.push_front(key);
+    auto& entry = cache_[key];
+    entry = {std::move(points), order_.begin()};
+    while (cache_.size() > capacity_) {
+      cache_.erase(order_.back());
+      order_.pop_back();
+    }
+    return entry.first;
+  }
+
+  // The near points whose XY lies in [min, max].
+  std::vector<Eigen::Vector3d> in_box(const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
+    std::vector<Eigen::Vector3d> out;
+    for (long ty = tile_y(min.y() - res_); ty <= tile_y(max.y() + res_); ++ty)
+      for (long tx = tile_x(min.x() - res_); tx <= tile_x(max.x() + res_); ++tx)
+        for (const auto& p : near(map::TileKey{static_cast<int>(tx), static_cast<int>(ty)}))
+          if (p.x() >= min.x() && p.x() <= max.x() && p.y() >= min.y() && p.y() <= max.y()) out.push_back(p);
+    return out;
+  }
+
+ private:
+  const map::MapSet& set_;
+  std::optional<Area> area_;
+  metrics::TopSurface top_;
+  double occupied_;
+  NearBox box_;
+  std::set<map::TileKey> present_;
+  long n_ = 1;
+  double res_ = 1.0;
+  Eigen::Vector2d origin_;
+  std::size_t capacity_ = 16;
+  std::list<map::TileKey> order_;
+  std::map<map::TileKey, std::pair<std::vector<Eigen::Vector3d>, std::list<map::TileKey>::iterator>> cache_;
+};
+
+// A face of the evaluated mesh: its corners and, for each, the grid point it
+// is (>= 0) or the corner of the face's own clipped piece (-1 - k).
+struct Face {
+  Eigen::Vector3d v[3];
+  std::int64_t id[3];
+  bool new_piece = false;  // the first face of a clipped piece's fan
+};
+
+// The first index in [0, n] whose key reaches `at` (keys ascending).
+template <class Key>
+long first_reaching(long n, long at, const Key& key) {
+  long lo = 0, hi = n;
+  while (lo < hi) {
+    const long mid = lo + (hi - lo) / 2;
+    if (key(mid) >= at)
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  return lo;
+}
+
+class TiledEvaluation {
+ public:
+  TiledEvaluation(SitePoints& site, const HeightfieldGrid& grid, const Area& area, const EvaluationOptions& options)
+      : site_(site), grid_(grid), area_(area), options_(options) {
+    tx0_ = site.tile_x(grid.x(0));
+    tx1_ = site.tile_x(grid.x(grid.nx - 1));
+    ty0_ = site.tile_y(grid.y(0));
+    ty1_ = site.tile_y(grid.y(grid.ny - 1));
+    site.set_capacity(static_cast<std::size_t>(3 * (tx1_ - tx0_ + 3)));
+  }
+
+  void set_transform(const Eigen::Isometry3d& transform, double shift) {
+    transform_ = transform;
+    moved_ = true;
+    shift_ = shift;
+  }
+  double shift() const { return shift_; }
+
+  // The faces of the cells [i0, i1) x [j0, j1) (clamped to the grid).
+  HeightfieldPart part(long i0, long i1, long j0, long j1) const {
+    i0 = std::max(i0, 0L), j0 = std::max(j0, 0L);
+    i1 = std::min(i1, grid_.nx - 1), j1 = std::min(j1, grid_.ny - 1);
+    if (i1 <= i0 || j1 <= j0) return {};
+    const double h = 0.51 * grid_.cell;
+    const auto points = site_.in_box({grid_.x(i0) - h, grid_.y(j0) - h}, {grid_.x(i1) + h, grid_.y(j1) + h});
+    return detail::heightfield_part(points, grid_, i0, i1, j0, j1);
+  }
+
+  // The grid points (rows) a tile column (row) holds.
+  long first_column(long tx) const {
+    return first_reaching(grid_.nx, tx, [&](long i) { return site_.tile_x(grid_.x(i)); });
+  }
+  long first_row(long ty) const {
+    return first_reaching(grid_.ny, ty, [&](long j) { return site_.tile_y(grid_.y(j)); });
+  }
+
+  // The faces of the evaluated mesh that reconstruction face `f` of `part`
+  // becomes (moved by ICP, clipped to the area), appended; its area after
+  // ICP, before clipping, returned. With `final` false, the face as built.
+  double faces_of(const HeightfieldPart& part, std::size_t f, bool final, std::vector<Face>& out) const {
+    const auto& corners = part.mesh.faces[f];
+    Face face;
+    for (int k = 0; k < 3; ++k) {
+      face.v[k] = part.mesh.vertices[static_cast<std::size_t>(corners[k])];
+      face.id[k] = static_cast<std::int64_t>(part.vertex_id[static_cast<std::size_t>(corners[k])]);
+    }
+    // compact_mesh of the reconstruction drops faces of no area.
+    if (!(triangle_area(face.v[0], face.v[1], face.v[2]) > 0.0)) return 0.0;
+    if (!final) {
+      out.push_back(face);
+      return 0.0;
+    }
+    if (moved_)
+      for (auto& v : face.v) v = transform_ * v;
+    const double moved_area = triangle_area(face.v[0], face.v[1], face.v[2]);
+    if (options_.whole_mesh) {
+      out.push_back(face);
+      return moved_area;
+    }
+    // As clip_mesh, then its compact_mesh: whole faces keep their corners,
+    // cut ones are fans of new corners, and faces of no area go.
+    int inside = 0;
+    for (const auto& v : face.v) inside += area_.contains(v.x(), v.y());
+    if (inside == 3) {
+      if (moved_area > 0.0) out.push_back(face);
+      return moved_area;
+    }
+    detail::Polygon triangle;
+    triangle.size = 3;
+    for (int k = 0; k < 3; ++k) triangle.corners[k] = face.v[k];
+    const detail::Polygon piece =
+        detail::clip_to_box(triangle, area_.min.x(), area_.min.y(), area_.max.x(), area_.max.y());
+    bool first = true;
+    for (int k = 1; k + 1 < piece.size; ++k) {
+      Face fan;
+      const int corner[3] = {0, k, k + 1};
+      for (int c = 0; c < 3; ++c) {
+        fan.v[c] = piece.corners[corner[c]];
+        fan.id[c] = -1 - corner[c];
+      }
+      if (!(triangle_area(fan.v[0], fan.v[1], fan.v[2]) > 0.0)) continue;
+      fan.new_piece = first;
+      first = false;
+      out.push_back(fan);
+    }
+    return moved_area;
+  }
+
+  // Calls fn(face) for every face of the reconstruction (`final` false) or
+  // of the evaluated mesh, in the whole mesh's order: a row of tiles at a
+  // time, and in it row of cells by row of cells across the tiles. Adds the
+  // moved faces' area before clipping to *moved_area.
+  template <class Fn>
+  void sweep(bool final, Fn&& fn, double* moved_area = nullptr) const {
+    std::vector<Face> faces;
+    for (long ty = ty0_; ty <= ty1_; ++ty) {
+      const long j0 = first_row(ty), j1 = std::min(first_row(ty + 1), grid_.ny - 1);
+      if (j1 <= j0) continue;
+      std::vector<HeightfieldPart> parts;
+      for (long tx = tx0_; tx <= tx1_; ++tx) parts.push_back(part(first_column(tx), first_column(tx + 1), j0, j1));
+      std::vector<std::size_t> next(parts.size(), 0);
+      for (long j = j0; j < j1; ++j)
+        for (std::size_t p = 0; p < parts.size(); ++p)
+          for (; next[p] < parts[p].mesh.faces.size() && parts[p].face_row[next[p]] == j; ++next[p]) {
+            faces.clear();
+            const double a = faces_of(parts[p], next[p], final, faces);
+            if (moved_area) *moved_area += a;
+            for (const auto& face : faces) fn(face, j);
+          }
+    }
+  }
+
+  // The samples sample_surface would draw from the swept mesh with `draws`
+  // (three numbers each, the second's square root taken), given its total area.
+  std::vector<Eigen::Vector3d> samples(bool final, const std::vector<std::array<double, 3>>& draws, double total) const {
+    std::vector<Eigen::Vector3d> out(draws.size());
+    std::vector<double> pick(draws.size());
+    for (std::size_t n = 0; n < draws.size(); ++n) pick[n] = draws[n][0] * total;
+    std::vector<std::size_t> order(draws.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return pick[a] < pick[b]; });
+    std::size_t k = 0;
+    double cumulative = 0.0;
+    Face last{};
+    bool any = false;
+    sweep(final, [&](const Face& f, long) {
+      cumulative += triangle_area(f.v[0], f.v[1], f.v[2]);
+      for (; k < order.size() && pick[order[k]] < cumulative; ++k) {
+        const auto& d = draws[order[k]];
+        out[order[k]] = detail::point_in_triangle(f.v[0], f.v[1], f.v[2], d[1], d[2]);
+      }
+      last = f;
+      any = true;
+    });
+    if (!any) throw Error("mesh: the mesh has no faces");
+    for (; k < order.size(); ++k) {
+      const auto& d = draws[order[k]];
+      out[order[k]] = detail::point_in_triangle(last.v[0], last.v[1], last.v[2], d[1], d[2]);
+    }
+    return out;
+  }
+
+  // The evaluated mesh's faces over the cells around a world box, grown by
+  // `grow` metres, in mesh order, and the grid block they come from.
+  struct Block {
+    io::TriangleMesh mesh;
+    long i0 = 0, i1 = 0, j0 = 0, j1 = 0;
+  };
+  Block block(const Eigen::Vector2d& min, const Eigen::Vector2d& max, double grow) const {
+    Block b;
+    const double c = grid_.cell;
+    b.i0 = std::max(0L, static_cast<long>(std::floor((min.x() - grow - grid_.lo.x()) / c)) - 1);
+    b.j0 = std::max(0L, static_cast<long>(std::floor((min.y() - grow - grid_.lo.y()) / c)) - 1);
+    b.i1 = std::min(grid_.nx - 1, static_cast<long>(std::ceil((max.x() + grow - grid_.lo.x()) / c)) + 1);
+    b.j1 = std::min(grid_.ny - 1, static_cast<long>(std::ceil((max.y() + grow - grid_.lo.y()) / c)) + 1);
+    if (b.i1 <= b.i0 || b.j1 <= b.j0) return b;
+    const HeightfieldPart p = part(b.i0, b.i1, b.j0, b.j1);
+    std::vector<Face> faces;
+    for (std::size_t f = 0; f < p.mesh.faces.size(); ++f) {
+      faces.clear();
+      faces_of(p, f, true, faces);
+      for (const auto& face : faces) {
+        const int first = static_cast<int>(b.mesh.vertices.size());
+        for (const auto& v : face.v) b.mesh.vertices.push_back(v);
+        b.mesh.faces.emplace_back(first, first + 1, first + 2);
+      }
+    }
+    return b;
+  }
+  // How far from `p` (XY) a face outside the block can come: infinite on a
+  // side where the block reaches the grid's edge.
+  double clearance(const Block& b, const Eigen::Vector3d& p) const {
+    const double inf = std::numeric_limits<double>::infinity();
+    const double d = std::min({b.i0 > 0 ? p.x() - grid_.x(b.i0) : inf, b.i1 < grid_.nx - 1 ? grid_.x(b.i1) - p.x() : inf,
+                               b.j0 > 0 ? p.y() - grid_.y(b.j0) : inf, b.j1 < grid_.ny - 1 ? grid_.y(b.j1) - p.y() : inf});
+    return d - shift_;
+  }
+
+ private:
+  SitePoints& site_;
+  HeightfieldGrid grid_;
+  Area area_;
+  const EvaluationOptions& options_;
+  long tx0_ = 0, tx1_ = -1, ty0_ = 0, ty1_ = -1;
+  Eigen::Isometry3d transform_ = Eigen::Isometry3d::Identity();
+  bool moved_ = false;
+  double shift_ = 0.0;
+};
+
+std::vector<std::array<double, 3>> draw(std::mt19937_64& rng, std::size_t count) {
+  std::vector<std::array<double, 3>> draws(count);
+  for (auto& d : draws) {
+    d[0] = detail::canonical(rng);
+    d[1] = std::sqrt(detail::canonical(rng));
+    d[2] = detail::canonical(rng);
+  }
+  return draws;
+}
+
+// The vertices of the evaluated mesh in its order: compact_mesh numbers them
+// as faces first use them. A grid point is used by faces of its own row of
+// cells and the one below, so numbers are kept for two rows of grid points.
+class VertexNumbers {
+ public:
+  explicit VertexNumbers(long nx) : nx_(static_cast<std::uint64_t>(nx)) {}
+  // Numbers the face's corners; calls fn(v) for each corner new to the mesh.
+  // A cut piece's corners are its own, shared by the faces of its fan only.
+  template <class Fn>
+  std::array<std::uint64_t, 3> number(const Face& f, long row, Fn&& fn) {
+    while (!rows_.empty() && rows_.begin()->first < row) rows_.erase(rows_.begin());
+    if (f.new_piece) piece_.clear();
+    std::array<std::uint64_t, 3> out{};
+    for (int k = 0; k < 3; ++k) {
+      const bool grid_point = f.id[k] >= 0;
+      auto& numbers = grid_point ? rows_[static_cast<long>(static_cast<std::uint64_t>(f.id[k]) / nx_)] : piece_;
+      auto [it, added] = numbers.emplace(static_cast<std::uint64_t>(f.id[k]), count_);
+      if (added) {
+        ++count_;
+        fn(f.v[k]);
+      }
+      out[k] = it->second;
+    }
+    return out;
+  }
+  std::uint64_t count() const { return count_; }
+
+ private:
+  std::uint64_t nx_;
+  std::uint64_t count_ = 0;
+  std::map<long, std::unordered_map<std::uint64_t, std::uint64_t>> rows_;
+  std::unordered_map<std::uint64_t, std::uint64_t> piece_;
+};
+
+}  // namespace
+
+EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
+                                  const io::TriangleMesh& truth, const EvaluationOptions& options,
+                                  const std::string& mesh_out, const ProgressFn& progress) {
+  if (!tile_local(options))
+    throw UsageError("a map set is evaluated tile by tile with the heightfield reconstruction only");
+  detail::validate_options(options);
+  validate_mesh(truth, "truth");
+  const Area area = options.area ? *options.area : xy_bounds(truth);
+  validate_area(area);
+  const double spacing = set.index().resolution;
+  EvaluationResult result;
+  result.method = "heightfield";
+  result.reconstruction.spacing = spacing;
+  const NearBox box = near_box(truth, area);
+  SitePoints site(set, options.area, top, occupied_probability, box);
+
+  // The site's extent, counts and far points, a tile at a time.
+  auto start = std::chrono::steady_clock::now();
+  std::size_t near_count = 0;
+  std::optional<Eigen::Vector3d> first_far;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
+  std::vector<Eigen::Vector3d> few;  // the first near points, for the one map's refusal of too few
+  {
+    std::size_t done = 0;
+    for (const auto key : site.present()) {
+      report_progress(progress, "reading tiles", done++, site.present().size());
+      const auto points = site.all(key);
+      result.input_points += points.size();
+      for (const auto& p : points) {
+        if (box.excludes(p)) {
+          ++result.far_points;
+          if (!first_far) first_far = p;
+          continue;
+        }
+        if (!p.allFinite()) throw StageError("reconstruction", "a point has a non-finite coordinate");
+        ++near_count;
+        if (few.size() < 3) few.push_back(p);
+        lo = lo.cwiseMin(p.head<2>());
+        hi = hi.cwiseMax(p.head<2>());
+        z_lo = std::min(z_lo, p.z());
+        z_hi = std::max(z_hi, p.z());
+      }
+    }
+  }
+  if (first_far) detail::warn_far_points(result.far_points, result.input_points, box, *first_far);
+  if (near_count < 3) validate_points(few, "reconstruction", 3, PointSpread::coplanar, 0.0);
+  const double cell = options.reconstruction.cell > 0.0 ? options.reconstruction.cell : spacing;
+  if (!(cell > 0.0) || !std::isfinite(cell)) throw UsageError("the height-field cell must be a positive length");
+  const HeightfieldGrid grid = detail::heightfield_grid(lo, hi, cell);
+  TiledEvaluation tiles(site, grid, area, options);
+  {
+    std::size_t faces = 0;
+    tiles.sweep(false, [&](const Face&, long) { ++faces; });
+    if (faces == 0)
+      throw Error("heightfield: no two neighbouring cells of " + std::to_string(cell) +
+                  " m hold points; the points are too sparse for this cell");
+  }
+  result.times.reconstruct_s = seconds_since(start);
+
+  // The truth's samples, as measure() draws them.
+  start = std::chrono::steady_clock::now();
+  std::mt19937_64 rng(options.seed);
+  report_progress(progress, "sampling the ground truth", 0, 1);
+  std::vector<Eigen::Vector3d> truth_samples, truth_normals;
+  detail::sample_truth(truth, area, options, rng, truth_samples, truth_normals);
+  // Tile keys over the area: the tiles that hold its windows and samples.
+  const long ax0 = site.tile_x(area.min.x()), ax1 = site.tile_x(area.max.x());
+  const long ay0 = site.tile_y(area.min.y()), ay1 = site.tile_y(area.max.y());
+  Eigen::Vector2d tile_min, tile_max;
+  auto tile_box = [&](long tx, long ty) {
+    set.box_of(map::TileKey{static_cast<int>(tx), static_cast<int>(ty)}, tile_min, tile_max);
+  };
+  if (options.observed_only) {
+    // A sample is observed where a point lies in its cell of the spacing or
+    // the next: the points within two cells of its tile decide.
+    std::vector<char> keep(truth_samples.size(), 0);
+    std::map<std::pair<long, long>, std::vector<std::size_t>> samples_of;
+    for (std::size_t i = 0; i < truth_samples.size(); ++i)
+      samples_of[{site.tile_y(truth_samples[i].y()), site.tile_x(truth_samples[i].x())}].push_back(i);
+    for (const auto& [tile, indices] : samples_of) {
+      tile_box(tile.second, tile.first);
+      const double g = 2.5 * spacing;
+      const detail::ObservedCells observed(site.in_box(tile_min.array() - g, tile_max.array() + g), area.min, spacing);
+      for (const std::size_t i : indices) keep[i] = observed.contains(truth_samples[i]);
+    }
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < truth_samples.size(); ++i)
+      if (keep[i]) {
+        truth_samples[kept] = truth_samples[i];
+        truth_normals[kept] = truth_normals[i];
+        ++kept;
+      }
+    truth_samples.resize(kept);
+    truth_normals.resize(kept);
+  }
+  if (truth_samples.size() < 3)
+    throw StageError("truth", "fewer than 3 ground-truth samples fall inside the " +
+                                  std::string(options.observed_only ? "observed " : "") + "area");
+  const double sampling_s = seconds_since(start);
+
+  start = std::chrono::steady_clock::now();
+  if (options.icp) {
+    report_progress(progress, "icp", 0, 1);
+    double total = 0.0;
+    tiles.sweep(false, [&](const Face& f, long) { total += triangle_area(f.v[0], f.v[1], f.v[2]); });
+    const auto draws = draw(rng, std::min(options.samples, options.icp_options.max_points));
+    std::vector<Eigen::Vector3d> source;
+    for (const auto& p : tiles.samples(false, draws, total))
+      if (area.contains(p.x(), p.y()) && detail::in_polygon(options, p)) source.push_back(p);
+    const IcpResult icp = align_icp(source, truth_samples, options.icp_options, truth_normals);
+    // How far the transform moves any point of the site: a rigid motion's
+    // displacement is largest at a corner of a box.
+    double shift = 0.0;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? z_hi : z_lo);
+      shift = std::max(shift, ((icp.transform * corner) - corner).head<2>().norm());
+    }
+    tiles.set_transform(icp.transform, shift * (1.0 + 1e-9) + 1e-9);
+    result.icp = icp;
+  }
+  result.times.icp_s = seconds_since(start);
+
+  // The evaluated mesh's counts and areas, in its order.
+  start = std::chrono::steady_clock::now();
+  report_progress(progress, "distances", 0, 2);
+  double moved_area = 0.0, final_area = 0.0;
+  VertexNumbers numbers(grid.nx);
+  Eigen::Vector3d first_vertex = Eigen::Vector3d::Zero();  // SurfaceDistance's origin for the whole mesh
+  tiles.sweep(true, [&](const Face& f, long row) {
+    if (result.recon_faces == 0) first_vertex = f.v[0];
+    final_area += triangle_area(f.v[0], f.v[1], f.v[2]);
+    ++result.recon_faces;
+    numbers.number(f, row, [](const Eigen::Vector3d&) {});
+  }, &moved_area);
+  result.recon_vertices = numbers.count();
+  result.recon_area_m2 = final_area;
+  if (!options.whole_mesh) {
+    if (result.recon_faces == 0)
+      throw StageError("reconstruction", "no part of the reconstruction lies inside the area");
+    result.outside_area_m2 = std::max(0.0, moved_area - final_area);
+  }
+  auto estimate_samples = tiles.samples(true, draw(rng, options.samples), final_area);
+  if (options.polygon)
+    estimate_samples.erase(std::remove_if(estimate_samples.begin(), estimate_samples.end(),
+                                          [&](const Eigen::Vector3d& p) { return !detail::in_polygon(options, p); }),
+                           estimate_samples.end());
+  const std::vector<double> to_truth = SurfaceDistance(truth).distances(estimate_samples);
+  report_progress(progress, "distances", 1, 2);
+
+  // Tile by tile: the windows centred in the tile, and the distances of the
+  // truth's samples in it.
+  std::vector<double> from_truth(truth_samples.size(), std::nan(""));
+  std::vector<std::vector<WindowRugosity>> estimate(options.window_sizes.size());
+  std::vector<WindowRange> window_grids;
+  double largest = 0.0;
+  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
+    window_grids.push_back(window_grid(area, options.window_sizes[k]));
+    estimate[k].resize(window_grids[k].c1 * window_grids[k].r1);
+    largest = std::max(largest, options.window_sizes[k]);
+  }
+  std::map<std::pair<long, long>, std::vector<std::size_t>> samples_of;
+  for (std::size_t i = 0; i < truth_samples.size(); ++i)
+    samples_of[{site.tile_y(truth_samples[i].y()), site.tile_x(truth_samples[i].x())}].push_back(i);
+  auto whole = [&](const TiledEvaluation::Block& b) {
+    return b.i0 == 0 && b.j0 == 0 && b.i1 == grid.nx - 1 && b.j1 == grid.ny - 1;
+  };
+  double rugosity_s = 0.0;
+  const std::size_t tile_count = static_cast<std::size_t>((ax1 - ax0 + 1) * (ay1 - ay0 + 1));
+  std::size_t done = 0;
+  for (long ty = ay0; ty <= ay1; ++ty)
+    for (long tx = ax0; tx <= ax1; ++tx) {
+      report_progress(progress, "tiles", done++, tile_count);
+      tile_box(tx, ty);
+      const auto block_start = std::chrono::steady_clock::now();
+      double grow = 0.5 * largest + tiles.shift() + 2.0 * cell;
+      auto b = tiles.block(tile_min, tile_max, grow);
+      for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
+        const double size = options.window_sizes[k];
+        const WindowRange& all = window_grids[k];
+        auto cx = [&](long c) { return site.tile_x(area.min.x() + (static_cast<double>(c) + 0.5) * size); };
+        auto cy = [&](long r) { return site.tile_y(area.min.y() + (static_cast<double>(r) + 0.5) * size); };
+        WindowRange range;
+        range.c0 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.c1), tx, cx));
+        range.c1 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.c1), tx + 1, cx));
+        range.r0 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.r1), ty, cy));
+        range.r1 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.r1), ty + 1, cy));
+        if (range.c1 <= range.c0 || range.r1 <= range.r0) continue;
+        const auto windows = window_rugosity(b.mesh, area, size, range);
+        std::size_t w = 0;
+        for (std::size_t r = range.r0; r < range.r1; ++r)
+          for (std::size_t c = range.c0; c < range.c1; ++c) estimate[k][r * all.c1 + c] = windows[w++];
+      }
+      rugosity_s += seconds_since(block_start);
+      auto it = samples_of.find({ty, tx});
+      if (it == samples_of.end()) continue;
+      std::vector<std::size_t> pending = it->second;
+      while (!pending.empty()) {
+        std::vector<std::size_t> farther;
+        double needed = 0.0;
+        std::optional<SurfaceDistance> distance;
+        if (!b.mesh.faces.empty()) distance.emplace(b.mesh, first_vertex);
+        for (const std::size_t i : pending) {
+          const Eigen::Vector3d& p = truth_samples[i];
+          const double d = distance ? distance->distance(p) : std::numeric_limits<double>::infinity();
+          if (d < tiles.clearance(b, p) || whole(b)) {
+            from_truth[i] = d;
+          } else {
+            farther.push_back(i);
+            needed = std::max(needed, d);
+          }
+        }
+        if (farther.empty()) break;
+        // Faces outside the block may be nearer: grow it past the distance found.
+        const double next = std::isfinite(needed) ? needed + tiles.shift() + 2.0 * cell : 2.0 * grow + tile_max.x() - tile_min.x();
+        grow = std::max(next, 2.0 * grow);
+        b = tiles.block(tile_min, tile_max, grow);
+        pending = farther;
+      }
+    }
+  report_progress(progress, "distances", 2, 2);
+  detail::put_distances(result, options, estimate_samples, to_truth, truth_samples, from_truth);
+  result.times.distance_s = sampling_s + seconds_since(start) - rugosity_s;
+
+  start = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
+    const double size = options.window_sizes[k];
+    detail::put_rugosity(result, options, size, std::move(estimate[k]), window_rugosity(truth, area, size));
+  }
+  result.times.rugosity_s = rugosity_s + seconds_since(start);
+
+  if (!mesh_out.empty()) {
+    // Vertices in the order faces first use them, then the faces.
+    io::PlyStreamWriter ply(mesh_out, result.recon_vertices, result.recon_faces);
+    {
+      VertexNumbers write(grid.nx);
+      tiles.sweep(true, [&](const Face& f, long row) {
+        write.number(f, row, [&](const Eigen::Vector3d& v) { ply.add_vertex(v.x(), v.y(), v.z()); });
+      });
+    }
+    VertexNumbers faces(grid.nx);
+    tiles.sweep(true, [&](const Face& f, long row) {
+      const auto n = faces.number(f, row, [](const Eigen::Vector3d&) {});
+      ply.add_face(static_cast<std::int64_t>(n[0]), static_cast<std::int64_t>(n[1]), static_cast<std::int64_t>(n[2]));
+    });
+    ply.commit();
+  }
+  return result;
+}
+
+}  // namespace auvsurvey::eval

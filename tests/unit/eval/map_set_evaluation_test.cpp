@@ -1,0 +1,158 @@
+// Issue 28 item 3: a map set's evaluation runs tile by tile and combines the
+// tiles' faces, samples and windows into the one map's result, field for
+// field and bit for bit: with and without ICP, over an area that cuts tiles,
+// with --observed-only and --whole-mesh, at tiles of 16 and 32 columns.
+#include <gtest/gtest.h>
+
+#include <optional>
+#include <string>
+
+#include "../map/scans.hpp"
+#include "../scratch_dir.hpp"
+#include "auvsurvey/core/error.hpp"
+#include "auvsurvey/eval/evaluate.hpp"
+#include "auvsurvey/map/insert.hpp"
+#include "auvsurvey/map/map_set.hpp"
+#include "synthetic.hpp"
+
+using namespace auvsurvey;
+using auvsurvey::test_support::ScratchDirTest;
+
+namespace {
+
+std::vector<map::Scan> site_scans() {
+  std::vector<map::Scan> scans;
+  for (const double y : {1.5, 3.5})
+    for (double x = 0.3; x < 6.0; x += 0.1) {
+      const auto ping = synthetic::multibeam_ping(x, y, 3.0, 400);
+      scans.push_back({ping.origin, ping.points, {}, map::SensorModel::sonar(), 0.0});
+    }
+  return scans;
+}
+
+void expect_same_stats(const eval::DistanceStats& a, const eval::DistanceStats& b, const std::string& what) {
+  EXPECT_EQ(a.samples, b.samples) << what;
+  EXPECT_EQ(a.mean, b.mean) << what;
+  EXPECT_EQ(a.rms, b.rms) << what;
+  EXPECT_EQ(a.max, b.max) << what;
+  EXPECT_EQ(a.stddev, b.stddev) << what;
+}
+
+// Equal, NaN equal to NaN.
+bool same(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+void expect_same(const eval::EvaluationResult& one, const eval::EvaluationResult& set, const std::string& what) {
+  EXPECT_EQ(one.input_points, set.input_points) << what;
+  EXPECT_EQ(one.recon_vertices, set.recon_vertices) << what;
+  EXPECT_EQ(one.recon_faces, set.recon_faces) << what;
+  EXPECT_EQ(one.recon_area_m2, set.recon_area_m2) << what;
+  EXPECT_EQ(one.outside_area_m2, set.outside_area_m2) << what;
+  ASSERT_EQ(one.icp.has_value(), set.icp.has_value()) << what;
+  if (one.icp) EXPECT_TRUE(one.icp->transform.matrix() == set.icp->transform.matrix()) << what;
+  expect_same_stats(one.to_truth, set.to_truth, what + ", to truth");
+  expect_same_stats(one.from_truth, set.from_truth, what + ", from truth");
+  EXPECT_EQ(one.hausdorff, set.hausdorff) << what;
+  ASSERT_EQ(one.rugosity.size(), set.rugosity.size()) << what;
+  for (std::size_t k = 0; k < one.rugosity.size(); ++k) {
+    EXPECT_EQ(one.rugosity[k].windows, set.rugosity[k].windows) << what;
+    EXPECT_TRUE(same(one.rugosity[k].mse, set.rugosity[k].mse)) << what;
+    EXPECT_TRUE(same(one.rugosity[k].site_mse, set.rugosity[k].site_mse)) << what;
+  }
+  ASSERT_EQ(one.samples.size(), set.samples.size()) << what;
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < one.samples.size(); ++i)
+    differ += one.samples[i].point != set.samples[i].point || one.samples[i].distance != set.samples[i].distance;
+  EXPECT_EQ(differ, 0u) << what;
+  ASSERT_EQ(one.windows.size(), set.windows.size()) << what;
+  differ = 0;
+  for (std::size_t i = 0; i < one.windows.size(); ++i)
+    differ += !same(one.windows[i].estimate.rugosity, set.windows[i].estimate.rugosity) ||
+              one.windows[i].estimate.surface_area != set.windows[i].estimate.surface_area;
+  EXPECT_EQ(differ, 0u) << what;
+}
+
+class MapSetEvaluation : public ScratchDirTest {};
+
+}  // namespace
+
+TEST_F(MapSetEvaluation, EqualsTheOneMapsFieldForField) {
+  const auto scans = site_scans();
+  map::OccupancyMap one(0.1);
+  for (const auto& s : scans) map::apply_scan(one, s);
+  // The truth, a little below the survey, so that ICP has something to move.
+  const io::TriangleMesh truth = eval::synthetic::grid_mesh(
+      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  struct Case {
+    std::string name;
+    eval::EvaluationOptions options;
+  };
+  std::vector<Case> cases(4);
+  for (auto& c : cases) {
+    c.options.samples = 4000;
+    c.options.window_sizes = {0.4, 1.0, 3.2};
+    c.options.keep_samples = c.options.keep_windows = true;
+  }
+  cases[0].name = "icp";
+  cases[1].name = "no icp, area";
+  cases[1].options.icp = false;
+  cases[1].options.area = Area{{0.73, 1.02}, {4.37, 3.55}};
+  cases[2].name = "observed only";
+  cases[2].options.icp = false;
+  cases[2].options.observed_only = true;
+  cases[3].name = "whole mesh, icp";
+  cases[3].options.whole_mesh = true;
+  cases[3].options.seed = 5;
+  for (const double edge : {1.6, 3.2}) {
+    map::MapSetIndex index;
+    index.resolution = 0.1;
+    index.tile_edge = edge;
+    index.margin = edge;
+    const map::MapSet set = map::MapSet::create(path("set-" + std::to_string(static_cast<int>(edge * 10))), index);
+    map::TiledInserter inserter(set, false);
+    for (const auto& s : scans) inserter.add(s, "scan");
+    inserter.finish();
+    ASSERT_GE(set.tiles().size(), 4u);
+    for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel})
+      for (const auto& c : cases) {
+        const std::string what = c.name + ", edge " + std::to_string(edge) +
+                                 (top == metrics::TopSurface::voxel ? ", voxel" : ", subvoxel");
+        const auto expected = eval::evaluate(eval::surface_points(one, c.options.area, top), 0.1, truth, c.options);
+        const auto got = eval::evaluate_map_set(set, top, 0.5, truth, c.options);
+        EXPECT_GT(expected.recon_faces, 400u) << what;
+        EXPECT_GT(expected.to_truth.samples, 1000u) << what;
+        expect_same(expected, got, what);
+      }
+  }
+}
+
+TEST_F(MapSetEvaluation, RefusesPoisson) {
+  map::MapSetIndex index;
+  const map::MapSet set = map::MapSet::create(path("set"), index);
+  eval::EvaluationOptions options;
+  options.reconstruction.method = eval::ReconstructionMethod::poisson;
+  EXPECT_FALSE(eval::tile_local(options));
+  const io::TriangleMesh truth = eval::synthetic::grid_mesh(0, 0, 4, 4, 0.5, [](double, double) { return 0.0; });
+  EXPECT_THROW(eval::evaluate_map_set(set, metrics::TopSurface::voxel, 0.5, truth, options), UsageError);
+}
+
+// A range of the window grid is the whole grid's windows there, bit for bit.
+TEST(WindowRange, IsTheWholeGridsWindows) {
+  const io::TriangleMesh mesh = eval::synthetic::grid_mesh(0.0, 0.0, 37, 29, 0.13, eval::synthetic::seafloor);
+  const Area area{{0.05, 0.11}, {4.6, 3.7}};
+  const auto whole = eval::window_rugosity(mesh, area, 0.5);
+  const eval::WindowRange grid = eval::window_grid(area, 0.5);
+  ASSERT_EQ(whole.size(), grid.c1 * grid.r1);
+  const eval::WindowRange part{2, 7, 1, 5};
+  const auto got = eval::window_rugosity(mesh, area, 0.5, part);
+  ASSERT_EQ(got.size(), 20u);
+  std::size_t w = 0;
+  for (std::size_t r = part.r0; r < part.r1; ++r)
+    for (std::size_t c = part.c0; c < part.c1; ++c, ++w) {
+      const auto& e = whole[r * grid.c1 + c];
+      EXPECT_EQ(got[w].column, c);
+      EXPECT_EQ(got[w].row, r);
+      EXPECT_EQ(got[w].surface_area, e.surface_area);
+      EXPECT_EQ(got[w].rugosity, e.rugosity);
+      EXPECT_EQ(got[w].center, e.center);
+    }
+}
