@@ -14,6 +14,7 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/io/csv.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/pcd.hpp"
@@ -562,16 +563,30 @@ void TiledInserter::add(const Scan& scan, const std::string& source) {
 TiledInsertReport TiledInserter::finish(const ProgressFn& progress) {
   Impl& m = *impl_;
   m.flush();
-  std::size_t done = 0;
+  std::vector<TileKey> keys;
   for (const auto& [key, unused] : m.buffers) {
-    report_progress(progress, "writing tiles", done++, m.buffers.size());
+    keys.push_back(key);
     m.spill_path(key);
-    const std::optional<OccupancyMap> own = m.make_tile(key);
-    if (!own) continue;
-    own->write(m.set.tile_path(key));
-    ++m.report.tiles_written;
   }
-  report_progress(progress, "writing tiles", m.buffers.size(), m.buffers.size());
+  // Tiles are independent: a window of them is made on the threads, then
+  // written in key order on this one (its commit group renames them at the
+  // end). Memory: the window's tiles, two a thread.
+  const std::size_t window = 2 * std::max<std::size_t>(default_threads(), 1);
+  std::vector<std::optional<OccupancyMap>> made;
+  for (std::size_t begin = 0; begin < keys.size(); begin += window) {
+    report_progress(progress, "writing tiles", begin, keys.size());
+    const std::size_t end = std::min(keys.size(), begin + window);
+    made.clear();
+    made.resize(end - begin);
+    parallel_for(end - begin, [&](std::size_t i) { made[i] = m.make_tile(keys[begin + i]); });
+    for (std::size_t i = 0; i < made.size(); ++i) {
+      if (!made[i]) continue;
+      made[i]->write(m.set.tile_path(keys[begin + i]));
+      made[i].reset();
+      ++m.report.tiles_written;
+    }
+  }
+  report_progress(progress, "writing tiles", keys.size(), keys.size());
   return m.report;
 }
 

@@ -7,10 +7,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <tuple>
 
 #include "../scratch_dir.hpp"
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/parallel.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/map_set.hpp"
 #include "scans.hpp"
@@ -228,6 +230,34 @@ TEST_F(MapSetTest, StreamedTilesGiveTheOneMapsVoxels) {
                 same(ca.cells[k].top_hit_z, cb.cells[k].top_hit_z) && ca.cells[k].known_voxels == cb.cells[k].known_voxels);
   EXPECT_EQ(differ, 0u);
   EXPECT_THROW(set.read_with_margin(centre, 6.0), UsageError);
+}
+
+// finish() makes the tiles on the threads and writes them in key order: one
+// thread or three give the same files.
+TEST_F(MapSetTest, TilesAreTheSameBytesOnAnyThreadCount) {
+  const double res = 0.1;
+  const auto scans = survey_scans(res);
+  map::MapSetIndex index;
+  index.resolution = res;
+  index.tile_edge = 1.6;
+  index.margin = 0.8;
+  std::vector<std::vector<std::string>> runs;
+  for (unsigned threads : {1u, 3u}) {
+    set_default_threads(threads);
+    const map::MapSet set = map::MapSet::create(path("set" + std::to_string(threads)), index);
+    map::TiledInserter inserter(set, false);
+    for (const auto& s : scans) inserter.add(s, "scan");
+    inserter.finish();
+    std::vector<std::string> files;
+    for (const auto& key : set.tiles()) {
+      std::ifstream in(set.tile_path(key), std::ios::binary);
+      files.emplace_back(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    runs.push_back(std::move(files));
+  }
+  set_default_threads(0);
+  ASSERT_GT(runs[0].size(), 12u);
+  EXPECT_EQ(runs[0], runs[1]);
 }
 
 // A spill record keeps a ray's end in map-frame floats where they give the

@@ -125,7 +125,9 @@ struct TiledInsertReport {
 // appends the scan's share to that tile's spill file; finish() makes each
 // tile from its scans in their order (from the tile already there when
 // updating), so each tile's voxels get the same updates in the same order as
-// in one map, and the tiles equal that map's columns.
+// in one map, and the tiles equal that map's columns. finish() makes the
+// tiles on the library's threads (two tiles a thread in memory at once) and
+// writes them in key order, so the bytes do not depend on the thread count.
 class TiledInserter {
  public:
   // `update`: tiles already in the set are read and updated; otherwise the
