@@ -396,6 +396,80 @@ class VertexNumbers {
   std::unordered_map<std::uint64_t, std::uint64_t> piece_;
 };
 
+// SurfaceDistance(truth).distances(points), tile by tile: each tile's
+// points against the truth's faces that come within kTruthMargin of the tile,
+// measured about the whole truth's first vertex, so that a distance is the
+// whole truth's wherever no face outside can be nearer. The rest (points
+// farther from the truth than the margin) are measured against the whole
+// truth, whose tree is then built.
+constexpr double kTruthMargin = 1.0;  // metres
+
+std::vector<double> distances_to_truth(const SitePoints& site, const map::MapSet& set, const io::TriangleMesh& truth,
+                                       const std::vector<Eigen::Vector3d>& points) {
+  std::vector<double> out(points.size(), std::nan(""));
+  std::map<std::pair<long, long>, std::vector<std::size_t>> points_of;  // (row, column) of tiles
+  for (std::size_t i = 0; i < points.size(); ++i)
+    points_of[{site.tile_y(points[i].y()), site.tile_x(points[i].x())}].push_back(i);
+  if (points_of.empty()) return out;
+  long tx0 = std::numeric_limits<long>::max(), tx1 = std::numeric_limits<long>::min(), ty0 = tx0, ty1 = tx1;
+  for (const auto& [tile, indices] : points_of) {
+    ty0 = std::min(ty0, tile.first), ty1 = std::max(ty1, tile.first);
+    tx0 = std::min(tx0, tile.second), tx1 = std::max(tx1, tile.second);
+  }
+  const long columns = tx1 - tx0 + 1;
+  // The faces near each tile that holds points.
+  std::vector<std::vector<std::uint32_t>> faces_of(static_cast<std::size_t>(columns * (ty1 - ty0 + 1)));
+  for (std::size_t f = 0; f < truth.faces.size(); ++f) {
+    Eigen::Vector2d lo = truth.vertices[static_cast<std::size_t>(truth.faces[f][0])].head<2>(), hi = lo;
+    for (int k = 1; k < 3; ++k) {
+      lo = lo.cwiseMin(truth.vertices[static_cast<std::size_t>(truth.faces[f][k])].head<2>());
+      hi = hi.cwiseMax(truth.vertices[static_cast<std::size_t>(truth.faces[f][k])].head<2>());
+    }
+    const long x0 = std::max(tx0, site.tile_x(lo.x() - kTruthMargin)), x1 = std::min(tx1, site.tile_x(hi.x() + kTruthMargin));
+    const long y0 = std::max(ty0, site.tile_y(lo.y() - kTruthMargin)), y1 = std::min(ty1, site.tile_y(hi.y() + kTruthMargin));
+    for (long y = y0; y <= y1; ++y)
+      for (long x = x0; x <= x1; ++x)
+        if (points_of.count({y, x})) faces_of[static_cast<std::size_t>((y - ty0) * columns + (x - tx0))].push_back(static_cast<std::uint32_t>(f));
+  }
+  const Eigen::Vector3d origin = truth.vertices[static_cast<std::size_t>(truth.faces.front()[0])];
+  std::vector<std::size_t> rest;
+  for (const auto& [tile, indices] : points_of) {
+    auto& faces = faces_of[static_cast<std::size_t>((tile.first - ty0) * columns + (tile.second - tx0))];
+    io::TriangleMesh part;
+    for (const std::uint32_t f : faces) {
+      const int first = static_cast<int>(part.vertices.size());
+      for (int k = 0; k < 3; ++k) part.vertices.push_back(truth.vertices[static_cast<std::size_t>(truth.faces[f][k])]);
+      part.faces.emplace_back(first, first + 1, first + 2);
+    }
+    std::vector<std::uint32_t>().swap(faces);
+    bool has_area = false;
+    for (const auto& f : part.faces)
+      if (triangle_area(part.vertices[f[0]], part.vertices[f[1]], part.vertices[f[2]]) > 0.0) has_area = true;
+    if (!has_area) {
+      rest.insert(rest.end(), indices.begin(), indices.end());
+      continue;
+    }
+    const SurfaceDistance distance(part, origin);
+    Eigen::Vector2d min, max;
+    set.box_of(map::TileKey{static_cast<int>(tile.second), static_cast<int>(tile.first)}, min, max);
+    for (const std::size_t i : indices) {
+      const Eigen::Vector3d& p = points[i];
+      // A face left out lies wholly outside the tile grown by the margin.
+      const double clearance = kTruthMargin + std::min({p.x() - min.x(), max.x() - p.x(), p.y() - min.y(), max.y() - p.y()});
+      const double d = distance.distance(p);
+      if (d < clearance)
+        out[i] = d;
+      else
+        rest.push_back(i);
+    }
+  }
+  if (!rest.empty()) {
+    const SurfaceDistance whole(truth);
+    for (const std::size_t i : rest) out[i] = whole.distance(points[i]);
+  }
+  return out;
+}
+
 }  // namespace
 
 EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
@@ -545,7 +619,7 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
     estimate_samples.erase(std::remove_if(estimate_samples.begin(), estimate_samples.end(),
                                           [&](const Eigen::Vector3d& p) { return !detail::in_polygon(options, p); }),
                            estimate_samples.end());
-  const std::vector<double> to_truth = SurfaceDistance(truth).distances(estimate_samples);
+  const std::vector<double> to_truth = distances_to_truth(site, set, truth, estimate_samples);
   report_progress(progress, "distances", 1, 2);
 
   // Tile by tile: the windows centred in the tile, and the distances of the
