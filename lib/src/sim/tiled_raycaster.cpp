@@ -31,6 +31,11 @@ constexpr double kMaxReach = 1e7;
 constexpr std::size_t kMaxChunks = 65536;
 // Face records a chunk buffers before they go to the spill file.
 constexpr std::size_t kSpillBlock = 1024;
+// A held chunk's bytes a triangle (Embree's tree, the double vertices and
+// faces, the face numbers; measured: 153 MB of Embree for 16 chunks of 125 K
+// triangles), and the fewest chunks held.
+constexpr double kBytesPerFace = 110.0;
+constexpr std::size_t kMinCached = 16;
 // Vertex records a block of the vertex cache holds, and the cache's blocks.
 constexpr std::size_t kVertexBlock = 4096;
 constexpr std::size_t kVertexCacheBlocks = 256;
@@ -338,6 +343,23 @@ struct TiledRaycaster::Impl {
     if (vertices > 0 && !((hi - lo).maxCoeff() <= 2.0 * kMaxReach)) throw Error("mesh spans more than 20,000 km");
   }
 
+  // The scenes held: as asked, or as many as the byte budget holds.
+  void size_cache(const TiledRaycasterOptions& options) {
+    if (options.cached_chunks > 0) {
+      cached = options.cached_chunks;
+      return;
+    }
+    std::size_t used = 0, records = 0;
+    for (std::size_t n : chunk_faces)
+      if (n > 0) {
+        ++used;
+        records += n;
+      }
+    const double per_chunk = used > 0 ? static_cast<double>(records) / static_cast<double>(used) * kBytesPerFace : 1.0;
+    cached = std::max<std::size_t>(
+        kMinCached, static_cast<std::size_t>(std::min(1e9, static_cast<double>(options.cache_bytes) / per_chunk)));
+  }
+
   // Once the box is known: its checks, the chunk grid over it, the spill file.
   void lay_out_chunks(const TiledRaycasterOptions& options) {
     check_extent();
@@ -580,13 +602,13 @@ TiledRaycaster::TiledRaycaster(const std::string& mesh_path, const TiledRaycaste
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.name = display_name(mesh_path);
-  m.cached = std::max<std::size_t>(options.cached_chunks, 1);
   if (const auto layout = streamable_ply(mesh_path)) {
     m.layout = *layout;
     m.from_file = true;
     m.mesh_file = std::make_unique<File>(mesh_path, m.name);
     try {
       m.from_ply(options);
+      m.size_cache(options);
       return;
     } catch (const std::range_error&) {
       // A polygon that is not a triangle: read_mesh fans it; read the file whole.
@@ -600,14 +622,15 @@ TiledRaycaster::TiledRaycaster(const std::string& mesh_path, const TiledRaycaste
   }
   m.memory = io::read_mesh(mesh_path);
   m.from_memory(options);
+  m.size_cache(options);
 }
 
 TiledRaycaster::TiledRaycaster(const io::TriangleMesh& mesh, const TiledRaycasterOptions& options)
     : impl_(std::make_unique<Impl>()) {
   impl_->name = "mesh";
-  impl_->cached = std::max<std::size_t>(options.cached_chunks, 1);
   impl_->memory = mesh;
   impl_->from_memory(options);
+  impl_->size_cache(options);
 }
 
 TiledRaycaster::~TiledRaycaster() = default;

@@ -33,7 +33,13 @@ struct TiledRaycasterOptions {
   double chunk_edge = 0.0;
   std::size_t chunk_faces = std::size_t{1} << 17;
   // Scenes held at once; a chunk dropped is built again when a ray comes back.
-  std::size_t cached_chunks = 16;
+  // 0: as many as `cache_bytes` holds at the mesh's mean triangles a chunk
+  // (about 110 bytes a triangle: Embree's tree and the double copies), at
+  // least 16. A survey's lines come back to a chunk a line or two later: a
+  // cache smaller than the chunks of the lines between rebuilds every chunk
+  // on every line (1476 builds of 169 chunks on a 316 m Zamboni, 16 held).
+  std::size_t cached_chunks = 0;
+  std::size_t cache_bytes = std::size_t{2} << 30;
   // Folder of the temporary face lists (default: TMPDIR, else /tmp).
   std::string spill_dir;
 };
