@@ -74,42 +74,82 @@ std::size_t MultibeamOptions::beams() const {
   return static_cast<std::size_t>(std::floor(swath_deg / beam_spacing_deg + 1e-9)) + 1;
 }
 
-std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
-                                       double beam_width_deg, int rays) {
-  const Eigen::Vector3d a = axis.normalized();
-  const Eigen::Vector3d u = (forward - forward.dot(a) * a).normalized();
-  const Eigen::Vector3d v = a.cross(u);
+namespace {
+
+// A beam's ray directions relative to its axis: the cosines and sines of
+// each ray's angles, the same for every beam of a pass, so that a ping's
+// 601 beams of 16 rays take 16 sine-cosine pairs, not 9616.
+struct BeamPattern {
+  std::vector<double> cos_a, sin_a, cos_b, sin_b;
+};
+
+// The disc: ray j at angle rho from the axis and azimuth phi around it.
+BeamPattern disc_pattern(double beam_width_deg, int rays) {
+  BeamPattern p;
   const double half = 0.5 * beam_width_deg * kDeg;
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
-  std::vector<Eigen::Vector3d> out;
-  out.reserve(static_cast<std::size_t>(rays));
-  if (rays == 1) {
-    out.push_back(a);
-    return out;
-  }
   for (int j = 0; j < rays; ++j) {
     // Radius by the square root of the index: equal area per ray, so the mean
     // over rays is the mean over the footprint.
     const double rho = half * std::sqrt((j + 0.5) / rays);
     const double phi = golden * j;
-    out.push_back((std::cos(rho) * a + std::sin(rho) * (std::cos(phi) * u + std::sin(phi) * v)).normalized());
+    p.cos_a.push_back(std::cos(rho));
+    p.sin_a.push_back(std::sin(rho));
+    p.cos_b.push_back(std::cos(phi));
+    p.sin_b.push_back(std::sin(phi));
   }
+  return p;
+}
+
+// The line: equal angular steps along the track, centred.
+BeamPattern line_pattern(double beam_width_deg, int rays) {
+  BeamPattern p;
+  const double half = 0.5 * beam_width_deg * kDeg;
+  for (int j = 0; j < rays; ++j) {
+    const double along = half * (2.0 * (j + 0.5) / rays - 1.0);
+    p.cos_a.push_back(std::cos(along));
+    p.sin_a.push_back(std::sin(along));
+  }
+  return p;
+}
+
+void append_disc_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward, const BeamPattern& p,
+                      std::vector<Eigen::Vector3d>& out) {
+  const Eigen::Vector3d a = axis.normalized();
+  const Eigen::Vector3d u = (forward - forward.dot(a) * a).normalized();
+  const Eigen::Vector3d v = a.cross(u);
+  if (p.cos_a.size() == 1) {
+    out.push_back(a);
+    return;
+  }
+  for (std::size_t j = 0; j < p.cos_a.size(); ++j)
+    out.push_back((p.cos_a[j] * a + p.sin_a[j] * (p.cos_b[j] * u + p.sin_b[j] * v)).normalized());
+}
+
+void append_line_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward, const BeamPattern& p,
+                      std::vector<Eigen::Vector3d>& out) {
+  const Eigen::Vector3d a = axis.normalized();
+  const Eigen::Vector3d u = (forward - forward.dot(a) * a).normalized();
+  // The mean over rays is the mean over the transmit beam's along-track
+  // width (a top-hat pattern, as the disc's).
+  for (std::size_t j = 0; j < p.cos_a.size(); ++j) out.push_back((p.cos_a[j] * a + p.sin_a[j] * u).normalized());
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> beam_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
+                                       double beam_width_deg, int rays) {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(static_cast<std::size_t>(std::max(rays, 0)));
+  append_disc_rays(axis, forward, disc_pattern(beam_width_deg, rays), out);
   return out;
 }
 
 std::vector<Eigen::Vector3d> beam_line_rays(const Eigen::Vector3d& axis, const Eigen::Vector3d& forward,
                                             double beam_width_deg, int rays) {
-  const Eigen::Vector3d a = axis.normalized();
-  const Eigen::Vector3d u = (forward - forward.dot(a) * a).normalized();
-  const double half = 0.5 * beam_width_deg * kDeg;
   std::vector<Eigen::Vector3d> out;
-  out.reserve(static_cast<std::size_t>(rays));
-  // Equal angular steps, centred: the mean over rays is the mean over the
-  // transmit beam's along-track width (a top-hat pattern, as the disc's).
-  for (int j = 0; j < rays; ++j) {
-    const double along = half * (2.0 * (j + 0.5) / rays - 1.0);
-    out.push_back((std::cos(along) * a + std::sin(along) * u).normalized());
-  }
+  out.reserve(static_cast<std::size_t>(std::max(rays, 0)));
+  append_line_rays(axis, forward, line_pattern(beam_width_deg, rays), out);
   return out;
 }
 
@@ -170,7 +210,7 @@ namespace {
 // One ping's beams over the terrain: its soundings and beams filled in, the
 // beams without a return counted.
 std::size_t simulate_ping(SonarPing& ping, double yaw, const RayTracer& caster, const MultibeamOptions& options,
-                          std::size_t beams, double first_angle) {
+                          std::size_t beams, double first_angle, const BeamPattern& disc, const BeamPattern& line) {
   std::size_t missed = 0;
   // One generator per ping, seeded from the seed and the ping number: the
   // noise of a ping does not depend on how many beams earlier pings hit.
@@ -181,6 +221,7 @@ std::size_t simulate_ping(SonarPing& ping, double yaw, const RayTracer& caster, 
   const Eigen::Vector3d down(0.0, 0.0, -1.0);
 
   std::vector<Eigen::Vector3d> directions, axes(beams);
+  directions.reserve(beams * static_cast<std::size_t>(options.rays_per_beam));
   std::vector<double> ranges;
   std::vector<char> by_phase(beams, 0);
   for (std::size_t b = 0; b < beams; ++b) {
@@ -189,9 +230,10 @@ std::size_t simulate_ping(SonarPing& ping, double yaw, const RayTracer& caster, 
     axes[b] = std::cos(angle) * down + std::sin(angle) * starboard;
     by_phase[b] = options.detection == BeamDetection::phase ||
                   (options.detection == BeamDetection::automatic && std::abs(deg) > options.phase_switch_deg);
-    const auto rays = by_phase[b] ? beam_line_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam)
-                                  : beam_rays(axes[b], forward, options.beam_width_deg, options.rays_per_beam);
-    directions.insert(directions.end(), rays.begin(), rays.end());
+    if (by_phase[b])
+      append_line_rays(axes[b], forward, line, directions);
+    else
+      append_disc_rays(axes[b], forward, disc, directions);
   }
   const auto hits = caster.cast_many({ping.origin}, directions, options.max_range);
   const auto per_beam = static_cast<std::size_t>(options.rays_per_beam);
@@ -249,6 +291,8 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
   const std::size_t beams = options.beams();
   const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
   const std::size_t total = poses.size(), piece = std::max<std::size_t>(piece_pings, 1);
+  const BeamPattern disc = disc_pattern(options.beam_width_deg, options.rays_per_beam),
+                    line = line_pattern(options.beam_width_deg, options.rays_per_beam);
   MultibeamReport counts;
   for (std::size_t begin = 0; begin < total; begin += piece) {
     const std::size_t end = std::min(total, begin + piece);
@@ -258,7 +302,7 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
     // only itself, so the output does not depend on the thread count or the pieces.
     std::vector<std::size_t> missed(pings.size(), 0);
     parallel_for(pings.size(), [&](std::size_t i) {
-      missed[i] = simulate_ping(pings[i], yaws[begin + i], caster, options, beams, first_angle);
+      missed[i] = simulate_ping(pings[i], yaws[begin + i], caster, options, beams, first_angle, disc, line);
     }, 0, 1, [&, reported = std::size_t{0}](std::size_t done) mutable {
       if (done < reported + 64) return;
       reported = done;
