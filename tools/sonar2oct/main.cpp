@@ -214,8 +214,14 @@ int main(int argc, char** argv) {
       }
     } else {
       beams.validate();
-      // Into a map set the mesh is read in chunks by the caster below, never whole.
-      terrain = tiled ? terrain::load_terrain_dem(terrain_path) : terrain::load_terrain(terrain_path);
+      // Into a map set the mesh is read in chunks by the caster below and the
+      // DEM in bands under the track, neither whole: here only the DEM's grid.
+      if (tiled) {
+        terrain.emplace();
+        terrain->dem = terrain::dem_grid(terrain_path);
+      } else {
+        terrain = terrain::load_terrain(terrain_path);
+      }
       // A new map over a georeferenced terrain is in the terrain's CRS (as survey's), so that
       // its products (oct-rugosity's GeoTIFFs) land on the DEM it came from.
       if (input_map.empty() && crs.empty()) new_map.crs = io::compact_crs(terrain->dem.crs_wkt);

@@ -155,6 +155,19 @@ std::vector<Eigen::Vector3d> beam_line_rays(const Eigen::Vector3d& axis, const E
 
 std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::vector<TrackPoint>& track,
                                   const MultibeamOptions& options, std::vector<double>* yaws) {
+  return ping_poses(
+      terrain,
+      [&](const std::vector<Eigen::Vector2d>& points) {
+        std::vector<double> heights(points.size());
+        for (std::size_t i = 0; i < points.size(); ++i) heights[i] = terrain.height_at(points[i].x(), points[i].y());
+        return heights;
+      },
+      track, options, yaws);
+}
+
+std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const GroundHeights& ground,
+                                  const std::vector<TrackPoint>& track, const MultibeamOptions& options,
+                                  std::vector<double>* yaws) {
   options.validate();
   if (track.empty()) throw Error("the track has no points");
   for (std::size_t i = 0; i < track.size(); ++i) {
@@ -174,6 +187,7 @@ std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::ve
   if (yaws) yaws->assign(pings.size(), 0.0);
   std::vector<double> held(pings.size(), std::numeric_limits<double>::quiet_NaN());
   bool over_terrain = false;
+  std::vector<Eigen::Vector2d> under(pings.size());
   for (std::size_t i = 0; i < pings.size(); ++i) {
     const double s = track.front().s + static_cast<double>(i) * spacing;
     const TrackPoint p = track_at(track, s);
@@ -181,12 +195,16 @@ std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::ve
     pings[i].time = (s - track.front().s) / options.speed;
     pings[i].origin = p.position;
     if (yaws) (*yaws)[i] = p.yaw;
-    const double ground = terrain.height_at(p.position.x(), p.position.y());
-    if (std::isfinite(ground)) {
-      over_terrain = true;
-      held[i] = ground + options.altitude;
-    }
+    under[i] = p.position.head<2>();
   }
+  const std::vector<double> heights = ground(under);
+  if (heights.size() != pings.size()) throw Error("ground heights: " + std::to_string(heights.size()) + " for " +
+                                                  std::to_string(pings.size()) + " pings");
+  for (std::size_t i = 0; i < pings.size(); ++i)
+    if (std::isfinite(heights[i])) {
+      over_terrain = true;
+      held[i] = heights[i] + options.altitude;
+    }
   if (!over_terrain) {
     throw Error("the track never passes over the terrain (track from " + xy(track.front().position) + " to " +
                 xy(track.back().position) + ", terrain x " + human_number(terrain.x_min()) + ".." +
@@ -286,8 +304,23 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
                                           std::size_t piece_pings,
                                           const std::function<void(std::vector<SonarPing>&&)>& each,
                                           const ProgressFn& progress) {
+  return simulate_multibeam_pieces(
+      terrain,
+      [&](const std::vector<Eigen::Vector2d>& points) {
+        std::vector<double> heights(points.size());
+        for (std::size_t i = 0; i < points.size(); ++i) heights[i] = terrain.height_at(points[i].x(), points[i].y());
+        return heights;
+      },
+      caster, track, options, piece_pings, each, progress);
+}
+
+MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const GroundHeights& ground,
+                                          const RayTracer& caster, const std::vector<TrackPoint>& track,
+                                          const MultibeamOptions& options, std::size_t piece_pings,
+                                          const std::function<void(std::vector<SonarPing>&&)>& each,
+                                          const ProgressFn& progress) {
   std::vector<double> yaws;
-  std::vector<SonarPing> poses = ping_poses(terrain, track, options, &yaws);
+  std::vector<SonarPing> poses = ping_poses(terrain, ground, track, options, &yaws);
   const std::size_t beams = options.beams();
   const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
   const std::size_t total = poses.size(), piece = std::max<std::size_t>(piece_pings, 1);

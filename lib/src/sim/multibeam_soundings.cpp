@@ -512,7 +512,9 @@ StreamedPassReport simulate_pass_into_map_set(std::optional<map::MapSet>& set, c
       set, dir,
       [&](const std::function<void(std::vector<SonarPing>&&)>& each) {
         report.simulated = simulate_multibeam_pieces(
-            terrain, caster, track, beams, piece_pings,
+            terrain,
+            [&](const std::vector<Eigen::Vector2d>& points) { return terrain::dem_heights_at(mesh_path, points); },
+            caster, track, beams, piece_pings,
             [&](std::vector<SonarPing>&& piece) {
               if (writer) writer->write(piece);
               each(std::move(piece));

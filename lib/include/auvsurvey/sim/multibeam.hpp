@@ -123,6 +123,14 @@ struct MultibeamReport {
 // over the terrain, UsageError on an absurd number of pings.
 std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::vector<TrackPoint>& track,
                                   const MultibeamOptions& options, std::vector<double>* yaws = nullptr);
+// The heights of the ground under points (NaN off it), as Terrain::height_at
+// gives them however the DEM is read (terrain::dem_heights_at: in bands).
+using GroundHeights = std::function<std::vector<double>(const std::vector<Eigen::Vector2d>&)>;
+// ping_poses with the heights from `ground`, asked once for every ping;
+// `terrain` gives only the extent the error names (its DEM's bands may be empty).
+std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const GroundHeights& ground,
+                                  const std::vector<TrackPoint>& track, const MultibeamOptions& options,
+                                  std::vector<double>* yaws = nullptr);
 
 std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const RayTracer& caster,
                                           const std::vector<TrackPoint>& track, const MultibeamOptions& options,
@@ -136,6 +144,12 @@ std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const
 MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const RayTracer& caster,
                                           const std::vector<TrackPoint>& track, const MultibeamOptions& options,
                                           std::size_t piece_pings,
+                                          const std::function<void(std::vector<SonarPing>&&)>& each,
+                                          const ProgressFn& progress = {});
+// The same with the ground's heights from `ground` (ping_poses above).
+MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const GroundHeights& ground,
+                                          const RayTracer& caster, const std::vector<TrackPoint>& track,
+                                          const MultibeamOptions& options, std::size_t piece_pings,
                                           const std::function<void(std::vector<SonarPing>&&)>& each,
                                           const ProgressFn& progress = {});
 

@@ -156,7 +156,9 @@ SoundingInsertReport insert_ping_pieces_tiled(
 // The simulated multibeam pass into a map set, streamed (sonar2oct -t into a
 // set): the mesh file is cast against in chunks (TiledRaycaster, `chunks`),
 // the pings along `track` are simulated a piece of `piece_pings` at a time
-// over `terrain` (its DEM; the mesh need not be loaded), each piece written
+// over the terrain's DEM beside the mesh, read in bands under the track
+// (terrain::dem_heights_at; `terrain` gives its grid: terrain::dem_grid's
+// will do, with no bands or mesh loaded), each piece written
 // to `soundings_out` when that is not empty (a soundings table, atomically,
 // '-': stdout) and inserted into the set as insert_ping_pieces_tiled does:
 // memory for a few chunks, a piece and a tile. The tiles and soundings equal

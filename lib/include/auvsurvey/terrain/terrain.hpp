@@ -51,6 +51,12 @@ Terrain load_terrain(const std::string& path);
 // a simulation whose ray caster reads the mesh file in chunks itself
 // (sim::TiledRaycaster), so that the whole mesh is never held.
 Terrain load_terrain_dem(const std::string& path);
+// The DEM's grid (size, georeferencing, CRS, band names), without its bands.
+io::Raster dem_grid(const std::string& path);
+// Terrain::height_at of load_terrain_dem(path) at each point, the DEM read a
+// band of rows at a time, so never held whole (nor limited to read_raster's
+// cells): for a survey's track over a DEM of a square kilometre.
+std::vector<double> dem_heights_at(const std::string& path, const std::vector<Eigen::Vector2d>& points);
 // The three files (.ply, .tif, .png) of the terrain `path` names, as
 // load_terrain reads them: for the check that no output replaces one.
 std::vector<std::string> terrain_files(const std::string& path);
