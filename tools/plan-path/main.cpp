@@ -280,7 +280,10 @@ int main(int argc, char** argv) {
       }
       write_path(whole_plan ? step.whole : step.path, crs);
       tool.note(planning::describe(informed));
-      if (set) tool.note("informed: the 2D maps from " + std::to_string(tiles_read) + " tile reads of " + input);
+      if (set)
+        tool.note("informed: the 2D maps from " + std::to_string(tiles_read) + " tile reads of " + input + " in " +
+                  human_number(std::round(step.maps_s * 10) / 10) + " s, the plan in " +
+                  human_number(std::round(step.plan_s * 10) / 10) + " s");
       if (step.done) {
         tool.note("informed: done: " + step.reason);
         return;
