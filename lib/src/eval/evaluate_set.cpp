@@ -492,6 +492,20 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
   auto start = std::chrono::steady_clock::now();
   std::size_t near_count = 0;
   std::optional<Eigen::Vector3d> first_far;
+  // Where a point comes in the one map's order (surface_points): the
+  // sub-voxel top's columns row by row, the voxel top's voxels in the
+  // octree's leaf order (the Morton code of the voxel's key).
+  const Eigen::Vector3d& frame_origin = set.index().frame.origin;
+  auto rank = [&](const Eigen::Vector3d& p) {
+    std::uint64_t key[3];
+    for (int a = 0; a < 3; ++a)
+      key[a] = static_cast<std::uint64_t>(std::llround((p[a] - frame_origin[a]) / spacing - 0.5) + 32768) & 0xFFFFu;
+    if (top == metrics::TopSurface::subvoxel) return (key[1] << 16) | key[0];
+    std::uint64_t code = 0;
+    for (int bit = 15; bit >= 0; --bit)
+      code = (code << 3) | (((key[2] >> bit) & 1u) << 2) | (((key[1] >> bit) & 1u) << 1) | ((key[0] >> bit) & 1u);
+    return code;
+  };
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
   std::vector<Eigen::Vector3d> few;  // the first near points, for the one map's refusal of too few
@@ -504,7 +518,7 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
       for (const auto& p : points) {
         if (box.excludes(p)) {
           ++result.far_points;
-          if (!first_far) first_far = p;
+          if (!first_far || rank(p) < rank(*first_far)) first_far = p;
           continue;
         }
         if (!p.allFinite()) throw StageError("reconstruction", "a point has a non-finite coordinate");

@@ -10,6 +10,7 @@
 #include "../map/scans.hpp"
 #include "../scratch_dir.hpp"
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/eval/evaluate.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/map_set.hpp"
@@ -122,6 +123,49 @@ TEST_F(MapSetEvaluation, EqualsTheOneMapsFieldForField) {
         EXPECT_GT(expected.to_truth.samples, 1000u) << what;
         expect_same(expected, got, what);
       }
+  }
+}
+
+// Far points are left out with the one map's warning: the same count and
+// the same first point, in the one map's order, not the tiles'.
+TEST_F(MapSetEvaluation, WarnsOfFarPointsAsTheOneMap) {
+  auto scans = site_scans();
+  // Three glitches 40 m up, in tiles (2, 0), (3, 0) and (0, 1) of 1.6 m: the
+  // tiles' order meets (3.55, 0.35) first, the one map's sub-voxel top
+  // (row by row) (5.05, 0.15), its voxel top (the octree's Z order, where
+  // tile (0, 1) comes before (2, 0)) (0.35, 1.95).
+  for (const Eigen::Vector3d p :
+       {Eigen::Vector3d(3.55, 0.35, 40.0), Eigen::Vector3d(5.05, 0.15, 40.0), Eigen::Vector3d(0.35, 1.95, 40.0)})
+    scans.push_back({p + Eigen::Vector3d(0, 0, 1), {p}, {}, map::SensorModel::camera(), 0.0});
+  map::OccupancyMap one(0.1);
+  for (const auto& s : scans) map::apply_scan(one, s);
+  const io::TriangleMesh truth = eval::synthetic::grid_mesh(
+      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  map::MapSetIndex index;
+  index.tile_edge = 1.6;
+  index.margin = 1.6;
+  const map::MapSet set = map::MapSet::create(path("set"), index);
+  map::TiledInserter inserter(set, false);
+  for (const auto& s : scans) inserter.add(s, "scan");
+  inserter.finish();
+  eval::EvaluationOptions options;
+  options.icp = false;
+  options.samples = 2000;
+  options.window_sizes = {1.0};
+  for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel}) {
+    std::vector<std::string> warnings;
+    const auto previous = set_warning_handler([&](const std::string& m) { warnings.push_back(m); });
+    const auto got = eval::evaluate_map_set(set, top, 0.5, truth, options);
+    ASSERT_EQ(warnings.size(), 1u);
+    const std::string first = top == metrics::TopSurface::voxel ? "the first at 0.35, 1.95, 40" : "the first at 5.05, 0.15, 40";
+    EXPECT_NE(warnings[0].find(first), std::string::npos) << warnings[0];
+    // warn() hands a message out once: the one map's is dropped when it is the set's.
+    const auto expected = eval::evaluate(eval::surface_points(one, std::nullopt, top), 0.1, truth, options);
+    set_warning_handler(previous);
+    EXPECT_EQ(warnings.size(), 1u) << warnings.back();
+    EXPECT_EQ(expected.far_points, 3u);
+    EXPECT_EQ(got.far_points, 3u);
+    EXPECT_EQ(expected.to_truth.mean, got.to_truth.mean);
   }
 }
 
