@@ -454,8 +454,10 @@ std::vector<double> distances_to_truth(const SitePoints& site, const map::MapSet
     set.box_of(map::TileKey{static_cast<int>(tile.second), static_cast<int>(tile.first)}, min, max);
     for (const std::size_t i : indices) {
       const Eigen::Vector3d& p = points[i];
-      // A face left out lies wholly outside the tile grown by the margin.
-      const double clearance = kTruthMargin + std::min({p.x() - min.x(), max.x() - p.x(), p.y() - min.y(), max.y() - p.y()});
+      // A face left out lies wholly outside the tile grown by the margin
+      // (less a nanometre for the rounding of the tile's edges).
+      const double clearance =
+          kTruthMargin - 1e-9 + std::min({p.x() - min.x(), max.x() - p.x(), p.y() - min.y(), max.y() - p.y()});
       const double d = distance.distance(p);
       if (d < clearance)
         out[i] = d;
