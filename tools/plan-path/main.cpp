@@ -153,6 +153,9 @@ int main(int argc, char** argv) {
   app.add_option("--prior-map", prior_map,
                  "Informed: the map before the camera pass (.bt/.ot), to tell where the camera disagrees with it");
   app.add_flag("--whole-plan", whole_plan, "Informed: write the whole plan, not only its first update period");
+  app.add_option("--plan-length", informed.horizon_m,
+                 "Informed: plan at most about this much path, metres (the greedy order stops once past it; default: "
+                 "the whole pass)");
 
   return tool.run(argc, argv, [&] {
     // The table, and with --path-geojson the same waypoints as a GIS line.
@@ -170,7 +173,8 @@ int main(int argc, char** argv) {
                              "--unknown-z", "--min-cluster", "--segment", "--rank-distance", "--rank-rugosity", "--lanes", "--loops", "--observed-p", "--free-p",
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain", "--horizon"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
-    for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan"})
+    for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan",
+                             "--plan-length"})
       if (method != "informed" && app.count(name)) throw UsageError(std::string(name) + " applies to --method informed");
     if (method == "informed" && app.count("--horizon")) throw UsageError("--horizon applies to --method proposed and fb");
     const double heading = cli::start_heading_rad(start);
