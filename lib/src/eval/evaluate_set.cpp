@@ -537,6 +537,15 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
   if (near_count < 3) validate_points(few, "reconstruction", 3, PointSpread::coplanar, 0.0);
   const double cell = options.reconstruction.cell > 0.0 ? options.reconstruction.cell : spacing;
   if (!(cell > 0.0) || !std::isfinite(cell)) throw UsageError("the height-field cell must be a positive length");
+  // A tile's block, not the site, is held: the one map's limit of 2^28 cells
+  // applies to a tile, and the site's grid must be addressable at all.
+  const double tile_cells = std::ceil(set.index().tile_edge / cell) + 1.0;
+  const double site_x = std::floor((hi.x() - lo.x()) / cell + 0.5) + 1.0;
+  const double site_y = std::floor((hi.y() - lo.y()) / cell + 0.5) + 1.0;
+  if (tile_cells * tile_cells > static_cast<double>(std::size_t{1} << 28) || !(site_x < 2147483647.0) ||
+      !(site_y < 2147483647.0))
+    throw UsageError("heightfield: cells of " + std::to_string(cell) + " m are too many for a tile of " +
+                     std::to_string(set.index().tile_edge) + " m; use a larger --cell");
   const HeightfieldGrid grid = detail::heightfield_grid(lo, hi, cell);
   TiledEvaluation tiles(site, grid, area, options);
   {
@@ -600,10 +609,13 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
       if (area.contains(p.x(), p.y()) && detail::in_polygon(options, p)) source.push_back(p);
     const IcpResult icp = align_icp(source, truth_samples, options.icp_options, truth_normals);
     // How far the transform moves any point of the site: a rigid motion's
-    // displacement is largest at a corner of a box.
+    // displacement is largest at a corner of a box, here the grid's points'
+    // box (its last column and row lie up to half a cell past the points).
     double shift = 0.0;
+    const double x_lo = grid.x(0), x_hi = grid.x(grid.nx - 1), y_lo = grid.y(0), y_hi = grid.y(grid.ny - 1);
     for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? z_hi : z_lo);
+      const Eigen::Vector3d corner((c & 1) ? std::max(hi.x(), x_hi) : std::min(lo.x(), x_lo),
+                                   (c & 2) ? std::max(hi.y(), y_hi) : std::min(lo.y(), y_lo), (c & 4) ? z_hi : z_lo);
       shift = std::max(shift, ((icp.transform * corner) - corner).head<2>().norm());
     }
     tiles.set_transform(icp.transform, shift * (1.0 + 1e-9) + 1e-9);
