@@ -36,6 +36,14 @@ stage() {
     cpu=$(awk -v u="$user" -v s="$system" 'BEGIN { printf "%.2f", u + s }')
     printf '| %s | %s | %s | %s | %d |\n' "$name" "$side" "$seconds" "$cpu" $((kb / 1024)) | tee -a table.md
 }
+# same ONE SET WHAT: the map set's output is the one map's, byte for byte, or the benchmark fails.
+same() {
+    if ! cmp -s "$1" "$2"; then
+        echo "scale-benchmark: the map set's $3 differs from the one map's ($2, $1)" >&2
+        exit 1
+    fi
+    echo "the map set's $3 is the one map's, byte for byte" | tee -a table.md
+}
 cat table.md
 rm -rf prior rugosity gain
 stage "truth terrain (terrain-make, 0.1 m)" terrain-make -q --size "$side,$side" -r 0.1 --mesh-resolution 0.1 \
@@ -50,9 +58,9 @@ oct-infogain -q $views prior/ -o gain.csv 2>> log.txt
 if [ "$side" -le 100 ] 2> /dev/null; then
     stage "10 m Zamboni prior, one map (sonar2oct)" sonar2oct -q -t truth -r 0.1 -o prior.ot path.csv
     stage "rugosity, one map (oct-rugosity)" oct-rugosity -q prior.ot -w 1 -o one.csv
-    cmp one.csv rugosity.csv && echo "the map set's rugosity CSV is the one map's, byte for byte" | tee -a table.md
+    same one.csv rugosity.csv "rugosity CSV"
     stage "gain, one map (oct-infogain)" oct-infogain -q $views prior.ot -o one-gain.csv
-    cmp one-gain.csv gain.csv && echo "the map set's gain CSV is the one map's, byte for byte" | tee -a table.md
+    same one-gain.csv gain.csv "gain CSV"
 fi
 du -sk prior | awk '{ printf "map set: %d MB on disk\n", $1 / 1024 }' > disk.txt
 c=$(awk -v s="$side" 'BEGIN { print s / 2 }')
@@ -71,7 +79,7 @@ if [ "$side" -le 100 ] 2> /dev/null; then
     oct-insert -q -m prior.ot -o map.ot views/*.pcd 2>> log.txt
     stage "one replanning step, proposed, 10 m horizon, one map" plan-path -q -m proposed map.ot --area "$area" \
         --start "$start" --horizon 10 -o one-step2.csv
-    cmp one-step2.csv step2.csv && echo "the map set's step is the one map's, byte for byte" | tee -a table.md
+    same one-step2.csv step2.csv "replanning step"
     stage "one replanning step, proposed, whole area, one map" plan-path -q -m proposed map.ot --area "$area" \
         --start "$start" -o whole-step2.csv
 fi
