@@ -39,7 +39,7 @@ set grid
 set key top right
 set xlabel 'camera-pass path length (m)'
 set output '$out/error-$kind-$scenario.png'
-set title "Mean mesh error (reconstruction to truth) against path length\n$label; $(scoring_words); mean and sd over $STARTS starts"
+set title "Mean mesh error (reconstruction to truth) against path length\n$label;\n$(scoring_words); mean and sd over $STARTS starts"
 set ylabel 'mean distance to the true mesh (m)'
 plot ${plots_err%,}
 set output '$out/rugosity-$kind-$scenario.png'
