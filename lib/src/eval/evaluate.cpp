@@ -90,9 +90,7 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
         truth_normals.push_back(normals[i]);
       }
   }
-  if (truth_samples.size() < 3)
-    throw StageError("truth", "fewer than 3 ground-truth samples fall inside the " +
-                             std::string(options.observed_only ? "observed " : "") + "area");
+  detail::require_truth_samples(truth_samples.size(), options);
 
   const double sampling_s = seconds_since(start);
   start = std::chrono::steady_clock::now();
@@ -149,6 +147,12 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
 Eigen::Vector3d detail::rpy(const Eigen::Matrix3d& r) {
   // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll).
   return {std::atan2(r(2, 1), r(2, 2)), std::asin(std::clamp(-r(2, 0), -1.0, 1.0)), std::atan2(r(1, 0), r(0, 0))};
+}
+
+void detail::require_truth_samples(std::size_t samples, const EvaluationOptions& options) {
+  if (samples < 3)
+    throw StageError("truth", "fewer than 3 ground-truth samples fall inside the " +
+                                  std::string(options.observed_only ? "observed " : "") + "area");
 }
 
 void detail::sample_truth(const io::TriangleMesh& truth, const Area& area, const EvaluationOptions& options,

@@ -55,6 +55,9 @@ void warn_far_points(std::size_t far_points, std::size_t points, const NearBox& 
 void sample_truth(const io::TriangleMesh& truth, const Area& area, const EvaluationOptions& options,
                   std::mt19937_64& rng, std::vector<Eigen::Vector3d>& samples, std::vector<Eigen::Vector3d>& normals);
 
+// StageError where fewer than 3 truth samples are left to measure against.
+void require_truth_samples(std::size_t samples, const EvaluationOptions& options);
+
 // Distances to and from the truth into the result (the samples too with
 // keep_samples).
 void put_distances(EvaluationResult& result, const EvaluationOptions& options,

@@ -593,9 +593,7 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
     truth_samples.resize(kept);
     truth_normals.resize(kept);
   }
-  if (truth_samples.size() < 3)
-    throw StageError("truth", "fewer than 3 ground-truth samples fall inside the " +
-                                  std::string(options.observed_only ? "observed " : "") + "area");
+  detail::require_truth_samples(truth_samples.size(), options);
   const double sampling_s = seconds_since(start);
 
   start = std::chrono::steady_clock::now();

@@ -153,15 +153,24 @@ std::vector<Eigen::Vector3d> beam_line_rays(const Eigen::Vector3d& axis, const E
   return out;
 }
 
+namespace {
+
+// The ground under points from a terrain held whole: its bilinear DEM heights.
+GroundHeights heights_of(const terrain::Terrain& terrain) {
+  return [&terrain](const std::vector<Eigen::Vector2d>& points) {
+    std::vector<double> heights(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) heights[i] = terrain.height_at(points[i].x(), points[i].y());
+    return heights;
+  };
+}
+
+}  // namespace
+
 std::vector<SonarPing> ping_poses(const terrain::Terrain& terrain, const std::vector<TrackPoint>& track,
                                   const MultibeamOptions& options, std::vector<double>* yaws) {
   return ping_poses(
       terrain,
-      [&](const std::vector<Eigen::Vector2d>& points) {
-        std::vector<double> heights(points.size());
-        for (std::size_t i = 0; i < points.size(); ++i) heights[i] = terrain.height_at(points[i].x(), points[i].y());
-        return heights;
-      },
+      heights_of(terrain),
       track, options, yaws);
 }
 
@@ -306,11 +315,7 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
                                           const ProgressFn& progress) {
   return simulate_multibeam_pieces(
       terrain,
-      [&](const std::vector<Eigen::Vector2d>& points) {
-        std::vector<double> heights(points.size());
-        for (std::size_t i = 0; i < points.size(); ++i) heights[i] = terrain.height_at(points[i].x(), points[i].y());
-        return heights;
-      },
+      heights_of(terrain),
       caster, track, options, piece_pings, each, progress);
 }
 

@@ -12,15 +12,12 @@ namespace auvsurvey::terrain {
 
 namespace {
 
+// The extent by Terrain's (and WrittenTerrain's) own expressions, so the
+// same bits whichever object holds the grid.
 bool holds_a_window(const io::Raster& dem, double window_m) {
-  WrittenTerrain grid;
-  grid.dem.x_min = dem.x_min;
-  grid.dem.y_max = dem.y_max;
-  grid.dem.dx = dem.dx;
-  grid.dem.dy = dem.dy;
-  grid.dem.cols = dem.cols;
-  grid.dem.rows = dem.rows;
-  return grid.x_max() - grid.x_min() >= window_m && grid.y_max() - grid.y_min() >= window_m;
+  const double x_max = dem.x_min + static_cast<double>(dem.cols) * dem.dx;
+  const double y_min = dem.y_max - static_cast<double>(dem.rows) * dem.dy;
+  return x_max - dem.x_min >= window_m && dem.y_max - y_min >= window_m;
 }
 
 void refuse_smaller_than_a_window(const TerrainOutputs& outputs) {
