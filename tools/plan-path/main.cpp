@@ -154,8 +154,9 @@ int main(int argc, char** argv) {
                  "Informed: the map before the camera pass (.bt/.ot), to tell where the camera disagrees with it");
   app.add_flag("--whole-plan", whole_plan, "Informed: write the whole plan, not only its first update period");
   app.add_option("--plan-length", informed.horizon_m,
-                 "Informed: plan at most about this much path, metres (the greedy order stops once past it; default: "
-                 "the whole pass)");
+                 "Informed: plan about this much path, metres: the greedy order stops at the first segment past it, "
+                 "so the plan overshoots by up to one segment (default: the whole pass)")
+      ->check(cli::positive());
 
   return tool.run(argc, argv, [&] {
     // The table, and with --path-geojson the same waypoints as a GIS line.
