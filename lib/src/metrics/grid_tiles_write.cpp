@@ -109,6 +109,12 @@ void split_tiled_outputs(const std::vector<std::string>& outputs, std::string& c
   }
 }
 
+// A job of one tile row writes the CSV's header only when its row is the grid's first (the lattice's first row).
+void set_tile_row_job(TiledGridWriter& writer, const map::MapSet& set, const Lattice& g, int tile_row) {
+  writer.set_job(static_cast<int>(std::floor((g.y_of(0) - set.index().frame.origin.y()) / set.index().tile_edge)) ==
+                 tile_row);
+}
+
 }  // namespace
 
 TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptions& options,
@@ -120,11 +126,10 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
   if (tile_row) {
     if (!options.area)
       throw QuantityError("area", " must be given for a job of one tile row, so that every job computes the same grid");
-    // The header goes with the grid's first row of tiles.
-    const Lattice g = lattice_over(map_set_area(set, options.area), options.cell.value_or(set.index().resolution),
-                                   std::size_t{1} << 42);
-    writer.set_job(static_cast<int>(std::floor((g.y_of(0) - set.index().frame.origin.y()) / set.index().tile_edge)) ==
-                   *tile_row);
+    set_tile_row_job(writer, set,
+                     lattice_over(map_set_area(set, options.area), options.cell.value_or(set.index().resolution),
+                                  std::size_t{1} << 42),
+                     *tile_row);
   }
   const TiledGridReport report = rugosity_tiles(
       set, options, [&](const Lattice& g, const std::vector<GridPart>& row) { writer.row(g, row); }, std::nullopt,
@@ -135,13 +140,19 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
 
 TiledGridReport write_infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
                                      const InfoGainOptions& options, const std::vector<std::string>& outputs,
-                                     const ProgressFn& progress) {
+                                     const ProgressFn& progress, std::optional<int> tile_row) {
   std::string csv, dir;
   split_tiled_outputs(outputs, csv, dir);
   TiledGridWriter writer(csv, dir);
+  if (tile_row) {
+    // The default area, the bounds of every tile's voxels, would read the whole set in every job.
+    if (!area)
+      throw QuantityError("area", " must be given for a job of one tile row, so that every job computes the same grid");
+    set_tile_row_job(writer, set, lattice_over(map_set_area(set, area), step, std::size_t{1} << 22), *tile_row);
+  }
   const TiledGridReport report = infogain_tiles(
       set, area, step, options, [&](const Lattice& g, const std::vector<GridPart>& row) { writer.row(g, row); },
-      std::nullopt, progress);
+      std::nullopt, progress, tile_row);
   writer.finish();
   return report;
 }

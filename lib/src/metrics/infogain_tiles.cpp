@@ -1,7 +1,10 @@
 // The gain map of a map set, tile by tile (metrics/tiled.hpp).
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <iterator>
 #include <limits>
+#include <optional>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/quantity_error.hpp"
@@ -46,9 +49,75 @@ Area map_set_bounds(const map::MapSet& set) {
   return Area{lo, hi};
 }
 
+namespace {
+
+// Column keys, in order, that some cell's surface window reaches along one
+// axis: as local_surface_z's column box, [floor((c - r - o) / res),
+// floor((c + r - o) / res)] about each cell centre c. The windows are a
+// product (one x range a column of cells, one y range a row), so a column is
+// in some cell's window exactly when its x key is in one of these ranges and
+// its y key in one of the other axis's.
+std::vector<std::pair<double, double>> window_keys(std::size_t n, const std::function<double(std::size_t)>& centre,
+                                                   double radius, double origin, double res) {
+  std::vector<std::pair<double, double>> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = centre(i);
+    const double k0 = std::floor((c - radius - origin) / res), k1 = std::floor((c + radius - origin) / res);
+    if (!out.empty() && k0 <= out.back().second + 1.0) out.back().second = std::max(out.back().second, k1);
+    else out.emplace_back(k0, k1);
+  }
+  return out;
+}
+
+bool in_keys(const std::vector<std::pair<double, double>>& keys, double k) {
+  const auto it = std::upper_bound(keys.begin(), keys.end(), k,
+                                   [](double v, const std::pair<double, double>& r) { return v < r.first; });
+  return it != keys.begin() && k <= std::prev(it)->second;
+}
+
+}  // namespace
+
+std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& g, double surface_radius) {
+  const map::MapSetIndex& index = set.index();
+  const double res = index.resolution;
+  const Eigen::Vector3d& o = index.frame.origin;
+  const auto xs = window_keys(g.nx, [&](std::size_t i) { return g.x_of(i); }, surface_radius, o.x(), res);
+  const auto ys = window_keys(g.ny, [&](std::size_t j) { return g.y_of(j); }, surface_radius, o.y(), res);
+  if (xs.empty() || ys.empty()) return std::nullopt;
+  std::optional<double> highest;
+  for (const map::TileKey key : set.tiles()) {
+    // A tile no window reaches is not read.
+    Eigen::Vector2d lo, hi;
+    set.box_of(key, lo, hi);
+    if (std::floor((hi.x() - o.x()) / res) < xs.front().first || std::floor((lo.x() - o.x()) / res) > xs.back().second ||
+        std::floor((hi.y() - o.y()) / res) < ys.front().first || std::floor((lo.y() - o.y()) / res) > ys.back().second)
+      continue;
+    const map::OccupancyMap tile = set.read_tile(key);
+    if (tile.empty()) continue;
+    // A column lies whole in one tile, so its top is the merged map's.
+    Eigen::Vector3d a, b;
+    tile.bounds(a, b);
+    const map::ColumnGrid columns = tile.columns(a.head<2>(), b.head<2>());
+    const double kx0 = std::floor((a.x() - o.x()) / res), ky0 = std::floor((a.y() - o.y()) / res);
+    std::vector<char> in_x(columns.nx);
+    for (std::size_t ix = 0; ix < columns.nx; ++ix) in_x[ix] = in_keys(xs, kx0 + static_cast<double>(ix));
+    for (std::size_t iy = 0; iy < columns.ny; ++iy) {
+      if (!in_keys(ys, ky0 + static_cast<double>(iy))) continue;
+      for (std::size_t ix = 0; ix < columns.nx; ++ix) {
+        const double top = columns.at(ix, iy).top_occupied_z;
+        if (in_x[ix] && !std::isnan(top) && (!highest || top > *highest)) highest = top;
+      }
+    }
+  }
+  if (!highest) return highest;
+  // As local_surface_z, back onto the voxel lattice (monotone: the highest's snap is the highest snap).
+  return o.z() + (std::round((*highest - o.z()) / res - 0.5) + 0.5) * res;
+}
+
 TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
                                const InfoGainOptions& options, const GridRowFn& each_row,
-                               std::optional<double> margin_m, const ProgressFn& progress) {
+                               std::optional<double> margin_m, const ProgressFn& progress,
+                               std::optional<int> tile_row) {
   options.validate();
   if (options.method != GainMethod::exact)
     throw QuantityError("method", " must be exact for a map set's gain map: the footprint's sums are the one map's");
@@ -76,39 +145,35 @@ TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>
     for (const auto& c : columns)
       if (!set.on_grid(map::TileKey{c.tile, r.tile})) throw Error(set.dir(), "the grid reaches past the map set's grid");
 
-  // Pass 1: every cell's local top surface, and the highest, which holds the
-  // cameras of cells with none (as GainCache::ensure_surfaces).
-  std::vector<double> surface(g.size(), kNaN);
-  const std::size_t total = 2 * rows.size() * columns.size();
-  std::size_t done = 0;
-  {
-    detail::MarginReader reader(set, margin);
-    for (const auto& r : rows)
-      for (const auto& c : columns) {
-        report_progress(progress, "information gain tiles", done++, total);
-        const map::OccupancyMap region = reader.region(map::TileKey{c.tile, r.tile});
-        const std::size_t w = c.end - c.first;
-        parallel_for(
-            w * (r.end - r.first),
-            [&](std::size_t n) {
-              const std::size_t i = c.first + n % w, j = r.first + n / w;
-              const std::optional<double> z = local_surface_z(region, g.x_of(i), g.y_of(j), options.surface_radius);
-              if (z) surface[j * g.nx + i] = *z;
-            },
-            options.threads, 64);
-      }
-  }
-  double highest = kNaN;
-  for (double z : surface)
-    if (!std::isnan(z) && !(z <= highest)) highest = z;
-  if (std::isnan(highest))
-    throw Error(set.dir(), "the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
+  // The cameras of cells with no local top surface are held above the
+  // highest surface of the whole grid (as GainCache::ensure_surfaces): found
+  // once, from the tiles' column tops (highest_surface_z), the first time a
+  // cell needs it, so a job of one row reads every tile only when its row
+  // holds such a cell.
+  std::optional<double> highest;
+  const auto hold_z = [&]() {
+    if (!highest) {
+      highest = highest_surface_z(set, g, options.surface_radius);
+      if (!highest)
+        throw Error(set.dir(), "the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
+    }
+    return *highest;
+  };
 
-  // Pass 2: each view's gain from its tile and the margin its rays reach.
+  // Each tile read once with the margin its rays reach (more than the
+  // surface window): its cells' local top surfaces, then their views' gains.
   const std::vector<Eigen::Vector3d> rays = view_rays(options.camera, options.stride);
   const double ln2 = std::log(2.0);
-  detail::MarginReader reader(set, margin);
+  const std::size_t total = (tile_row ? 1 : rows.size()) * columns.size();
+  std::size_t done = 0;
+  // Strips are cut only for the tiles whose cells are computed.
+  const int first_tile = columns.front().tile, last_tile = columns.back().tile;
+  detail::MarginReader reader(set, margin, [&](map::TileKey k) {
+    return k.x >= first_tile && k.x <= last_tile &&
+           (tile_row ? k.y == *tile_row : k.y >= rows.front().tile && k.y <= rows.back().tile);
+  });
   for (const auto& r : rows) {
+    if (tile_row && r.tile != *tile_row) continue;
     std::vector<GridPart> row;
     row.reserve(columns.size());
     for (const auto& c : columns) {
@@ -129,9 +194,17 @@ TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>
       Layer& fraction = grid.add_layer("gain_fraction");
       Layer& camera_z = grid.add_layer("camera_z_m");
       fraction.unit = "fraction of the maximum";
+      parallel_for(
+          w * h,
+          [&](std::size_t n) {
+            const std::size_t i = c.first + n % w, j = r.first + n / w;
+            const std::optional<double> z = local_surface_z(region, g.x_of(i), g.y_of(j), options.surface_radius);
+            camera_z.values[n] = z ? *z : kNaN;
+          },
+          options.threads, 64);
       for (std::size_t n = 0; n < w * h; ++n) {
         const std::size_t i = c.first + n % w, j = r.first + n / w;
-        const double z = (std::isnan(surface[j * g.nx + i]) ? highest : surface[j * g.nx + i]) + options.altitude;
+        const double z = (std::isnan(camera_z.values[n]) ? hold_z() : camera_z.values[n]) + options.altitude;
         const Eigen::Vector3d p(g.x_of(i), g.y_of(j), z);
         if (!region.addressable(p))
           throw Error("camera position " + human_number(p.x()) + "," + human_number(p.y()) + "," +

@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include "auvsurvey/map/map_set.hpp"
@@ -14,10 +15,13 @@ namespace auvsurvey::metrics::detail {
 // A tile and its neighbours' margin, each tile file read twice at most
 // rather than nine times: the first time a tile is read, the strips its
 // neighbours will need are cut from it and kept until they are used (in
-// row-major order: two rows of strips at most).
+// row-major order: two rows of strips at most). With `consumer`, strips are
+// cut only for the tiles it accepts: those region() will be asked for (a job
+// of one row reads its neighbours' rows only for the strips its row needs).
 class MarginReader {
  public:
-  MarginReader(const map::MapSet& set, double margin) : set_(set), margin_(margin) {}
+  MarginReader(const map::MapSet& set, double margin, std::function<bool(map::TileKey)> consumer = {})
+      : set_(set), margin_(margin), consumer_(std::move(consumer)) {}
 
   map::OccupancyMap region(map::TileKey key) {
     // Strips for tiles already done (or never to be: off the lattice's rows) go.
@@ -53,7 +57,7 @@ class MarginReader {
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const map::TileKey c{source.x + dx, source.y + dy};
-        if (c == source || !set_.on_grid(c)) continue;
+        if (c == source || !set_.on_grid(c) || (consumer_ && !consumer_(c))) continue;
         map::OccupancyMap strip = map::OccupancyMap::assemble({&tile}, set_.margin_box(c, margin_));
         if (!strip.empty() || !strip.surface_heights().empty() || !strip.camera_coverage().empty())
           strips_.emplace(std::make_pair(c, source), std::move(strip));
@@ -62,6 +66,7 @@ class MarginReader {
 
   const map::MapSet& set_;
   double margin_;
+  std::function<bool(map::TileKey)> consumer_;
   std::map<std::pair<map::TileKey, map::TileKey>, map::OccupancyMap> strips_;  // (consumer, source)
   std::set<map::TileKey> cut_;
 };

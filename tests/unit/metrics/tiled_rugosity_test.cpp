@@ -227,3 +227,53 @@ TEST_F(TiledRugosity, GainMapEqualsTheOneMapsAndNeedsItsMargin) {
   // Rays that reach past the set's 1.6 m margin.
   EXPECT_THROW(whole_gain(*set_, small_views(2.0, 10.0), 0.5, std::nullopt), UsageError);
 }
+
+// Issue 28 item 5: the gain map as one job a row of tiles. Over an area past
+// the site, where cells have no surface and their cameras hang from the
+// highest surface of the whole grid, each row's job gives the sequential
+// run's cells, and highest_surface_z (the tiles' column tops, each tile
+// alone) is the one map's highest local surface, also where the surface
+// windows leave columns between them (a step wider than the window).
+TEST_F(TiledRugosity, GainMapRowsAreTheWholeGridsAndHoldTheWholeGridsHighest) {
+  const Area area{{-1.3, -1.1}, {7.1, 6.2}};
+  for (const double radius : {0.5, 0.2})
+    for (const double step : {0.3, 0.7}) {
+      metrics::InfoGainOptions o = small_views(1.2, 2.4);
+      o.surface_radius = radius;
+      metrics::Grid whole;
+      metrics::infogain_tiles(*set_, area, step, o, put_back(whole));
+      EXPECT_EQ(cells_differing(metrics::infogain_grid(*one_, area, step, o), whole), 0u)
+          << "radius " << radius << ", step " << step;
+      metrics::Grid rows;
+      std::size_t jobs_with_cells = 0;
+      for (int row = -3; row <= 6; ++row) {
+        bool any = false;
+        auto put = put_back(rows);
+        metrics::infogain_tiles(*set_, area, step, o,
+                                [&](const metrics::Lattice& g, const std::vector<metrics::GridPart>& parts) {
+                                  any = true;
+                                  for (const auto& part : parts) EXPECT_EQ(part.key.y, row);
+                                  put(g, parts);
+                                },
+                                std::nullopt, {}, row);
+        jobs_with_cells += any;
+      }
+      EXPECT_EQ(jobs_with_cells, 5u);  // rows -1 to 3 of 1.6 m tiles hold y -1.1 to 6.2
+      EXPECT_EQ(cells_differing(whole, rows), 0u) << "radius " << radius << ", step " << step;
+      // The highest local surface of the one map's cells, and cells without one.
+      const metrics::Lattice& g = whole.lattice;
+      std::optional<double> highest;
+      std::size_t without = 0;
+      for (std::size_t j = 0; j < g.ny; ++j)
+        for (std::size_t i = 0; i < g.nx; ++i) {
+          const auto z = metrics::local_surface_z(*one_, g.x_of(i), g.y_of(j), radius);
+          without += !z;
+          if (z && (!highest || *z > *highest)) highest = z;
+        }
+      ASSERT_TRUE(highest);
+      EXPECT_GT(without, g.size() / 10);
+      const std::optional<double> tiled = metrics::highest_surface_z(*set_, g, radius);
+      ASSERT_TRUE(tiled);
+      EXPECT_EQ(*tiled, *highest) << "radius " << radius << ", step " << step;
+    }
+}

@@ -58,17 +58,26 @@ double gain_margin_m(const InfoGainOptions& options, double resolution);
 // The XY bounds of a map set's voxels, free ones too: grid_area's default for
 // the one map (each tile read alone). Error for a set with no voxel.
 Area map_set_bounds(const map::MapSet& set);
-// infogain_grid over a map set (GainMethod::exact): every cell's local top
-// surface from its tile with the margin, then each view's gain from its tile
-// with the margin its rays reach (gain_margin_m; UsageError when the set's
-// index allows less; `margin_m` replaces it, and tests show that a smaller one
-// breaks the seams). The cameras of cells with no surface are held above the
-// highest surface of the whole grid, as for one map, so the cells and values
-// are infogain_grid's of the merged map bit for bit. `area` as grid_area's
-// (default: map_set_bounds). UsageError for GainMethod::footprint.
+// The highest local top surface (local_surface_z) of the lattice's cells in
+// the merged map, from the column tops of the tiles their windows reach, each
+// tile read alone (no margin, no view): what holds the cameras of cells with
+// no surface. nullopt where no window holds an occupied voxel.
+std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& lattice, double surface_radius);
+// infogain_grid over a map set (GainMethod::exact): each tile read once, with
+// the margin its rays reach (gain_margin_m; UsageError when the set's index
+// allows less; `margin_m` replaces it, and tests show that a smaller one
+// breaks the seams): its cells' local top surfaces, then their views' gains.
+// The cameras of cells with no surface are held above the highest surface of
+// the whole grid, as for one map (highest_surface_z, found the first time a
+// cell needs it), so the cells and values are infogain_grid's of the merged
+// map bit for bit. `area` as grid_area's (default: map_set_bounds).
+// UsageError for GainMethod::footprint. With `tile_row`, only that row of
+// tiles is computed, as rugosity_tiles's; its values are still the whole
+// grid's.
 TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
                                const InfoGainOptions& options, const GridRowFn& each_row,
-                               std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {});
+                               std::optional<double> margin_m = std::nullopt, const ProgressFn& progress = {},
+                               std::optional<int> tile_row = std::nullopt);
 
 // Writes tiled grids (auvsurvey_metrics_output): a CSV of every cell in the
 // one map's order, and a folder of GeoTIFF tiles tile_<i>_<j>.tif with their
@@ -106,9 +115,9 @@ TiledGridReport write_rugosity_tiles(const map::MapSet& set, const RugosityOptio
                                      std::optional<int> tile_row = std::nullopt);
 
 // oct-infogain on a map set (auvsurvey_metrics_output): outputs as
-// write_rugosity_tiles's.
+// write_rugosity_tiles's, `tile_row` too (it needs `area`).
 TiledGridReport write_infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
                                      const InfoGainOptions& options, const std::vector<std::string>& outputs,
-                                     const ProgressFn& progress = {});
+                                     const ProgressFn& progress = {}, std::optional<int> tile_row = std::nullopt);
 
 }  // namespace auvsurvey::metrics
