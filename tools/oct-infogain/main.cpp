@@ -19,15 +19,20 @@ int main(int argc, char** argv) {
   cli::Tool tool("oct-infogain", "Information gain (nats) of downward camera views over an occupancy map.");
   CLI::App& app = tool.app();
 
-  std::string input, output, poses, layer = "gain_nats", method = "exact", cache, area_file, raster_driver;
+  std::string input, poses, layer = "gain_nats", method = "exact", cache, area_file, raster_driver;
   std::vector<double> area, range;
   double step = 1.0, yaw_deg = 0.0;
   cli::CameraArgs camera;
   metrics::InfoGainOptions options;
   app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin), or a map set (a folder)")->required();
-  app.add_option("-o,--output", output,
-                 "Output: a grid (.csv, .tif or .png by extension) or, with --poses, a CSV table; '-' for CSV on stdout")
-      ->required();
+  std::vector<std::string> outputs;
+  app.add_option("-o,--output", outputs,
+                 "Output: a grid (.csv, .tif or .png by extension) or, with --poses, a CSV table; '-' for CSV on stdout; "
+                 "for a map set a CSV or a folder ending in '/' of GeoTIFF tiles and their mosaic (one of each: "
+                 "repeat -o)")
+      ->required()
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("--of,--output-format", raster_driver,
                  "GDAL raster driver of the raster outputs (any name but .csv and .png; default GTiff for .tif): "
                  "any that can write, e.g. COG, netCDF, HFA");
@@ -58,13 +63,25 @@ int main(int argc, char** argv) {
                  "Gain cache file beside the map: read when made for the same views, recomputed where the map changed, "
                  "written back");
   app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
+  int tile_row = 0;
+  app.add_option("--tile-row", tile_row,
+                 "Map set: compute only row J of its tiles, one job of many (GNU parallel, a Slurm array); needs --area")
+      ->check(CLI::Range(-1000000, 1000000));
 
   return tool.run(argc, argv, [&] {
+    if (app.count("--tile-row") && !map::MapSet::names_map_set(input))
+      throw UsageError("--tile-row needs a map set");
+    if (outputs.size() > 1 && !map::MapSet::names_map_set(input))
+      throw UsageError("-o is given " + std::to_string(outputs.size()) + " times: one output for one map");
+    const std::string output = outputs.front();
     // No output over the map, its frame, the poses or the cache, and not the
     // grid on the cache (read and written back, so both an input and an output).
+    std::vector<io::NamedPath> written;
+    for (const auto& o : outputs) written.push_back({"-o", o});
+    written.push_back({"--cache", cache});
     io::check_run_paths({{"map", input}, {"map", input == "-" ? "" : map::frame_sidecar_path(input)},
                          {"--poses", poses}, {"--cache", cache}, {"--area-file", area_file}},
-                        {{"-o", output}, {"--cache", cache}});
+                        written);
     if (input == "-" && poses == "-") throw UsageError("only one input can be read from stdin");
     if (app.count("--layer") && metrics::grid_format_for(output, raster_driver) != metrics::GridFormat::png)
       throw UsageError("--layer draws a PNG; it does nothing for " + output);
@@ -97,7 +114,8 @@ int main(int argc, char** argv) {
       const std::optional<Area> requested =
           area.empty() ? std::nullopt : std::optional<Area>(Area{{area[0], area[1]}, {area[2], area[3]}});
       const metrics::TiledGridReport report =
-          metrics::write_infogain_tiles(set, requested, step, options, {output}, tool.progress());
+          metrics::write_infogain_tiles(set, requested, step, options, outputs, tool.progress(),
+                                        app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt);
       tool.note("wrote " + std::to_string(report.lattice.nx) + " x " + std::to_string(report.lattice.ny) +
                 " views from " + std::to_string(report.tiles) + " tiles (margin " + human_number(report.margin_m) +
                 " m), " + std::to_string(metrics::view_rays(options.camera, options.stride).size()) + " rays each");
