@@ -73,11 +73,14 @@ double step_reach(const AdaptiveOptions& options, Method method, double resoluti
   return reach + resolution;
 }
 
-map::OccupancyMap read_area(const map::MapSet& set, const Area& box, std::size_t* tiles_read) {
+namespace {
+
+// The key columns the box touches (offset by 2^15), clamped to the cube:
+// [x0, x1) x [y0, y1).
+map::ColumnBox columns_touched(const map::MapSet& set, const Area& box) {
   const map::MapSetIndex& ix = set.index();
   const Eigen::Vector2d o = ix.frame.origin.head<2>();
   const double res = ix.resolution;
-  // The columns the box touches (keys offset by 2^15), clamped to the cube.
   auto key = [&](double v, double origin) {
     return std::clamp(std::floor((v - origin) / res) + 32768.0, 0.0, 65535.0);
   };
@@ -86,18 +89,32 @@ map::OccupancyMap read_area(const map::MapSet& set, const Area& box, std::size_t
   columns.y0 = static_cast<std::uint32_t>(key(box.min.y(), o.y()));
   columns.x1 = static_cast<std::uint32_t>(key(box.max.x(), o.x())) + 1;
   columns.y1 = static_cast<std::uint32_t>(key(box.max.y(), o.y())) + 1;
-  const double n = static_cast<double>(ix.tile_voxels());
+  return columns;
+}
+
+}  // namespace
+
+std::vector<map::TileKey> tiles_within(const map::MapSet& set, const Area& box) {
+  const map::ColumnBox columns = columns_touched(set, box);
+  const double n = static_cast<double>(set.index().tile_voxels());
   auto tile = [&](std::uint32_t k) { return static_cast<int>(std::floor((static_cast<double>(k) - 32768.0) / n)); };
-  std::vector<map::OccupancyMap> pieces;
+  std::vector<map::TileKey> keys;
   for (int ty = tile(columns.y0); ty <= tile(columns.y1 - 1); ++ty)
-    for (int tx = tile(columns.x0); tx <= tile(columns.x1 - 1); ++tx) {
-      const map::TileKey k{tx, ty};
-      if (!set.on_grid(k) || !set.has_tile(k)) continue;  // a missing tile is unknown ground
-      const map::OccupancyMap whole = set.read_tile(k);
-      if (tiles_read) ++*tiles_read;
-      if (whole.empty()) continue;
-      pieces.push_back(map::OccupancyMap::assemble({&whole}, columns));
-    }
+    for (int tx = tile(columns.x0); tx <= tile(columns.x1 - 1); ++tx)
+      if (set.on_grid(map::TileKey{tx, ty})) keys.push_back(map::TileKey{tx, ty});
+  return keys;
+}
+
+map::OccupancyMap read_area(const map::MapSet& set, const Area& box, std::size_t* tiles_read) {
+  const map::ColumnBox columns = columns_touched(set, box);
+  std::vector<map::OccupancyMap> pieces;
+  for (const map::TileKey k : tiles_within(set, box)) {
+    if (!set.has_tile(k)) continue;  // a missing tile is unknown ground
+    const map::OccupancyMap whole = set.read_tile(k);
+    if (tiles_read) ++*tiles_read;
+    if (whole.empty()) continue;
+    pieces.push_back(map::OccupancyMap::assemble({&whole}, columns));
+  }
   std::vector<const map::OccupancyMap*> parts;
   for (const auto& p : pieces) parts.push_back(&p);
   if (parts.empty()) return set.empty_map();
@@ -183,7 +200,8 @@ ReplanStep replan_within(const map::MapSet& set, const VehiclePose& pose, Method
   return step;
 }
 
-PlanningMaps planning_maps(const map::MapSet& set, const AdaptiveOptions& options, std::size_t* tiles_read) {
+PlanningMaps planning_maps(const map::MapSet& set, const AdaptiveOptions& options, std::size_t* tiles_read,
+                           SetMapsCache* cache) {
   check_area(set, options.area);
   PlanningMaps m;
   init_maps(options, m);
@@ -195,40 +213,74 @@ PlanningMaps planning_maps(const map::MapSet& set, const AdaptiveOptions& option
   const double tile_m = static_cast<double>(kPlanningTileCells) * g.cell;
   const auto block = static_cast<std::size_t>(std::max(1.0, std::round(2.0 * set.index().tile_edge / tile_m)));
   const double reach = 0.5 * options.rugosity_window_m + 3.0 * set.index().resolution;
+  std::vector<std::uint8_t> state;
+  std::vector<double> rugosity, top_z;
   for (std::size_t bj = 0; bj < tny; bj += block)
     for (std::size_t bi = 0; bi < tnx; bi += block) {
       const std::size_t i1 = std::min(tnx, bi + block), j1 = std::min(tny, bj + block);
-      const Area box{{g.x_min + static_cast<double>(bi * kPlanningTileCells) * g.cell,
-                      g.y_min + static_cast<double>(bj * kPlanningTileCells) * g.cell},
-                     {g.x_min + static_cast<double>(std::min(g.nx, i1 * kPlanningTileCells)) * g.cell,
-                      g.y_min + static_cast<double>(std::min(g.ny, j1 * kPlanningTileCells)) * g.cell}};
-      const map::OccupancyMap local = read_area(set, grown(box, reach), tiles_read);
-      if (local.empty()) continue;  // its planning tiles stay unknown, as planning_maps leaves them
-      for (std::size_t tj = bj; tj < j1; ++tj)
-        for (std::size_t ti = bi; ti < i1; ++ti) read_tile(local, options, m, tj * tnx + ti);
+      // The block's cells: columns [c0, c1), rows [r0, r1) of the lattice.
+      const std::size_t c0 = bi * kPlanningTileCells, c1 = std::min(g.nx, i1 * kPlanningTileCells);
+      const std::size_t r0 = bj * kPlanningTileCells, r1 = std::min(g.ny, j1 * kPlanningTileCells);
+      const Area box{{g.x_min + static_cast<double>(c0) * g.cell, g.y_min + static_cast<double>(r0) * g.cell},
+                     {g.x_min + static_cast<double>(c1) * g.cell, g.y_min + static_cast<double>(r1) * g.cell}};
+      const Area reads = grown(box, reach);
+      const std::size_t cells = (c1 - c0) * (r1 - r0);
+      BlockKey key;
+      if (cache) {
+        cache->count_block();
+        key = block_key(set, options, MapsBlock{bi, bj, i1, j1}, reads);
+        if (cache->lookup(key, cells, state, rugosity, top_z)) {
+          for (std::size_t r = r0, q = 0; r < r1; ++r)
+            for (std::size_t c = c0; c < c1; ++c, ++q) {
+              const std::size_t k = r * g.nx + c;
+              m.state[k] = static_cast<metrics::ColumnState>(state[q]);
+              m.rugosity[k] = rugosity[q];
+              m.top_z[k] = top_z[q];
+            }
+          continue;
+        }
+      }
+      const map::OccupancyMap local = read_area(set, reads, tiles_read);
+      // An empty block's planning tiles stay unknown, as planning_maps leaves them.
+      if (!local.empty())
+        for (std::size_t tj = bj; tj < j1; ++tj)
+          for (std::size_t ti = bi; ti < i1; ++ti) read_tile(local, options, m, tj * tnx + ti);
+      if (!cache) continue;
+      state.resize(cells);
+      rugosity.resize(cells);
+      top_z.resize(cells);
+      for (std::size_t r = r0, q = 0; r < r1; ++r)
+        for (std::size_t c = c0; c < c1; ++c, ++q) {
+          const std::size_t k = r * g.nx + c;
+          state[q] = static_cast<std::uint8_t>(m.state[k]);
+          rugosity[q] = m.rugosity[k];
+          top_z[q] = m.top_z[k];
+        }
+      cache->store(key, state, rugosity, top_z);
     }
   finish_maps(options, m);
   return m;
 }
 
-std::vector<double> prior_rugosity(const map::MapSet& prior, const InformedOptions& options) {
+std::vector<double> prior_rugosity(const map::MapSet& prior, const InformedOptions& options, SetMapsCache* cache) {
   options.validate();
-  PlanningMaps maps = planning_maps(prior, options.base);
+  PlanningMaps maps = planning_maps(prior, options.base, nullptr, cache);
   return maps.any_surface ? std::move(maps.rugosity) : std::vector<double>{};
 }
 
 InformedStep plan_informed(const map::MapSet& set, const VehiclePose& pose, const InformedOptions& options,
-                           const std::vector<double>* prior_rugosity, std::size_t* tiles_read) {
+                           const std::vector<double>* prior_rugosity, std::size_t* tiles_read,
+                           SetMapsCache* cache) {
   options.validate();
   const auto t0 = Clock::now();
-  PlanningMaps maps = planning_maps(set, options.base, tiles_read);
+  PlanningMaps maps = planning_maps(set, options.base, tiles_read, cache);
   const double maps_s = seconds_since(t0);
   // The step reads the map only for its 2D maps: a stand-in of the set's
   // frame with them adopted gives the one map's step.
   const map::OccupancyMap stand_in = set.empty_map();
-  ReplanCache cache;
-  cache.adopt(stand_in, options.base, std::move(maps));
-  InformedStep step = plan_informed(stand_in, pose, options, prior_rugosity, &cache);
+  ReplanCache adopted;
+  adopted.adopt(stand_in, options.base, std::move(maps));
+  InformedStep step = plan_informed(stand_in, pose, options, prior_rugosity, &adopted);
   step.maps_s += maps_s;
   return step;
 }

@@ -29,8 +29,10 @@
 // maps (and the prior's rugosity, --prior-map) cover the site: on a set they
 // are read block by block (planning_maps(MapSet)), each block from the set's
 // tiles its planning tiles reach, so memory holds a block of tiles and the
-// 2D maps (a few bytes a planning cell), never the site. Its time grows with
-// the site; a coarser planning cell keeps that small.
+// 2D maps (a few bytes a planning cell), never the site. Reading the tiles
+// grows with the site; with a SetMapsCache (maps_cache.hpp: in memory, or a
+// folder that plan-path --maps-cache names) a step reads only the blocks
+// whose tiles changed since the last, the tiles around the vehicle.
 //
 // Exactness: the set's step equals the one map's where the map's XY bounds
 // (OccupancyMap::bounds) over each planning tile tell the same in both; they
@@ -46,6 +48,7 @@
 #include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/planning/adaptive.hpp"
 #include "auvsurvey/planning/informed.hpp"
+#include "auvsurvey/planning/maps_cache.hpp"
 
 namespace auvsurvey::planning {
 
@@ -60,6 +63,10 @@ Area step_window(const Area& area, double cell, double x, double y, double horiz
 // gains (proposed with beta > 0), the footprint gain's or, with gain.method
 // exact, the gain rays' reach, the largest, and a voxel more.
 double step_reach(const AdaptiveOptions& options, Method method, double resolution);
+
+// The tiles of the set's grid (present or not) that the columns the XY box
+// touches lie in, in TileKey order: those read_area reads where present.
+std::vector<map::TileKey> tiles_within(const map::MapSet& set, const Area& box);
 
 // The set's voxels in the columns that the XY box touches, one map in the
 // set's frame (missing tiles: unknown ground); tiles_read counts the tiles
@@ -95,12 +102,16 @@ ReplanStep replan_within(const map::MapSet& set, const VehiclePose& pose, Method
 // The 2D maps of the set over options.area, block by block: the same as
 // planning_maps of the one map the set would be. tiles_read counts the tile
 // reads (a tile near a block's edge is read for each block it reaches).
+// With a cache (maps_cache.hpp), a block whose tiles are the files it was
+// made from last time is taken from it, and a block read is stored there.
 PlanningMaps planning_maps(const map::MapSet& set, const AdaptiveOptions& options,
-                           std::size_t* tiles_read = nullptr);
+                           std::size_t* tiles_read = nullptr, SetMapsCache* cache = nullptr);
 
 // prior_rugosity and plan_informed of the one map the set would be.
-std::vector<double> prior_rugosity(const map::MapSet& prior, const InformedOptions& options);
+std::vector<double> prior_rugosity(const map::MapSet& prior, const InformedOptions& options,
+                                   SetMapsCache* cache = nullptr);
 InformedStep plan_informed(const map::MapSet& set, const VehiclePose& pose, const InformedOptions& options,
-                           const std::vector<double>* prior_rugosity = nullptr, std::size_t* tiles_read = nullptr);
+                           const std::vector<double>* prior_rugosity = nullptr, std::size_t* tiles_read = nullptr,
+                           SetMapsCache* cache = nullptr);
 
 }  // namespace auvsurvey::planning
