@@ -4,7 +4,10 @@
 #include <functional>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/quantity_error.hpp"
@@ -34,19 +37,47 @@ double gain_margin_m(const InfoGainOptions& options, double resolution) {
 Area map_set_bounds(const map::MapSet& set) {
   const auto tiles = set.tiles();
   if (tiles.empty()) throw Error(set.dir(), "the map set has no tile: it knows no voxel");
-  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  bool any = false;
-  for (const map::TileKey key : tiles) {
+  // A tile's voxels lie in its box, so each side's bound is that of the
+  // outermost column (row) of tiles that holds a voxel: only those tiles are
+  // read (a square site's perimeter), not the inner ones.
+  std::map<map::TileKey, std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>>> read;
+  const auto bounds_of = [&](map::TileKey key) -> const std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& {
+    auto it = read.find(key);
+    if (it != read.end()) return it->second;
+    std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> box;
     const map::OccupancyMap tile = set.read_tile(key);
-    if (tile.empty()) continue;
-    any = true;
-    Eigen::Vector3d a, b;
-    tile.bounds(a, b);
-    lo = lo.cwiseMin(a.head<2>());
-    hi = hi.cwiseMax(b.head<2>());
+    if (!tile.empty()) {
+      Eigen::Vector3d a, b;
+      tile.bounds(a, b);
+      box.emplace(a.head<2>(), b.head<2>());
+    }
+    return read.emplace(key, box).first->second;
+  };
+  std::map<int, std::vector<map::TileKey>> by_x, by_y;
+  for (const map::TileKey key : tiles) {
+    by_x[key.x].push_back(key);
+    by_y[key.y].push_back(key);
   }
-  if (!any) throw Error(set.dir(), "the map set is empty: it knows no voxel");
-  return Area{lo, hi};
+  // The bound of one side: the first line of tiles, from outside in, that holds a voxel.
+  const auto side = [&](auto begin, auto end, int axis, bool low) -> std::optional<double> {
+    for (auto it = begin; it != end; ++it) {
+      std::optional<double> v;
+      for (const map::TileKey key : it->second)
+        if (const auto& box = bounds_of(key)) {
+          const double b = low ? box->first(axis) : box->second(axis);
+          v = v ? (low ? std::min(*v, b) : std::max(*v, b)) : b;
+        }
+      if (v) return v;
+    }
+    return std::nullopt;
+  };
+  const std::optional<double> x0 = side(by_x.begin(), by_x.end(), 0, true);
+  if (!x0) throw Error(set.dir(), "the map set is empty: it knows no voxel");
+  // Some tile holds a voxel, so every side finds one.
+  const double x1 = *side(by_x.rbegin(), by_x.rend(), 0, false);
+  const double y0 = *side(by_y.begin(), by_y.end(), 1, true);
+  const double y1 = *side(by_y.rbegin(), by_y.rend(), 1, false);
+  return Area{Eigen::Vector2d(*x0, y0), Eigen::Vector2d(x1, y1)};
 }
 
 namespace {
