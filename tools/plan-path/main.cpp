@@ -11,6 +11,7 @@
 #include <auvsurvey/planning/adaptive.hpp>
 #include <auvsurvey/planning/informed.hpp>
 #include <auvsurvey/planning/map_set_step.hpp>
+#include <auvsurvey/planning/maps_cache.hpp>
 #include <auvsurvey/planning/patterns.hpp>
 
 #include <cmath>
@@ -153,6 +154,10 @@ int main(int argc, char** argv) {
   app.add_option("--prior-map", prior_map,
                  "Informed: the map before the camera pass (.bt/.ot), to tell where the camera disagrees with it");
   app.add_flag("--whole-plan", whole_plan, "Informed: write the whole plan, not only its first update period");
+  std::string maps_cache;
+  app.add_option("--maps-cache", maps_cache,
+                 "Informed on a map set: keep each block's 2D maps (of MAP and --prior-map) in this folder, made if "
+                 "missing, so that the next step reads again only the blocks whose tiles changed");
   app.add_option("--plan-length", informed.horizon_m,
                  "Informed: plan about this much path, metres: the greedy order stops at the first segment past it, "
                  "so the plan overshoots by up to one segment (default: the whole pass)")
@@ -175,7 +180,7 @@ int main(int argc, char** argv) {
                              "--clearance", "--width", "--height", "--hfov", "--stride", "--max-range", "--explain", "--horizon"})
       if (!adaptive_mode && app.count(name)) throw UsageError(std::string(name) + " needs --method");
     for (const char* name : {"--lane-segment", "--two-opt-span", "--correction-block", "--prior-map", "--whole-plan",
-                             "--plan-length"})
+                             "--plan-length", "--maps-cache"})
       if (method != "informed" && app.count(name)) throw UsageError(std::string(name) + " applies to --method informed");
     if (method == "informed" && app.count("--horizon")) throw UsageError("--horizon applies to --method proposed and fb");
     const double heading = cli::start_heading_rad(start);
@@ -264,15 +269,21 @@ int main(int argc, char** argv) {
     adaptive.validate();
     if (method == "informed") {
       informed.base = adaptive;
+      const bool prior_set = !prior_map.empty() && map::MapSet::names_map_set(prior_map);
+      if (!maps_cache.empty() && !set && !prior_set)
+        throw UsageError("--maps-cache keeps the 2D maps of a map set: MAP or --prior-map must be one");
+      std::optional<planning::SetMapsCache> cache;
+      if (!maps_cache.empty()) cache.emplace(maps_cache);
+      planning::SetMapsCache* cached = cache ? &*cache : nullptr;
       std::vector<double> prior;
       if (!prior_map.empty())
-        prior = map::MapSet::names_map_set(prior_map)
-                    ? planning::prior_rugosity(map::MapSet::open(prior_map), informed)
-                    : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
+        prior = prior_set ? planning::prior_rugosity(map::MapSet::open(prior_map), informed, cached)
+                          : planning::prior_rugosity(map::OccupancyMap::read(prior_map), informed);
       planning::InformedStep step;
       std::size_t tiles_read = 0;
       try {
-        step = set ? planning::plan_informed(*set, pose, informed, prior.empty() ? nullptr : &prior, &tiles_read)
+        step = set ? planning::plan_informed(*set, pose, informed, prior.empty() ? nullptr : &prior, &tiles_read,
+                                             cached)
                    : planning::plan_informed(occupancy, pose, informed, prior.empty() ? nullptr : &prior);
       } catch (const Error& e) {
         if (!e.file().empty()) throw;
@@ -289,6 +300,13 @@ int main(int argc, char** argv) {
         tool.note("informed: the 2D maps from " + std::to_string(tiles_read) + " tile reads of " + input + " in " +
                   human_number(std::round(step.maps_s * 10) / 10) + " s, the plan in " +
                   human_number(std::round(step.plan_s * 10) / 10) + " s");
+      if (cache) {
+        const planning::SetMapsCache::Stats& c = cache->stats();
+        tool.note("informed: 2D maps cache " + maps_cache + ": " + std::to_string(c.reused) + " of " +
+                  std::to_string(c.blocks) + " blocks reused, " + std::to_string(c.stored) + " stored, " +
+                  std::to_string(c.unsettled) + " too recent to store, " + std::to_string(c.files_ignored) +
+                  " cache files ignored (stale or damaged)");
+      }
       if (step.done) {
         tool.note("informed: done: " + step.reason);
         return;
