@@ -237,6 +237,21 @@ std::vector<PlannedSegment> greedy_order(const std::vector<LaneSegment>& segment
     for (std::size_t i = 0; i < open.size(); ++i) {
       const LaneSegment& s = segments[open[i]];
       for (bool forward : {true, false}) {
+        // A transit is no shorter than the straight line to where it joins
+        // the lane, at most two radii past the segment's entry, and
+        // flown / (transit + flown) grows with flown (at most the length):
+        // so value / (that line + length) bounds the ratio. Where the bound
+        // cannot reach the best so far within the tie tolerance, the
+        // comparison below cannot take the segment, and its Dubins paths
+        // are not computed (the pick is the same; over a large site this
+        // skips most of them).
+        if (best_ratio > 0.0) {
+          const Eigen::Vector2d& entry = forward ? s.a : s.b;
+          const double line = std::max(0.0, std::hypot(entry.x() - at.x, entry.y() - at.y) -
+                                                2.0 * std::max(radius, 0.0) - 1e-6);
+          const double bound = s.value_m2 / (line + s.length());
+          if (bound * (1.0 + 1e-9) < best_ratio * (1.0 - 1e-12)) continue;
+        }
         const Join j = join(at, s, f, forward, radius);
         const double flown = s.length() - j.join_m;
         const double ratio = s.value_m2 * flown / s.length() / (j.length() + flown);
