@@ -285,16 +285,18 @@ void open_raster(const std::string& path, OpenRaster& o, bool limit_cells) {
 // One row of a band as read_raster reads it: float, NaN where the mask band
 // (a nodata value, an alpha band, an external mask) says no data, and where
 // the value is infinite. `row` is the file's row.
-void read_band_row(OpenRaster& o, int b, int row, float* values, std::vector<GByte>& mask_row) {
+// Columns [col0, col0 + cols) of the row (all of them by default).
+void read_band_row(OpenRaster& o, int b, int row, float* values, std::vector<GByte>& mask_row, int col0 = 0,
+                   int cols = -1) {
   GDALRasterBand* band = o.ds->GetRasterBand(b);
-  const int cols = static_cast<int>(o.header.cols);
+  if (cols < 0) cols = static_cast<int>(o.header.cols);
   GDALRasterBand* mask = band->GetMaskBand();
   const bool all_valid = band->GetMaskFlags() == GMF_ALL_VALID;
-  mask_row.resize(o.header.cols);
-  if (band->RasterIO(GF_Read, 0, row, cols, 1, values, cols, 1, GDT_Float32, 0, 0) != CE_None)
+  mask_row.resize(static_cast<std::size_t>(cols));
+  if (band->RasterIO(GF_Read, col0, row, cols, 1, values, cols, 1, GDT_Float32, 0, 0) != CE_None)
     throw Error(o.name, "cannot read band " + std::to_string(b) + " row " + std::to_string(row) + ": " + o.errors->last());
   if (!all_valid && mask &&
-      mask->RasterIO(GF_Read, 0, row, cols, 1, mask_row.data(), cols, 1, GDT_Byte, 0, 0) != CE_None)
+      mask->RasterIO(GF_Read, col0, row, cols, 1, mask_row.data(), cols, 1, GDT_Byte, 0, 0) != CE_None)
     throw Error(o.name, "cannot read the mask of band " + std::to_string(b) + ": " + o.errors->last());
   for (int c = 0; c < cols; ++c) {
     float& v = values[c];
@@ -370,6 +372,21 @@ void RasterRowReader::read_rows(std::size_t row0, std::size_t rows, float* out) 
     }
     read_band_row(o, 1, static_cast<int>(file_row), out + i * o.header.cols, state_->mask_row);
   }
+}
+
+void RasterRowReader::read_window(std::size_t row0, std::size_t rows, std::size_t col0, std::size_t cols, float* out) {
+  OpenRaster& o = state_->open;
+  if (row0 > o.header.rows || rows > o.header.rows - row0 || col0 > o.header.cols || cols > o.header.cols - col0)
+    throw Error(o.name, "a window read past the raster's edge");
+  GDALRasterBand* band = o.ds->GetRasterBand(1);
+  for (std::size_t i = 0; i < rows; ++i) {
+    const std::size_t north_up = row0 + i, file_row = o.south_up ? o.header.rows - 1 - north_up : north_up;
+    read_band_row(o, 1, static_cast<int>(file_row), out + i * cols, state_->mask_row, static_cast<int>(col0),
+                  static_cast<int>(cols));
+  }
+  band->FlushCache(false);
+  if (GDALRasterBand* mask = band->GetMaskBand(); mask && mask != band) mask->FlushCache(false);
+  state_->cached_block_row = -1;
 }
 
 namespace {

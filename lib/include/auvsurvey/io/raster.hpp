@@ -52,6 +52,10 @@ class RasterRowReader {
   RasterRowReader& operator=(const RasterRowReader&) = delete;
   const Raster& header() const;
   void read_rows(std::size_t row0, std::size_t rows, float* out);
+  // The window of columns [col0, col0 + cols) of those rows: rows x cols
+  // floats, as read_rows gives them. The blocks decoded are dropped after
+  // each window, so memory is the window's whatever the order of windows.
+  void read_window(std::size_t row0, std::size_t rows, std::size_t col0, std::size_t cols, float* out);
 
  private:
   struct State;
