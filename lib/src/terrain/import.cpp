@@ -364,6 +364,24 @@ Terrain import_terrain(const std::string& path, const ImportOptions& o, ImportRe
   return t;
 }
 
+namespace {
+
+// Whether a truth DEM in `crs_wkt` is in degrees (to reproject); an Error
+// for a projected one in another CRS than the map's.
+bool truth_in_degrees(const std::string& crs_wkt, const std::string& frame_crs, const std::string& name) {
+  if (io::crs_is_geographic(crs_wkt)) return true;
+  const std::string dem_crs = io::compact_crs(crs_wkt);
+  if (!dem_crs.empty() && !frame_crs.empty() && !io::same_crs(crs_wkt, frame_crs)) {
+    // A projected DEM is not resampled behind the user's back: the truth
+    // would no longer be the file they named.
+    throw Error(name, "the DEM is in " + dem_crs.substr(0, 80) + ", the map in " + io::compact_crs(frame_crs).substr(0, 80) +
+                          "; reproject the DEM first (gdalwarp -t_srs " + io::compact_crs(frame_crs).substr(0, 80) + ")");
+  }
+  return false;
+}
+
+}  // namespace
+
 TruthSurface import_truth_surface(const std::string& path, const std::string& frame_crs) {
   const std::string name = display_name(path);
   TruthSurface truth;
@@ -375,17 +393,8 @@ TruthSurface import_truth_surface(const std::string& path, const std::string& fr
   }
   io::Raster raster = io::read_raster(path);
   ImportOptions o;
-  const bool geographic = io::crs_is_geographic(raster.crs_wkt);
-  const std::string dem_crs = io::compact_crs(raster.crs_wkt);
-  if (geographic) {
-    // As terrain-make does, into metres: the map's CRS where it has one.
-    if (io::crs_is_projected(frame_crs)) o.target_crs = frame_crs;
-  } else if (!dem_crs.empty() && !frame_crs.empty() && !io::same_crs(raster.crs_wkt, frame_crs)) {
-    // A projected DEM is not resampled behind the user's back: the truth
-    // would no longer be the file they named.
-    throw Error(name, "the DEM is in " + dem_crs.substr(0, 80) + ", the map in " + io::compact_crs(frame_crs).substr(0, 80) +
-                          "; reproject the DEM first (gdalwarp -t_srs " + io::compact_crs(frame_crs).substr(0, 80) + ")");
-  }
+  // As terrain-make does, into metres: the map's CRS where it has one.
+  if (truth_in_degrees(raster.crs_wkt, frame_crs, name) && io::crs_is_projected(frame_crs)) o.target_crs = frame_crs;
   ImportReport rep;
   Terrain t;
   import_dem(std::move(raster), o, rep, name, t);
@@ -612,6 +621,95 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
     png.commit();
   }
   return result;
+}
+
+struct DemTruth::State {
+  std::optional<io::RasterRowReader> reader;
+  io::Raster grid;
+  std::string name;
+  std::size_t vertices = 0;
+  std::size_t c_lo = 0, c_hi = 0, r_lo = 0, r_hi = 0;
+  double z_lo = std::numeric_limits<double>::infinity(), z_hi = -std::numeric_limits<double>::infinity();
+  std::vector<float> heights;
+};
+
+DemTruth::DemTruth() : state_(std::make_unique<State>()) {}
+DemTruth::~DemTruth() = default;
+const io::Raster& DemTruth::grid() const { return state_->grid; }
+const std::string& DemTruth::name() const { return state_->name; }
+std::size_t DemTruth::vertices() const { return state_->vertices; }
+double DemTruth::x_lo() const { return state_->grid.x_of(state_->c_lo); }
+double DemTruth::x_hi() const { return state_->grid.x_of(state_->c_hi); }
+double DemTruth::y_lo() const { return state_->grid.y_of(state_->r_hi); }
+double DemTruth::y_hi() const { return state_->grid.y_of(state_->r_lo); }
+double DemTruth::z_lo() const { return state_->z_lo; }
+double DemTruth::z_hi() const { return state_->z_hi; }
+
+std::unique_ptr<DemTruth> DemTruth::open(const std::string& path, const std::string& frame_crs) {
+  if (path == "-" || looks_like_mesh(path)) return nullptr;
+  std::unique_ptr<DemTruth> t(new DemTruth());
+  State& s = *t->state_;
+  s.name = display_name(path);
+  s.reader.emplace(path);
+  const io::Raster& file = s.reader->header();
+  if (truth_in_degrees(file.crs_wkt, frame_crs, s.name)) return nullptr;
+  s.grid = file;
+  s.grid.band_names = {"height_m"};
+  // import_dem's checks, a band of rows at a time: every height within
+  // reach, some valid cell, and no more than a mesh's index holds.
+  check_reach(s.grid.x_min, s.grid.y_max, 0.0, s.name);
+  const std::size_t cols = s.grid.cols, band = std::max<std::size_t>(1, kBandCells / std::max<std::size_t>(cols, 1));
+  std::vector<float> rows(band * cols);
+  bool any = false;
+  for (std::size_t r0 = 0; r0 < s.grid.rows; r0 += band) {
+    const std::size_t n = std::min(band, s.grid.rows - r0);
+    s.reader->read_rows(r0, n, rows.data());
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < cols; ++c) {
+        const float z = rows[i * cols + c];
+        if (!std::isfinite(z)) continue;
+        check_reach(0.0, 0.0, z, s.name);
+        ++s.vertices;
+        const std::size_t r = r0 + i;
+        if (!any) s.c_lo = s.c_hi = c, s.r_lo = s.r_hi = r;
+        any = true;
+        s.c_lo = std::min(s.c_lo, c), s.c_hi = std::max(s.c_hi, c);
+        s.r_lo = std::min(s.r_lo, r), s.r_hi = std::max(s.r_hi, r);
+        s.z_lo = std::min(s.z_lo, static_cast<double>(z)), s.z_hi = std::max(s.z_hi, static_cast<double>(z));
+      }
+  }
+  if (!any) throw Error(s.name, "the DEM has no valid cell (all no data)");
+  if (s.vertices > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw Error("DEM has too many cells for a mesh");
+  return t;
+}
+
+io::TriangleMesh DemTruth::cells(std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1) {
+  State& s = *state_;
+  r1 = std::min(r1, s.grid.rows - 1), c1 = std::min(c1, s.grid.cols - 1);
+  if (r1 <= r0 || c1 <= c0) return {};
+  // mesh_from_dem of the window, its vertices then put where the whole
+  // DEM's are (x_of and y_of of the whole grid's indices).
+  io::Raster w;
+  w.cols = c1 - c0 + 1;
+  w.rows = r1 - r0 + 1;
+  w.dx = s.grid.dx;
+  w.dy = s.grid.dy;
+  w.bands.assign(1, std::vector<float>(w.cols * w.rows));
+  if (c0 == 0 && w.cols == s.grid.cols)
+    s.reader->read_rows(r0, w.rows, w.bands[0].data());
+  else
+    s.reader->read_window(r0, w.rows, c0, w.cols, w.bands[0].data());
+  io::TriangleMesh mesh = mesh_from_dem(w);
+  std::size_t v = 0;
+  for (std::size_t r = 0; r < w.rows; ++r)
+    for (std::size_t c = 0; c < w.cols; ++c)
+      if (!std::isnan(w.bands[0][r * w.cols + c])) {
+        mesh.vertices[v].x() = s.grid.x_of(c0 + c);
+        mesh.vertices[v].y() = s.grid.y_of(r0 + r);
+        ++v;
+      }
+  return mesh;
 }
 
 }  // namespace auvsurvey::terrain

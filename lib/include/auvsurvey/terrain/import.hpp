@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <memory>
 #include <string>
 
 #include "auvsurvey/core/progress.hpp"
@@ -62,5 +63,34 @@ struct TruthSurface {
   std::string reprojected_to;  // "" unless a DEM in degrees was reprojected
 };
 TruthSurface import_truth_surface(const std::string& path, const std::string& frame_crs = "");
+
+// A DEM ground truth read a window at a time (a map set's evaluation, whose
+// memory must not grow with the site): for any block of cells, the faces
+// that import_truth_surface's mesh of the DEM holds there, bit for bit and
+// in its order. open() checks the DEM as import_truth_surface does, reading
+// it a band of rows at a time (the same Errors); it gives nullptr where
+// import_truth_surface must read the file whole: a mesh, standard input, or
+// a DEM in degrees (reprojected).
+class DemTruth {
+ public:
+  static std::unique_ptr<DemTruth> open(const std::string& path, const std::string& frame_crs = "");
+  ~DemTruth();
+  DemTruth(const DemTruth&) = delete;
+  DemTruth& operator=(const DemTruth&) = delete;
+  const io::Raster& grid() const;  // the DEM's cells and georeferencing, no bands
+  const std::string& name() const;  // the file, as errors name it
+  // What the whole mesh's vertices (the valid cells) span.
+  std::size_t vertices() const;
+  double x_lo() const, x_hi() const, y_lo() const, y_hi() const, z_lo() const, z_hi() const;
+  // The faces of the cells whose corners are rows [r0, r1] and columns
+  // [c0, c1] of the DEM (clamped to it), in the whole mesh's order, their
+  // vertices where the whole mesh has them (valid cells only, row-major).
+  io::TriangleMesh cells(std::size_t r0, std::size_t r1, std::size_t c0, std::size_t c1);
+
+ private:
+  DemTruth();
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace auvsurvey::terrain
