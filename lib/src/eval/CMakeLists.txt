@@ -1,7 +1,7 @@
 auvsurvey_add_stage(eval
   EXCLUDE poisson_worker.cpp
   PUBLIC auvsurvey_map auvsurvey_metrics
-  PRIVATE auvsurvey_pcl CGAL::CGAL)
+  PRIVATE auvsurvey_pcl auvsurvey_terrain CGAL::CGAL)
 
 # CGAL's Poisson_reconstruction_function::Cell_hint::get() binds *nullptr to
 # a reference before the hint's first set() (CGAL 5.5,

@@ -209,6 +209,10 @@ NearBox near_box(const io::TriangleMesh& truth, const Area& area) {
     z_min = std::min(z_min, v.z());
     z_max = std::max(z_max, v.z());
   }
+  return near_box(z_min, z_max, area);
+}
+
+NearBox near_box(double z_min, double z_max, const Area& area) {
   NearBox box;
   box.margin = std::max({area.width(), area.height(), z_max - z_min});
   box.min = Eigen::Vector3d(area.min.x(), area.min.y(), z_min).array() - box.margin;

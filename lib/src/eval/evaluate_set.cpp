@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <list>
@@ -39,6 +40,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/eval/evaluate.hpp"
+#include "auvsurvey/terrain/import.hpp"
 #include "evaluate_detail.hpp"
 #include "heightfield.hpp"
 #include "polygon.hpp"
@@ -396,98 +398,310 @@ class VertexNumbers {
   std::unordered_map<std::uint64_t, std::uint64_t> piece_;
 };
 
-// SurfaceDistance(truth).distances(points), tile by tile: each tile's
-// points against the truth's faces that come within kTruthMargin of the tile,
-// measured about the whole truth's first vertex, so that a distance is the
-// whole truth's wherever no face outside can be nearer. The rest (points
-// farther from the truth than the margin) are measured against the whole
-// truth, whose tree is then built.
+// The ground truth, a block of faces at a time: a mesh held whole (its faces
+// found through buckets of the tile edge), or a DEM read a window at a time
+// (terrain::DemTruth). Either gives the faces of the whole truth's mesh, bit
+// for bit and in its order, so a sample or distance drawn from its blocks is
+// the whole truth's.
+class TruthBlocks {
+ public:
+  virtual ~TruthBlocks() = default;
+  // Calls fn(part) for consecutive runs of the whole truth's faces, in its
+  // order, each run a mesh of its own (faces and their vertices).
+  virtual void sweep(const std::function<void(const io::TriangleMesh&)>& fn) = 0;
+  // The faces whose XY box meets [min, max] (perhaps a few more), in the
+  // whole truth's order.
+  virtual io::TriangleMesh block(const Eigen::Vector2d& min, const Eigen::Vector2d& max) = 0;
+  // What the whole truth spans, its first face's first vertex (SurfaceDistance's
+  // origin) and its area summed in face order (sample_surface's total).
+  Area bounds;
+  double z_lo = 0.0, z_hi = 0.0;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  double total = 0.0;
+};
+
+// Faces a run of the truth's sweep holds.
+constexpr std::size_t kRunFaces = std::size_t{1} << 19;
+
+class MeshTruth final : public TruthBlocks {
+ public:
+  MeshTruth(const io::TriangleMesh& mesh, double bucket) : mesh_(mesh), bucket_(bucket) {
+    validate_mesh(mesh, "truth");
+    bounds = xy_bounds(mesh);
+    z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
+    for (const auto& v : mesh.vertices) z_lo = std::min(z_lo, v.z()), z_hi = std::max(z_hi, v.z());
+    origin = mesh.vertices[static_cast<std::size_t>(mesh.faces.front()[0])];
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      const auto [lo, hi] = face_box(f);
+      total += triangle_area(corner(f, 0), corner(f, 1), corner(f, 2));
+      for (long y = cell(lo.y()); y <= cell(hi.y()); ++y)
+        for (long x = cell(lo.x()); x <= cell(hi.x()); ++x) buckets_[{y, x}].push_back(static_cast<std::uint32_t>(f));
+    }
+  }
+  void sweep(const std::function<void(const io::TriangleMesh&)>& fn) override {
+    for (std::size_t f0 = 0; f0 < mesh_.faces.size(); f0 += kRunFaces) {
+      const std::size_t f1 = std::min(mesh_.faces.size(), f0 + kRunFaces);
+      io::TriangleMesh part;
+      for (std::size_t f = f0; f < f1; ++f) add(part, f);
+      fn(part);
+    }
+  }
+  io::TriangleMesh block(const Eigen::Vector2d& min, const Eigen::Vector2d& max) override {
+    std::vector<std::uint32_t> faces;
+    for (long y = cell(min.y()); y <= cell(max.y()); ++y)
+      for (long x = cell(min.x()); x <= cell(max.x()); ++x) {
+        auto it = buckets_.find({y, x});
+        if (it != buckets_.end()) faces.insert(faces.end(), it->second.begin(), it->second.end());
+      }
+    std::sort(faces.begin(), faces.end());
+    faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+    io::TriangleMesh part;
+    for (const std::uint32_t f : faces) {
+      const auto [lo, hi] = face_box(f);
+      if (hi.x() >= min.x() && lo.x() <= max.x() && hi.y() >= min.y() && lo.y() <= max.y()) add(part, f);
+    }
+    return part;
+  }
+
+ private:
+  const Eigen::Vector3d& corner(std::size_t f, int k) const {
+    return mesh_.vertices[static_cast<std::size_t>(mesh_.faces[f][k])];
+  }
+  using Box = std::pair<Eigen::Vector2d, Eigen::Vector2d>;
+  Box face_box(std::size_t f) const {
+    Eigen::Vector2d lo = corner(f, 0).head<2>(), hi = lo;
+    for (int k = 1; k < 3; ++k) lo = lo.cwiseMin(corner(f, k).head<2>()), hi = hi.cwiseMax(corner(f, k).head<2>());
+    return {lo, hi};
+  }
+  long cell(double v) const {
+    return static_cast<long>(std::clamp(std::floor(v / bucket_), -1e15, 1e15));
+  }
+  void add(io::TriangleMesh& part, std::size_t f) const {
+    const int first = static_cast<int>(part.vertices.size());
+    for (int k = 0; k < 3; ++k) part.vertices.push_back(corner(f, k));
+    part.faces.emplace_back(first, first + 1, first + 2);
+  }
+  const io::TriangleMesh& mesh_;
+  double bucket_;
+  std::map<std::pair<long, long>, std::vector<std::uint32_t>> buckets_;
+};
+
+// Cells of a run of a DEM's sweep.
+constexpr std::size_t kRunCells = std::size_t{1} << 18;
+
+class DemBlocks final : public TruthBlocks {
+ public:
+  explicit DemBlocks(terrain::DemTruth& dem) : dem_(dem) {
+    bounds = Area{{dem.x_lo(), dem.y_lo()}, {dem.x_hi(), dem.y_hi()}};
+    z_lo = dem.z_lo(), z_hi = dem.z_hi();
+    // validate_mesh's checks of the whole mesh (its vertices are the DEM's
+    // checked heights): faces, and some area.
+    bool any = false;
+    sweep([&](const io::TriangleMesh& part) {
+      for (const auto& f : part.faces) {
+        if (!any) origin = part.vertices[static_cast<std::size_t>(f[0])];
+        any = true;
+        total += triangle_area(part.vertices[f[0]], part.vertices[f[1]], part.vertices[f[2]]);
+      }
+    });
+    if (!any) throw Error(dem.name(), "the mesh has no faces");
+    if (!(total > 0.0)) throw Error(dem.name(), "the mesh has no area (every face is degenerate)");
+  }
+  void sweep(const std::function<void(const io::TriangleMesh&)>& fn) override {
+    const io::Raster& g = dem_.grid();
+    const std::size_t rows = std::max<std::size_t>(1, kRunCells / g.cols);
+    for (std::size_t r0 = 0; r0 + 1 < g.rows; r0 += rows) {
+      const std::size_t r1 = std::min(r0 + rows, g.rows - 1);
+      fn(dem_.cells(r0, r1, 0, g.cols - 1));
+    }
+  }
+  io::TriangleMesh block(const Eigen::Vector2d& min, const Eigen::Vector2d& max) override {
+    const io::Raster& g = dem_.grid();
+    // Corner columns and rows of the cells that meet the box, one more on
+    // every side for the rounding.
+    const double last_c = static_cast<double>(g.cols - 1), last_r = static_cast<double>(g.rows - 1);
+    const double c0 = std::clamp(std::floor((min.x() - g.x_min) / g.dx - 0.5) - 1.0, 0.0, last_c);
+    const double c1 = std::clamp(std::ceil((max.x() - g.x_min) / g.dx - 0.5) + 1.0, 0.0, last_c);
+    const double r0 = std::clamp(std::floor((g.y_max - max.y()) / g.dy - 0.5) - 1.0, 0.0, last_r);
+    const double r1 = std::clamp(std::ceil((g.y_max - min.y()) / g.dy - 0.5) + 1.0, 0.0, last_r);
+    if (!(c0 < c1) || !(r0 < r1)) return {};
+    return dem_.cells(static_cast<std::size_t>(r0), static_cast<std::size_t>(r1), static_cast<std::size_t>(c0),
+                      static_cast<std::size_t>(c1));
+  }
+
+ private:
+  terrain::DemTruth& dem_;
+};
+
+bool has_area(const io::TriangleMesh& mesh) {
+  for (const auto& f : mesh.faces)
+    if (triangle_area(mesh.vertices[f[0]], mesh.vertices[f[1]], mesh.vertices[f[2]]) > 0.0) return true;
+  return false;
+}
+
+// The XY distance from p to the box, a lower bound of its distance to what
+// the box holds.
+double xy_gap(const Eigen::Vector3d& p, const Eigen::Vector2d& min, const Eigen::Vector2d& max) {
+  const double dx = std::max({min.x() - p.x(), 0.0, p.x() - max.x()});
+  const double dy = std::max({min.y() - p.y(), 0.0, p.y() - max.y()});
+  return std::hypot(dx, dy);
+}
+
+// A distance decided from a part is trusted only this far inside its
+// clearance: the rounding of coordinates as large as p's (UTM northings are
+// 1e7 m, whose ulp is 2e-9 m), with room to spare.
+double slack(const Eigen::Vector3d& p) { return 1e-9 + 1e-12 * (std::abs(p.x()) + std::abs(p.y())); }
+
+// The distances of points[i] for i in `which` (all in the box [from_min,
+// from_max]) to the nearest face of the blocks that block(min, max) gives of
+// the tiles [tx0, tx1] x [ty0, ty1] (the faces that meet each tile's box,
+// moved by up to `shift`), lowering best[i] (the distance to some face
+// already). Tiles are visited in the order of their XY gap from the box, a
+// tile's block queried for the points it may hold a nearer face for, until
+// no tile left can: one block held at a time, and the minimum over the
+// blocks is the whole mesh's distance.
+template <class BlockFn>
+void nearest_over_tiles(const map::MapSet& set, long tx0, long tx1, long ty0, long ty1,
+                        const Eigen::Vector2d& from_min, const Eigen::Vector2d& from_max, double shift,
+                        const std::vector<Eigen::Vector3d>& points, const std::vector<std::size_t>& which,
+                        std::vector<double>& best, const Eigen::Vector3d& origin, BlockFn&& block) {
+  std::vector<std::pair<double, std::pair<long, long>>> order;
+  Eigen::Vector2d min, max;
+  for (long ty = ty0; ty <= ty1; ++ty)
+    for (long tx = tx0; tx <= tx1; ++tx) {
+      set.box_of(map::TileKey{static_cast<int>(tx), static_cast<int>(ty)}, min, max);
+      const double gap = std::hypot(std::max({min.x() - from_max.x(), 0.0, from_min.x() - max.x()}),
+                                    std::max({min.y() - from_max.y(), 0.0, from_min.y() - max.y()}));
+      order.push_back({gap, {ty, tx}});
+    }
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [gap, tile] : order) {
+    double worst = 0.0;
+    for (const std::size_t i : which) worst = std::max(worst, best[i] + slack(points[i]));
+    if (!(gap - shift < worst)) break;
+    set.box_of(map::TileKey{static_cast<int>(tile.second), static_cast<int>(tile.first)}, min, max);
+    std::vector<std::size_t> near;
+    for (const std::size_t i : which)
+      if (xy_gap(points[i], min, max) - shift < best[i] + slack(points[i])) near.push_back(i);
+    if (near.empty()) continue;
+    const io::TriangleMesh faces = block(min, max);
+    if (!has_area(faces)) continue;
+    const SurfaceDistance distance(faces, origin);
+    for (const std::size_t i : near) best[i] = std::min(best[i], distance.distance(points[i]));
+  }
+}
+
+// The truth's samples as sample_surface(truth, options.samples) draws them,
+// from a sweep of its faces, inside the area and the polygon (as
+// detail::sample_truth keeps them).
+void sample_truth(TruthBlocks& truth, const Area& area, const EvaluationOptions& options, std::mt19937_64& rng,
+                  std::vector<Eigen::Vector3d>& samples, std::vector<Eigen::Vector3d>& normals) {
+  std::vector<std::array<double, 3>> draws(options.samples);
+  for (auto& d : draws) {
+    d[0] = detail::canonical(rng) * truth.total;
+    d[1] = std::sqrt(detail::canonical(rng));
+    d[2] = detail::canonical(rng);
+  }
+  std::vector<std::size_t> order(draws.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return draws[a][0] < draws[b][0]; });
+  std::vector<Eigen::Vector3d> all(draws.size()), all_normals(draws.size());
+  std::size_t k = 0;
+  double cumulative = 0.0;
+  std::array<Eigen::Vector3d, 3> last;
+  auto put = [&](std::size_t n, const std::array<Eigen::Vector3d, 3>& f) {
+    all[n] = detail::point_in_triangle(f[0], f[1], f[2], draws[n][1], draws[n][2]);
+    all_normals[n] = (f[1] - f[0]).cross(f[2] - f[0]).normalized();
+  };
+  truth.sweep([&](const io::TriangleMesh& part) {
+    for (const auto& f : part.faces) {
+      last = {part.vertices[f[0]], part.vertices[f[1]], part.vertices[f[2]]};
+      cumulative += triangle_area(last[0], last[1], last[2]);
+      for (; k < order.size() && draws[order[k]][0] < cumulative; ++k) put(order[k], last);
+    }
+  });
+  for (; k < order.size(); ++k) put(order[k], last);
+  samples.clear();
+  normals.clear();
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (area.contains(all[i].x(), all[i].y()) && detail::in_polygon(options, all[i])) {
+      samples.push_back(all[i]);
+      normals.push_back(all_normals[i]);
+    }
+}
+
+// SurfaceDistance(truth).distances(points), tile by tile: each tile's points
+// against the truth's faces that come within a margin of the tile, measured
+// about the whole truth's first vertex, so that a distance is the whole
+// truth's wherever no face outside can be nearer. The margin starts at 1 m
+// and doubles for the points it does not decide, up to the tile's edge; the
+// points still left (farther from the truth than that) are measured against
+// the truth's tiles, nearest first (nearest_over_tiles): the same distance,
+// with no more than a tile's faces held.
 constexpr double kTruthMargin = 1.0;  // metres
 
-std::vector<double> distances_to_truth(const SitePoints& site, const map::MapSet& set, const io::TriangleMesh& truth,
+std::vector<double> distances_to_truth(const SitePoints& site, const map::MapSet& set, TruthBlocks& truth,
                                        const std::vector<Eigen::Vector3d>& points) {
   std::vector<double> out(points.size(), std::nan(""));
   std::map<std::pair<long, long>, std::vector<std::size_t>> points_of;  // (row, column) of tiles
   for (std::size_t i = 0; i < points.size(); ++i)
     points_of[{site.tile_y(points[i].y()), site.tile_x(points[i].x())}].push_back(i);
-  if (points_of.empty()) return out;
-  long tx0 = std::numeric_limits<long>::max(), tx1 = std::numeric_limits<long>::min(), ty0 = tx0, ty1 = tx1;
+  const double limit = std::max(kTruthMargin, set.index().tile_edge);
+  std::vector<double> best(points.size(), std::numeric_limits<double>::infinity());
+  // The tiles over the truth.
+  const long tx0 = site.tile_x(truth.bounds.min.x()), tx1 = site.tile_x(truth.bounds.max.x());
+  const long ty0 = site.tile_y(truth.bounds.min.y()), ty1 = site.tile_y(truth.bounds.max.y());
   for (const auto& [tile, indices] : points_of) {
-    ty0 = std::min(ty0, tile.first), ty1 = std::max(ty1, tile.first);
-    tx0 = std::min(tx0, tile.second), tx1 = std::max(tx1, tile.second);
-  }
-  const long columns = tx1 - tx0 + 1;
-  // The faces near each tile that holds points.
-  std::vector<std::vector<std::uint32_t>> faces_of(static_cast<std::size_t>(columns * (ty1 - ty0 + 1)));
-  for (std::size_t f = 0; f < truth.faces.size(); ++f) {
-    Eigen::Vector2d lo = truth.vertices[static_cast<std::size_t>(truth.faces[f][0])].head<2>(), hi = lo;
-    for (int k = 1; k < 3; ++k) {
-      lo = lo.cwiseMin(truth.vertices[static_cast<std::size_t>(truth.faces[f][k])].head<2>());
-      hi = hi.cwiseMax(truth.vertices[static_cast<std::size_t>(truth.faces[f][k])].head<2>());
-    }
-    const long x0 = std::max(tx0, site.tile_x(lo.x() - kTruthMargin)), x1 = std::min(tx1, site.tile_x(hi.x() + kTruthMargin));
-    const long y0 = std::max(ty0, site.tile_y(lo.y() - kTruthMargin)), y1 = std::min(ty1, site.tile_y(hi.y() + kTruthMargin));
-    for (long y = y0; y <= y1; ++y)
-      for (long x = x0; x <= x1; ++x)
-        if (points_of.count({y, x})) faces_of[static_cast<std::size_t>((y - ty0) * columns + (x - tx0))].push_back(static_cast<std::uint32_t>(f));
-  }
-  const Eigen::Vector3d origin = truth.vertices[static_cast<std::size_t>(truth.faces.front()[0])];
-  std::vector<std::size_t> rest;
-  for (const auto& [tile, indices] : points_of) {
-    auto& faces = faces_of[static_cast<std::size_t>((tile.first - ty0) * columns + (tile.second - tx0))];
-    io::TriangleMesh part;
-    for (const std::uint32_t f : faces) {
-      const int first = static_cast<int>(part.vertices.size());
-      for (int k = 0; k < 3; ++k) part.vertices.push_back(truth.vertices[static_cast<std::size_t>(truth.faces[f][k])]);
-      part.faces.emplace_back(first, first + 1, first + 2);
-    }
-    std::vector<std::uint32_t>().swap(faces);
-    bool has_area = false;
-    for (const auto& f : part.faces)
-      if (triangle_area(part.vertices[f[0]], part.vertices[f[1]], part.vertices[f[2]]) > 0.0) has_area = true;
-    if (!has_area) {
-      rest.insert(rest.end(), indices.begin(), indices.end());
-      continue;
-    }
-    const SurfaceDistance distance(part, origin);
     Eigen::Vector2d min, max;
     set.box_of(map::TileKey{static_cast<int>(tile.second), static_cast<int>(tile.first)}, min, max);
-    for (const std::size_t i : indices) {
-      const Eigen::Vector3d& p = points[i];
-      // A face left out lies wholly outside the tile grown by the margin
-      // (less a nanometre for the rounding of the tile's edges).
-      const double clearance =
-          kTruthMargin - 1e-9 + std::min({p.x() - min.x(), max.x() - p.x(), p.y() - min.y(), max.y() - p.y()});
-      const double d = distance.distance(p);
-      if (d < clearance)
-        out[i] = d;
-      else
-        rest.push_back(i);
+    std::vector<std::size_t> pending = indices;
+    for (double margin = kTruthMargin; !pending.empty(); margin *= 2.0) {
+      const io::TriangleMesh part = truth.block(min.array() - margin, max.array() + margin);
+      std::vector<std::size_t> farther;
+      if (!has_area(part)) {
+        farther = pending;
+      } else {
+        const SurfaceDistance distance(part, truth.origin);
+        for (const std::size_t i : pending) {
+          const Eigen::Vector3d& p = points[i];
+          // A face left out lies wholly outside the tile grown by the margin.
+          const double clearance =
+              margin - slack(p) + std::min({p.x() - min.x(), max.x() - p.x(), p.y() - min.y(), max.y() - p.y()});
+          const double d = distance.distance(p);
+          best[i] = std::min(best[i], d);
+          if (d < clearance)
+            out[i] = d;
+          else
+            farther.push_back(i);
+        }
+      }
+      pending.swap(farther);
+      if (!pending.empty() && margin >= limit) {
+        // Farther from the truth than that: the truth's tiles, nearest first.
+        nearest_over_tiles(set, tx0, tx1, ty0, ty1, min, max, 0.0, points, pending, best, truth.origin,
+                           [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return truth.block(a, b); });
+        for (const std::size_t i : pending) out[i] = best[i];
+        break;
+      }
     }
-  }
-  if (!rest.empty()) {
-    const SurfaceDistance whole(truth);
-    for (const std::size_t i : rest) out[i] = whole.distance(points[i]);
   }
   return out;
 }
 
 }  // namespace
 
-EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
-                                  const io::TriangleMesh& truth, const EvaluationOptions& options,
-                                  const std::string& mesh_out, const ProgressFn& progress) {
-  if (!tile_local(options))
-    throw UsageError("a map set is evaluated tile by tile with the heightfield reconstruction only");
-  detail::validate_options(options);
-  validate_mesh(truth, "truth");
-  const Area area = options.area ? *options.area : xy_bounds(truth);
+namespace {
+
+EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
+                                 TruthBlocks& truth, const EvaluationOptions& options, const std::string& mesh_out,
+                                 const ProgressFn& progress) {
+  const Area area = options.area ? *options.area : truth.bounds;
   validate_area(area);
   const double spacing = set.index().resolution;
   EvaluationResult result;
   result.method = "heightfield";
   result.reconstruction.spacing = spacing;
-  const NearBox box = near_box(truth, area);
+  const NearBox box = near_box(truth.z_lo, truth.z_hi, area);
   SitePoints site(set, options.area, top, occupied_probability, box);
 
   // The site's extent, counts and far points, a tile at a time.
@@ -562,7 +776,7 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
   std::mt19937_64 rng(options.seed);
   report_progress(progress, "sampling the ground truth", 0, 1);
   std::vector<Eigen::Vector3d> truth_samples, truth_normals;
-  detail::sample_truth(truth, area, options, rng, truth_samples, truth_normals);
+  sample_truth(truth, area, options, rng, truth_samples, truth_normals);
   // Tile keys over the area: the tiles that hold its windows and samples.
   const long ax0 = site.tile_x(area.min.x()), ax1 = site.tile_x(area.max.x());
   const long ay0 = site.tile_y(area.min.y()), ay1 = site.tile_y(area.max.y());
@@ -616,7 +830,9 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
                                    (c & 2) ? std::max(hi.y(), y_hi) : std::min(lo.y(), y_lo), (c & 4) ? z_hi : z_lo);
       shift = std::max(shift, ((icp.transform * corner) - corner).head<2>().norm());
     }
-    tiles.set_transform(icp.transform, shift * (1.0 + 1e-9) + 1e-9);
+    // (With room for the rounding of coordinates as large as the grid's.)
+    const double magnitude = std::max({std::abs(x_lo), std::abs(x_hi), std::abs(y_lo), std::abs(y_hi)});
+    tiles.set_transform(icp.transform, shift * (1.0 + 1e-9) + 1e-9 + 1e-12 * magnitude);
     result.icp = icp;
   }
   result.times.icp_s = seconds_since(start);
@@ -651,14 +867,19 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
   // Tile by tile: the windows centred in the tile, and the distances of the
   // truth's samples in it.
   std::vector<double> from_truth(truth_samples.size(), std::nan(""));
-  std::vector<std::vector<WindowRugosity>> estimate(options.window_sizes.size());
+  std::vector<std::vector<WindowRugosity>> estimate(options.window_sizes.size()), reference(estimate.size());
   std::vector<WindowRange> window_grids;
   double largest = 0.0;
   for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
     window_grids.push_back(window_grid(area, options.window_sizes[k]));
     estimate[k].resize(window_grids[k].c1 * window_grids[k].r1);
+    reference[k].resize(window_grids[k].c1 * window_grids[k].r1);
     largest = std::max(largest, options.window_sizes[k]);
   }
+  // A truth sample's block grows to this margin at most; the samples it
+  // leaves (no reconstruction within about a tile) are measured below.
+  const double grow_limit = std::max(0.5 * largest + tiles.shift() + 2.0 * cell, set.index().tile_edge);
+  std::vector<double> best(truth_samples.size(), std::numeric_limits<double>::infinity());
   std::map<std::pair<long, long>, std::vector<std::size_t>> samples_of;
   for (std::size_t i = 0; i < truth_samples.size(); ++i)
     samples_of[{site.tile_y(truth_samples[i].y()), site.tile_x(truth_samples[i].x())}].push_back(i);
@@ -687,9 +908,17 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
         range.r1 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.r1), ty + 1, cy));
         if (range.c1 <= range.c0 || range.r1 <= range.r0) continue;
         const auto windows = window_rugosity(b.mesh, area, size, range);
+        // The truth's windows from its faces that meet them.
+        const Eigen::Vector2d pad = Eigen::Vector2d::Constant(1e-6 + 1e-12 * area.min.cwiseAbs().sum());
+        const Eigen::Vector2d w_min = area.min + size * Eigen::Vector2d(static_cast<double>(range.c0), static_cast<double>(range.r0));
+        const Eigen::Vector2d w_max = area.min + size * Eigen::Vector2d(static_cast<double>(range.c1), static_cast<double>(range.r1));
+        const auto truth_windows = window_rugosity(truth.block(w_min - pad, w_max + pad), area, size, range);
         std::size_t w = 0;
         for (std::size_t r = range.r0; r < range.r1; ++r)
-          for (std::size_t c = range.c0; c < range.c1; ++c) estimate[k][r * all.c1 + c] = windows[w++];
+          for (std::size_t c = range.c0; c < range.c1; ++c, ++w) {
+            estimate[k][r * all.c1 + c] = windows[w];
+            reference[k][r * all.c1 + c] = truth_windows[w];
+          }
       }
       rugosity_s += seconds_since(block_start);
       auto it = samples_of.find({ty, tx});
@@ -703,7 +932,8 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
         for (const std::size_t i : pending) {
           const Eigen::Vector3d& p = truth_samples[i];
           const double d = distance ? distance->distance(p) : std::numeric_limits<double>::infinity();
-          if (d < tiles.clearance(b, p) || whole(b)) {
+          best[i] = std::min(best[i], d);
+          if (d < tiles.clearance(b, p) - slack(p) || whole(b)) {
             from_truth[i] = d;
           } else {
             farther.push_back(i);
@@ -711,9 +941,18 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
           }
         }
         if (farther.empty()) break;
+        if (grow >= grow_limit) {
+          // No reconstruction within about a tile: the tiles, nearest first.
+          nearest_over_tiles(set, site.tile_x(grid.x(0)), site.tile_x(grid.x(grid.nx - 1)),
+                             site.tile_y(grid.y(0)), site.tile_y(grid.y(grid.ny - 1)), tile_min, tile_max,
+                             tiles.shift(), truth_samples, farther, best, first_vertex,
+                             [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return tiles.block(a, b, 0.0).mesh; });
+          for (const std::size_t i : farther) from_truth[i] = best[i];
+          break;
+        }
         // Faces outside the block may be nearer: grow it past the distance found.
         const double next = std::isfinite(needed) ? needed + tiles.shift() + 2.0 * cell : 2.0 * grow + tile_max.x() - tile_min.x();
-        grow = std::max(next, 2.0 * grow);
+        grow = std::min(grow_limit, std::max(next, 2.0 * grow));
         b = tiles.block(tile_min, tile_max, grow);
         pending = farther;
       }
@@ -725,7 +964,7 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
     const double size = options.window_sizes[k];
-    detail::put_rugosity(result, options, size, std::move(estimate[k]), window_rugosity(truth, area, size));
+    detail::put_rugosity(result, options, size, std::move(estimate[k]), std::move(reference[k]));
   }
   result.times.rugosity_s = rugosity_s + seconds_since(start);
 
@@ -746,6 +985,30 @@ EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface to
     ply.commit();
   }
   return result;
+}
+
+void check_tile_local(const EvaluationOptions& options) {
+  if (!tile_local(options))
+    throw UsageError("a map set is evaluated tile by tile with the heightfield reconstruction only");
+  detail::validate_options(options);
+}
+
+}  // namespace
+
+EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
+                                  const io::TriangleMesh& truth, const EvaluationOptions& options,
+                                  const std::string& mesh_out, const ProgressFn& progress) {
+  check_tile_local(options);
+  MeshTruth blocks(truth, set.index().tile_edge);
+  return evaluate_blocks(set, top, occupied_probability, blocks, options, mesh_out, progress);
+}
+
+EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
+                                  terrain::DemTruth& truth, const EvaluationOptions& options,
+                                  const std::string& mesh_out, const ProgressFn& progress) {
+  check_tile_local(options);
+  DemBlocks blocks(truth);
+  return evaluate_blocks(set, top, occupied_probability, blocks, options, mesh_out, progress);
 }
 
 }  // namespace auvsurvey::eval

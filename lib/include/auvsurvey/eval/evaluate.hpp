@@ -21,6 +21,10 @@
 #include "auvsurvey/map/map_set.hpp"
 #include "auvsurvey/metrics/rugosity.hpp"
 
+namespace auvsurvey::terrain {
+class DemTruth;
+}
+
 namespace auvsurvey::eval {
 
 struct EvaluationOptions {
@@ -99,6 +103,8 @@ struct NearBox {
   }
 };
 NearBox near_box(const io::TriangleMesh& truth, const Area& area);
+// The same from the truth's lowest and highest heights.
+NearBox near_box(double z_min, double z_max, const Area& area);
 
 // `points` are world points of the surface (voxel centres or a cloud);
 // `spacing` as for reconstruct_surface. Points outside near_box() are left
@@ -123,6 +129,13 @@ bool tile_local(const EvaluationOptions& options);
 // Throws UsageError unless tile_local(options).
 EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
                                   const io::TriangleMesh& truth, const EvaluationOptions& options,
+                                  const std::string& mesh_out = {}, const ProgressFn& progress = {});
+
+// The same with a DEM truth read a window at a time (terrain::DemTruth):
+// the faces of a tile and its margin, never the whole DEM, and the same
+// result as import_truth_surface's whole mesh gives.
+EvaluationResult evaluate_map_set(const map::MapSet& set, metrics::TopSurface top, double occupied_probability,
+                                  terrain::DemTruth& truth, const EvaluationOptions& options,
                                   const std::string& mesh_out = {}, const ProgressFn& progress = {});
 
 // Evaluates a given mesh instead of a reconstruction (mesh against mesh).
