@@ -2,17 +2,9 @@
 #include <auvsurvey/cli/tool.hpp>
 #include <auvsurvey/core/stage_error.hpp>
 #include <auvsurvey/eval/evaluate.hpp>
-#include <auvsurvey/io/csv.hpp>
+#include <auvsurvey/eval/evaluate_survey.hpp>
 #include <auvsurvey/io/file.hpp>
-#include <auvsurvey/io/geodetic.hpp>
-#include <auvsurvey/io/mesh.hpp>
-#include <auvsurvey/io/pcd.hpp>
-#include <auvsurvey/io/polygon.hpp>
-#include <auvsurvey/map/map_set.hpp>
-#include <auvsurvey/terrain/import.hpp>
 
-#include <memory>
-#include <optional>
 #include <sstream>
 
 using namespace auvsurvey;
@@ -91,73 +83,15 @@ int main(int argc, char** argv) {
       eval::validate_area(*options.area);
     }
 
-    const std::string kind = io::extension(input);
-    // A map is read first: its CRS is the frame a DEM truth must be in. A map
-    // set's index is read now, its tiles one at a time below.
-    std::optional<map::OccupancyMap> occupancy;
-    std::optional<map::MapSet> set;
-    if (map::MapSet::names_map_set(input))
-      set.emplace(map::MapSet::open(input));
-    else if (kind != "ply" && kind != "obj" && kind != "off" && kind != "pcd")
-      occupancy.emplace(map::OccupancyMap::read(input));
-    const std::string crs = occupancy ? occupancy->frame().crs : set ? set->index().frame.crs : "";  // for the mesh written
-    if (!area_file.empty()) {
-      options.polygon = std::make_shared<const io::PolygonArea>(io::read_polygon_area(area_file, crs));
-      Area box{options.polygon->min, options.polygon->max};
-      if (options.area) box = {box.min.cwiseMax(options.area->min), box.max.cwiseMin(options.area->max)};
-      if (!(box.max.array() > box.min.array()).all())
-        throw UsageError("--area-file: the polygons lie outside --area");
-      options.area = box;
-    }
-    const terrain::TruthSurface truth_surface = terrain::import_truth_surface(truth_path, crs);
-    const io::TriangleMesh& truth = truth_surface.mesh;
-    eval::validate_mesh(truth, display_name(truth_path));
-    if (!truth_surface.reprojected_to.empty())
-      tool.note(display_name(truth_path) + ": the DEM is in degrees: reprojected to " + truth_surface.reprojected_to);
-    eval::EvaluationResult result;
-    bool mesh_written = false;
-    if (set && eval::tile_local(options)) {
-      // Tile by tile: the one map's result without holding the site's
-      // reconstruction (mesh-eval(1), "Map sets").
-      try {
-        result = eval::evaluate_map_set(*set, top_surface, occupied, truth, options, output, tool.progress());
-      } catch (const StageError& e) {
-        throw e.in_file(display_name(e.stage() == "truth" ? truth_path : input));
-      }
-      mesh_written = !output.empty();
-    } else if (!set && (kind == "ply" || kind == "obj" || kind == "off")) {
-      const io::TriangleMesh estimate = io::read_mesh(input);
-      eval::validate_mesh(estimate, display_name(input));
-      result = eval::evaluate_mesh(estimate, truth, options, tool.progress());
-    } else {
-      std::vector<Eigen::Vector3d> points;
-      double spacing = -1.0;
-      if (set) {
-        // Poisson solves over the whole site: the points the one map of its
-        // tiles would give, in its order, all at once.
-        tool.note(display_name(input) + ": Poisson reconstructs the whole map set at once; only the heightfield "
-                  "reconstruction evaluates it tile by tile");
-        points = eval::surface_points(*set, options.area, top_surface, occupied);
-        spacing = set->index().resolution;
-      } else if (kind == "pcd") {
-        points = io::read_pcd(input).points;
-        if (options.area) points = eval::points_in_area(points, *options.area);
-      } else {
-        points = eval::surface_points(*occupancy, options.area, top_surface, occupied);
-        spacing = occupancy->resolution();
-      }
-      try {
-        result = eval::evaluate(points, spacing, truth, options, tool.progress());
-      } catch (const StageError& e) {
-        // A stage refused the data: name the file it came from.
-        throw e.in_file(display_name(e.stage() == "truth" ? truth_path : input));
-      }
-    }
-
-    if (!output.empty()) {
-      if (!mesh_written) io::write_ply(output, result.reconstruction.mesh);
-      if (!crs.empty()) io::write_crs_sidecar(output, crs);
-    }
+    eval::SurveyInput survey;
+    survey.input = input;
+    survey.truth = truth_path;
+    survey.area_file = area_file;
+    survey.top = top_surface;
+    survey.occupied = occupied;
+    survey.mesh_out = output;
+    const eval::EvaluationResult result =
+        eval::evaluate_survey(survey, options, [&](const std::string& line) { tool.note(line); }, tool.progress());
     if (!distances_out.empty()) {
       io::AtomicOutput out(distances_out);
       eval::write_distances_csv(out.stream(), result);
