@@ -178,6 +178,25 @@ MapSet MapSet::create(const std::string& dir, const MapSetIndex& index) {
   return set;
 }
 
+MapSet MapSet::join(const std::string& dir, const MapSetIndex& index) {
+  index.validate();
+  OccupancyMap probe(index.resolution, index.frame);
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) throw Error(dir, "exists and is not a folder, so not a map set");
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(dir, "cannot make the map set's folder: " + ec.message());
+  MapSet set(dir, index);
+  const std::string path = set.dir_ + kIndexName, text = index_text(index);
+  if (fs::exists(path, ec)) {
+    if (io::read_regular_file(path, 1 << 20) != text)
+      throw Error(path, "holds another map set's index (another run's, or other options): a job of a run of tile "
+                        "rows writes the same index as every other job");
+    return set;
+  }
+  io::write_file_atomically(path, text);
+  return set;
+}
+
 MapSet MapSet::open(const std::string& dir) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error(dir, "no such map set (not a folder)");
@@ -446,6 +465,7 @@ Scan get_scan(Reader& in, const Eigen::Vector3d& frame_origin, const std::string
 struct TiledInserter::Impl {
   const MapSet& set;
   bool update;
+  std::optional<int> row;  // one job's row of tiles
   OccupancyMap frame_map;  // empty: the set's addressable cube and keys
   std::optional<io::ScratchFolder> spill;
   std::map<TileKey, std::string> spill_files;  // a tile's, once it has one
@@ -455,7 +475,7 @@ struct TiledInserter::Impl {
   std::vector<Eigen::Vector3f> local;  // the scan's points in map-frame floats (add's scratch)
   static constexpr std::size_t kMaxBuffered = std::size_t{64} << 20;
 
-  Impl(const MapSet& s, bool u) : set(s), update(u), frame_map(s.empty_map()) {}
+  Impl(const MapSet& s, bool u, std::optional<int> r) : set(s), update(u), row(r), frame_map(s.empty_map()) {}
 
   const std::string& spill_path(TileKey key) {
     auto [at, added] = spill_files.try_emplace(key);
@@ -496,10 +516,19 @@ struct TiledInserter::Impl {
   }
 };
 
-TiledInserter::TiledInserter(const MapSet& set, bool update) : impl_(std::make_unique<Impl>(set, update)) {
-  if (!update && !set.tiles().empty())
-    throw Error(set.dir(), "already holds tiles; update them with --map " + set.dir());
-  impl_->spill.emplace(set.dir() + ".spill-" + std::to_string(::getpid()));
+TiledInserter::TiledInserter(const MapSet& set, bool update, std::optional<int> tile_row)
+    : impl_(std::make_unique<Impl>(set, update, tile_row)) {
+  if (!update) {
+    const std::vector<TileKey> tiles = set.tiles();
+    if (!tile_row && !tiles.empty()) throw Error(set.dir(), "already holds tiles; update them with --map " + set.dir());
+    if (tile_row && std::any_of(tiles.begin(), tiles.end(), [&](TileKey k) { return k.y == *tile_row; }))
+      throw Error(set.dir(), "already holds tiles of row " + std::to_string(*tile_row) +
+                                 " (tile_*_" + std::to_string(*tile_row) + ".ot); update them with --map " + set.dir() +
+                                 ", or remove them to run the row again");
+  }
+  // A row's job names its row: jobs on other hosts may have the same process id.
+  impl_->spill.emplace(set.dir() + ".spill-" + (tile_row ? "row" + std::to_string(*tile_row) + "-" : std::string()) +
+                       std::to_string(::getpid()));
 }
 
 TiledInserter::~TiledInserter() = default;
@@ -532,9 +561,11 @@ void TiledInserter::add(const Scan& scan, const std::string& source) {
     const double ky0 = std::floor(std::min(so.y(), se.y())) - 1, ky1 = std::floor(std::max(so.y(), se.y())) + 1;
     const int tx0 = static_cast<int>(std::floor(kx0 / n)), tx1 = static_cast<int>(std::floor(kx1 / n));
     const int ty0 = static_cast<int>(std::floor(ky0 / n)), ty1 = static_cast<int>(std::floor(ky1 / n));
-    for (int ty = ty0; ty <= ty1; ++ty)
+    for (int ty = ty0; ty <= ty1; ++ty) {
+      if (m.row && ty != *m.row) continue;
       for (int tx = tx0; tx <= tx1; ++tx)
         if (m.set.on_grid(TileKey{tx, ty})) share[TileKey{tx, ty}].push_back(static_cast<std::uint32_t>(k));
+    }
   }
   // Half the bytes where the floats give the points back exactly.
   const Eigen::Vector3d& fo = m.set.index().frame.origin;
@@ -593,11 +624,12 @@ TiledInsertReport TiledInserter::finish(const ProgressFn& progress) {
 TiledInsertReport insert_cloud_files_tiled(std::optional<MapSet>& set, const std::string& dir,
                                            const std::vector<std::string>& paths, const InsertOptions& options,
                                            const NewMapOptions& new_map, double tile_edge, double margin,
-                                           InsertReport& report, const ProgressFn& progress) {
+                                           InsertReport& report, const ProgressFn& progress,
+                                           std::optional<int> tile_row) {
   options.validate();
   const bool update = set.has_value();
   std::unique_ptr<TiledInserter> inserter;
-  if (set) inserter = std::make_unique<TiledInserter>(*set, true);
+  if (set) inserter = std::make_unique<TiledInserter>(*set, true, tile_row);
   for (std::size_t i = 0; i < paths.size(); ++i) {
     report_progress(progress, "routing clouds", i, paths.size());
     const io::PointCloud cloud = io::read_pcd(paths[i]);
@@ -613,12 +645,12 @@ TiledInsertReport insert_cloud_files_tiled(std::optional<MapSet>& set, const std
                                : choose_frame_origin(cloud.points, sensor_origin_of(cloud, paths[i], options),
                                                      new_map.resolution);
       try {
-        set = MapSet::create(dir, index);
+        set = tile_row ? MapSet::join(dir, index) : MapSet::create(dir, index);
       } catch (const Error& e) {
         if (!e.file().empty()) throw;
         throw Error(paths[i], e.message());
       }
-      inserter = std::make_unique<TiledInserter>(*set, false);
+      inserter = std::make_unique<TiledInserter>(*set, false, tile_row);
     }
     inserter->add(scan_of_cloud(cloud, paths[i], options, set->index().resolution), paths[i]);
     ++report.clouds;

@@ -26,3 +26,11 @@ TEST(Provenance, TheCommandLeavesOutOutputsThreadsAndQuiet) {
   EXPECT_EQ(p.command, "oct-rugosity 'map one.ot' -w 2 -- -o");
   EXPECT_EQ(p.version, kVersion);
 }
+
+// A job of a map set's rows writes the tiles the sequential run would, byte
+// for byte: --tile-row picks which outputs, not what they hold.
+TEST(Provenance, TheCommandLeavesOutTheTileRow) {
+  const char* argv[] = {"sonar2oct", "-t", "reef", "--tile-row", "3", "--tile-row=-2", "-o", "set/", "path.csv"};
+  set_command_line("sonar2oct", static_cast<int>(std::size(argv)), argv);
+  EXPECT_EQ(provenance().command, "sonar2oct -t reef path.csv");
+}

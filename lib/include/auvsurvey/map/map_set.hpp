@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,12 @@ class MapSet {
   // Reads the index. Error (naming the folder or the index) when it is
   // missing or damaged.
   static MapSet open(const std::string& dir);
+  // A new set that the jobs of one run write together, a row of tiles each
+  // (--tile-row): every job writes the same index, atomically, so the set
+  // is whole whichever jobs run and in whatever order. The index is written
+  // as create() writes it, or left as it is where `dir` already holds the
+  // same bytes (another job's); Error when it holds another index.
+  static MapSet join(const std::string& dir, const MapSetIndex& index);
 
   const MapSetIndex& index() const { return index_; }
   const std::string& dir() const { return dir_; }
@@ -132,8 +139,10 @@ class TiledInserter {
  public:
   // `update`: tiles already in the set are read and updated; otherwise the
   // set must hold no tile. Spill files go to a folder inside the set, removed
-  // when done.
-  TiledInserter(const MapSet& set, bool update);
+  // when done. With `tile_row`, one job's share of a run: only the tiles of
+  // that row of the grid (TileKey::y) get scans and are written (and, when not
+  // updating, that row must hold no tile; the other rows may).
+  TiledInserter(const MapSet& set, bool update, std::optional<int> tile_row = std::nullopt);
   ~TiledInserter();
   TiledInserter(const TiledInserter&) = delete;
   TiledInserter& operator=(const TiledInserter&) = delete;
