@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -323,7 +324,7 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
                                           const RayTracer& caster, const std::vector<TrackPoint>& track,
                                           const MultibeamOptions& options, std::size_t piece_pings,
                                           const std::function<void(std::vector<SonarPing>&&)>& each,
-                                          const ProgressFn& progress) {
+                                          const ProgressFn& progress, const PingFilter& keep) {
   std::vector<double> yaws;
   std::vector<SonarPing> poses = ping_poses(terrain, ground, track, options, &yaws);
   const std::size_t beams = options.beams();
@@ -332,15 +333,26 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
   const BeamPattern disc = disc_pattern(options.beam_width_deg, options.rays_per_beam),
                     line = line_pattern(options.beam_width_deg, options.rays_per_beam);
   MultibeamReport counts;
-  for (std::size_t begin = 0; begin < total; begin += piece) {
-    const std::size_t end = std::min(total, begin + piece);
-    std::vector<SonarPing> pings(std::make_move_iterator(poses.begin() + static_cast<long>(begin)),
-                                 std::make_move_iterator(poses.begin() + static_cast<long>(end)));
+  std::vector<SonarPing> pings;
+  std::vector<double> piece_yaws;
+  for (std::size_t begin = 0; begin < total;) {
+    // A piece of `piece` pings kept (all of them without a filter).
+    pings.clear();
+    piece_yaws.clear();
+    std::size_t end = begin;
+    for (; end < total && pings.size() < piece; ++end) {
+      if (keep && !keep(poses[end], yaws[end])) {
+        ++counts.pings_left_out;
+        continue;
+      }
+      pings.push_back(std::move(poses[end]));
+      piece_yaws.push_back(yaws[end]);
+    }
     // Pings are simulated in parallel: each has its own generator and writes
     // only itself, so the output does not depend on the thread count or the pieces.
     std::vector<std::size_t> missed(pings.size(), 0);
     parallel_for(pings.size(), [&](std::size_t i) {
-      missed[i] = simulate_ping(pings[i], yaws[begin + i], caster, options, beams, first_angle, disc, line);
+      missed[i] = simulate_ping(pings[i], piece_yaws[i], caster, options, beams, first_angle, disc, line);
     }, 0, 1, [&, reported = std::size_t{0}](std::size_t done) mutable {
       if (done < reported + 64) return;
       reported = done;
@@ -351,11 +363,60 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
       if (pings[i].soundings.empty()) ++counts.pings_empty;
       counts.soundings += pings[i].soundings.size();
     }
-    each(std::move(pings));
+    begin = end;
+    if (!pings.empty()) each(std::move(pings));
   }
   report_progress(progress, "simulating pings", total, total);
-  counts.pings = total - counts.pings_empty;
+  counts.pings = total - counts.pings_left_out - counts.pings_empty;
   return counts;
+}
+
+std::optional<SonarPing> first_ping_with_soundings(const terrain::Terrain& terrain, const GroundHeights& ground,
+                                                   const RayTracer& caster, const std::vector<TrackPoint>& track,
+                                                   const MultibeamOptions& options, std::size_t batch) {
+  std::vector<double> yaws;
+  std::vector<SonarPing> poses = ping_poses(terrain, ground, track, options, &yaws);
+  const std::size_t beams = options.beams();
+  const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
+  const BeamPattern disc = disc_pattern(options.beam_width_deg, options.rays_per_beam),
+                    line = line_pattern(options.beam_width_deg, options.rays_per_beam);
+  batch = std::max<std::size_t>(batch, 1);
+  for (std::size_t begin = 0; begin < poses.size(); begin += batch) {
+    const std::size_t n = std::min(batch, poses.size() - begin);
+    parallel_for(n, [&](std::size_t i) {
+      simulate_ping(poses[begin + i], yaws[begin + i], caster, options, beams, first_angle, disc, line);
+    });
+    for (std::size_t i = begin; i < begin + n; ++i)
+      if (!poses[i].soundings.empty()) return std::move(poses[i]);
+  }
+  return std::nullopt;
+}
+
+PingReach ping_reach(const SonarPing& pose, double yaw, const MultibeamOptions& options, double floor_z) {
+  PingReach reach;
+  reach.min = reach.max = pose.origin.head<2>();
+  // The noise as simulate_ping draws it: one draw a beam, in beam order.
+  std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ULL + static_cast<std::uint64_t>(pose.id));
+  std::normal_distribution<double> noise(0.0, options.range_noise);
+  const Eigen::Vector2d starboard(std::sin(yaw), -std::cos(yaw));
+  // A metre in a million and a millimetre: the float hits Embree reports.
+  const double drop = std::max(0.0, pose.origin.z() - floor_z) + 1e-3 + 1e-6 * std::abs(pose.origin.z());
+  const std::size_t beams = options.beams();
+  const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
+  for (std::size_t b = 0; b < beams; ++b) {
+    const double deg = first_angle + static_cast<double>(b) * options.beam_spacing_deg;
+    const double draw = options.range_noise > 0.0 ? noise(rng) : 0.0;
+    const double steepest = (std::abs(deg) + 0.5 * options.beam_width_deg) * kDeg;
+    const double c = std::cos(steepest);
+    double range = options.max_range;
+    if (steepest < 0.5 * M_PI && c > 0.0) range = std::min(range, drop / c);
+    range += std::max(draw, 0.0);
+    reach.range = std::max(reach.range, range);
+    const Eigen::Vector2d end = pose.origin.head<2>() + range * std::sin(deg * kDeg) * starboard;
+    reach.min = reach.min.cwiseMin(end);
+    reach.max = reach.max.cwiseMax(end);
+  }
+  return reach;
 }
 
 std::vector<SonarPing> simulate_multibeam(const terrain::Terrain& terrain, const RayTracer& caster,

@@ -312,13 +312,13 @@ map::MapFrame new_frame(const std::vector<SonarPing>& pings, const map::NewMapOp
 
 // A new map set in `dir`, its frame as new_frame gives a new map's.
 map::MapSet create_set(const std::string& dir, const std::vector<SonarPing>& pings, const map::NewMapOptions& new_map,
-                       double tile_edge, double margin) {
+                       double tile_edge, double margin, bool join) {
   map::MapSetIndex index;
   index.resolution = new_map.resolution;
   index.tile_edge = tile_edge;
   index.margin = margin;
   index.frame = new_frame(pings, new_map);
-  return map::MapSet::create(dir, index);
+  return join ? map::MapSet::join(dir, index) : map::MapSet::create(dir, index);
 }
 
 }  // namespace
@@ -342,16 +342,17 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
 SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const std::string& dir,
                                         const std::vector<SonarPing>& pings, const map::SensorModel& model,
                                         const map::NewMapOptions& new_map, double tile_edge, double margin,
-                                        const FootprintOptions& footprint, const ProgressFn& progress) {
+                                        const FootprintOptions& footprint, const ProgressFn& progress,
+                                        std::optional<int> tile_row) {
   model.validate();
   footprint.validate();
   const map::SensorModel scan_model = scan_model_of(model);
   const bool update = set.has_value();
   if (!set) {
-    set = create_set(dir, pings, new_map, tile_edge, margin);
+    set = create_set(dir, pings, new_map, tile_edge, margin, tile_row.has_value());
   }
   const map::OccupancyMap frame_map = set->empty_map();
-  map::TiledInserter inserter(*set, update);
+  map::TiledInserter inserter(*set, update, tile_row);
   PingTally tally;
   insert_ping_scans(
       &frame_map, pings, footprint,
@@ -452,7 +453,7 @@ SoundingInsertReport insert_ping_pieces_tiled(
     std::optional<map::MapSet>& set, const std::string& dir,
     const std::function<void(const std::function<void(std::vector<SonarPing>&&)>&)>& produce,
     const map::SensorModel& model, const map::NewMapOptions& new_map, double tile_edge, double margin,
-    const FootprintOptions& footprint, const ProgressFn& progress) {
+    const FootprintOptions& footprint, const ProgressFn& progress, std::optional<int> tile_row) {
   model.validate();
   footprint.validate();
   const map::SensorModel scan_model = scan_model_of(model);
@@ -460,17 +461,20 @@ SoundingInsertReport insert_ping_pieces_tiled(
   std::optional<map::OccupancyMap> frame_map;
   std::unique_ptr<map::TiledInserter> inserter;
   PingTally tally;
+  auto start = [&](const std::vector<SonarPing>& pings) {
+    if (!set) set = create_set(dir, pings, new_map, tile_edge, margin, tile_row.has_value());
+    if (!inserter) {
+      frame_map.emplace(set->empty_map());
+      inserter = std::make_unique<map::TiledInserter>(*set, update, tile_row);
+    }
+  };
   produce([&](std::vector<SonarPing>&& pings) {
     if (!set) {
       // A new set's frame from the first ping with soundings, as one map's.
       const auto first = std::find_if(pings.begin(), pings.end(), [](const SonarPing& p) { return !p.soundings.empty(); });
       if (first == pings.end() && !new_map.frame_origin) return;
-      set = create_set(dir, pings, new_map, tile_edge, margin);
     }
-    if (!inserter) {
-      frame_map.emplace(set->empty_map());
-      inserter = std::make_unique<map::TiledInserter>(*set, update);
-    }
+    start(pings);
     insert_ping_scans(
         &*frame_map, pings, footprint,
         [&](const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin) {
@@ -478,6 +482,8 @@ SoundingInsertReport insert_ping_pieces_tiled(
         },
         progress, tally);
   });
+  // A row's job writes the index even where no ping reaches its row.
+  if (tile_row && !inserter && (set || new_map.frame_origin)) start({});
   SoundingInsertReport report = finish_tally(tally);
   if (inserter) report.tiles_written = inserter->finish(progress).tiles_written;
   return report;
@@ -487,13 +493,14 @@ SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set
                                                  const std::string& path, double max_distance,
                                                  const map::SensorModel& model, const map::NewMapOptions& new_map,
                                                  double tile_edge, double margin, const FootprintOptions& footprint,
-                                                 const ProgressFn& progress, std::size_t piece_bytes) {
+                                                 const ProgressFn& progress, std::size_t piece_bytes,
+                                                 std::optional<int> tile_row) {
   return insert_ping_pieces_tiled(
       set, dir,
       [&](const std::function<void(std::vector<SonarPing>&&)>& each) {
         for_each_soundings_piece(path, max_distance, piece_bytes, each);
       },
-      model, new_map, tile_edge, margin, footprint, progress);
+      model, new_map, tile_edge, margin, footprint, progress, tile_row);
 }
 
 StreamedPassReport simulate_pass_into_map_set(std::optional<map::MapSet>& set, const std::string& dir,
@@ -503,25 +510,53 @@ StreamedPassReport simulate_pass_into_map_set(std::optional<map::MapSet>& set, c
                                               const std::string& soundings_out, const map::SensorModel& model,
                                               const map::NewMapOptions& new_map, double tile_edge, double margin,
                                               const FootprintOptions& footprint, const ProgressFn& progress,
-                                              std::size_t piece_pings) {
+                                              std::size_t piece_pings, std::optional<int> tile_row) {
+  if (tile_row && !soundings_out.empty())
+    throw UsageError("--soundings-out needs the whole pass; a job of one tile row simulates only the pings that reach it");
   const TiledRaycaster caster(mesh_path, chunks);
+  const GroundHeights ground = [&](const std::vector<Eigen::Vector2d>& points) {
+    return terrain::dem_heights_at(mesh_path, points);
+  };
+  StreamedPassReport report;
+  PingFilter keep;
+  map::NewMapOptions frame_options = new_map;
+  if (tile_row) {
+    // The sequential run's frame: from the first ping with soundings.
+    const std::optional<SonarPing> first = first_ping_with_soundings(terrain, ground, caster, track, beams);
+    report.any_soundings = first.has_value();
+    if (!first) return report;
+    if (!set && !frame_options.frame_origin) frame_options.frame_origin = new_frame({*first}, new_map).origin;
+    // The row's band of y, widened by the footprint and two voxels (the
+    // inserter routes a ray to the tiles of its voxels' box, a voxel wider).
+    const map::MapSetIndex& index = set ? set->index() : map::MapSetIndex{};
+    const double edge = set ? index.tile_edge : tile_edge, res = set ? index.resolution : new_map.resolution;
+    const double y0 = (set ? index.frame.origin : *frame_options.frame_origin).y();
+    const double lo = y0 + static_cast<double>(*tile_row) * edge, hi = lo + edge;
+    const double t = std::tan(0.5 * footprint.beam_width_deg * kDeg);
+    const double spread = footprint.model == Footprint::cone ? t / std::cos(kMaxFootprintAngle) : 0.0;
+    Eigen::Vector3d mesh_lo, mesh_hi;
+    caster.bounds(mesh_lo, mesh_hi);
+    keep = [=](const SonarPing& pose, double yaw) {
+      const PingReach reach = ping_reach(pose, yaw, beams, mesh_lo.z());
+      const double wide = reach.range * spread + 2.0 * res;
+      return reach.max.y() + wide >= lo && reach.min.y() - wide <= hi;
+    };
+  }
   std::optional<SoundingsWriter> writer;
   if (!soundings_out.empty()) writer.emplace(soundings_out);
-  StreamedPassReport report;
   report.inserted = insert_ping_pieces_tiled(
       set, dir,
       [&](const std::function<void(std::vector<SonarPing>&&)>& each) {
         report.simulated = simulate_multibeam_pieces(
-            terrain,
-            [&](const std::vector<Eigen::Vector2d>& points) { return terrain::dem_heights_at(mesh_path, points); },
-            caster, track, beams, piece_pings,
+            terrain, ground, caster, track, beams, piece_pings,
             [&](std::vector<SonarPing>&& piece) {
               if (writer) writer->write(piece);
               each(std::move(piece));
             },
-            progress);
+            progress, keep);
       },
-      model, new_map, tile_edge, margin, footprint, progress);
+      model, frame_options, tile_edge, margin, footprint, progress, tile_row);
+  if (!tile_row) report.any_soundings = report.inserted.soundings > 0;
   if (writer) writer->commit();
   report.faces = caster.face_count();
   report.chunks = caster.chunk_count();

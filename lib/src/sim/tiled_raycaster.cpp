@@ -656,6 +656,10 @@ std::vector<std::optional<Hit>> TiledRaycaster::cast_many(const std::vector<Eige
 }
 
 double TiledRaycaster::chunk_edge() const { return impl_->edge; }
+void TiledRaycaster::bounds(Eigen::Vector3d& lo, Eigen::Vector3d& hi) const {
+  lo = impl_->lo;
+  hi = impl_->hi;
+}
 std::size_t TiledRaycaster::chunk_count() const {
   return static_cast<std::size_t>(
       std::count_if(impl_->chunk_faces.begin(), impl_->chunk_faces.end(), [](std::size_t n) { return n > 0; }));

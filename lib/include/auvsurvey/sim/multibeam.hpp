@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -116,6 +117,7 @@ struct MultibeamReport {
   std::size_t pings_empty = 0;    // pings whose every beam missed the terrain
   std::size_t soundings = 0;
   std::size_t beams_missed = 0;
+  std::size_t pings_left_out = 0;  // not simulated: a PingFilter left them out
 };
 
 // The ping poses along the track: origins (z held above the terrain when the
@@ -146,12 +148,36 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
                                           std::size_t piece_pings,
                                           const std::function<void(std::vector<SonarPing>&&)>& each,
                                           const ProgressFn& progress = {});
-// The same with the ground's heights from `ground` (ping_poses above).
+// Which pings of the track to simulate, from a ping's pose (its origin, z
+// held, and heading) before it is simulated; the others are left out.
+using PingFilter = std::function<bool(const SonarPing& pose, double yaw)>;
+// The same with the ground's heights from `ground` (ping_poses above). With
+// `keep`, only the pings it keeps are simulated, handed on and counted (one
+// job's share of a pass: sonar2oct --tile-row); each is the ping
+// simulate_multibeam gives.
 MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const GroundHeights& ground,
                                           const RayTracer& caster, const std::vector<TrackPoint>& track,
                                           const MultibeamOptions& options, std::size_t piece_pings,
                                           const std::function<void(std::vector<SonarPing>&&)>& each,
-                                          const ProgressFn& progress = {});
+                                          const ProgressFn& progress = {}, const PingFilter& keep = {});
+// The first ping of the track with a sounding, as simulate_multibeam gives
+// it, simulated from the track's start `batch` pings at a time; none when no
+// ping has one.
+std::optional<SonarPing> first_ping_with_soundings(const terrain::Terrain& terrain, const GroundHeights& ground,
+                                                   const RayTracer& caster, const std::vector<TrackPoint>& track,
+                                                   const MultibeamOptions& options, std::size_t batch = 64);
+// Where a ping's soundings can lie, before it is simulated, over a mesh no
+// lower than `floor_z`: every ray of a beam at `angle` from straight down
+// points at least cos(|angle| + width / 2) downward, so its hit lies within
+// (z - floor_z) / cos(|angle| + width / 2) of the sensor (and within
+// max_range), and the sounding at most the ping's own noise draw (drawn as
+// the simulation draws it) farther. `box` holds the origin's XY and every
+// sounding's; `range` bounds every sounding's distance from the origin.
+struct PingReach {
+  Eigen::Vector2d min = Eigen::Vector2d::Zero(), max = Eigen::Vector2d::Zero();
+  double range = 0.0;
+};
+PingReach ping_reach(const SonarPing& pose, double yaw, const MultibeamOptions& options, double floor_z);
 
 // The unit directions of every sub-ray of one beam (exposed for tests): a
 // sunflower over the cone's disc.

@@ -130,10 +130,17 @@ SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const s
 // tiles its rays cross, and each tile is made alone, as the one map would
 // hold it. A new set (`set` empty) is made in `dir` with the frame a new map
 // would get, `tile_edge` and `margin`; otherwise its tiles are updated.
+//
+// `tile_row`: one job's share of a run (sonar2oct --tile-row): every ping is
+// read and routed, only the tiles of that row of the set's grid are made,
+// and a new set is joined (map::MapSet::join), so the jobs' tiles together
+// are the sequential run's, byte for byte. The report's counts are then the
+// whole input's, tiles_written the row's.
 SoundingInsertReport insert_pings_tiled(std::optional<map::MapSet>& set, const std::string& dir,
                                         const std::vector<SonarPing>& pings, const map::SensorModel& model,
                                         const map::NewMapOptions& new_map, double tile_edge, double margin,
-                                        const FootprintOptions& footprint, const ProgressFn& progress = {});
+                                        const FootprintOptions& footprint, const ProgressFn& progress = {},
+                                        std::optional<int> tile_row = std::nullopt);
 // Whether a file is a soundings table rather than GSF or an mblist listing
 // (by its first 64 KiB; false for "-").
 bool is_soundings_table_file(const std::string& path);
@@ -147,12 +154,14 @@ void for_each_soundings_piece(const std::string& path, double max_distance, std:
 // insert_pings_tiled from pings made in pieces: `produce` hands each piece,
 // in order, to the function it is given, and the pieces are inserted as
 // they come (a new set's frame from the first ping with soundings). The
-// tiles equal insert_pings_tiled's of all the pings at once.
+// tiles equal insert_pings_tiled's of all the pings at once. `tile_row` as
+// insert_pings_tiled's; a new set with a given frame origin is joined even
+// when no piece comes.
 SoundingInsertReport insert_ping_pieces_tiled(
     std::optional<map::MapSet>& set, const std::string& dir,
     const std::function<void(const std::function<void(std::vector<SonarPing>&&)>&)>& produce,
     const map::SensorModel& model, const map::NewMapOptions& new_map, double tile_edge, double margin,
-    const FootprintOptions& footprint, const ProgressFn& progress = {});
+    const FootprintOptions& footprint, const ProgressFn& progress = {}, std::optional<int> tile_row = std::nullopt);
 // The simulated multibeam pass into a map set, streamed (sonar2oct -t into a
 // set): the mesh file is cast against in chunks (TiledRaycaster, `chunks`),
 // the pings along `track` are simulated a piece of `piece_pings` at a time
@@ -163,9 +172,19 @@ SoundingInsertReport insert_ping_pieces_tiled(
 // '-': stdout) and inserted into the set as insert_ping_pieces_tiled does:
 // memory for a few chunks, a piece and a tile. The tiles and soundings equal
 // simulate_multibeam's over one Raycaster inserted by insert_pings_tiled.
+//
+// `tile_row`: one job's row of tiles (sonar2oct --tile-row). Only the pings
+// whose swath can reach the row are simulated: those whose ping_reach over
+// the mesh's lowest vertex, widened by the cone's footprint (with that
+// model) and two voxels, meets the row's band of y; the rest are left out
+// (simulated.pings_left_out). A new set's frame is the sequential run's:
+// from the first ping with soundings, simulated first (unless
+// new_map.frame_origin is given), and the set is joined. `soundings_out`
+// must then be empty (a job has only some of the pings): UsageError.
 struct StreamedPassReport {
   MultibeamReport simulated;
   SoundingInsertReport inserted;
+  bool any_soundings = false;  // some ping of the whole pass has a sounding (with tile_row: the first was simulated)
   // The caster's chunks: the mesh's triangles, the chunks holding any, their
   // edge (metres) and how many scene builds the pass took.
   std::size_t faces = 0, chunks = 0, chunk_builds = 0;
@@ -178,7 +197,8 @@ StreamedPassReport simulate_pass_into_map_set(std::optional<map::MapSet>& set, c
                                               const std::string& soundings_out, const map::SensorModel& model,
                                               const map::NewMapOptions& new_map, double tile_edge, double margin,
                                               const FootprintOptions& footprint, const ProgressFn& progress = {},
-                                              std::size_t piece_pings = 4096);
+                                              std::size_t piece_pings = 4096,
+                                              std::optional<int> tile_row = std::nullopt);
 // insert_pings_tiled from a soundings table file read in pieces: memory for
 // one piece and one tile, however long the survey.
 SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set, const std::string& dir,
@@ -186,7 +206,8 @@ SoundingInsertReport insert_soundings_file_tiled(std::optional<map::MapSet>& set
                                                  const map::SensorModel& model, const map::NewMapOptions& new_map,
                                                  double tile_edge, double margin, const FootprintOptions& footprint,
                                                  const ProgressFn& progress = {},
-                                                 std::size_t piece_bytes = std::size_t{64} << 20);
+                                                 std::size_t piece_bytes = std::size_t{64} << 20,
+                                                 std::optional<int> tile_row = std::nullopt);
 // The same with the default footprint (axis, 3 degrees).
 SoundingInsertReport insert_pings(std::optional<map::OccupancyMap>& map, const std::vector<SonarPing>& pings,
                                   const map::SensorModel& model, const map::NewMapOptions& new_map,

@@ -63,6 +63,8 @@ class TiledRaycaster : public RayTracer {
   std::size_t chunk_count() const;    // chunks holding at least one triangle
   std::size_t chunks_built() const;   // scene builds so far (a rebuilt chunk counts again)
   std::size_t face_count() const;
+  // The box of the mesh's vertices (zero for a mesh without one).
+  void bounds(Eigen::Vector3d& lo, Eigen::Vector3d& hi) const;
   bool streamed() const;              // the file was read in one pass, never whole
 
  private:
