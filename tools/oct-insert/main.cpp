@@ -25,6 +25,11 @@ int main(int argc, char** argv) {
                  "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
   cli::MapSetArgs map_set;
   cli::add_map_set_options(app, map_set);
+  int tile_row = 0;
+  app.add_option("--tile-row", tile_row,
+                 "Into a map set: write only row J of its tiles (tile_I_J.ot), one job of many (GNU parallel, a Slurm "
+                 "array); all rows' jobs write the sequential run's set")
+      ->check(CLI::Range(-1000000, 1000000));
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   cli::add_vector_option(app, "--origin", origin, 3, "Sensor origin X,Y,Z for every cloud, instead of each cloud's VIEWPOINT");
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
@@ -78,7 +83,10 @@ int main(int argc, char** argv) {
     options.validate();
     if (not_camera && options.supersede_m > 0.0) throw UsageError("--supersede applies to camera clouds, not with --not-camera");
 
-    if (map::MapSet::names_map_set(output) || map::MapSet::names_map_set(input_map)) {
+    const bool tiled = map::MapSet::names_map_set(output) || map::MapSet::names_map_set(input_map);
+    if (app.count("--tile-row") && !tiled) throw UsageError("--tile-row needs a map set (-o DIR/)");
+    if (tiled) {
+      const std::optional<int> row = app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt;
       if (!input_map.empty() && !(map::MapSet::names_map_set(output) && map::MapSet::names_map_set(input_map) &&
                                   io::same_file(input_map, output)))
         throw UsageError("a map set is updated in place: give it as both --map and --output");
@@ -88,12 +96,12 @@ int main(int argc, char** argv) {
       if (!input_map.empty()) set = map::MapSet::open(input_map);
       map::InsertReport report;
       const double edge = map_set.edge(new_map.resolution);
-      const map::TiledInsertReport tiled = map::insert_cloud_files_tiled(
-          set, output, clouds, options, new_map, edge, map_set.margin_for(edge), report,
-          tool.progress());
+      const map::TiledInsertReport written = map::insert_cloud_files_tiled(
+          set, output, clouds, options, new_map, edge, map_set.margin_for(edge), report, tool.progress(), row);
       tool.note("inserted " + std::to_string(report.points) + " points from " + std::to_string(report.clouds) +
                 " clouds" + (report.dropped_nan ? " (" + std::to_string(report.dropped_nan) + " NaN points skipped)" : "") +
-                "; wrote " + std::to_string(tiled.tiles_written) + " tiles");
+                "; wrote " + std::to_string(written.tiles_written) + " tiles" +
+                (row ? " of row " + std::to_string(*row) : std::string()));
       return;
     }
     if (map_set.given())

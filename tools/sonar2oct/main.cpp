@@ -54,6 +54,11 @@ int main(int argc, char** argv) {
                  "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
   cli::MapSetArgs map_set;
   cli::add_map_set_options(app, map_set);
+  int tile_row = 0;
+  app.add_option("--tile-row", tile_row,
+                 "Into a map set: write only row J of its tiles (tile_I_J.ot), one job of many (GNU parallel, a Slurm "
+                 "array); all rows' jobs write the sequential run's set")
+      ->check(CLI::Range(-1000000, 1000000));
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
@@ -122,6 +127,12 @@ int main(int argc, char** argv) {
     }
     if (app.count("--terrain-chunk") && !tiled_output(output, input_map))
       throw UsageError("--terrain-chunk needs a map set (-o DIR/)");
+    if (app.count("--tile-row") && !tiled_output(output, input_map))
+      throw UsageError("--tile-row needs a map set (-o DIR/)");
+    if (app.count("--tile-row") && !soundings_out.empty())
+      throw UsageError("--soundings-out needs the whole pass; a --tile-row job has only the pings that reach its row");
+    const std::optional<int> row = app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt;
+    const std::string row_note = row ? " of row " + std::to_string(*row) : std::string();
     if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     new_map.crs = crs;
     model.validate();
@@ -159,11 +170,12 @@ int main(int argc, char** argv) {
     const double set_margin = map_set.margin_for(edge);
     if (tiled && terrain_path.empty() && soundings_out.empty() && sim::is_soundings_table_file(input)) {
       // A soundings table streams in pieces of whole pings: memory for a piece and a tile.
-      const sim::SoundingInsertReport report = sim::insert_soundings_file_tiled(
-          set, output, input, max_distance, model, new_map, edge, set_margin, footprint, tool.progress());
+      const sim::SoundingInsertReport report =
+          sim::insert_soundings_file_tiled(set, output, input, max_distance, model, new_map, edge, set_margin, footprint,
+                                           tool.progress(), std::size_t{64} << 20, row);
       if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
       tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
-                " pings; wrote " + std::to_string(report.tiles_written) + " tiles");
+                " pings; wrote " + std::to_string(report.tiles_written) + " tiles" + row_note);
       return;
     }
     std::vector<sim::SonarPing> pings;
@@ -235,8 +247,11 @@ int main(int argc, char** argv) {
         chunks.chunk_edge = terrain_chunk;
         const sim::StreamedPassReport pass = sim::simulate_pass_into_map_set(
             set, output, *terrain, terrain::terrain_files(terrain_path)[0], track, beams, chunks, soundings_out, model,
-            new_map, edge, set_margin, footprint, tool.progress());
+            new_map, edge, set_margin, footprint, tool.progress(), 4096, row);
         const sim::MultibeamReport& simulated = pass.simulated;
+        if (row)
+          tool.note("row " + std::to_string(*row) + ": left out " + std::to_string(simulated.pings_left_out) +
+                    " pings whose swath cannot reach it");
         tool.note("simulated " + std::to_string(simulated.soundings) + " soundings in " +
                   std::to_string(simulated.pings) + " pings (" + std::to_string(simulated.beams_missed) +
                   " beams without a return, " + std::to_string(simulated.pings_empty) +
@@ -244,9 +259,10 @@ int main(int argc, char** argv) {
                   std::to_string(pass.chunks) + " chunks of " + human_number(pass.chunk_edge) + " m, " +
                   std::to_string(pass.chunk_builds) + " builds");
         const sim::SoundingInsertReport& report = pass.inserted;
-        if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
+        // A row's job may have no sounding where the pass has some elsewhere.
+        if (!pass.any_soundings) throw Error(display_name(input), "no soundings to insert");
         tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
-                  " pings; wrote " + std::to_string(report.tiles_written) + " tiles");
+                  " pings; wrote " + std::to_string(report.tiles_written) + " tiles" + row_note);
         return;
       }
       const sim::Raycaster caster(terrain->mesh);
@@ -259,11 +275,11 @@ int main(int argc, char** argv) {
     if (!soundings_out.empty()) sim::write_soundings_file(soundings_out, pings);
 
     if (tiled) {
-      const sim::SoundingInsertReport report =
-          sim::insert_pings_tiled(set, output, pings, model, new_map, edge, set_margin, footprint, tool.progress());
+      const sim::SoundingInsertReport report = sim::insert_pings_tiled(set, output, pings, model, new_map, edge,
+                                                                       set_margin, footprint, tool.progress(), row);
       if (report.soundings == 0) throw Error(display_name(input), "no soundings to insert");
       tool.note("inserted " + std::to_string(report.soundings) + " soundings from " + std::to_string(report.pings) +
-                " pings; wrote " + std::to_string(report.tiles_written) + " tiles");
+                " pings; wrote " + std::to_string(report.tiles_written) + " tiles" + row_note);
       return;
     }
     const sim::SoundingInsertReport report =
