@@ -158,10 +158,14 @@ class TiledInserter {
 
 // oct-insert into a map set: what insert_cloud_files does for one map. A new
 // set (`set` empty) is made in `dir` with the frame insert_cloud_files would
-// choose, `tile_edge` and `margin`.
+// choose, `tile_edge` and `margin`. With `tile_row`, one job of many
+// (oct-insert --tile-row): every cloud is read and routed, only that row's
+// tiles are made, and a new set is joined (MapSet::join), so the jobs' tiles
+// together are the sequential run's, byte for byte.
 TiledInsertReport insert_cloud_files_tiled(std::optional<MapSet>& set, const std::string& dir,
                                            const std::vector<std::string>& paths, const InsertOptions& options,
                                            const NewMapOptions& new_map, double tile_edge, double margin,
-                                           InsertReport& report, const ProgressFn& progress = {});
+                                           InsertReport& report, const ProgressFn& progress = {},
+                                           std::optional<int> tile_row = std::nullopt);
 
 }  // namespace auvsurvey::map
