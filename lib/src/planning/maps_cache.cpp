@@ -44,9 +44,9 @@ void put_stamp(std::string& out, const FileStamp& s) {
     out += " absent";
     return;
   }
-  std::snprintf(buffer, sizeof buffer, " dev=%" PRIu64 " ino=%" PRIu64 " size=%" PRIu64 " mtime=%" PRId64
+  std::snprintf(buffer, sizeof buffer, " mode=%o dev=%" PRIu64 " ino=%" PRIu64 " size=%" PRIu64 " mtime=%" PRId64
                                        " ctime=%" PRId64,
-                s.device, s.inode, s.size, s.mtime_ns, s.ctime_ns);
+                static_cast<unsigned>(s.mode), s.device, s.inode, s.size, s.mtime_ns, s.ctime_ns);
   out += buffer;
 }
 
@@ -102,11 +102,14 @@ std::string hex64(std::uint64_t v) {
 
 }  // namespace
 
+bool FileStamp::regular() const { return present && S_ISREG(static_cast<mode_t>(mode)); }
+
 FileStamp stamp_of(const std::string& path) {
   struct stat st {};
   FileStamp s;
-  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return s;
+  if (::stat(path.c_str(), &st) != 0) return s;
   s.present = true;
+  s.mode = static_cast<std::uint32_t>(st.st_mode);
   s.device = static_cast<std::uint64_t>(st.st_dev);
   s.inode = static_cast<std::uint64_t>(st.st_ino);
   s.size = static_cast<std::uint64_t>(st.st_size);
@@ -194,7 +197,7 @@ bool SetMapsCache::lookup(const BlockKey& key, std::size_t cells, std::vector<st
   if (dir_.empty()) return false;
   const std::string path = dir_ + "/" + key.name;
   const FileStamp own = stamp_of(path);
-  if (!own.present) return false;  // none yet (a FIFO or a device is never read)
+  if (!own.regular()) return false;  // none yet (a FIFO or a device is never read)
   Entry e;
   bool ok = false;
   try {

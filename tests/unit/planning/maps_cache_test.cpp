@@ -123,7 +123,10 @@ TEST_F(MapsCache, FileStampTellsAFileFromItsRewrite) {
   std::filesystem::rename(path("b"), f);
   EXPECT_NE(stamp_of(f), a);
   EXPECT_FALSE(stamp_of(path("none")).present);
-  EXPECT_FALSE(stamp_of(dir_.string()).present) << "a folder is no tile";
+  EXPECT_TRUE(a.regular());
+  const FileStamp folder = stamp_of(dir_.string());
+  EXPECT_TRUE(folder.present);
+  EXPECT_FALSE(folder.regular()) << "a folder is no tile";
 }
 
 TEST_F(MapsCache, CachedMapsAreTheTilesMapsAndOnlyChangedBlocksAreRead) {

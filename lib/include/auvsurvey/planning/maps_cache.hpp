@@ -43,16 +43,18 @@ namespace auvsurvey::planning {
 // What the cache's key holds of a file.
 struct FileStamp {
   bool present = false;
+  std::uint32_t mode = 0;  // st_mode: a folder or a FIFO in a tile's place is no tile
   std::uint64_t device = 0, inode = 0, size = 0;
   std::int64_t mtime_ns = 0, ctime_ns = 0;
   bool operator==(const FileStamp& o) const {
-    return present == o.present && device == o.device && inode == o.inode && size == o.size &&
+    return present == o.present && mode == o.mode && device == o.device && inode == o.inode && size == o.size &&
            mtime_ns == o.mtime_ns && ctime_ns == o.ctime_ns;
   }
   bool operator!=(const FileStamp& o) const { return !(*this == o); }
+  bool regular() const;
 };
-// stat(2) of the path (not present where it does not exist or is not a
-// regular file).
+// stat(2) of the path, following links as MapSet::has_tile does (not
+// present where it does not exist).
 FileStamp stamp_of(const std::string& path);
 
 // One block of the 2D maps: planning tiles [i0, i1) x [j0, j1) of the
