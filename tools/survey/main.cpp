@@ -7,6 +7,7 @@
 #include <auvsurvey/io/geodetic.hpp>
 #include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/io/polygon.hpp>
+#include <auvsurvey/map/map_set.hpp>
 #include <auvsurvey/survey/checkpoint.hpp>
 #include <auvsurvey/survey/survey.hpp>
 #include <auvsurvey/version.hpp>
@@ -84,9 +85,14 @@ int main(int argc, char** argv) {
   app.add_option("--budget", options.budget_m, "Camera-pass path length to fly at most, metres")
       ->check(cli::in_range(0.0, 1e6))->required();
   app.add_option("--log", log_path, "Log table to write, one row a score (CSV)")->required();
-  app.add_option("-o,--output", output, "Final map to write (.ot or .bt)")->required();
+  app.add_option("-o,--output", output,
+                 "Final map to write (.ot or .bt), or a new map set: a folder ending in '/', written at the end")
+      ->required();
   app.add_flag("--no-prior", no_prior, "No sonar pass: the camera pass starts from an empty map");
-  app.add_option("--prior-map", prior_map, "Start from this map instead of flying the sonar pass (.bt/.ot)");
+  app.add_option("--prior-map", prior_map,
+                 "Start from this map instead of flying the sonar pass (.bt/.ot, or a map set, read whole)");
+  cli::MapSetArgs map_set;
+  cli::add_map_set_options(app, map_set);
   double start_yaw_deg = 0.0;
   app.add_option("--start-yaw", start_yaw_deg, "")->group("");  // the old name of --start's heading (radians then)
   app.add_option("--start-label", options.start_label, "Name of the start in the log's start column")->capture_default_str();
@@ -251,6 +257,8 @@ int main(int argc, char** argv) {
     options.planner.adaptive.gain.method = metrics::gain_method_from_name(gain);
     for (const std::string* out : {&output, &log_path, &path_out, &mesh_out, &options.score_cache})
       if (*out == "-") throw UsageError("--log, --output and --path-out must name files");
+    const bool output_set = map::MapSet::names_map_set(output);
+    const bool prior_set = !prior_map.empty() && map::MapSet::names_map_set(prior_map);
     {
       // No output over the terrain's files, the prior or the cache, none on another (the score cache is both).
       std::vector<io::NamedPath> in = {{"--score-cache", options.score_cache}};
@@ -258,14 +266,20 @@ int main(int argc, char** argv) {
       if (!prior_map.empty()) in.push_back({"--prior-map", prior_map});
       if (!area_file.empty()) in.push_back({"--area-file", area_file});
       // prior.ot and out.bt share prior.frame, which -o rewrites with the same frame.
-      if (!prior_map.empty() && map::frame_sidecar_path(prior_map) != map::frame_sidecar_path(output))
+      if (!prior_map.empty() && !prior_set && map::frame_sidecar_path(prior_map) != map::frame_sidecar_path(output))
         in.push_back({"--prior-map", map::frame_sidecar_path(prior_map)});
-      io::check_run_paths(in, {{"-o", output}, {"the frame of -o", map::frame_sidecar_path(output)}, {"--log", log_path},
+      io::check_run_paths(in, {{"-o", output}, {"the frame of -o", output_set ? std::string() : map::frame_sidecar_path(output)}, {"--log", log_path},
                                {"--path-out", path_out}, {"--mesh-out", mesh_out}, {"the CRS of --mesh-out", io::crs_sidecar_path(mesh_out)},
                                {"--score-cache", options.score_cache}});
     }
     if (!mesh_out.empty() && io::extension(mesh_out) != "ply") throw UsageError("--mesh-out must name a .ply file");
-    map::map_format_for(output);
+    if (output_set) {
+      map::check_new_map_set_folder(output);
+    } else {
+      map::map_format_for(output);
+      if (map_set.given())
+        throw UsageError("--tile-edge and --margin describe a map set; " + output + " is one map (a map set's name ends in '/')");
+    }
     if (no_prior && !prior_map.empty()) throw UsageError("--no-prior and --prior-map contradict each other");
     if (!frame_origin.empty() && !prior_map.empty())
       throw UsageError("--frame-origin describes a new map; --prior-map keeps its own frame");
@@ -349,7 +363,8 @@ int main(int argc, char** argv) {
     if (resumed && resumed->checkpoint.terrain != terrain_key)
       throw Error(terrain_path, "is not the terrain the checkpoint in " + resume_dir + " was made over");
     std::optional<map::OccupancyMap> prior;
-    if (!prior_map.empty() && !resumed) prior = map::OccupancyMap::read(prior_map);
+    if (!prior_map.empty() && !resumed)
+      prior = prior_set ? map::MapSet::open(prior_map).merged() : map::OccupancyMap::read(prior_map);
 
     std::optional<survey::LogFile> log;
     io::TriangleMesh last_mesh;
@@ -401,11 +416,29 @@ int main(int argc, char** argv) {
     sigemptyset(&stop_action.sa_mask);
     sigaction(SIGINT, &stop_action, nullptr);
     sigaction(SIGTERM, &stop_action, nullptr);
+    // A set's grid is checked before the run: the prior set's, unless
+    // --tile-edge or --margin names another.
+    map::MapSetIndex set_grid;
+    if (output_set) {
+      set_grid.resolution = resumed ? resumed->map->resolution() : prior ? prior->resolution() : options.resolution;
+      set_grid.tile_edge = map_set.edge(set_grid.resolution);
+      set_grid.margin = map_set.margin_for(set_grid.tile_edge);
+      if (prior_set && !map_set.given()) {
+        const map::MapSetIndex grid = map::MapSet::open(prior_map).index();
+        set_grid.tile_edge = grid.tile_edge;
+        set_grid.margin = grid.margin;
+      }
+      set_grid.validate();
+    }
     const survey::SurveyResult result =
         resumed ? survey::resume_survey(terrain, options, callbacks, std::move(*resumed->map), std::move(resumed->path),
                                         resumed->checkpoint.state)
                 : survey::run_survey(terrain, options, callbacks, std::move(prior));
-    result.map.write(output);
+    if (output_set) {
+      map::write_map_as_set(result.map, output, set_grid.tile_edge, set_grid.margin);
+    } else {
+      result.map.write(output);
+    }
     if (!path_out.empty()) io::write_path_file(path_out, result.flown);
     if (!mesh_out.empty() && !last_mesh.faces.empty()) {
       io::write_ply(mesh_out, last_mesh);

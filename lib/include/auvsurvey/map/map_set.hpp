@@ -168,4 +168,13 @@ TiledInsertReport insert_cloud_files_tiled(std::optional<MapSet>& set, const std
                                            InsertReport& report, const ProgressFn& progress = {},
                                            std::optional<int> tile_row = std::nullopt);
 
+// A whole map cut into a new map set in `dir` (survey -o DIR/): the set's
+// frame and resolution are the map's, and each tile holding a voxel is
+// written (renamed into place with the run's other outputs: io::CommitGroup).
+// UsageError when `dir` exists and is not an empty folder
+// (check_new_map_set_folder, to call before a long run), or for a bad tile
+// edge or margin.
+MapSet write_map_as_set(const OccupancyMap& map, const std::string& dir, double tile_edge, double margin);
+void check_new_map_set_folder(const std::string& dir);
+
 }  // namespace auvsurvey::map
