@@ -87,7 +87,11 @@ TiledGridReport rugosity_tiles(const map::MapSet& set, const RugosityOptions& op
   const auto columns = detail::runs(g.nx, [&](std::size_t i) { return g.x_of(i); }, index.frame.origin.x(), index.tile_edge);
   const auto rows = detail::runs(g.ny, [&](std::size_t j) { return g.y_of(j); }, index.frame.origin.y(), index.tile_edge);
   std::size_t done = 0;
-  detail::MarginReader reader(set, std::min(margin, index.margin));
+  // Strips are cut only for the tiles whose cells are computed (a row job's row).
+  detail::MarginReader reader(set, std::min(margin, index.margin), [&](map::TileKey k) {
+    return !columns.empty() && !rows.empty() && k.x >= columns.front().tile && k.x <= columns.back().tile &&
+           (tile_row ? k.y == *tile_row : k.y >= rows.front().tile && k.y <= rows.back().tile);
+  });
   for (const detail::Run& r : rows) {
     if (tile_row && r.tile != *tile_row) continue;
     std::vector<GridPart> row;
