@@ -3,12 +3,15 @@
 
 #include <auvsurvey/core/error.hpp>
 #include <auvsurvey/io/file.hpp>
+#include <auvsurvey/io/mesh.hpp>
 #include <auvsurvey/terrain/grid.hpp>
 #include <auvsurvey/terrain/import.hpp>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "../scratch_dir.hpp"
 
@@ -154,4 +157,83 @@ TEST_F(ImportTest, RealReefAndCoral) {
     if (!std::isnan(z)) top = std::max(top, z);
   EXPECT_LE(top, hi.z() + 1e-6);
   EXPECT_GT(top, hi.z() - 0.01);
+}
+
+// DemTruth's blocks are import_truth_surface's mesh, face for face and bit
+// for bit, in its order: every face of the whole mesh whose cell lies in the
+// block, and no other (a map set's evaluation reads a DEM truth this way).
+TEST_F(ImportTest, DemTruthBlocksAreTheWholeMeshFaces) {
+  io::Raster r = bowl_depths();
+  // Cells of 0.1 m off a round origin: a window's own x_min + c dx would
+  // round otherwise than the whole grid's.
+  r.dx = r.dy = 0.1;
+  r.x_min = 500000.3;
+  r.y_max = 8700004.7;
+  r.bands[0][3 * 10 + 4] = NAN;  // holes: cells of three corners, and of fewer
+  r.bands[0][6 * 10 + 9] = NAN;
+  io::write_geotiff(path("bowl.tif"), r);
+  const TruthSurface whole = import_truth_surface(path("bowl.tif"));
+  std::unique_ptr<DemTruth> dem = DemTruth::open(path("bowl.tif"));
+  ASSERT_TRUE(dem);
+  EXPECT_EQ(dem->vertices(), whole.mesh.vertices.size());
+  double x_lo = INFINITY, x_hi = -INFINITY, y_lo = INFINITY, y_hi = -INFINITY, z_lo = INFINITY, z_hi = -INFINITY;
+  for (const auto& v : whole.mesh.vertices) {
+    x_lo = std::min(x_lo, v.x()), x_hi = std::max(x_hi, v.x());
+    y_lo = std::min(y_lo, v.y()), y_hi = std::max(y_hi, v.y());
+    z_lo = std::min(z_lo, v.z()), z_hi = std::max(z_hi, v.z());
+  }
+  EXPECT_EQ(dem->x_lo(), x_lo);
+  EXPECT_EQ(dem->x_hi(), x_hi);
+  EXPECT_EQ(dem->y_lo(), y_lo);
+  EXPECT_EQ(dem->y_hi(), y_hi);
+  EXPECT_EQ(dem->z_lo(), z_lo);
+  EXPECT_EQ(dem->z_hi(), z_hi);
+  // A face's corners, as numbers, for comparing faces of two meshes.
+  auto corners = [](const io::TriangleMesh& m, std::size_t f) {
+    std::array<double, 9> c{};
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) c[3 * k + a] = m.vertices[static_cast<std::size_t>(m.faces[f][k])][a];
+    return c;
+  };
+  for (const auto& [r0, r1, c0, c1] : {std::array<std::size_t, 4>{0, 7, 0, 9}, {2, 5, 3, 7}, {0, 1, 8, 9},
+                                       {5, 99, 6, 99}, {3, 4, 4, 5}}) {
+    const io::TriangleMesh block = dem->cells(r0, r1, c0, c1);
+    // The whole mesh's faces whose corners all lie in the block's rows and columns.
+    std::vector<std::array<double, 9>> expected;
+    for (std::size_t f = 0; f < whole.mesh.faces.size(); ++f) {
+      bool inside = true;
+      for (int k = 0; k < 3; ++k) {
+        const auto& v = whole.mesh.vertices[static_cast<std::size_t>(whole.mesh.faces[f][k])];
+        const double c = (v.x() - r.x_min) / r.dx - 0.5, row = (r.y_max - v.y()) / r.dy - 0.5;
+        inside = inside && c > static_cast<double>(c0) - 0.1 && c < static_cast<double>(c1) + 0.1 &&
+                 row > static_cast<double>(r0) - 0.1 && row < static_cast<double>(r1) + 0.1;
+      }
+      if (inside) expected.push_back(corners(whole.mesh, f));
+    }
+    ASSERT_EQ(block.faces.size(), expected.size()) << r0 << " " << c0;
+    for (std::size_t f = 0; f < expected.size(); ++f) EXPECT_EQ(corners(block, f), expected[f]) << f;
+  }
+  // What the whole import refuses, DemTruth refuses with its words.
+  io::Raster far = bowl_depths();
+  far.bands[0][5] = 2e7f;
+  io::write_geotiff(path("far.tif"), far);
+  std::string whole_error, dem_error;
+  try {
+    import_truth_surface(path("far.tif"));
+  } catch (const Error& e) {
+    whole_error = e.what();
+  }
+  try {
+    DemTruth::open(path("far.tif"));
+  } catch (const Error& e) {
+    dem_error = e.what();
+  }
+  EXPECT_FALSE(whole_error.empty());
+  EXPECT_EQ(dem_error, whole_error);
+  // A mesh is read whole.
+  io::TriangleMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  mesh.faces = {{0, 1, 2}};
+  io::write_ply(path("m.ply"), mesh);
+  EXPECT_FALSE(DemTruth::open(path("m.ply")));
 }
