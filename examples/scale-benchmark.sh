@@ -18,7 +18,12 @@
 # cropped to 30 m around the centre), its views go into the set, and the
 # step plans from the end of it over real frontiers (at most 100 m: also on
 # the one map, with the same horizon, whose path must be the same bytes, and
-# without a horizon, over the whole area).
+# without a horizon, over the whole area). Then the informed planner's step on
+# the set, planning 200 m (--plan-length), with its 2D maps cache
+# (--maps-cache): cold from the site's centre before the camera flies, then
+# warm from the end of the camera's step, where it reads again only the
+# blocks whose tiles the views changed (at most 100 m: the same bytes as
+# without the cache).
 set -e
 out=$1
 side=$2
@@ -45,7 +50,7 @@ same() {
     echo "the map set's $3 is the one map's, byte for byte" | tee -a table.md
 }
 cat table.md
-rm -rf prior rugosity gain
+rm -rf prior rugosity gain maps-cache
 stage "truth terrain (terrain-make, 0.1 m)" terrain-make -q --size "$side,$side" -r 0.1 --mesh-resolution 0.1 \
     --texture-resolution 0.1 -o truth
 plan-path --pattern zamboni --area "0,0,$side,$side" > path.csv 2>> log.txt
@@ -67,6 +72,8 @@ c=$(awk -v s="$side" 'BEGIN { print s / 2 }')
 area="0,0,$side,$side"
 stage "first step, prior alone, 10 m horizon (plan-path on the set)" plan-path -q -m proposed prior/ --area "$area" \
     --start "$c,$c,0" --horizon 10 -o step1.csv
+stage "first step, informed, 200 m plan, 2D maps cache cold (plan-path on the set)" plan-path -q -m informed \
+    prior/ --area "$area" --start "$c,$c,0" --plan-length 200 --maps-cache maps-cache -o informed1.csv
 crop=$(awk -v c="$c" 'BEGIN { printf "%s,%s,%s,%s", c - 15, c - 15, c + 15, c + 15 }')
 terrain-make -q truth.tif --crop "$crop" --mesh-resolution 0.1 --texture-resolution 0.1 -o camera-site 2>> log.txt
 rm -rf views
@@ -75,7 +82,15 @@ oct-insert -q -m prior/ -o prior/ views/*.pcd 2>> log.txt
 start=$(tail -1 step1.csv | awk -F, '{ printf "%s,%s,%s", $1, $2, $4 * 57.29578 }')
 stage "one replanning step, proposed, 10 m horizon (plan-path on the set)" plan-path -q -m proposed prior/ \
     --area "$area" --start "$start" --horizon 10 -o step2.csv
+stage "one replanning step, informed, 200 m plan, 2D maps cache warm (plan-path on the set)" plan-path -q \
+    -m informed prior/ --area "$area" --start "$start" --plan-length 200 --maps-cache maps-cache -o informed2.csv
 if [ "$side" -le 100 ] 2> /dev/null; then
+    plan-path -q -m informed prior/ --area "$area" --start "$start" --plan-length 200 -o informed2-nocache.csv
+    if ! cmp -s informed2-nocache.csv informed2.csv; then
+        echo "scale-benchmark: the informed step with the 2D maps cache differs from the step without it" >&2
+        exit 1
+    fi
+    echo "the informed step with the 2D maps cache is the step without it, byte for byte" | tee -a table.md
     oct-insert -q -m prior.ot -o map.ot views/*.pcd 2>> log.txt
     stage "one replanning step, proposed, 10 m horizon, one map" plan-path -q -m proposed map.ot --area "$area" \
         --start "$start" --horizon 10 -o one-step2.csv
