@@ -431,9 +431,17 @@ class MeshTruth final : public TruthBlocks {
     z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
     for (const auto& v : mesh.vertices) z_lo = std::min(z_lo, v.z()), z_hi = std::max(z_hi, v.z());
     origin = mesh.vertices[static_cast<std::size_t>(mesh.faces.front()[0])];
+    // Counted first, so that each bucket holds its faces and no spare room.
+    std::map<std::pair<long, long>, std::size_t> counts;
     for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
       const auto [lo, hi] = face_box(f);
       total += triangle_area(corner(f, 0), corner(f, 1), corner(f, 2));
+      for (long y = cell(lo.y()); y <= cell(hi.y()); ++y)
+        for (long x = cell(lo.x()); x <= cell(hi.x()); ++x) ++counts[{y, x}];
+    }
+    for (const auto& [key, n] : counts) buckets_[key].reserve(n);
+    for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+      const auto [lo, hi] = face_box(f);
       for (long y = cell(lo.y()); y <= cell(hi.y()); ++y)
         for (long x = cell(lo.x()); x <= cell(hi.x()); ++x) buckets_[{y, x}].push_back(static_cast<std::uint32_t>(f));
     }
