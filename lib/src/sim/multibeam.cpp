@@ -380,9 +380,10 @@ std::optional<SonarPing> first_ping_with_soundings(const terrain::Terrain& terra
   const double first_angle = -0.5 * static_cast<double>(beams - 1) * options.beam_spacing_deg;
   const BeamPattern disc = disc_pattern(options.beam_width_deg, options.rays_per_beam),
                     line = line_pattern(options.beam_width_deg, options.rays_per_beam);
+  // Batches of 1, 2, 4, ... up to `batch`: the first ping usually has soundings.
   batch = std::max<std::size_t>(batch, 1);
-  for (std::size_t begin = 0; begin < poses.size(); begin += batch) {
-    const std::size_t n = std::min(batch, poses.size() - begin);
+  for (std::size_t begin = 0, size = 1; begin < poses.size(); begin += size, size = std::min(2 * size, batch)) {
+    const std::size_t n = std::min(size, poses.size() - begin);
     parallel_for(n, [&](std::size_t i) {
       simulate_ping(poses[begin + i], yaws[begin + i], caster, options, beams, first_angle, disc, line);
     });

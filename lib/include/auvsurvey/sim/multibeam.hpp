@@ -161,8 +161,8 @@ MultibeamReport simulate_multibeam_pieces(const terrain::Terrain& terrain, const
                                           const std::function<void(std::vector<SonarPing>&&)>& each,
                                           const ProgressFn& progress = {}, const PingFilter& keep = {});
 // The first ping of the track with a sounding, as simulate_multibeam gives
-// it, simulated from the track's start `batch` pings at a time; none when no
-// ping has one.
+// it, simulated from the track's start in batches of 1, 2, 4, ... up to
+// `batch` pings; none when no ping has one.
 std::optional<SonarPing> first_ping_with_soundings(const terrain::Terrain& terrain, const GroundHeights& ground,
                                                    const RayTracer& caster, const std::vector<TrackPoint>& track,
                                                    const MultibeamOptions& options, std::size_t batch = 64);
