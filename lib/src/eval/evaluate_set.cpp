@@ -560,42 +560,79 @@ double xy_gap(const Eigen::Vector3d& p, const Eigen::Vector2d& min, const Eigen:
 // 1e7 m, whose ulp is 2e-9 m), with room to spare.
 double slack(const Eigen::Vector3d& p) { return 1e-9 + 1e-12 * (std::abs(p.x()) + std::abs(p.y())); }
 
+// The box of tile (tx, ty), MapSet::box_of's arithmetic, for any column and
+// row (a TileKey's int may not hold them far from the frame).
+void tile_box(const map::MapSet& set, long tx, long ty, Eigen::Vector2d& min, Eigen::Vector2d& max) {
+  min = set.index().frame.origin.head<2>() +
+        Eigen::Vector2d(static_cast<double>(tx), static_cast<double>(ty)) * set.index().tile_edge;
+  max = min + Eigen::Vector2d::Constant(set.index().tile_edge);
+}
+
 // The distances of points[i] for i in `which` (all in the box [from_min,
 // from_max]) to the nearest face of the blocks that block(min, max) gives of
 // the tiles [tx0, tx1] x [ty0, ty1] (the faces that meet each tile's box,
 // moved by up to `shift`), lowering best[i] (the distance to some face
-// already). Tiles are visited in the order of their XY gap from the box, a
-// tile's block queried for the points it may hold a nearer face for, until
-// no tile left can: one block held at a time, and the minimum over the
-// blocks is the whole mesh's distance.
+// already). Tiles are visited in square rings about the box's tile, a tile's
+// block queried for the points it may hold a nearer face for, until a ring
+// lies farther in XY than any point's distance still to beat: one block held
+// at a time, and the minimum over the blocks is the whole mesh's distance.
 template <class BlockFn>
 void nearest_over_tiles(const map::MapSet& set, long tx0, long tx1, long ty0, long ty1,
                         const Eigen::Vector2d& from_min, const Eigen::Vector2d& from_max, double shift,
                         const std::vector<Eigen::Vector3d>& points, const std::vector<std::size_t>& which,
                         std::vector<double>& best, const Eigen::Vector3d& origin, BlockFn&& block) {
-  std::vector<std::pair<double, std::pair<long, long>>> order;
+  if (which.empty() || tx0 > tx1 || ty0 > ty1) return;
+  // The ring's centre: the tile of the box's middle, brought into the range.
+  const double edge = set.index().tile_edge;
+  const Eigen::Vector2d mid = 0.5 * (from_min + from_max) - set.index().frame.origin.head<2>();
+  auto centre = [&](double v, long lo, long hi) {
+    const double t = std::floor(v / edge);
+    return std::isnan(t) ? lo : static_cast<long>(std::clamp(t, static_cast<double>(lo), static_cast<double>(hi)));
+  };
+  const long cx = centre(mid.x(), tx0, tx1), cy = centre(mid.y(), ty0, ty1);
+  const long rings = std::max({cx - tx0, tx1 - cx, cy - ty0, ty1 - cy});
   Eigen::Vector2d min, max;
-  for (long ty = ty0; ty <= ty1; ++ty)
-    for (long tx = tx0; tx <= tx1; ++tx) {
-      set.box_of(map::TileKey{static_cast<int>(tx), static_cast<int>(ty)}, min, max);
-      const double gap = std::hypot(std::max({min.x() - from_max.x(), 0.0, from_min.x() - max.x()}),
-                                    std::max({min.y() - from_max.y(), 0.0, from_min.y() - max.y()}));
-      order.push_back({gap, {ty, tx}});
-    }
-  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& [gap, tile] : order) {
+  // The XY gap from the box to a tile box, and its X (Y) part alone: no
+  // greater than the gap of any tile of that column (row).
+  auto gap_x = [&](double lo, double hi) { return std::max({lo - from_max.x(), 0.0, from_min.x() - hi}); };
+  auto gap_y = [&](double lo, double hi) { return std::max({lo - from_max.y(), 0.0, from_min.y() - hi}); };
+  auto visit = [&](long tx, long ty) {
     double worst = 0.0;
     for (const std::size_t i : which) worst = std::max(worst, best[i] + slack(points[i]));
-    if (!(gap - shift < worst)) break;
-    set.box_of(map::TileKey{static_cast<int>(tile.second), static_cast<int>(tile.first)}, min, max);
+    tile_box(set, tx, ty, min, max);
+    const double gap = std::hypot(gap_x(min.x(), max.x()), gap_y(min.y(), max.y()));
+    if (!(gap - shift < worst)) return;
     std::vector<std::size_t> near;
     for (const std::size_t i : which)
       if (xy_gap(points[i], min, max) - shift < best[i] + slack(points[i])) near.push_back(i);
-    if (near.empty()) continue;
+    if (near.empty()) return;
     const io::TriangleMesh faces = block(min, max);
-    if (!has_area(faces)) continue;
+    if (!has_area(faces)) return;
     const SurfaceDistance distance(faces, origin);
     for (const std::size_t i : near) best[i] = std::min(best[i], distance.distance(points[i]));
+  };
+  for (long k = 0; k <= rings; ++k) {
+    if (k > 0) {
+      // Ring k and those past it lie in columns cx -+ k and beyond or rows
+      // cy -+ k and beyond, whose gaps only grow outward.
+      double worst = 0.0;
+      for (const std::size_t i : which) worst = std::max(worst, best[i] + slack(points[i]));
+      Eigen::Vector2d a, b, c, d;
+      tile_box(set, cx - k, cy - k, a, b);
+      tile_box(set, cx + k, cy + k, c, d);
+      const double ring_gap = std::min({gap_x(a.x(), b.x()), gap_x(c.x(), d.x()), gap_y(a.y(), b.y()), gap_y(c.y(), d.y())});
+      if (!(ring_gap - shift < worst)) break;
+    }
+    const long x0 = std::max(cx - k, tx0), x1 = std::min(cx + k, tx1);
+    const long y0 = std::max(cy - k + 1, ty0), y1 = std::min(cy + k - 1, ty1);
+    if (cy - k >= ty0)
+      for (long tx = x0; tx <= x1; ++tx) visit(tx, cy - k);
+    if (k > 0 && cy + k <= ty1)
+      for (long tx = x0; tx <= x1; ++tx) visit(tx, cy + k);
+    if (k > 0 && cx - k >= tx0)
+      for (long ty = y0; ty <= y1; ++ty) visit(cx - k, ty);
+    if (k > 0 && cx + k <= tx1)
+      for (long ty = y0; ty <= y1; ++ty) visit(cx + k, ty);
   }
 }
 
@@ -644,7 +681,7 @@ void sample_truth(TruthBlocks& truth, const Area& area, const EvaluationOptions&
 // truth's wherever no face outside can be nearer. The margin starts at 1 m
 // and doubles for the points it does not decide, up to the tile's edge; the
 // points still left (farther from the truth than that) are measured against
-// the truth's tiles, nearest first (nearest_over_tiles): the same distance,
+// the truth's tiles in rings about theirs (nearest_over_tiles): the same distance,
 // with no more than a tile's faces held.
 constexpr double kTruthMargin = 1.0;  // metres
 
@@ -661,7 +698,7 @@ std::vector<double> distances_to_truth(const SitePoints& site, const map::MapSet
   const long ty0 = site.tile_y(truth.bounds.min.y()), ty1 = site.tile_y(truth.bounds.max.y());
   for (const auto& [tile, indices] : points_of) {
     Eigen::Vector2d min, max;
-    set.box_of(map::TileKey{static_cast<int>(tile.second), static_cast<int>(tile.first)}, min, max);
+    tile_box(set, tile.second, tile.first, min, max);
     std::vector<std::size_t> pending = indices;
     for (double margin = kTruthMargin; !pending.empty(); margin *= 2.0) {
       const io::TriangleMesh part = truth.block(min.array() - margin, max.array() + margin);
@@ -685,7 +722,7 @@ std::vector<double> distances_to_truth(const SitePoints& site, const map::MapSet
       }
       pending.swap(farther);
       if (!pending.empty() && margin >= limit) {
-        // Farther from the truth than that: the truth's tiles, nearest first.
+        // Farther from the truth than that: the truth's tiles, in rings about this one.
         nearest_over_tiles(set, tx0, tx1, ty0, ty1, min, max, 0.0, points, pending, best, truth.origin,
                            [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return truth.block(a, b); });
         for (const std::size_t i : pending) out[i] = best[i];
@@ -950,7 +987,7 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
         }
         if (farther.empty()) break;
         if (grow >= grow_limit) {
-          // No reconstruction within about a tile: the tiles, nearest first.
+          // No reconstruction within about a tile: the tiles, in rings about this one.
           nearest_over_tiles(set, site.tile_x(grid.x(0)), site.tile_x(grid.x(grid.nx - 1)),
                              site.tile_y(grid.y(0)), site.tile_y(grid.y(grid.ny - 1)), tile_min, tile_max,
                              tiles.shift(), truth_samples, farther, best, first_vertex,
