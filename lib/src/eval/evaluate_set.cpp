@@ -432,16 +432,23 @@ class MeshTruth final : public TruthBlocks {
     for (const auto& v : mesh.vertices) z_lo = std::min(z_lo, v.z()), z_hi = std::max(z_hi, v.z());
     origin = mesh.vertices[static_cast<std::size_t>(mesh.faces.front()[0])];
     // Counted first, so that each bucket holds its faces and no spare room.
+    // A face over more than a few buckets (a skirt or base under the site)
+    // is kept once, in wide_, rather than in each.
     std::map<std::pair<long, long>, std::size_t> counts;
     for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
       const auto [lo, hi] = face_box(f);
       total += triangle_area(corner(f, 0), corner(f, 1), corner(f, 2));
+      if (wide(lo, hi)) {
+        wide_.push_back(static_cast<std::uint32_t>(f));
+        continue;
+      }
       for (long y = cell(lo.y()); y <= cell(hi.y()); ++y)
         for (long x = cell(lo.x()); x <= cell(hi.x()); ++x) ++counts[{y, x}];
     }
     for (const auto& [key, n] : counts) buckets_[key].reserve(n);
     for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
       const auto [lo, hi] = face_box(f);
+      if (wide(lo, hi)) continue;
       for (long y = cell(lo.y()); y <= cell(hi.y()); ++y)
         for (long x = cell(lo.x()); x <= cell(hi.x()); ++x) buckets_[{y, x}].push_back(static_cast<std::uint32_t>(f));
     }
@@ -463,8 +470,11 @@ class MeshTruth final : public TruthBlocks {
       }
     std::sort(faces.begin(), faces.end());
     faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+    // The wide faces, in face order among the others (no face is in both).
+    std::vector<std::uint32_t> all(faces.size() + wide_.size());
+    std::merge(faces.begin(), faces.end(), wide_.begin(), wide_.end(), all.begin());
     io::TriangleMesh part;
-    for (const std::uint32_t f : faces) {
+    for (const std::uint32_t f : all) {
       const auto [lo, hi] = face_box(f);
       if (hi.x() >= min.x() && lo.x() <= max.x() && hi.y() >= min.y() && lo.y() <= max.y()) add(part, f);
     }
@@ -484,6 +494,12 @@ class MeshTruth final : public TruthBlocks {
   long cell(double v) const {
     return static_cast<long>(std::clamp(std::floor(v / bucket_), -1e15, 1e15));
   }
+  // Whether the face's box spans more than kWideBuckets buckets.
+  static constexpr double kWideBuckets = 16.0;
+  bool wide(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) const {
+    return static_cast<double>(cell(hi.x()) - cell(lo.x()) + 1) * static_cast<double>(cell(hi.y()) - cell(lo.y()) + 1) >
+           kWideBuckets;
+  }
   void add(io::TriangleMesh& part, std::size_t f) const {
     const int first = static_cast<int>(part.vertices.size());
     for (int k = 0; k < 3; ++k) part.vertices.push_back(corner(f, k));
@@ -492,6 +508,7 @@ class MeshTruth final : public TruthBlocks {
   const io::TriangleMesh& mesh_;
   double bucket_;
   std::map<std::pair<long, long>, std::vector<std::uint32_t>> buckets_;
+  std::vector<std::uint32_t> wide_;  // in face order
 };
 
 // Cells of a run of a DEM's sweep.

@@ -169,6 +169,38 @@ TEST_F(MapSetEvaluation, WarnsOfFarPointsAsTheOneMap) {
   }
 }
 
+// A truth with a base triangle under the whole site (over 300 buckets of
+// the 1.6 m tiles, kept out of them) and most of its samples on that base,
+// far from the survey (found in rings of tiles): still the one map's result.
+TEST_F(MapSetEvaluation, EqualsTheOneMapWithAWideBaseFace) {
+  const auto scans = site_scans();
+  map::OccupancyMap one(0.1);
+  for (const auto& s : scans) map::apply_scan(one, s);
+  io::TriangleMesh truth = eval::synthetic::grid_mesh(
+      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  const int base = static_cast<int>(truth.vertices.size());
+  truth.vertices.insert(truth.vertices.end(), {{-10.0, -10.0, -3.0}, {20.0, -10.0, -3.0}, {5.0, 20.0, -3.0}});
+  truth.faces.insert(truth.faces.begin() + static_cast<std::ptrdiff_t>(truth.faces.size() / 2),
+                     Eigen::Vector3i(base, base + 1, base + 2));
+  eval::EvaluationOptions options;
+  options.icp = false;
+  options.samples = 3000;
+  options.window_sizes = {1.0};
+  options.keep_samples = options.keep_windows = true;
+  map::MapSetIndex index;
+  index.tile_edge = 1.6;
+  index.margin = 1.6;
+  const map::MapSet set = map::MapSet::create(path("set"), index);
+  map::TiledInserter inserter(set, false);
+  for (const auto& s : scans) inserter.add(s, "scan");
+  inserter.finish();
+  const auto top = metrics::TopSurface::subvoxel;
+  const auto expected = eval::evaluate(eval::surface_points(one, std::nullopt, top), 0.1, truth, options);
+  const auto got = eval::evaluate_map_set(set, top, 0.5, truth, options);
+  EXPECT_GT(expected.from_truth.max, 2.0);
+  expect_same(expected, got, "wide base face");
+}
+
 TEST_F(MapSetEvaluation, RefusesPoisson) {
   map::MapSetIndex index;
   const map::MapSet set = map::MapSet::create(path("set"), index);
