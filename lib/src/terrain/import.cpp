@@ -127,6 +127,24 @@ void check_cells(std::uint64_t n, std::uint64_t limit, const char* what) {
     throw Error(std::string(what) + ": " + std::to_string(n) + " cells exceed the limit of " + std::to_string(limit));
 }
 
+// The faces mesh_from_dem makes of the cells between a row of heights and
+// the next one south (cols heights each): two where all four corners are
+// valid, one where three are.
+std::uint64_t row_faces(const float* north, const float* south, std::size_t cols) {
+  std::uint64_t n = 0;
+  for (std::size_t c = 0; c + 1 < cols; ++c) {
+    const int present =
+        !std::isnan(north[c]) + !std::isnan(north[c + 1]) + !std::isnan(south[c]) + !std::isnan(south[c + 1]);
+    n += present == 4 ? 2 : present == 3 ? 1 : 0;
+  }
+  return n;
+}
+
+// A DEM's mesh needs a face: every DEM import's one Error.
+void check_dem_faces(std::uint64_t faces, const std::string& name) {
+  if (faces == 0) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+}
+
 // Heights beyond 10,000 km and positions beyond 1e9 m are no seafloor: they
 // come from corrupt data, and the ray caster and the map cannot hold them.
 void check_reach(double x, double y, double z, const std::string& name) {
@@ -198,7 +216,7 @@ void import_dem(io::Raster raster, const ImportOptions& o, ImportReport& rep, co
     for (double zz : z)
       if (!std::isnan(zz)) t.mesh.vertices[v++].z() = zz;
   }
-  if (t.mesh.faces.empty()) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+  check_dem_faces(t.mesh.faces.size(), name);
 }
 
 }  // namespace
@@ -487,15 +505,6 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
   const std::size_t cols = dem.cols;
   std::vector<std::uint64_t> first_vertex(dem.rows + 1, 0);
   std::vector<float> above(cols), below(cols);
-  auto triangles = [&](const float* north, const float* south) {
-    std::uint64_t n = 0;
-    for (std::size_t c = 0; c + 1 < cols; ++c) {
-      const int present = !std::isnan(north[c]) + !std::isnan(north[c + 1]) + !std::isnan(south[c]) +
-                          !std::isnan(south[c + 1]);
-      n += present == 4 ? 2 : present == 3 ? 1 : 0;
-    }
-    return n;
-  };
   for (std::size_t r = 0; r < dem.rows; ++r) {
     rows.read(r, below.data());
     std::uint64_t valid = 0;
@@ -505,13 +514,13 @@ std::optional<BandedTerrain> import_dem_in_bands(const std::string& path, const 
         ++valid;
       }
     first_vertex[r + 1] = first_vertex[r] + valid;
-    if (r > 0) result.mesh_faces += triangles(above.data(), below.data());
+    if (r > 0) result.mesh_faces += row_faces(above.data(), below.data(), cols);
     std::swap(above, below);
     report_progress(progress, "counting", r + 1, dem.rows);
   }
   result.mesh_vertices = first_vertex[dem.rows];
   if (result.mesh_vertices == 0) throw Error(name, "the DEM has no valid cell (all no data)");
-  if (result.mesh_faces == 0) throw Error(name, "the DEM has no two adjacent valid cells to make a surface of");
+  check_dem_faces(result.mesh_faces, name);
   if (result.mesh_vertices > kMaxStreamedMeshVertices)
     throw Error(name, "its " + std::to_string(result.mesh_vertices) + " valid cells exceed the mesh's limit of " +
                           std::to_string(kMaxStreamedMeshVertices) +
@@ -659,11 +668,18 @@ std::unique_ptr<DemTruth> DemTruth::open(const std::string& path, const std::str
   // reach, some valid cell, and no more than a mesh's index holds.
   check_reach(s.grid.x_min, s.grid.y_max, 0.0, s.name);
   const std::size_t cols = s.grid.cols, band = std::max<std::size_t>(1, kBandCells / std::max<std::size_t>(cols, 1));
-  std::vector<float> rows(band * cols);
+  std::vector<float> rows(band * cols), last(cols);
   bool any = false;
+  std::uint64_t faces = 0;
   for (std::size_t r0 = 0; r0 < s.grid.rows; r0 += band) {
     const std::size_t n = std::min(band, s.grid.rows - r0);
     s.reader->read_rows(r0, n, rows.data());
+    // The faces between the rows (and the band's first row and the last before it).
+    if (faces == 0) {
+      if (r0 > 0) faces += row_faces(last.data(), rows.data(), cols);
+      for (std::size_t i = 1; i < n && faces == 0; ++i) faces += row_faces(&rows[(i - 1) * cols], &rows[i * cols], cols);
+      std::copy_n(rows.begin() + static_cast<std::ptrdiff_t>((n - 1) * cols), cols, last.begin());
+    }
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t c = 0; c < cols; ++c) {
         const float z = rows[i * cols + c];
@@ -681,6 +697,7 @@ std::unique_ptr<DemTruth> DemTruth::open(const std::string& path, const std::str
   if (!any) throw Error(s.name, "the DEM has no valid cell (all no data)");
   if (s.vertices > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw Error("DEM has too many cells for a mesh");
+  check_dem_faces(faces, s.name);
   return t;
 }
 

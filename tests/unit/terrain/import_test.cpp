@@ -237,3 +237,30 @@ TEST_F(ImportTest, DemTruthBlocksAreTheWholeMeshFaces) {
   io::write_ply(path("m.ply"), mesh);
   EXPECT_FALSE(DemTruth::open(path("m.ply")));
 }
+
+// Valid cells that never make a face (a checkerboard): DemTruth refuses
+// such a DEM as the whole import does, in the same words.
+TEST_F(ImportTest, DemTruthRefusesADemOfNoFaceAsTheWholeImport) {
+  io::Raster sparse = bowl_depths();
+  for (std::size_t r = 0; r < sparse.rows; ++r)
+    for (std::size_t c = 0; c < sparse.cols; ++c)
+      if ((r + c) % 2 == 1) sparse.bands[0][r * sparse.cols + c] = std::nanf("");
+  io::write_geotiff(path("sparse.tif"), sparse);
+  std::string whole_error, dem_error;
+  try {
+    import_truth_surface(path("sparse.tif"));
+  } catch (const Error& e) {
+    whole_error = e.what();
+  }
+  try {
+    DemTruth::open(path("sparse.tif"));
+  } catch (const Error& e) {
+    dem_error = e.what();
+  }
+  EXPECT_NE(whole_error.find("no two adjacent valid cells"), std::string::npos) << whole_error;
+  EXPECT_EQ(dem_error, whole_error);
+  // One more valid cell makes a face: DemTruth opens it.
+  sparse.bands[0][0] = sparse.bands[0][1] = 19.0f;
+  io::write_geotiff(path("sparse2.tif"), sparse);
+  EXPECT_TRUE(DemTruth::open(path("sparse2.tif")));
+}
