@@ -416,26 +416,22 @@ int main(int argc, char** argv) {
     sigemptyset(&stop_action.sa_mask);
     sigaction(SIGINT, &stop_action, nullptr);
     sigaction(SIGTERM, &stop_action, nullptr);
-    // A set's grid is checked before the run: the prior set's, unless
-    // --tile-edge or --margin names another.
-    map::MapSetIndex set_grid;
+    // A set's grid is checked before the run.
+    std::optional<map::MapSetIndex> set_grid;
     if (output_set) {
-      set_grid.resolution = resumed ? resumed->map->resolution() : prior ? prior->resolution() : options.resolution;
-      set_grid.tile_edge = map_set.edge(set_grid.resolution);
-      set_grid.margin = map_set.margin_for(set_grid.tile_edge);
-      if (prior_set && !map_set.given()) {
-        const map::MapSetIndex grid = map::MapSet::open(prior_map).index();
-        set_grid.tile_edge = grid.tile_edge;
-        set_grid.margin = grid.margin;
-      }
-      set_grid.validate();
+      const std::optional<map::MapSetIndex> like =
+          prior_set ? std::optional(map::MapSet::open(prior_map).index()) : std::nullopt;
+      set_grid = map::new_map_set_grid(
+          resumed ? resumed->map->resolution() : prior ? prior->resolution() : options.resolution,
+          map_set.tile_edge_option->count() ? std::optional(map_set.tile_edge) : std::nullopt,
+          map_set.margin_option->count() ? std::optional(map_set.margin) : std::nullopt, like ? &*like : nullptr);
     }
     const survey::SurveyResult result =
         resumed ? survey::resume_survey(terrain, options, callbacks, std::move(*resumed->map), std::move(resumed->path),
                                         resumed->checkpoint.state)
                 : survey::run_survey(terrain, options, callbacks, std::move(prior));
     if (output_set) {
-      map::write_map_as_set(result.map, output, set_grid.tile_edge, set_grid.margin);
+      map::write_map_as_set(result.map, output, *set_grid);
     } else {
       result.map.write(output);
     }

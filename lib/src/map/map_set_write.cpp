@@ -1,5 +1,6 @@
 // One map written as a map set (map_set.hpp): survey -o DIR/, whose loop
 // holds the site in one map and cuts it into tiles only at the end.
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <system_error>
@@ -10,21 +11,41 @@
 namespace auvsurvey::map {
 namespace fs = std::filesystem;
 
-void check_new_map_set_folder(const std::string& dir) {
+namespace {
+
+// "" when `dir` may take a new set (missing, or an empty folder), else why not.
+std::string why_not_new(const std::string& dir) {
   std::error_code ec;
-  if (!fs::exists(dir, ec)) return;
-  if (!fs::is_directory(dir, ec)) throw UsageError(dir + " exists and is not a folder, so cannot be a new map set");
-  if (!fs::is_empty(dir, ec)) throw UsageError(dir + " is not empty: a new map set goes into a new or empty folder");
+  if (!fs::exists(dir, ec)) return "";
+  if (!fs::is_directory(dir, ec)) return "exists and is not a folder, so cannot be a new map set";
+  if (!fs::is_empty(dir, ec)) return "is not empty: a new map set goes into a new or empty folder";
+  return "";
 }
 
-MapSet write_map_as_set(const OccupancyMap& map, const std::string& dir, double tile_edge, double margin) {
+}  // namespace
+
+void check_new_map_set_folder(const std::string& dir) {
+  if (const std::string why = why_not_new(dir); !why.empty()) throw UsageError(dir + " " + why);
+}
+
+MapSetIndex new_map_set_grid(double resolution, std::optional<double> tile_edge, std::optional<double> margin,
+                             const MapSetIndex* like) {
   MapSetIndex index;
+  index.resolution = resolution;
+  index.tile_edge = tile_edge ? *tile_edge : like ? like->tile_edge : MapSetIndex::default_tile_edge(index.resolution);
+  index.margin = margin ? *margin : like ? like->margin : std::min(MapSetIndex{}.margin, index.tile_edge);
+  index.validate();
+  return index;
+}
+
+MapSet write_map_as_set(const OccupancyMap& map, const std::string& dir, const MapSetIndex& grid) {
+  MapSetIndex index = grid;
   index.resolution = map.resolution();
-  index.tile_edge = tile_edge;
-  index.margin = margin;
   index.frame = map.frame();
   index.validate();
-  check_new_map_set_folder(dir);
+  // Checked before the run too (check_new_map_set_folder): here the folder
+  // filled while the run went on.
+  if (const std::string why = why_not_new(dir); !why.empty()) throw Error(dir, why);
   // Like every output of a run, the index and tiles are renamed into place
   // only when the run succeeds (io::CommitGroup).
   MapSet set = MapSet::create(dir, index);

@@ -169,12 +169,18 @@ TiledInsertReport insert_cloud_files_tiled(std::optional<MapSet>& set, const std
                                            std::optional<int> tile_row = std::nullopt);
 
 // A whole map cut into a new map set in `dir` (survey -o DIR/): the set's
-// frame and resolution are the map's, and each tile holding a voxel is
-// written (renamed into place with the run's other outputs: io::CommitGroup).
-// UsageError when `dir` exists and is not an empty folder
-// (check_new_map_set_folder, to call before a long run), or for a bad tile
-// edge or margin.
-MapSet write_map_as_set(const OccupancyMap& map, const std::string& dir, double tile_edge, double margin);
+// frame and resolution are the map's, its tile edge and margin `grid`'s, and
+// each tile holding a voxel is written (renamed into place with the run's
+// other outputs: io::CommitGroup). Error when `dir` exists and is not an
+// empty folder: check_new_map_set_folder says so (UsageError) before a long
+// run.
+MapSet write_map_as_set(const OccupancyMap& map, const std::string& dir, const MapSetIndex& grid);
 void check_new_map_set_folder(const std::string& dir);
+// The grid of a set cut from a map of `resolution` (write_map_as_set sets
+// the frame): each of `tile_edge` and `margin` given, else the `like` set's
+// (the prior's), else the defaults (256 voxels; 5 m, or the tile edge where
+// less). UsageError for a bad one.
+MapSetIndex new_map_set_grid(double resolution, std::optional<double> tile_edge, std::optional<double> margin,
+                             const MapSetIndex* like = nullptr);
 
 }  // namespace auvsurvey::map
