@@ -2,10 +2,13 @@
 # The gain map of a map set as a Slurm array, one task a row of tiles
 # (oct-infogain --tile-row; auvsurvey-formats(5), "Map sets"):
 #
-#   sbatch --array=0-39 --export=SET=site/,AREA=0,0,1000,1000,OUT=products \
+#   AREA=0,0,1000,1000 sbatch --array=0-39 --export=ALL,SET=site/,OUT=products \
 #       examples/infogain-rows-slurm.sh
-#   cat products/rows/row-*.csv (in row order) > products/gain.csv
+#   for j in $(seq 0 39); do cat products/rows/row-$j.csv; done > products/gain.csv
 #   gdalbuildvrt products/tiles/mosaic.vrt products/tiles/tile_*.tif
+#
+# (sbatch's --export splits at commas, so the area goes in the environment,
+# and ALL passes it and PATH on to the tasks.)
 #
 # Rows as for examples/rugosity-rows-slurm.sh; task t computes row ROW0 + t
 # (ROW0 default 0), since a Slurm array's task ids are not negative and a

@@ -2,10 +2,13 @@
 # The rugosity of a map set as a Slurm array, one task a row of tiles
 # (oct-rugosity --tile-row; auvsurvey-formats(5), "Map sets"):
 #
-#   sbatch --array=0-39 --export=SET=site/,AREA=0,0,1000,1000,OUT=products \
+#   AREA=0,0,1000,1000 sbatch --array=0-39 --export=ALL,SET=site/,OUT=products \
 #       examples/rugosity-rows-slurm.sh
-#   cat products/rows/row-*.csv (in row order) > products/rugosity.csv
+#   for j in $(seq 0 39); do cat products/rows/row-$j.csv; done > products/rugosity.csv
 #   gdalbuildvrt products/tiles/mosaic.vrt products/tiles/tile_*.tif
+#
+# (sbatch's --export splits at commas, so the area goes in the environment,
+# and ALL passes it and PATH on to the tasks.)
 #
 # Rows of the set's grid: j from floor((YMIN - y0) / edge) to
 # floor((YMAX - y0) / edge), y0 the frame origin, edge the tile edge; a row
