@@ -34,3 +34,9 @@ TEST(Provenance, TheCommandLeavesOutTheTileRow) {
   set_command_line("sonar2oct", static_cast<int>(std::size(argv)), argv);
   EXPECT_EQ(provenance().command, "sonar2oct -t reef path.csv");
 }
+
+TEST(Provenance, TheCommandLeavesOutTheMapsCache) {
+  const char* argv[] = {"plan-path", "-m", "informed", "--maps-cache", "c", "--maps-cache=d", "set/"};
+  set_command_line("plan-path", static_cast<int>(std::size(argv)), argv);
+  EXPECT_EQ(provenance().command, "plan-path -m informed set/");
+}

@@ -17,11 +17,12 @@ struct Provenance {
 // Records `tool` and argv[1..argc-1], each word quoted for a POSIX shell
 // where it needs it, so that the command can be pasted back into one. Left
 // out are where the run wrote (-o/--output FILE), the options that by
-// design change no output (-q/--quiet, -j/--threads N) and the one that
-// picks which of a run's outputs a job writes (--tile-row J: a map set's
-// row of tiles): the record is how the content was made, so the same
-// content is the same bytes whatever the thread count, the output's name,
-// or the number of outputs one run (or job) wrote.
+// design change no output (-q/--quiet, -j/--threads N, --maps-cache DIR:
+// plan-path's cache of work already done) and the one that picks which of a
+// run's outputs a job writes (--tile-row J: a map set's row of tiles): the
+// record is how the content was made, so the same content is the same bytes
+// whatever the thread count, the cache, the output's name, or the number of
+// outputs one run (or job) wrote.
 // Command lines are recorded as given: one that names a secret leaks it.
 void set_command_line(const std::string& tool, int argc, const char* const* argv);
 Provenance provenance();
