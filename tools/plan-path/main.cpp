@@ -305,7 +305,8 @@ int main(int argc, char** argv) {
         tool.note("informed: 2D maps cache " + maps_cache + ": " + std::to_string(c.reused) + " of " +
                   std::to_string(c.blocks) + " blocks reused, " + std::to_string(c.stored) + " stored, " +
                   std::to_string(c.unsettled) + " too recent to store, " + std::to_string(c.files_ignored) +
-                  " cache files ignored (stale or damaged)");
+                  " cache files ignored (stale or damaged)" +
+                  (c.unwritable ? ", " + std::to_string(c.unwritable) + " not written (the folder refused them)" : ""));
       }
       if (step.done) {
         tool.note("informed: done: " + step.reason);

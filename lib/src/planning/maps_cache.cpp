@@ -18,6 +18,7 @@
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
 #include "auvsurvey/planning/map_set_step.hpp"
+#include "auvsurvey/version.hpp"
 
 namespace auvsurvey::planning {
 
@@ -125,7 +126,10 @@ BlockKey block_key(const map::MapSet& set, const AdaptiveOptions& options, const
   if (ec) dir = set.dir();
   // What names the block: the set, its grid, the options the 2D maps depend
   // on (init_maps' lattice and read_tile's rugosity options) and the block.
-  std::string name = std::string(kCacheName) + " " + std::to_string(kCacheVersion) + "\nset " + dir.string() + "\n";
+  // The toolkit's version too: a later build may make other 2D maps from
+  // the same tiles.
+  std::string name = std::string(kCacheName) + " " + std::to_string(kCacheVersion) + "\nauvsurvey " + kVersion +
+                     "\nset " + dir.string() + "\n";
   name += "index";
   put_text(name, "resolution", ix.resolution);
   put_text(name, "tile_edge", ix.tile_edge);
@@ -253,7 +257,13 @@ void SetMapsCache::store(const BlockKey& key, const std::vector<std::uint8_t>& s
   body.append(reinterpret_cast<const char*>(state.data()), state.size());
   body.append(reinterpret_cast<const char*>(rugosity.data()), rugosity.size() * sizeof(double));
   body.append(reinterpret_cast<const char*>(top_z.data()), top_z.size() * sizeof(double));
-  io::write_file_atomically(dir_ + "/" + key.name, io::frame_cache(kCacheName, kCacheVersion, body));
+  // A cache must never cost the result: a file that cannot be written (a
+  // full disk, a read-only folder) is counted, and the plan goes on.
+  try {
+    io::write_file_atomically(dir_ + "/" + key.name, io::frame_cache(kCacheName, kCacheVersion, body));
+  } catch (const Error&) {
+    ++stats_.unwritable;
+  }
 }
 
 }  // namespace auvsurvey::planning

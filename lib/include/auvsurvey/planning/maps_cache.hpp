@@ -87,6 +87,7 @@ class SetMapsCache {
     std::size_t stored = 0;         // blocks put in the cache
     std::size_t unsettled = 0;      // blocks read but not stored: a file too recent, or changed while read
     std::size_t files_ignored = 0;  // cache files of another key or version, damaged, or unreadable
+    std::size_t unwritable = 0;     // blocks stored in memory whose file could not be written
   };
   const Stats& stats() const { return stats_; }
   const std::string& dir() const { return dir_; }
