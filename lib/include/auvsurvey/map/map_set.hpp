@@ -133,7 +133,8 @@ struct TiledInsertReport {
 // tile from its scans in their order (from the tile already there when
 // updating), so each tile's voxels get the same updates in the same order as
 // in one map, and the tiles equal that map's columns. finish() makes the
-// tiles on the library's threads (two tiles a thread in memory at once) and
+// tiles on the library's threads (two finished tiles a thread in memory, and
+// each thread's tile being made with its spill file read back whole) and
 // writes them in key order, so the bytes do not depend on the thread count.
 class TiledInserter {
  public:
