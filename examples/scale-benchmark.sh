@@ -58,8 +58,7 @@ stage "10 m Zamboni prior, map set of $edge m tiles (sonar2oct)" sonar2oct -q -t
     --margin 5 -o prior/ path.csv
 stage "rugosity mosaic, 1 m windows (oct-rugosity)" oct-rugosity -q prior/ -w 1 -o rugosity/ -o rugosity.csv
 views="-s 10 --stride 16 --max-range 8"
-stage "gain mosaic, views every 10 m (oct-infogain)" oct-infogain -q $views prior/ -o gain/
-oct-infogain -q $views prior/ -o gain.csv 2>> log.txt
+stage "gain mosaic, views every 10 m (oct-infogain)" oct-infogain -q $views prior/ -o gain/ -o gain.csv
 if [ "$side" -le 100 ] 2> /dev/null; then
     stage "10 m Zamboni prior, one map (sonar2oct)" sonar2oct -q -t truth -r 0.1 -o prior.ot path.csv
     stage "rugosity, one map (oct-rugosity)" oct-rugosity -q prior.ot -w 1 -o one.csv
