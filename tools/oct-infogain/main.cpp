@@ -63,10 +63,8 @@ int main(int argc, char** argv) {
                  "Gain cache file beside the map: read when made for the same views, recomputed where the map changed, "
                  "written back");
   app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
-  int tile_row = 0;
-  app.add_option("--tile-row", tile_row,
-                 "Map set: compute only row J of its tiles, one job of many (GNU parallel, a Slurm array); needs --area")
-      ->check(CLI::Range(-1000000, 1000000));
+  cli::TileRowArg tile_row;
+  cli::add_tile_row_option(app, tile_row, cli::TileRowJob::compute);
 
   return tool.run(argc, argv, [&] {
     if (app.count("--tile-row") && !map::MapSet::names_map_set(input))
@@ -115,7 +113,7 @@ int main(int argc, char** argv) {
           area.empty() ? std::nullopt : std::optional<Area>(Area{{area[0], area[1]}, {area[2], area[3]}});
       const metrics::TiledGridReport report =
           metrics::write_infogain_tiles(set, requested, step, options, outputs, tool.progress(),
-                                        app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt);
+                                        tile_row.value());
       tool.note("wrote " + std::to_string(report.lattice.nx) + " x " + std::to_string(report.lattice.ny) +
                 " views from " + std::to_string(report.tiles) + " tiles (margin " + human_number(report.margin_m) +
                 " m), " + std::to_string(metrics::view_rays(options.camera, options.stride).size()) + " rays each");

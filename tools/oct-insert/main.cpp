@@ -25,11 +25,8 @@ int main(int argc, char** argv) {
                  "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
   cli::MapSetArgs map_set;
   cli::add_map_set_options(app, map_set);
-  int tile_row = 0;
-  app.add_option("--tile-row", tile_row,
-                 "Into a map set: write only row J of its tiles (tile_I_J.ot), one job of many (GNU parallel, a Slurm "
-                 "array); all rows' jobs write the sequential run's set")
-      ->check(CLI::Range(-1000000, 1000000));
+  cli::TileRowArg tile_row;
+  cli::add_tile_row_option(app, tile_row, cli::TileRowJob::write);
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   cli::add_vector_option(app, "--origin", origin, 3, "Sensor origin X,Y,Z for every cloud, instead of each cloud's VIEWPOINT");
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
@@ -86,7 +83,7 @@ int main(int argc, char** argv) {
     const bool tiled = map::MapSet::names_map_set(output) || map::MapSet::names_map_set(input_map);
     if (app.count("--tile-row") && !tiled) throw UsageError("--tile-row needs a map set (-o DIR/)");
     if (tiled) {
-      const std::optional<int> row = app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt;
+      const std::optional<int> row = tile_row.value();
       if (!input_map.empty() && !(map::MapSet::names_map_set(output) && map::MapSet::names_map_set(input_map) &&
                                   io::same_file(input_map, output)))
         throw UsageError("a map set is updated in place: give it as both --map and --output");

@@ -64,10 +64,8 @@ int main(int argc, char** argv) {
   app.add_option("--layer", layer, "Layer drawn in a PNG: occupancy, state, top_z_m, rugosity, rugosity_n, rugosity_plane, observed_fraction, unknown_fraction")
       ->capture_default_str();
 
-  int tile_row = 0;
-  app.add_option("--tile-row", tile_row,
-                 "Map set: compute only row J of its tiles, one job of many (GNU parallel, a Slurm array); needs --area")
-      ->check(CLI::Range(-1000000, 1000000));
+  cli::TileRowArg tile_row;
+  cli::add_tile_row_option(app, tile_row, cli::TileRowJob::compute);
   return tool.run(argc, argv, [&] {
     if (app.count("--tile-row") && !map::MapSet::names_map_set(input))
       throw UsageError("--tile-row needs a map set");
@@ -86,7 +84,7 @@ int main(int argc, char** argv) {
       if (!window_opt->count() && window_cells == 0 && options.window_m < metrics::min_window_m(res))
         options.window_m = metrics::min_window_m(res);
       const metrics::TiledGridReport r = metrics::write_rugosity_tiles(
-          set, options, outputs, tool.progress(), app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt);
+          set, options, outputs, tool.progress(), tile_row.value());
       tool.note("wrote " + std::to_string(r.lattice.nx) + " x " + std::to_string(r.lattice.ny) + " cells of " +
                 human_number(r.lattice.cell) + " m in " + std::to_string(r.tiles) + " tiles (margin " +
                 human_number(r.margin_m) + " m)");

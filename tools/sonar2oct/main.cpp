@@ -54,11 +54,8 @@ int main(int argc, char** argv) {
                  "Existing map to update (.bt or .ot by content, '-': stdin), or map set; may equal --output");
   cli::MapSetArgs map_set;
   cli::add_map_set_options(app, map_set);
-  int tile_row = 0;
-  app.add_option("--tile-row", tile_row,
-                 "Into a map set: write only row J of its tiles (tile_I_J.ot), one job of many (GNU parallel, a Slurm "
-                 "array); all rows' jobs write the sequential run's set")
-      ->check(CLI::Range(-1000000, 1000000));
+  cli::TileRowArg tile_row;
+  cli::add_tile_row_option(app, tile_row, cli::TileRowJob::write);
   app.add_option("--format", format, "Map format written to stdout")->check(CLI::IsMember({"bt", "ot"}))->capture_default_str();
   app.add_option("-r,--resolution", new_map.resolution, "Voxel edge in metres of a new map")
       ->check(cli::in_range(map::kMinResolution, map::kMaxResolution))->capture_default_str();
@@ -131,7 +128,7 @@ int main(int argc, char** argv) {
       throw UsageError("--tile-row needs a map set (-o DIR/)");
     if (app.count("--tile-row") && !soundings_out.empty())
       throw UsageError("--soundings-out needs the whole pass; a --tile-row job has only the pings that reach its row");
-    const std::optional<int> row = app.count("--tile-row") ? std::optional<int>(tile_row) : std::nullopt;
+    const std::optional<int> row = tile_row.value();
     const std::string row_note = row ? " of row " + std::to_string(*row) : std::string();
     if (!frame_origin.empty()) new_map.frame_origin = Eigen::Vector3d(frame_origin[0], frame_origin[1], frame_origin[2]);
     new_map.crs = crs;

@@ -441,6 +441,17 @@ void add_map_set_options(CLI::App& app, MapSetArgs& args) {
                            ->capture_default_str();
 }
 
+void add_tile_row_option(CLI::App& app, TileRowArg& arg, TileRowJob job) {
+  arg.option =
+      app.add_option("--tile-row", arg.row,
+                     job == TileRowJob::write
+                         ? "Into a map set: write only row J of its tiles (tile_I_J.ot), one job of many (GNU parallel, "
+                           "a Slurm array); all rows' jobs write the sequential run's set"
+                         : "Map set: compute only row J of its tiles, one job of many (GNU parallel, a Slurm array); "
+                           "needs --area")
+          ->check(CLI::Range(-1000000, 1000000));
+}
+
 double MapSetArgs::edge(double resolution) const {
   return tile_edge_option->count() ? tile_edge : map::MapSetIndex::default_tile_edge(resolution);
 }

@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -148,6 +149,18 @@ struct MapSetArgs {
   double margin_for(double edge) const;
 };
 void add_map_set_options(CLI::App& app, MapSetArgs& args);
+
+// --tile-row J: one job's row of a map set's tiles (tile_I_J), for GNU
+// parallel or a Slurm array; all rows' jobs give the sequential run's bytes.
+// A writing job (sonar2oct, oct-insert) writes the row's tiles; a computing
+// one (oct-rugosity, oct-infogain) the row's cells, which needs --area.
+struct TileRowArg {
+  int row = 0;
+  CLI::Option* option = nullptr;
+  std::optional<int> value() const { return option->count() ? std::optional<int>(row) : std::nullopt; }
+};
+enum class TileRowJob { write, compute };
+void add_tile_row_option(CLI::App& app, TileRowArg& arg, TileRowJob job);
 
 // An old name of `option`, kept so that scripts still run: it takes the same
 // value, is left out of --help, and warns that `option`'s name replaces it.
