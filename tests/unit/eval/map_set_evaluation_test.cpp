@@ -72,7 +72,21 @@ void expect_same(const eval::EvaluationResult& one, const eval::EvaluationResult
   EXPECT_EQ(differ, 0u) << what;
 }
 
-class MapSetEvaluation : public ScratchDirTest {};
+class MapSetEvaluation : public ScratchDirTest {
+ protected:
+  // A new set of `edge` m tiles (margin as large) in `name`, from the scans.
+  map::MapSet tiled(const std::string& name, double edge, const std::vector<map::Scan>& scans) {
+    map::MapSetIndex index;
+    index.resolution = 0.1;
+    index.tile_edge = edge;
+    index.margin = edge;
+    const map::MapSet set = map::MapSet::create(path(name), index);
+    map::TiledInserter inserter(set, false);
+    for (const auto& s : scans) inserter.add(s, "scan");
+    inserter.finish();
+    return set;
+  }
+};
 
 }  // namespace
 
@@ -104,14 +118,7 @@ TEST_F(MapSetEvaluation, EqualsTheOneMapsFieldForField) {
   cases[3].options.whole_mesh = true;
   cases[3].options.seed = 5;
   for (const double edge : {1.6, 3.2}) {
-    map::MapSetIndex index;
-    index.resolution = 0.1;
-    index.tile_edge = edge;
-    index.margin = edge;
-    const map::MapSet set = map::MapSet::create(path("set-" + std::to_string(static_cast<int>(edge * 10))), index);
-    map::TiledInserter inserter(set, false);
-    for (const auto& s : scans) inserter.add(s, "scan");
-    inserter.finish();
+    const map::MapSet set = tiled("set-" + std::to_string(static_cast<int>(edge * 10)), edge, scans);
     ASSERT_GE(set.tiles().size(), 4u);
     for (const auto top : {metrics::TopSurface::voxel, metrics::TopSurface::subvoxel})
       for (const auto& c : cases) {
@@ -141,13 +148,7 @@ TEST_F(MapSetEvaluation, WarnsOfFarPointsAsTheOneMap) {
   for (const auto& s : scans) map::apply_scan(one, s);
   const io::TriangleMesh truth = eval::synthetic::grid_mesh(
       -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
-  map::MapSetIndex index;
-  index.tile_edge = 1.6;
-  index.margin = 1.6;
-  const map::MapSet set = map::MapSet::create(path("set"), index);
-  map::TiledInserter inserter(set, false);
-  for (const auto& s : scans) inserter.add(s, "scan");
-  inserter.finish();
+  const map::MapSet set = tiled("set", 1.6, scans);
   eval::EvaluationOptions options;
   options.icp = false;
   options.samples = 2000;
@@ -187,13 +188,7 @@ TEST_F(MapSetEvaluation, EqualsTheOneMapWithAWideBaseFace) {
   options.samples = 3000;
   options.window_sizes = {1.0};
   options.keep_samples = options.keep_windows = true;
-  map::MapSetIndex index;
-  index.tile_edge = 1.6;
-  index.margin = 1.6;
-  const map::MapSet set = map::MapSet::create(path("set"), index);
-  map::TiledInserter inserter(set, false);
-  for (const auto& s : scans) inserter.add(s, "scan");
-  inserter.finish();
+  const map::MapSet set = tiled("set", 1.6, scans);
   const auto top = metrics::TopSurface::subvoxel;
   const auto expected = eval::evaluate(eval::surface_points(one, std::nullopt, top), 0.1, truth, options);
   const auto got = eval::evaluate_map_set(set, top, 0.5, truth, options);
