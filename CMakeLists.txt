@@ -28,6 +28,16 @@ if(AUVSURVEY_SANITIZE)
   add_link_options(-fsanitize=${AUVSURVEY_SANITIZE})
 endif()
 
+# Debug sections are most of a build's disk (CGAL's and PCL's templates): 1.4 GB
+# of the build, 149 MB of libauvsurvey_eval alone. Compressed, they take a sixth
+# as much, so a build fits a nearly full disk (CI once ran out of space here).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-gz=zlib AUVSURVEY_HAVE_COMPRESSED_DEBUG)
+if(AUVSURVEY_HAVE_COMPRESSED_DEBUG)
+  add_compile_options($<$<CONFIG:Debug,RelWithDebInfo>:-gz=zlib>)
+  add_link_options($<$<CONFIG:Debug,RelWithDebInfo>:-gz=zlib>)
+endif()
+
 include(GNUInstallDirs)
 
 # PCL drags in VTK, Qt and OpenNI; link only the libraries actually used.
