@@ -11,15 +11,14 @@
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
+#include "../scratch_dir.hpp"
 
 using namespace auvsurvey;
 namespace fs = std::filesystem;
 
 namespace {
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("auvsurvey-file-test-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
+  return test_support::process_scratch_dir("auvsurvey-file-test-") / name;
 }
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -11,6 +11,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/io/pcd.hpp"
+#include "../scratch_dir.hpp"
 
 using namespace auvsurvey;
 namespace fs = std::filesystem;
@@ -18,9 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("auvsurvey-pcd-test-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
+  return test_support::process_scratch_dir("auvsurvey-pcd-test-") / name;
 }
 
 pcl::PointCloud<pcl::PointXYZRGB> pcl_cloud(std::size_t n) {

@@ -12,6 +12,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
+#include "../scratch_dir.hpp"
 #include "scans.hpp"
 
 using namespace auvsurvey;
@@ -20,9 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("auvsurvey-coverage-test-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
+  return test_support::process_scratch_dir("auvsurvey-coverage-test-") / name;
 }
 
 // A sonar pass (many pings over the same ground) and one camera view.

@@ -10,6 +10,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
 #include "auvsurvey/map/occupancy_map.hpp"
+#include "../scratch_dir.hpp"
 #include "scans.hpp"
 
 using namespace auvsurvey;
@@ -18,9 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path scratch(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("auvsurvey-map-test-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir / name;
+  return test_support::process_scratch_dir("auvsurvey-map-test-") / name;
 }
 
 map::OccupancyMap sample_map(double res = 0.1, map::MapFrame frame = {}) {
