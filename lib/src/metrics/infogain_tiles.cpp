@@ -108,7 +108,8 @@ bool in_keys(const std::vector<std::pair<double, double>>& keys, double k) {
 
 }  // namespace
 
-std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& g, double surface_radius) {
+std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& g, double surface_radius,
+                                        std::size_t band_columns) {
   const map::MapSetIndex& index = set.index();
   const double res = index.resolution;
   const Eigen::Vector3d& o = index.frame.origin;
@@ -128,15 +129,26 @@ std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& g
     // A column lies whole in one tile, so its top is the merged map's.
     Eigen::Vector3d a, b;
     tile.bounds(a, b);
-    const map::ColumnGrid columns = tile.columns(a.head<2>(), b.head<2>());
-    const double kx0 = std::floor((a.x() - o.x()) / res), ky0 = std::floor((a.y() - o.y()) / res);
-    std::vector<char> in_x(columns.nx);
-    for (std::size_t ix = 0; ix < columns.nx; ++ix) in_x[ix] = in_keys(xs, kx0 + static_cast<double>(ix));
-    for (std::size_t iy = 0; iy < columns.ny; ++iy) {
-      if (!in_keys(ys, ky0 + static_cast<double>(iy))) continue;
-      for (std::size_t ix = 0; ix < columns.nx; ++ix) {
-        const double top = columns.at(ix, iy).top_occupied_z;
-        if (in_x[ix] && !std::isnan(top) && (!highest || top > *highest)) highest = top;
+    const double kx0 = std::floor((a.x() - o.x()) / res), kx1 = std::floor((b.x() - o.x()) / res);
+    const double ky0 = std::floor((a.y() - o.y()) / res), ky1 = std::floor((b.y() - o.y()) / res);
+    const auto nx = static_cast<std::size_t>(kx1 - kx0 + 1);
+    std::vector<char> in_x(nx);
+    for (std::size_t ix = 0; ix < nx; ++ix) in_x[ix] = in_keys(xs, kx0 + static_cast<double>(ix));
+    // In bands of rows: a tile may be 2^15 voxels a side, past what one
+    // column grid holds (2^28 cells, gigabytes).
+    const double band = std::max(1.0, std::floor(static_cast<double>(band_columns) / static_cast<double>(nx)));
+    for (double k0 = ky0; k0 <= ky1; k0 += band) {
+      const double k1 = std::min(ky1, k0 + band - 1.0);
+      // The bands' boxes on column centres, which snap back to their own keys.
+      const map::ColumnGrid columns =
+          tile.columns(Eigen::Vector2d(o.x() + (kx0 + 0.5) * res, o.y() + (k0 + 0.5) * res),
+                       Eigen::Vector2d(o.x() + (kx1 + 0.5) * res, o.y() + (k1 + 0.5) * res));
+      for (std::size_t iy = 0; iy < columns.ny; ++iy) {
+        if (!in_keys(ys, k0 + static_cast<double>(iy))) continue;
+        for (std::size_t ix = 0; ix < columns.nx; ++ix) {
+          const double top = columns.at(ix, iy).top_occupied_z;
+          if (in_x[ix] && !std::isnan(top) && (!highest || top > *highest)) highest = top;
+        }
       }
     }
   }

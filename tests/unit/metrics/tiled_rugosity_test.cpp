@@ -275,5 +275,11 @@ TEST_F(TiledRugosity, GainMapRowsAreTheWholeGridsAndHoldTheWholeGridsHighest) {
       const std::optional<double> tiled = metrics::highest_surface_z(*set_, g, radius);
       ASSERT_TRUE(tiled);
       EXPECT_EQ(*tiled, *highest) << "radius " << radius << ", step " << step;
+      // Read in bands of one row, and of a few, as a tile too wide for one grid is.
+      for (const std::size_t band : {std::size_t{1}, std::size_t{40}}) {
+        const std::optional<double> banded = metrics::highest_surface_z(*set_, g, radius, band);
+        ASSERT_TRUE(banded);
+        EXPECT_EQ(*banded, *highest) << "radius " << radius << ", step " << step << ", band " << band;
+      }
     }
 }

@@ -61,8 +61,11 @@ Area map_set_bounds(const map::MapSet& set);
 // The highest local top surface (local_surface_z) of the lattice's cells in
 // the merged map, from the column tops of the tiles their windows reach, each
 // tile read alone (no margin, no view): what holds the cameras of cells with
-// no surface. nullopt where no window holds an occupied voxel.
-std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& lattice, double surface_radius);
+// no surface. nullopt where no window holds an occupied voxel. A tile's
+// columns are read in bands of rows of at most `band_columns` columns (at
+// least one row), so a tile of 2^15 voxels a side needs no 2^30-column grid.
+std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& lattice, double surface_radius,
+                                        std::size_t band_columns = std::size_t{1} << 22);
 // infogain_grid over a map set (GainMethod::exact): each tile read once, with
 // the margin its rays reach (gain_margin_m; UsageError when the set's index
 // allows less; `margin_m` replaces it, and tests show that a smaller one
