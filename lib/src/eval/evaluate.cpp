@@ -55,20 +55,6 @@ using detail::in_polygon;
 using detail::ObservedCells;
 using detail::validate_options;
 
-// Keeps the window pairs that lie inside the polygon.
-void keep_windows_inside(const io::PolygonArea& polygon, std::vector<WindowRugosity>& estimate,
-                         std::vector<WindowRugosity>& reference) {
-  std::size_t kept = 0;
-  for (std::size_t i = 0; i < estimate.size(); ++i) {
-    if (!window_inside(polygon, estimate[i])) continue;
-    estimate[kept] = estimate[i];
-    reference[kept] = reference[i];
-    ++kept;
-  }
-  estimate.resize(kept);
-  reference.resize(kept);
-}
-
 // Everything after the reconstruction: ICP, distances, rugosity.
 void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& observed_points, double observed_cell,
              const io::TriangleMesh& truth, const Area& area, const EvaluationOptions& options,
@@ -131,8 +117,9 @@ void measure(EvaluationResult& result, const std::vector<Eigen::Vector3d>& obser
   for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
     report_progress(progress, "rugosity", k, options.window_sizes.size());
     const double size = options.window_sizes[k];
-    detail::put_rugosity(result, options, size, window_rugosity(result.reconstruction.mesh, area, size),
-                         window_rugosity(truth, area, size));
+    const WindowRange grid = window_grid(area, size, options.max_windows);
+    detail::put_rugosity(result, options, size, window_rugosity(result.reconstruction.mesh, area, size, grid),
+                         window_rugosity(truth, area, size, grid));
   }
   report_progress(progress, "rugosity", options.window_sizes.size(), options.window_sizes.size());
   result.times.rugosity_s = seconds_since(start);
@@ -183,12 +170,16 @@ void detail::put_distances(EvaluationResult& result, const EvaluationOptions& op
 }
 
 void detail::put_rugosity(EvaluationResult& result, const EvaluationOptions& options, double size,
-                          std::vector<WindowRugosity> estimate, std::vector<WindowRugosity> reference) {
-  if (options.polygon) keep_windows_inside(*options.polygon, estimate, reference);
-  result.rugosity.push_back(compare_rugosity(estimate, reference, options.min_coverage));
-  result.rugosity.back().size = size;
-  if (options.keep_windows)
-    for (std::size_t i = 0; i < estimate.size(); ++i) result.windows.push_back({estimate[i], reference[i]});
+                          const std::vector<WindowRugosity>& estimate, const std::vector<WindowRugosity>& reference) {
+  if (estimate.size() != reference.size()) throw Error("rugosity: the two window grids differ");
+  RugosityTally tally(options.min_coverage);
+  for (std::size_t i = 0; i < estimate.size(); ++i) {
+    // The windows that lie inside the polygon, alone.
+    if (options.polygon && !window_inside(*options.polygon, estimate[i])) continue;
+    tally.add(estimate[i], reference[i]);
+    if (options.keep_windows) result.windows.push_back({estimate[i], reference[i]});
+  }
+  result.rugosity.push_back(tally.result(size));
 }
 
 void detail::warn_far_points(std::size_t far_points, std::size_t points, const NearBox& box,

@@ -65,9 +65,10 @@ void put_distances(EvaluationResult& result, const EvaluationOptions& options,
                    const std::vector<Eigen::Vector3d>& truth_samples, const std::vector<double>& from_truth);
 
 // The comparison of one window size, from the estimate's and the truth's
-// whole grid of windows.
+// whole grid of windows (a map set's evaluation tallies its bands of tiles
+// the same way).
 void put_rugosity(EvaluationResult& result, const EvaluationOptions& options, double size,
-                  std::vector<WindowRugosity> estimate, std::vector<WindowRugosity> reference);
+                  const std::vector<WindowRugosity>& estimate, const std::vector<WindowRugosity>& reference);
 
 Eigen::Vector3d rpy(const Eigen::Matrix3d& r);
 

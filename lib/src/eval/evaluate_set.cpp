@@ -18,7 +18,10 @@
 // - ICP aligns those samples onto the truth's, so its transform is the one
 //   map's; each block is moved by it.
 // - A window takes its faces in mesh order: the tile holding its centre
-//   computes it from a block reaching past the window's edge.
+//   computes it from a block reaching past the window's edge. The windows
+//   centred in a row of tiles are whole rows of the window grid: they are
+//   held for that row only, then tallied in row-major order, which over the
+//   rows of tiles in turn is the whole grid's order.
 // - A truth sample's distance to the reconstruction is the distance to the
 //   block around its tile once no face outside the block can be nearer;
 //   otherwise the block grows.
@@ -35,9 +38,12 @@
 #include <map>
 #include <numeric>
 #include <set>
+#include <string>
 #include <unordered_map>
+#include <utility>
 
 #include "auvsurvey/core/error.hpp"
+#include "auvsurvey/core/format.hpp"
 #include "auvsurvey/core/stage_error.hpp"
 #include "auvsurvey/eval/evaluate.hpp"
 #include "auvsurvey/terrain/import.hpp"
@@ -62,6 +68,13 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }
 
 long floor_div(long a, long b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+// "2^21" for a power of two, else the number.
+std::string count_text(std::size_t n) {
+  for (int bit = 0; bit < 64; ++bit)
+    if (n == std::size_t{1} << bit) return "2^" + std::to_string(bit);
+  return std::to_string(n);
+}
 
 // The set's points as surface_points(set, area, top) takes them, a tile at a
 // time, the near ones kept for the last few tiles asked for.
@@ -766,6 +779,34 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
   const NearBox box = near_box(truth.z_lo, truth.z_hi, area);
   SitePoints site(set, options.area, top, occupied_probability, box);
 
+  // The window grids, addressable, and their bands (the windows centred in a
+  // row of tiles) no larger than options.max_windows: refused before any work.
+  const std::size_t sizes = options.window_sizes.size();
+  std::vector<WindowRange> window_grids;
+  double largest = 0.0;
+  for (std::size_t k = 0; k < sizes; ++k) {
+    window_grids.push_back(window_grid(area, options.window_sizes[k], kAddressableWindows));
+    largest = std::max(largest, options.window_sizes[k]);
+  }
+  // The rows of windows of size k centred in tile row ty.
+  auto band_rows = [&](std::size_t k, long ty) {
+    const double size = options.window_sizes[k];
+    auto cy = [&](long r) { return site.tile_y(area.min.y() + (static_cast<double>(r) + 0.5) * size); };
+    const long rows = static_cast<long>(window_grids[k].r1);
+    return std::make_pair(static_cast<std::size_t>(first_reaching(rows, ty, cy)),
+                          static_cast<std::size_t>(first_reaching(rows, ty + 1, cy)));
+  };
+  // options.max_windows applies to a band (below), not the site.
+  for (std::size_t k = 0; k < sizes; ++k)
+    for (long ty = site.tile_y(area.min.y()); ty <= site.tile_y(area.max.y()); ++ty) {
+      const auto [r0, r1] = band_rows(k, ty);
+      const double windows = static_cast<double>(window_grids[k].c1) * static_cast<double>(r1 - r0);
+      if (windows > static_cast<double>(options.max_windows))
+        throw Error("windows of " + human_number(options.window_sizes[k]) + " m centred in a row of tiles of " +
+                    human_number(set.index().tile_edge) + " m across an area " + human_number(area.width()) +
+                    " m wide would be more than " + count_text(options.max_windows) + " windows");
+    }
+
   // The site's extent, counts and far points, a tile at a time.
   auto start = std::chrono::steady_clock::now();
   std::size_t near_count = 0;
@@ -927,17 +968,22 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
   report_progress(progress, "distances", 1, 2);
 
   // Tile by tile: the windows centred in the tile, and the distances of the
-  // truth's samples in it.
+  // truth's samples in it. The windows centred in a row of tiles are whole
+  // rows of the window grid, across the site: a band of it, held until the
+  // row's tiles are done and then tallied row-major, so that the bands in
+  // turn tally the whole grid in the one map's order, and no more than a
+  // band of windows is held.
   std::vector<double> from_truth(truth_samples.size(), std::nan(""));
-  std::vector<std::vector<WindowRugosity>> estimate(options.window_sizes.size()), reference(estimate.size());
-  std::vector<WindowRange> window_grids;
-  double largest = 0.0;
-  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
-    window_grids.push_back(window_grid(area, options.window_sizes[k]));
-    estimate[k].resize(window_grids[k].c1 * window_grids[k].r1);
-    reference[k].resize(window_grids[k].c1 * window_grids[k].r1);
-    largest = std::max(largest, options.window_sizes[k]);
-  }
+  // A band's windows as the tally reads them (and whole, with keep_windows),
+  // and the tally of the bands so far.
+  struct BandWindow {
+    WindowScore estimate, truth;
+    bool inside = true;  // in the polygon
+  };
+  std::vector<std::vector<BandWindow>> band(sizes);
+  std::vector<std::vector<WindowPair>> band_pairs(sizes), kept(sizes);
+  std::vector<std::pair<std::size_t, std::size_t>> rows_of_band(sizes);
+  std::vector<RugosityTally> tallies(sizes, RugosityTally(options.min_coverage));
   // A truth sample's block grows to this margin at most; the samples it
   // leaves (no reconstruction within about a tile) are measured below.
   const double grow_limit = std::max(0.5 * largest + tiles.shift() + 2.0 * cell, set.index().tile_edge);
@@ -951,23 +997,28 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
   double rugosity_s = 0.0;
   const std::size_t tile_count = static_cast<std::size_t>((ax1 - ax0 + 1) * (ay1 - ay0 + 1));
   std::size_t done = 0;
-  for (long ty = ay0; ty <= ay1; ++ty)
+  for (long ty = ay0; ty <= ay1; ++ty) {
+    for (std::size_t k = 0; k < sizes; ++k) {
+      rows_of_band[k] = band_rows(k, ty);
+      const std::size_t n = window_grids[k].c1 * (rows_of_band[k].second - rows_of_band[k].first);
+      band[k].assign(n, BandWindow{});
+      if (options.keep_windows) band_pairs[k].assign(n, WindowPair{});
+    }
     for (long tx = ax0; tx <= ax1; ++tx) {
       report_progress(progress, "tiles", done++, tile_count);
       tile_box(tx, ty);
       const auto block_start = std::chrono::steady_clock::now();
       double grow = 0.5 * largest + tiles.shift() + 2.0 * cell;
       auto b = tiles.block(tile_min, tile_max, grow);
-      for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
+      for (std::size_t k = 0; k < sizes; ++k) {
         const double size = options.window_sizes[k];
         const WindowRange& all = window_grids[k];
         auto cx = [&](long c) { return site.tile_x(area.min.x() + (static_cast<double>(c) + 0.5) * size); };
-        auto cy = [&](long r) { return site.tile_y(area.min.y() + (static_cast<double>(r) + 0.5) * size); };
         WindowRange range;
         range.c0 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.c1), tx, cx));
         range.c1 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.c1), tx + 1, cx));
-        range.r0 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.r1), ty, cy));
-        range.r1 = static_cast<std::size_t>(first_reaching(static_cast<long>(all.r1), ty + 1, cy));
+        range.r0 = rows_of_band[k].first;
+        range.r1 = rows_of_band[k].second;
         if (range.c1 <= range.c0 || range.r1 <= range.r0) continue;
         const auto windows = window_rugosity(b.mesh, area, size, range);
         // The truth's windows from its faces that meet them.
@@ -978,8 +1029,9 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
         std::size_t w = 0;
         for (std::size_t r = range.r0; r < range.r1; ++r)
           for (std::size_t c = range.c0; c < range.c1; ++c, ++w) {
-            estimate[k][r * all.c1 + c] = windows[w];
-            reference[k][r * all.c1 + c] = truth_windows[w];
+            const std::size_t i = (r - range.r0) * all.c1 + c;
+            band[k][i] = {windows[w], truth_windows[w], !options.polygon || window_inside(*options.polygon, windows[w])};
+            if (options.keep_windows) band_pairs[k][i] = {windows[w], truth_windows[w]};
           }
       }
       rugosity_s += seconds_since(block_start);
@@ -1019,14 +1071,29 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
         pending = farther;
       }
     }
+    // The row's band, tallied.
+    const auto band_start = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < sizes; ++k)
+      for (std::size_t i = 0; i < band[k].size(); ++i) {
+        if (!band[k][i].inside) continue;
+        tallies[k].add(band[k][i].estimate, band[k][i].truth);
+        if (options.keep_windows) kept[k].push_back(band_pairs[k][i]);
+      }
+    rugosity_s += seconds_since(band_start);
+  }
   report_progress(progress, "distances", 2, 2);
   detail::put_distances(result, options, estimate_samples, to_truth, truth_samples, from_truth);
   result.times.distance_s = sampling_s + seconds_since(start) - rugosity_s;
 
   start = std::chrono::steady_clock::now();
-  for (std::size_t k = 0; k < options.window_sizes.size(); ++k) {
-    const double size = options.window_sizes[k];
-    detail::put_rugosity(result, options, size, std::move(estimate[k]), std::move(reference[k]));
+  for (std::size_t k = 0; k < sizes; ++k) {
+    result.rugosity.push_back(tallies[k].result(options.window_sizes[k]));
+    // The windows kept, size by size as put_rugosity keeps them.
+    if (result.windows.empty())
+      result.windows.swap(kept[k]);
+    else
+      result.windows.insert(result.windows.end(), kept[k].begin(), kept[k].end());
+    std::vector<WindowPair>().swap(kept[k]);
   }
   result.times.rugosity_s = rugosity_s + seconds_since(start);
 

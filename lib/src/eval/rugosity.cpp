@@ -1,8 +1,10 @@
 #include "auvsurvey/eval/rugosity.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
@@ -60,18 +62,26 @@ bool fit_height_plane(const Accumulator& acc, double& a, double& b) {
   return std::isfinite(a) && std::isfinite(b);
 }
 
+// "2^21" for a power of two, else the number.
+std::string count_text(std::size_t n) {
+  for (int bit = 0; bit < 64; ++bit)
+    if (n == std::size_t{1} << bit) return "2^" + std::to_string(bit);
+  return std::to_string(n);
+}
+
 }  // namespace
 
-WindowRange window_grid(const Area& area, double size) {
+WindowRange window_grid(const Area& area, double size, std::size_t max_windows) {
   if (!(size > 0.0) || !std::isfinite(size)) throw UsageError("window sizes must be positive lengths");
   validate_area(area);
   const double columns_real = std::floor(area.width() / size + 1e-9);
   const double rows_real = std::floor(area.height() / size + 1e-9);
-  // 128 bytes of moments a window: 2^21 windows is 256 MB. The area is the
-  // data's extent unless --area says otherwise, so too many is bad data.
-  if (columns_real * rows_real > static_cast<double>(std::size_t{1} << 21))
+  // The area is the data's extent unless --area says otherwise, so too many
+  // is bad data.
+  const std::size_t limit = std::min(max_windows, kAddressableWindows);
+  if (columns_real * rows_real > static_cast<double>(limit))
     throw Error("windows of " + human_number(size) + " m over an area of " + human_number(area.width()) + " x " +
-                human_number(area.height()) + " m would be more than 2^21 windows");
+                human_number(area.height()) + " m would be more than " + count_text(limit) + " windows");
   return {0, static_cast<std::size_t>(columns_real), 0, static_cast<std::size_t>(rows_real)};
 }
 
@@ -81,7 +91,7 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
 
 std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size,
                                             const WindowRange& range) {
-  const WindowRange grid = window_grid(area, size);
+  const WindowRange grid = window_grid(area, size, kAddressableWindows);
   if (range.c1 > grid.c1 || range.r1 > grid.r1) throw Error("rugosity: windows past the area's grid");
   std::vector<WindowRugosity> windows;
   if (range.c1 <= range.c0 || range.r1 <= range.r0) return windows;
@@ -151,34 +161,39 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
 RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
                                     const std::vector<WindowRugosity>& truth, double min_coverage) {
   if (estimate.size() != truth.size()) throw Error("rugosity: the two window grids differ");
+  RugosityTally tally(min_coverage);
+  for (std::size_t i = 0; i < truth.size(); ++i) tally.add(estimate[i], truth[i]);
+  return tally.result(truth.empty() ? 0.0 : truth.front().size);
+}
+
+// Coverage is a sum of clipped areas: a window covered exactly to the
+// threshold (a height field of column centres stops half a column short of
+// the area's edge, 0.95 of a 1 m window at 0.1 m) must not count on one side
+// of a rounding and not on the other, as a tile or the whole area happens to
+// add it up: enough_ is the threshold less 1e-9.
+void RugosityTally::add(const WindowScore& e, const WindowScore& t) {
+  if (t.coverage < enough_ || !std::isfinite(t.rugosity) || !std::isfinite(t.xy_rugosity)) return;
+  const bool covered = e.coverage >= enough_ && std::isfinite(e.rugosity) && std::isfinite(e.xy_rugosity);
+  const double claimed = covered ? e.rugosity : 1.0;
+  ++site_windows_;
+  site_squared_ += (claimed - t.rugosity) * (claimed - t.rugosity);
+  if (!covered) return;
+  ++windows_;
+  squared_ += (e.rugosity - t.rugosity) * (e.rugosity - t.rugosity);
+  xy_squared_ += (e.xy_rugosity - t.xy_rugosity) * (e.xy_rugosity - t.xy_rugosity);
+  truth_sum_ += t.rugosity;
+}
+
+RugosityComparison RugosityTally::result(double size) const {
   RugosityComparison result;
-  result.size = truth.empty() ? 0.0 : truth.front().size;
-  double squared = 0.0, xy_squared = 0.0, truth_sum = 0.0, site_squared = 0.0;
-  // Coverage is a sum of clipped areas: a window covered exactly to the
-  // threshold (a height field of column centres stops half a column short of
-  // the area's edge, 0.95 of a 1 m window at 0.1 m) must not count on one
-  // side of a rounding and not on the other, as a tile or the whole area
-  // happens to add it up.
-  const double enough = min_coverage - 1e-9;
-  for (std::size_t i = 0; i < truth.size(); ++i) {
-    const auto& e = estimate[i];
-    const auto& t = truth[i];
-    if (t.coverage < enough || !std::isfinite(t.rugosity) || !std::isfinite(t.xy_rugosity)) continue;
-    const bool covered = e.coverage >= enough && std::isfinite(e.rugosity) && std::isfinite(e.xy_rugosity);
-    const double claimed = covered ? e.rugosity : 1.0;
-    ++result.site_windows;
-    site_squared += (claimed - t.rugosity) * (claimed - t.rugosity);
-    if (!covered) continue;
-    ++result.windows;
-    squared += (e.rugosity - t.rugosity) * (e.rugosity - t.rugosity);
-    xy_squared += (e.xy_rugosity - t.xy_rugosity) * (e.xy_rugosity - t.xy_rugosity);
-    truth_sum += t.rugosity;
-  }
-  const double n = static_cast<double>(result.windows);
-  result.mse = result.windows ? squared / n : std::nan("");
-  result.xy_mse = result.windows ? xy_squared / n : std::nan("");
-  result.truth_mean = result.windows ? truth_sum / n : std::nan("");
-  result.site_mse = result.site_windows ? site_squared / static_cast<double>(result.site_windows) : std::nan("");
+  result.size = size;
+  result.windows = windows_;
+  result.site_windows = site_windows_;
+  const double n = static_cast<double>(windows_);
+  result.mse = windows_ ? squared_ / n : std::nan("");
+  result.xy_mse = windows_ ? xy_squared_ / n : std::nan("");
+  result.truth_mean = windows_ ? truth_sum_ / n : std::nan("");
+  result.site_mse = site_windows_ ? site_squared_ / static_cast<double>(site_windows_) : std::nan("");
   return result;
 }
 

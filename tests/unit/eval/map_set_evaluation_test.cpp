@@ -4,6 +4,7 @@
 // with --observed-only and --whole-mesh, at tiles of 16 and 32 columns.
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -12,6 +13,7 @@
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/warning.hpp"
 #include "auvsurvey/eval/evaluate.hpp"
+#include "auvsurvey/io/polygon.hpp"
 #include "auvsurvey/map/insert.hpp"
 #include "auvsurvey/map/map_set.hpp"
 #include "synthetic.hpp"
@@ -194,6 +196,77 @@ TEST_F(MapSetEvaluation, EqualsTheOneMapWithAWideBaseFace) {
   const auto got = eval::evaluate_map_set(set, top, 0.5, truth, options);
   EXPECT_GT(expected.from_truth.max, 2.0);
   expect_same(expected, got, "wide base face");
+}
+
+// The windows are held a row of tiles at a time, not the site: with the
+// limit on windows held (options.max_windows) lowered below the site's grid,
+// the one map refuses, and the set still gives the one map's result (at the
+// usual limit) bit for bit, window for window; only a band past the limit is
+// refused.
+TEST_F(MapSetEvaluation, HoldsARowOfTilesOfWindowsNotTheSite) {
+  const auto scans = site_scans();
+  map::OccupancyMap one(0.1);
+  for (const auto& s : scans) map::apply_scan(one, s);
+  const io::TriangleMesh truth = eval::synthetic::grid_mesh(
+      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  const map::MapSet set = tiled("set", 1.6, scans);
+  eval::EvaluationOptions options;
+  options.icp = false;
+  options.samples = 2000;
+  // 17 x 15 windows of 0.4 m over the truth's 7 x 6 m; a row of 1.6 m tiles
+  // holds at most 4 rows of them, 68 windows. The sonar's height field
+  // covers about half of each.
+  options.window_sizes = {0.4, 1.0};
+  options.min_coverage = 0.3;
+  options.keep_windows = true;
+  io::PolygonArea l_shape;
+  l_shape.polygons.push_back({{{0.2, 0.3}, {6, 0.3}, {6, 2.2}, {2.5, 2.2}, {2.5, 5}, {0.2, 5}}, {}});
+  l_shape.min = {0.2, 0.3};
+  l_shape.max = {6, 5};
+  for (const bool polygon : {false, true}) {
+    options.polygon = polygon ? std::make_shared<const io::PolygonArea>(l_shape) : nullptr;
+    const std::string what = polygon ? "polygon" : "site";
+    options.max_windows = eval::kMaxWindows;
+    const auto top = metrics::TopSurface::subvoxel;
+    const auto points = eval::surface_points(one, std::nullopt, top);
+    const auto expected = eval::evaluate(points, 0.1, truth, options);
+    ASSERT_EQ(expected.rugosity.size(), 2u);
+    EXPECT_GT(expected.rugosity[0].windows, 40u) << what;
+    options.max_windows = 100;
+    EXPECT_THROW(eval::evaluate(points, 0.1, truth, options), Error) << what;
+    expect_same(expected, eval::evaluate_map_set(set, top, 0.5, truth, options), what);
+    options.max_windows = 60;
+    EXPECT_THROW(eval::evaluate_map_set(set, top, 0.5, truth, options), Error) << what;
+  }
+}
+
+// A site of more windows than one map may hold (2^21), evaluated as a set:
+// 10600 x 200 windows of 1 cm over a flat strip 106 m long, every one of
+// them counted, flat in both surfaces.
+TEST_F(MapSetEvaluation, EvaluatesMoreWindowsThanOneMapHolds) {
+  std::vector<map::Scan> scans;
+  for (double x = 0.05; x < 106.0; x += 0.1) {
+    map::Scan scan{{x, 1.0, 1.0}, {}, {}, map::SensorModel::sonar(), 0.0};
+    for (double y = 0.05; y < 2.0; y += 0.1) scan.points.emplace_back(x, y, 0.0);
+    scans.push_back(scan);
+  }
+  const map::MapSet set = tiled("set", 1.6, scans);
+  const io::TriangleMesh truth =
+      eval::synthetic::grid_mesh(0.0, 0.0, 1060, 20, 0.1, [](double, double) { return 0.0; });
+  eval::EvaluationOptions options;
+  options.icp = false;
+  options.samples = 2000;
+  options.window_sizes = {0.01};
+  const Area area{{0.0, 0.0}, {106.0, 2.0}};
+  EXPECT_THROW(eval::window_grid(area, 0.01), Error);
+  const auto got = eval::evaluate_map_set(set, metrics::TopSurface::voxel, 0.5, truth, options);
+  ASSERT_EQ(got.rugosity.size(), 1u);
+  EXPECT_EQ(got.rugosity[0].site_windows, 10600u * 200u);
+  EXPECT_GT(got.rugosity[0].site_windows, std::size_t{1} << 21);
+  EXPECT_GT(got.rugosity[0].windows, std::size_t{1} << 20);
+  EXPECT_LT(got.rugosity[0].mse, 1e-20);
+  EXPECT_LT(got.rugosity[0].site_mse, 1e-20);
+  EXPECT_NEAR(got.rugosity[0].truth_mean, 1.0, 1e-12);
 }
 
 TEST_F(MapSetEvaluation, RefusesPoisson) {

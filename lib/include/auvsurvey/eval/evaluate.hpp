@@ -46,6 +46,10 @@ struct EvaluationOptions {
   bool whole_mesh = false;
   std::vector<double> window_sizes = {0.5, 1.0, 2.0, 4.0};
   double min_coverage = 0.95;
+  // The most windows of one size held at once: the one map's whole grid, a
+  // map set's band of tiles (the windows centred in a row of tiles across the
+  // site). Error past it. Lowered by tests only.
+  std::size_t max_windows = kMaxWindows;
   bool keep_samples = false;  // fill EvaluationResult::samples
   bool keep_windows = false;  // fill EvaluationResult::windows
 };

@@ -47,11 +47,20 @@ std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const 
 struct WindowRange {
   std::size_t c0 = 0, c1 = 0, r0 = 0, r1 = 0;
 };
-// The whole grid of windows of `size` over `area` (Error past 2^21 windows).
-WindowRange window_grid(const Area& area, double size);
+// The most windows of one size that a caller holding a whole grid may ask
+// for: 128 bytes of moments a window, so 2^21 windows is 256 MB.
+constexpr std::size_t kMaxWindows = std::size_t{1} << 21;
+// A grid held a part at a time (a map set's, a band of tiles at a time) must
+// still be addressable: its window indices exact in a double.
+constexpr std::size_t kAddressableWindows = std::size_t{1} << 53;
+// The whole grid of windows of `size` over `area` (Error past `max_windows`
+// windows).
+WindowRange window_grid(const Area& area, double size, std::size_t max_windows = kMaxWindows);
 // The windows of `range` alone, in row-major order, each bit for bit what the
 // whole grid gives for it from the same faces in the same order: a map set's
-// evaluation computes a tile's windows from the faces near the tile.
+// evaluation computes a tile's windows from the faces near the tile. The
+// grid need only be addressable; the caller bounds the range, whose windows
+// are held.
 std::vector<WindowRugosity> window_rugosity(const io::TriangleMesh& mesh, const Area& area, double size,
                                             const WindowRange& range);
 
@@ -75,5 +84,27 @@ struct RugosityComparison {
 // truth does.
 RugosityComparison compare_rugosity(const std::vector<WindowRugosity>& estimate,
                                     const std::vector<WindowRugosity>& truth, double min_coverage);
+
+// What compare_rugosity reads of a window.
+struct WindowScore {
+  double coverage = 0.0, rugosity = 0.0, xy_rugosity = 0.0;
+  WindowScore() = default;
+  WindowScore(const WindowRugosity& w) : coverage(w.coverage), rugosity(w.rugosity), xy_rugosity(w.xy_rugosity) {}
+};
+
+// compare_rugosity a pair of windows at a time, with no grid held: pairs
+// added in the grid's order give its comparison bit for bit (a map set's
+// evaluation adds them a band of tiles at a time).
+class RugosityTally {
+ public:
+  explicit RugosityTally(double min_coverage) : enough_(min_coverage - 1e-9) {}
+  void add(const WindowScore& estimate, const WindowScore& truth);
+  RugosityComparison result(double size) const;
+
+ private:
+  double enough_;
+  std::size_t windows_ = 0, site_windows_ = 0;
+  double squared_ = 0.0, xy_squared_ = 0.0, truth_sum_ = 0.0, site_squared_ = 0.0;
+};
 
 }  // namespace auvsurvey::eval
