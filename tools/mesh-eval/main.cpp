@@ -5,6 +5,7 @@
 #include <auvsurvey/eval/evaluate_survey.hpp>
 #include <auvsurvey/io/file.hpp>
 
+#include <optional>
 #include <sstream>
 
 using namespace auvsurvey;
@@ -83,6 +84,15 @@ int main(int argc, char** argv) {
       eval::validate_area(*options.area);
     }
 
+    // The windows table is written as the windows come (a map set's are never
+    // held whole), but after the distances where both go to stdout.
+    std::optional<io::AtomicOutput> windows_file;
+    std::optional<eval::WindowsCsv> windows_table;
+    if (!windows_out.empty() && windows_out != "-") {
+      windows_file.emplace(windows_out);
+      windows_table.emplace(windows_file->stream());
+      options.window_sink = [&](const eval::WindowPair& w) { windows_table->add(w); };
+    }
     eval::SurveyInput survey;
     survey.input = input;
     survey.truth = truth_path;
@@ -97,7 +107,9 @@ int main(int argc, char** argv) {
       eval::write_distances_csv(out.stream(), result);
       out.commit();
     }
-    if (!windows_out.empty()) {
+    if (windows_file) {
+      windows_file->commit();
+    } else if (!windows_out.empty()) {
       io::AtomicOutput out(windows_out);
       eval::write_windows_csv(out.stream(), result);
       out.commit();

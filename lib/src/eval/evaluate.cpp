@@ -177,7 +177,11 @@ void detail::put_rugosity(EvaluationResult& result, const EvaluationOptions& opt
     // The windows that lie inside the polygon, alone.
     if (options.polygon && !window_inside(*options.polygon, estimate[i])) continue;
     tally.add(estimate[i], reference[i]);
-    if (options.keep_windows) result.windows.push_back({estimate[i], reference[i]});
+    if (!options.keep_windows) continue;
+    if (options.window_sink)
+      options.window_sink({estimate[i], reference[i]});
+    else
+      result.windows.push_back({estimate[i], reference[i]});
   }
   result.rugosity.push_back(tally.result(size));
 }
@@ -396,18 +400,27 @@ void write_distances_csv(std::ostream& out, const EvaluationResult& result) {
   }
 }
 
+WindowsCsv::WindowsCsv(std::ostream& out)
+    : csv_(std::make_unique<io::CsvWriter>(
+          out,
+          std::vector<std::string>{"size_m", "column", "row", "x_m", "y_m", "recon_surface_area_m2",
+                                   "recon_coverage", "recon_rugosity", "recon_xy_rugosity", "truth_surface_area_m2",
+                                   "truth_coverage", "truth_rugosity", "truth_xy_rugosity"},
+          io::Digits::short15)) {}
+
+WindowsCsv::~WindowsCsv() = default;
+
+void WindowsCsv::add(const WindowPair& w) {
+  io::CsvWriter& csv = *csv_;
+  csv << w.truth.size << w.truth.column << w.truth.row << w.truth.center.x() << w.truth.center.y()
+      << w.estimate.surface_area << w.estimate.coverage << w.estimate.rugosity << w.estimate.xy_rugosity
+      << w.truth.surface_area << w.truth.coverage << w.truth.rugosity << w.truth.xy_rugosity;
+  csv.end_row();
+}
+
 void write_windows_csv(std::ostream& out, const EvaluationResult& result) {
-  io::CsvWriter csv(out,
-                    {"size_m", "column", "row", "x_m", "y_m", "recon_surface_area_m2", "recon_coverage",
-                     "recon_rugosity", "recon_xy_rugosity", "truth_surface_area_m2", "truth_coverage",
-                     "truth_rugosity", "truth_xy_rugosity"},
-                    io::Digits::short15);
-  for (const auto& w : result.windows) {
-    csv << w.truth.size << w.truth.column << w.truth.row << w.truth.center.x() << w.truth.center.y()
-        << w.estimate.surface_area << w.estimate.coverage << w.estimate.rugosity << w.estimate.xy_rugosity
-        << w.truth.surface_area << w.truth.coverage << w.truth.rugosity << w.truth.xy_rugosity;
-    csv.end_row();
-  }
+  WindowsCsv csv(out);
+  for (const auto& w : result.windows) csv.add(w);
 }
 
 }  // namespace auvsurvey::eval

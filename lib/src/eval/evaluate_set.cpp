@@ -30,12 +30,16 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <functional>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
 #include <list>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <set>
 #include <string>
@@ -75,6 +79,71 @@ std::string count_text(std::size_t n) {
     if (n == std::size_t{1} << bit) return "2^" + std::to_string(bit);
   return std::to_string(n);
 }
+
+// Window pairs in an unnamed temporary file (std::tmpfile: gone when the
+// process is), read back in the order put: a map set's windows of the second
+// and later sizes while the first size's are handed on.
+class WindowSpill {
+ public:
+  WindowSpill() = default;
+  ~WindowSpill() {
+    if (file_) std::fclose(file_);
+  }
+  WindowSpill(const WindowSpill&) = delete;
+  WindowSpill& operator=(const WindowSpill&) = delete;
+
+  void put(const WindowPair& pair) {
+    if (!file_) file_ = std::tmpfile();
+    if (!file_) throw Error("windows: cannot make a temporary file: " + std::string(std::strerror(errno)));
+    Record r;
+    encode(pair.estimate, r.data());
+    encode(pair.truth, r.data() + kFields);
+    if (std::fwrite(r.data(), sizeof r, 1, file_) != 1)
+      throw Error("windows: cannot write a temporary file: " + std::string(std::strerror(errno)));
+    ++count_;
+  }
+  template <class Fn>
+  void replay(Fn&& fn) {
+    if (!file_) return;
+    if (std::fflush(file_) != 0 || std::fseek(file_, 0, SEEK_SET) != 0)
+      throw Error("windows: cannot read a temporary file back: " + std::string(std::strerror(errno)));
+    Record r;
+    for (std::size_t n = 0; n < count_; ++n) {
+      if (std::fread(r.data(), sizeof r, 1, file_) != 1) throw Error("windows: cannot read a temporary file back");
+      WindowPair pair;
+      decode(r.data(), pair.estimate);
+      decode(r.data() + kFields, pair.truth);
+      fn(pair);
+    }
+  }
+
+ private:
+  // Every field of a WindowRugosity, as doubles (its indices, at most 2^53, exactly).
+  static constexpr std::size_t kFields = 14;
+  using Record = std::array<double, 2 * kFields>;
+  static void encode(const WindowRugosity& w, double* v) {
+    const double fields[kFields] = {w.size, static_cast<double>(w.column), static_cast<double>(w.row),
+                                    w.center.x(), w.center.y(), w.surface_area, w.xy_area, w.plane_area,
+                                    w.plane_normal.x(), w.plane_normal.y(), w.plane_normal.z(), w.coverage,
+                                    w.rugosity, w.xy_rugosity};
+    std::copy(fields, fields + kFields, v);
+  }
+  static void decode(const double* v, WindowRugosity& w) {
+    w.size = v[0];
+    w.column = static_cast<std::size_t>(v[1]);
+    w.row = static_cast<std::size_t>(v[2]);
+    w.center = Eigen::Vector2d(v[3], v[4]);
+    w.surface_area = v[5];
+    w.xy_area = v[6];
+    w.plane_area = v[7];
+    w.plane_normal = Eigen::Vector3d(v[8], v[9], v[10]);
+    w.coverage = v[11];
+    w.rugosity = v[12];
+    w.xy_rugosity = v[13];
+  }
+  std::FILE* file_ = nullptr;
+  std::size_t count_ = 0;
+};
 
 // The set's points as surface_points(set, area, top) takes them, a tile at a
 // time, the near ones kept for the last few tiles asked for.
@@ -982,6 +1051,10 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
   };
   std::vector<std::vector<BandWindow>> band(sizes);
   std::vector<std::vector<WindowPair>> band_pairs(sizes), kept(sizes);
+  // With a window sink: the first size's pairs handed on band by band, the
+  // others' spilled until the first's are done.
+  std::vector<std::unique_ptr<WindowSpill>> spills(sizes);
+  for (auto& spill : spills) spill = std::make_unique<WindowSpill>();
   std::vector<std::pair<std::size_t, std::size_t>> rows_of_band(sizes);
   std::vector<RugosityTally> tallies(sizes, RugosityTally(options.min_coverage));
   // A truth sample's block grows to this margin at most; the samples it
@@ -1077,7 +1150,13 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
       for (std::size_t i = 0; i < band[k].size(); ++i) {
         if (!band[k][i].inside) continue;
         tallies[k].add(band[k][i].estimate, band[k][i].truth);
-        if (options.keep_windows) kept[k].push_back(band_pairs[k][i]);
+        if (!options.keep_windows) continue;
+        if (!options.window_sink)
+          kept[k].push_back(band_pairs[k][i]);
+        else if (k == 0)
+          options.window_sink(band_pairs[k][i]);
+        else
+          spills[k]->put(band_pairs[k][i]);
       }
     rugosity_s += seconds_since(band_start);
   }
@@ -1088,7 +1167,9 @@ EvaluationResult evaluate_blocks(const map::MapSet& set, metrics::TopSurface top
   start = std::chrono::steady_clock::now();
   for (std::size_t k = 0; k < sizes; ++k) {
     result.rugosity.push_back(tallies[k].result(options.window_sizes[k]));
-    // The windows kept, size by size as put_rugosity keeps them.
+    // The windows kept, or handed on, size by size as put_rugosity does.
+    if (options.window_sink) spills[k]->replay(options.window_sink);
+    spills[k].reset();
     if (result.windows.empty())
       result.windows.swap(kept[k]);
     else

@@ -201,8 +201,8 @@ TEST_F(MapSetEvaluation, EqualsTheOneMapWithAWideBaseFace) {
 // The windows are held a row of tiles at a time, not the site: with the
 // limit on windows held (options.max_windows) lowered below the site's grid,
 // the one map refuses, and the set still gives the one map's result (at the
-// usual limit) bit for bit, window for window; only a band past the limit is
-// refused.
+// usual limit) bit for bit, window for window, kept or handed to a sink;
+// only a band past the limit is refused.
 TEST_F(MapSetEvaluation, HoldsARowOfTilesOfWindowsNotTheSite) {
   const auto scans = site_scans();
   map::OccupancyMap one(0.1);
@@ -235,6 +235,27 @@ TEST_F(MapSetEvaluation, HoldsARowOfTilesOfWindowsNotTheSite) {
     options.max_windows = 100;
     EXPECT_THROW(eval::evaluate(points, 0.1, truth, options), Error) << what;
     expect_same(expected, eval::evaluate_map_set(set, top, 0.5, truth, options), what);
+    // Handed on instead (the second size's spilled meanwhile): the same
+    // windows in the same order, none kept.
+    std::vector<eval::WindowPair> handed;
+    options.window_sink = [&](const eval::WindowPair& w) { handed.push_back(w); };
+    const auto sunk = eval::evaluate_map_set(set, top, 0.5, truth, options);
+    options.window_sink = nullptr;
+    EXPECT_TRUE(sunk.windows.empty()) << what;
+    EXPECT_EQ(sunk.rugosity[1].mse, expected.rugosity[1].mse) << what;
+    ASSERT_EQ(handed.size(), expected.windows.size()) << what;
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < handed.size(); ++i) {
+      const auto& a = handed[i];
+      const auto& b = expected.windows[i];
+      differ += a.truth.size != b.truth.size || a.truth.column != b.truth.column || a.truth.row != b.truth.row ||
+                a.truth.center != b.truth.center || !same(a.estimate.rugosity, b.estimate.rugosity) ||
+                !same(a.estimate.xy_rugosity, b.estimate.xy_rugosity) ||
+                a.estimate.surface_area != b.estimate.surface_area || a.estimate.coverage != b.estimate.coverage ||
+                !same(a.truth.rugosity, b.truth.rugosity) || a.truth.coverage != b.truth.coverage;
+    }
+    EXPECT_EQ(differ, 0u) << what;
+    EXPECT_GT(handed.back().truth.size, handed.front().truth.size) << what;
     options.max_windows = 60;
     EXPECT_THROW(eval::evaluate_map_set(set, top, 0.5, truth, options), Error) << what;
   }

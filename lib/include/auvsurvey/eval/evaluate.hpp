@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -25,7 +26,15 @@ namespace auvsurvey::terrain {
 class DemTruth;
 }
 
+namespace auvsurvey::io {
+class CsvWriter;
+}
+
 namespace auvsurvey::eval {
+
+struct WindowPair {
+  WindowRugosity estimate, truth;
+};
 
 struct EvaluationOptions {
   std::optional<Area> area;  // survey area; default: the ground truth's XY bounds
@@ -52,16 +61,18 @@ struct EvaluationOptions {
   std::size_t max_windows = kMaxWindows;
   bool keep_samples = false;  // fill EvaluationResult::samples
   bool keep_windows = false;  // fill EvaluationResult::windows
+  // With keep_windows, each window pair is handed here instead of kept, in
+  // the order EvaluationResult::windows would hold them (size by size, each
+  // grid row-major): a map set's evaluation then holds its windows a row of
+  // tiles at a time, those of the second and later sizes spilled to a
+  // temporary file until the first size's are all handed on.
+  std::function<void(const WindowPair&)> window_sink;
 };
 
 struct SampleDistance {
   bool from_reconstruction = true;  // direction: reconstruction -> truth, or truth -> reconstruction
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   double distance = 0.0;
-};
-
-struct WindowPair {
-  WindowRugosity estimate, truth;
 };
 
 struct StageTimes {
@@ -153,6 +164,20 @@ void write_summary_csv(std::ostream& out, const EvaluationResult& result, const 
 void write_summary_json(std::ostream& out, const EvaluationResult& result, const EvaluationOptions& options);
 void write_distances_csv(std::ostream& out, const EvaluationResult& result);
 void write_windows_csv(std::ostream& out, const EvaluationResult& result);
+// The same table a row at a time: the pairs of EvaluationResult::windows
+// handed to add() in turn (through EvaluationOptions::window_sink) give
+// write_windows_csv's bytes.
+class WindowsCsv {
+ public:
+  explicit WindowsCsv(std::ostream& out);
+  ~WindowsCsv();
+  WindowsCsv(const WindowsCsv&) = delete;
+  WindowsCsv& operator=(const WindowsCsv&) = delete;
+  void add(const WindowPair& window);
+
+ private:
+  std::unique_ptr<io::CsvWriter> csv_;
+};
 
 // "0p5" for 0.5, "2" for 2: a window size as it appears in column names.
 std::string size_label(double metres);
