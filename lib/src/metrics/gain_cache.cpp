@@ -181,8 +181,12 @@ void GainCache::ensure_surfaces(const map::OccupancyMap& map) {
       },
       options_.threads, 64);
   double highest = kNaN;
-  for (const auto& c : cells_)
-    if (!c.fallback && !(c.surface <= highest)) highest = c.surface;
+  if (options_.hold_z) {
+    highest = *options_.hold_z;  // given (a row job's, computed once for the whole grid)
+  } else {
+    for (const auto& c : cells_)
+      if (!c.fallback && !(c.surface <= highest)) highest = c.surface;
+  }
   if (std::isnan(highest))
     throw Error("the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
   highest_ = highest;

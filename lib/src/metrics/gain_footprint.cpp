@@ -66,6 +66,7 @@ FootprintGain footprint_gains(const map::OccupancyMap& map, const Lattice& latti
     out.camera_z[k] = z;
     if (!std::isnan(z) && !(z <= highest)) highest = z;
   }
+  if (options.hold_z) highest = *options.hold_z;
   if (std::isnan(highest))
     throw Error("the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
   for (auto& z : out.camera_z) z = (std::isnan(z) ? highest : z) + options.altitude;

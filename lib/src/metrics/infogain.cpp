@@ -16,6 +16,8 @@ namespace auvsurvey::metrics {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Each view costs tens of milliseconds at the default camera: a few million is already a day.
+constexpr std::size_t kMaxGainCells = std::size_t{1} << 22;
 const double kLn2 = std::log(2.0);
 
 std::string metres(double v) { return human_number(v) + " m"; }
@@ -40,6 +42,7 @@ void InfoGainOptions::validate() const {
   if (!(surface_radius >= 0.0 && surface_radius <= 100.0)) throw UsageError("surface-radius must be in [0, 100] m");
   if (!std::isfinite(yaw)) throw UsageError("yaw must be finite");
   if (threads < 1 || threads > 256) throw UsageError("threads must be between 1 and 256");
+  if (hold_z && !std::isfinite(*hold_z)) throw UsageError("hold-z must be a finite number");
 }
 
 std::vector<Eigen::Vector3d> view_rays(const sensors::CameraModel& camera, int stride) {
@@ -180,7 +183,7 @@ void write_view_gains_csv(std::ostream& out, const io::CsvTable& table, const st
   for (const char* name : {"camera_z_m", "gain_nats", "gain_fraction", "rays", "rays_hit"}) header.push_back(name);
   io::CsvWriter csv(out, header);
   for (std::size_t r = 0; r < table.rows(); ++r) {
-    for (std::size_t c = 0; c < table.header().size(); ++c) csv << table.field(r, c);
+    for (std::size_t c = 0; c < table.header().size(); ++c) csv << std::string(table.field(r, c));
     const ViewGain& g = gains[r];
     csv << views[r].position.z() << g.gain_nats << (g.rays ? g.gain_nats / (g.rays * kLn2) : kNaN) << g.rays
         << g.rays_hit;
@@ -192,10 +195,31 @@ Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, 
                    const ProgressFn& progress) {
   options.validate();
   Grid grid;
-  // Each view costs tens of milliseconds at the default camera: a few million is already a day.
-  grid.lattice = lattice_over(area, step, std::size_t{1} << 22);
+  grid.lattice = lattice_over(area, step, kMaxGainCells);
   GainCache cache(grid.lattice, options);
   return cache.grid(map, progress);
+}
+
+double hold_surface_z(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options) {
+  options.validate();
+  if (options.hold_z) return *options.hold_z;
+  const Lattice lattice = lattice_over(area, step, kMaxGainCells);
+  // As GainCache::ensure_surfaces: every cell's local top surface, the highest kept.
+  std::vector<double> surface(lattice.size());
+  parallel_for(
+      lattice.size(),
+      [&](std::size_t k) {
+        const std::optional<double> z =
+            local_surface_z(map, lattice.x_of(k % lattice.nx), lattice.y_of(k / lattice.nx), options.surface_radius);
+        surface[k] = z ? *z : kNaN;
+      },
+      options.threads, 64);
+  double highest = kNaN;
+  for (const double z : surface)
+    if (!std::isnan(z) && !(z <= highest)) highest = z;
+  if (std::isnan(highest))
+    throw Error("the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
+  return highest;
 }
 
 }  // namespace auvsurvey::metrics

@@ -157,6 +157,26 @@ std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& g
   return o.z() + (std::round((*highest - o.z()) / res - 0.5) + 0.5) * res;
 }
 
+Lattice gain_lattice(const map::MapSet& set, const std::optional<Area>& area, double step) {
+  // The one map's area: the given one, checked against the tiles' boxes, or the tiles' bounds.
+  const Area a = area ? map_set_area(set, area) : map_set_bounds(set);
+  return lattice_over(a, step, std::size_t{1} << 22);
+}
+
+double hold_surface_z(const map::MapSet& set, const Lattice& lattice, double surface_radius) {
+  const std::optional<double> highest = highest_surface_z(set, lattice, surface_radius);
+  if (!highest)
+    throw Error(set.dir(), "the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
+  return *highest;
+}
+
+double hold_surface_z(const map::MapSet& set, const std::optional<Area>& area, double step,
+                      const InfoGainOptions& options) {
+  options.validate();
+  if (options.hold_z) return *options.hold_z;
+  return hold_surface_z(set, gain_lattice(set, area, step), options.surface_radius);
+}
+
 TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>& area, double step,
                                const InfoGainOptions& options, const GridRowFn& each_row,
                                std::optional<double> margin_m, const ProgressFn& progress,
@@ -176,10 +196,8 @@ TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>
                      " m (make it with a larger --margin, or lower --max-range)");
   }
   margin = std::min(margin, index.margin);
-  // The one map's area: the given one, checked against the tiles' boxes, or the tiles' bounds.
-  const Area a = area ? map_set_area(set, area) : map_set_bounds(set);
   TiledGridReport report;
-  report.lattice = lattice_over(a, step, std::size_t{1} << 22);
+  report.lattice = gain_lattice(set, area, step);
   report.margin_m = margin;
   const Lattice& g = report.lattice;
   const auto columns = detail::runs(g.nx, [&](std::size_t i) { return g.x_of(i); }, index.frame.origin.x(), index.tile_edge);
@@ -189,17 +207,14 @@ TiledGridReport infogain_tiles(const map::MapSet& set, const std::optional<Area>
       if (!set.on_grid(map::TileKey{c.tile, r.tile})) throw Error(set.dir(), "the grid reaches past the map set's grid");
 
   // The cameras of cells with no local top surface are held above the
-  // highest surface of the whole grid (as GainCache::ensure_surfaces): found
-  // once, from the tiles' column tops (highest_surface_z), the first time a
-  // cell needs it, so a job of one row reads every tile only when its row
-  // holds such a cell.
-  std::optional<double> highest;
+  // highest surface of the whole grid (as GainCache::ensure_surfaces), or
+  // above options.hold_z when given: found once, from the tiles' column tops
+  // (highest_surface_z), the first time a cell needs it, so a job of one row
+  // reads every tile only when its row holds such a cell and no height is
+  // given.
+  std::optional<double> highest = options.hold_z;
   const auto hold_z = [&]() {
-    if (!highest) {
-      highest = highest_surface_z(set, g, options.surface_radius);
-      if (!highest)
-        throw Error(set.dir(), "the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
-    }
+    if (!highest) highest = hold_surface_z(set, g, options.surface_radius);
     return *highest;
   };
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "../map/scans.hpp"
@@ -282,4 +283,52 @@ TEST_F(TiledRugosity, GainMapRowsAreTheWholeGridsAndHoldTheWholeGridsHighest) {
         EXPECT_EQ(*banded, *highest) << "radius " << radius << ", step " << step << ", band " << band;
       }
     }
+}
+
+// The hold height computed once (hold_surface_z, what --print-hold-z prints)
+// is the one map's and the set's, bit for bit; given to every row's job
+// (options.hold_z, --hold-z) the rows are the sequential run's cells. Another
+// height given holds the cells without a surface there (plus the altitude),
+// the same over one map and over the set, and moves no other cell.
+TEST_F(TiledRugosity, GainMapRowsGivenTheHoldHeightAreTheWholeGrids) {
+  const Area area{{-1.3, -1.1}, {7.1, 6.2}};
+  const double step = 0.3;
+  metrics::InfoGainOptions o = small_views(1.2, 2.4);
+  const double held = metrics::hold_surface_z(*one_, area, step, o);
+  EXPECT_EQ(metrics::hold_surface_z(*set_, area, step, o), held);
+  metrics::Grid whole;
+  metrics::infogain_tiles(*set_, area, step, o, put_back(whole));
+  const metrics::Lattice& g = whole.lattice;
+  std::size_t without = 0;
+  for (std::size_t k = 0; k < g.size(); ++k)
+    if (!metrics::local_surface_z(*one_, g.x_of(k % g.nx), g.y_of(k / g.nx), o.surface_radius)) {
+      ++without;
+      EXPECT_EQ(whole.layer("camera_z_m").values[k], held + o.altitude);
+    }
+  EXPECT_GT(without, g.size() / 10);
+  metrics::InfoGainOptions given = o;
+  given.hold_z = held;
+  EXPECT_EQ(metrics::hold_surface_z(*set_, area, step, given), held);
+  metrics::Grid rows;
+  for (int row = -1; row <= 3; ++row)
+    metrics::infogain_tiles(*set_, area, step, given, put_back(rows), std::nullopt, {}, row);
+  EXPECT_EQ(cells_differing(whole, rows), 0u);
+  EXPECT_EQ(cells_differing(metrics::infogain_grid(*one_, area, step, given), whole), 0u);
+  // Half a metre higher: only the cells without a surface move, to it.
+  given.hold_z = held + 0.5;
+  metrics::Grid higher;
+  metrics::infogain_tiles(*set_, area, step, given, put_back(higher));
+  const metrics::Grid higher_one = metrics::infogain_grid(*one_, area, step, given);
+  EXPECT_EQ(cells_differing(higher_one, higher), 0u);
+  EXPECT_EQ(cells_differing(whole, higher), without);
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double z = higher.layer("camera_z_m").values[k];
+    if (z != whole.layer("camera_z_m").values[k]) EXPECT_EQ(z, held + 0.5 + o.altitude);
+  }
+  // A height that is not a finite number is refused.
+  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    given.hold_z = bad;
+    EXPECT_THROW(metrics::infogain_grid(*one_, area, step, given), UsageError);
+    EXPECT_THROW(metrics::hold_surface_z(*set_, area, step, given), UsageError);
+  }
 }

@@ -50,6 +50,12 @@ struct InfoGainOptions {
   double yaw = 0.0;               // heading of grid views, radians from +x
   unsigned threads = 1;           // views are independent; results do not depend on this
   GainMethod method = GainMethod::exact;  // of gain maps and the gain cache; view_gains is always exact
+  // The surface z that holds the cameras of a gain map's cells with no local
+  // top surface (camera at hold_z + altitude): nullopt, the highest local top
+  // surface of the grid's cells (hold_surface_z), which a caller that knows
+  // it (a row job of a map set's gain map) passes so as not to read the whole
+  // grid's columns again. Finite.
+  std::optional<double> hold_z;
   void validate() const;          // throws UsageError
 };
 
@@ -100,10 +106,19 @@ void write_view_gains_csv(std::ostream& out, const io::CsvTable& table, const st
 // The gain map: one downward view a cell, at options.altitude above the local
 // top surface at the cell centre. Where no surface lies within surface_radius,
 // the highest top surface of the whole grid area is used (never under the
-// seafloor); Error when the map has no occupied voxel in the area at all.
+// seafloor; options.hold_z instead when given); Error when the map has no
+// occupied voxel in the area at all and no hold_z is given.
 // Layers: gain_nats, gain_fraction (gain / (rays ln 2)), camera_z_m.
 Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options,
                    const ProgressFn& progress = {});
+
+// The highest local top surface (local_surface_z) of the cells of
+// infogain_grid's lattice over one map: what holds the cameras of cells with no surface in
+// infogain_grid and GainCache, bit for bit; options.hold_z when given (what
+// the run uses). Error when no cell has a surface (no seafloor to hold the
+// altitude above). For GainMethod::exact: the footprint's top surface is its
+// own (it holds the cameras above options.hold_z too when given).
+double hold_surface_z(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options);
 
 // The footprint approximation (GainMethod::footprint) of the gain map over a
 // lattice: the same layers (rays counts rays_hit as the rays over columns

@@ -66,14 +66,26 @@ Area map_set_bounds(const map::MapSet& set);
 // least one row), so a tile of 2^15 voxels a side needs no 2^30-column grid.
 std::optional<double> highest_surface_z(const map::MapSet& set, const Lattice& lattice, double surface_radius,
                                         std::size_t band_columns = std::size_t{1} << 22);
+// The lattice of a map set's gain map (infogain_tiles): `area` as
+// grid_area's for the one map (default: map_set_bounds), at `step`.
+Lattice gain_lattice(const map::MapSet& set, const std::optional<Area>& area, double step);
+// highest_surface_z of that lattice, Error where there is none (no seafloor
+// to hold the altitude above); options.hold_z when given. What
+// infogain_tiles holds the cameras of cells with no surface above, and the
+// one map's hold_surface_z (infogain.hpp) bit for bit: computed once, it is
+// what row jobs take as options.hold_z so that none reads the whole grid.
+double hold_surface_z(const map::MapSet& set, const std::optional<Area>& area, double step,
+                      const InfoGainOptions& options);
+double hold_surface_z(const map::MapSet& set, const Lattice& lattice, double surface_radius);
 // infogain_grid over a map set (GainMethod::exact): each tile read once, with
 // the margin its rays reach (gain_margin_m; UsageError when the set's index
 // allows less; `margin_m` replaces it, and tests show that a smaller one
 // breaks the seams): its cells' local top surfaces, then their views' gains.
 // The cameras of cells with no surface are held above the highest surface of
 // the whole grid, as for one map (highest_surface_z, found the first time a
-// cell needs it), so the cells and values are infogain_grid's of the merged
-// map bit for bit. `area` as grid_area's (default: map_set_bounds).
+// cell needs it; options.hold_z instead when given, and then no tile outside
+// the computed cells' margins is read), so the cells and values are
+// infogain_grid's of the merged map bit for bit. `area` as grid_area's (default: map_set_bounds).
 // UsageError for GainMethod::footprint. With `tile_row`, only that row of
 // tiles is computed, as rugosity_tiles's; its values are still the whole
 // grid's.
