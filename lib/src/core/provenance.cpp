@@ -36,11 +36,11 @@ void set_command_line(const std::string& tool, int argc, const char* const* argv
       break;
     }
     if (word == "-q" || word == "--quiet" || word.rfind("--threads=", 0) == 0 || word.rfind("--output=", 0) == 0 ||
-        word.rfind("--tile-row=", 0) == 0 || word.rfind("--maps-cache=", 0) == 0 ||
+        word.rfind("--tile-row=", 0) == 0 || word.rfind("--maps-cache=", 0) == 0 || word.rfind("--hold-z=", 0) == 0 ||
         (word.size() > 2 && (word.rfind("-j", 0) == 0 || word.rfind("-o", 0) == 0)))
       continue;
     if (word == "-j" || word == "--threads" || word == "-o" || word == "--output" || word == "--tile-row" ||
-        word == "--maps-cache") {
+        word == "--maps-cache" || word == "--hold-z") {
       ++i;  // and its value
       continue;
     }

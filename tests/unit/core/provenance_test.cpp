@@ -40,3 +40,9 @@ TEST(Provenance, TheCommandLeavesOutTheMapsCache) {
   set_command_line("plan-path", static_cast<int>(std::size(argv)), argv);
   EXPECT_EQ(provenance().command, "plan-path -m informed set/");
 }
+
+TEST(Provenance, TheCommandLeavesOutTheHoldHeight) {
+  const char* argv[] = {"oct-infogain", "--hold-z", "-0.25", "--hold-z=1.5", "set/", "--tile-row", "2"};
+  set_command_line("oct-infogain", static_cast<int>(std::size(argv)), argv);
+  EXPECT_EQ(provenance().command, "oct-infogain set/");
+}

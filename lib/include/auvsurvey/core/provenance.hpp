@@ -18,8 +18,11 @@ struct Provenance {
 // where it needs it, so that the command can be pasted back into one. Left
 // out are where the run wrote (-o/--output FILE), the options that by
 // design change no output (-q/--quiet, -j/--threads N, --maps-cache DIR:
-// plan-path's cache of work already done) and the one that picks which of a
-// run's outputs a job writes (--tile-row J: a map set's row of tiles): the
+// plan-path's cache of work already done), the one that picks which of a
+// run's outputs a job writes (--tile-row J: a map set's row of tiles) and
+// the one that hands a job what the run would compute itself (--hold-z Z:
+// oct-infogain's height for cells with no surface, as --print-hold-z printed
+// it; a job given another height is not told apart): the
 // record is how the content was made, so the same content is the same bytes
 // whatever the thread count, the cache, the output's name, or the number of
 // outputs one run (or job) wrote.
