@@ -2,8 +2,10 @@
 # The gain map of a map set as a Slurm array, one task a row of tiles
 # (oct-infogain --tile-row; auvsurvey-formats(5), "Map sets"):
 #
-#   AREA=0,0,1000,1000 sbatch --array=0-39 --export=ALL,SET=site/,OUT=products \
-#       examples/infogain-rows-slurm.sh
+#   VIEWS="-s 10 --stride 16 --max-range 8" AREA=0,0,1000,1000
+#   HOLD_Z=$(oct-infogain --print-hold-z $VIEWS site/ --area "$AREA")
+#   export VIEWS AREA HOLD_Z
+#   sbatch --array=0-39 --export=ALL,SET=site/,OUT=products examples/infogain-rows-slurm.sh
 #   for j in $(seq 0 39); do cat products/rows/row-$j.csv; done > products/gain.csv
 #   gdalbuildvrt products/tiles/mosaic.vrt products/tiles/tile_*.tif
 #
@@ -14,9 +16,14 @@
 # (ROW0 default 0), since a Slurm array's task ids are not negative and a
 # grid south of the frame origin has rows that are. VIEWS holds the view options
 # (default: -s 10 --stride 16 --max-range 8, the scale benchmark's), the same
-# for every task. A task whose row holds a cell with no surface within
-# --surface-radius also reads every tile's column tops once: the highest
-# surface of the whole grid holds that cell's camera.
+# for every task, and for the --print-hold-z run before the array. HOLD_Z
+# is the z that holds the cameras of cells with no surface within
+# --surface-radius, the highest surface of the whole grid: printed once,
+# before the array, it is handed to every task (--hold-z), so that no task
+# reads more than its row's tiles and their margins. Without it, a task whose
+# row holds such a cell finds it itself, reading every tile's column tops
+# (on a 1 km2 set, every such task reads the whole set). The outputs are the
+# same bytes either way.
 #SBATCH --job-name=infogain-rows
 #SBATCH --cpus-per-task=1
 set -e
@@ -26,5 +33,5 @@ row=$((${ROW0:-0} + task))
 mkdir -p "$OUT/rows" "$OUT/tiles"
 # VIEWS is split into words on purpose.
 # shellcheck disable=SC2086
-exec oct-infogain -q ${VIEWS:--s 10 --stride 16 --max-range 8} "$SET" --area "$AREA" \
-    --tile-row "$row" -o "$OUT/rows/row-$row.csv" -o "$OUT/tiles/"
+exec oct-infogain -q ${VIEWS:--s 10 --stride 16 --max-range 8} ${HOLD_Z:+--hold-z="$HOLD_Z"} "$SET" \
+    --area "$AREA" --tile-row "$row" -o "$OUT/rows/row-$row.csv" -o "$OUT/tiles/"

@@ -11,9 +11,18 @@
 #include <auvsurvey/metrics/tiled.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <optional>
 
 using namespace auvsurvey;
+
+namespace {
+// A height on stdout as --hold-z reads it back, to the last bit.
+void print_exact(double z) {
+  std::printf("%.17g\n", z);
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) throw Error("-", "cannot write the height to the standard output");
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   cli::Tool tool("oct-infogain", "Information gain (nats) of downward camera views over an occupancy map.");
@@ -26,11 +35,10 @@ int main(int argc, char** argv) {
   metrics::InfoGainOptions options;
   app.add_option("map", input, "Map to read (.bt or .ot by content, '-': stdin), or a map set (a folder)")->required();
   std::vector<std::string> outputs;
-  app.add_option("-o,--output", outputs,
+  CLI::Option* output_option = app.add_option("-o,--output", outputs,
                  "Output: a grid (.csv, .tif or .png by extension) or, with --poses, a CSV table; '-' for CSV on stdout; "
                  "for a map set a CSV or a folder ending in '/' of GeoTIFF tiles and their mosaic (one of each: "
-                 "repeat -o)")
-      ->required()
+                 "repeat -o); required unless --print-hold-z")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app.add_option("--of,--output-format", raster_driver,
@@ -65,13 +73,27 @@ int main(int argc, char** argv) {
   app.add_option("--layer", layer, "Layer drawn in a PNG: gain_nats, gain_fraction, camera_z_m")->capture_default_str();
   cli::TileRowArg tile_row;
   cli::add_tile_row_option(app, tile_row, cli::TileRowJob::compute);
+  double hold_z = 0.0;
+  CLI::Option* hold_option =
+      app.add_option("--hold-z", hold_z,
+                     "Grid: cells with no local top surface hold their camera --altitude above this z instead of "
+                     "above the grid's highest local top surface (what --print-hold-z prints), metres");
+  bool print_hold_z = false;
+  app.add_flag("--print-hold-z", print_hold_z,
+               "Print the z that holds the cameras of the grid's cells with no local top surface (--hold-z's "
+               "default: the highest local top surface of the whole grid, round-trip exact) and write nothing")
+      ->excludes(output_option)
+      ->excludes(hold_option)
+      ->excludes(tile_row.option);
 
   return tool.run(argc, argv, [&] {
+    if (outputs.empty() && !print_hold_z) throw UsageError("--output is required (unless --print-hold-z)");
+    if (hold_option->count()) options.hold_z = hold_z;
     if (app.count("--tile-row") && !map::MapSet::names_map_set(input))
       throw UsageError("--tile-row needs a map set");
     if (outputs.size() > 1 && !map::MapSet::names_map_set(input))
       throw UsageError("-o is given " + std::to_string(outputs.size()) + " times: one output for one map");
-    const std::string output = outputs.front();
+    const std::string output = outputs.empty() ? std::string() : outputs.front();
     // No output over the map, its frame, the poses or the cache, and not the
     // grid on the cache (read and written back, so both an input and an output).
     std::vector<io::NamedPath> written;
@@ -93,15 +115,19 @@ int main(int argc, char** argv) {
       throw UsageError("--method footprint makes gain maps; the gain of --poses is always exact");
     if (!area.empty() && !area_file.empty()) throw UsageError("--area and --area-file both give the grid's area");
     if (!poses.empty() && (!area.empty() || !area_file.empty() || app.count("--grid-step") || app.count("--layer") || !range.empty() ||
-                           app.count("--yaw") || !cache.empty()))
+                           app.count("--yaw") || !cache.empty() || options.hold_z || print_hold_z))
       throw UsageError(
-          "--area, --area-file, --grid-step, --yaw, --layer, --range and --cache make a grid; they cannot be used with "
-          "--poses");
+          "--area, --area-file, --grid-step, --yaw, --layer, --range, --cache, --hold-z and --print-hold-z make a grid; "
+          "they cannot be used with --poses");
+    if ((options.hold_z || print_hold_z) && options.method != metrics::GainMethod::exact)
+      throw UsageError("--hold-z and --print-hold-z are for the exact method: the footprint's top surface is its own");
+    if (print_hold_z && (app.count("--layer") || !range.empty() || !cache.empty() || !raster_driver.empty()))
+      throw UsageError("--layer, --range, --cache and --output-format are for an output; --print-hold-z writes none");
     if (!range.empty() && !(range[1] > range[0])) throw UsageError("--range needs MIN < MAX");
     if (!raster_driver.empty()) io::check_raster_driver(raster_driver);
     if (!raster_driver.empty() && !poses.empty()) throw UsageError("--output-format is for a grid; --poses writes a CSV table");
     if (poses.empty()) {
-      if (!map::MapSet::names_map_set(input)) metrics::grid_format_for(output, raster_driver);
+      if (!map::MapSet::names_map_set(input) && !print_hold_z) metrics::grid_format_for(output, raster_driver);
     } else if (output != "-" && io::extension(output) != "csv") throw UsageError("with --poses the output is a .csv table");
 
     if (map::MapSet::names_map_set(input)) {
@@ -111,6 +137,10 @@ int main(int argc, char** argv) {
       const map::MapSet set = map::MapSet::open(input);
       const std::optional<Area> requested =
           area.empty() ? std::nullopt : std::optional<Area>(Area{{area[0], area[1]}, {area[2], area[3]}});
+      if (print_hold_z) {
+        print_exact(metrics::hold_surface_z(set, requested, step, options));
+        return;
+      }
       const metrics::TiledGridReport report =
           metrics::write_infogain_tiles(set, requested, step, options, outputs, tool.progress(),
                                         tile_row.value());
@@ -151,9 +181,14 @@ int main(int argc, char** argv) {
                    : metrics::grid_area(occupancy, area.empty() ? std::nullopt
                                                                 : std::optional<Area>(Area{
                                                                       {area[0], area[1]}, {area[2], area[3]}}));
+      if (print_hold_z) {
+        print_exact(metrics::hold_surface_z(occupancy, a, step, options));
+        return;
+      }
       grid = cache.empty() ? metrics::infogain_grid(occupancy, a, step, options, tool.progress())
                            : metrics::cached_infogain_grid(occupancy, a, step, options, cache, tool.progress());
     });
+    if (print_hold_z) return;
     if (polygons) {
       const std::size_t inside = metrics::mask_outside(grid, *polygons);
       tool.note(std::to_string(polygons->polygons.size()) + " polygon" + (polygons->polygons.size() == 1 ? "" : "s") +
