@@ -1,7 +1,9 @@
 #include "auvsurvey/io/csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/file.hpp"
@@ -67,76 +69,127 @@ std::string format_short(double value) {
 CsvTable CsvTable::read(const std::string& path) { return parse(read_file(path), path); }
 
 CsvTable CsvTable::parse(const std::string& text, const std::string& name) {
+  // The fields go straight into one buffer (cells_, with their ends): a
+  // string a field and a vector a row made a soundings table's parse mostly
+  // malloc (a 200 MB table, 1.6 M rows of 9 fields).
   CsvTable table;
   table.name_ = name;
-  std::vector<std::string> row;
-  std::string field;
+  std::string& cells = table.cells_;
+  std::vector<std::size_t>& ends = table.ends_;
+  std::size_t row_first = 0;    // the row's first field in ends
+  std::size_t field_start = 0;  // the field's first byte in cells
   long line = 1;
   long row_line = 1;
   bool in_quotes = false;
   bool field_quoted = false;
   bool header_done = false;
 
-  auto finish_row = [&]() {
-    row.push_back(field_quoted ? field : std::string(trim(field)));
-    field.clear();
+  const auto row_begin = [&]() { return row_first == 0 ? std::size_t{0} : ends[row_first - 1]; };
+  // An unquoted field is trimmed of blanks; a quoted one is kept as it is.
+  const auto finish_field = [&]() {
+    if (!field_quoted) {
+      const std::string_view whole(cells.data() + field_start, cells.size() - field_start);
+      const std::string_view kept = trim(whole);
+      if (kept.size() != whole.size()) {
+        const auto offset = static_cast<std::size_t>(kept.data() - cells.data());
+        cells.erase(cells.begin() + static_cast<std::ptrdiff_t>(offset + kept.size()), cells.end());
+        cells.erase(cells.begin() + static_cast<std::ptrdiff_t>(field_start),
+                    cells.begin() + static_cast<std::ptrdiff_t>(offset));
+      }
+    }
+    ends.push_back(cells.size());
+    field_start = cells.size();
     field_quoted = false;
-    bool blank = row.size() == 1 && row[0].empty();
-    if (blank) {
-      row.clear();
+  };
+  const auto finish_row = [&]() {
+    finish_field();
+    const std::size_t fields = ends.size() - row_first;
+    const std::size_t begin = row_begin();
+    const auto drop_row = [&]() {
+      cells.resize(begin);
+      ends.resize(row_first);
+      field_start = begin;
+    };
+    if (fields == 1 && ends.back() == begin) {  // a blank line
+      drop_row();
       return;
     }
     if (!header_done) {
-      for (const auto& h : row)
-        if (h.empty()) throw Error(name, row_line, "empty column name in the header");
-      table.header_ = std::move(row);
+      std::size_t from = begin;
+      for (std::size_t k = row_first; k < ends.size(); ++k) {
+        if (ends[k] == from) throw Error(name, row_line, "empty column name in the header");
+        table.header_.emplace_back(cells, from, ends[k] - from);
+        from = ends[k];
+      }
+      drop_row();
       header_done = true;
-    } else {
-      if (row.size() != table.header_.size())
-        throw Error(name, row_line,
-                    "row has " + std::to_string(row.size()) + " fields, the header has " +
-                        std::to_string(table.header_.size()));
-      table.rows_.push_back(std::move(row));
-      table.lines_.push_back(row_line);
+      return;
     }
-    row.clear();
+    if (fields != table.header_.size())
+      throw Error(name, row_line,
+                  "row has " + std::to_string(fields) + " fields, the header has " +
+                      std::to_string(table.header_.size()));
+    table.lines_.push_back(row_line);
+    row_first = ends.size();
+  };
+  // Whether the field so far is blanks only: there a quote opens a quoted field.
+  const auto field_blank = [&]() {
+    for (std::size_t k = field_start; k < cells.size(); ++k)
+      if (cells[k] != ' ' && cells[k] != '\t' && cells[k] != '\r') return false;
+    return true;
   };
 
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    char c = text[i];
+  const char* const data = text.data();
+  const std::size_t size = text.size();
+  // Room for every field at once: a field is never longer than its text, and
+  // fields are at most one more than the commas and line ends.
+  cells.reserve(size);
+  ends.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), ',') +
+                                         std::count(text.begin(), text.end(), '\n')) + 1);
+  std::size_t i = 0;
+  while (i < size) {
+    // A run of ordinary bytes at once, up to the next byte that means something.
+    std::size_t run = i;
+    if (in_quotes)
+      while (run < size && data[run] != '"' && data[run] != '\n' && data[run] != '\0') ++run;
+    else
+      while (run < size && data[run] != ',' && data[run] != '\n' && data[run] != '"' && data[run] != '\0') ++run;
+    cells.append(data + i, run - i);
+    i = run;
+    if (i == size) break;
+    const char c = data[i];
     if (c == '\0') throw Error(name, line, "binary data (a NUL byte) in a text file");
     if (in_quotes) {
       if (c == '"') {
-        if (i + 1 < text.size() && text[i + 1] == '"') {
-          field += '"';
+        if (i + 1 < size && data[i + 1] == '"') {
+          cells += '"';
           ++i;
         } else {
           in_quotes = false;
         }
-      } else {
-        if (c == '\n') ++line;
-        field += c;
+      } else {  // a newline inside quotes is the field's
+        ++line;
+        cells += c;
       }
-      continue;
-    }
-    if (c == '"' && trim(field).empty()) {
-      in_quotes = true;
-      field_quoted = true;
-      field.clear();
+    } else if (c == '"') {
+      if (field_blank()) {
+        in_quotes = true;
+        field_quoted = true;
+        cells.resize(field_start);
+      } else {
+        cells += c;
+      }
     } else if (c == ',') {
-      row.push_back(field_quoted ? field : std::string(trim(field)));
-      field.clear();
-      field_quoted = false;
-    } else if (c == '\n') {
+      finish_field();
+    } else {  // '\n'
       finish_row();
       ++line;
       row_line = line;
-    } else {
-      field += c;
     }
+    ++i;
   }
   if (in_quotes) throw Error(name, row_line, "unterminated quoted field");
-  if (!field.empty() || !row.empty()) finish_row();
+  if (cells.size() > field_start || ends.size() > row_first) finish_row();
   if (!header_done) throw Error(name, "empty CSV file: no header row");
   return table;
 }
@@ -153,16 +206,19 @@ std::size_t CsvTable::column(const std::string& column_name) const {
   return *index;
 }
 
-const std::string& CsvTable::field(std::size_t row, std::size_t column) const {
-  return rows_.at(row).at(column);
+std::string_view CsvTable::field(std::size_t row, std::size_t column) const {
+  if (row >= rows() || column >= header_.size()) throw std::out_of_range("CsvTable::field: no such field");
+  const std::size_t k = row * header_.size() + column;
+  const std::size_t begin = k == 0 ? 0 : ends_[k - 1];
+  return std::string_view(cells_.data() + begin, ends_[k] - begin);
 }
 
 std::optional<double> CsvTable::optional_number(std::size_t row, std::size_t column) const {
-  const std::string& text = field(row, column);
+  const std::string_view text = field(row, column);
   if (text.empty()) return std::nullopt;
   auto value = parse_double(text);
   if (!value)
-    throw Error(name_, lines_[row], "column " + header_[column] + ": '" + text + "' is not a number");
+    throw Error(name_, lines_[row], "column " + header_[column] + ": '" + std::string(text) + "' is not a number");
   if (!std::isfinite(*value))
     throw Error(name_, lines_[row], "column " + header_[column] + ": value is not finite");
   return value;
@@ -181,10 +237,10 @@ double CsvTable::number(std::size_t row, std::size_t column) const {
 }
 
 long long CsvTable::integer(std::size_t row, std::size_t column) const {
-  const std::string& text = field(row, column);
+  const std::string_view text = field(row, column);
   auto value = parse_integer(text);
   if (!value)
-    throw Error(name_, lines_[row], "column " + header_[column] + ": '" + text + "' is not an integer");
+    throw Error(name_, lines_[row], "column " + header_[column] + ": '" + std::string(text) + "' is not an integer");
   return *value;
 }
 

@@ -415,8 +415,8 @@ std::vector<StereoPairRow> read_stereo_pairs(const std::string& path) {
     row.line = table.line_of(r);
     if (table.field(r, left).empty() || table.field(r, right).empty())
       throw Error(table.name(), row.line, "left_image and right_image must both be given");
-    row.left = resolve(table.field(r, left));
-    row.right = resolve(table.field(r, right));
+    row.left = resolve(std::string(table.field(r, left)));
+    row.right = resolve(std::string(table.field(r, right)));
     row.pose = io::pose_of_row(table, r);
     rows.push_back(std::move(row));
   }

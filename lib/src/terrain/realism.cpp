@@ -212,7 +212,7 @@ std::vector<HeightProfile> read_points_profiles(const std::string& path, const s
   std::map<std::string, HeightProfile> lines;
   std::vector<std::string> order;
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    const std::string id = line ? t.field(r, *line) : std::string();
+    const std::string id = line ? std::string(t.field(r, *line)) : std::string();
     auto [it, fresh] = lines.try_emplace(id);
     if (fresh) order.push_back(id);
     HeightProfile& p = it->second;

@@ -3,10 +3,14 @@
 #include <clocale>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <random>
+#include <stdexcept>
 #include <sstream>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/io/csv.hpp"
+#include "csv_reference.hpp"
 
 using namespace auvsurvey;
 using namespace auvsurvey::io;
@@ -82,4 +86,43 @@ TEST(Csv, WriterChecksRowWidthAndLeavesNonFiniteEmpty) {
   EXPECT_EQ(out.str(), "a,b,c\n1.5,,\"x,y\"\n");
   w << 1.0;
   EXPECT_THROW(w.end_row(), Error);
+}
+
+TEST(Csv, ParseEqualsTheReferenceParserOnRandomText) {
+  std::mt19937_64 rng(11);
+  const std::string alphabet = "ab1.,,,\"\"\n\n \t\r";
+  std::size_t tables = 0, errors = 0;
+  for (int n = 0; n < 60000; ++n) {
+    std::string text;
+    const auto length = static_cast<std::size_t>(rng() % 48);
+    for (std::size_t k = 0; k < length; ++k) text += rng() % 500 == 0 ? '\0' : alphabet[rng() % alphabet.size()];
+    std::optional<test_support::ReferenceCsvTable> expected;
+    std::string expected_error;
+    try {
+      expected = test_support::reference_csv_parse(text, "t.csv");
+    } catch (const Error& e) {
+      expected_error = e.what();
+    }
+    try {
+      const CsvTable t = CsvTable::parse(text, "t.csv");
+      ASSERT_TRUE(expected) << "the reference refused it (" << expected_error << "): " << ::testing::PrintToString(text);
+      ASSERT_EQ(t.header(), expected->header) << ::testing::PrintToString(text);
+      ASSERT_EQ(t.rows(), expected->rows.size()) << ::testing::PrintToString(text);
+      for (std::size_t r = 0; r < t.rows(); ++r) {
+        ASSERT_EQ(t.line_of(r), expected->lines[r]) << ::testing::PrintToString(text);
+        for (std::size_t c = 0; c < t.header().size(); ++c)
+          ASSERT_EQ(t.field(r, c), expected->rows[r][c]) << ::testing::PrintToString(text);
+      }
+      ++tables;
+    } catch (const Error& e) {
+      ASSERT_FALSE(expected) << "refused (" << e.what() << "): " << ::testing::PrintToString(text);
+      ASSERT_EQ(std::string(e.what()), expected_error) << ::testing::PrintToString(text);
+      ++errors;
+    }
+  }
+  // Both kinds of input were met many times.
+  EXPECT_GT(tables, 5000u);
+  EXPECT_GT(errors, 5000u);
+  EXPECT_THROW(CsvTable::parse("a,b\n1,2\n", "t.csv").field(1, 0), std::out_of_range);
+  EXPECT_THROW(CsvTable::parse("a,b\n1,2\n", "t.csv").field(0, 2), std::out_of_range);
 }

@@ -488,7 +488,7 @@ TEST(Replan, ExplainListsClustersGoalsAndCostTerms) {
   const io::CsvTable t = io::CsvTable::parse(out.str(), "explain.csv");
   std::size_t frontier = 0, goals = 0, chosen_rows = 0;
   for (std::size_t r = 0; r < t.rows(); ++r) {
-    const std::string kind = t.field(r, t.column("kind"));
+    const std::string kind(t.field(r, t.column("kind")));
     frontier += kind == "frontier";
     goals += kind == "goal";
     if (kind == "chosen_goal") {

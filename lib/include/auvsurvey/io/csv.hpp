@@ -39,14 +39,15 @@ class CsvTable {
   static CsvTable read(const std::string& path);
 
   const std::vector<std::string>& header() const { return header_; }
-  std::size_t rows() const { return rows_.size(); }
+  std::size_t rows() const { return lines_.size(); }
   const std::string& name() const { return name_; }
 
   // Index of a column; throws Error naming the file and the missing column.
   std::size_t column(const std::string& column_name) const;
   std::optional<std::size_t> find_column(const std::string& column_name) const;
 
-  const std::string& field(std::size_t row, std::size_t column) const;
+  // The field's text, valid while the table lives; std::out_of_range past the table.
+  std::string_view field(std::size_t row, std::size_t column) const;
   // The file line a data row came from, for messages.
   long line_of(std::size_t row) const { return lines_[row]; }
 
@@ -64,7 +65,10 @@ class CsvTable {
  private:
   std::string name_;
   std::vector<std::string> header_;
-  std::vector<std::vector<std::string>> rows_;
+  // Every data row's fields, row-major, one after another; ends_[k] is
+  // where field k ends (field k starts where k - 1 ends).
+  std::string cells_;
+  std::vector<std::size_t> ends_;
   std::vector<long> lines_;
 };
 
