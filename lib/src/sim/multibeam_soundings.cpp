@@ -5,6 +5,8 @@
 #include <exception>
 #include <fstream>
 #include <functional>
+#include <string>
+#include <string_view>
 
 #include "auvsurvey/core/error.hpp"
 #include "auvsurvey/core/format.hpp"
@@ -400,34 +402,41 @@ void for_each_soundings_piece(const std::string& path, double max_distance, std:
   };
   long first_line = 2;  // the file line of the piece's first row
   std::size_t rows = 0;
+  // The piece's buffer is kept from one piece to the next: a new one each
+  // time would fault in its pages again (most of a row job's time, which
+  // parses the whole table).
   std::string piece, line, carried;
+  piece.reserve(piece_bytes + (std::size_t{1} << 16));
   bool have_carried = false;
   while (true) {
-    piece = header + "\n";
+    piece.assign(header);
+    piece += '\n';
     long lines = 0;
     if (have_carried) {
-      piece += carried + "\n";
+      piece += carried;
+      piece += '\n';
       ++lines;
       have_carried = false;
     }
     bool more = true;
     // At least one row a piece, however small the pieces asked for.
     while ((lines == 0 || piece.size() < piece_bytes) && (more = static_cast<bool>(std::getline(in, line)))) {
-      piece += line + "\n";
+      piece += line;
+      piece += '\n';
       ++lines;
     }
     // Up to the end of the last ping: a ping is never split between pieces.
     if (more && lines > 0) {
-      std::string last = piece.substr(0, piece.size() - 1);
-      last = last.substr(last.rfind('\n') + 1);
-      const std::string id = ping_field(last);
+      const std::string_view rows_text(piece.data(), piece.size() - 1);
+      const std::string id = ping_field(std::string(rows_text.substr(rows_text.rfind('\n') + 1)));
       while ((more = static_cast<bool>(std::getline(in, line)))) {
         if (ping_field(line) != id) {
           carried = line;
           have_carried = true;
           break;
         }
-        piece += line + "\n";
+        piece += line;
+        piece += '\n';
         ++lines;
       }
     }
