@@ -74,6 +74,20 @@ void expect_same(const eval::EvaluationResult& one, const eval::EvaluationResult
   EXPECT_EQ(differ, 0u) << what;
 }
 
+// The scans in one map, as the set's tiles put together would be.
+map::OccupancyMap one_map(const std::vector<map::Scan>& scans) {
+  map::OccupancyMap one(0.1);
+  for (const auto& s : scans) map::apply_scan(one, s);
+  return one;
+}
+
+// The truth under site_scans(), a little below the survey, so that ICP has
+// something to move.
+io::TriangleMesh site_truth() {
+  return eval::synthetic::grid_mesh(-0.5, -0.5, 70, 60, 0.1,
+                                    [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+}
+
 class MapSetEvaluation : public ScratchDirTest {
  protected:
   // A new set of `edge` m tiles (margin as large) in `name`, from the scans.
@@ -94,11 +108,8 @@ class MapSetEvaluation : public ScratchDirTest {
 
 TEST_F(MapSetEvaluation, EqualsTheOneMapsFieldForField) {
   const auto scans = site_scans();
-  map::OccupancyMap one(0.1);
-  for (const auto& s : scans) map::apply_scan(one, s);
-  // The truth, a little below the survey, so that ICP has something to move.
-  const io::TriangleMesh truth = eval::synthetic::grid_mesh(
-      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  const map::OccupancyMap one = one_map(scans);
+  const io::TriangleMesh truth = site_truth();
   struct Case {
     std::string name;
     eval::EvaluationOptions options;
@@ -146,10 +157,8 @@ TEST_F(MapSetEvaluation, WarnsOfFarPointsAsTheOneMap) {
   for (const Eigen::Vector3d p :
        {Eigen::Vector3d(3.55, 0.35, 40.0), Eigen::Vector3d(5.05, 0.15, 40.0), Eigen::Vector3d(0.35, 1.95, 40.0)})
     scans.push_back({p + Eigen::Vector3d(0, 0, 1), {p}, {}, map::SensorModel::camera(), 0.0});
-  map::OccupancyMap one(0.1);
-  for (const auto& s : scans) map::apply_scan(one, s);
-  const io::TriangleMesh truth = eval::synthetic::grid_mesh(
-      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  const map::OccupancyMap one = one_map(scans);
+  const io::TriangleMesh truth = site_truth();
   const map::MapSet set = tiled("set", 1.6, scans);
   eval::EvaluationOptions options;
   options.icp = false;
@@ -177,10 +186,8 @@ TEST_F(MapSetEvaluation, WarnsOfFarPointsAsTheOneMap) {
 // far from the survey (found in rings of tiles): still the one map's result.
 TEST_F(MapSetEvaluation, EqualsTheOneMapWithAWideBaseFace) {
   const auto scans = site_scans();
-  map::OccupancyMap one(0.1);
-  for (const auto& s : scans) map::apply_scan(one, s);
-  io::TriangleMesh truth = eval::synthetic::grid_mesh(
-      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  const map::OccupancyMap one = one_map(scans);
+  io::TriangleMesh truth = site_truth();
   const int base = static_cast<int>(truth.vertices.size());
   truth.vertices.insert(truth.vertices.end(), {{-10.0, -10.0, -3.0}, {20.0, -10.0, -3.0}, {5.0, 20.0, -3.0}});
   truth.faces.insert(truth.faces.begin() + static_cast<std::ptrdiff_t>(truth.faces.size() / 2),
@@ -205,10 +212,8 @@ TEST_F(MapSetEvaluation, EqualsTheOneMapWithAWideBaseFace) {
 // only a band past the limit is refused.
 TEST_F(MapSetEvaluation, HoldsARowOfTilesOfWindowsNotTheSite) {
   const auto scans = site_scans();
-  map::OccupancyMap one(0.1);
-  for (const auto& s : scans) map::apply_scan(one, s);
-  const io::TriangleMesh truth = eval::synthetic::grid_mesh(
-      -0.5, -0.5, 70, 60, 0.1, [](double x, double y) { return synthetic::seafloor(x, y) - 0.03; });
+  const map::OccupancyMap one = one_map(scans);
+  const io::TriangleMesh truth = site_truth();
   const map::MapSet set = tiled("set", 1.6, scans);
   eval::EvaluationOptions options;
   options.icp = false;
