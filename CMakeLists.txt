@@ -27,6 +27,15 @@ if(AUVSURVEY_SANITIZE)
   add_compile_options(-fsanitize=${AUVSURVEY_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1)
   add_link_options(-fsanitize=${AUVSURVEY_SANITIZE})
 endif()
+if(AUVSURVEY_FUZZ OR AUVSURVEY_SANITIZE MATCHES "address")
+  # Under ASan, Eigen stops trusting malloc's alignment and frees its aligned
+  # blocks by an offset it stored before them (Eigen/src/Core/util/Memory.h),
+  # while Debian's PCL, built without ASan, allocates them with plain malloc:
+  # a cloud PCL filled and our code frees (voxel_downsample's, inlined at
+  # -O1) was a heap-buffer-overflow report. ASan's malloc is 16-byte aligned
+  # on x86-64 as glibc's is, so every target frees as PCL does.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
 
 # Debug sections are most of a build's disk (CGAL's and PCL's templates): 1.4 GB
 # of the build, 149 MB of libauvsurvey_eval alone. Compressed, they take a sixth

@@ -26,12 +26,3 @@ set_target_properties(auvsurvey-poisson PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/libexec/auvsurvey)
 install(TARGETS auvsurvey-poisson RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/auvsurvey)
 add_dependencies(auvsurvey_eval auvsurvey-poisson)
-# Under ASan, Eigen stops trusting malloc's alignment and frees its aligned
-# blocks by an offset it stored before them (Eigen/src/Core/util/Memory.h).
-# The worker frees the mesh PCL's uninstrumented library allocated with plain
-# malloc, so it must free as PCL does. (The library's own copy of Eigen's
-# aligned_free resolves to PCL's at load time, so only the worker, which binds
-# its own, needs this.)
-if(AUVSURVEY_SANITIZE MATCHES "address")
-  target_compile_definitions(auvsurvey-poisson PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
-endif()
