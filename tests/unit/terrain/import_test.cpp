@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <string>
+#include <utility>
 
 #include "../scratch_dir.hpp"
 
@@ -39,6 +41,22 @@ io::Raster bowl_depths() {
     }
   r.bands[0][0] = NAN;
   return r;
+}
+
+// What the whole import and DemTruth::open each say of `file` ("" where it opens).
+std::pair<std::string, std::string> refusals(const std::string& file) {
+  std::string whole_error, dem_error;
+  try {
+    import_truth_surface(file);
+  } catch (const Error& e) {
+    whole_error = e.what();
+  }
+  try {
+    DemTruth::open(file);
+  } catch (const Error& e) {
+    dem_error = e.what();
+  }
+  return {whole_error, dem_error};
 }
 
 }  // namespace
@@ -217,17 +235,7 @@ TEST_F(ImportTest, DemTruthBlocksAreTheWholeMeshFaces) {
   io::Raster far = bowl_depths();
   far.bands[0][5] = 2e7f;
   io::write_geotiff(path("far.tif"), far);
-  std::string whole_error, dem_error;
-  try {
-    import_truth_surface(path("far.tif"));
-  } catch (const Error& e) {
-    whole_error = e.what();
-  }
-  try {
-    DemTruth::open(path("far.tif"));
-  } catch (const Error& e) {
-    dem_error = e.what();
-  }
+  const auto [whole_error, dem_error] = refusals(path("far.tif"));
   EXPECT_FALSE(whole_error.empty());
   EXPECT_EQ(dem_error, whole_error);
   // A mesh is read whole.
@@ -246,17 +254,7 @@ TEST_F(ImportTest, DemTruthRefusesADemOfNoFaceAsTheWholeImport) {
     for (std::size_t c = 0; c < sparse.cols; ++c)
       if ((r + c) % 2 == 1) sparse.bands[0][r * sparse.cols + c] = std::nanf("");
   io::write_geotiff(path("sparse.tif"), sparse);
-  std::string whole_error, dem_error;
-  try {
-    import_truth_surface(path("sparse.tif"));
-  } catch (const Error& e) {
-    whole_error = e.what();
-  }
-  try {
-    DemTruth::open(path("sparse.tif"));
-  } catch (const Error& e) {
-    dem_error = e.what();
-  }
+  const auto [whole_error, dem_error] = refusals(path("sparse.tif"));
   EXPECT_NE(whole_error.find("no two adjacent valid cells"), std::string::npos) << whole_error;
   EXPECT_EQ(dem_error, whole_error);
   // One more valid cell makes a face: DemTruth opens it.
