@@ -202,6 +202,11 @@ void GainCache::ensure_surfaces(const map::OccupancyMap& map) {
   surfaces_ = true;
 }
 
+double GainCache::hold_z(const map::OccupancyMap& map) {
+  ensure_surfaces(map);
+  return highest_;
+}
+
 Eigen::Vector3d GainCache::camera(const map::OccupancyMap& map, std::size_t i, std::size_t j) {
   if (options_.method == GainMethod::footprint) {
     compute(map, {j * lattice_.nx + i});

@@ -203,23 +203,8 @@ Grid infogain_grid(const map::OccupancyMap& map, const Area& area, double step, 
 double hold_surface_z(const map::OccupancyMap& map, const Area& area, double step, const InfoGainOptions& options) {
   options.validate();
   if (options.hold_z) return *options.hold_z;
-  const Lattice lattice = lattice_over(area, step, kMaxGainCells);
-  // As GainCache::ensure_surfaces: every cell's local top surface, the highest kept.
-  std::vector<double> surface(lattice.size());
-  parallel_for(
-      lattice.size(),
-      [&](std::size_t k) {
-        const std::optional<double> z =
-            local_surface_z(map, lattice.x_of(k % lattice.nx), lattice.y_of(k / lattice.nx), options.surface_radius);
-        surface[k] = z ? *z : kNaN;
-      },
-      options.threads, 64);
-  double highest = kNaN;
-  for (const double z : surface)
-    if (!std::isnan(z) && !(z <= highest)) highest = z;
-  if (std::isnan(highest))
-    throw Error("the map has no occupied voxel under the grid, so no seafloor to hold the altitude above");
-  return highest;
+  GainCache cache(lattice_over(area, step, kMaxGainCells), options);
+  return cache.hold_z(map);
 }
 
 }  // namespace auvsurvey::metrics

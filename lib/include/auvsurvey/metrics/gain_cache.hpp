@@ -45,6 +45,10 @@ class GainCache {
   void compute(const map::OccupancyMap& map, const std::vector<std::size_t>& cells, const ProgressFn& progress = {});
   // Every cell: infogain_grid's layers.
   Grid grid(const map::OccupancyMap& map, const ProgressFn& progress = {});
+  // The z that holds the cameras of cells with no local top surface:
+  // options.hold_z, else the lattice's highest local top surface (what
+  // hold_surface_z returns). Throws Error as gain() does.
+  double hold_z(const map::OccupancyMap& map);
 
   // Catches up with the map: drops the cells the changes since the last call
   // can reach. gain() and compute() call it; returns the cells dropped.
